@@ -258,7 +258,12 @@ def test_stationary_equals_monte_carlo(quarter_car_rms):
     van_loan = sla.expm(np.block([[-A, 0.5 * B @ B.T], [np.zeros((n, n)), A.T]]) * dt)
     Phi = van_loan[n:, n:].T
     Qd = Phi @ van_loan[:n, n:]
-    chol = np.linalg.cholesky(0.5 * (Qd + Qd.T))
+    # Q_d is positive semidefinite only to rounding (fast modes make it near-singular):
+    # a symmetric square root from eigh, with eigenvalues below the rounding level of the
+    # largest one set to zero, is exact in distribution where Cholesky may fail.
+    qd_w, qd_V = np.linalg.eigh(0.5 * (Qd + Qd.T))
+    qd_w[qd_w < n * np.finfo(float).eps * qd_w.max()] = 0.0
+    chol = qd_V * np.sqrt(qd_w)
     lam, V = np.linalg.eig(Phi)  # modal recursion: one first-order filter per mode
     assert np.abs(lam).max() < 1 and np.linalg.cond(V) < 1e8
     CV = Cy @ V

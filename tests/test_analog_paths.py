@@ -31,15 +31,37 @@ def test_modal_ac_equals_direct_solve(path):
     assert np.max(np.abs(fast - direct) / scale) < 1e-9
 
 
+def _modal_rounding_bound(system, freqs, probe):
+    """Rounding bound of the modal evaluation ``Σ_i r_i/(s − λ_i)`` of one output:
+    ``n·eps·Σ_i |c_i||b_i| / |s − λ_i|`` (the sum of absolute terms sets how much the
+    two evaluation orders may differ; no cancellation is assumed away)."""
+    ss = state_space(system)
+    lam, V, Bv, _ = ss.modal
+    c = np.abs(system.output_matrix([probe]) @ ss.P @ V)[0]
+    s = 2j * np.pi * freqs
+    terms = (c * np.abs(Bv[:, 0]))[None, :] / np.abs(s[:, None] - lam[None, :])
+    return 8 * system.size * np.finfo(float).eps * terms.sum(axis=1)
+
+
 def test_probe_only_ac_equals_full():
+    from circuits import Probe
     system = assemble(parse_file(ROOT / "netlists" / "vehicle_seat_isd.net"))
+    assert len(split(system)) == 1 and system.B.shape[1] == 1
     freqs = np.linspace(0.1, 100, 301)
     full = ac(system, freqs)
     part = ac(system, freqs, probes=["v(seat)", "vdb(xh.head)", "v(seat,body)"])
-    assert part.x is None
-    np.testing.assert_allclose(part["v(seat)"], full["v(seat)"], rtol=1e-12)
-    np.testing.assert_allclose(part["vdb(xh.head)"], full["vdb(xh.head)"], rtol=1e-12)
-    np.testing.assert_allclose(part["v(seat,body)"], full["v(seat)"] - full["v(body)"], rtol=1e-12)
+    assert part.x is None and part.method == full.method == "modal"
+    tol_seat = _modal_rounding_bound(system, freqs, Probe("v", ("seat",)))
+    assert np.all(np.abs(part["v(seat)"] - full["v(seat)"]) <= tol_seat)
+    # dB: d(20 log10|v|) = (20/ln 10) d|v|/|v|
+    tol_head = _modal_rounding_bound(system, freqs, Probe("v", ("xh.head",)))
+    head = np.abs(full["v(xh.head)"])
+    assert np.all(np.abs(part["vdb(xh.head)"] - full["vdb(xh.head)"])
+                  <= 20 / np.log(10) * tol_head / head)
+    tol_diff = tol_seat + _modal_rounding_bound(system, freqs, Probe("v", ("body",)))
+    assert np.all(np.abs(part["v(seat,body)"] - (full["v(seat)"] - full["v(body)"])) <= tol_diff)
+    # the bound is tight enough to mean something: far below the outputs
+    assert np.all(tol_seat < 1e-10 * np.abs(full["v(seat)"]))
     with pytest.raises(KeyError, match="not computed"):
         part["v(body)"]
 
