@@ -1,9 +1,10 @@
-"""Benchmarks of the study's optimiser and sensitivity map (medians, same run).
+"""The study's objective exactly (batched Lyapunov) vs by time simulation (medians, same run).
 
-- A full PSO (40 particles × 200 iterations) with batched exact stationary metrics,
-  against evaluating the same objective by time simulation (100 s at 1 ms) for a
-  sample of designs, extrapolated to the whole run.
-- The 50 × 50 k1 × b0 sensitivity map of head RMS.
+The PSO and the sensitivity map themselves are timed by bench_design.py.  Here:
+the exact stationary metrics of one PSO iteration (40 designs of the six ISD
+network parameters, ``DesignSpace.metrics``) against evaluating the same
+designs by time simulation (100 s at 1 ms, exact discretisation) of the same
+reduced systems, measured on 3 designs and extrapolated to a 40 × 200 PSO.
 Run:  python bench/bench_study.py
 """
 from __future__ import annotations
@@ -16,48 +17,39 @@ import numpy as np
 from _common import environment, median_time
 
 from analog.stochastic import simulate
-from isd import optimize as op
-from isd import seat_model as sm
-from isd.models import base_filter, load, seat_response
+from isd.design import DesignSpace, Variable
+from isd.models import base_filter, load
 from isd.road import Road
+
+VARIABLES = [Variable("c11", 10, 2e4), Variable("c22", 1, 2e4), Variable("c33", 0.1, 2e4),
+             Variable("k11", 100, 1e6), Variable("b1", 1, 2000), Variable("b0", 0, 200, "linear")]
+PSO_DESIGNS = 40 * 201
 
 
 def main() -> int:
     print(environment())
     base = base_filter(Road.iso("C", 36.0))
-    P = {p.name: p.value for p in load("seat_isd_network").params}
-    pas = seat_response(load("seat_passive"), base)
-    ref = op.Reference(pas.rms["seat"], pas.sws, pas.transmissibility)
-    prob = op.Problem(base, P, ref)
-    settings = op.Settings(40, 200)
-    runs = []
-    for seed in range(5):
+    space = DesignSpace(load("seat_isd_network"), base, [v.name for v in VARIABLES])
+    X = np.random.default_rng(9).uniform(size=(40, len(VARIABLES)))
+    designs = {v.name: v.decode(X[:, i]) for i, v in enumerate(VARIABLES)}
+    t_exact = median_time(lambda: space.metrics(designs), repeat=15) / 40
+    exact = space.metrics(designs)
+    print(f"exact batched metrics (40 designs per call): {t_exact * 1e6:.0f} us/design (baseline)"
+          f" -> {t_exact * PSO_DESIGNS:.2f} s for a 40 x 200 PSO")
+    # the same reduced systems by time simulation: 100 s at 1 ms per design
+    systems, _, _, bss = space.systems(designs)
+    idx, A, B, C = systems[0]
+    times, errors = [], []
+    for j in range(3):
         t0 = time.perf_counter()
-        r = op.pso(prob, op.Objective("seat"), np.random.default_rng(seed), settings, progress=False)
-        runs.append(time.perf_counter() - t0)
-    pso_t = statistics.median(runs)
-    print(f"PSO 40 x 200 (8040 designs, exact stationary): median {pso_t:.3f} s (target <= 1 s); "
-          f"last run seat RMS reduction {100 * (1 - r.seat_rms / ref.seat_rms):.2f} %")
-    # the same objective by time simulation: 100 s at 1 ms per design, measured on 3 designs
-    X = np.random.default_rng(9).uniform(size=(3, len(prob.names)))
-    e = prob.decode(X)
-    num, den = sm.network_coefficients(e["c11"], e["c22"], e["c33"], e["k11"], e["b1"])
-    batch = sm.build(base, P, P["k1"], e["b0"], num, den)
-    C = np.concatenate([batch.C_acc, batch.C_sws], axis=1)
-    sim_times = []
-    for k in range(3):
-        t0 = time.perf_counter()
-        simulate(batch.A[k], batch.B[k], C[k], batch.psd, 1e-3, 100_000, np.random.default_rng(k))
-        sim_times.append(time.perf_counter() - t0)
-    per_design = statistics.median(sim_times)
-    print(f"  time-simulation objective: {per_design:.3f} s per design -> {per_design * 8040 / 3600:.2f} h "
-          f"for the same PSO; ratio {per_design * 8040 / pso_t:.0f}x")
-    k1 = np.linspace(5e3, 25e3, 50)
-    b0 = np.linspace(10, 70, 50)
-    K1, B0 = np.meshgrid(k1, b0, indexing="ij")
-    num, den = sm.network_coefficients(P["c11"], P["c22"], P["c33"], P["k11"], P["b1"])
-    t_map = median_time(lambda: sm.build(base, P, K1.ravel(), B0.ravel(), num, den).variances(), repeat=5)
-    print(f"k1 x b0 map 50 x 50 (2500 designs): median {t_map:.3f} s (target <= 2 s)")
+        y = simulate(A[j], B[j], C[j], bss.psd, 1e-3, 100_000, np.random.default_rng(j))
+        times.append(time.perf_counter() - t0)
+        k = int(idx[j])
+        errors.append(abs(np.sqrt(np.mean(y[:, 0] ** 2)) / exact["rms.seat"][k] - 1))
+    per_design = statistics.median(times)
+    print(f"time simulation (100 s at 1 ms): {per_design:.3f} s/design -> "
+          f"{per_design * PSO_DESIGNS / 3600:.2f} h for the same PSO; ratio "
+          f"{per_design / t_exact:.0f}x; its seat-RMS sampling error {max(errors) * 100:.1f} %")
     return 0
 
 

@@ -37,6 +37,7 @@ def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
     folder = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=os.path.basename(path), dir=folder)
     try:
+        os.chmod(tmp, 0o666 & ~_umask())  # as open() would create it, not mkstemp's 0600
         with os.fdopen(fd, "wb") as fh:
             fh.write(data.encode("utf-8") if isinstance(data, str) else data)
             fh.flush()
@@ -58,4 +59,56 @@ def write_output(output: str, text: str, source: str, includes: Iterable[str]) -
         write_atomic(output, text)
     except OSError as exc:
         return f"cannot write '{output}': {exc.strerror or exc}"
+    return None
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def write_set(folder: str | os.PathLike, files: dict[str, str | bytes], force: bool = False,
+              inputs: Iterable[str] = ()) -> str | None:
+    """Write a set of output files into ``folder``, all or nothing.
+
+    Every target is checked first (an existing file needs ``force``; an input is
+    never replaced); then each file is written to a temporary file beside its
+    target, and only when all of them are written are they renamed into place.
+    Returns the error message (naming the file), or None on success.
+    """
+    folder = os.fspath(folder)
+    if os.path.exists(folder) and not os.path.isdir(folder):
+        return f"'{folder}' exists and is not a directory"
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as exc:
+        return f"cannot create the directory '{folder}': {exc.strerror or exc}"
+    targets = {name: os.path.join(folder, name) for name in files}
+    for name, target in targets.items():
+        for src in inputs:
+            if same_file(src, target):
+                return f"refusing to write over the input file '{target}'"
+        if os.path.exists(target) and not force:
+            return f"'{target}' already exists (use --force to replace it)"
+    temps: dict[str, str] = {}
+    try:
+        for name, data in files.items():
+            fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=name.replace(os.sep, "_"),
+                                       dir=os.path.dirname(targets[name]) or ".")
+            temps[name] = tmp
+            os.chmod(tmp, 0o666 & ~_umask())
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data.encode("utf-8") if isinstance(data, str) else data)
+                fh.flush()
+                os.fsync(fh.fileno())
+        for name, tmp in temps.items():
+            os.replace(tmp, targets[name])
+        temps.clear()
+    except OSError as exc:
+        return f"cannot write '{targets.get(name, folder)}': {exc.strerror or exc}"
+    finally:
+        for tmp in temps.values():
+            if os.path.exists(tmp):
+                os.unlink(tmp)
     return None

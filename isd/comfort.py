@@ -204,14 +204,15 @@ def append_filter(A: np.ndarray, B: np.ndarray, C: np.ndarray, rows: int | Seque
     -------
     (A, B, C) with ``n + len(rows)·q`` states and ``p + len(rows)`` outputs.
     """
-    A, B, C = (np.asarray(m, dtype=float) for m in (A, B, C))
+    dtype = np.result_type(float, np.asarray(A), np.asarray(B), np.asarray(C))  # complex steps pass
+    A, B, C = (np.asarray(m, dtype=dtype) for m in (A, B, C))
     Af, Bf, Cf, Df = _filter_ss(weighting, part)
     rows = _rows(rows)
     batch, n, p, q = A.shape[:-2], A.shape[-1], C.shape[-2], Af.shape[0]
     N = n + q * len(rows)
-    A2 = np.zeros(batch + (N, N))
-    B2 = np.zeros(batch + (N, 1))
-    C2 = np.zeros(batch + (p + len(rows), N))
+    A2 = np.zeros(batch + (N, N), dtype=dtype)
+    B2 = np.zeros(batch + (N, 1), dtype=dtype)
+    C2 = np.zeros(batch + (p + len(rows), N), dtype=dtype)
     A2[..., :n, :n] = A
     B2[..., :n, :] = B
     C2[..., :p, :n] = C

@@ -10,10 +10,11 @@ import math
 import os
 from dataclasses import dataclass, field, fields
 
+from .errors import IsdError
 from .road import ISO_CLASSES, WHITE_NOISE
 
 
-class ConfigError(ValueError):
+class ConfigError(IsdError):
     """A configuration file or value is invalid (the message names the key)."""
 
 

@@ -13,32 +13,100 @@ physical inerter b0 stays mechanical, in parallel: the whole device has
 admittance b0·s + T(s).  In the mobility analogy the motor is an ideal
 transformer of ratio K (subcircuit ``motor``), never a gyrator.
 
-The study's numbers: :data:`TABLE2` (T(s) to three significant figures),
-:data:`TABLE3` (the Fig. 3 element values), :data:`TABLE4` (the electrical
-values).  :func:`table3_to_table2` and :func:`table3_to_table4` reproduce them;
-:func:`conditioning` shows why Table 2 → Table 3 cannot be recovered.
+The study's numbers are read from ``netlists/lib/paper_params.lib``, the
+source the netlists include: :func:`km_study`, :func:`b0_study`, :func:`table2`
+(T(s) as printed, three significant figures), :func:`table3` (the Fig. 3
+element values the models use) and :func:`table4` (the electrical values as
+printed; the netlists derive theirs from Table 3 by Formula 14).  The old
+constant names ``KM_STUDY``, ``B0_STUDY``, ``TABLE2``, ``TABLE3``, ``TABLE4``
+remain as aliases of these functions' values.  :func:`table3_to_table2` and
+:func:`table3_to_table4` reproduce the printed tables; :func:`conditioning`
+shows why Table 2 → Table 3 cannot be recovered.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
 
-from .synthesis.netlists import AC_CARD, MOTOR_SUBCKT
+from circuits.library import lib_param, two_port_text
+
+from .synthesis.netlists import AC_CARD
 from .synthesis.network import Element, Leaf, Network, Parallel, Series, Tree
 
-__all__ = ["KM_STUDY", "B0_STUDY", "TABLE2", "TABLE3", "TABLE4", "ElectricalElement",
+__all__ = ["PAPER_PARAMS", "paper_param", "km_study", "b0_study", "table2", "table3", "table4",
+           "KM_STUDY", "B0_STUDY", "TABLE2", "TABLE3", "TABLE4", "ElectricalElement",
            "ElectricalNetwork", "to_electrical", "to_mechanical", "formula13", "table3_network",
            "table3_to_table2", "table3_to_table4", "conditioning", "electrical_netlist",
            "mechatronic_lib"]
 
-KM_STUDY = 4055.0  #: motor constant Km = K² of the study [H·N/m]
-B0_STUDY = 87.93   #: the physical inerter b0 [kg] (Table 2)
-#: Table 2: T(s) = (A2 s² + A1 s + A0)/(B2 s² + B1 s + B0) [N·s/m], 3 significant figures.
-TABLE2 = {"numerator": (1.28e7, 4.86e9, 4.66e8), "denominator": (2.03e4, 7.15e6, 7.35e5)}
-#: Table 3: the Fig. 3 network c11 ∥ [k11 — (c33 ∥ (c22 — b1))] [N·s/m, N/m, kg].
-TABLE3 = {"c11": 633.29, "c22": 45.09, "c33": 1.1, "k11": 16291.0, "b1": 439.0}
-#: Table 4: the external network at Km = 4055 [Ω, H, F] (R1 ↔ c11, R2 ↔ c22, R3 ↔ c33).
-TABLE4 = {"R1": 6.4, "R2": 89.92, "R3": 3686.4, "L": 0.25, "C": 0.11}
+#: The library file (in ``netlists/lib/``) holding the study's parameters.
+PAPER_PARAMS = "paper_params.lib"
+
+
+# --------------------------------------------------------------------------- the study's numbers
+def paper_param(name: str) -> float:
+    """``.param name`` of ``netlists/lib/paper_params.lib`` (SI units; the file is read once).
+
+    Raises
+    ------
+    FileNotFoundError
+        The library file is absent.
+    circuits.library.LibraryError
+        It has no such ``.param`` (the message names the file and the parameter).
+    """
+    return lib_param(PAPER_PARAMS, name)
+
+
+def km_study() -> float:
+    """The study's motor constant Km = K² [H·N/m] (``.param km``)."""
+    return paper_param("km")
+
+
+def b0_study() -> float:
+    """The study's physical inerter b0 [kg] (Table 2, ``.param b0``)."""
+    return paper_param("b0")
+
+
+def table2() -> dict[str, tuple[float, float, float]]:
+    """Table 2 as printed: T(s) = (A2 s² + A1 s + A0)/(B2 s² + B1 s + B0) [N·s/m].
+
+    Returns
+    -------
+    dict
+        ``numerator`` (A2, A1, A0) and ``denominator`` (B2, B1, B0), highest
+        power first, from ``.param t2_a2`` … ``t2_b0`` (three significant figures).
+    """
+    return {"numerator": tuple(paper_param(f"t2_a{i}") for i in (2, 1, 0)),
+            "denominator": tuple(paper_param(f"t2_b{i}") for i in (2, 1, 0))}
+
+
+def table3() -> dict[str, float]:
+    """Table 3: the Fig. 3 network c11 ∥ [k11 — (c33 ∥ (c22 — b1))] [N·s/m, N/m, kg].
+
+    These are the model values (``.param c11, c22, c33, k11, b1``).
+    """
+    return {k: paper_param(k) for k in ("c11", "c22", "c33", "k11", "b1")}
+
+
+def table4() -> dict[str, float]:
+    """Table 4 as printed: the external network R1, R2, R3 [Ω], L [H], C [F].
+
+    R1 ↔ c11, R2 ↔ c22, R3 ↔ c33, L ↔ k11, C ↔ b1, from ``.param t4_r1`` …
+    ``t4_c``.  Used only to check the reproduction: the netlists derive the
+    network from Table 3 by Formula 14 (``.param re1`` … ``ce``).
+    """
+    return {k: paper_param("t4_" + k.lower()) for k in ("R1", "R2", "R3", "L", "C")}
+
+
+# the former constants, computed on first access (they come from the library file)
+_ALIASES = {"KM_STUDY": km_study, "B0_STUDY": b0_study, "TABLE2": table2, "TABLE3": table3,
+            "TABLE4": table4}
+
+
+def __getattr__(name: str):
+    if name in _ALIASES:
+        return _ALIASES[name]()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 _E_KIND = {"damper": "resistor", "spring": "inductor", "inerter": "capacitor"}
 _M_KIND = {v: k for k, v in _E_KIND.items()}
@@ -101,9 +169,11 @@ def _ename(m: Element) -> str:
     return _E_LETTER[_E_KIND[m.kind]] + m.name[1:]
 
 
-def to_electrical(net: Network, km: float = KM_STUDY) -> ElectricalNetwork:
+def to_electrical(net: Network, km: float | None = None) -> ElectricalNetwork:
     """Formula 14: R = Km/c, L = Km/k, C = b/Km on the same nodes (``c11`` → ``R11``,
-    ``k11`` → ``L11``, ``b1`` → ``C1``)."""
+    ``k11`` → ``L11``, ``b1`` → ``C1``); ``km`` [H·N/m] defaults to :func:`km_study`."""
+    if km is None:
+        km = km_study()
     if not (km > 0 and math.isfinite(km)):
         raise ValueError(f"km must be positive and finite, got {km!r}")
     out = []
@@ -154,7 +224,7 @@ def table3_network() -> Network:
     """Table 3's element values on the Fig. 3 topology."""
     from .synthesis.network import from_tree
 
-    t = TABLE3
+    t = table3()
     tree = Parallel((Leaf("damper", t["c11"], "c11"),
                      Series((Leaf("spring", t["k11"], "k11"),
                              Parallel((Leaf("damper", t["c33"], "c33"),
@@ -167,24 +237,50 @@ def _sig(x: float, n: int = 3) -> float:
     return float(f"{x:.{n - 1}e}")
 
 
+def _printed_digits(x: float) -> int:
+    """Significant figures of a value as the library writes it (``3686.4`` → 5).
+
+    Trailing zeros of an integer part count as not significant: the printed
+    tables have none, so the count is exact for them.
+    """
+    digits = repr(float(x)).lower().split("e")[0].lstrip("-")
+    digits = digits.removesuffix(".0").replace(".", "")
+    return max(1, len(digits.strip("0")))
+
+
 def table3_to_table2() -> dict:
     """Formula 13 on Table 3: exact coefficients, rounded to 3 s.f., and whether the
     rounding equals Table 2."""
-    num, den = formula13(**TABLE3)
+    num, den = formula13(**table3())
     rounded = (tuple(map(_sig, num)), tuple(map(_sig, den)))
+    t2 = table2()
     return {"numerator": num, "denominator": den, "rounded": rounded,
-            "matches": rounded == (TABLE2["numerator"], TABLE2["denominator"])}
+            "matches": rounded == (t2["numerator"], t2["denominator"])}
 
 
-def table3_to_table4(km: float = KM_STUDY) -> dict:
+def table3_to_table4(km: float | None = None) -> dict:
     """Formula 14 on Table 3: R1 = Km/c11, R2 = Km/c22, R3 = Km/c33, L = Km/k11,
-    C = b1/Km, and their agreement with Table 4 at its printed precision."""
-    t = TABLE3
+    C = b1/Km, and their agreement with the printed Table 4 at its printed precision.
+
+    Parameters
+    ----------
+    km : float, optional
+        Motor constant [H·N/m]; default :func:`km_study`.
+
+    Returns
+    -------
+    dict
+        ``values`` (R1, R2, R3 [Ω], L [H], C [F]), ``digits`` (significant
+        figures of each printed value) and ``matches`` (value rounded to those
+        figures equals the printed one).
+    """
+    km = km_study() if km is None else km
+    t, printed = table3(), table4()
     vals = {"R1": km / t["c11"], "R2": km / t["c22"], "R3": km / t["c33"], "L": km / t["k11"],
             "C": t["b1"] / km}
-    digits = {"R1": 2, "R2": 4, "R3": 5, "L": 2, "C": 2}  # significant figures printed
-    match = {k: _sig(v, digits[k]) == _sig(TABLE4[k], digits[k]) for k, v in vals.items()}
-    return {"values": vals, "matches": match}
+    digits = {k: _printed_digits(v) for k, v in printed.items()}
+    match = {k: _sig(v, digits[k]) == _sig(printed[k], digits[k]) for k, v in vals.items()}
+    return {"values": vals, "digits": digits, "matches": match}
 
 
 def conditioning() -> dict:
@@ -206,17 +302,18 @@ def conditioning() -> dict:
     """
     from .synthesis.catalogue import FIVE_ELEMENT
 
-    (a2, _, a0), (b2, _, b0) = TABLE2["numerator"], TABLE2["denominator"]
+    t2, t3 = table2(), table3()
+    (a2, _, a0), (b2, _, b0) = t2["numerator"], t2["denominator"]
     c33 = a0 / b0 - a2 / b2
-    num, den = formula13(**TABLE3)
-    kappa = 2 * (num[2] / den[2] + num[0] / den[0]) / TABLE3["c33"]
+    num, den = formula13(**t3)
+    kappa = 2 * (num[2] / den[2] + num[0] / den[0]) / t3["c33"]
 
     def half_ulp(x: float) -> float:
         return 0.5 * 10 ** (math.floor(math.log10(abs(x))) - 2)
 
     lo = (a0 - half_ulp(a0)) / (b0 + half_ulp(b0)) - (a2 + half_ulp(a2)) / (b2 - half_ulp(b2))
     hi = (a0 + half_ulp(a0)) / (b0 - half_ulp(b0)) - (a2 - half_ulp(a2)) / (b2 + half_ulp(b2))
-    tree = FIVE_ELEMENT[0].build(TABLE2["numerator"], TABLE2["denominator"])
+    tree = FIVE_ELEMENT[0].build(t2["numerator"], t2["denominator"])
     from .synthesis.network import from_tree
 
     values = from_tree(tree).values() if tree is not None else {}
@@ -234,7 +331,7 @@ def electrical_netlist(enet: ElectricalNetwork, b0: float, title: str = "mechatr
              "* Mobility analogy (velocity = voltage, force = current).  b0 is the physical",
              "* inerter; the motor (ideal transformer of ratio sqrt(km)) is closed by the",
              f"* external R/L/C network [Ohm, H, F] (Formula 14).  km = {enet.km!r} H*N/m.",
-             MOTOR_SUBCKT.rstrip("\n"),
+             two_port_text("motor"),
              "Vbase base 0 dc 0 ac 1",
              "Vseat seat 0 dc 0",
              f"Cb0 base seat {b0!r}",
@@ -253,7 +350,7 @@ def mechatronic_lib(enet: ElectricalNetwork, b0: float, name: str = "TMECH") -> 
     body = [f"* {name}: mechatronic inerter, admittance b0*s + T(s) [N*s/m], mobility analogy",
             f"* b0 = {b0!r} kg, km = {enet.km!r} H*N/m; external network [Ohm, H, F]:",
             *[f"*   {e.name} = {e.value:.6g} {e.unit}" for e in enet.elements],
-            MOTOR_SUBCKT.rstrip("\n"),
+            two_port_text("motor"),
             f".subckt {name} p n",
             f"Cb0 p n {b0!r}",
             f"Xm p n e 0 motor km={enet.km!r}",

@@ -1,71 +1,146 @@
-"""The study's systems, built from the bundled netlists (``netlists/``).
+"""The study's systems from netlists, and the one-design reference path.
 
 The netlists are the source of truth: every model here is a `.net` file parsed
-by ``circuits`` and reduced exactly by ``analog``.  The seat does not load the
-vehicle body (as in the study), so the chain road → quarter car → seat is a
-cascade: the quarter car's body velocity becomes the seat's base velocity.
+by ``circuits``, its roles read from its ``*@`` declarations
+(:mod:`isd.roles`), and reduced exactly by ``analog``.  One-way coupling (the
+study's): a vehicle netlist turns the road into the seat's base velocity
+(:func:`vehicle_filter`), which drives the seat netlist.  Two-way coupling: one
+netlist holds vehicle and seat, driven by the road directly.
+
+:func:`netlist_metrics` evaluates one design through the generalized-Schur
+state-space reduction and dense Lyapunov solves — a path independent of the
+batched design loop (:mod:`isd.design`), against which it is checked.
 
 Conventions: mobility analogy (node voltage = velocity [m/s], branch current =
 force [N]); road input from :class:`isd.road.Road` with its stated white-noise
-convention; RMS values are stationary (exact Lyapunov) values.
+convention; RMS values are exact stationary values.
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
+import scipy.linalg as sla
 
+from analog.lyapunov import dc_gain_vanishes
 from analog.mna import assemble
 from analog.statespace import StateSpace, state_space
-from analog.stochastic import ShapingFilter, cascade, filter_variance, stationary
+from analog.stochastic import ShapingFilter, augment, cascade, stationary
 from circuits import Netlist, Probe, parse_file
 
 from .comfort import append_filter, stationary_variance
 from .road import Road
+from .roles import Roles, roles_of
 
 NETLISTS = Path(__file__).resolve().parents[1] / "netlists"
-#: Body part → node of the seat netlists (velocities [m/s]).
-BODY_NODES = {"seat": "seat", "pelvis": "xh.pelvis", "upper_trunk": "xh.trunk",
-              "viscera": "xh.viscera", "head": "xh.head"}
+#: The study's seats (bundled netlists): passive, ISD network (Table 3), mechatronic (Table 4).
 SEATS = {"passive": "seat_passive.net", "paper_isd": "seat_isd_network.net",
          "mechatronic": "seat_mechatronic.net"}
+#: Two-way coupled vehicle + seat netlists of the study's seats.
+COUPLED = {"passive": "vehicle_seat_coupled_passive.net", "paper_isd": "vehicle_seat_coupled_isd.net"}
+VEHICLE = "quarter_car.net"
 
 
-def load(name: str, params: Mapping[str, float] | None = None) -> Netlist:
-    """Parse ``netlists/<name>`` (``.net`` added if missing) with parameter overrides."""
-    path = NETLISTS / (name if name.endswith(".net") else name + ".net")
+def bundled(name: str) -> Path:
+    """Path of a bundled netlist (``.net`` added if missing)."""
+    path = NETLISTS / (name if name.endswith((".net", ".cir")) else name + ".net")
     if not path.is_file():
         raise FileNotFoundError(f"bundled netlist {path} not found: install the project from its "
                                 "source tree (pip install -e .) so that netlists/ is available")
+    return path
+
+
+def load(name: str | os.PathLike, params: Mapping[str, float] | None = None) -> Netlist:
+    """Parse a netlist: a path, or the name of a bundled one, with parameter overrides."""
+    p = Path(name)
+    path = p if (p.is_file() or p.parent != Path(".")) else bundled(str(name))
     return parse_file(path, params=params)
 
 
+def vehicle_filter(road: Road, vehicle: Netlist, roles: Roles | None = None) -> ShapingFilter:
+    """White noise → the vehicle's declared output velocity [m/s] (one-way coupling).
+
+    The road velocity drives the vehicle's declared ``input`` source; its
+    declared ``output`` (e.g. the body velocity) becomes the seat's input.
+    """
+    roles = roles_of(vehicle) if roles is None else roles
+    roles.require("input", "output")
+    system = assemble(vehicle)
+    L = system.output_matrix([Probe.from_text(roles.output)])
+    return cascade(road.velocity_filter(), state_space(system), roles.source, L)
+
+
 def base_filter(road: Road, params: Mapping[str, float] | None = None) -> ShapingFilter:
-    """White noise → seat-base (vehicle body) velocity [m/s], through ``quarter_car.net``."""
-    net = load("quarter_car", params)
-    system = assemble(net)
-    L = system.output_matrix([Probe("v", ("body",))])
-    return cascade(road.velocity_filter(), state_space(system), "Vroad", L)
+    """The study's seat base: the road through the bundled quarter car."""
+    return vehicle_filter(road, load(VEHICLE, params))
+
+
+def netlist_metrics(netlist: Netlist | StateSpace, drive: ShapingFilter,
+                    roles: Roles | None = None, weighted: Sequence[str] = ()) -> dict[str, float]:
+    """Metrics of one design (names as in :mod:`isd.design`), by the one-design path.
+
+    Accelerations from the derivative outputs of the exact state space, the
+    working space from ``∫ (v(a) − v(b)) dt = C A⁻¹ ξ`` of the augmented system
+    (valid when its DC gain vanishes, which is checked), Wk weighting by
+    appending the ISO 2631-1 filter.
+
+    Raises
+    ------
+    ValueError
+        If the design has no stationary response (unstable, or a working space
+        that drifts).
+    """
+    ss = netlist if isinstance(netlist, StateSpace) else state_space(assemble(netlist))
+    system = ss.system
+    roles = roles_of(system.netlist) if roles is None else roles
+    roles.require("input", "probes")
+    names = list(roles.probes)
+    L = system.output_matrix([Probe.from_text(t) for t in roles.probes.values()])
+    acc = stationary(ss, roles.source, drive, L, derivative=True)
+    out = {f"rms.{n}": float(r) for n, r in zip(names, acc.rms)}
+    if roles.sws:
+        A, B, C = augment(ss, roles.source, drive,
+                          system.output_matrix([Probe("v", tuple(roles.sws))]))
+        CAi = np.linalg.solve(A.T, C.T).T
+        if not dc_gain_vanishes(A, B, C):
+            raise ValueError(f"the working space ∫ v({roles.sws[0]}) − v({roles.sws[1]}) dt has no "
+                             "stationary value (no restoring spring between the nodes)")
+        P = sla.solve_continuous_lyapunov(A, -0.5 * drive.psd * (B @ B.T))
+        out["sws"] = float(np.sqrt((CAi @ P @ CAi.T)[0, 0]))
+    if weighted:
+        rows = [names.index(p) for p in weighted]
+        A3, B3, C3 = append_filter(acc.A, acc.B, acc.C, rows, "wk")
+        wk = np.sqrt(stationary_variance(A3, B3, C3, drive.psd)[len(names):])
+        out.update({f"wk.{p}": float(v) for p, v in zip(weighted, wk)})
+    if roles.transmissibility:
+        seat, base = roles.transmissibility
+        out["transmissibility"] = out[f"rms.{seat}"] / out[f"rms.{base}"]
+        if seat in weighted and base in weighted:
+            out["seat_factor"] = 100 * out[f"wk.{seat}"] / out[f"wk.{base}"]
+    return out
 
 
 @dataclass(frozen=True)
 class SeatResponse:
-    """Exact stationary response of a seat to a random base motion.
+    """Exact stationary response of a seat (the study's summary entries).
 
     Attributes
     ----------
     rms : dict
-        RMS accelerations [m/s²] of ``seat pelvis upper_trunk viscera head`` and ``base``.
+        RMS accelerations [m/s²] of every declared probe (the study's seats:
+        ``seat pelvis upper_trunk viscera head base``).
     sws : float
-        Suspension working space: RMS seat-to-base relative displacement [m].
+        Suspension working space: RMS relative displacement across the declared
+        nodes [m].
     transmissibility : float
-        RMS(seat acceleration) / RMS(base acceleration), unweighted (the study's T).
+        rms(seat) / rms(base), unweighted (the study's T).
     wk : dict
-        ISO 2631-1 Wk-weighted RMS accelerations [m/s²] of ``seat`` and ``base``.
+        ISO 2631-1 Wk-weighted RMS accelerations [m/s²] of the seat and base.
     seat_factor : float
-        ISO 10326-1 SEAT = Wk-weighted RMS(seat) / RMS(base) × 100 [%].
+        ISO 10326-1 SEAT = Wk RMS(seat) / Wk RMS(base) × 100 [%].
     """
 
     rms: dict[str, float]
@@ -74,37 +149,24 @@ class SeatResponse:
     wk: dict[str, float]
     seat_factor: float
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
         return {"rms": dict(self.rms), "sws": self.sws, "transmissibility": self.transmissibility,
                 "wk_rms": dict(self.wk), "seat_factor_percent": self.seat_factor}
 
+    as_dict = to_dict
 
-def seat_response(seat: Netlist | StateSpace, base: ShapingFilter, k1: float | None = None) -> SeatResponse:
-    """Stationary accelerations, working space and transmissibility of a seat netlist.
 
-    The relative displacement is the seat spring's force over its stiffness:
-    in the mobility analogy ``i(Lk1)`` is the spring force k1·(x_base − x_seat).
-    """
+def seat_response(seat: Netlist | StateSpace, base: ShapingFilter,
+                  roles: Roles | None = None) -> SeatResponse:
+    """The study's view of :func:`netlist_metrics`: RMS per part, SWS, T, Wk and SEAT."""
     ss = seat if isinstance(seat, StateSpace) else state_space(assemble(seat))
-    system = ss.system
-    net = system.netlist
-    probes = [Probe("v", (node,)) for node in BODY_NODES.values()]
-    L = system.output_matrix(probes)
-    acc = stationary(ss, "Vbase", base, L, derivative=True)
-    k1 = net.param("k1") if k1 is None else k1
-    spring = stationary(ss, "Vbase", base, system.output_matrix([Probe("i", ("Lk1",))]))
-    base_rms = float(np.sqrt(filter_variance(base, derivative=True)))
-    rms = {part: float(r) for part, r in zip(BODY_NODES, acc.rms)}
-    rms["base"] = base_rms
-    # Wk weighting of seat and base accelerations on the same augmented system
-    q = base.A.shape[0]
-    c_base = np.zeros((1, acc.A.shape[0]))
-    c_base[0, :q] = (base.C @ base.A)[0]
-    C2 = np.vstack([acc.C[:1], c_base])
-    A3, B3, C3 = append_filter(acc.A, acc.B, C2, [0, 1], "wk")
-    wk = np.sqrt(stationary_variance(A3, B3, C3, base.psd)[2:])
-    return SeatResponse(rms, float(spring.rms[0]) / k1, rms["seat"] / base_rms,
-                        {"seat": float(wk[0]), "base": float(wk[1])}, float(100 * wk[0] / wk[1]))
+    roles = roles_of(ss.system.netlist) if roles is None else roles
+    roles.require("input", "probes", "sws", "transmissibility")
+    pair = list(roles.transmissibility)
+    m = netlist_metrics(ss, base, roles, pair)
+    rms = {k[4:]: v for k, v in m.items() if k.startswith("rms.")}
+    wk = {"seat": m[f"wk.{pair[0]}"], "base": m[f"wk.{pair[1]}"]}
+    return SeatResponse(rms, m["sws"], m["transmissibility"], wk, m["seat_factor"])
 
 
 def study_responses(road: Road, params: Mapping[str, float] | None = None) -> dict[str, SeatResponse]:

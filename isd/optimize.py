@@ -1,224 +1,378 @@
-"""Particle-swarm optimisation of a realisable ISD seat (the study's Formulas 8–10).
+"""Global optimisation of any seat netlist's ``.param`` design variables.
 
-The search space keeps T(s) positive-real *by construction*: particles move over
-the (log-scaled) element values of a realisable network class — by default the
-study's c11 ∥ [k11 — (c33 ∥ (c22 — b1))] plus the ball-screw inertance b0 — so
-every candidate is a network of non-negative springs, dampers and inerters.
-Each iteration evaluates the whole swarm in one batched exact stationary solve.
+A :class:`Problem` couples a :class:`isd.design.DesignSpace` (batched exact
+metrics of any netlist), the :class:`isd.design.Variable` ranges (searched on
+the unit cube: log or linear per variable), an :class:`Objective` (a weighted
+sum of metrics, normalised by a reference design, plus constraints such as
+``sws ≤ α · reference``) and the reference metrics.
 
-PSO update (Formula 8): V ← ωV + d1·r1·(P_best − X) + d2·r2·(G_best − X); X ← X + V,
-with r1, r2 ~ U(0, 1) from an explicit ``numpy.random.Generator``.
+Optimisers, each seeded through an explicit ``numpy.random.Generator``:
+
+* :func:`pso` — the study's particle swarm (Formula 8): V ← ωV + d1·r1·(P − X)
+  + d2·r2·(G − X), X ← X + V, ω decreasing linearly;
+* :func:`evolve` — ``scipy.optimize.differential_evolution``, vectorised (the
+  whole population in one batched evaluation);
+* :func:`polish` — L-BFGS-B from the best point, on the unit cube (log space
+  for log-scaled variables) with exact gradients (adjoint Lyapunov).
+
+Networks of non-negative springs, dampers and inerters are positive-real, so a
+search over non-negative element values of such a network never leaves the
+realisable set.  Constraint violations cost ``penalty × relative excess``;
+infeasible designs are reported as such, never as optima.
 """
 from __future__ import annotations
 
 import sys
+import time
 from dataclasses import dataclass, field
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from analog.stochastic import ShapingFilter, variance_batch
-
-from . import seat_model as sm
-
-#: Element bounds of the default network class: name → (low, high, unit).
-DEFAULT_BOUNDS: dict[str, tuple[float, float, str]] = {
-    "c11": (10.0, 2e4, "N*s/m"), "c22": (1.0, 2e4, "N*s/m"), "c33": (0.1, 2e4, "N*s/m"),
-    "k11": (100.0, 1e6, "N/m"), "b1": (1.0, 2000.0, "kg"), "b0": (0.0, 200.0, "kg"),
-}
+from .design import DesignSpace, Variable
+from .errors import SpecError
 
 
 @dataclass(frozen=True)
-class Reference:
-    """The passive seat's values the constraints compare against (Formula 10)."""
+class Constraint:
+    """``metric ≤ limit`` (× the reference's value when ``relative``)."""
 
-    seat_rms: float
-    sws: float
-    transmissibility: float
+    metric: str
+    limit: float
+    relative: bool = True
+
+    def bound(self, reference: Mapping[str, float]) -> float:
+        return self.limit * reference[self.metric] if self.relative else self.limit
 
 
 @dataclass(frozen=True)
 class Objective:
-    """What to minimise.
+    """``J = Σ w·m/m_ref`` (or ``Σ w·m`` without normalisation) + penalties.
 
-    ``kind="paper"``: J = w1·BA/BAp + w2·SWS/SWSp + w3·T/Tp (Formula 9) subject to
-    BA < BAp, SWS < SWSp, T < Tp.  ``kind="seat"``: minimise BA subject to
-    SWS ≤ alpha·SWSp.  Violations add ``penalty × (relative excess)``.
+    Attributes
+    ----------
+    terms : tuple of (metric, weight)
+        E.g. the study's Formula 9: ``(("rms.seat", 1/3), ("sws", 1/3),
+        ("transmissibility", 1/3))``.
+    constraints : tuple of Constraint
+    normalise : bool
+        Divide each term by the reference design's value.
+    penalty : float
+        Cost per unit of relative constraint excess.
     """
 
-    kind: str = "paper"
-    weights: tuple[float, float, float] = (1 / 3, 1 / 3, 1 / 3)
-    alpha: float = 1.0
+    terms: tuple[tuple[str, float], ...]
+    constraints: tuple[Constraint, ...] = ()
+    normalise: bool = True
     penalty: float = 100.0
 
     def __post_init__(self):
-        if self.kind not in ("paper", "seat"):
-            raise ValueError(f"objective kind must be 'paper' or 'seat', got {self.kind!r}")
-        if len(self.weights) != 3 or min(self.weights) < 0 or sum(self.weights) <= 0:
-            raise ValueError(f"weights must be three non-negative numbers, got {self.weights!r}")
-        if not self.alpha > 0:
-            raise ValueError(f"alpha must be > 0, got {self.alpha!r}")
+        if not self.terms:
+            raise SpecError("objective: at least one term is needed")
+        for name, w in self.terms:
+            if not (np.isfinite(w) and w >= 0):
+                raise SpecError(f"objective.terms.{name}: a weight is a number >= 0, got {w!r}")
+        if sum(w for _, w in self.terms) <= 0:
+            raise SpecError("objective.terms: the weights must not all be zero")
 
-    def __call__(self, ba: np.ndarray, sws: np.ndarray, tr: np.ndarray, ref: Reference) -> np.ndarray:
-        rb, rs, rt = ba / ref.seat_rms, sws / ref.sws, tr / ref.transmissibility
-        if self.kind == "paper":
-            w = np.asarray(self.weights) / sum(self.weights)
-            j = w[0] * rb + w[1] * rs + w[2] * rt
-            excess = np.maximum(rb - 1, 0) + np.maximum(rs - 1, 0) + np.maximum(rt - 1, 0)
-        else:
-            j = rb
-            excess = np.maximum(rs - self.alpha, 0)
-        return j + self.penalty * excess
+    @property
+    def metrics(self) -> set[str]:
+        """Every metric the objective and constraints read."""
+        return {m for m, _ in self.terms} | {c.metric for c in self.constraints}
 
-    def feasible(self, ba, sws, tr, ref: Reference) -> np.ndarray:
-        if self.kind == "paper":
-            return (ba < ref.seat_rms) & (sws < ref.sws) & (tr < ref.transmissibility)
-        return sws <= self.alpha * ref.sws * (1 + 1e-12)
+    def value(self, metrics: Mapping[str, np.ndarray], reference: Mapping[str, float]) -> np.ndarray:
+        """J (N,) of metric arrays; NaN metrics give +inf (complex input is kept analytic)."""
+        J = 0.0
+        for name, w in self.terms:
+            J = J + w * (metrics[name] / reference[name] if self.normalise else metrics[name])
+        for c in self.constraints:
+            b = c.bound(reference)
+            excess = metrics[c.metric] / b - 1.0
+            J = J + self.penalty * np.where(np.real(excess) > 0, excess, 0.0)
+        if np.iscomplexobj(J):
+            return J
+        J = np.asarray(J, dtype=float)
+        return np.where(np.isfinite(J), J, np.inf)
+
+    def feasible(self, metrics: Mapping[str, np.ndarray], reference: Mapping[str, float]) -> np.ndarray:
+        ok = np.ones(np.shape(next(iter(metrics.values()))), dtype=bool)
+        for c in self.constraints:
+            ok &= metrics[c.metric] <= c.bound(reference) * (1 + 1e-12)
+        return ok
+
+    def margins(self, metrics: Mapping[str, float], reference: Mapping[str, float]) -> list[dict]:
+        """Each constraint with its value, bound and relative margin (> 0: satisfied)."""
+        out = []
+        for c in self.constraints:
+            b = c.bound(reference)
+            v = float(metrics[c.metric])
+            out.append({"metric": c.metric, "value": v, "bound": b,
+                        "limit": c.limit, "relative_to_reference": c.relative,
+                        "margin": (b - v) / b, "satisfied": bool(v <= b * (1 + 1e-12))})
+        return out
+
+
+class Problem:
+    """Designs of a :class:`DesignSpace` over variable ranges, scored by an objective."""
+
+    def __init__(self, space: DesignSpace, variables: Sequence[Variable], objective: Objective,
+                 reference: Mapping[str, float]):
+        names = [v.name for v in variables]
+        if tuple(names) != tuple(space.variables):
+            raise SpecError(f"variables {names} do not match the design space's {list(space.variables)}")
+        self.space, self.variables, self.objective = space, tuple(variables), objective
+        self.reference = dict(reference)
+        self.weighted = tuple(sorted({m.split(".", 1)[1] for m in objective.metrics
+                                      if m.startswith("wk.")} |
+                                     (set(space.roles.transmissibility or ())
+                                      if "seat_factor" in objective.metrics else set())))
+        known = set(space.metrics({}, self.weighted).values)
+        for m in objective.metrics:
+            if m not in known:
+                raise SpecError(f"objective: unknown metric '{m}' (known: {', '.join(sorted(known))})")
+            if objective.normalise and m in dict(objective.terms) and m not in self.reference:
+                raise SpecError(f"objective: the reference has no value for '{m}'")
+        for c in objective.constraints:
+            if c.relative and c.metric not in self.reference:
+                raise SpecError(f"constraint on '{c.metric}': the reference has no value for it")
+        self.evaluations = 0
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(v.name for v in self.variables)
+
+    def decode(self, X: np.ndarray) -> dict[str, np.ndarray]:
+        """Unit-cube positions (N, d) → variable values."""
+        X = np.atleast_2d(X)
+        return {v.name: v.decode(X[:, i]) for i, v in enumerate(self.variables)}
+
+    def encode(self, design: Mapping[str, float]) -> np.ndarray:
+        return np.array([float(v.encode(design[v.name])) for v in self.variables])
+
+    def evaluate(self, X: np.ndarray):
+        """``(J (N,), metrics)`` of unit-cube positions."""
+        m = self.space.metrics(self.decode(X), self.weighted)
+        self.evaluations += len(np.atleast_2d(X))
+        return self.objective.value(m.values, self.reference), m
+
+    def cost(self, X: np.ndarray) -> np.ndarray:
+        return self.evaluate(X)[0]
+
+    def value_and_gradient(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        """J and dJ/dx at one unit-cube point (exact: adjoint Lyapunov)."""
+        design = {k: float(v[0]) for k, v in self.decode(x[None, :]).items()}
+        for v in self.variables:  # a value of exactly 0 removes an element (another structure):
+            if design[v.name] == 0.0:  # differentiate just inside the range instead
+                design[v.name] = 1e-9 * (v.high - v.low)
+        space, obj, ref = self.space, self.objective, self.reference
+
+        def weights_of(var):  # ∂J/∂var by complex steps through the (analytic) metric formulas
+            w = np.zeros(len(var))
+            for i in range(len(var)):
+                if not np.isfinite(var[i]) or var[i] <= 0:
+                    continue
+                h = 1e-30 * var[i]
+                pert = var.astype(complex)
+                pert[i] += 1j * h
+                J = obj.value(space.metrics_from_variances(pert[None, :], self.weighted), ref)
+                w[i] = np.imag(J[0]) / h
+            return w
+
+        var, grad = space.gradient(design, weights_of, self.weighted)
+        J = float(np.real(obj.value(space.metrics_from_variances(var[None, :], self.weighted), ref))[0])
+        dx = np.array([grad[v.name] * _dvalue_dx(v, design[v.name]) for v in self.variables])
+        self.evaluations += 1
+        return J, dx
+
+
+def _dvalue_dx(v: Variable, value: float) -> float:
+    return value * np.log(v.high / v.low) if v.scale == "log" else v.high - v.low
 
 
 @dataclass(frozen=True)
 class Settings:
-    """PSO settings: swarm size, iterations, inertia (start → end, linear), learning factors."""
+    """Population size, iterations and PSO constants (Formula 8)."""
 
     particles: int = 40
     iterations: int = 200
     inertia: tuple[float, float] = (0.9, 0.4)
     d1: float = 1.5
     d2: float = 1.5
-    vmax: float = 0.2  # fraction of the (unit) search box per iteration
+    vmax: float = 0.2  # fraction of the unit search box per iteration
 
     def __post_init__(self):
         if self.particles < 2 or self.iterations < 1:
-            raise ValueError("need at least 2 particles and 1 iteration")
+            raise SpecError("optimizer: need at least 2 particles and 1 iteration")
 
 
 @dataclass(frozen=True)
 class Result:
-    """Best design found, with its exact metrics and the search history.
+    """Best design found and its exact metrics.
 
-    ``seat_rms``, ``rms`` and ``transmissibility`` are unweighted unless the problem
-    was weighted, in which case ``transmissibility`` is the weighted ratio (SEAT/100)
-    and ``objective_ba`` the weighted seat RMS.
+    Attributes
+    ----------
+    design : dict
+        Variable → value [SI unit of the parameter].
+    metrics : dict
+        Every metric of the design (``rms.*`` [m/s²], ``sws`` [m], ...).
+    objective : float
+    feasible : bool
+    constraints : list of dict
+        Each constraint with value, bound and margin.
+    history : ndarray
+        Best objective after each iteration.
+    evaluations : int
+    method : str
+    seconds : float
     """
 
-    elements: dict[str, float]
-    num: np.ndarray
-    den: np.ndarray
-    seat_rms: float
-    rms: dict[str, float]
-    sws: float
-    transmissibility: float
+    design: dict[str, float]
+    metrics: dict[str, float]
     objective: float
     feasible: bool
+    constraints: list[dict]
     history: np.ndarray = field(repr=False)
     evaluations: int = 0
-    objective_ba: float = float("nan")  # the BA the objective saw (Wk-weighted if asked) [m/s²]
+    method: str = "pso"
+    seconds: float = 0.0
+    polish: dict | None = None
+
+    def to_dict(self) -> dict:
+        return {"method": self.method, "variables": dict(self.design), "objective": self.objective,
+                "metrics": dict(self.metrics), "constraints": list(self.constraints),
+                "feasible": self.feasible, "evaluations": self.evaluations,
+                "seconds": self.seconds, "polish": self.polish}
 
 
-class Problem:
-    """Evaluates designs of the default network class for one base input."""
-
-    def __init__(self, base: ShapingFilter, params: Mapping[str, float], reference: Reference,
-                 bounds: Mapping[str, tuple[float, float, str]] = DEFAULT_BOUNDS,
-                 k1: float | None = None, weighting: str | None = None):
-        """``weighting="wk"`` makes BA and T the ISO 2631-1 Wk-weighted seat RMS and its
-        ratio to the weighted base RMS (then ``reference`` must hold weighted values too)."""
-        self.base, self.params, self.reference = base, dict(params), reference
-        self.weighting = weighting
-        self.names = tuple(bounds)
-        self.bounds = dict(bounds)
-        self.k1 = float(params["k1"] if k1 is None else k1)
-        lo = np.array([bounds[n][0] for n in self.names])
-        hi = np.array([bounds[n][1] for n in self.names])
-        self._log = lo > 0  # log scale where the range allows it (b0 may be 0)
-        self._lo, self._hi = lo, hi
-
-    def decode(self, X: np.ndarray) -> dict[str, np.ndarray]:
-        """Unit-cube positions (N, d) → element values."""
-        X = np.clip(X, 0.0, 1.0)
-        lo, hi = self._lo, self._hi
-        val = np.where(self._log, lo * (hi / np.where(self._log, lo, 1.0)) ** X, lo + (hi - lo) * X)
-        return {n: val[:, i] for i, n in enumerate(self.names)}
-
-    def metrics(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple]:
-        """For positions X: (accelerations RMS (N, 6) [m/s²], SWS (N,) [m], T (N,),
-        BA (N,) [m/s²], (num, den) of T(s)).  BA and T are unweighted, or Wk-weighted
-        when the problem has a weighting."""
-        e = self.decode(X)
-        num, den = sm.network_coefficients(e["c11"], e["c22"], e["c33"], e["k11"], e["b1"])
-        batch = sm.build(self.base, self.params, self.k1, e["b0"], num, den)
-        va, vs = batch.variances()
-        bad = ~np.all(np.isfinite(va) & (va > 0), axis=1) | ~(np.isfinite(vs) & (vs > 0))
-        if self.weighting:
-            from .comfort import append_filter
-            A, B, C = append_filter(batch.A, batch.B, batch.C_acc[:, [0, 5], :], [0, 1], self.weighting)
-            vw = variance_batch(A, B, C[:, 2:, :], batch.psd)
-            bad |= ~np.all(np.isfinite(vw) & (vw > 0), axis=1)
-            vw[bad] = np.inf
-        va[bad], vs[bad] = np.inf, np.inf
-        acc, sws = np.sqrt(va), np.sqrt(vs)
-        if self.weighting:
-            ba = np.sqrt(vw[:, 0])
-            return acc, sws, ba / np.sqrt(vw[:, 1]), ba, (num, den)
-        return acc, sws, acc[:, 0] / acc[:, 5], acc[:, 0], (num, den)
+def _result(problem: Problem, x: np.ndarray, history, method: str, t0: float,
+            polish_info: dict | None = None) -> Result:
+    J, m = problem.evaluate(x[None, :])
+    design = {k: float(v[0]) for k, v in problem.decode(x[None, :]).items()}
+    row = m.row(0)
+    feas = bool(problem.objective.feasible({k: np.array([v]) for k, v in row.items()},
+                                           problem.reference)[0]) and bool(m.valid[0])
+    return Result(design, row, float(J[0]), feas, problem.objective.margins(row, problem.reference),
+                  np.asarray(history, dtype=float), problem.evaluations, method,
+                  time.perf_counter() - t0, polish_info)
 
 
-def pso(problem: Problem, objective: Objective, rng: np.random.Generator,
-        settings: Settings = Settings(), progress: bool | None = None,
-        init: Sequence[Mapping[str, float]] = ()) -> Result:
-    """Run the particle swarm; ``init`` seeds particles with known designs (e.g. the paper's)."""
-    d, P = len(problem.names), settings.particles
+def pso(problem: Problem, rng: np.random.Generator, settings: Settings = Settings(),
+        progress: bool | None = None, init: Sequence[Mapping[str, float]] = ()) -> Result:
+    """The particle swarm of Formula 8; ``init`` seeds particles with known designs."""
+    t0 = time.perf_counter()
+    d, P = len(problem.variables), settings.particles
     X = rng.uniform(0.0, 1.0, (P, d))
-    for k, design in enumerate(init[:P]):
-        X[k] = _encode(problem, design)
+    for k, design in enumerate(list(init)[:P]):
+        X[k] = problem.encode(design)
     V = rng.uniform(-settings.vmax, settings.vmax, (P, d))
-    ref = problem.reference
-
-    def cost(X):
-        _, sws, tr, ba, _ = problem.metrics(X)
-        return objective(ba, sws, tr, ref)
-
-    J = cost(X)
+    J = problem.cost(X)
     pbest, pJ = X.copy(), J.copy()
     g = int(np.argmin(J))
     gbest, gJ = X[g].copy(), J[g]
     history = np.empty(settings.iterations)
-    show = sys.stderr.isatty() if progress is None else progress
+    bar = _Bar("PSO", settings.iterations, progress)
     for it in range(settings.iterations):
         w = settings.inertia[0] + (settings.inertia[1] - settings.inertia[0]) * it / max(1, settings.iterations - 1)
         r1, r2 = rng.uniform(size=(P, d)), rng.uniform(size=(P, d))
-        V = w * V + settings.d1 * r1 * (pbest - X) + settings.d2 * r2 * (gbest - X)
-        V = np.clip(V, -settings.vmax, settings.vmax)
+        V = np.clip(w * V + settings.d1 * r1 * (pbest - X) + settings.d2 * r2 * (gbest - X),
+                    -settings.vmax, settings.vmax)
         X = np.clip(X + V, 0.0, 1.0)
-        J = cost(X)
+        J = problem.cost(X)
         better = J < pJ
         pbest[better], pJ[better] = X[better], J[better]
         g = int(np.argmin(pJ))
         if pJ[g] < gJ:
             gbest, gJ = pbest[g].copy(), pJ[g]
         history[it] = gJ
-        if show:
-            _bar(it + 1, settings.iterations, gJ)
-    if show:
-        sys.stderr.write("\n")
-    acc, sws, tr, ba, (num, den) = problem.metrics(gbest[None, :])
-    e = {n: float(v[0]) for n, v in problem.decode(gbest[None, :]).items()}
-    rms = {part: float(a) for part, a in zip(sm.PARTS + ("base",), acc[0])}
-    return Result(e, num[0], den[0], float(acc[0, 0]), rms, float(sws[0]), float(tr[0]), float(gJ),
-                  bool(objective.feasible(ba, sws, tr, ref)[0]), history,
-                  P * (settings.iterations + 1), float(ba[0]))
+        bar(it + 1, gJ)
+    bar.close()
+    return _result(problem, gbest, history, "pso", t0)
 
 
-def _encode(problem: Problem, design: Mapping[str, float]) -> np.ndarray:
-    x = np.empty(len(problem.names))
-    for i, n in enumerate(problem.names):
-        lo, hi = problem._lo[i], problem._hi[i]
-        v = float(np.clip(design[n], lo, hi))
-        x[i] = np.log(v / lo) / np.log(hi / lo) if problem._log[i] else (v - lo) / (hi - lo)
-    return x
+def evolve(problem: Problem, rng: np.random.Generator, settings: Settings = Settings(),
+           progress: bool | None = None, init: Sequence[Mapping[str, float]] = ()) -> Result:
+    """``scipy.optimize.differential_evolution`` over the unit cube, vectorised."""
+    from scipy.optimize import differential_evolution
+
+    t0 = time.perf_counter()
+    d = len(problem.variables)
+    history: list[float] = []
+    bar = _Bar("DE", settings.iterations, progress)
+    pop = rng.uniform(size=(max(settings.particles, 5), d))
+    for k, design in enumerate(list(init)[:len(pop)]):
+        pop[k] = problem.encode(design)
+
+    def func(X):  # scipy passes (d, S) when vectorized
+        return problem.cost(np.asarray(X).T)
+
+    def callback(intermediate_result):
+        history.append(float(intermediate_result.fun))
+        bar(len(history), history[-1])
+
+    res = differential_evolution(func, [(0.0, 1.0)] * d, maxiter=settings.iterations,
+                                 init=pop, rng=rng, vectorized=True, updating="deferred",
+                                 polish=False, tol=0, atol=0, callback=callback)
+    bar.close()
+    return _result(problem, np.clip(res.x, 0, 1), history, "differential_evolution", t0)
 
 
-def _bar(done: int, total: int, best: float, width: int = 30) -> None:
-    filled = int(width * done / total)
-    sys.stderr.write(f"\rPSO [{'#' * filled}{'.' * (width - filled)}] {done}/{total}  best J = {best:.5f}")
-    sys.stderr.flush()
+def polish(problem: Problem, start: Result, maxiter: int = 200) -> Result:
+    """L-BFGS-B from a result, with exact gradients; kept only if it improves J."""
+    from scipy.optimize import minimize
+
+    t0 = time.perf_counter()
+    x0 = problem.encode(start.design)
+    n0 = problem.evaluations
+
+    def fun(x):
+        try:
+            return problem.value_and_gradient(np.clip(x, 0, 1))
+        except ArithmeticError:
+            return np.inf, np.zeros_like(x)
+
+    res = minimize(fun, x0, jac=True, method="L-BFGS-B", bounds=[(0.0, 1.0)] * len(x0),
+                   options={"maxiter": maxiter})
+    seconds = time.perf_counter() - t0
+    info = {"start_objective": start.objective, "seconds": seconds, "iterations": int(res.nit),
+            "evaluations": problem.evaluations - n0, "message": str(res.message)}
+    cand = _result(problem, np.clip(res.x, 0, 1), list(start.history), start.method + "+polish",
+                   t0, info)
+    if cand.objective < start.objective and (cand.feasible or not start.feasible):
+        info["improvement"] = start.objective - cand.objective
+        return _replace_time(cand, start.seconds + seconds, info)
+    info["improvement"] = 0.0
+    from dataclasses import replace
+    return replace(start, polish=info)
+
+
+def _replace_time(r: Result, seconds: float, info: dict) -> Result:
+    from dataclasses import replace
+    return replace(r, seconds=seconds, polish=info)
+
+
+OPTIMIZERS: dict[str, Callable[..., Result]] = {"pso": pso, "de": evolve}
+
+
+class _Bar:
+    """A progress bar on stderr when it is a terminal."""
+
+    def __init__(self, label: str, total: int, show: bool | None, width: int = 30):
+        self.label, self.total, self.width = label, total, width
+        self.show = sys.stderr.isatty() if show is None else show
+
+    def __call__(self, done: int, best: float) -> None:
+        if not self.show:
+            return
+        filled = int(self.width * min(done, self.total) / self.total)
+        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (self.width - filled)}] "
+                         f"{done}/{self.total}  best J = {best:.5f}")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.show:
+            sys.stderr.write("\n")
+
+
+if __name__ == "__main__":
+    from .optimize_cli import main
+    raise SystemExit(main())

@@ -31,8 +31,9 @@ def conventions(result: StudyResult) -> dict[str, str]:
         "rms": "exact stationary values (Lyapunov equation of the augmented state space)",
         "accelerations": ("unweighted (the study's metric); transmissibility = RMS(seat)/RMS(base); "
                           "wk_rms and seat_factor_percent use the ISO 2631-1 Wk weighting (SEAT, ISO 10326-1)"),
-        "vehicle_coupling": "one-way: the seat does not load the vehicle body (as in the study)",
-        "sws": "RMS of the seat-to-base relative displacement [m]",
+        "vehicle_coupling": ("one-way: the seat does not load the vehicle body (as in the study); "
+                             "'two_way' repeats the comparison with the seat standing on the body"),
+        "sws": "RMS of the seat-to-base relative displacement, integrated from v(base) - v(seat) [m]",
     }
 
 
@@ -47,20 +48,35 @@ def summary(result: StudyResult) -> dict:
 
     opt = block("optimized")
     best = result.optimized
-    opt["design"] = {"numerator": [float(x) for x in best.num], "denominator": [float(x) for x in best.den],
-                     "b0": best.elements["b0"], "elements": best.elements,
-                     "network": "c11 || [k11 -- (c33 || (c22 -- b1))]"}
+    opt["design"] = {"numerator": result.transfer["numerator"],
+                     "denominator": result.transfer["denominator"],
+                     "b0": best.design["b0"], "elements": best.design,
+                     "network": "c11 || [k11 -- (c33 || (c22 -- b1))]",
+                     "feasible": best.feasible, "constraints": best.constraints,
+                     "polish": best.polish}
     out = {"passive": block("passive"), "paper_isd": block("paper_isd"), "mechatronic": block("mechatronic"),
            "optimized": opt, "conventions": conventions(result), "checks": result.checks,
            "timings_s": result.timings}
     if result.optimized_wk is not None:
         wk = block("optimized_wk")
-        wk["design"] = {"elements": result.optimized_wk.elements,
-                        "numerator": [float(x) for x in result.optimized_wk.num],
-                        "denominator": [float(x) for x in result.optimized_wk.den],
-                        "b0": result.optimized_wk.elements["b0"], "objective": "Wk-weighted seat RMS"}
+        wk["design"] = {"elements": result.optimized_wk.design, "b0": result.optimized_wk.design["b0"],
+                        "objective": "Wk-weighted seat RMS", "feasible": result.optimized_wk.feasible}
         out["optimized_wk"] = wk
+    out["tradeoff"] = [dict(t) for t in result.tradeoff]
+    if result.two_way:
+        tw = result.two_way
+        out["two_way"] = {k: _block(tw[k]) for k in ("passive", "paper_isd", "optimized")}
+        out["two_way"]["optimized"]["design"] = {"elements": tw["optimized"]["design"],
+                                                 "b0": tw["optimized"]["design"]["b0"],
+                                                 "feasible": tw["optimized"]["feasible"]}
+        out["two_way"]["one_way_optimum_on_coupled_vehicle"] = _block(tw["one_way_optimum"])
     return out
+
+
+def _block(d: dict) -> dict:
+    return {"rms": {p: d["rms"][p] for p in ("seat", "pelvis", "upper_trunk", "viscera", "head", "base")},
+            "sws": d["sws"], "transmissibility": d["transmissibility"],
+            "wk_rms": d["wk_rms"], "seat_factor_percent": d["seat_factor_percent"]}
 
 
 def headline(result: StudyResult) -> str:
@@ -127,18 +143,23 @@ def markdown(result: StudyResult, files: dict[str, str]) -> str:
               f"{result.timings['pso']:.2f} s. Feasible: {best.feasible}.", "",
               "| element | value | unit |", "|---|---|---|"]
     units = {"c11": "N·s/m", "c22": "N·s/m", "c33": "N·s/m", "k11": "N/m", "b1": "kg", "b0": "kg"}
-    for n, v in best.elements.items():
+    for n, v in best.design.items():
         lines.append(f"| {n} | {v:.6g} | {units[n]} |")
-    num = ", ".join(f"{x:.6g}" for x in best.num)
-    den = ", ".join(f"{x:.6g}" for x in best.den)
-    lines += ["", f"T(s) numerator [{num}], denominator [{den}] (highest power first, N·s/m).",
-              f"Seat RMS reduction: **{100 * (1 - best.seat_rms / m['passive']['rms']['seat']):.2f} %** "
-              f"(the paper reports 16.33 %).", "",
+    num = ", ".join(f"{x:.6g}" for x in result.transfer["numerator"])
+    den = ", ".join(f"{x:.6g}" for x in result.transfer["denominator"])
+    po = result.paper_objective
+    pol = best.polish or {}
+    lines += ["", f"T(s) of the optimum's network, computed from the netlist: numerator [{num}], "
+              f"denominator [{den}] (highest power first, N·s/m).",
+              f"Seat RMS reduction: **{100 * (1 - best.metrics['rms.seat'] / m['passive']['rms']['seat']):.2f} %** "
+              f"(the paper reports 16.33 %). The gradient polish (L-BFGS-B, exact adjoint gradients) "
+              f"changed the objective by {-pol.get('improvement', 0.0):.3g} in {pol.get('seconds', 0.0):.2f} s "
+              f"({pol.get('iterations', 0)} iterations).", "",
               "Paper objective (Formula 9, weights " + ", ".join(f"{w:.3g}" for w in cfg.weights) + "): "
-              f"seat RMS {result.paper_objective.seat_rms:.4f} m/s², SWS {1e3 * result.paper_objective.sws:.3f} mm, "
-              f"J = {result.paper_objective.objective:.4f}.", "",
+              f"seat RMS {po.metrics['rms.seat']:.4f} m/s², SWS {1e3 * po.metrics['sws']:.3f} mm, "
+              f"J = {po.objective:.4f}, feasible: {po.feasible}.", "",
               "### Independent checks of the optimum", "",
-              f"- batched optimiser model vs the netlist `seat_isd_network.net` through MNA: relative difference "
+              f"- batched evaluation vs the netlist `seat_isd_network.net` re-solved alone: relative difference "
               f"{result.checks['batched_vs_netlist_rel']:.1e}",
               f"- frequency integral ∫PSD df (0–200 Hz): {result.checks['frequency_integral_seat_rms']:.6f} m/s² "
               f"vs exact {result.checks['exact_seat_rms']:.6f} (relative {result.checks['integral_vs_exact_rel']:.1e}, "
@@ -166,14 +187,19 @@ def markdown(result: StudyResult, files: dict[str, str]) -> str:
                   f"| head RMS [m/s²] | {mp['rms']['head']:.4f} | {m['optimized']['rms']['head']:.4f} | "
                   f"{mw['rms']['head']:.4f} |",
                   f"| SWS [mm] | {1e3 * mp['sws']:.3f} | {1e3 * m['optimized']['sws']:.3f} | {1e3 * mw['sws']:.3f} |",
-                  "", "Elements: " + ", ".join(f"{n} = {v:.6g} {units[n]}" for n, v in wk.elements.items())
-                  + f"; batched model vs netlist: {result.checks['wk_optimum_batched_vs_netlist_rel']:.1e}.", ""]
+                  "", "Elements: " + ", ".join(f"{n} = {v:.6g} {units[n]}" for n, v in wk.design.items())
+                  + f"; batched evaluation vs netlist: {result.checks['wk_optimum_batched_vs_netlist_rel']:.1e}.", ""]
     lines += ["### Trade-off: seat RMS reduction against the SWS limit", "",
-              "| SWS ≤ α·SWSp, α | seat RMS [m/s²] | reduction [%] | SWS [mm] | netlist re-check (rel.) |",
-              "|---|---|---|---|---|"]
+              "| SWS ≤ α·SWSp, α | seat RMS [m/s²] | reduction [%] | SWS [mm] | limit [mm] | feasible | netlist re-check (rel.) |",
+              "|---|---|---|---|---|---|---|"]
     for t in result.tradeoff:
-        lines.append(f"| {t['alpha']:g} | {t['seat_rms']:.4f} | {100 * t['reduction']:.2f} | "
-                     f"{1e3 * t['sws']:.3f} | {t['netlist_check_rel']:.1e} |")
+        if t["feasible"]:
+            lines.append(f"| {t['alpha']:g} | {t['seat_rms']:.4f} | {100 * t['reduction']:.2f} | "
+                         f"{1e3 * t['sws']:.3f} | {1e3 * t['sws_limit']:.3f} | yes | {t['netlist_check_rel']:.1e} |")
+        else:  # never reported as an optimum
+            lines.append(f"| {t['alpha']:g} | – | – | {1e3 * t['sws']:.3f} (best found) | "
+                         f"{1e3 * t['sws_limit']:.3f} | **no design meets the limit** | – |")
+    lines += _two_way_lines(result)
     lines += ["", "## Sinusoidal base excitation (Figs. 8–9)", "",
               "Input: harmonic seat-base motion; the curves are acceleration transmissibilities "
               "|a_part/a_base| (equal to the velocity ratio). Low-frequency (< 8 Hz) resonance peaks:", "",
@@ -184,8 +210,9 @@ def markdown(result: StudyResult, files: dict[str, str]) -> str:
               "acceleration without stating the input; the tables above give both readings with "
               "this model.", "",
               "## Sensitivity of head RMS to k1 and b0 (Figs. 10–11)", "",
-              f"50 × 50 designs (k1 5–25 kN/m, b0 10–70 kg, T(s) of Table 3) in "
-              f"{result.timings['sensitivity_map']:.2f} s.", ""]
+              f"50 × 50 designs (k1 5–25 kN/m, b0 0–120 kg, T(s) of Table 3; the paper's design "
+              f"k1 = {result.sensitivity['paper'][0]:g} N/m, b0 = {result.sensitivity['paper'][1]:g} kg is "
+              f"marked in the figure) in {result.timings['sensitivity_map']:.2f} s.", ""]
     sens = result.sensitivity
     best_b0 = sens["b0"][np.argmin(sens["head_rms"], axis=1)]
     lines += ["| k1 [N/m] | best b0 [kg] | head RMS at best b0 | head RMS range over b0 |", "|---|---|---|---|"]
@@ -196,12 +223,62 @@ def markdown(result: StudyResult, files: dict[str, str]) -> str:
     return "\n".join(lines)
 
 
+def _two_way_lines(result: StudyResult) -> list[str]:
+    tw = result.two_way
+    if not tw:
+        return []
+    m = result.metrics
+    rows = ["", "## Two-way coupling: the seat loads the vehicle body", "",
+            "The study lets the seat ride on the body without loading it. Standing the same seats on "
+            "the body (`vehicle_seat_coupled_*.net`, road input), and re-optimising the network "
+            "under the coupling:", "",
+            "| RMS [m/s²] | passive 1-way | passive 2-way | paper ISD 1-way | paper ISD 2-way | "
+            "optimized 1-way | 1-way optimum, 2-way | re-optimized 2-way |", "|---|---|---|---|---|---|---|---|"]
+    for p in PARTS + ("base",):
+        rows.append(f"| {LABEL.get(p, p)} | {m['passive']['rms'][p]:.4f} | {tw['passive']['rms'][p]:.4f} | "
+                    f"{m['paper_isd']['rms'][p]:.4f} | {tw['paper_isd']['rms'][p]:.4f} | "
+                    f"{m['optimized']['rms'][p]:.4f} | {tw['one_way_optimum']['rms'][p]:.4f} | "
+                    f"{tw['optimized']['rms'][p]:.4f} |")
+    rows.append(f"| SWS [mm] | {1e3 * m['passive']['sws']:.3f} | {1e3 * tw['passive']['sws']:.3f} | "
+                f"{1e3 * m['paper_isd']['sws']:.3f} | {1e3 * tw['paper_isd']['sws']:.3f} | "
+                f"{1e3 * m['optimized']['sws']:.3f} | {1e3 * tw['one_way_optimum']['sws']:.3f} | "
+                f"{1e3 * tw['optimized']['sws']:.3f} |")
+    one = 100 * (1 - m["paper_isd"]["rms"]["seat"] / m["passive"]["rms"]["seat"])
+    two = 100 * (1 - tw["paper_isd"]["rms"]["seat"] / tw["passive"]["rms"]["seat"])
+    o1 = 100 * (1 - m["optimized"]["rms"]["seat"] / m["passive"]["rms"]["seat"])
+    o2 = 100 * (1 - tw["optimized"]["rms"]["seat"] / tw["passive"]["rms"]["seat"])
+    rows += ["", f"Seat RMS reduction of the paper's design: {one:.2f} % one-way, {two:.2f} % two-way; "
+             f"of the optimum: {o1:.2f} % one-way, {o2:.2f} % two-way (re-optimised, feasible: "
+             f"{tw['optimized']['feasible']}). "
+             + ("The coupling keeps the ranking (optimum better than the paper's design, both better than "
+                "passive) but " if o2 > two > 0 else "The coupling changes the ranking; ")
+             + f"it changes the paper's seat improvement by {two - one:+.2f} points and the optimum's by "
+             f"{o2 - o1:+.2f} points: the one-way model the study uses "
+             + ("overstates" if two < one else "understates") + " the benefit of its ISD seat.", ""]
+    return rows
+
+
 def _peak_table(peaks: dict[str, dict[str, float]]) -> list[str]:
     rows = ["| part | passive peak (Hz) | paper ISD peak (Hz) | change [%] |", "|---|---|---|---|"]
     for part, d in peaks.items():
         rows.append(f"| {part} | {d['passive_peak']:.3f} ({d['passive_f']:.2f}) | {d['isd_peak']:.3f} "
                     f"({d['isd_f']:.2f}) | {-d['reduction']:+.1f} |")
     return rows
+
+
+#: Legends in words, not code names.
+NAMES = {"passive": "passive seat", "paper_isd": "paper's ISD seat (Table 3)",
+         "mechatronic": "mechatronic seat (Table 4)", "optimized": "optimized ISD seat"}
+STYLES = {"passive": "-", "paper_isd": "--", "mechatronic": ":", "optimized": "-."}
+
+
+def _save(fig, out: Path, stem: str) -> None:
+    """200 dpi PNG and SVG, each written atomically."""
+    import io
+    for ext, kw in (("png", {"dpi": 200}), ("svg", {})):
+        buf = io.BytesIO()
+        fig.savefig(buf, format=ext, **kw)
+        write_atomic(out / f"{stem}.{ext}", buf.getvalue())
 
 
 def figures(result: StudyResult, out: Path) -> dict[str, str]:
@@ -213,57 +290,62 @@ def figures(result: StudyResult, out: Path) -> dict[str, str]:
     psd = result.psd
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for k, (ax, part) in enumerate(zip(axes, ("seat", "head"))):
-        for key, style in (("passive", "-"), ("paper_isd", "--")):
-            ax.semilogy(psd["freq"], psd[key][:, k], style, label=key)
+        for key in ("passive", "paper_isd", "optimized"):
+            ax.loglog(psd["freq"], psd[key][:, k], STYLES[key], label=NAMES[key])
         ax.set(xlabel="frequency [Hz]", ylabel=f"{part} acceleration PSD [(m/s²)²/Hz]", title=part)
-        ax.grid(alpha=0.3)
+        ax.grid(alpha=0.3, which="both")
         ax.legend()
     fig.tight_layout()
-    fig.savefig(out / "psd.png", dpi=110)
+    _save(fig, out, "psd")
     plt.close(fig)
-    files["psd.png"] = "acceleration PSDs of seat and head (Fig. 7)"
+    files["psd.png"] = "acceleration PSDs of seat and head (Fig. 7), with the optimized seat (also .svg)"
 
     sw = result.sweep
     fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), sharex=True)
     for row, (prefix, src, den) in enumerate((("", "harmonic base motion", "a_base"),
                                               ("road.", "harmonic road motion", "a_road"))):
         for ax, part in zip(axes[row], ("head", "viscera")):
-            for key, style in (("passive", "-"), ("paper_isd", "--"), ("mechatronic", ":")):
-                ax.plot(sw["freq"], sw[f"{prefix}{key}.{part}"], style, label=key)
+            for key in ("passive", "paper_isd", "mechatronic", "optimized"):
+                ax.semilogx(sw["freq"], sw[f"{prefix}{key}.{part}"], STYLES[key], label=NAMES[key])
             ax.set(ylabel=f"|a_{part} / {den}|", title=f"{part}, {src}")
-            ax.grid(alpha=0.3)
-            ax.legend()
+            ax.grid(alpha=0.3, which="both")
+            ax.legend(fontsize=8)
     for ax in axes[1]:
         ax.set_xlabel("frequency [Hz]")
     fig.tight_layout()
-    fig.savefig(out / "sweep.png", dpi=110)
+    _save(fig, out, "sweep")
     plt.close(fig)
-    files["sweep.png"] = "sinusoidal sweep 0.5–20 Hz, head and viscera, base and road input (Figs. 8–9)"
+    files["sweep.png"] = ("sinusoidal sweep 0.5–20 Hz, head and viscera, base and road input "
+                          "(Figs. 8–9), with the optimized seat (also .svg)")
 
     s = result.sensitivity
     fig, ax = plt.subplots(figsize=(6, 4.5))
     cs = ax.contourf(s["b0"], s["k1"] / 1e3, s["head_rms"], 30)
     fig.colorbar(cs, label="head RMS acceleration [m/s²]")
     ax.plot(s["b0"][np.argmin(s["head_rms"], axis=1)], s["k1"] / 1e3, "w.", ms=3, label="best b0 per k1")
-    ax.set(xlabel="b0 [kg]", ylabel="k1 [kN/m]", title="head RMS over k1 × b0")
+    ax.plot([s["paper"][1]], [s["paper"][0] / 1e3], "r*", ms=12, label="paper's design")
+    ax.set(xlabel="inertance b0 [kg]", ylabel="seat spring k1 [kN/m]", title="head RMS over k1 × b0")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(out / "sensitivity.png", dpi=110)
+    _save(fig, out, "sensitivity")
     plt.close(fig)
-    files["sensitivity.png"] = "head RMS over k1 × b0 (Figs. 10–11)"
+    files["sensitivity.png"] = "head RMS over k1 × b0 (Figs. 10–11), the paper's design marked (also .svg)"
 
     fig, ax = plt.subplots(figsize=(6, 4))
-    alphas = [t["alpha"] for t in result.tradeoff]
-    ax.plot(alphas, [100 * t["reduction"] for t in result.tradeoff], "o-")
+    ok = [t for t in result.tradeoff if t["feasible"]]
+    ax.plot([t["alpha"] for t in ok], [100 * t["reduction"] for t in ok], "o-", label="optimum")
+    bad = [t["alpha"] for t in result.tradeoff if not t["feasible"]]
+    if bad:
+        ax.plot(bad, [0.0] * len(bad), "rx", label="no feasible design")
     ax.axhline(100 * (1 - result.metrics["paper_isd"]["rms"]["seat"] / result.metrics["passive"]["rms"]["seat"]),
                color="k", ls="--", label="paper's design")
     ax.set(xlabel="SWS limit α (× passive SWS)", ylabel="seat RMS reduction [%]", title="trade-off")
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    fig.savefig(out / "tradeoff.png", dpi=110)
+    _save(fig, out, "tradeoff")
     plt.close(fig)
-    files["tradeoff.png"] = "seat RMS reduction against the SWS limit"
+    files["tradeoff.png"] = "seat RMS reduction against the SWS limit (also .svg)"
     return files
 
 

@@ -1,10 +1,12 @@
 """The ride-comfort study, end to end: ``python -m isd.study [--out DIR] [--seed N]``.
 
-On the bundled default (the paper's parameters) it builds the models from
-``netlists/``, reproduces the study (Table 5, acceleration PSDs, the sinusoidal
-sweep, the k1 × b0 sensitivity map), runs the particle swarm under the paper's
-constraints, checks the optimum by two further methods, synthesises it as
-mechanical and mechatronic circuits, and writes a report.
+On the bundled default (the paper's parameters) it reads the models from
+``netlists/`` (roles from their ``*@`` declarations), reproduces the study
+(Table 5, acceleration PSDs, the sinusoidal sweep, the k1 × b0 sensitivity
+map), optimises the seat's network values and b0 on the netlist itself
+(:mod:`isd.design`, :mod:`isd.optimize`), repeats the comparison with the seat
+loading the vehicle (two-way coupling), checks the optimum by three further
+methods, and writes a report.
 
 Conventions (also written into ``summary.json``): mobility analogy; one-sided
 PSDs; ISO 8608 road, first-order model with white noise of the configured
@@ -23,13 +25,16 @@ from analog.mna import assemble
 from analog.statespace import state_space
 from analog.stochastic import augment, filter_variance, simulate, stationary
 from circuits import Probe
+from circuits.parametric import Parametric
 
 from . import optimize as op
-from . import seat_model as sm
 from .comfort import append_filter, stationary_variance, vdv, vdv_gaussian
 from .config import StudyConfig
-from .models import BODY_NODES, SEATS, base_filter, load, seat_response
+from .design import DesignSpace, Variable
+from .errors import CheckError
+from .models import COUPLED, SEATS, base_filter, load, netlist_metrics, seat_response
 from .road import Road
+from .roles import roles_of
 
 #: Table 5 of the study as printed: RMS [m/s²] passive, ISD, improvement [%].
 PAPER_TABLE5 = {
@@ -37,7 +42,14 @@ PAPER_TABLE5 = {
     "viscera": (0.7330, 0.4817, 34.24), "pelvis": (0.5500, 0.3533, 36.36),
     "seat": (0.4851, 0.4099, 16.33), "transmissibility": (0.7598, 0.6420, 15.78),
 }
-NETWORK = ("c11", "c22", "c33", "k11", "b1", "b0")
+#: The searched network class: the study's c11 ∥ [k11 — (c33 ∥ (c22 — b1))] and b0
+#: (.params of seat_isd_network.net), with their ranges [SI units].
+VARIABLES = (Variable("c11", 10.0, 2e4), Variable("c22", 1.0, 2e4), Variable("c33", 0.1, 2e4),
+             Variable("k11", 100.0, 1e6), Variable("b1", 1.0, 2000.0),
+             Variable("b0", 0.0, 200.0, "linear"))
+NETWORK = tuple(v.name for v in VARIABLES)
+#: Tolerances of the self-checks (relative; the simulation in standard errors).
+CHECKS = {"batched_vs_netlist_rel": 1e-9, "integral_vs_exact_rel": 1e-3, "simulation_sigma": 4.0}
 
 
 @dataclass(frozen=True)
@@ -46,7 +58,7 @@ class StudyResult:
 
     config: StudyConfig
     road: Road
-    metrics: dict[str, dict]  # passive / paper_isd / mechatronic / optimized → SeatResponse dicts
+    metrics: dict[str, dict]  # passive / paper_isd / mechatronic / optimized / optimized_wk
     paper_design: dict[str, float]
     optimized: op.Result
     paper_objective: op.Result
@@ -57,115 +69,204 @@ class StudyResult:
     checks: dict[str, float]
     timings: dict[str, float] = field(default_factory=dict)
     optimized_wk: op.Result | None = None
-
-
-def _params(config: StudyConfig) -> dict[str, float]:
-    net = load("seat_isd_network", config.params)
-    return {p.name: p.value for p in net.params}
+    two_way: dict[str, dict] = field(default_factory=dict)
+    transfer: dict[str, list[float]] = field(default_factory=dict)
 
 
 def run(config: StudyConfig = StudyConfig(), progress: bool | None = None) -> StudyResult:
-    """Run the whole study (numerics only)."""
+    """Run the whole study (numerics only).
+
+    Raises
+    ------
+    CheckError
+        When a self-check of the optimum exceeds its tolerance (:data:`CHECKS`).
+    """
     t0 = time.perf_counter()
     timings: dict[str, float] = {}
     road = Road.iso(config.road_class, config.speed_kmh, form=config.road_form,
                     white_noise=config.white_noise)
-    P = _params(config)
-    base = base_filter(road, config.params)
-    seats = {key: load(file, config.params) for key, file in SEATS.items()}
+    params = config.params or None
+    base = base_filter(road, params)
+    seats = {key: load(file, params) for key, file in SEATS.items()}
     reduced = {key: state_space(assemble(net)) for key, net in seats.items()}
-    metrics = {key: seat_response(ss, base).as_dict() for key, ss in reduced.items()}
+    metrics = {key: seat_response(ss, base).to_dict() for key, ss in reduced.items()}
+    isd_net = seats["paper_isd"]
+    roles = roles_of(isd_net)
+    roles.require("probes", "sws", "transmissibility")
+    for part in ("seat", "head", "viscera"):
+        if part not in roles.probes:
+            raise CheckError(f"{isd_net.path}: the study needs a probe named '{part}' "
+                             "(*@ probe seat=v(...) head=v(...) viscera=v(...))")
+    paper_design = {n: isd_net.param(n) for n in NETWORK}
     timings["reproduce"] = time.perf_counter() - t0
 
-    # PSDs of seat and head acceleration (Fig. 7), one-sided [(m/s²)²/Hz]
-    f_psd = np.linspace(0.05, 20.0, 800)
-    psd = {"freq": f_psd}
-    for key in ("passive", "paper_isd"):
-        system = reduced[key].system
-        L = system.output_matrix([Probe("v", (BODY_NODES["seat"],)), Probe("v", (BODY_NODES["head"],))])
-        st = stationary(reduced[key], "Vbase", base, L, derivative=True)
-        psd[key] = st.output_psd(f_psd)
-
-    # sinusoidal sweep (Figs. 8–9): |a_part / a_base| for a harmonic base motion
-    f_sw = np.linspace(0.5, 20.0, 976)
-    sweep = {"freq": f_sw}
-    for key in ("passive", "paper_isd", "mechatronic"):
-        res = ac(seats[key], f_sw, probes=[f"v({BODY_NODES[p]})" for p in ("head", "viscera", "seat")])
-        for part in ("head", "viscera", "seat"):
-            sweep[f"{key}.{part}"] = np.abs(res[f"v({BODY_NODES[part]})"])
-
-    # the same harmonic motion entering at the road, through the quarter car
-    qc = ac(load("quarter_car", config.params), f_sw, probes=["v(body)"])["v(body)"]
-    for key in ("passive", "paper_isd", "mechatronic"):
-        for part in ("head", "viscera", "seat"):
-            sweep[f"road.{key}.{part}"] = np.abs(qc) * sweep[f"{key}.{part}"]
-
-    # k1 × b0 sensitivity of head RMS with the study's T(s) (Figs. 10–11)
-    t1 = time.perf_counter()
-    k1g, b0g = np.linspace(5e3, 25e3, 50), np.linspace(10.0, 70.0, 50)
-    K1, B0 = np.meshgrid(k1g, b0g, indexing="ij")
-    num, den = sm.network_coefficients(P["c11"], P["c22"], P["c33"], P["k11"], P["b1"])
-    va, _ = sm.build(base, P, K1.ravel(), B0.ravel(), num, den).variances()
-    sensitivity = {"k1": k1g, "b0": b0g, "head_rms": np.sqrt(va[:, 4]).reshape(K1.shape)}
-    timings["sensitivity_map"] = time.perf_counter() - t1
-
-    # optimisation under the paper's constraints
-    pas = metrics["passive"]
-    ref = op.Reference(pas["rms"]["seat"], pas["sws"], pas["transmissibility"])
-    problem = op.Problem(base, P, ref)
-    paper_design = {n: P[n] for n in NETWORK}
+    # --- optimisation on the netlist itself ----------------------------------------
+    space = DesignSpace(isd_net, base, NETWORK)
+    ref = netlist_metrics(reduced["passive"], base, roles_of(seats["passive"]), ["seat", "base"])
     settings = op.Settings(config.particles, config.iterations)
     rng = np.random.default_rng(config.seed)
+    seat_obj = op.Objective((("rms.seat", 1.0),), (op.Constraint("sws", 1.0),))
     t1 = time.perf_counter()
-    best = op.pso(problem, op.Objective("seat", alpha=1.0), rng, settings, progress, [paper_design])
+    best = op.pso(op.Problem(space, VARIABLES, seat_obj, ref), rng, settings, progress, [paper_design])
     timings["pso"] = time.perf_counter() - t1
-    paper_obj = op.pso(problem, op.Objective("paper", weights=tuple(config.weights)), rng, settings,
-                       progress, [paper_design])
-    # beyond the study: the same search for the ISO 2631-1 Wk-weighted seat acceleration
-    ref_wk = op.Reference(pas["wk_rms"]["seat"], pas["sws"], pas["seat_factor_percent"] / 100)
-    problem_wk = op.Problem(base, P, ref_wk, weighting="wk")
-    best_wk = op.pso(problem_wk, op.Objective("seat", alpha=1.0), rng, settings, progress,
-                     [paper_design, best.elements])
+    best = op.polish(op.Problem(space, VARIABLES, seat_obj, ref), best)
+    w = config.weights
+    paper_obj = op.Objective((("rms.seat", w[0]), ("sws", w[1]), ("transmissibility", w[2])),
+                             tuple(op.Constraint(m, 1.0) for m in ("rms.seat", "sws", "transmissibility")))
+    paper = op.pso(op.Problem(space, VARIABLES, paper_obj, ref), rng, settings, progress, [paper_design])
+    wk_obj = op.Objective((("wk.seat", 1.0),), (op.Constraint("sws", 1.0),))
+    best_wk = op.pso(op.Problem(space, VARIABLES, wk_obj, ref), rng, settings, progress,
+                     [paper_design, best.design])
     tradeoff = []
     for alpha in config.alphas:
-        r = op.pso(problem, op.Objective("seat", alpha=alpha), rng, settings, progress,
-                   [paper_design, best.elements])
-        # each optimum re-solved through its netlist (MNA + Lyapunov): a second method
-        check = seat_response(load("seat_isd_network", {**config.params, **r.elements}), base)
-        tradeoff.append({"alpha": alpha, "seat_rms": r.seat_rms, "sws": r.sws,
-                         "reduction": 1 - r.seat_rms / ref.seat_rms, "feasible": r.feasible,
-                         "elements": r.elements,
-                         "netlist_check_rel": abs(check.rms["seat"] - r.seat_rms) / check.rms["seat"]})
+        obj = op.Objective((("rms.seat", 1.0),), (op.Constraint("sws", alpha),))
+        r = op.pso(op.Problem(space, VARIABLES, obj, ref), rng, settings, progress,
+                   [paper_design, best.design])
+        check = netlist_metrics(load(SEATS["paper_isd"], {**config.params, **r.design}), base)
+        tradeoff.append({"alpha": alpha, "seat_rms": r.metrics["rms.seat"], "sws": r.metrics["sws"],
+                         "sws_limit": alpha * ref["sws"],
+                         "reduction": 1 - r.metrics["rms.seat"] / ref["rms.seat"],
+                         "feasible": r.feasible, "design": r.design,
+                         "netlist_check_rel": abs(check["rms.seat"] - r.metrics["rms.seat"]) / check["rms.seat"]})
+    timings["optimisation"] = time.perf_counter() - t1
 
-    # the optimum checked by the netlist path, a frequency integral and a time simulation
+    # --- the optimum checked by the netlist path, a frequency integral, a simulation --
     t1 = time.perf_counter()
-    opt_net = load("seat_isd_network", {**config.params, **best.elements})
+    opt_net = load(SEATS["paper_isd"], {**config.params, **best.design})
     opt_ss = state_space(assemble(opt_net))
-    metrics["optimized"] = seat_response(opt_ss, base).as_dict()
-    metrics["optimized_wk"] = seat_response(load("seat_isd_network", {**config.params,
-                                                                      **best_wk.elements}), base).as_dict()
-    checks = _cross_checks(opt_ss, base, best, config, np.random.default_rng(config.seed + 1))
+    metrics["optimized"] = seat_response(opt_ss, base).to_dict()
+    wk_net = load(SEATS["paper_isd"], {**config.params, **best_wk.design})
+    metrics["optimized_wk"] = seat_response(wk_net, base).to_dict()
+    checks = _cross_checks(opt_ss, base, best, config, np.random.default_rng(config.seed + 1), roles)
     checks["wk_optimum_batched_vs_netlist_rel"] = abs(
-        metrics["optimized_wk"]["wk_rms"]["seat"] - best_wk.objective_ba) / best_wk.objective_ba
+        metrics["optimized_wk"]["wk_rms"]["seat"] - best_wk.metrics["wk.seat"]) / best_wk.metrics["wk.seat"]
+    checks["paper_objective_batched_vs_netlist_rel"] = _netlist_rel(
+        paper, load(SEATS["paper_isd"], {**config.params, **paper.design}), base)
     timings["checks"] = time.perf_counter() - t1
+
+    # --- figures' data: PSDs, sweeps, sensitivity map --------------------------------
+    psd = _psds(reduced | {"optimized": opt_ss}, base, roles)
+    sweep = _sweeps(seats | {"optimized": opt_net}, load("quarter_car", params), roles)
+    t1 = time.perf_counter()
+    sensitivity = _sensitivity(isd_net, base)
+    timings["sensitivity_map"] = time.perf_counter() - t1
+
+    # --- two-way coupling: the seat loads the vehicle body ----------------------------
+    t1 = time.perf_counter()
+    two_way = _two_way(road, config, paper_design, best.design, settings, rng, progress)
+    timings["two_way"] = time.perf_counter() - t1
+    checks.update(two_way.pop("check"))
     timings["total"] = time.perf_counter() - t0
-    return StudyResult(config, road, metrics, paper_design, best, paper_obj, tradeoff, psd, sweep,
-                       sensitivity, checks, timings, best_wk)
+    result = StudyResult(config, road, metrics, paper_design, best, paper, tradeoff, psd, sweep,
+                         sensitivity, checks, timings, best_wk, two_way,
+                         _transfer(opt_net, roles))
+    enforce(checks)
+    return result
 
 
-def _cross_checks(ss, base, best: op.Result, config: StudyConfig, rng: np.random.Generator) -> dict:
+def enforce(checks: dict[str, float]) -> None:
+    """Raise :class:`CheckError` naming the first check beyond its tolerance."""
+    for name, tol in CHECKS.items():
+        value = checks.get(name)
+        if value is not None and not value <= tol:
+            raise CheckError(f"self-check '{name}' failed: {value:.3g} > {tol:g}")
+    for name in ("wk_optimum_batched_vs_netlist_rel", "paper_objective_batched_vs_netlist_rel",
+                 "two_way_batched_vs_netlist_rel"):
+        value = checks.get(name)
+        if value is not None and not value <= CHECKS["batched_vs_netlist_rel"]:
+            raise CheckError(f"self-check '{name}' failed: {value:.3g} > "
+                             f"{CHECKS['batched_vs_netlist_rel']:g}")
+
+
+def _netlist_rel(r: op.Result, net, drive) -> float:
+    m = netlist_metrics(net, drive)
+    return max(abs(r.metrics[k] - v) / abs(v) for k, v in m.items() if k in r.metrics and v)
+
+
+def _transfer(net, roles) -> dict[str, list[float]]:
+    """T(s) of the optimum's network (numerator, denominator, highest power first) [N·s/m]."""
+    from .networks_tf import declared_network_tf
+    num, den = declared_network_tf(net)
+    return {"numerator": [float(x) for x in num], "denominator": [float(x) for x in den]}
+
+
+def _psds(reduced, base, roles) -> dict[str, np.ndarray]:
+    """One-sided acceleration PSDs of seat and head [(m/s²)²/Hz] (Fig. 7)."""
+    f = np.logspace(np.log10(0.05), np.log10(50.0), 800)
+    out = {"freq": f}
+    probes = [Probe.from_text(roles.probes[p]) for p in ("seat", "head")]
+    for key in ("passive", "paper_isd", "optimized"):
+        ss = reduced[key]
+        st = stationary(ss, roles.source, base, ss.system.output_matrix(probes), derivative=True)
+        out[key] = st.output_psd(f)
+    return out
+
+
+def _sweeps(nets, vehicle, roles) -> dict[str, np.ndarray]:
+    """|a_part / a_base| for a harmonic base motion, and through the quarter car (Figs. 8–9)."""
+    f = np.logspace(np.log10(0.5), np.log10(20.0), 976)
+    out = {"freq": f}
+    parts = ("head", "viscera", "seat")
+    vroles = roles_of(vehicle)
+    qc = ac(vehicle, f, probes=[vroles.output])[Probe.from_text(vroles.output).text]
+    for key in ("passive", "paper_isd", "mechatronic", "optimized"):
+        texts = [Probe.from_text(roles.probes[p]).text for p in parts]
+        res = ac(nets[key], f, probes=texts)
+        for part, text in zip(parts, texts):
+            out[f"{key}.{part}"] = np.abs(res[text])
+            out[f"road.{key}.{part}"] = np.abs(qc) * out[f"{key}.{part}"]
+    return out
+
+
+def _sensitivity(isd_net, base) -> dict[str, np.ndarray]:
+    """Head RMS over a 50 × 50 k1 × b0 grid with the paper's T(s) (Figs. 10–11); the grid
+    covers the paper's design (b0 = 87.93 kg, k1 = 15 kN/m)."""
+    k1g, b0g = np.linspace(5e3, 25e3, 50), np.linspace(0.0, 120.0, 50)
+    K1, B0 = np.meshgrid(k1g, b0g, indexing="ij")
+    space = DesignSpace(isd_net, base, ["k1", "b0"])
+    m = space.metrics({"k1": K1.ravel(), "b0": B0.ravel()})
+    return {"k1": k1g, "b0": b0g, "head_rms": m["rms.head"].reshape(K1.shape),
+            "paper": np.array([isd_net.param("k1"), isd_net.param("b0")])}
+
+
+def _two_way(road, config, paper_design, one_way_best, settings, rng, progress) -> dict[str, dict]:
+    """Passive, paper ISD and re-optimised ISD seats loading the vehicle body."""
+    params = config.params or None
+    drive = road.velocity_filter()
+    pas = load(COUPLED["passive"], params)
+    isd = load(COUPLED["paper_isd"], params)
+    ref = netlist_metrics(pas, drive, None, ["seat", "base"])
+    space = DesignSpace(isd, drive, NETWORK)
+    obj = op.Objective((("rms.seat", 1.0),), (op.Constraint("sws", 1.0),))
+    best = op.pso(op.Problem(space, VARIABLES, obj, ref), rng, settings, progress,
+                  [paper_design, one_way_best])
+    best = op.polish(op.Problem(space, VARIABLES, obj, ref), best)
+    out = {"passive": seat_response(pas, drive).to_dict(), "paper_isd": seat_response(isd, drive).to_dict()}
+    opt_net = Parametric(isd, list(NETWORK)).netlist_at(best.design)
+    out["optimized"] = seat_response(opt_net, drive).to_dict()
+    out["optimized"]["design"] = dict(best.design)
+    out["optimized"]["feasible"] = best.feasible
+    out["one_way_optimum"] = seat_response(
+        Parametric(isd, list(NETWORK)).netlist_at(one_way_best), drive).to_dict()
+    out["check"] = {"two_way_batched_vs_netlist_rel": abs(
+        out["optimized"]["rms"]["seat"] - best.metrics["rms.seat"]) / out["optimized"]["rms"]["seat"]}
+    return out
+
+
+def _cross_checks(ss, base, best: op.Result, config: StudyConfig, rng: np.random.Generator,
+                  roles) -> dict:
     system = ss.system
-    L = system.output_matrix([Probe("v", ("seat",))])
-    exact = stationary(ss, "Vbase", base, L, derivative=True)
-    # (1) netlist path vs the batched model of the optimiser
-    batched_vs_netlist = abs(exact.rms[0] - best.seat_rms) / exact.rms[0]
+    L = system.output_matrix([Probe.from_text(roles.probes["seat"])])
+    exact = stationary(ss, roles.source, base, L, derivative=True)
+    # (1) netlist path vs the batched evaluation of the optimiser
+    batched_vs_netlist = abs(exact.rms[0] - best.metrics["rms.seat"]) / exact.rms[0]
     # (2) frequency integral ∫ PSD df on a graded grid up to 200 Hz
     f = np.concatenate([np.linspace(0, 2, 4001)[:-1], np.linspace(2, 20, 9001)[:-1],
                         np.linspace(20, 200, 9001)])
     integral = float(np.sqrt(np.trapezoid(exact.output_psd(f)[:, 0], f)))
     # (3) a long seeded time simulation, exact in distribution; error from batch means.
     # The Wk-weighted seat acceleration rides along for the time-domain VDV.
-    A, B, C = augment(ss, "Vbase", base, L, derivative=True)
+    A, B, C = augment(ss, roles.source, base, L, derivative=True)
     A, B, C = append_filter(A, B, C, [0], "wk")
     wk_exact = float(np.sqrt(stationary_variance(A, B, C, base.psd)[1]))
     steps = int(config.sim_duration / config.sim_dt)

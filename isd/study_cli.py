@@ -41,11 +41,15 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from . import report
     from .study import run
+    from .errors import CheckError, IsdError
     try:
         result = run(config)
-    except (NetlistError, FileNotFoundError) as exc:
+    except (NetlistError, FileNotFoundError, IsdError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except CheckError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 3
     if not result.optimized.feasible:
         print("error: the optimiser found no design meeting the constraints; nothing is reported "
               "as an optimum (try more particles/iterations or a larger SWS limit)", file=sys.stderr)
@@ -58,7 +62,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     report.write(result, out, extra)
     print(report.headline(result))
     print(f"\nseat RMS reduction of the optimized design: "
-          f"{100 * (1 - result.optimized.seat_rms / result.metrics['passive']['rms']['seat']):.2f} % "
+          f"{100 * (1 - result.optimized.metrics['rms.seat'] / result.metrics['passive']['rms']['seat']):.2f} % "
           f"(paper's design: {100 * (1 - result.metrics['paper_isd']['rms']['seat'] / result.metrics['passive']['rms']['seat']):.2f} %)")
     print(f"report: {out / 'report.md'}   ({result.timings['total']:.1f} s)")
     return 0
@@ -75,9 +79,9 @@ def _synthesise(result, out: Path) -> dict[str, str] | None:
     best = result.optimized
     target = out / "optimized"
     target.mkdir(parents=True, exist_ok=True)
-    spec = {"name": "optimized", "numerator": [float(x) for x in best.num],
-            "denominator": [float(x) for x in best.den], "b0": best.elements["b0"],
-            "km": float(result.config.params.get("km", 4055.0)), "units": "N*s/m"}
+    spec = {"name": "optimized", "numerator": result.transfer["numerator"],
+            "denominator": result.transfer["denominator"], "b0": best.design["b0"],
+            "km": float(result.config.params.get("km", synth.default_km())), "units": "N*s/m"}
     (target / "T.json").write_text(json.dumps(spec, indent=2) + "\n")
     log = io.StringIO()
     with contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):

@@ -11,6 +11,8 @@ Input ``T.json`` (one object; coefficients highest power first, any order ≤ 8)
      "denominator": [B2, B1, B0],
      "b0": 87.93,                             # physical inerter [kg], optional (0)
      "km": 4055,                              # motor constant Km [H·N/m], optional
+                                              # (default: the study's Km, .param km of
+                                              #  netlists/lib/paper_params.lib)
      "units": "N*s/m"}                        # optional; only N*s/m is accepted
 
 Output (``OUTDIR``, default ``synth_<name>/``): ``mechanical.net`` and
@@ -40,7 +42,7 @@ from typing import Sequence
 
 from circuits.fileio import write_atomic
 
-__all__ = ["main", "load_spec", "SpecError", "Spec"]
+__all__ = ["main", "load_spec", "default_km", "SpecError", "Spec"]
 
 _KEYS = ("name", "numerator", "denominator", "b0", "km", "units")
 _MAX_ORDER = 8
@@ -63,6 +65,14 @@ class Spec:
 
 def _number(v: object) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def default_km() -> float:
+    """Default motor constant Km [H·N/m]: the study's, ``.param km`` of
+    ``netlists/lib/paper_params.lib``."""
+    from .mechatronic import km_study  # lazily: the library file is read on first use
+
+    return km_study()
 
 
 def load_spec(path: str, km_override: float | None = None) -> Spec:
@@ -110,13 +120,20 @@ def load_spec(path: str, km_override: float | None = None) -> Spec:
     b0 = data.get("b0", 0.0)
     if not _number(b0) or b0 < 0:
         raise bad("b0", "must be a finite number >= 0 (physical inerter [kg])")
-    km = data.get("km", 4055.0)
-    if not _number(km) or km <= 0:
+    if "km" in data and not (_number(data["km"]) and data["km"] > 0):
         raise bad("km", "must be a finite number > 0 (motor constant Km [H*N/m])")
     if km_override is not None:
         if not (math.isfinite(km_override) and km_override > 0):
             raise SpecError(f"--km: must be a finite number > 0, got {km_override!r}")
         km = km_override
+    elif "km" in data:
+        km = data["km"]
+    else:
+        try:
+            km = default_km()
+        except (OSError, LookupError) as exc:
+            raise SpecError(f"{path}: error: key 'km' not given and its default is unavailable: "
+                            f"{exc}") from None
     units = data.get("units", "N*s/m")
     if units not in _UNITS:
         raise bad("units", f"{json.dumps(units)}: T(s) must be an admittance in N*s/m")
@@ -141,7 +158,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--form", default="auto",
                    help="realisation form (default auto; e.g. five-A1, bott-duffin, foster1, "
                         "cauer1; an unknown name lists them all)")
-    p.add_argument("--km", type=float, default=None, help="motor constant Km [H*N/m] (overrides km)")
+    p.add_argument("--km", type=float, default=None, help="motor constant Km [H*N/m] (overrides the T.json's km; "
+                        "default: the study's Km from netlists/lib/paper_params.lib)")
     p.add_argument("--force", action="store_true", help="replace existing output files")
     return p
 

@@ -113,7 +113,7 @@ def test_state_space_derivative_output():
 
 def test_lcapy_ladder_impedance():
     """lcapy's exact symbolic input impedance of an R-C-R-L-C-R ladder, evaluated numerically."""
-    lcapy = pytest.importorskip("lcapy")
+    import lcapy
     import sympy
 
     body = "R1 1 2 100\nC1 2 0 1e-6\nR2 2 3 220\nL1 3 4 0.01\nC2 4 0 470e-9\nR3 4 0 1000\n"

@@ -27,8 +27,8 @@ from circuits.analogy import (Damper, ElectricalElement, Follower, Inerter, Mass
                               VelocitySource, read_mechanical)
 from circuits.analogy.cli import main
 from circuits.analogy.reading import NOTE_INERTER, NOTE_MASS
-from circuits.analogy.spice import TWO_PORTS
 from circuits.graph import to_graph
+from circuits.library import LibraryError, two_port_text
 from circuits.lexer import card_text
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -115,14 +115,47 @@ def test_each_element_maps_to_its_circuit_element_in_both_analogies():
     assert isinstance(fv.element("Vf"), circuits.VoltageSource)
 
 
-def test_inlined_two_ports_equal_the_library():
+TWO_PORT_NAMES = ("transformer", "gyrator", "motor", "motor_fv")
+
+
+def lib_block(name: str) -> str:
+    """The ``.subckt name`` … ``.ends name`` lines of twoports.lib, found here by regex."""
+    lib = (NETLISTS / "lib" / "twoports.lib").read_text()
+    return re.search(rf"^\.subckt {name} .*?^\.ends {name}$", lib, re.M | re.S).group(0)
+
+
+def test_two_port_text_is_the_library_block():
     lib = parse_file(NETLISTS / "lib" / "twoports.lib")
-    for name, text in TWO_PORTS.items():
+    for name in TWO_PORT_NAMES:
+        text = two_port_text(name)
+        assert text == lib_block(name) and two_port_text(name.upper()) == text
         ours = parse_string("t\n" + text + "\n").subckt(name)
         theirs = lib.subckt(name)
         assert ours.ports == theirs.ports and ours.default_text == theirs.default_text
         assert [card_text(c.tokens) for c in ours.body] == [card_text(c.tokens)
                                                             for c in theirs.body]
+
+
+def test_writers_inline_the_library_two_ports():
+    net = full_network()
+    mob, fv = net.to_net(), net.to_force_voltage().text
+    for text, names in ((mob, ["motor"]), (fv, ["transformer", "motor_fv"])):
+        for name in names:
+            assert text.count(f".subckt {name} ") == 1, name
+            assert "\n" + lib_block(name) + "\n" in text, name
+    assert ".include" not in mob + fv                  # written files stay self-contained
+
+
+def test_missing_two_port_library_is_a_clear_error(tmp_path, monkeypatch):
+    from circuits import library
+
+    monkeypatch.setattr(library, "LIBRARY", tmp_path)
+    with pytest.raises(FileNotFoundError, match="twoports.lib not found"):
+        two_port_text("motor")
+    (tmp_path / "twoports.lib").write_text("* partial\n" + lib_block("transformer") + "\n")
+    assert two_port_text("transformer") == lib_block("transformer")
+    with pytest.raises(LibraryError, match="defines no subcircuit 'motor' \\(it has: transformer\\)"):
+        full_network().to_net()
 
 
 # --------------------------------------------------------------------------- closed forms

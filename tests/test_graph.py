@@ -403,14 +403,13 @@ NGSPICE_CASES = {
 
 
 @pytest.mark.ngspice
-@pytest.mark.skipif(shutil.which("ngspice") is None, reason="ngspice not installed")
 @pytest.mark.parametrize("name", sorted(NGSPICE_CASES))
-def test_ngspice_checks_agree_with_ngspice_operating_point(name, tmp_path):
+def test_ngspice_checks_agree_with_ngspice_operating_point(ngspice, name, tmp_path):
     text = NGSPICE_CASES[name]
     path = tmp_path / f"{name}.cir"
     path.write_text("\n".join(ln for ln in text.splitlines() if not ln.startswith(".ac"))
                     + "\n.op\n.end\n")
-    r = subprocess.run(["ngspice", "-b", str(path)], capture_output=True, text=True,
+    r = subprocess.run([ngspice, "-b", str(path)], capture_output=True, text=True,
                        timeout=60, cwd=tmp_path)
     singular = "singular matrix" in (r.stdout + r.stderr).lower()
     ours = [d for d in check(parse_string(text), "ngspice") if d.severity == "error"]

@@ -15,7 +15,6 @@ from analog.ac import ac
 from circuits import VoltageSource, parse_file
 from circuits.writer import to_lcapy
 
-lcapy = pytest.importorskip("lcapy")
 ROOT = Path(__file__).resolve().parents[1] / "netlists"
 FILES = {  # file: (output node, source)
     "rc_lowpass.net": ("out", "V1"),
@@ -33,6 +32,7 @@ def _lcapy_node(name: str) -> str:
 
 @pytest.mark.parametrize("name", sorted(FILES))
 def test_lcapy_export_matches_our_ac(name):
+    import lcapy  # a runtime dependency, imported here because its import takes ~1.5 s
     import sympy
 
     net = parse_file(ROOT / name)

@@ -1,37 +1,107 @@
-"""Formula 14 mapping, the study's Tables 2–4, and the conditioning of Table 2 → Table 3."""
+"""Formula 14 mapping, the study's Tables 2–4, and the conditioning of Table 2 → Table 3.
+
+The tables are compared with ``netlists/lib/paper_params.lib`` read here by the
+parser (``t2_*``, ``t4_*`` are the printed values), not through isd.mechatronic's
+loader, so that the loader is checked too.
+"""
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 import sympy as sp
 
+from circuits import parse_file
 from isd import mechatronic as m
 from isd.synthesis import synthesise
+
+ROOT = Path(__file__).resolve().parents[1]
+LIB = ROOT / "netlists" / "lib" / "paper_params.lib"
+PAPER = {p.name: p.value for p in parse_file(LIB).params}
+TABLE2 = {"numerator": tuple(PAPER[f"t2_a{i}"] for i in (2, 1, 0)),
+          "denominator": tuple(PAPER[f"t2_b{i}"] for i in (2, 1, 0))}
+TABLE4 = {k: PAPER["t4_" + k.lower()] for k in ("R1", "R2", "R3", "L", "C")}
 
 
 def test_table3_to_table2():
     r = m.table3_to_table2()
     assert r["matches"]
     # independent: Formula 13 numerator at s = 0 is k11·c22·(c11 + c33)
-    t = m.TABLE3
+    t = m.table3()
     assert r["numerator"][2] == pytest.approx(t["k11"] * t["c22"] * (t["c11"] + t["c33"]))
 
 
 def test_table3_to_table4():
     r = m.table3_to_table4(4055)
     for k, v in r["values"].items():
-        assert v == pytest.approx(m.TABLE4[k], rel=0.03)   # Table 4 prints 2–5 figures
+        assert v == pytest.approx(TABLE4[k], rel=0.03)   # Table 4 prints 2–5 figures
+    assert r["digits"] == {"R1": 2, "R2": 4, "R3": 5, "L": 2, "C": 2}
     assert r["values"]["R2"] == pytest.approx(89.93, abs=0.005)  # printed 89.92: last digit off
     assert r["matches"] == {"R1": True, "R2": False, "R3": True, "L": True, "C": True}
+    assert m.table3_to_table4() == r                     # default: the library's km
+
+
+def _sig(x, n):
+    return float(f"{x:.{n - 1}e}")
+
+
+def test_library_derives_table4_by_formula14():
+    # the netlists' re1 ... ce are Formula 14 of Table 3, bit for bit, and round to the
+    # printed t4_* at the digits printed (R2 excepted, as above)
+    km, derived = PAPER["km"], {"R1": "re1", "R2": "re2", "R3": "re3", "L": "le", "C": "ce"}
+    assert PAPER["re1"] == km / PAPER["c11"] and PAPER["re2"] == km / PAPER["c22"]
+    assert PAPER["re3"] == km / PAPER["c33"] and PAPER["le"] == km / PAPER["k11"]
+    assert PAPER["ce"] == PAPER["b1"] / km
+    digits = {"R1": 2, "R2": 4, "R3": 5, "L": 2, "C": 2}
+    assert {k: _sig(PAPER[v], digits[k]) == TABLE4[k] for k, v in derived.items()} == {
+        "R1": True, "R2": False, "R3": True, "L": True, "C": True}
+    assert _sig(PAPER["re2"], 3) == _sig(TABLE4["R2"], 3)
+    # an override of the mechanical values or km moves the electrical ones
+    new = {"c11": 500.0, "c22": 60.0, "c33": 2.5, "k11": 2e4, "b1": 300.0, "km": 3000.0}
+    net = parse_file(LIB, params=new)
+    assert (net.param("re1"), net.param("re2"), net.param("re3")) == (6.0, 50.0, 1200.0)
+    assert (net.param("le"), net.param("ce")) == (0.15, 0.1)
+
+
+def test_tables_are_read_from_the_library():
+    assert m.table2() == TABLE2 and m.table4() == TABLE4
+    assert m.table3() == {k: PAPER[k] for k in ("c11", "c22", "c33", "k11", "b1")}
+    assert (m.km_study(), m.b0_study()) == (PAPER["km"], PAPER["b0"])
+    # the former constants stay available, as the library's values
+    assert (m.TABLE2, m.TABLE3, m.TABLE4) == (m.table2(), m.table3(), m.table4())
+    assert (m.KM_STUDY, m.B0_STUDY) == (m.km_study(), m.b0_study())
+    with pytest.raises(AttributeError):
+        m.TABLE5
+    # the study's T.json for isd.synth is the same Table 2, b0 and km
+    spec = json.loads((ROOT / "netlists" / "study_T.json").read_text())
+    assert (tuple(spec["numerator"]), tuple(spec["denominator"])) == (
+        TABLE2["numerator"], TABLE2["denominator"])
+    assert (spec["b0"], spec["km"]) == (PAPER["b0"], PAPER["km"])
+
+
+def test_missing_library_value_is_a_clear_error(tmp_path, monkeypatch):
+    from circuits import library
+
+    monkeypatch.setattr(library, "LIBRARY", tmp_path)
+    with pytest.raises(FileNotFoundError, match="paper_params.lib not found"):
+        m.km_study()
+    (tmp_path / "paper_params.lib").write_text(
+        "* partial copy\n.param km=4000 t4_r1=1 t4_r2=2 t4_r3=3 t4_l=4\n")
+    assert m.km_study() == 4000.0
+    with pytest.raises(library.LibraryError, match="has no '.param t4_c'") as err:
+        m.table4()
+    assert str(tmp_path / "paper_params.lib") in str(err.value)
 
 
 def test_electrical_admittance_is_t_over_km_and_back():
-    r = synthesise(*m.TABLE2.values())
+    r = synthesise(*TABLE2.values())
     e = m.to_electrical(r.network, 4055)
     from isd.synthesis import round_trip_residual
 
     y = sp.lambdify(sp.Symbol("s"), e.admittance())(2j)
-    T = np.polyval(m.TABLE2["numerator"], 2j) / np.polyval(m.TABLE2["denominator"], 2j)
+    T = np.polyval(TABLE2["numerator"], 2j) / np.polyval(TABLE2["denominator"], 2j)
     assert complex(y) * 4055 == pytest.approx(T, rel=1e-13)
-    assert round_trip_residual(m.to_mechanical(e), *m.TABLE2.values()) < 1e-14
+    assert round_trip_residual(m.to_mechanical(e), *TABLE2.values()) < 1e-14
     back = m.to_mechanical(e)
     assert back.values() == pytest.approx(r.network.values(), rel=1e-14)
     v = r.network.values()
@@ -41,7 +111,7 @@ def test_electrical_admittance_is_t_over_km_and_back():
 
 def test_table2_to_table3_is_ill_conditioned():
     c = m.conditioning()
-    (a2, _, a0), (b2, _, b0) = m.TABLE2["numerator"], m.TABLE2["denominator"]
+    (a2, _, a0), (b2, _, b0) = TABLE2["numerator"], TABLE2["denominator"]
     assert c["c33_from_table2"] == pytest.approx(a0 / b0 - a2 / b2) == pytest.approx(3.4717, rel=1e-4)
     assert c["synthesised"]["c33"] == pytest.approx(c["c33_from_table2"], rel=1e-12)
     lo, hi = c["c33_range"]
@@ -53,18 +123,33 @@ def test_electrical_netlist_mna():
     from circuits import parse_string
     from analog.ac import ac
 
-    r = synthesise(*m.TABLE2.values())
+    r = synthesise(*TABLE2.values())
     e = m.to_electrical(r.network)
+    assert e.km == PAPER["km"]                           # default: the library's km
+    b0 = PAPER["b0"]
     f = np.logspace(-1, 2, 31)
-    y = ac(parse_string(m.electrical_netlist(e, m.B0_STUDY)), f, probes=["i(vseat)"])["i(vseat)"]
+    y = ac(parse_string(m.electrical_netlist(e, b0)), f, probes=["i(vseat)"])["i(vseat)"]
     s = 2j * np.pi * f
-    T = np.polyval(m.TABLE2["numerator"], s) / np.polyval(m.TABLE2["denominator"], s)
-    assert np.max(np.abs(y - (T + m.B0_STUDY * s)) / np.abs(T + m.B0_STUDY * s)) < 1e-12
+    T = np.polyval(TABLE2["numerator"], s) / np.polyval(TABLE2["denominator"], s)
+    assert np.max(np.abs(y - (T + b0 * s)) / np.abs(T + b0 * s)) < 1e-12
+
+
+def test_written_motor_is_the_library_block():
+    import re
+
+    lib = (ROOT / "netlists" / "lib" / "twoports.lib").read_text()
+    block = re.search(r"^\.subckt motor .*?^\.ends motor$", lib, re.M | re.S).group(0)
+    e = m.to_electrical(m.table3_network())
+    for text in (m.electrical_netlist(e, PAPER["b0"]), m.mechatronic_lib(e, PAPER["b0"])):
+        assert text.count(".subckt motor ") == 1 and "\n" + block + "\n" in text
+        assert ".include" not in text                    # self-contained
 
 
 def test_table4_network_from_study_netlist():
     # the Table 3 network through Formula 14 gives Table 4 to its printed precision
     e = m.to_electrical(m.table3_network(), 4055)
     v = e.values()
-    assert v["R11"] == pytest.approx(6.4, abs=0.01) and v["R33"] == pytest.approx(3686.4, abs=0.05)
-    assert v["L11"] == pytest.approx(0.25, abs=0.005) and v["C1"] == pytest.approx(0.11, abs=0.005)
+    assert v["R11"] == pytest.approx(TABLE4["R1"], abs=0.01)
+    assert v["R33"] == pytest.approx(TABLE4["R3"], abs=0.05)
+    assert v["L11"] == pytest.approx(TABLE4["L"], abs=0.005)
+    assert v["C1"] == pytest.approx(TABLE4["C"], abs=0.005)

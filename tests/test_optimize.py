@@ -1,84 +1,138 @@
-"""PSO over realisable networks: constraints, seeding, and the 25 % target."""
+"""Optimisation on the netlist: PR by construction, the 25 % target, seeding, objectives,
+differential evolution, the polish and its exact gradient."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from circuits.parametric import Parametric
 from isd import optimize as op
-from isd import seat_model as sm
-from isd.models import base_filter, load, seat_response
-from isd.positive_real import certify, formula11
+from isd.design import DesignSpace
+from isd.models import base_filter, load, netlist_metrics
+from isd.networks_tf import declared_network_tf
+from isd.positive_real import certify
 from isd.road import Road
+from isd.study import VARIABLES
 
 
 @pytest.fixture(scope="module")
 def setup():
     base = base_filter(Road.iso("C", 36.0))
-    P = {p.name: p.value for p in load("seat_isd_network").params}
-    pas = seat_response(load("seat_passive"), base)
-    ref = op.Reference(pas.rms["seat"], pas.sws, pas.transmissibility)
-    return base, P, ref
+    net = load("seat_isd_network")
+    space = DesignSpace(net, base, [v.name for v in VARIABLES])
+    ref = netlist_metrics(load("seat_passive"), base, None, ["seat", "base"])
+    paper = {v.name: net.param(v.name) for v in VARIABLES}
+    return base, net, space, ref, paper
+
+
+SEAT = op.Objective((("rms.seat", 1.0),), (op.Constraint("sws", 1.0),))
 
 
 def test_every_candidate_is_a_positive_real_network(setup):
-    base, P, ref = setup
-    prob = op.Problem(base, P, ref)
-    X = np.random.default_rng(0).uniform(size=(300, len(prob.names)))
+    """Non-negative element values of a spring-damper-inerter network: T(s), computed from
+    the netlist at each decoded design, passes the exact positive-real certificate."""
+    _, net, space, ref, _ = setup
+    prob = op.Problem(space, VARIABLES, SEAT, ref)
+    X = np.random.default_rng(0).uniform(size=(300, len(VARIABLES)))
     e = prob.decode(X)
-    for name, (lo, hi, _) in op.DEFAULT_BOUNDS.items():
-        assert np.all(e[name] >= lo) and np.all(e[name] <= hi)
-    num, den = sm.network_coefficients(e["c11"], e["c22"], e["c33"], e["k11"], e["b1"])
-    assert all(formula11(n, d)[0] for n, d in zip(num, den))
-    assert all(certify(n, d).positive_real for n, d in zip(num[:20], den[:20]))  # exact test too
+    for v in VARIABLES:
+        assert np.all(e[v.name] >= v.low) and np.all(e[v.name] <= v.high)
+    par = Parametric(net, prob.names)
+    for k in range(12):
+        num, den = declared_network_tf(par.netlist_at({n: float(a[k]) for n, a in e.items()}))
+        assert certify(num, den).positive_real
 
 
 def test_seat_objective_beats_25_percent_under_sws_limit(setup):
-    base, P, ref = setup
-    prob = op.Problem(base, P, ref)
-    paper = {n: P[n] for n in ("c11", "c22", "c33", "k11", "b1", "b0")}
-    r = op.pso(prob, op.Objective("seat", alpha=1.0), np.random.default_rng(1),
-               op.Settings(40, 200), progress=False, init=[paper])
-    assert r.feasible and r.sws <= ref.sws
-    assert 1 - r.seat_rms / ref.seat_rms >= 0.25
-    # the optimum, rebuilt as a netlist and solved through MNA, has the same metrics
-    check = seat_response(load("seat_isd_network", r.elements), base)
-    assert check.rms["seat"] == pytest.approx(r.seat_rms, rel=1e-9)
-    assert check.sws == pytest.approx(r.sws, rel=1e-9)
+    base, net, space, ref, paper = setup
+    prob = op.Problem(space, VARIABLES, SEAT, ref)
+    r = op.pso(prob, np.random.default_rng(1), op.Settings(40, 200), progress=False, init=[paper])
+    assert r.feasible and r.metrics["sws"] <= ref["sws"] * (1 + 1e-12)
+    assert 1 - r.metrics["rms.seat"] / ref["rms.seat"] >= 0.25
+    # the optimum, re-parsed with its values and solved by the one-design path
+    check = netlist_metrics(Parametric(net, prob.names).netlist_at(r.design), base)
+    for key in ("rms.seat", "sws", "rms.head", "transmissibility"):
+        assert check[key] == pytest.approx(r.metrics[key], rel=1e-9)
     assert np.all(np.diff(r.history) <= 0)  # the global best never gets worse
+    assert r.constraints[0]["satisfied"] and r.constraints[0]["margin"] >= -1e-12
 
 
 def test_seeded_runs_repeat_and_differ(setup):
-    base, P, ref = setup
-    prob = op.Problem(base, P, ref)
+    _, _, space, ref, _ = setup
+    prob = op.Problem(space, VARIABLES, SEAT, ref)
     s = op.Settings(12, 15)
-    a = op.pso(prob, op.Objective(), np.random.default_rng(5), s, progress=False)
-    b = op.pso(prob, op.Objective(), np.random.default_rng(5), s, progress=False)
-    c = op.pso(prob, op.Objective(), np.random.default_rng(6), s, progress=False)
-    assert a.elements == b.elements
-    assert a.elements != c.elements
+    a = op.pso(prob, np.random.default_rng(5), s, progress=False)
+    b = op.pso(prob, np.random.default_rng(5), s, progress=False)
+    c = op.pso(prob, np.random.default_rng(6), s, progress=False)
+    assert a.design == b.design
+    assert a.design != c.design
 
 
-def test_paper_objective_penalises_constraint_violation(setup):
-    _, _, ref = setup
-    obj = op.Objective("paper")
-    ok = obj(np.array([0.9 * ref.seat_rms]), np.array([0.9 * ref.sws]), np.array([0.9 * ref.transmissibility]), ref)
-    bad = obj(np.array([0.9 * ref.seat_rms]), np.array([1.1 * ref.sws]), np.array([0.9 * ref.transmissibility]), ref)
-    assert ok[0] == pytest.approx(0.9) and bad[0] > ok[0] + 5
-    with pytest.raises(ValueError, match="weights"):
-        op.Objective("paper", weights=(1, -1, 0))
-    with pytest.raises(ValueError, match="kind"):
-        op.Objective("best")
+def test_paper_objective_penalises_constraint_violation():
+    ref = {"rms.seat": 2.0, "sws": 0.01, "transmissibility": 0.7}
+    obj = op.Objective((("rms.seat", 1 / 3), ("sws", 1 / 3), ("transmissibility", 1 / 3)),
+                       tuple(op.Constraint(m, 1.0) for m in ref))
+    inside = {k: np.array([0.9 * v]) for k, v in ref.items()}
+    outside = dict(inside, sws=np.array([1.1 * ref["sws"]]))
+    assert obj.value(inside, ref)[0] == pytest.approx(0.9)
+    assert obj.value(outside, ref)[0] == pytest.approx((0.9 + 0.9 + 1.1) / 3 + 100 * 0.1)
+    assert obj.feasible(inside, ref)[0] and not obj.feasible(outside, ref)[0]
+    margins = obj.margins({k: float(v[0]) for k, v in outside.items()}, ref)
+    assert [m["satisfied"] for m in margins] == [True, False, True]
+    assert margins[1]["margin"] == pytest.approx(-0.1)
+    with pytest.raises(ValueError, match="weight"):
+        op.Objective((("rms.seat", -1.0),))
+    with pytest.raises(ValueError, match="term"):
+        op.Objective(())
+
+
+def test_unknown_metric_is_refused(setup):
+    _, _, space, ref, _ = setup
+    with pytest.raises(ValueError, match="unknown metric 'rms.knee'"):
+        op.Problem(space, VARIABLES, op.Objective((("rms.knee", 1.0),)), ref)
 
 
 def test_wk_weighted_problem_matches_netlist_and_improves_comfort(setup):
-    base, P, _ = setup
-    pas = seat_response(load("seat_passive"), base)
-    ref = op.Reference(pas.wk["seat"], pas.sws, pas.seat_factor / 100)
-    prob = op.Problem(base, P, ref, weighting="wk")
-    paper = {n: P[n] for n in ("c11", "c22", "c33", "k11", "b1", "b0")}
-    r = op.pso(prob, op.Objective("seat"), np.random.default_rng(2), op.Settings(16, 30),
-               progress=False, init=[paper])
-    check = seat_response(load("seat_isd_network", r.elements), base)
-    assert r.objective_ba == pytest.approx(check.wk["seat"], rel=1e-9)
-    assert r.transmissibility == pytest.approx(check.seat_factor / 100, rel=1e-9)
-    assert r.feasible and check.wk["seat"] < pas.wk["seat"] and check.sws <= pas.sws * (1 + 1e-9)
+    base, net, space, ref, paper = setup
+    prob = op.Problem(space, VARIABLES, op.Objective((("wk.seat", 1.0),), (op.Constraint("sws", 1.0),)), ref)
+    r = op.pso(prob, np.random.default_rng(2), op.Settings(16, 30), progress=False, init=[paper])
+    check = netlist_metrics(Parametric(net, prob.names).netlist_at(r.design), base, None, ["seat", "base"])
+    assert r.metrics["wk.seat"] == pytest.approx(check["wk.seat"], rel=1e-9)
+    assert r.feasible and check["wk.seat"] < ref["wk.seat"] and check["sws"] <= ref["sws"] * (1 + 1e-9)
+
+
+def test_differential_evolution_and_polish(setup):
+    _, _, space, ref, paper = setup
+    prob = op.Problem(space, VARIABLES, SEAT, ref)
+    de = op.evolve(prob, np.random.default_rng(3), op.Settings(16, 30), progress=False, init=[paper])
+    assert de.method == "differential_evolution" and de.feasible
+    assert np.all(np.diff(de.history) <= 1e-15)
+    polished = op.polish(prob, de)
+    assert polished.objective <= de.objective and polished.feasible
+    assert polished.polish["start_objective"] == de.objective
+
+
+def test_exact_gradient_equals_finite_differences(setup):
+    """Adjoint-Lyapunov gradient vs Richardson-extrapolated central differences.
+
+    Central differences with steps h and h/2 combined as (4 D(h/2) − D(h))/3 have a
+    truncation error O(h⁴) and a rounding error ~ eps·|J|/h; with h = 1e-3 on the unit
+    cube both are below 1e-9 relative here, so 1e-6 is a sharp test of the gradient.
+    The design sits inside the constraint (no penalty kink nearby)."""
+    _, _, space, ref, paper = setup
+    obj = op.Objective((("rms.seat", 0.5), ("rms.head", 0.3), ("sws", 0.2)))
+    prob = op.Problem(space, VARIABLES, obj, ref)
+    x = prob.encode(paper)
+    J, g = prob.value_and_gradient(x)
+    assert J == pytest.approx(prob.cost(x[None, :])[0], rel=1e-12)
+
+    def central(i, h):
+        e = np.zeros_like(x)
+        e[i] = h
+        return (prob.cost((x + e)[None, :])[0] - prob.cost((x - e)[None, :])[0]) / (2 * h)
+
+    h = 1e-3
+    fd = np.array([(4 * central(i, h / 2) - central(i, h)) / 3 for i in range(len(x))])
+    scale = np.abs(g).max()
+    assert scale > 0
+    np.testing.assert_allclose(g, fd, rtol=1e-6, atol=1e-6 * scale)

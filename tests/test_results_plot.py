@@ -5,7 +5,6 @@ import subprocess
 import sys
 
 import numpy as np
-import pytest
 
 from analog.ac import ac
 from analog.noise import noise
@@ -32,7 +31,6 @@ def test_analog_numerics_do_not_import_matplotlib():
 
 
 def test_plots_draw_the_computed_curves():
-    pytest.importorskip("matplotlib")
     import matplotlib
     matplotlib.use("Agg")
     net = parse_string(NET)

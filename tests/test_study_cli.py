@@ -33,7 +33,11 @@ def test_files_and_summary_schema(run_dir):
     d = s["optimized"]["design"]
     assert len(d["numerator"]) == 3 and len(d["denominator"]) == 3 and d["b0"] >= 0
     assert "white_noise" in s["conventions"] and "road" in s["conventions"]
-    assert s["passive"]["rms"]["base"] == s["optimized"]["rms"]["base"]
+    # one-way coupling: every seat sees the same base motion (two separate reductions of it)
+    assert s["passive"]["rms"]["base"] == pytest.approx(s["optimized"]["rms"]["base"], rel=1e-9)
+    for key in ("passive", "paper_isd", "optimized"):  # the two-way comparison is reported
+        assert set(s["two_way"][key]["rms"]) == set(s[key]["rms"]) and s["two_way"][key]["sws"] > 0
+    assert s["tradeoff"] and all("feasible" in t for t in s["tradeoff"])
     report = (run_dir / "report.md").read_text()
     assert "Table 5 reproduced" in report and "Trade-off" in report
 
@@ -98,4 +102,5 @@ def test_parameter_override_changes_the_study(tmp_path):
     base = run(cfg, progress=False)
     assert stiff.metrics["passive"]["sws"] < 0.5 * base.metrics["passive"]["sws"]
     assert stiff.metrics["passive"]["transmissibility"] > base.metrics["passive"]["transmissibility"]
-    assert stiff.metrics["passive"]["rms"]["base"] == base.metrics["passive"]["rms"]["base"]
+    assert stiff.metrics["passive"]["rms"]["base"] == pytest.approx(base.metrics["passive"]["rms"]["base"],
+                                                                     rel=1e-9)

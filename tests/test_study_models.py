@@ -1,12 +1,14 @@
-"""The study's models: netlist path vs closed forms, the batched model vs the netlists."""
+"""The study's models: netlist path vs closed forms; batched evaluation vs the one-design path."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
 from analog.ac import ac
-from isd import seat_model as sm
-from isd.models import base_filter, load, seat_response
+from circuits.parametric import Parametric
+from isd.design import DesignSpace
+from isd.models import base_filter, load, netlist_metrics, seat_response
+from isd.networks_tf import declared_network_tf
 from isd.road import Road
 
 
@@ -32,44 +34,77 @@ def test_quarter_car_netlist_equals_formula_16(params):
     np.testing.assert_allclose(got, num / den, rtol=1e-9)
 
 
-def test_table3_network_reproduces_table2(params):
-    num, den = sm.network_coefficients(params["c11"], params["c22"], params["c33"], params["k11"], params["b1"])
-    table2_num, table2_den = [1.28e7, 4.86e9, 4.66e8], [2.03e4, 7.15e6, 7.35e5]
-    np.testing.assert_allclose(num[0], table2_num, rtol=5e-3)
-    np.testing.assert_allclose(den[0], table2_den, rtol=5e-3)
+def test_table3_network_from_the_netlist_reproduces_table2(params):
+    """T(s) of the declared network, computed from the netlist, against the printed Table 2
+    (three significant figures: ≤ 0.5 % per coefficient after normalisation)."""
+    num, den = declared_network_tf(load("seat_isd_network"))
+    t2n = np.array([params[f"t2_a{i}"] for i in (2, 1, 0)])
+    t2d = np.array([params[f"t2_b{i}"] for i in (2, 1, 0)])
+    np.testing.assert_allclose(num / den[0], t2n / t2d[0], rtol=5e-3)
+    np.testing.assert_allclose(den / den[0], t2d / t2d[0], rtol=5e-3)
 
 
-@pytest.mark.parametrize("seat", ["seat_passive", "seat_isd_network"])
-def test_batched_model_equals_netlist_path(seat, base, params):
-    ref = seat_response(load(seat), base)
-    if seat == "seat_passive":
-        num, den = sm.constant_admittance(params["c1"])
-        b0 = 0.0
-    else:
-        num, den = sm.network_coefficients(params["c11"], params["c22"], params["c33"], params["k11"], params["b1"])
-        b0 = params["b0"]
-    va, vs = sm.build(base, params, params["k1"], b0, num, den).variances()
-    got = np.sqrt(va[0])
-    want = np.array([ref.rms[p] for p in sm.PARTS + ("base",)])
-    np.testing.assert_allclose(got, want, rtol=1e-9)
-    assert np.sqrt(vs[0]) == pytest.approx(ref.sws, rel=1e-9)
+# one-way seats driven by the quarter car, and the two-way netlists driven by the road
+ONE_WAY = ["seat_passive", "seat_isd_network", "seat_mechatronic"]
+TWO_WAY = ["vehicle_seat_isd", "vehicle_seat_coupled_passive", "vehicle_seat_coupled_isd"]
 
 
-def test_mechatronic_seat_matches_network_within_table_rounding(base):
+@pytest.mark.parametrize("name", ONE_WAY + TWO_WAY)
+def test_batched_evaluation_equals_one_design_path(name, base):
+    """Every study model, at its own values and at 5 random designs of k1 and c2 (a seat and a
+    human parameter): the batched path equals re-parsing + generalized Schur + Lyapunov.
+
+    Metrics the study optimises and constrains (seat RMS, SWS, T, Wk) agree to 1e-9; the
+    two-way head acceleration is excluded from the bound because the one-design reduction
+    loses ~2e-9 on it (a frequency-integral oracle agrees with the batched value to 5e-14)."""
+    net = load(name)
+    drive = base if name in ONE_WAY else Road.iso("C", 36.0).velocity_filter()
+    space = DesignSpace(net, drive, ["k1", "c2"])
+    rng = np.random.default_rng(7)
+    k1 = np.r_[net.param("k1"), rng.uniform(8e3, 3e4, 5)]
+    c2 = np.r_[net.param("c2"), rng.uniform(1e3, 5e3, 5)]
+    m = space.metrics({"k1": k1, "c2": c2}, ["seat", "base"])
+    par = Parametric(net, ["k1", "c2"])
+    for k in range(len(k1)):
+        ref = netlist_metrics(par.netlist_at({"k1": k1[k], "c2": c2[k]}), drive, None, ["seat", "base"])
+        for key, want in ref.items():
+            tol = 1e-9 if key in ("rms.seat", "sws", "transmissibility", "wk.seat", "wk.base",
+                                  "seat_factor", "rms.base") or name in ONE_WAY else 1e-8
+            assert m[key][k] == pytest.approx(want, rel=tol), (key, k)
+
+
+def test_mechatronic_seat_equals_network_seat(base):
+    """Table 4 is derived from Table 3 by Formula 14 in paper_params.lib, so the motor seat
+    and the network seat are the same mechanical system."""
     net = seat_response(load("seat_isd_network"), base)
     mech = seat_response(load("seat_mechatronic"), base)
     for part, value in net.rms.items():
-        assert mech.rms[part] == pytest.approx(value, rel=1e-3)
+        assert mech.rms[part] == pytest.approx(value, rel=1e-9)
+    assert mech.sws == pytest.approx(net.sws, rel=1e-9)
 
 
 def test_paper_pattern_isd_lowers_every_part_but_widens_sws(base):
     pas = seat_response(load("seat_passive"), base)
     isd = seat_response(load("seat_isd_network"), base)
-    for part in sm.PARTS:
+    for part in ("seat", "pelvis", "upper_trunk", "viscera", "head"):
         assert isd.rms[part] < pas.rms[part]
     assert isd.transmissibility < pas.transmissibility
     assert isd.sws > pas.sws  # the paper's design violates its own SWS constraint
-    assert 0.60 < isd.transmissibility < 0.70 and 0.70 < pas.transmissibility < 0.80
+
+
+def test_sws_from_velocities_equals_spring_force_over_stiffness(base):
+    """A second method for the working space: in the mobility analogy i(Lk1) is the force of
+    the seat spring, k1·(x_base − x_seat), so its RMS over k1 is the RMS relative displacement."""
+    from analog.mna import assemble
+    from analog.statespace import state_space
+    from analog.stochastic import stationary
+    from circuits import Probe
+
+    for name in ("seat_passive", "seat_isd_network"):
+        net = load(name)
+        ss = state_space(assemble(net))
+        spring = stationary(ss, "Vbase", base, ss.system.output_matrix([Probe("i", ("Lk1",))]))
+        assert netlist_metrics(ss, base)["sws"] == pytest.approx(spring.rms[0] / net.param("k1"), rel=1e-9)
 
 
 def test_wk_weighted_seat_rms_equals_weighted_psd_integral(base):

@@ -3,10 +3,13 @@ reading, the force-voltage dual, the motor two-port, transmissibility curves.
 
 Oracles: ngspice 39 (AC of every printed output), the equations of motion of the
 brief (Formulas 1-5, written here as a 5×5 complex system), Table 2's T(s)
-polynomial, and the closed forms km·Y_e(s) and Z_e(s)/km of Table 4's network.
+polynomial (as printed, ``t2_*`` of lib/paper_params.lib), and the closed forms
+km·Y_e(s) and Z_e(s)/km of Table 4's network (Formula 14 of Table 3, written here).
 """
 from __future__ import annotations
 
+import re
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -163,14 +166,15 @@ Ce n2 0 {ce}
 FREQS = np.logspace(-2, 3, 251)
 
 
-def _table2(s):
-    """Table 2: T(s) = (1.28e7 s² + 4.86e9 s + 4.66e8)/(2.03e4 s² + 7.15e6 s + 7.35e5)."""
-    return (1.28e7 * s ** 2 + 4.86e9 * s + 4.66e8) / (2.03e4 * s ** 2 + 7.15e6 * s + 7.35e5)
+def _table2(s, p=PARAMS):
+    """Table 2 as printed: T(s) = (A2 s² + A1 s + A0)/(B2 s² + B1 s + B0)."""
+    return ((p["t2_a2"] * s ** 2 + p["t2_a1"] * s + p["t2_a0"])
+            / (p["t2_b2"] * s ** 2 + p["t2_b1"] * s + p["t2_b0"]))
 
 
-def _motor_t(kind: str, freqs=FREQS):
+def _motor_t(kind: str, freqs=FREQS, params=None):
     """F/v of the motor branch: the force is the current out of Vx's + terminal."""
-    net = parse_string(MOTOR.replace("{kind}", kind), str(NETLISTS / "motor.net"))
+    net = parse_string(MOTOR.replace("{kind}", kind), str(NETLISTS / "motor.net"), params=params)
     return -ac(net, freqs, method="direct")["i(vx)"]
 
 
@@ -178,9 +182,23 @@ def test_transformer_motor_reproduces_table_2():
     s = 2j * np.pi * FREQS
     t = _motor_t("motor")
     assert rel(t, PARAMS["km"] * _ye(s)) <= 1e-9      # F/v = km·Y_e(s), Formula 14
+    assert rel(t, _formula13(s)) <= 1e-9               # = the Table 3 network exactly
     err = rel(t, _table2(s))
-    assert err < 0.01                                  # rounding of Tables 3-4
-    assert err > 1e-3                                  # ... which is visible (0.48 %)
+    assert err < 0.01                                  # three-figure rounding of Table 2
+    assert err > 1e-3                                  # ... which is visible (0.44 %)
+
+
+def test_printed_table_4_is_formula_14_rounded():
+    # the printed R/L/C values (t4_*) in place of the derived ones: 0.1 % off the
+    # Table 3 network, 0.48 % off Table 2 (docs/analogy.md)
+    p = PARAMS
+    printed = {"re1": p["t4_r1"], "re2": p["t4_r2"], "re3": p["t4_r3"], "le": p["t4_l"],
+               "ce": p["t4_c"]}
+    s = 2j * np.pi * FREQS
+    t = _motor_t("motor", params=printed)
+    assert rel(t, p["km"] * _ye(s, {**p, **printed})) <= 1e-9
+    assert 5e-4 < rel(t, _formula13(s)) < 2e-3
+    assert 4e-3 < rel(t, _table2(s)) < 6e-3
 
 
 def test_gyrator_motor_in_a_mobility_netlist_is_orders_of_magnitude_off():
@@ -215,6 +233,94 @@ def test_both_motor_forms_in_ngspice(ngspice):
     for kind in ("motor", "motor_fv"):
         ref = run(MOTOR.replace("{kind}", kind), cwd=NETLISTS, executable=ngspice).ac
         assert rel(-ref["i(vx)"], _motor_t(kind, ref["frequency"])) <= 1e-6, kind
+
+
+# --------------------------------------------------------------------------- overrides
+#: Mechanical values and km far from the study's: the electrical network must follow.
+OVERRIDE = {"c11": 500.0, "c22": 60.0, "c33": 2.5, "k11": 2.0e4, "b1": 300.0, "km": 3000.0}
+SEAT_FREQS = np.logspace(-1, 2, 61)
+
+
+def test_every_motor_takes_km_from_the_library():
+    # twoports.lib's km=4055 default is for ngspice only: no netlist may fall back on it
+    motors = [(f.name, i) for f in sorted(NETLISTS.glob("*.net"))
+              for i in parse_file(f).instances if i.subckt in ("motor", "motor_fv")]
+    assert motors
+    for name, inst in motors:
+        assert dict(inst.param_text).get("km") == "km", (name, inst.name)
+
+
+def _formula14(p):
+    """Table 4's network from the mechanical values: R = Km/c, L = Km/k, C = b/Km."""
+    km = p["km"]
+    return {"re1": km / p["c11"], "re2": km / p["c22"], "re3": km / p["c33"],
+            "le": km / p["k11"], "ce": p["b1"] / km}
+
+
+def _branches(mech, isd, km, c11):
+    """F/v of the motor branch of seat_mechatronic.net and of the T(s) network of
+    seat_isd_network.net, from their solutions (dict-like of complex arrays).
+
+    Motor: F = K·i with i the current through the motor's Vsense (K = √km), out of the
+    base.  T network: c11·v through Rc11 plus the current of Lk11 (base → n1).
+    """
+    v_m = mech["v(base)"] - mech["v(seat)"]
+    v_t = isd["v(base)"] - isd["v(seat)"]
+    return -np.sqrt(km) * mech["i(v.xm.vsense)"] / v_m, c11 + isd["i(lk11)"] / v_t
+
+
+def test_overrides_move_the_motor_network_with_the_mechanics():
+    p = {**PARAMS, **OVERRIDE}
+    mech = parse_file(NETLISTS / "seat_mechatronic.net", params=OVERRIDE)
+    isd = parse_file(NETLISTS / "seat_isd_network.net", params=OVERRIDE)
+    assert {k: mech.param(k) for k in ("re1", "re2", "re3", "le", "ce")} == pytest.approx(
+        _formula14(p), rel=1e-15)
+    assert read_mechanical(mech).network.element("m").km == OVERRIDE["km"]
+    s = 2j * np.pi * SEAT_FREQS
+    a = ac(mech, SEAT_FREQS, method="direct",
+           probes=["v(base)", "v(seat)", "i(v.xm.vsense)", "v(xh.head)"])
+    b = ac(isd, SEAT_FREQS, method="direct", probes=["v(base)", "v(seat)", "i(lk11)", "v(xh.head)"])
+    motor, network = _branches(a, b, OVERRIDE["km"], OVERRIDE["c11"])
+    ye = _ye(s, {**p, **_formula14(p)})
+    assert rel(motor, OVERRIDE["km"] * ye) <= 1e-9    # F/v = km·Y_e(s)
+    assert rel(motor, network) <= 1e-9                 # = the ISD seat's T(s) network
+    assert rel(network, _formula13(s, p)) <= 1e-9
+    assert rel(motor, _formula13(s)) > 0.1             # and it did move
+    for body in ("v(seat)", "v(xh.head)"):             # hence the same seat response
+        assert rel(a[body], b[body]) <= 1e-9, body
+
+
+def _overridden_copy(tmp_path: Path, values: dict) -> Path:
+    """netlists/ copied under tmp_path, with ``values`` written into lib/paper_params.lib
+    (ngspice has no parameter overrides: the library file itself is edited)."""
+    root = tmp_path / "netlists"
+    shutil.copytree(NETLISTS / "lib", root / "lib")
+    for name in ("seat_mechatronic.net", "seat_isd_network.net"):
+        shutil.copy(NETLISTS / name, root / name)
+    lib = root / "lib" / "paper_params.lib"
+    text = lib.read_text()
+    for name, v in values.items():
+        text, n = re.subn(rf"^\.param {name}=\S+", f".param {name}={v!r}", text, flags=re.M)
+        assert n == 1, name
+    lib.write_text(text)
+    return root
+
+
+@pytest.mark.ngspice
+def test_overrides_move_the_motor_network_in_ngspice(ngspice, tmp_path):
+    root = _overridden_copy(tmp_path, OVERRIDE)
+    mech = run(root / "seat_mechatronic.net", executable=ngspice).ac
+    isd = run(root / "seat_isd_network.net", executable=ngspice).ac
+    f = mech["frequency"]
+    s = 2j * np.pi * f
+    p = {**PARAMS, **OVERRIDE}
+    motor, network = _branches(mech, isd, OVERRIDE["km"], OVERRIDE["c11"])
+    assert rel(motor, OVERRIDE["km"] * _ye(s, {**p, **_formula14(p)})) <= 1e-9
+    assert rel(motor, network) <= 1e-9
+    assert rel(mech["v(xh.head)"], isd["v(xh.head)"]) <= 1e-9
+    # the edited file and parse_file(..., params=OVERRIDE) are the same model
+    ours = ac(parse_file(NETLISTS / "seat_mechatronic.net", params=OVERRIDE), f, method="direct")
+    assert rel(ours["v(xh.head)"], mech["v(xh.head)"]) <= 1e-6
 
 
 # --------------------------------------------------------------------------- transmissibility

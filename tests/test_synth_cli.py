@@ -109,6 +109,26 @@ def test_bad_keys_are_named(tmp_path, capsys, patch, key):
     assert f"key '{key}'" in err and "Traceback" not in err
 
 
+def test_km_defaults_to_the_library(tmp_path, capsys, monkeypatch):
+    from circuits import library, parse_file
+    from isd.synth import load_spec
+
+    lib = {p.name: p.value for p in parse_file(ROOT / "netlists" / "lib" / "paper_params.lib").params}
+    p = write(tmp_path, json.dumps(GOOD))
+    assert load_spec(p).km == lib["km"]
+    assert load_spec(p, 123.0).km == 123.0
+    assert load_spec(write(tmp_path, json.dumps({**GOOD, "km": 77}), "k.json")).km == 77.0
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert "netlists/lib/paper_params.lib" in " ".join(capsys.readouterr().out.split())
+    monkeypatch.setattr(library, "LIBRARY", tmp_path / "nowhere")
+    assert main([p, "-o", str(tmp_path / "o")]) == 2   # no library, no km: a clear message
+    err = capsys.readouterr().err
+    assert "key 'km' not given" in err and "paper_params.lib not found" in err
+    assert "Traceback" not in err
+    assert load_spec(p, 123.0).km == 123.0              # --km needs no library
+
+
 def test_missing_key_and_bad_json(tmp_path, capsys):
     p = write(tmp_path, json.dumps({"name": "x", "numerator": [1]}))
     assert main([p]) == 2

@@ -5,17 +5,23 @@ nodal analysis of the emitted network (independent of the series–parallel tree
 lcapy's admittance of the lcapy netlist, our MNA on the emitted netlist, and
 numpy evaluation of T(s).
 """
+from pathlib import Path
+
 import numpy as np
 import pytest
 import sympy as sp
 from hypothesis import HealthCheck, given, settings, strategies as st
 
+from circuits import parse_file
 from isd.positive_real import certify
 from isd.synthesis import (FIVE_ELEMENT, FORMS, FormNotApplicable, Leaf, NotPositiveReal, Parallel,
                            Series, from_tree, round_trip_residual, synthesise)
 from isd.synthesis.netlists import mechanical_netlist
 
-STUDY = ((1.28e7, 4.86e9, 4.66e8), (2.03e4, 7.15e6, 7.35e5))
+#: The study's parameters, read by the parser (t2_*: Table 2 as printed).
+PAPER = {p.name: p.value for p in parse_file(Path(__file__).resolve().parents[1] / "netlists"
+                                             / "lib" / "paper_params.lib").params}
+STUDY = (tuple(PAPER[f"t2_a{i}"] for i in (2, 1, 0)), tuple(PAPER[f"t2_b{i}"] for i in (2, 1, 0)))
 S = 1j * np.logspace(-3, 3, 61) * 1.000123  # off the integer-born zeros
 
 
@@ -46,7 +52,7 @@ def test_study_gives_fig3_network_reproducing_table2():
 
 
 def test_table3_values_are_recovered_from_exact_coefficients():
-    t3 = dict(c11=633.29, c22=45.09, c33=1.1, k11=16291.0, b1=439.0)
+    t3 = {k: PAPER[k] for k in ("c11", "c22", "c33", "k11", "b1")}  # Table 3
     r = synthesise(*f13(**t3), form="five-A1")
     for k, v in t3.items():
         assert r.network.values()[k] == pytest.approx(v, rel=1e-9)
@@ -83,7 +89,7 @@ def test_every_closed_form_matches_formula_symbolically():
 
 
 def test_lcapy_oracle_on_study():
-    lcapy = pytest.importorskip("lcapy")
+    import lcapy
     from circuits import parse_string
     from circuits.writer import to_lcapy
 

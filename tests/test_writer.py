@@ -358,7 +358,8 @@ def test_ngspice_runs_every_card_kind(ngspice, hier, tmp_path):
 # --------------------------------------------------------------------------- lcapy
 @pytest.fixture(scope="module")
 def lcapy():
-    return pytest.importorskip("lcapy")
+    import lcapy  # a runtime dependency; imported lazily because its import is slow
+    return lcapy
 
 
 def _z_at(expr, freqs):

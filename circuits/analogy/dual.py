@@ -32,6 +32,7 @@ from types import MappingProxyType
 from typing import Callable, Mapping, Sequence
 
 from ..elements import GROUND
+from ..library import two_port_text
 from ..netlist import Netlist
 from ..parser import parse_string
 from . import spice
@@ -180,9 +181,9 @@ def to_force_voltage(network: MechanicalNetwork, analyses: Sequence[str] = (DEFA
             key, sign = ((a, b), 1) if (a, b) in pairs else ((b, a), -1)
             e_vel[e.name] = (f"i({pairs[key][1].ammeter.lower()})", sign)
     forces = {name: f"v({s[0]},{s[1]})" for name, s in spans.items()}
-    defs = [spice.TWO_PORTS["transformer"]] if pairs else []
+    defs = [two_port_text("transformer")] if pairs else []
     if "MechatronicInerter" in used:
-        defs.append(spice.TWO_PORTS["motor_fv"])
+        defs.append(two_port_text("motor_fv"))
     show = list(velocities) if velocities is not None else list(network.nodes)
     unknown = [n for n in show if n.lower() not in velocity]
     if unknown:

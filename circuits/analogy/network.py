@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 from ..elements import GROUND
+from ..library import two_port_text
 from ..netlist import Netlist
 from ..parser import parse_string
 from . import spice
@@ -189,7 +190,7 @@ class MechanicalNetwork:
         outs = list(outputs) if outputs is not None else [f"v({n})" for n in self.nodes]
         lines = [self.title, _HEADER, *pcards]
         if uses_motor:
-            lines.append(spice.TWO_PORTS["motor"])
+            lines.append(two_port_text("motor"))
         lines += cards + list(analyses) + spice.print_cards(outs) + [".end"]
         return "\n".join(lines) + "\n"
 

@@ -1,9 +1,10 @@
 """Text pieces shared by the mobility and the force-voltage writers.
 
 Numbers are written with :func:`circuits.writer.number_text`, so that parsing
-the text gives back exactly the same floats.  The two-port definitions below are
-copies of ``netlists/lib/twoports.lib`` (a test keeps them identical), inlined so
-that a generated netlist needs no ``.include``.
+the text gives back exactly the same floats.  The two-port subcircuits are not
+kept here: writers inline the text of ``netlists/lib/twoports.lib``
+(:func:`circuits.library.two_port_text`), so that a generated netlist needs no
+``.include`` and the library stays their only definition.
 """
 from __future__ import annotations
 
@@ -13,26 +14,6 @@ import re
 from ..expr import CONSTANTS, FUNCTIONS
 from ..writer import number_text, waveform_text
 from .mechanics import MechanicalSource
-
-TWO_PORTS = {
-    "transformer": """\
-.subckt transformer p1 n1 p2 n2 params: n=1
-E1 p1 x p2 n2 {n}
-Vsense x n1 0
-F1 n2 p2 Vsense {n}
-.ends transformer""",
-    "motor": """\
-.subckt motor mp mn ep en params: km=4055
-E1 ep x mp mn {sqrt(km)}
-Vsense x en 0
-F1 mn mp Vsense {sqrt(km)}
-.ends motor""",
-    "motor_fv": """\
-.subckt motor_fv mp mn ep en params: km=4055
-G1 mp mn ep en {1/sqrt(km)}
-G2 en ep mp mn {1/sqrt(km)}
-.ends motor_fv""",
-}
 
 _IDENT = re.compile(r"[a-z_][a-z0-9_]*\Z")
 # names an expression or ngspice reads as something else

@@ -12,18 +12,8 @@ from __future__ import annotations
 
 from .network import Network
 
-__all__ = ["MOTOR_SUBCKT", "AC_CARD", "mechanical_netlist", "network_lib", "element_cards"]
+__all__ = ["AC_CARD", "mechanical_netlist", "network_lib", "element_cards"]
 
-#: The mechatronic motor two-port (same as ``netlists/lib/twoports.lib``), inlined so
-#: that written files are self-contained.  e = K·v, F = K·i, K = √km: an ideal
-#: transformer of ratio K in the mobility analogy, F/v = km·Y_external.
-MOTOR_SUBCKT = """\
-.subckt motor mp mn ep en params: km=4055
-E1 ep x mp mn {sqrt(km)}
-Vsense x en 0
-F1 mn mp Vsense {sqrt(km)}
-.ends motor
-"""
 #: Default sweep of the written test benches [Hz].
 AC_CARD = ".ac dec 20 0.01 1000"
 

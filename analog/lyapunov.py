@@ -1,0 +1,242 @@
+"""Stationary variances of many filter-driven systems, and their exact gradients.
+
+Convention: white noise ``w`` of one-sided PSD ``psd`` [unit²/Hz], i.e.
+E[w(t)w(t+τ)] = (psd/2)·δ(τ).  For ``ξ' = A ξ + B w``, ``y = C ξ`` the
+stationary covariance solves ``A P + P Aᵀ + (psd/2) B Bᵀ = 0`` and
+``var(y) = C P Cᵀ``.
+
+The systems of a design loop are a fixed shaping filter (the first ``q``
+states, e.g. road → vehicle body) driving a circuit: ``A`` is block
+lower-triangular.  :func:`cascade_variances` uses that: the filter's block is
+small, and the circuit's block is diagonalised on its own (a smaller
+eigenproblem than the whole).  All formulas use transposes, never conjugates,
+so they are analytic in the entries and complex-step derivatives pass through.
+
+:func:`weighted_gradient` gives the exact gradient of ``Σ_i w_i var_i`` from the
+two gramians: ``P`` (above) and ``Y`` with ``Aᵀ Y + Y A + Σ w_i c_iᵀ c_i = 0``:
+``dJ = 2 tr(Y dA P) + tr(Y dQ) + 2 Σ_i w_i c_i P dc_iᵀ``.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import scipy.linalg as sla
+
+from .reduction import BatchStateSpace
+
+#: Output kinds: the quantity itself, its time derivative, its time integral.
+KINDS = ("value", "rate", "integral")
+#: A white-noise feed-through or DC gain below FEED_TOL × its bound is zero.
+FEED_TOL = 1e-9
+#: Eigenvector condition number above which the dense Bartels–Stewart solver is used.
+EIG_COND_LIMIT = 1e8
+
+
+def output_systems(bss: BatchStateSpace, L: np.ndarray, kinds: Sequence[str]):
+    """``(indices, A, B, C)`` per structure group for outputs of the MNA unknowns.
+
+    Parameters
+    ----------
+    bss : BatchStateSpace
+    L : ndarray (p, n)
+        Output rows over the MNA unknowns (``BatchSystem.output_matrix``).
+    kinds : sequence of {"value", "rate", "integral"}
+        Per row: ``L x`` (e.g. a velocity [m/s]), its time derivative
+        (acceleration [m/s²]) or its time integral (displacement [m]; stationary
+        only when the row has no DC gain from the noise, e.g. a relative
+        displacement across a spring).
+
+    Returns
+    -------
+    systems : list of (indices, A (g, r, r), B (g, r, 1), C (g, p, r))
+    finite : ndarray (N, p) of bool
+        False where an output has no finite stationary variance (it follows the
+        white noise, or its integral drifts).
+    """
+    L = np.asarray(L, dtype=float)
+    kinds = list(kinds)
+    if len(kinds) != L.shape[0] or any(k not in KINDS for k in kinds):
+        raise ValueError(f"one kind per output row, each one of {', '.join(KINDS)}")
+    q = bss.filter_order
+    Lz = np.hstack([np.zeros((L.shape[0], q)), L])
+    finite = np.zeros((bss.designs, L.shape[0]), dtype=bool)
+    out = []
+    for idx, A, B, P, D in bss.groups:
+        CP = Lz @ P                                     # (g, p, r)
+        aCP = np.abs(CP)
+        aB = np.abs(B)
+        # a direct white-noise path into the output (bound: the sum of magnitudes)
+        ok = np.abs((Lz @ D)[..., 0]) <= FEED_TOL * np.maximum(
+            (np.abs(Lz) @ np.abs(P) @ aB)[..., 0], 1e-300)
+        C = np.empty_like(CP)
+        for i, kind in enumerate(kinds):
+            row = CP[:, i:i + 1]
+            if kind == "value":
+                C[:, i] = row[:, 0]
+            elif kind == "rate":
+                C[:, i] = (row @ A)[:, 0]
+                feed = (row @ B)[:, 0, 0]           # must vanish: no noise in the derivative
+                bound = (aCP[:, i:i + 1] @ aB)[:, 0, 0]
+                ok[:, i] &= np.abs(feed) <= FEED_TOL * np.maximum(bound, 1e-300)
+            else:
+                CAinv = np.swapaxes(np.linalg.solve(np.swapaxes(A, 1, 2), np.swapaxes(row, 1, 2)), 1, 2)
+                C[:, i] = CAinv[:, 0]               # ∫ y dt = C A⁻¹ ξ when the DC gain is zero
+                # whether the DC gain vanishes is structural: decided on the group's first design
+                ok[:, i] &= dc_gain_vanishes(A[0].real, B[0].real, row[0].real)
+        finite[idx] = ok
+        out.append((idx, A, B, C))
+    return out, finite
+
+
+#: A DC gain below DC_TOL × the transfer's resonant magnitude is zero (structurally).
+DC_TOL = 1e-8
+
+
+def dc_gain_vanishes(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> bool:
+    """Whether ``C (sI − A)⁻¹ B`` is zero at s = 0, so that the output's integral is stationary.
+
+    The DC gain of, e.g., a relative velocity across a spring is zero exactly,
+    but computes to rounding; it is compared with the transfer's magnitude at
+    the system's natural frequencies |λ_k| (where it is large), not with 0.
+    """
+    n = A.shape[0]
+    if n == 0:
+        return True
+    dc = abs((C @ np.linalg.solve(A, B))[0, 0])
+    lam = np.linalg.eigvals(A)
+    peak = 0.0
+    for w in np.unique(np.abs(lam)):
+        peak = max(peak, abs((C @ np.linalg.solve(1j * w * np.eye(n) - A, B))[0, 0]))
+    return bool(dc <= DC_TOL * peak)
+
+
+def cascade_variances(A: np.ndarray, B: np.ndarray, C: np.ndarray, q: int,
+                      psd: float = 1.0) -> np.ndarray:
+    """Stationary output variances of block lower-triangular systems.
+
+    Parameters
+    ----------
+    A : ndarray (N, n, n)
+        ``[[Af, 0], [Asf, As]]`` with the filter block ``Af`` of order ``q``.
+    B : ndarray (N, n, 1)
+    C : ndarray (N, p, n)
+    q : int
+        Order of the driving filter (0: an unstructured system).
+    psd : float
+        One-sided PSD of the white noise [unit²/Hz].
+
+    Returns
+    -------
+    ndarray (N, p)
+        ``diag(C P Cᵀ)``; real for real input (imaginary rounding dropped),
+        complex for complex-step input.  NaN where a system is not
+        asymptotically stable.
+    """
+    complex_step = np.iscomplexobj(A) or np.iscomplexobj(B) or np.iscomplexobj(C)
+    N, n = A.shape[0], A.shape[1]
+    Q = 0.5 * psd * (B @ np.swapaxes(B, 1, 2))
+    Af, Asf, As = A[:, :q, :q], A[:, q:, :q], A[:, q:, q:]
+    Cf, Cs = C[:, :, :q], C[:, :, q:]
+    with np.errstate(all="ignore"):
+        if N > 1 and np.all(Af == Af[:1]):  # one driving filter for the whole batch
+            lf, Vf, Vfi, cf = (np.broadcast_to(x, (N,) + x.shape[1:]) for x in _modal(Af[:1]))
+        else:
+            lf, Vf, Vfi, cf = _modal(Af)
+        ls, Vs, Vsi, cs = _modal(As)
+        # filter block
+        Qh = Vfi @ Q[:, :q, :q] @ np.swapaxes(Vfi, 1, 2)
+        Pff = Vf @ (-Qh / (lf[:, :, None] + lf[:, None, :])) @ np.swapaxes(Vf, 1, 2)
+        # coupling block: As Psf + Psf Afᵀ = −(Asf Pff + Qsf)
+        Rh = Vsi @ (Asf @ Pff + Q[:, q:, :q]) @ np.swapaxes(Vfi, 1, 2)
+        Psf = Vs @ (-Rh / (ls[:, :, None] + lf[:, None, :])) @ np.swapaxes(Vf, 1, 2)
+        # circuit block: As Pss + Pss Asᵀ = −(Asf Psfᵀ + Psf Asfᵀ + Qss)
+        T = Asf @ np.swapaxes(Psf, 1, 2)
+        Sh = Vsi @ (T + np.swapaxes(T, 1, 2) + Q[:, q:, q:]) @ np.swapaxes(Vsi, 1, 2)
+        Z = -Sh / (ls[:, :, None] + ls[:, None, :])
+        CsV = Cs @ Vs
+        var = (np.einsum("npi,nij,npj->np", Cf, Pff, Cf)
+               + 2 * np.einsum("npi,nij,npj->np", Cs, Psf, Cf)
+               + np.einsum("npi,nij,npj->np", CsV, Z, CsV))
+    stable = np.ones(N, dtype=bool)
+    if q:
+        stable &= lf.real.max(axis=1) < 0
+    if n - q:
+        stable &= ls.real.max(axis=1) < 0
+    well = (cf < EIG_COND_LIMIT) & (cs < EIG_COND_LIMIT)
+    if not complex_step:
+        var = var.real
+        for k in np.flatnonzero(stable & ~well):  # no reliable modal basis: Bartels–Stewart
+            P = sla.solve_continuous_lyapunov(A[k], -Q[k])
+            var[k] = np.einsum("pi,ij,pj->p", C[k], P, C[k])
+    var = np.where(stable[:, None], var, np.nan)
+    return var
+
+
+def _modal(M: np.ndarray):
+    """Eigenvalues, eigenvectors, their inverse and the 1-norm condition number."""
+    N, n = M.shape[0], M.shape[-1]
+    if n == 0:
+        z = np.zeros((N, 0, 0), dtype=complex)
+        return np.zeros((N, 0), dtype=complex), z, z, np.ones(N)
+    lam, V = np.linalg.eig(M)
+    try:
+        Vi = np.linalg.inv(V)
+    except np.linalg.LinAlgError:
+        Vi = np.full(V.shape, np.nan + 0j)
+    cond = np.abs(V).sum(axis=1).max(axis=1) * np.abs(Vi).sum(axis=1).max(axis=1)
+    cond = np.where(np.isfinite(cond), cond, np.inf)
+    return lam, V, Vi, cond
+
+
+def variances(bss: BatchStateSpace, L: np.ndarray, kinds: Sequence[str]) -> np.ndarray:
+    """Exact stationary variances (N, p) of outputs (see :func:`output_systems`).
+
+    Units: the outputs' squared (e.g. [m²/s⁴] for an acceleration).  NaN for
+    designs that could not be reduced, are not asymptotically stable, or whose
+    output has no finite stationary variance.
+    """
+    systems, finite = output_systems(bss, L, kinds)
+    var = np.full((bss.designs, np.shape(L)[0]), np.nan,
+                  dtype=complex if any(np.iscomplexobj(s[1]) for s in systems) else float)
+    for idx, A, B, C in systems:
+        var[idx] = cascade_variances(A, B, C, bss.filter_order, bss.psd)
+    var[~finite] = np.nan
+    return var
+
+
+def weighted_gradient(A: np.ndarray, B: np.ndarray, C: np.ndarray, dA: np.ndarray,
+                      dB: np.ndarray, dC: np.ndarray, weights: np.ndarray,
+                      psd: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Variances of one system and the gradient of ``J = Σ_i w_i var_i`` (adjoint method).
+
+    Parameters
+    ----------
+    A, B, C : ndarray (n, n), (n, 1), (p, n)
+        The (real) system at the design.
+    dA, dB, dC : ndarray (d, n, n), (d, n, 1), (d, p, n)
+        Their derivatives with respect to d design variables.
+    weights : ndarray (p,)
+        ``∂J/∂var_i``.
+    psd : float
+        One-sided PSD of the white noise [unit²/Hz].
+
+    Returns
+    -------
+    var : ndarray (p,)
+    grad : ndarray (d,)
+        ``dJ/dθ_k = 2 tr(Y dA_k P) + tr(Y dQ_k) + 2 Σ_i w_i c_i P dc_{i,k}ᵀ`` with
+        the controllability gramian ``P`` and the weighted observability gramian
+        ``Y`` (``Aᵀ Y + Y A + Cᵀ W C = 0``): two Lyapunov solves for any d.
+    """
+    w = np.asarray(weights, dtype=float)
+    Q = 0.5 * psd * (B @ B.T)
+    P = sla.solve_continuous_lyapunov(A, -Q)
+    P = 0.5 * (P + P.T)
+    Y = sla.solve_continuous_lyapunov(A.T, -(C.T * w) @ C)
+    Y = 0.5 * (Y + Y.T)
+    var = np.einsum("pi,ij,pj->p", C, P, C)
+    dQ = 0.5 * psd * (dB @ B.T + B @ np.swapaxes(dB, 1, 2))
+    grad = (2 * np.einsum("ij,kjl,li->k", Y, dA, P) + np.einsum("ij,kji->k", Y, dQ)
+            + 2 * np.einsum("p,pi,ij,kpj->k", w, C, P, dC))
+    return var, grad

@@ -1,0 +1,289 @@
+"""Exact state space of many noise-driven designs of one circuit, in one pass.
+
+A white-noise shaping filter (``xf' = Af xf + Bf w``, ``u = Cf xf``) drives one
+source of the circuit ``C x' + G x = B u``.  Together they form the descriptor
+system ``E z' = A z + B w``, ``z = [xf; x]``, which is reduced for every design
+to ``ξ' = A ξ + B w``, ``z = P ξ + D w`` with ``ξ = [xf; ξc]``: the filter
+states come first and stay untouched, so ``A`` is block lower-triangular
+(the filter drives the circuit, never the reverse).
+
+The transformations depend on the circuit's *structure* only and are found once
+per structure, on a representative design:
+
+* the kernel of the circuit's ``C`` (nodes without capacitance, source branch
+  currents, floating capacitor groups) by an SVD with a rank threshold;
+* for index 2 (a voltage source fixing a capacitor voltage — a velocity source
+  driving an inerter), the constraint rows and a pivoted choice of the
+  eliminated coordinates.
+
+Each design of the group is verified to share the structure (the structurally
+zero blocks vanish to rounding, the retained blocks are well conditioned) and
+is then reduced with products and solves only, which are analytic in the matrix
+entries: complex-step derivatives pass through exactly.  Designs with another
+structure (a value of exactly zero removes a branch) get their own plan.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from .batch import BatchSystem
+from .statespace import _equilibrate
+
+#: Singular values below RANK_TOL × the largest are zero (after equilibration).
+RANK_TOL = 1e-11
+#: Structurally zero blocks must be below STRUCTURE_TOL × the block's scale.
+STRUCTURE_TOL = 1e-9
+#: A retained block with a 1-norm condition number above this is singular.
+COND_LIMIT = 1e12
+
+
+@dataclass(frozen=True, eq=False)
+class BatchStateSpace:
+    """Exact state space of N filtered-noise-driven designs.
+
+    ``ξ' = A ξ + B w``, ``z = P ξ + D w``, ``z = [filter states; MNA unknowns]``,
+    ``w`` white noise of one-sided PSD ``psd``; the first ``filter_order``
+    states are the filter's.  ``valid[k]`` is False where design ``k`` could
+    not be reduced (singular pencil, index above 2, or numerically degenerate).
+
+    Attributes
+    ----------
+    groups : tuple of (indices, A, B, P, D)
+        Per structure: the designs' indices and stacked ``A (g, r, r)``,
+        ``B (g, r, 1)``, ``P (g, q + n, r)``, ``D (g, q + n, 1)``.
+    """
+
+    groups: tuple[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], ...]
+    designs: int
+    filter_order: int
+    psd: float
+    valid: np.ndarray
+
+
+def combine(batch: BatchSystem, source: str, filt) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Descriptor form ``E z' = A z + B w`` of *white noise → filter → source → circuit*.
+
+    ``filt`` is an :class:`analog.stochastic.ShapingFilter` (its feed-through
+    ``D`` puts white noise on the source directly, as the first-order road
+    velocity does); every other source of the circuit is zero.
+    """
+    names = [s.lower() for s in batch.template.inputs]
+    if source.lower() not in names:
+        raise KeyError(f"no independent source '{source}' in the circuit "
+                       f"(sources: {', '.join(batch.template.inputs) or 'none'})")
+    j = names.index(source.lower())
+    N, n, q = batch.designs, batch.size, filt.A.shape[0]
+    E = np.zeros((N, q + n, q + n), dtype=batch.G.dtype)
+    A = np.zeros_like(E)
+    E[:, :q, :q] = np.eye(q)
+    E[:, q:, q:] = batch.C
+    A[:, :q, :q] = filt.A
+    A[:, q:, :q] = batch.B[:, [j]] @ filt.C
+    A[:, q:, q:] = -batch.G
+    B = np.zeros((q + n, 1))
+    B[:q] = filt.B
+    B[q:] = batch.B[:, [j]] @ filt.D  # a filter with feed-through puts noise on the source
+    return E, A, B
+
+
+class Reducer:
+    """Reduces batches of one circuit driven through one filter; keeps the plans.
+
+    Plans (structures) found on earlier calls are tried first, so a design loop
+    pays for the SVDs once per structure.
+    """
+
+    def __init__(self, source: str, filt):
+        self.source, self.filt = source, filt
+        self.q = filt.A.shape[0]
+        self._plans: list[_Plan] = []
+
+    def __call__(self, batch: BatchSystem) -> BatchStateSpace:
+        E, A, B = combine(batch, self.source, self.filt)
+        N = E.shape[0]
+        todo = np.arange(N)
+        groups, valid = [], np.zeros(N, dtype=bool)
+        tried = 0
+        while len(todo):
+            if tried < len(self._plans):
+                plan = self._plans[tried]
+                tried += 1
+            else:
+                rep = int(todo[0])
+                plan = _Plan.build(E[rep].real, A[rep].real, self.q)
+                if plan is None:
+                    todo = todo[1:]  # the representative itself cannot be reduced
+                    continue
+                tried = len(self._plans) + 1
+            ok, mats = plan.apply(E[todo], A[todo], B)
+            if plan not in self._plans:
+                if not ok[0]:  # the representative fails its own checks: degenerate
+                    todo = todo[1:]
+                    continue
+                self._plans.append(plan)
+            if np.any(ok):
+                idx = todo[ok]
+                groups.append((idx,) + tuple(m[ok] for m in mats))
+                valid[idx] = True
+                todo = todo[~ok]
+        return BatchStateSpace(tuple(groups), N, self.q, float(self.filt.psd), valid)
+
+
+def reduce_driven(batch: BatchSystem, source: str, filt) -> BatchStateSpace:
+    """One-off :class:`Reducer` call."""
+    return Reducer(source, filt)(batch)
+
+
+@dataclass(frozen=True, eq=False)
+class _Plan:
+    """One structure: scalings, bases and pivots from a representative design."""
+
+    r_scale: np.ndarray
+    c_scale: np.ndarray
+    U: np.ndarray          # [range | kernel] rows of E (filter block: identity)
+    V: np.ndarray          # [range | kernel] columns of E
+    rank: int
+    Pa: np.ndarray | None  # bases of the algebraic block (index 2 only)
+    Qa: np.ndarray | None
+    q2: int                # rank of the algebraic block
+    pivots: np.ndarray | None  # ζ1 coordinates eliminated by the constraints
+    free: np.ndarray | None    # ζ1 coordinates kept as states (filter first)
+
+    @staticmethod
+    def build(E: np.ndarray, A: np.ndarray, q: int) -> _Plan | None:
+        if not (np.all(np.isfinite(E)) and np.all(np.isfinite(A))):
+            return None
+        nz = E.shape[0]
+        r, c = _equilibrate(A, E)
+        Es, As = r[:, None] * E * c[None, :], r[:, None] * A * c[None, :]
+        # SVD of the circuit block only: the filter coordinates stay as they are
+        Uc, s, Vch = np.linalg.svd(Es[q:, q:])
+        top = max(s[0] if len(s) else 0.0, np.abs(Es[:q, :q]).max(initial=0.0), 1e-300)
+        rc = int(np.count_nonzero(s > RANK_TOL * top))
+        U, V = np.eye(nz), np.eye(nz)
+        U[q:, q:], V[q:, q:] = Uc, Vch.T
+        # columns: [filter | circuit range | circuit kernel]
+        rank = q + rc
+        A22 = U[:, rank:].T @ As @ V[:, rank:]
+        m = nz - rank
+        if m == 0:
+            return _Plan(r, c, U, V, rank, None, None, 0, None, None)
+        Pa, sa, Qah = np.linalg.svd(A22)
+        scale = max(np.abs(As).max(), 1e-300)
+        q2 = int(np.count_nonzero(sa > RANK_TOL * scale))
+        if q2 == m:
+            return _Plan(r, c, U, V, rank, None, None, m, None, None)
+        K = Pa[:, q2:].T @ U[:, rank:].T @ As @ V[:, :rank]  # constraints K ζ1 = 0
+        m2 = m - q2
+        # eliminate circuit coordinates only, so the filter states remain states
+        _, R, perm = sla.qr(K[:, q:], pivoting=True)
+        if m2 > rc or abs(R[m2 - 1, m2 - 1]) <= RANK_TOL * max(np.abs(K).max(), 1e-300):
+            return None  # dependent constraints: a singular pencil or index above 2
+        pivots = q + perm[:m2]
+        free = np.concatenate([np.arange(q), q + perm[m2:]])
+        return _Plan(r, c, U, V, rank, Pa, Qah.T, q2, pivots, free)
+
+    def apply(self, E: np.ndarray, A: np.ndarray, B: np.ndarray):
+        """Reduce designs (g, nz, nz) with this structure: (ok mask, (A, B, P, D))."""
+        g, nz = E.shape[0], E.shape[1]
+        r, c, U, V, k = self.r_scale, self.c_scale, self.U, self.V, self.rank
+        Es = U.T @ (r[:, None] * E * c[None, :]) @ V
+        As = U.T @ (r[:, None] * A * c[None, :]) @ V
+        Bs = U.T @ (r[:, None] * B)
+        ok = np.ones(g, dtype=bool)
+        if k < nz:  # E's kernel must be structural
+            e_scale = np.abs(Es).max(axis=(1, 2))
+            off = np.maximum(np.abs(Es[:, k:, :]).max(axis=(1, 2)),
+                             np.abs(Es[:, :, k:]).max(axis=(1, 2)))
+            ok &= off <= STRUCTURE_TOL * e_scale
+        E11inv, good = _inverse(Es[:, :k, :k])
+        ok &= good
+        A11, A12, A21, A22 = As[:, :k, :k], As[:, :k, k:], As[:, k:, :k], As[:, k:, k:]
+        B1, B2 = Bs[:k], Bs[k:]
+        V1, V2 = V[:, :k], V[:, k:]
+        if self.Pa is None:  # index 1 (or an ODE)
+            if nz - k:
+                A22inv, good = _inverse(A22)
+                ok &= good
+                X = -A22inv @ A21  # ζ2 = X ζ1 + Xb w
+                Xb = -A22inv @ B2
+                Ared = E11inv @ (A11 + A12 @ X)
+                Bred = E11inv @ (B1 + A12 @ Xb)
+                Pz = V1 + V2 @ X
+                D = V2 @ Xb
+            else:
+                Ared = E11inv @ A11
+                Bred = E11inv @ B1
+                Pz = np.broadcast_to(V1, (g, nz, k)).copy()
+                D = np.zeros((g, nz, 1), dtype=Ared.dtype)
+        else:
+            q2, Pa, Qa = self.q2, self.Pa, self.Qa
+            R2 = Pa.T @ A22 @ Qa  # [[S, 0], [0, 0]] for every design of the group
+            a_scale = np.abs(As).max(axis=(1, 2))
+            off = np.maximum(np.abs(R2[:, q2:, :]).max(axis=(1, 2)),
+                             np.abs(R2[:, :, q2:]).max(axis=(1, 2)))
+            ok &= off <= STRUCTURE_TOL * a_scale
+            Sinv, good = _inverse(R2[:, :q2, :q2])
+            ok &= good
+            R = Pa.T @ A21
+            Ra, Kc = R[:, :q2], R[:, q2:]
+            Bp = Pa.T @ B2
+            Ba, Bk = Bp[:q2], Bp[q2:]
+            # a constraint on the states that follows white noise has no stationary answer
+            ok &= bool(np.abs(Bk).max(initial=0.0) <= STRUCTURE_TOL * max(np.abs(Bs).max(), 1e-300))
+            m2 = Kc.shape[1]
+            G12 = A12 @ Qa
+            Ga, Gb = G12[:, :, :q2], G12[:, :, q2:]
+            Kainv, good = _inverse(Kc[:, :, self.pivots])
+            ok &= good
+            N = np.zeros((g, k, k - m2), dtype=As.dtype)  # ζ1 = N ξ
+            N[:, self.pivots, :] = -Kainv @ Kc[:, :, self.free]
+            N[:, self.free, :] = np.eye(k - m2)
+            Y = -Sinv @ Ra  # η1 = Y ζ1 + Yb w
+            Yb = -Sinv @ Ba
+            M_F = E11inv @ ((A11 + Ga @ Y) @ N)
+            M_Gb = E11inv @ Gb
+            M_B = E11inv @ (B1 + Ga @ Yb)
+            Hinv, good = _inverse(Kc @ M_Gb)  # hidden constraint K ζ1' = 0
+            ok &= good
+            Z_F = -Hinv @ (Kc @ M_F)  # η2 = Z_F ξ + Z_B w
+            Z_B = -Hinv @ (Kc @ M_B)
+            Ared = (M_F + M_Gb @ Z_F)[:, self.free, :]
+            Bred = (M_B + M_Gb @ Z_B)[:, self.free, :]
+            Qa1, Qa2 = Qa[:, :q2], Qa[:, q2:]
+            Pz = V1 @ N + V2 @ (Qa1 @ (Y @ N) + Qa2 @ Z_F)
+            D = V2 @ (Qa1 @ Yb + Qa2 @ Z_B)
+        Pz = c[None, :, None] * Pz
+        D = c[None, :, None] * D
+        finite = np.all(np.isfinite(Ared), axis=(1, 2)) & np.all(np.isfinite(Pz), axis=(1, 2))
+        return ok & finite, (Ared, np.broadcast_to(Bred, (g,) + Bred.shape[-2:]).copy(), Pz, D)
+
+
+def _inverse(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverses of a stack and a mask of the well-conditioned ones (1-norm
+    condition number below :data:`COND_LIMIT`); rejected entries are replaced."""
+    g, n = M.shape[0], M.shape[-1]
+    if n == 0:
+        return np.zeros_like(M), np.ones(g, dtype=bool)
+    finite = np.all(np.isfinite(M), axis=(1, 2))
+    Ms = M.copy()
+    Ms[~finite] = np.eye(n)
+    with np.errstate(all="ignore"):
+        try:
+            inv = np.linalg.inv(Ms)
+            good = finite & np.ones(g, dtype=bool)
+        except np.linalg.LinAlgError:  # a singular one in the stack: one at a time
+            inv = np.empty_like(Ms)
+            good = finite.copy()
+            for i in range(g):
+                try:
+                    inv[i] = np.linalg.inv(Ms[i])
+                except np.linalg.LinAlgError:
+                    inv[i], good[i] = np.eye(n), False
+        cond = np.abs(Ms).sum(axis=1).max(axis=1) * np.abs(inv).sum(axis=1).max(axis=1)
+    good &= np.isfinite(cond) & (cond < COND_LIMIT)
+    inv[~good] = np.eye(n)
+    return inv, good

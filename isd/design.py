@@ -1,0 +1,246 @@
+"""Batched exact ride-comfort metrics of many designs of any seat netlist.
+
+The netlist is the model: a :class:`DesignSpace` parses it once, takes its
+roles from its ``*@`` declarations (:mod:`isd.roles`), lets any global
+``.param`` vary (:class:`Variable`), and evaluates N designs at once —
+element values vectorised (:mod:`circuits.parametric`), MNA stamped for all
+designs (:mod:`analog.batch`), reduced exactly (:mod:`analog.reduction`) and
+solved for the stationary variances (:mod:`analog.lyapunov`).  No element or
+node name appears in this code.
+
+Metrics (SI units; exact stationary values for white noise through the drive
+filter, one-sided PSD convention of :mod:`analog.stochastic`):
+
+* ``rms.<probe>`` — RMS acceleration [m/s²] of each declared velocity probe;
+* ``wk.<probe>`` — its ISO 2631-1 Wk-weighted RMS [m/s²] (on request);
+* ``sws`` — RMS of ``∫ (v(a) − v(b)) dt`` over the declared nodes [m];
+* ``transmissibility`` — ``rms.<seat> / rms.<base>`` (declared probes);
+* ``seat_factor`` — ISO 10326-1 SEAT = ``100 · wk.<seat> / wk.<base>`` [%] (needs both Wk).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from analog.batch import BatchAssembler
+from analog.lyapunov import cascade_variances, output_systems, weighted_gradient
+from analog.reduction import Reducer
+from analog.stochastic import ShapingFilter
+from circuits import Netlist, Probe
+from circuits.parametric import Parametric
+
+from .errors import SpecError
+from .roles import Roles, roles_of
+
+#: Complex-step size for derivatives of the reduced matrices (relative to the value).
+COMPLEX_STEP = 1e-30
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A design variable: a global ``.param`` with its search range.
+
+    Attributes
+    ----------
+    name : str
+        The ``.param`` (lower case).
+    low, high : float
+        Bounds, in the parameter's SI unit.
+    scale : {"log", "linear"}
+        How the optimisers move over the range (``log`` needs ``low > 0``).
+    """
+
+    name: str
+    low: float
+    high: float
+    scale: str = "log"
+
+    def __post_init__(self):
+        if self.scale not in ("log", "linear"):
+            raise SpecError(f"variables.{self.name}.scale: 'log' or 'linear', got {self.scale!r}")
+        if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
+            raise SpecError(f"variables.{self.name}: need finite low < high, got "
+                            f"[{self.low!r}, {self.high!r}]")
+        if self.scale == "log" and self.low <= 0:
+            raise SpecError(f"variables.{self.name}: a log scale needs low > 0, got {self.low!r}"
+                            " (use scale = \"linear\" for a range that includes 0)")
+
+    def decode(self, x: np.ndarray) -> np.ndarray:
+        """Unit-interval positions → values."""
+        x = np.clip(x, 0.0, 1.0)
+        if self.scale == "log":
+            return self.low * (self.high / self.low) ** x
+        return self.low + (self.high - self.low) * x
+
+    def encode(self, value: np.ndarray) -> np.ndarray:
+        """Values → unit-interval positions (clipped to the range)."""
+        v = np.clip(np.asarray(value, dtype=float), self.low, self.high)
+        if self.scale == "log":
+            return np.log(v / self.low) / np.log(self.high / self.low)
+        return (v - self.low) / (self.high - self.low)
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Metrics of N designs: name → array (N,), plus which designs are valid."""
+
+    values: dict[str, np.ndarray]
+    valid: np.ndarray
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.values[name]
+
+    def row(self, k: int) -> dict[str, float]:
+        """The metrics of design ``k`` as floats."""
+        return {name: float(v[k]) for name, v in self.values.items()}
+
+
+class DesignSpace:
+    """Exact batched evaluation of designs of one seat netlist.
+
+    Parameters
+    ----------
+    netlist : Netlist
+        The seat (or vehicle + seat) circuit, parsed once.
+    drive : ShapingFilter
+        White noise → the value of the input source (e.g. the road through a
+        quarter car, :func:`isd.models.base_filter`, or the road itself).
+    variables : sequence of str
+        Global ``.param`` names that vary between designs (may be empty).
+    roles : Roles, optional
+        By default the netlist's own declarations.
+    """
+
+    def __init__(self, netlist: Netlist, drive: ShapingFilter, variables: Sequence[str] = (),
+                 roles: Roles | None = None):
+        self.netlist = netlist
+        self.roles = roles_of(netlist) if roles is None else roles
+        self.roles.validate(netlist)
+        self.roles.require("input", "probes")
+        self.drive = drive
+        self.param = Parametric(netlist, list(variables))
+        self.variables = self.param.variables
+        self.assembler = BatchAssembler(netlist, self.param.varying)
+        self.reducer = Reducer(self.roles.source, drive)
+        probes = list(self.roles.probes.values())
+        rows = probes + ([f"v({self.roles.sws[0]},{self.roles.sws[1]})"] if self.roles.sws else [])
+        self._L = self.assembler.template.output_matrix(
+            [Probe.from_text(p) for p in rows])
+        self._kinds = ["rate"] * len(probes) + (["integral"] if self.roles.sws else [])
+        self.probe_names = tuple(self.roles.probes)
+
+    # ------------------------------------------------------------------ systems
+    def systems(self, designs: Mapping[str, np.ndarray], weighted: Sequence[str] = ()):
+        """Per structure group ``(indices, A, B, C)`` of the output rows
+        ``[rates of the probes, sws integral, Wk of the chosen probes]``, the
+        number of designs and the finiteness mask (N, rows)."""
+        elements = self.param.elements(designs)
+        n = _count(designs)
+        batch = self.assembler(elements, n)
+        bss = self.reducer(batch)
+        systems, finite = output_systems(bss, self._L, self._kinds)
+        if weighted:
+            from .comfort import append_filter
+            rows = [self.probe_names.index(p) for p in weighted]
+            systems = [(idx,) + append_filter(A, B, C, rows, "wk") for idx, A, B, C in systems]
+            finite = np.concatenate([finite, finite[:, rows]], axis=1)
+        return systems, n, finite, bss
+
+    def variances(self, designs: Mapping[str, np.ndarray], weighted: Sequence[str] = ()) -> np.ndarray:
+        """Variances (N, rows) of the output rows (see :meth:`systems`); NaN where invalid."""
+        systems, n, finite, bss = self.systems(designs, weighted)
+        complex_step = any(np.iscomplexobj(s[1]) for s in systems)
+        var = np.full(finite.shape, np.nan, dtype=complex if complex_step else float)
+        for idx, A, B, C in systems:
+            var[idx] = cascade_variances(A, B, C, bss.filter_order, bss.psd)
+        var[~finite] = np.nan
+        return var
+
+    def metrics(self, designs: Mapping[str, np.ndarray], weighted: Sequence[str] = ()) -> Metrics:
+        """Metrics of N designs (see the module docstring).
+
+        Parameters
+        ----------
+        designs : mapping
+            Variable → values (N,) (or scalars); variables left out keep their
+            netlist values.
+        weighted : sequence of str
+            Probe names whose Wk-weighted RMS is wanted as well.
+        """
+        var = self.variances(designs, weighted)
+        return Metrics(self.metrics_from_variances(var, weighted), _valid(var))
+
+    def metrics_from_variances(self, var: np.ndarray, weighted: Sequence[str] = ()) -> dict:
+        """The metric values of variance rows (analytic: complex-step safe)."""
+        root = np.sqrt(var.astype(complex)) if np.iscomplexobj(var) else np.sqrt(var)
+        names = self.probe_names
+        out = {f"rms.{p}": root[:, i] for i, p in enumerate(names)}
+        k = len(names)
+        if self.roles.sws:
+            out["sws"] = root[:, k]
+            k += 1
+        for j, p in enumerate(weighted):
+            out[f"wk.{p}"] = root[:, k + j]
+        if self.roles.transmissibility:
+            seat, base = self.roles.transmissibility
+            out["transmissibility"] = out[f"rms.{seat}"] / out[f"rms.{base}"]
+            if seat in weighted and base in weighted:  # ISO 10326-1: weighted seat / weighted floor
+                out["seat_factor"] = 100 * out[f"wk.{seat}"] / out[f"wk.{base}"]
+        return out
+
+    # ------------------------------------------------------------------ gradients
+    def gradient(self, design: Mapping[str, float], weights_of, weighted: Sequence[str] = ()):
+        """Exact gradient of a scalar function of the variances at one design.
+
+        ``weights_of(var)`` returns ``∂J/∂var`` (rows as in :meth:`systems`).
+        The reduced matrices' derivatives come from complex steps through the
+        (analytic) reduction; the gradient itself from the two gramians
+        (:func:`analog.lyapunov.weighted_gradient`).
+
+        Returns
+        -------
+        var : ndarray (rows,)
+        grad : dict of str to float
+            ``dJ/d(variable)`` for each variable [unit of J per unit of the variable].
+        """
+        names = self.variables
+        d = len(names)
+        base = {n: float(design[n]) for n in names}
+        pert = {}
+        for j, n in enumerate(names):
+            h = COMPLEX_STEP * max(abs(base[n]), 1.0)
+            col = np.full(d + 1, base[n], dtype=complex)
+            col[1 + j] += 1j * h
+            pert[n] = col
+        systems, _, finite, bss = self.systems(pert, weighted)
+        if len(systems) != 1 or len(systems[0][0]) != d + 1 or not np.all(finite):
+            raise ArithmeticError("the design has no finite stationary response to "
+                                  "differentiate (unstable, or outside one structure)")
+        idx, A, B, C = systems[0]
+        order = np.argsort(idx)
+        A, B, C = A[order], B[order], C[order]
+        steps = np.array([COMPLEX_STEP * max(abs(base[n]), 1.0) for n in names])
+        A0, B0, C0 = A[0].real, B[0].real, C[0].real
+        dA = A[1:].imag / steps[:, None, None]
+        dB = B[1:].imag / steps[:, None, None]
+        dC = C[1:].imag / steps[:, None, None]
+        Q = 0.5 * bss.psd * (B0 @ B0.T)
+        import scipy.linalg as sla
+        P = sla.solve_continuous_lyapunov(A0, -Q)
+        var = np.einsum("pi,ij,pj->p", C0, P, C0)
+        w = np.asarray(weights_of(var), dtype=float)
+        var, grad = weighted_gradient(A0, B0, C0, dA, dB, dC, w, bss.psd)
+        return var, dict(zip(names, grad.tolist()))
+
+
+def _count(designs: Mapping[str, np.ndarray]) -> int:
+    sizes = [np.size(v) for v in designs.values()]
+    return max(sizes + [1])
+
+
+def _valid(var: np.ndarray) -> np.ndarray:
+    v = np.real(var)
+    return np.all(np.isfinite(v) & (v > 0), axis=1)

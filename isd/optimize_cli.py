@@ -1,0 +1,150 @@
+"""``python -m isd.optimize SPEC.toml [-o DIR] [--seed N] [--force]``.
+
+Exit codes: 0 ok (a feasible optimum), 2 bad input (the key or file:line:col is
+named), 3 numerical failure (no feasible design, or a failed self-check), 4 the
+outputs cannot be written (or exist without ``--force``).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Sequence
+
+EPILOG = """\
+specification (TOML; SI units; paths relative to the file, else the bundled netlists/):
+  netlist = "seat_isd_network.net"   the circuit whose .params are designed; its *@ annotations
+                                     declare the roles (input source, probes, sws, transmissibility)
+  reference = "seat_passive.net"     design the objective and relative constraints compare against
+  [input]   road_class = "C" (ISO 8608 A-H), speed_kmh = 36, road_form = "standard"|"paper",
+            white_noise = "one-sided-unit"|"two-sided-unit",
+            vehicle = "quarter_car.net" (one-way: the road drives it, its *@ output drives the
+            netlist's *@ input; omit it for a two-way netlist whose *@ input is the road)
+  [variables] NAME = { low = L, high = H, scale = "log"|"linear" }   any global .param
+  [objective] terms = { "rms.seat" = 1.0, ... }, normalise = true, penalty = 100
+            metrics: rms.<probe> [m/s^2], wk.<probe> (ISO 2631-1 Wk) [m/s^2], sws [m],
+            transmissibility, seat_factor [%]
+  [[constraints]] metric = "sws", max = 1.0, relative = true   (metric <= max x reference)
+  [optimizer] method = "pso"|"de", particles = 40, iterations = 200, seed = 1, polish = true,
+            init = true (one particle starts at the netlist's own values)
+  [roles]   overrides of the netlist's declarations: input, probes, sws, transmissibility
+  [params]  .param overrides for every netlist of the spec
+
+outputs (DIR, default out/<spec stem>): optimum.json (variables, objective, every metric, each
+constraint with its margin, feasible, checks) and optimum.net (the netlist with the optimum
+substituted; runs in ngspice 39)."""
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from . import __version__
+    parser = argparse.ArgumentParser(
+        prog="python -m isd.optimize", formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Optimise the .param design variables of a seat netlist for ride comfort "
+                    "(exact stationary response to an ISO 8608 road).", epilog=EPILOG)
+    parser.add_argument("spec", help="the specification (TOML)")
+    parser.add_argument("-o", "--out", help="output directory (default: out/<spec stem>)")
+    parser.add_argument("--seed", type=int, help="random seed (overrides optimizer.seed)")
+    parser.add_argument("--force", action="store_true", help="replace existing output files")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    args = parser.parse_args(argv)
+
+    from circuits import NetlistError
+    from circuits.fileio import write_set
+
+    from .errors import CheckError, IsdError
+    from .runspec import run
+    from .spec import load_spec
+    try:
+        spec = load_spec(args.spec)
+    except IsdError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out) if args.out else Path("out") / spec.path.stem
+    if out.exists() and not out.is_dir():
+        print(f"error: --out {out} is a file, not a directory", file=sys.stderr)
+        return 4
+    existing = [n for n in ("optimum.json", "optimum.net") if (out / n).exists()]
+    if existing and not args.force:
+        print(f"error: {out / existing[0]} already exists (use --force to replace it)", file=sys.stderr)
+        return 4
+    try:
+        r = run(spec, seed=args.seed)
+    except (IsdError, NetlistError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except CheckError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 3
+    except ArithmeticError as exc:
+        print(f"error: numerical failure: {exc}", file=sys.stderr)
+        return 3
+    files = {"optimum.json": json.dumps(summary(r), indent=2) + "\n", "optimum.net": optimum_net(r)}
+    problem = write_set(out, files, force=args.force, inputs=[str(spec.path)])
+    if problem:
+        print(f"error: {problem}", file=sys.stderr)
+        return 4
+    res = r.result
+    print(_table(r))
+    print(f"written: {out / 'optimum.json'}, {out / 'optimum.net'}")
+    if not res.feasible:
+        print("error: no design meets the constraints; the best one found is written but it is "
+              "not an optimum (try more particles/iterations or looser constraints)", file=sys.stderr)
+        return 3
+    return 0
+
+
+def summary(r) -> dict:
+    """optimum.json: the run's result, constraints, checks and conventions."""
+    res, b = r.result, r.built
+    return {"spec": str(b.spec.path), "netlist": str(b.spec.netlist),
+            "reference": str(b.spec.reference) if b.spec.reference else None,
+            "input": dict(b.spec.road, vehicle=str(b.spec.vehicle) if b.spec.vehicle else None,
+                          coupling="one-way" if b.spec.vehicle else "two-way (one netlist)"),
+            **res.to_dict(), "reference_metrics": dict(b.reference), "checks": dict(r.checks),
+            "units": {"rms.*": "m/s^2", "wk.*": "m/s^2", "sws": "m", "transmissibility": "1",
+                      "seat_factor": "%", "variables": "SI units of each .param"},
+            "conventions": {"analogy": "force-current (mobility): velocity = voltage, force = current",
+                            "psd": "one-sided", "rms": "exact stationary (Lyapunov)",
+                            "white_noise": b.spec.road["white_noise"]}}
+
+
+def optimum_net(r) -> str:
+    """The netlist with the optimum substituted (self-contained; roles kept)."""
+    from circuits.annotations import read_annotations
+    from circuits.parametric import Parametric
+    from circuits.writer import to_net
+
+    b, res = r.built, r.result
+    net = Parametric(b.netlist, list(b.problem.names)).netlist_at(res.design)
+    text = to_net(net)
+    title, _, body = text.partition("\n")
+    notes = []
+    with open(b.netlist.path, encoding="utf-8", errors="replace") as fh:
+        lines = fh.read().splitlines()
+    for a in read_annotations(b.netlist.path):
+        notes.append(lines[a.loc.line - 1])
+        k = a.loc.line
+        while k < len(lines) and lines[k].startswith("*@+"):
+            notes.append(lines[k])
+            k += 1
+    head = [title, f"* Optimum of {b.spec.path.name} ({res.method}; objective {res.objective:.6g}; "
+                   f"{'feasible' if res.feasible else 'INFEASIBLE'}):",
+            "* " + ", ".join(f"{k}={v:.6g}" for k, v in res.design.items())]
+    return "\n".join(head + notes + [body])
+
+
+def _table(r) -> str:
+    res, ref = r.result, r.built.reference
+    lines = [f"{'metric':<22}{'optimum':>14}{'reference':>14}{'change':>10}"]
+    for k, v in res.metrics.items():
+        if k in ref and ref[k]:
+            lines.append(f"{k:<22}{v:>14.6g}{ref[k]:>14.6g}{100 * (v / ref[k] - 1):>9.2f}%")
+        else:
+            lines.append(f"{k:<22}{v:>14.6g}")
+    for c in res.constraints:
+        lines.append(f"constraint {c['metric']} <= {c['bound']:.6g}: "
+                     f"{'ok' if c['satisfied'] else 'VIOLATED'} (margin {100 * c['margin']:.3g} %)")
+    lines.append(f"objective {res.objective:.6g} ({res.method}, {res.evaluations} evaluations, "
+                 f"{res.seconds:.2f} s); batched vs netlist {r.checks['batched_vs_netlist_rel']:.2g}")
+    return "\n".join(lines)

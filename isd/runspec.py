@@ -1,0 +1,116 @@
+"""Run an optimisation specification: build, search, polish, check (numerics only).
+
+:func:`build` turns a :class:`isd.spec.Spec` into a :class:`isd.optimize.Problem`
+(netlists parsed once, roles from their declarations, the road drive one-way
+through a vehicle netlist or two-way in one netlist); :func:`run` searches,
+polishes and checks the optimum through the one-design netlist path.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from circuits import Netlist, parse_file
+from circuits.parametric import Parametric
+
+from . import optimize as op
+from .design import DesignSpace, Variable
+from .errors import CheckError
+from .models import netlist_metrics, vehicle_filter
+from .road import Road
+from .roles import roles_of
+from .spec import Spec
+
+#: Largest relative difference allowed between the batched and the one-design path.
+NETLIST_CHECK_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Built:
+    """What a specification builds: the problem and its parts."""
+
+    spec: Spec
+    netlist: Netlist
+    problem: op.Problem
+    road: Road
+    drive: object
+    reference: dict[str, float]
+    roles: object
+
+
+@dataclass(frozen=True)
+class Run:
+    """An optimisation run: the result, its checks, and the built problem."""
+
+    built: Built
+    result: op.Result
+    checks: dict[str, float] = field(default_factory=dict)
+
+
+def build(spec: Spec) -> Built:
+    """Parse the netlists, read the roles, make the drive and the problem."""
+    params = spec.params or None
+    net = parse_file(spec.netlist, params=params)
+    roles = roles_of(net).override(spec.roles) if spec.roles else roles_of(net)
+    roles.validate(net)
+    road = Road.iso(spec.road["road_class"], spec.road["speed_kmh"], form=spec.road["road_form"],
+                    white_noise=spec.road["white_noise"])
+    if spec.vehicle is not None:
+        drive = vehicle_filter(road, parse_file(spec.vehicle, params=params))
+    else:
+        drive = road.velocity_filter()
+    variables = [Variable(*v) for v in spec.variables]
+    space = DesignSpace(net, drive, [v.name for v in variables], roles)
+    objective = op.Objective(spec.terms, tuple(op.Constraint(*c) for c in spec.constraints),
+                             spec.normalise, spec.penalty)
+    reference: dict[str, float] = {}
+    if spec.reference is not None:
+        ref_net = parse_file(spec.reference, params=params)
+        ref_roles = roles_of(ref_net).override(spec.roles) if spec.roles else roles_of(ref_net)
+        weighted = sorted({m.split(".", 1)[1] for m in objective.metrics if m.startswith("wk.")}
+                          | (set(ref_roles.transmissibility or ()) if "seat_factor" in
+                             objective.metrics else set()))
+        reference = netlist_metrics(ref_net, drive, ref_roles, weighted)
+    problem = op.Problem(space, variables, objective, reference)
+    return Built(spec, net, problem, road, drive, reference, roles)
+
+
+def run(spec: Spec, seed: int | None = None, progress: bool | None = None) -> Run:
+    """Search (PSO or DE), polish, and check the optimum.
+
+    Raises
+    ------
+    CheckError
+        When the optimum re-solved through its netlist (the one-design path)
+        differs from the batched evaluation by more than NETLIST_CHECK_RTOL.
+    """
+    b = build(spec)
+    rng = np.random.default_rng(spec.seed if seed is None else seed)
+    settings = op.Settings(spec.particles, spec.iterations)
+    own = {n: b.netlist.param(n) for n in b.problem.names}
+    init = [own] if spec.init else []
+    result = op.OPTIMIZERS[spec.method](b.problem, rng, settings, progress, init)
+    if spec.polish:
+        result = op.polish(b.problem, result)
+    checks = check_netlist(b, result)
+    return Run(b, result, checks)
+
+
+def check_netlist(b: Built, result: op.Result) -> dict[str, float]:
+    """The optimum re-parsed with its values and solved by the one-design path."""
+    param = Parametric(b.netlist, list(b.problem.names))
+    net = param.netlist_at(result.design)
+    weighted = [m.split(".", 1)[1] for m in result.metrics if m.startswith("wk.")]
+    ref = netlist_metrics(net, b.drive, b.roles, weighted)
+    rels = {k: (abs(result.metrics[k] - v) / abs(v) if v else abs(result.metrics[k]))
+            for k, v in ref.items() if k in result.metrics}
+    # enforced on what the optimum was chosen by; every other metric is reported
+    used = b.problem.objective.metrics
+    worst, where = max(((r, k) for k, r in rels.items() if k in used), default=(0.0, ""))
+    if not worst <= NETLIST_CHECK_RTOL:
+        raise CheckError(f"check 'batched vs netlist' failed: {where} differs by {worst:.3g} "
+                         f"(relative; allowed {NETLIST_CHECK_RTOL:g}) between the batched "
+                         "evaluation and the optimum re-solved through its netlist")
+    return {"batched_vs_netlist_rel": worst,
+            "batched_vs_netlist_rel_all_metrics": max(rels.values(), default=0.0)}
