@@ -33,7 +33,8 @@ FEED_TOL = 1e-9
 EIG_COND_LIMIT = 1e8
 
 
-def output_systems(bss: BatchStateSpace, L: np.ndarray, kinds: Sequence[str]):
+def output_systems(bss: BatchStateSpace, L: np.ndarray, kinds: Sequence[str],
+                   cache: dict | None = None):
     """``(indices, A, B, C)`` per structure group for outputs of the MNA unknowns.
 
     Parameters
@@ -53,6 +54,9 @@ def output_systems(bss: BatchStateSpace, L: np.ndarray, kinds: Sequence[str]):
     finite : ndarray (N, p) of bool
         False where an output has no finite stationary variance (it follows the
         white noise, or its integral drifts).
+    cache : dict, optional
+        Keeps the structural decisions (does an integral's DC gain vanish?) per
+        structure across calls (a design loop passes the same dict each time).
     """
     L = np.asarray(L, dtype=float)
     kinds = list(kinds)
@@ -62,7 +66,8 @@ def output_systems(bss: BatchStateSpace, L: np.ndarray, kinds: Sequence[str]):
     Lz = np.hstack([np.zeros((L.shape[0], q)), L])
     finite = np.zeros((bss.designs, L.shape[0]), dtype=bool)
     out = []
-    for idx, A, B, P, D in bss.groups:
+    cache = {} if cache is None else cache
+    for idx, A, B, P, D, plan in bss.groups:
         CP = Lz @ P                                     # (g, p, r)
         aCP = np.abs(CP)
         aB = np.abs(B)
@@ -83,7 +88,10 @@ def output_systems(bss: BatchStateSpace, L: np.ndarray, kinds: Sequence[str]):
                 CAinv = np.swapaxes(np.linalg.solve(np.swapaxes(A, 1, 2), np.swapaxes(row, 1, 2)), 1, 2)
                 C[:, i] = CAinv[:, 0]               # ∫ y dt = C A⁻¹ ξ when the DC gain is zero
                 # whether the DC gain vanishes is structural: decided on the group's first design
-                ok[:, i] &= dc_gain_vanishes(A[0].real, B[0].real, row[0].real)
+                key = (id(plan), i, L[i].tobytes())
+                if key not in cache:
+                    cache[key] = (plan, dc_gain_vanishes(A[0].real, B[0].real, row[0].real))
+                ok[:, i] &= cache[key][1]
         finite[idx] = ok
         out.append((idx, A, B, C))
     return out, finite

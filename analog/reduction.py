@@ -51,12 +51,14 @@ class BatchStateSpace:
 
     Attributes
     ----------
-    groups : tuple of (indices, A, B, P, D)
+    groups : tuple of (indices, A, B, P, D, plan)
         Per structure: the designs' indices and stacked ``A (g, r, r)``,
-        ``B (g, r, 1)``, ``P (g, q + n, r)``, ``D (g, q + n, 1)``.
+        ``B (g, r, 1)``, ``P (g, q + n, r)``, ``D (g, q + n, 1)``; ``plan``
+        identifies the structure (the same object across calls of one
+        :class:`Reducer`).
     """
 
-    groups: tuple[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], ...]
+    groups: tuple[tuple, ...]
     designs: int
     filter_order: int
     psd: float
@@ -126,7 +128,7 @@ class Reducer:
                 self._plans.append(plan)
             if np.any(ok):
                 idx = todo[ok]
-                groups.append((idx,) + tuple(m[ok] for m in mats))
+                groups.append((idx,) + tuple(m[ok] for m in mats) + (plan,))
                 valid[idx] = True
                 todo = todo[~ok]
         return BatchStateSpace(tuple(groups), N, self.q, float(self.filt.psd), valid)

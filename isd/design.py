@@ -131,6 +131,7 @@ class DesignSpace:
             [Probe.from_text(p) for p in rows])
         self._kinds = ["rate"] * len(probes) + (["integral"] if self.roles.sws else [])
         self.probe_names = tuple(self.roles.probes)
+        self._structural: dict = {}  # per-structure decisions of output_systems
 
     # ------------------------------------------------------------------ systems
     def systems(self, designs: Mapping[str, np.ndarray], weighted: Sequence[str] = ()):
@@ -141,7 +142,7 @@ class DesignSpace:
         n = _count(designs)
         batch = self.assembler(elements, n)
         bss = self.reducer(batch)
-        systems, finite = output_systems(bss, self._L, self._kinds)
+        systems, finite = output_systems(bss, self._L, self._kinds, self._structural)
         if weighted:
             from .comfort import append_filter
             rows = [self.probe_names.index(p) for p in weighted]
