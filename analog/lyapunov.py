@@ -85,8 +85,9 @@ def output_systems(bss: BatchStateSpace, L: np.ndarray, kinds: Sequence[str],
                 bound = (aCP[:, i:i + 1] @ aB)[:, 0, 0]
                 ok[:, i] &= np.abs(feed) <= FEED_TOL * np.maximum(bound, 1e-300)
             else:
-                CAinv = np.swapaxes(np.linalg.solve(np.swapaxes(A, 1, 2), np.swapaxes(row, 1, 2)), 1, 2)
+                CAinv, regular = _solve_rows(A, row)
                 C[:, i] = CAinv[:, 0]               # ∫ y dt = C A⁻¹ ξ when the DC gain is zero
+                ok[:, i] &= regular                 # a mode at s = 0 (e.g. a loop of springs)
                 # whether the DC gain vanishes is structural: decided on the group's first design
                 key = (id(plan), i, L[i].tobytes())
                 if key not in cache:
@@ -101,6 +102,23 @@ def output_systems(bss: BatchStateSpace, L: np.ndarray, kinds: Sequence[str],
 DC_TOL = 1e-8
 
 
+def _solve_rows(A: np.ndarray, row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``row A⁻¹`` per system of a stack, and which systems have a regular ``A``."""
+    At, rt = np.swapaxes(A, 1, 2), np.swapaxes(row, 1, 2)
+    try:
+        return np.swapaxes(np.linalg.solve(At, rt), 1, 2), np.ones(A.shape[0], dtype=bool)
+    except np.linalg.LinAlgError:  # one singular A in the stack: one at a time
+        out = np.full(row.shape, np.nan, dtype=np.result_type(A, row))
+        regular = np.zeros(A.shape[0], dtype=bool)
+        for k in range(A.shape[0]):
+            try:
+                out[k] = np.linalg.solve(At[k], rt[k]).T
+                regular[k] = True
+            except np.linalg.LinAlgError:
+                pass
+        return out, regular
+
+
 def dc_gain_vanishes(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> bool:
     """Whether ``C (sI − A)⁻¹ B`` is zero at s = 0, so that the output's integral is stationary.
 
@@ -111,7 +129,10 @@ def dc_gain_vanishes(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> bool:
     n = A.shape[0]
     if n == 0:
         return True
-    dc = abs((C @ np.linalg.solve(A, B))[0, 0])
+    try:
+        dc = abs((C @ np.linalg.solve(A, B))[0, 0])
+    except np.linalg.LinAlgError:  # a mode at s = 0: no stationary integral
+        return False
     lam = np.linalg.eigvals(A)
     peak = 0.0
     for w in np.unique(np.abs(lam)):
