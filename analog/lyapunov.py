@@ -245,27 +245,32 @@ def weighted_gradient(A: np.ndarray, B: np.ndarray, C: np.ndarray, dA: np.ndarra
         The (real) system at the design.
     dA, dB, dC : ndarray (d, n, n), (d, n, 1), (d, p, n)
         Their derivatives with respect to d design variables.
-    weights : ndarray (p,)
-        ``∂J/∂var_i``.
+    weights : ndarray (p,) or (f, p)
+        ``∂J/∂var_i`` of one function, or of f functions.
     psd : float
         One-sided PSD of the white noise [unit²/Hz].
 
     Returns
     -------
     var : ndarray (p,)
-    grad : ndarray (d,)
+    grad : ndarray (d,) or (f, d)
         ``dJ/dθ_k = 2 tr(Y dA_k P) + tr(Y dQ_k) + 2 Σ_i w_i c_i P dc_{i,k}ᵀ`` with
         the controllability gramian ``P`` and the weighted observability gramian
-        ``Y`` (``Aᵀ Y + Y A + Cᵀ W C = 0``): two Lyapunov solves for any d.
+        ``Y`` (``Aᵀ Y + Y A + Cᵀ W C = 0``): one Lyapunov solve for ``P`` and
+        one per function, whatever d.
     """
-    w = np.asarray(weights, dtype=float)
+    W = np.asarray(weights, dtype=float)
+    single = W.ndim == 1
+    W = np.atleast_2d(W)
     Q = 0.5 * psd * (B @ B.T)
     P = sla.solve_continuous_lyapunov(A, -Q)
     P = 0.5 * (P + P.T)
-    Y = sla.solve_continuous_lyapunov(A.T, -(C.T * w) @ C)
-    Y = 0.5 * (Y + Y.T)
     var = np.einsum("pi,ij,pj->p", C, P, C)
     dQ = 0.5 * psd * (dB @ B.T + B @ np.swapaxes(dB, 1, 2))
-    grad = (2 * np.einsum("ij,kjl,li->k", Y, dA, P) + np.einsum("ij,kji->k", Y, dQ)
-            + 2 * np.einsum("p,pi,ij,kpj->k", w, C, P, dC))
-    return var, grad
+    grads = np.empty((W.shape[0], dA.shape[0]))
+    for f, w in enumerate(W):
+        Y = sla.solve_continuous_lyapunov(A.T, -(C.T * w) @ C)
+        Y = 0.5 * (Y + Y.T)
+        grads[f] = (2 * np.einsum("ij,kjl,li->k", Y, dA, P) + np.einsum("ij,kji->k", Y, dQ)
+                    + 2 * np.einsum("p,pi,ij,kpj->k", w, C, P, dC))
+    return var, (grads[0] if single else grads)

@@ -194,27 +194,32 @@ class DesignSpace:
 
     # ------------------------------------------------------------------ gradients
     def gradient(self, design: Mapping[str, float], weights_of, weighted: Sequence[str] = ()):
-        """Exact gradient of a scalar function of the variances at one design.
+        """Exact gradient of one scalar function of the variances (see :meth:`gradients`)."""
+        var, grads = self.gradients(design, [weights_of], weighted)
+        return var, grads[0]
 
-        ``weights_of(var)`` returns ``∂J/∂var`` (rows as in :meth:`systems`).
+    def gradients(self, design: Mapping[str, float], weight_fns: Sequence, weighted: Sequence[str] = ()):
+        """Exact gradients of scalar functions of the variances at one design.
+
+        Each ``weights_of(var)`` returns ``∂J/∂var`` (rows as in :meth:`systems`).
         The reduced matrices' derivatives come from complex steps through the
-        (analytic) reduction; the gradient itself from the two gramians
-        (:func:`analog.lyapunov.weighted_gradient`).
+        (analytic) reduction, done once; each gradient then costs one adjoint
+        Lyapunov solve (:func:`analog.lyapunov.weighted_gradient`).
 
         Returns
         -------
         var : ndarray (rows,)
-        grad : dict of str to float
-            ``dJ/d(variable)`` for each variable [unit of J per unit of the variable].
+        grads : list of dict of str to float
+            ``dJ/d(variable)`` per function [unit of J per unit of the variable].
         """
         names = self.variables
         d = len(names)
         base = {n: float(design[n]) for n in names}
+        steps = np.array([COMPLEX_STEP * max(abs(base[n]), 1.0) for n in names])
         pert = {}
         for j, n in enumerate(names):
-            h = COMPLEX_STEP * max(abs(base[n]), 1.0)
             col = np.full(d + 1, base[n], dtype=complex)
-            col[1 + j] += 1j * h
+            col[1 + j] += 1j * steps[j]
             pert[n] = col
         systems, _, finite, bss = self.systems(pert, weighted)
         if len(systems) != 1 or len(systems[0][0]) != d + 1 or not np.all(finite):
@@ -223,18 +228,14 @@ class DesignSpace:
         idx, A, B, C = systems[0]
         order = np.argsort(idx)
         A, B, C = A[order], B[order], C[order]
-        steps = np.array([COMPLEX_STEP * max(abs(base[n]), 1.0) for n in names])
         A0, B0, C0 = A[0].real, B[0].real, C[0].real
         dA = A[1:].imag / steps[:, None, None]
         dB = B[1:].imag / steps[:, None, None]
         dC = C[1:].imag / steps[:, None, None]
-        Q = 0.5 * bss.psd * (B0 @ B0.T)
-        import scipy.linalg as sla
-        P = sla.solve_continuous_lyapunov(A0, -Q)
-        var = np.einsum("pi,ij,pj->p", C0, P, C0)
-        w = np.asarray(weights_of(var), dtype=float)
-        var, grad = weighted_gradient(A0, B0, C0, dA, dB, dC, w, bss.psd)
-        return var, dict(zip(names, grad.tolist()))
+        var = cascade_variances(A[:1].real, B[:1].real, C[:1].real, bss.filter_order, bss.psd)[0]
+        W = np.array([np.asarray(f(var), dtype=float) for f in weight_fns])
+        var, grads = weighted_gradient(A0, B0, C0, dA, dB, dC, W, bss.psd)
+        return var, [dict(zip(names, g.tolist())) for g in np.atleast_2d(grads)]
 
 
 def _count(designs: Mapping[str, np.ndarray]) -> int:

@@ -20,3 +20,11 @@ class SpecError(IsdError):
 
 class CheckError(ArithmeticError):
     """A numerical self-check failed (the message names the check and the numbers)."""
+
+
+def error_text(exc: BaseException) -> str:
+    """The message a command prints for ``exc``: one ``error:`` prefix, and located lines
+    (``path:line:col: error: msg``) without their repeated severity."""
+    import re
+    text = re.sub(r"^(\S.*?:\d+:\d+): error: ", r"\1: ", str(exc), flags=re.M)
+    return f"error: {text}"

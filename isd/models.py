@@ -54,9 +54,10 @@ def bundled(name: str) -> Path:
 
 
 def load(name: str | os.PathLike, params: Mapping[str, float] | None = None) -> Netlist:
-    """Parse a netlist: a path, or the name of a bundled one, with parameter overrides."""
+    """Parse a netlist with parameter overrides: a bare name (``seat_passive`` or
+    ``seat_passive.net``) is a bundled netlist, anything with a directory a path."""
     p = Path(name)
-    path = p if (p.is_file() or p.parent != Path(".")) else bundled(str(name))
+    path = bundled(str(name)) if p.parent == Path(".") and not p.is_absolute() else p
     return parse_file(path, params=params)
 
 

@@ -185,6 +185,45 @@ class Problem:
         return J, dx
 
 
+    def smooth_parts(self, x: np.ndarray):
+        """The objective without penalties and the constraints ``g_j = m_j/bound_j − 1 ≤ 0``,
+        with exact gradients in unit-cube coordinates, at one point."""
+        design = self._interior(x)
+        space, obj, ref = self.space, self.objective, self.reference
+        terms = op_terms = Objective(obj.terms, (), obj.normalise, 0.0)
+
+        def weights(f):
+            def weights_of(var):
+                w = np.zeros(len(var))
+                for i in range(len(var)):
+                    if np.isfinite(var[i]) and var[i] > 0:
+                        h = 1e-30 * var[i]
+                        pert = var.astype(complex)
+                        pert[i] += 1j * h
+                        w[i] = np.imag(f(space.metrics_from_variances(pert[None, :], self.weighted))[0]) / h
+                return w
+            return weights_of
+
+        fns = [weights(lambda m: op_terms.value(m, ref))]
+        for c in obj.constraints:
+            fns.append(weights(lambda m, c=c: m[c.metric] / c.bound(ref) - 1.0))
+        var, grads = space.gradients(design, fns, self.weighted)
+        m = space.metrics_from_variances(var[None, :], self.weighted)
+        f0 = float(np.real(terms.value(m, ref))[0])
+        g = np.array([float(np.real(m[c.metric][0])) / c.bound(ref) - 1.0 for c in obj.constraints])
+        chain = np.array([_dvalue_dx(v, design[v.name]) for v in self.variables])
+        G = np.array([[gr[v.name] for v in self.variables] for gr in grads]) * chain[None, :]
+        self.evaluations += 1
+        return f0, G[0], g, G[1:]
+
+    def _interior(self, x: np.ndarray) -> dict[str, float]:
+        design = {k: float(v[0]) for k, v in self.decode(np.clip(x, 0, 1)[None, :]).items()}
+        for v in self.variables:  # a value of exactly 0 removes an element (another structure):
+            if design[v.name] == 0.0:  # differentiate just inside the range instead
+                design[v.name] = 1e-9 * (v.high - v.low)
+        return design
+
+
 def _dvalue_dx(v: Variable, value: float) -> float:
     return value * np.log(v.high / v.low) if v.scale == "log" else v.high - v.low
 
@@ -317,23 +356,46 @@ def evolve(problem: Problem, rng: np.random.Generator, settings: Settings = Sett
 
 
 def polish(problem: Problem, start: Result, maxiter: int = 200) -> Result:
-    """L-BFGS-B from a result, with exact gradients; kept only if it improves J."""
+    """A local gradient method from a result, with exact gradients; kept only if it improves J.
+
+    Without constraints: L-BFGS-B on J over the unit cube (log space for log
+    variables).  With constraints the exact penalty has a kink where the optimum
+    usually sits (an active SWS limit), so the constraints are given to SLSQP as
+    smooth inequalities ``m/bound − 1 ≤ 0`` with their own exact gradients.
+    """
     from scipy.optimize import minimize
 
     t0 = time.perf_counter()
     x0 = problem.encode(start.design)
     n0 = problem.evaluations
+    bounds = [(0.0, 1.0)] * len(x0)
+    if problem.objective.constraints:
+        memo: dict[bytes, tuple] = {}
 
-    def fun(x):
+        def parts(x):
+            key = np.clip(x, 0, 1).tobytes()
+            if key not in memo:
+                memo[key] = problem.smooth_parts(np.clip(x, 0, 1))
+            return memo[key]
+
+        cons = [{"type": "ineq", "fun": lambda x: -parts(x)[2], "jac": lambda x: -parts(x)[3]}]
         try:
-            return problem.value_and_gradient(np.clip(x, 0, 1))
-        except ArithmeticError:
-            return np.inf, np.zeros_like(x)
+            res = minimize(lambda x: parts(x)[0], x0, jac=lambda x: parts(x)[1], method="SLSQP",
+                           bounds=bounds, constraints=cons, options={"maxiter": maxiter, "ftol": 1e-12})
+        except ArithmeticError as exc:
+            res = _NoMove(x0, f"stopped: {exc}")
+    else:
+        def fun(x):
+            try:
+                return problem.value_and_gradient(np.clip(x, 0, 1))
+            except ArithmeticError:
+                return np.inf, np.zeros_like(x)
 
-    res = minimize(fun, x0, jac=True, method="L-BFGS-B", bounds=[(0.0, 1.0)] * len(x0),
-                   options={"maxiter": maxiter})
+        res = minimize(fun, x0, jac=True, method="L-BFGS-B", bounds=bounds,
+                       options={"maxiter": maxiter})
     seconds = time.perf_counter() - t0
-    info = {"start_objective": start.objective, "seconds": seconds, "iterations": int(res.nit),
+    info = {"method": "SLSQP" if problem.objective.constraints else "L-BFGS-B",
+            "start_objective": start.objective, "seconds": seconds, "iterations": int(res.nit),
             "evaluations": problem.evaluations - n0, "message": str(res.message)}
     cand = _result(problem, np.clip(res.x, 0, 1), list(start.history), start.method + "+polish",
                    t0, info)
@@ -343,6 +405,13 @@ def polish(problem: Problem, start: Result, maxiter: int = 200) -> Result:
     info["improvement"] = 0.0
     from dataclasses import replace
     return replace(start, polish=info)
+
+
+@dataclass
+class _NoMove:
+    x: np.ndarray
+    message: str
+    nit: int = 0
 
 
 def _replace_time(r: Result, seconds: float, info: dict) -> Result:

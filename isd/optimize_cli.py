@@ -52,7 +52,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from circuits import NetlistError
     from circuits.fileio import write_set
 
-    from .errors import CheckError, IsdError
+    from .errors import CheckError, IsdError, error_text
     from .runspec import run
     from .spec import load_spec
     try:
@@ -68,10 +68,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if existing and not args.force:
         print(f"error: {out / existing[0]} already exists (use --force to replace it)", file=sys.stderr)
         return 4
+    problem = _writable(out)  # before the search, not after it
+    if problem:
+        print(f"error: {problem}", file=sys.stderr)
+        return 4
     try:
         r = run(spec, seed=args.seed)
     except (IsdError, NetlistError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(error_text(exc), file=sys.stderr)
         return 2
     except CheckError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -79,6 +83,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ArithmeticError as exc:
         print(f"error: numerical failure: {exc}", file=sys.stderr)
         return 3
+    for w in r.built.warnings:
+        print(f"warning: {w}", file=sys.stderr)
     files = {"optimum.json": json.dumps(summary(r), indent=2) + "\n", "optimum.net": optimum_net(r)}
     problem = write_set(out, files, force=args.force, inputs=[str(spec.path)])
     if problem:
@@ -94,6 +100,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
+def _writable(out: Path) -> str | None:
+    """Why ``out`` cannot receive the outputs, or None."""
+    import os
+    probe = out.resolve()
+    while not probe.exists():  # nothing is created before the run has results
+        probe = probe.parent
+    if not probe.is_dir():
+        return f"cannot create the directory '{out}': '{probe}' is a file"
+    if not os.access(probe, os.W_OK | os.X_OK):
+        return f"cannot write into '{probe}'"
+    return None
+
+
 def summary(r) -> dict:
     """optimum.json: the run's result, constraints, checks and conventions."""
     res, b = r.result, r.built
@@ -102,6 +121,7 @@ def summary(r) -> dict:
             "input": dict(b.spec.road, vehicle=str(b.spec.vehicle) if b.spec.vehicle else None,
                           coupling="one-way" if b.spec.vehicle else "two-way (one netlist)"),
             **res.to_dict(), "reference_metrics": dict(b.reference), "checks": dict(r.checks),
+            "warnings": list(b.warnings),
             "units": {"rms.*": "m/s^2", "wk.*": "m/s^2", "sws": "m", "transmissibility": "1",
                       "seat_factor": "%", "variables": "SI units of each .param"},
             "conventions": {"analogy": "force-current (mobility): velocity = voltage, force = current",

@@ -16,7 +16,7 @@ from circuits.parametric import Parametric
 
 from . import optimize as op
 from .design import DesignSpace, Variable
-from .errors import CheckError
+from .errors import CheckError, SpecError
 from .models import netlist_metrics, vehicle_filter
 from .road import Road
 from .roles import roles_of
@@ -37,6 +37,7 @@ class Built:
     drive: object
     reference: dict[str, float]
     roles: object
+    warnings: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -61,7 +62,14 @@ def build(spec: Spec) -> Built:
     else:
         drive = road.velocity_filter()
     variables = [Variable(*v) for v in spec.variables]
+    known = {p.name for p in net.params}
+    for v in variables:
+        if v.name not in known:
+            raise SpecError(f"variables.{v.name}: not a global .param of {net.path} "
+                            f"(defined: {', '.join(sorted(known)) or 'none'})")
     space = DesignSpace(net, drive, [v.name for v in variables], roles)
+    warnings = [f"variables.{v.name}: changes no element of {net.path}; it cannot move the optimum"
+                for v in variables if not Parametric(net, [v.name]).varying]
     objective = op.Objective(spec.terms, tuple(op.Constraint(*c) for c in spec.constraints),
                              spec.normalise, spec.penalty)
     reference: dict[str, float] = {}
@@ -73,7 +81,7 @@ def build(spec: Spec) -> Built:
                              objective.metrics else set()))
         reference = netlist_metrics(ref_net, drive, ref_roles, weighted)
     problem = op.Problem(space, variables, objective, reference)
-    return Built(spec, net, problem, road, drive, reference, roles)
+    return Built(spec, net, problem, road, drive, reference, roles, tuple(warnings))
 
 
 def run(spec: Spec, seed: int | None = None, progress: bool | None = None) -> Run:

@@ -41,11 +41,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from . import report
     from .study import run
-    from .errors import CheckError, IsdError
+    from .errors import CheckError, IsdError, error_text
     try:
         result = run(config)
     except (NetlistError, FileNotFoundError, IsdError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(error_text(exc), file=sys.stderr)
         return 2
     except CheckError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -132,7 +132,8 @@ def test_outputs_and_documented_keys(good):
     assert sorted(os.listdir(work / "out")) == sorted(OUTPUTS)
     data = json.loads((work / "out" / "optimum.json").read_text())
     assert JSON_KEYS <= set(data)
-    assert data["feasible"] is True and data["method"] == "pso"
+    assert data["feasible"] is True and data["method"] in ("pso", "pso+polish")
+    assert data["polish"]["method"] == "SLSQP" and data["polish"]["improvement"] >= 0
     assert set(data["variables"]) == {"c11", "b0"}
     assert 10 <= data["variables"]["c11"] <= 2e4 and 0 <= data["variables"]["b0"] <= 200
     assert {"rms.seat", "rms.head", "sws", "transmissibility"} <= set(data["metrics"])

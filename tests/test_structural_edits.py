@@ -314,7 +314,7 @@ def test_optimize_cli_on_the_edited_netlist(cli_runs, seats, drive, edit):
 def test_optimize_cli_stale_probes_exit_2_located(cli_runs, seats):
     rc, out, err, folder = cli_runs["stale"]
     assert rc == 2 and err.startswith("error: ")
-    assert f"{pelvis_probe_loc(seats['stale'])}: error: probe 'pelvis=v(xh.pelvis)': node " \
+    assert f"{pelvis_probe_loc(seats['stale'])}: probe 'pelvis=v(xh.pelvis)': node " \
            "'xh.pelvis' is not in the netlist" in err
     assert "Traceback" not in out + err
     assert not folder.exists()
