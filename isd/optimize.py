@@ -12,8 +12,10 @@ Optimisers, each seeded through an explicit ``numpy.random.Generator``:
   + d2·r2·(G − X), X ← X + V, ω decreasing linearly;
 * :func:`evolve` — ``scipy.optimize.differential_evolution``, vectorised (the
   whole population in one batched evaluation);
-* :func:`polish` — L-BFGS-B from the best point, on the unit cube (log space
-  for log-scaled variables) with exact gradients (adjoint Lyapunov).
+* :func:`polish` — a local gradient method from the best point, on the unit
+  cube (log space for log-scaled variables) with exact gradients (adjoint
+  Lyapunov): SLSQP with the constraints as smooth inequalities, L-BFGS-B
+  when there are none.
 
 Networks of non-negative springs, dampers and inerters are positive-real, so a
 search over non-negative element values of such a network never leaves the

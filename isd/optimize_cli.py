@@ -26,7 +26,8 @@ specification (TOML; SI units; paths relative to the file, else the bundled netl
             metrics: rms.<probe> [m/s^2], wk.<probe> (ISO 2631-1 Wk) [m/s^2], sws [m],
             transmissibility, seat_factor [%]
   [[constraints]] metric = "sws", max = 1.0, relative = true   (metric <= max x reference)
-  [optimizer] method = "pso"|"de", particles = 40, iterations = 200, seed = 1, polish = true,
+  [optimizer] method = "pso"|"de", particles = 40, iterations = 200, seed = 1,
+            polish = true (SLSQP with the constraints, L-BFGS-B without; exact gradients),
             init = true (one particle starts at the netlist's own values)
   [roles]   overrides of the netlist's declarations: input, probes, sws, transmissibility
   [params]  .param overrides for every netlist of the spec
