@@ -16,6 +16,7 @@ from analog.noise import noise
 from analog.op import op
 from analog.transient import tran
 from circuits import parse_file
+from rounding import EPS
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -61,6 +62,10 @@ def assert_precise(rows: list[list[str]]) -> np.ndarray:
     return np.array(rows, dtype=float)
 
 
+# The CLI child runs the same code on the same netlist with the same BLAS, and its CSV
+# holds 17 significant digits (a lossless round trip of a double): the comparisons of its
+# files with an in-process run are of identical operations, and their tolerances
+# (1e-15, 1e-12) are margins, not error estimates.
 @pytest.fixture(scope="module")
 def outputs(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("cli")
@@ -97,10 +102,11 @@ def test_tran_csv(outputs):
     data = assert_precise(rows)
     tstep, tstop, tstart = 1e-6, 60e-6, 10.5e-6
     k = np.arange(len(data) - 1)
-    # rows at tstart + k·tstep, then tstop (not a multiple of tstep past tstart)
-    np.testing.assert_allclose(data[:-1, 0], tstart + k * tstep, rtol=0, atol=1e-12 * tstop)
-    assert data[-1, 0] == pytest.approx(tstop, rel=1e-12)
-    assert data[-2, 0] == pytest.approx(tstart + 49 * tstep, rel=1e-12)
+    # rows at tstart + k·tstep, then tstop (not a multiple of tstep past tstart); a row on
+    # the internal grid holds j·(tstep/sub) instead: four roundings (≤ 2·eps) apart
+    np.testing.assert_allclose(data[:-1, 0], tstart + k * tstep, rtol=0, atol=4 * EPS * tstop)
+    assert data[-1, 0] == pytest.approx(tstop, rel=4 * EPS)
+    assert data[-2, 0] == pytest.approx(tstart + 49 * tstep, rel=4 * EPS)
     ref = tran(net)
     np.testing.assert_allclose(data[:, 0], ref.time, rtol=1e-15)
     for k, probe in enumerate(("v(x)", "v(in,out)", "i(l1)")):
@@ -118,7 +124,8 @@ def test_tran_rows_are_exact_at_off_grid_times(outputs):
     from dataclasses import replace
     fine = tran(net, replace(spec, tstart=0.0, tstep=0.5e-6, tmax=0.25e-6))
     idx = np.rint(data[:, 0] / 0.5e-6).astype(int)
-    np.testing.assert_allclose(fine.time[idx], data[:, 0], rtol=1e-12)
+    # j·h on one grid, tstart + k·tstep (or j'·h') on the other: four roundings apart
+    np.testing.assert_allclose(fine.time[idx], data[:, 0], rtol=4 * EPS)
     for k, probe in enumerate(("v(x)", "v(in,out)", "i(l1)")):
         y = fine[probe][idx]
         assert np.abs(data[:, 1 + k] - y).max() <= 1e-9 * np.abs(y).max(), probe

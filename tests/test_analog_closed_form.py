@@ -18,6 +18,7 @@ from analog.statespace import state_space
 from analog.stochastic import ShapingFilter, stationary
 from analog.transient import tran
 from circuits import Probe, TranSpec, parse_file, parse_string
+from rounding import EPS, modal_rounding_bound, rational_rel_bound
 
 TOL = 1e-9
 GOLDEN = Path(__file__).resolve().parent / "golden"
@@ -156,7 +157,9 @@ def test_rc_step_independent_of_grid():
                        ".tran 0.5m 6m\n")
     coarse = tran(net, probes=["v(out)"])
     fine = tran(net, TranSpec(0.5e-3, 6e-3, tmax=0.5e-5), probes=["v(out)"])
-    np.testing.assert_allclose(fine.time, coarse.time, rtol=1e-12, atol=1e-15)
+    # t = k·h on both grids (h = 0.5 ms, and 5 µs = fl(0.5 ms/100)): at most three
+    # roundings of the same time apart
+    np.testing.assert_allclose(fine.time, coarse.time, rtol=2 * EPS, atol=0)
     assert np.abs(fine["v(out)"] - coarse["v(out)"]).max() <= TOL
 
 
@@ -214,8 +217,24 @@ def test_stationary_equals_psd_integral(quarter_car_rms):
 
     def g(f):  # our AC solve of the netlist (and the closed-form acceleration)
         return np.abs(_transfers(system, f)) ** 2 * road_psd(f)[:, None]
+
+    def g_rounding(f):  # 2|H|·δH·S: the integrands' own rounding (modal path, closed form)
+        assert ac(system, f).method == "modal"
+        H = np.abs(_transfers(system, f))
+        s = s_of(f)
+        num = [KT * C, KT * K]
+        den = [MS * MU, C * (MS + MU), KT * MS + K * MS + K * MU, C * KT, K * KT]
+        dH = np.column_stack([modal_rounding_bound(system, f, Probe.from_text(p))
+                              for p in ("v(s)", "i(lk)")]
+                             + [rational_rel_bound(num, den, s) * H[:, 2]])
+        return 2 * H * dH * road_psd(f)[:, None]
     coarse, fine = psd_integral(g, 24), psd_integral(g, 48)
-    assert np.all(np.abs(coarse / fine - 1) <= 1e-12)  # the quadrature has converged
+    # the quadrature has converged: the two orders agree to their rounding floor, a sum of
+    # N = 98·order positive terms being exact to N·eps/2 relative in any order, plus the
+    # integrands' rounding (≈ 8e-13 in all, truncation far below it)
+    floor = 98 * (24 + 48) * EPS / 2 + (psd_integral(g_rounding, 24)
+                                         + psd_integral(g_rounding, 48)) / fine
+    assert np.all(np.abs(coarse / fine - 1) <= floor)
     assert np.all(np.abs(np.array([var[0], var[1], var_acc]) / fine - 1) <= TOL)
 
 

@@ -14,6 +14,7 @@ from analog.statespace import state_space
 from analog.stochastic import variance_batch
 from analog.transient import tran
 from circuits import TranSpec, parse_file, parse_string
+from rounding import EPS, modal_rounding_bound
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = sorted((ROOT / "tests" / "golden").glob("*.cir"))
@@ -31,18 +32,6 @@ def test_modal_ac_equals_direct_solve(path):
     assert np.max(np.abs(fast - direct) / scale) < 1e-9
 
 
-def _modal_rounding_bound(system, freqs, probe):
-    """Rounding bound of the modal evaluation ``Σ_i r_i/(s − λ_i)`` of one output:
-    ``n·eps·Σ_i |c_i||b_i| / |s − λ_i|`` (the sum of absolute terms sets how much the
-    two evaluation orders may differ; no cancellation is assumed away)."""
-    ss = state_space(system)
-    lam, V, Bv, _ = ss.modal
-    c = np.abs(system.output_matrix([probe]) @ ss.P @ V)[0]
-    s = 2j * np.pi * freqs
-    terms = (c * np.abs(Bv[:, 0]))[None, :] / np.abs(s[:, None] - lam[None, :])
-    return 8 * system.size * np.finfo(float).eps * terms.sum(axis=1)
-
-
 def test_probe_only_ac_equals_full():
     from circuits import Probe
     system = assemble(parse_file(ROOT / "netlists" / "vehicle_seat_isd.net"))
@@ -51,14 +40,14 @@ def test_probe_only_ac_equals_full():
     full = ac(system, freqs)
     part = ac(system, freqs, probes=["v(seat)", "vdb(xh.head)", "v(seat,body)"])
     assert part.x is None and part.method == full.method == "modal"
-    tol_seat = _modal_rounding_bound(system, freqs, Probe("v", ("seat",)))
+    tol_seat = modal_rounding_bound(system, freqs, Probe("v", ("seat",)))
     assert np.all(np.abs(part["v(seat)"] - full["v(seat)"]) <= tol_seat)
     # dB: d(20 log10|v|) = (20/ln 10) d|v|/|v|
-    tol_head = _modal_rounding_bound(system, freqs, Probe("v", ("xh.head",)))
+    tol_head = modal_rounding_bound(system, freqs, Probe("v", ("xh.head",)))
     head = np.abs(full["v(xh.head)"])
     assert np.all(np.abs(part["vdb(xh.head)"] - full["vdb(xh.head)"])
                   <= 20 / np.log(10) * tol_head / head)
-    tol_diff = tol_seat + _modal_rounding_bound(system, freqs, Probe("v", ("body",)))
+    tol_diff = tol_seat + modal_rounding_bound(system, freqs, Probe("v", ("body",)))
     assert np.all(np.abs(part["v(seat,body)"] - (full["v(seat)"] - full["v(body)"])) <= tol_diff)
     # the bound is tight enough to mean something: far below the outputs
     assert np.all(tol_seat < 1e-10 * np.abs(full["v(seat)"]))
@@ -90,6 +79,13 @@ def test_independent_blocks_solve_like_separate_circuits():
                                    rtol=1e-10)
         ref = tran(one, TranSpec(2e-3, 2.0), probes=["v(xh0.head)"], method="trap")
         exact_one = tran(one, TranSpec(2e-3, 2.0), probes=["v(xh0.head)"])
+        # the block's matrices are bitwise the one-seat circuit's and both runs start from
+        # x = 0 (sin(0 ...) source): the two transients are the same operations, so they
+        # agree to the last bit; the 1e-12 (≈ 1e-11 of the 0.16 m/s head response) is
+        # only a margin for a BLAS that orders a reduction by memory alignment
+        G1, C1 = blocks[i].system.dense()
+        G0, C0 = one.dense()
+        assert np.array_equal(G1, G0) and np.array_equal(C1, C0)
         np.testing.assert_allclose(wave[f"v(xh{i}.head)"], exact_one["v(xh0.head)"], atol=1e-12)
         # and the exact solver agrees with a fine trapezoidal run of the same circuit
         span = np.ptp(exact_one["v(xh0.head)"])
@@ -121,7 +117,11 @@ def test_state_space_reduction_keeps_inerter_feedthrough():
     L = np.eye(system.size)
     H = ss.transfer(f, L)[:, :, 0]
     direct = ac(system, f, method="direct").x
-    np.testing.assert_allclose(H, direct, rtol=1e-9, atol=1e-12)
+    # i(Lk) cannot follow du/dt, yet the reduction leaves its entry of M1 at rounding
+    # level, ≤ n·eps·max|M1| (≈ 1e-15 A·s/V), which s multiplies: that is the absolute
+    # floor (7e-10 A at 1 kHz against |i(Lk)| = 0.03 A there), not a fixed atol
+    floor = 8 * system.size * EPS * np.abs(ss.M[1]).max() * 2 * np.pi * f[:, None]
+    assert np.all(np.abs(H - direct) <= 1e-9 * np.abs(direct) + floor)
 
 
 def test_variance_batch_marks_unstable_systems_and_handles_defective_ones():
@@ -132,8 +132,12 @@ def test_variance_batch_marks_unstable_systems_and_handles_defective_ones():
     C = np.array([[[1.0, 0.0]]] * 3)
     v = variance_batch(A, B, C)
     P0 = sla.solve_continuous_lyapunov(A[0], -0.5 * B[0] @ B[0].T)
+    # the defective system falls back to this very Bartels–Stewart call (same inputs,
+    # same operations) and C = [1, 0] picks P[0, 0] exactly: equal to the last bit
     assert v[0, 0] == pytest.approx(P0[0, 0], rel=1e-12)
     assert np.isnan(v[1, 0])
+    # diagonal A: its eigen-decomposition is exact (V = I), so the modal formula is
+    # −0.5·1·1/(−2 − 2) = 0.125 with no rounding at all
     assert v[2, 0] == pytest.approx(0.5 / 4, rel=1e-12)
 
 

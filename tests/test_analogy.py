@@ -30,6 +30,7 @@ from circuits.analogy.reading import NOTE_INERTER, NOTE_MASS
 from circuits.graph import to_graph
 from circuits.library import LibraryError, two_port_text
 from circuits.lexer import card_text
+from rounding import EPS, ac_direct_bound
 
 ROOT = Path(__file__).resolve().parent.parent
 NETLISTS = ROOT / "netlists"
@@ -174,7 +175,10 @@ def test_mass_spring_damper_both_analogies_match_the_closed_form():
 def test_displacement_source_is_its_derivative():
     mob, fv_res, fv = both(msd("displacement"))
     t = (C * S + K) / (M * S ** 2 + C * S + K)
-    assert rel(mob["v(base)"], S) <= 1e-12          # velocity = jω·X for X = 1 m
+    # velocity = jω·X for X = 1 m, to the rounding of the LU solve (Skeel's componentwise
+    # bound, ≈ 8e-13 relative here) and of jω itself
+    bound = ac_direct_bound(mob.system, F, mob.x)[:, mob.system.node_row("base")]
+    assert np.all(np.abs(mob["v(base)"] - S) <= bound + 2 * EPS * np.abs(S))
     assert rel(mob["v(mass)"], S * t) <= 1e-9
     assert rel(fv_res[fv.velocity["mass"]], S * t) <= 1e-9
 
@@ -186,7 +190,11 @@ def test_force_source_gives_the_driving_point_mobility():
     y = 1 / (M * S + C + K / S)
     assert rel(mob["v(mass)"], y) <= 1e-9
     assert rel(fv_res[fv.velocity["mass"]], y) <= 1e-9
-    assert rel(fv_res[fv.element_force["push"]], np.ones_like(S)) <= 1e-12
+    # the source's force is 1 to the rounding of the LU solve (Skeel's bound, ≈ 1e-14)
+    probe = circuits.Probe.from_text(fv.element_force["push"])
+    row = fv_res.system.output_matrix([circuits.Probe(probe.quantity, probe.args)])
+    bound = np.abs(row) @ ac_direct_bound(fv_res.system, F, fv_res.x).T
+    assert np.all(np.abs(fv_res[fv.element_force["push"]] - 1) <= bound[0])
 
 
 def test_follower_copies_a_velocity_without_reaction():

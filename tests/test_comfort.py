@@ -12,6 +12,7 @@ from analog.stochastic import ShapingFilter, augment
 from circuits import Probe, parse_string
 from isd import comfort as cf
 from isd.weighting import weighting
+from rounding import EPS, lu_solve_bound
 
 # A seated mass on a spring–damper, base-excited by a velocity that is white noise through a
 # two-pole Butterworth low-pass.  States ξ = [v_b, a_b, x_r, v_s] (x_r = z_seat − z_base).
@@ -59,7 +60,9 @@ def test_rms_vdv_of_sinusoid_closed_form():
     t = dt * np.arange(n_per * n)
     a = amp * np.sin(2 * np.pi * t / per)
     T = n_per * per
-    # mean of sin⁴ over whole periods is 3/8 (exact for > 4 samples per period)
+    # mean of sin⁴ over whole periods is 3/8 (exact for > 4 samples per period); the
+    # samples' arguments (≤ 24π) carry ~2e-14 absolute rounding, so the sums of 480 terms
+    # are exact to ~1e-13 relative: 1e-12 bounds that (no BLAS, no cancellation)
     assert cf.vdv(a, dt) == pytest.approx(amp * (3 * T / 8) ** 0.25, rel=1e-12)
     assert cf.rms(a) == pytest.approx(amp / np.sqrt(2), rel=1e-12)
     # doubling the duration multiplies VDV by 2^¼, not √2
@@ -72,6 +75,7 @@ def test_vdv_gaussian_expectation():
     a = sigma * rng.standard_normal(n)
     dose = cf.vdv(a, dt) ** 4
     expected = cf.vdv_gaussian(sigma, n * dt) ** 4
+    # a product of four factors and its fourth root and power: a few roundings apart
     assert expected == pytest.approx(3 * sigma ** 4 * n * dt, rel=1e-12)
     # Var(a⁴) = (105 − 9)σ⁸ for iid Gaussian samples: relative s.d. of the mean √(96/9/n)
     assert abs(dose / expected - 1) < 4 * np.sqrt(96 / 9 / n)
@@ -91,6 +95,8 @@ def test_weighted_is_exact_first_order_hold(name):
     assert np.max(np.abs(got - ref)) < 1e-8 * np.max(np.abs(ref))
     # leading axes are independent signals
     both = cf.weighted(np.stack([a, 2 * a]), dt, name)
+    # each row runs the same operations and scaling by 2 is exact in binary floating
+    # point: 2·got to the last bit (the tolerance is only a margin)
     np.testing.assert_allclose(both[1], 2 * got, rtol=1e-12, atol=1e-14)
 
 
@@ -115,6 +121,8 @@ def test_seat_factor_is_weighted_and_transmissibility_is_not():
     W = weighting("wk").magnitude(np.array([f_seat, f_base]))
     assert cf.seat_factor(seat, base, dt, settle=settle) == pytest.approx(
         100 * a1 * W[0] / (a2 * W[1]), rel=1e-4)
+    # mean sin² over whole periods is 1/2 exactly; the arguments (≤ 2π·4·30 ≈ 754) carry
+    # ≤ 2e-13 absolute rounding, which bounds the RMS ratio's relative error by ~3e-13
     assert cf.transmissibility(seat, base) == pytest.approx(a1 / a2, rel=1e-12)
     with pytest.raises(ValueError, match="no samples"):
         cf.seat_factor(seat, base, dt, settle=dur)
@@ -126,6 +134,7 @@ def test_relative_displacement_exact_for_piecewise_linear_velocity():
     v_base = 0.3 * np.ones_like(t)
     v_seat = v_base + 0.2 * t                  # v_rel = 0.2 t → x_rel = 0.1 t²
     x = cf.relative_displacement(v_seat, v_base, dt)
+    # a cumulative sum of k ≤ 500 positive trapezoids: exact to k·eps/2 ≤ 6e-14 relative
     np.testing.assert_allclose(x, 0.1 * t ** 2, rtol=1e-12, atol=1e-15)
     assert cf.sws(x) == pytest.approx(np.sqrt(np.mean((0.1 * t ** 2) ** 2)), rel=1e-12)
 
@@ -156,15 +165,16 @@ def test_sws_integrator_vs_state_and_quadrature():
     A, B, C = sdof()
     A2, B2, C2 = cf.append_integral(A, B, C, V_REL)
     assert A2.shape == A.shape and C2.shape == (6, 4)
-    # ∫ v_rel dt is the relative-displacement state itself
-    np.testing.assert_allclose(C2[-1], C[X_REL], atol=1e-12)
+    # ∫ v_rel dt is the relative-displacement state itself: C[V_REL]·A⁻¹ by an LU solve,
+    # exact to its componentwise (Skeel) bound (≤ 1e-14 here; 0 where structurally zero)
+    assert np.all(np.abs(C2[-1] - C[X_REL]) <= lu_solve_bound(A.T, C2[-1]))
     var = cf.stationary_variance(A2, B2, C2, S0)
     assert var[-1] == pytest.approx(var[X_REL], rel=1e-10)
     s = 2j * np.pi * F_GRID
     assert var[-1] == pytest.approx(quad_variance(closed_forms(F_GRID)[V_REL] / s), rel=1e-6)
     # the integral of the absolute seat acceleration is the seat velocity
     _, _, C3 = cf.append_integral(A, B, C, [SEAT_ACC, V_REL])
-    np.testing.assert_allclose(C3[-2:], C[[V_SEAT, X_REL]], atol=1e-12)
+    assert np.all(np.abs(C3[-2:] - C[[V_SEAT, X_REL]]) <= lu_solve_bound(A.T, C3[-2:].T).T)
 
 
 def test_append_integral_errors():
@@ -225,6 +235,9 @@ def test_unstable_design_raises_or_is_inf():
     met = cf.stationary_metrics(A, B, C, S0, on_unstable="inf", **kw)
     assert np.isfinite(met.sws[0]) and np.isinf(met.sws[1])
     assert np.isinf(met.transmissibility[1]) and np.isinf(met.seat_factor[1])
+    # numpy's batched eig, inv, solve and matmul run the same LAPACK/BLAS call on each
+    # matrix of the stack: design 0 is the single design's operations (equal to the last
+    # bit with OpenBLAS), so its unstable neighbour must leave it untouched
     assert met.design(0).sws == pytest.approx(_metrics_single(800.0, K).sws, rel=1e-12)
 
 
@@ -240,10 +253,17 @@ def _simulate(A, B, dt, n, rng):
     Qd = Phi @ E[:r, r:]
     d, U = np.linalg.eigh(0.5 * (Qd + Qd.T))
     L = U * np.sqrt(np.clip(d, 0.0, None))
+    # P (unlike Q_d) is positive definite far above rounding: Cholesky completes when
+    # λ_min/λ_max > 20·n^1.5·eps (Higham, Thm 10.7); here it is 2e-6
+    p_eig = np.linalg.eigvalsh(P)
+    assert p_eig.min() > 20 * r ** 1.5 * EPS * p_eig.max()
     x0 = np.linalg.cholesky(P) @ rng.standard_normal(r)
     lam, V = np.linalg.eig(A)
     mu = np.exp(lam * dt)
-    assert np.allclose(V @ np.diag(mu) @ np.linalg.inv(V), Phi, atol=1e-12)
+    # V diag(μ) V⁻¹ and Van Loan's expm are two paths to e^{A·dt}: they agree to
+    # n·eps·cond(V)·‖Φ‖ (eig is backward stable; cond(V) ≈ 45 here)
+    tol = 8 * r * EPS * np.linalg.cond(V) * np.abs(Phi).max()
+    assert np.abs(V @ np.diag(mu) @ np.linalg.inv(V) - Phi).max() <= tol
     e = np.linalg.solve(V, (L @ rng.standard_normal((r, n - 1))).astype(complex))
     z0 = np.linalg.solve(V, x0.astype(complex))
     Z = np.empty((r, n), dtype=complex)

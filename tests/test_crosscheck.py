@@ -43,6 +43,7 @@ from analog.op import op
 from analog.statespace import state_space
 from analog.transient import tran
 from circuits import NoiseSpec, OpSpec, Probe, TranSpec, parse_file
+from rounding import EPS
 
 GOLDEN = Path(__file__).resolve().parent / "golden"
 FILES = sorted(GOLDEN.glob("*.cir"))
@@ -118,14 +119,15 @@ def test_ac(case, path):
     printed = {f"{p.quantity}({p.args[0]})" for p in _probes(net, "ac") if len(p.args) == 1}
     assert printed <= set(names)
     # a vector that is identically zero in ngspice (the node between a 0 V sense source
-    # and ground) is held to 1e-12 of the largest vector of its kind instead
+    # and ground) is held to the rounding a backward-stable reduction or solve may carry
+    # into any component, n·eps of the largest vector of its kind, instead
     largest = {q: max(np.abs(ref.ac[n]).max() for n in names if n[0] == q) for q in "vi"}
     for name in names:
         want = ref.ac[name]
         got = ours[name]
         scale = np.abs(want).max()
         if scale == 0:
-            assert np.abs(got).max() <= 1e-12 * largest[name[0]], name
+            assert np.abs(got).max() <= 8 * system.size * EPS * largest[name[0]], name
             continue
         err = np.abs(got - want).max() / scale
         assert err <= AC_TOL, f"{name}: {err:.2e} of max |{name}| = {scale:.3g}"
@@ -141,13 +143,18 @@ def test_ac(case, path):
 def test_noise(case, path):
     _, system, ref = case(path)
     ours = noise(system)
-    np.testing.assert_allclose(ours.freqs, ref.noise["frequency"], rtol=1e-12, atol=0)
+    # ngspice steps a decade sweep by repeated multiplication (acan.c): its k-th frequency
+    # carries k roundings of the product and of the step factor, ≤ k·eps relative
+    fk = ref.noise["frequency"]
+    np.testing.assert_allclose(ours.freqs, fk, rtol=2 * len(fk) * EPS, atol=0)
     err = np.abs(ours.onoise / ref.noise["onoise_spectrum"] - 1).max()
     assert err <= NOISE_TOL, f"onoise: {err:.2e} relative"
     # ngspice divides by max(|gain|², N_MINGAIN = 1e-20) (noisean.c): where the gain from the
     # input source falls below 1e-10 its inoise is onoise/1e-10, ours the true onoise/|gain|
     gain = np.abs(ours.gain)
-    assert np.allclose(gain, ours.onoise / ours.inoise, rtol=1e-12)
+    # inoise = onoise/|gain|: the ratio returns |gain| to two roundings (and without the
+    # default atol, which would hide the smallest gains)
+    np.testing.assert_allclose(ours.onoise / ours.inoise, gain, rtol=2 * EPS, atol=0)
     floored = gain < 1e-10
     want = ref.noise["inoise_spectrum"]
     got = np.where(floored, ours.onoise / 1e-10, ours.inoise)
@@ -252,7 +259,8 @@ def test_tran_exact(case, path):
     spec = _spec(net, TranSpec)
     probes = _probes(net, "tran")
     t = ref.tran["time"]
-    assert t[0] == 0 and t[-1] == pytest.approx(spec.tstop, rel=1e-12)
+    # ngspice ends once its time is within 100 ulps of tstop (AlmostEqualUlps in dctran.c)
+    assert t[0] == 0 and t[-1] == pytest.approx(spec.tstop, rel=100 * EPS)
     ours = exact_at(system, spec, probes, t)
     grid = tran(system, spec, probes=probes)
     # propagated over one full step, the solver's samples reproduce the next sample
@@ -314,7 +322,8 @@ def test_stiff_exact_is_step_independent():
     assert _h_lambda(system, spec) > 100  # far outside any fixed-step integrator's comfort
     coarse = dataclasses.replace(spec, tstep=10 * spec.tstep, tmax=10 * spec.tmax)
     fine, big = tran(system, spec, probes=probes), tran(system, coarse, probes=probes)
-    np.testing.assert_allclose(big.time, fine.time[::10], rtol=1e-12, atol=1e-15)
+    # k·(10h) against (10k)·h: two roundings of the same time each
+    np.testing.assert_allclose(big.time, fine.time[::10], rtol=4 * EPS, atol=0)
     for p in probes:
         assert np.abs(big[p] - fine[p][::10]).max() <= 1e-9 * np.ptp(fine[p]), p.text
     trap = tran(system, coarse, probes=probes, method="trap")

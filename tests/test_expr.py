@@ -12,6 +12,7 @@ import subprocess
 import pytest
 
 from circuits.expr import (FUNCTIONS, MAX_NESTING, ExprError, evaluate, names, parse_expr)
+from rounding import EPS, NGSPICE_PRINT
 
 
 def ev(text, **env):
@@ -224,5 +225,7 @@ def test_shared_expressions_match_ngspice(ngspice, tmp_path):
                          timeout=60).stdout
     got = {int(k): float(v) for k, v in re.findall(r"v\(n(\d+)\) = (\S+)", out)}
     assert len(got) == len(SHARED), out
+    # ngspice prints 16 digits; each side rounds ≤ 8 times (≤ 5 operations and the
+    # numbers' parsing, libm functions within an ulp)
     for k, text in enumerate(SHARED):
-        assert ev(text) == pytest.approx(got[k], rel=1e-12, abs=1e-300), text
+        assert ev(text) == pytest.approx(got[k], rel=NGSPICE_PRINT + 16 * EPS, abs=1e-300), text

@@ -14,6 +14,7 @@ import sympy as sp
 from circuits import parse_file
 from isd import mechatronic as m
 from isd.synthesis import synthesise
+from rounding import EPS, modal_rounding_bound, rational_rel_bound, tree_rounding_bound
 
 ROOT = Path(__file__).resolve().parents[1]
 LIB = ROOT / "netlists" / "lib" / "paper_params.lib"
@@ -100,10 +101,16 @@ def test_electrical_admittance_is_t_over_km_and_back():
 
     y = sp.lambdify(sp.Symbol("s"), e.admittance())(2j)
     T = np.polyval(TABLE2["numerator"], 2j) / np.polyval(TABLE2["denominator"], 2j)
-    assert complex(y) * 4055 == pytest.approx(T, rel=1e-13)
-    assert round_trip_residual(m.to_mechanical(e), *TABLE2.values()) < 1e-14
+    # e's exact admittance is T/km but for its values' rounding (two per value, km/c of a
+    # rounded c: twice the tree bound covers it); both quadratics are evaluated in floats
+    horner = rational_rel_bound(*TABLE2.values(), 2j)
+    rel = 2 * horner + 2 * tree_rounding_bound(r.network.tree, 2j)[0] / abs(T) + EPS
+    assert complex(y) * 4055 == pytest.approx(T, rel=rel)
+    # km/(km/v): each value within 3 roundings of the exact one (c → km/c → c), and the
+    # residual's coefficients sums of positive products of ≤ 5 values
+    assert round_trip_residual(m.to_mechanical(e), *TABLE2.values()) <= 3 * len(r.network) * EPS
     back = m.to_mechanical(e)
-    assert back.values() == pytest.approx(r.network.values(), rel=1e-14)
+    assert back.values() == pytest.approx(r.network.values(), rel=2 * EPS)
     v = r.network.values()
     assert e.values()["R11"] == pytest.approx(4055 / v["c11"]) and e.values()["C1"] == pytest.approx(v["b1"] / 4055)
     assert e.values()["L11"] == pytest.approx(4055 / v["k11"])
@@ -113,7 +120,11 @@ def test_table2_to_table3_is_ill_conditioned():
     c = m.conditioning()
     (a2, _, a0), (b2, _, b0) = TABLE2["numerator"], TABLE2["denominator"]
     assert c["c33_from_table2"] == pytest.approx(a0 / b0 - a2 / b2) == pytest.approx(3.4717, rel=1e-4)
-    assert c["synthesised"]["c33"] == pytest.approx(c["c33_from_table2"], rel=1e-12)
+    # the float closed form a0/b0 − a2/b2 cancels: its rounding is 2·eps·(|a0/b0| + |a2/b2|)
+    # over |c33| (≈ 360·2·eps), against the exact synthesis rounded once
+    cancel = (abs(a0 / b0) + abs(a2 / b2)) / abs(c["c33_from_table2"])
+    assert c["synthesised"]["c33"] == pytest.approx(c["c33_from_table2"],
+                                                    rel=2 * EPS * (cancel + 1))
     lo, hi = c["c33_range"]
     assert lo < 0 < 1.1 < hi      # rounding alone leaves even the sign of c33 open
     assert c["kappa"] > 1000
@@ -128,10 +139,18 @@ def test_electrical_netlist_mna():
     assert e.km == PAPER["km"]                           # default: the library's km
     b0 = PAPER["b0"]
     f = np.logspace(-1, 2, 31)
-    y = ac(parse_string(m.electrical_netlist(e, b0)), f, probes=["i(vseat)"])["i(vseat)"]
+    res = ac(parse_string(m.electrical_netlist(e, b0)), f, probes=["i(vseat)"])
+    y = res["i(vseat)"]
     s = 2j * np.pi * f
     T = np.polyval(TABLE2["numerator"], s) / np.polyval(TABLE2["denominator"], s)
-    assert np.max(np.abs(y - (T + b0 * s)) / np.abs(T + b0 * s)) < 1e-12
+    # the modal sum's rounding bound (with cond(V) for its eigen-decomposition) plus
+    # Horner's and the sum's, ~3e-14 relative
+    from circuits import Probe
+    assert res.method == "modal"
+    tol = (modal_rounding_bound(res.system, f, Probe("i", ("vseat",)), conditioning=True)
+           + rational_rel_bound(*TABLE2.values(), s) * np.abs(T)
+           + 2 * EPS * (np.abs(T) + b0 * np.abs(s)))
+    assert np.all(np.abs(y - (T + b0 * s)) <= tol)
 
 
 def test_written_motor_is_the_library_block():

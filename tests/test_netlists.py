@@ -6,6 +6,7 @@ import pytest
 
 import circuits
 from analog.ngspice import run
+from rounding import EPS
 
 NETLISTS = Path(__file__).resolve().parent.parent / "netlists"
 FILES = sorted(NETLISTS.glob("*.net"))
@@ -49,7 +50,8 @@ def test_runs_in_ngspice(ngspice, path):
 
 
 def _check_sweep(f, spec):
-    assert f[0] == pytest.approx(spec.fstart, rel=1e-12)
+    # both programs parse the same text for fstart: a few roundings apart
+    assert f[0] == pytest.approx(spec.fstart, rel=8 * EPS)
     if spec.sweep == "lin":
         step = np.diff(f)
         assert len(f) == spec.points and np.allclose(step, step[0], rtol=1e-9)
@@ -108,8 +110,10 @@ CLOSED_FORMS = {
 def test_design_values(name):
     net = circuits.parse_file(NETLISTS / name)
     assert not net.warnings, [str(w) for w in net.warnings]
+    # the netlists' expressions are a few operations (lsim = rg²·cg, r1 = 2π·10), in
+    # another order than the literals here
     for pname, value in CLOSED_FORMS[name][1].items():
-        assert net.param(pname) == pytest.approx(value, rel=1e-12), pname
+        assert net.param(pname) == pytest.approx(value, rel=4 * EPS), pname
 
 
 @pytest.mark.ngspice
@@ -126,11 +130,13 @@ def test_ac_matches_closed_form(ngspice, name):
 
 def test_closed_forms_state_the_documented_physics():
     s = 2j * np.pi * np.array([1e3])
-    assert abs(_rlc(s)["v(out)"][0]) == pytest.approx(1, rel=1e-12)  # |H(f0)| = 1
-    assert abs(_gyrator(s)["v(top)"][0]) == pytest.approx(1, rel=1e-12)
+    # |H(f0)| = 1: at f0 the denominator's s² + ω0² cancels to rounding, ≤ eps·ω0², against
+    # its ω0²/Q remainder: Q·eps relative (Q = 10), times the few operations of each form
+    assert abs(_rlc(s)["v(out)"][0]) == pytest.approx(1, rel=8 * 10 * EPS)
+    assert abs(_gyrator(s)["v(top)"][0]) == pytest.approx(1, rel=8 * 10 * EPS)
     assert 1 / (2 * np.pi * 1e3 * 159.15e-9) == pytest.approx(1e3, rel=1e-4)  # fc of the RC
     p_load = abs(_transformer(s)["v(load)"][0]) ** 2 / (2 * 800)
-    assert p_load == pytest.approx(1 / (8 * 50), rel=1e-12)  # the available power, 2.5 mW
+    assert p_load == pytest.approx(1 / (8 * 50), rel=8 * EPS)  # the available power, 2.5 mW
     fn = np.sqrt(40e3 / 80) / (2 * np.pi)
     peak = np.abs(_msd(2j * np.pi * np.array([fn]))["v(mass)"][0])
     assert peak > 1  # transmissibility amplifies at resonance
@@ -143,5 +149,8 @@ def test_gyrator_dc_point_needs_no_shunt(ngspice):
     text = text.replace("V1 in 0 dc 0 ac 1", "V1 in 0 dc 1 ac 1").replace(".ac ", ".op\n.ac ")
     op = run(text, cwd=NETLISTS, executable=ngspice).op  # fails on any singular-matrix warning
     rs = 10 * 2 * np.pi * 1e3 * 0.1  # Q * w0 * lsim
-    assert abs(op["v(top)"][0]) <= 1e-12
+    # v(top) is fixed by one equation, the port-2 KCL −gm·v(top) = 0 (cg open): a singleton
+    # row, which any elimination (Markowitz's first) solves exactly, so no rounding at all
+    # (its Skeel bound |G⁻¹||G||x| is 0)
+    assert abs(op["v(top)"][0]) == 0.0
     assert op["v(g)"][0] == pytest.approx(1e3 / rs, rel=1e-9)

@@ -7,6 +7,7 @@ import pytest
 
 from analog.ngspice import (NgspiceError, NgspiceNotFound, NgspiceResult, Plot, find_ngspice,
                             read_raw, run)
+from rounding import EPS, NGSPICE_PRINT, lu_solve_bound
 
 K_BOLTZMANN = 1.380649e-23  # J/K (exact, SI 2019)
 T_NGSPICE = 300.15          # K: ngspice's default TEMP = 27 degC (it prints "TEMP = 27.000000")
@@ -100,7 +101,8 @@ def test_ac_rc_closed_form(ngspice, ascii):
     assert ("ASCII raw file" if ascii else "binary raw file") in res.stdout
     ac = res.ac
     f = ac["frequency"]
-    assert np.allclose(f, np.logspace(0, 5, 51), rtol=1e-12)
+    # ngspice steps a decade sweep by repeated multiplication: k roundings at the k-th point
+    np.testing.assert_allclose(f, np.logspace(0, 5, 51), rtol=2 * len(f) * EPS, atol=0)
     s = 2j * np.pi * f
     h = 1 / (1 + s * 1e3 * 1e-6)
     assert np.max(np.abs(ac["v(out)"] - h) / np.abs(h)) <= 1e-6
@@ -117,7 +119,7 @@ def test_binary_and_ascii_agree(ngspice, monkeypatch):
     assert "binary raw file" in b.stdout
     a = run(RC_AC, ascii=True, executable=ngspice)
     for name, vec in b.ac.vectors.items():  # ASCII keeps 16 significant digits
-        assert np.allclose(a.ac[name], vec, rtol=1e-14, atol=0), name
+        assert np.allclose(a.ac[name], vec, rtol=NGSPICE_PRINT + EPS, atol=0), name
 
 
 @pytest.mark.ngspice
@@ -126,7 +128,8 @@ def test_tran_rc_step(ngspice):
     res = run("rc step\nV1 in 0 dc 1\nR1 in out 1k\nC1 out 0 1u ic=0\n"
               ".tran 10u 5m 0 10u uic\n.end\n", executable=ngspice)
     t, v = res.tran["time"], res.tran["v(out)"]
-    assert 0 < t[0] <= h and t[-1] == pytest.approx(5e-3, rel=1e-12)  # uic: no t = 0 row
+    # uic: no t = 0 row; ngspice stops within 100 ulps of tstop (AlmostEqualUlps, dctran.c)
+    assert 0 < t[0] <= h and t[-1] == pytest.approx(5e-3, rel=100 * EPS)
     assert np.diff(t).max() <= h * (1 + 1e-9)
     # ngspice integrates with the trapezoidal rule; its global error on this step
     # response is t*h^2/(12*tau^3)*exp(-t/tau) <= h^2/(12*e*tau^2) for steps <= h.
@@ -134,13 +137,27 @@ def test_tran_rc_step(ngspice):
     assert np.max(np.abs(v - (1 - np.exp(-t / tau)))) <= bound
 
 
+def _dc_rounding(text: str) -> dict[str, float]:
+    """Skeel's bound of an LU solve of the DC equations of ``text`` (our MNA: the same
+    equations ngspice solves, in another order), per ``v(node)`` / ``i(branch)``."""
+    from analog.mna import assemble
+    from analog.op import op
+    from circuits import parse_string
+
+    system = assemble(parse_string(text))
+    bound = lu_solve_bound(system.dense()[0], op(system).x)
+    names = [f"v({n})" for n in system.nodes] + [f"i({b.lower()})" for b in system.branches]
+    return dict(zip(names, bound))
+
+
 @pytest.mark.ngspice
 def test_op_divider(ngspice):
-    res = run("divider\nV1 in 0 10\nR1 in mid 1k\nR2 mid 0 3k\n.op\n.end\n", executable=ngspice)
-    op = res.op
-    assert op["v(mid)"][0] == pytest.approx(7.5, rel=1e-12)
-    assert op["v(in)"][0] == pytest.approx(10.0, rel=1e-12)
-    assert op["i(v1)"][0] == pytest.approx(-2.5e-3, rel=1e-12)
+    text = "divider\nV1 in 0 10\nR1 in mid 1k\nR2 mid 0 3k\n.op\n.end\n"
+    res = run(text, executable=ngspice)
+    op, tol = res.op, _dc_rounding(text)
+    assert op["v(mid)"][0] == pytest.approx(7.5, rel=0, abs=tol["v(mid)"])
+    assert op["v(in)"][0] == pytest.approx(10.0, rel=0, abs=tol["v(in)"])
+    assert op["i(v1)"][0] == pytest.approx(-2.5e-3, rel=0, abs=tol["i(v1)"])
 
 
 @pytest.mark.ngspice
@@ -157,7 +174,8 @@ def test_noise_of_one_resistor(ngspice, temp_c):
     onoise = res.noise["onoise_spectrum"]
     assert len(onoise) == 16
     assert np.max(np.abs(onoise ** 2 / psd - 1)) <= 1e-5
-    assert np.allclose(res.noise["inoise_spectrum"], onoise, rtol=1e-12)  # unit gain
+    # unit gain: inoise = onoise/|gain|, |gain| = 1 to the rounding of a two-node solve
+    np.testing.assert_allclose(res.noise["inoise_spectrum"], onoise, rtol=4 * EPS, atol=0)
     total = res.noise_total["v(onoise_total)"][0]  # [V] over f1..f2
     assert total ** 2 == pytest.approx(psd * (f2 - f1), rel=1e-5)
 
@@ -183,9 +201,10 @@ def test_path_runs_in_its_directory(ngspice, tmp_path, monkeypatch):
     main = tmp_path / "main.cir"
     main.write_text("include test\n.include lib/half.lib\nV1 in 0 2\nX1 in 0 half\n.op\n.end\n")
     monkeypatch.chdir("/")
+    tol = _dc_rounding("flat\nV1 in 0 2\nR1 in m 1k\nR2 m 0 1k\n")  # X1 flattened
     for arg in (main, str(main)):
         op = run(arg, executable=ngspice).op
-        assert op["v(x1.m)"][0] == pytest.approx(1.0, rel=1e-12)
-        assert op["i(v1)"][0] == pytest.approx(-1e-3, rel=1e-12)
+        assert op["v(x1.m)"][0] == pytest.approx(1.0, rel=0, abs=tol["v(m)"])
+        assert op["i(v1)"][0] == pytest.approx(-1e-3, rel=0, abs=tol["i(v1)"])
     with pytest.raises(FileNotFoundError):
         run(str(tmp_path / "missing.cir"), executable=ngspice)

@@ -14,6 +14,7 @@ from circuits import (CCCS, CCVS, VCCS, VCVS, AcSpec, Capacitor, CurrentSource, 
                       Mutual, NetlistError, NoiseSpec, OpSpec, PrintSpec, Probe, Pulse, Pwl,
                       Resistor, Sin, TranSpec, TrNoise, VoltageSource, parse_file,
                       parse_string)
+from rounding import EPS, NGSPICE_PRINT
 
 DATA = Path(__file__).resolve().parent / "data"
 LIB = Path(__file__).resolve().parent.parent / "netlists" / "lib" / "twoports.lib"
@@ -642,5 +643,6 @@ def test_subckt_parameter_semantics_match_ngspice(ngspice, tmp_path):
                          timeout=60).stdout
     got = {k: float(v) for k, v in re.findall(r"v\((n\d)\) = (\S+)", out)}
     assert set(got) == set(ours), out
+    # printed to 16 digits; a few operations per value on each side, and v = 1 A·R
     for node, value in ours.items():
-        assert value == pytest.approx(got[node], rel=1e-12), node
+        assert value == pytest.approx(got[node], rel=NGSPICE_PRINT + 8 * EPS), node

@@ -28,6 +28,7 @@ def test_override_of_unknown_or_bad_value_is_an_error():
 
 def test_pi_is_evaluated_but_flagged_for_ngspice():
     net = parse_string("t\n.param w={2*pi}\nR1 a 0 {pi}\nV1 a 0 1\n")
+    # 2·pi is exact (a power of two times math.pi): the double nearest 2π, to the last bit
     assert net.param("w") == pytest.approx(6.283185307179586, rel=1e-15)
     lines = sorted(d.loc.line for d in net.warnings if "'pi'" in d.message)
     assert lines == [2, 3]

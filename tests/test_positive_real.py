@@ -6,6 +6,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from isd.positive_real import certify, formula11
+from rounding import EPS, rational_rel_bound
 
 STUDY = ((1.28e7, 4.86e9, 4.66e8), (2.03e4, 7.15e6, 7.35e5))
 
@@ -21,10 +22,12 @@ def test_study_is_pr_and_regular():
     assert c.positive_real and c.formula11
     assert c.formula11_margin == pytest.approx(a1 * b1 - (math.sqrt(a2 * b0) - math.sqrt(a0 * b2)) ** 2)
     assert c.regular_admittance and c.regular
-    # minimum of Re T at ω = ∞ equals A2/B2 (independent closed form)
-    assert c.min_real_part == pytest.approx(a2 / b2, rel=1e-12) and c.omega_at_min == math.inf
+    # minimum of Re T at ω = ∞ equals A2/B2 (independent closed form): one division each
+    assert c.min_real_part == pytest.approx(a2 / b2, rel=2 * EPS) and c.omega_at_min == math.inf
+    # sampled in floats, Re T stays above it but for the rounding of Horner's rule
     w = np.logspace(-3, 5, 4001)
-    assert re_on_grid(*STUDY, w).min() >= a2 / b2 * (1 - 1e-12)
+    T = np.polyval(STUDY[0], 1j * w) / np.polyval(STUDY[1], 1j * w)
+    assert np.all(re_on_grid(*STUDY, w) >= a2 / b2 - rational_rel_bound(*STUDY, 1j * w) * np.abs(T))
 
 
 @pytest.mark.parametrize("num, den, violated", [
@@ -81,8 +84,9 @@ def test_biquadratic_formula11_and_sampling_oracle(num, den):
     scale = max(num) / min(den)
     if re.min() < -1e-9 * scale:
         assert not c.positive_real
-    if c.positive_real:
-        assert re.min() >= -1e-12 * scale
+    if c.positive_real:  # Re T ≥ 0 exactly: sampled, ≥ −(Horner's rounding of T)
+        T = np.polyval(num, 1j * w) / np.polyval(den, 1j * w)
+        assert np.all(re >= -rational_rel_bound(num, den, 1j * w) * np.abs(T))
         ends = min(num[2] / den[2], num[0] / den[0])
         if c.regular_admittance:
             assert re.min() >= ends * (1 - 1e-9)

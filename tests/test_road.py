@@ -35,6 +35,8 @@ def test_variance_closed_form_lyapunov_and_integral():
             road = Road.iso("D", 72.0, form=form, white_noise=wn)
             a, b = road.coefficients
             exact = b * b * road.psd_w / (4 * a)
+            # the closed form is the implementation's own expression (same operations):
+            # this pins the formula, the tolerance is only a margin
             assert road.displacement_variance() == pytest.approx(exact, rel=1e-14)
             assert filter_variance(road.displacement_filter()) == pytest.approx(exact, rel=1e-10)
             # ∫0^∞ b² S/(ω² + a²) df = b² S/(4a)

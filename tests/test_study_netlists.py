@@ -22,6 +22,7 @@ from circuits.analogy import (Damper, Follower, Inerter, Mass, MechatronicInerte
                               VelocitySource, read_mechanical)
 from circuits.graph import check
 from isd import transmissibility as tr
+from rounding import ac_direct_bound
 
 NETLISTS = Path(__file__).resolve().parent.parent / "netlists"
 STUDY = ["quarter_car.net", "seat_passive.net", "seat_isd_network.net", "seat_mechatronic.net",
@@ -62,8 +63,13 @@ def test_study_netlist_reads_back_as_the_same_mechanics(name):
     again = r.network.to_netlist(outputs=[f"v({n})" for n in r.network.nodes])
     f = np.logspace(-1, 2, 31)
     a, b = ac(net, f, method="direct"), ac(again, f, method="direct")
+    # the same equations, in whatever order the writer emits them and with values
+    # re-derived to an ulp: each solve is within its componentwise (Skeel) bound of the
+    # exact response (today both assemble to bitwise the same matrices and agree exactly)
+    ba, bb = ac_direct_bound(a.system, f, a.x), ac_direct_bound(b.system, f, b.x)
     for n in r.network.nodes:
-        assert rel(b[f"v({n})"], a[f"v({n})"]) <= 1e-12, n
+        tol = ba[:, a.system.node_row(n)] + bb[:, b.system.node_row(n)]
+        assert np.all(np.abs(b[f"v({n})"] - a[f"v({n})"]) <= tol), n
     assert read_mechanical(again).network == r.network
 
 

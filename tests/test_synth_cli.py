@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from isd.synth import main
+from rounding import EPS, modal_rounding_bound, rational_rel_bound
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = ROOT / "netlists" / "study_T.json"
@@ -27,6 +28,21 @@ def T_of(f, b0=0.0):
     return np.polyval(spec["numerator"], s) / np.polyval(spec["denominator"], s) + b0 * s
 
 
+def T_bound(system, f, b0=0.0):
+    """Rounding bound of our modal i(vseat) of ``system`` against ``T_of(f, b0)``: the
+    modal sum's (with cond(V) for its eigen-decomposition) plus Horner's, ~2e-14 relative."""
+    from analog.ac import ac
+    from circuits import Probe
+
+    assert ac(system, f, probes=["i(vseat)"]).method == "modal"
+    spec = json.loads(STUDY.read_text())
+    s = 2j * np.pi * np.asarray(f)
+    T = np.polyval(spec["numerator"], s) / np.polyval(spec["denominator"], s)
+    horner = rational_rel_bound(spec["numerator"], spec["denominator"], s) * np.abs(T)
+    return (modal_rounding_bound(system, f, Probe("i", ("vseat",)), conditioning=True)
+            + horner + 2 * EPS * (np.abs(T) + b0 * np.abs(s)))
+
+
 def test_outputs_and_json(outdir):
     from isd.synth import OUTPUTS
 
@@ -35,7 +51,14 @@ def test_outputs_and_json(outdir):
     assert data["form"] == "five-A1" and data["certificate"]["positive_real"]
     assert [e["name"] for e in data["elements"]] == ["c11", "k11", "c33", "c22", "b1"]
     assert {e["unit"] for e in data["elements"]} == {"N*s/m", "N/m", "kg"}
-    assert data["residual"]["symbolic"] < 1e-15 and data["residual"]["mna_mechanical"] < 1e-12
+    # exact rationals of rounded values: sums of positive products of ≤ 5 values per side
+    assert data["residual"]["symbolic"] <= len(data["elements"]) * EPS
+    from analog.mna import assemble
+    from circuits import parse_file
+    from isd.synthesis.outputs import BODE_FREQS
+    T = np.abs(T_of(BODE_FREQS))
+    bound = T_bound(assemble(parse_file(outdir / "mechanical.net")), BODE_FREQS) / T
+    assert data["residual"]["mna_mechanical"] <= bound.max()
     assert (outdir / "bode.png").read_bytes()[:4] == b"\x89PNG"
     assert "c11 ∥" in (outdir / "report.md").read_text()
 
@@ -57,7 +80,10 @@ def test_cir_runs_in_ngspice_and_matches_mna(outdir, ngspice, stem, b0):
     ours = mna_response((outdir / f"{stem}.net").read_text(), f)
     theirs = plot["i(vseat)"]
     assert np.max(np.abs(theirs - ours)) <= 1e-6 * np.max(np.abs(ours))
-    assert np.max(np.abs(ours - T_of(f, b0)) / np.abs(T_of(f, b0))) < 1e-12
+    from analog.mna import assemble
+    from circuits import parse_file
+    bound = T_bound(assemble(parse_file(outdir / f"{stem}.net")), f, b0)
+    assert np.all(np.abs(ours - T_of(f, b0)) <= bound)
 
 
 @pytest.mark.ngspice
@@ -75,7 +101,8 @@ def test_libraries_run_in_ngspice(outdir, ngspice, lib, sub, b0):
     f = plot["frequency"]
     ours = ac(parse_file(deck), f, probes=["i(vseat)"])["i(vseat)"]
     assert np.max(np.abs(plot["i(vseat)"] - ours)) <= 1e-6 * np.max(np.abs(ours))
-    assert np.max(np.abs(ours - T_of(f, b0)) / np.abs(T_of(f, b0))) < 1e-12
+    from analog.mna import assemble
+    assert np.all(np.abs(ours - T_of(f, b0)) <= T_bound(assemble(parse_file(deck)), f, b0))
     assert to_ngspice(parse_file(deck))
 
 

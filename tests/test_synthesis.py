@@ -17,6 +17,7 @@ from isd.positive_real import certify
 from isd.synthesis import (FIVE_ELEMENT, FORMS, FormNotApplicable, Leaf, NotPositiveReal, Parallel,
                            Series, from_tree, round_trip_residual, synthesise)
 from isd.synthesis.netlists import mechanical_netlist
+from rounding import EPS, modal_rounding_bound, rational_rel_bound, tree_rounding_bound
 
 #: The study's parameters, read by the parser (t2_*: Table 2 as printed).
 PAPER = {p.name: p.value for p in parse_file(Path(__file__).resolve().parents[1] / "netlists"
@@ -38,6 +39,15 @@ def rel_err(net, num, den, s=S):
     return np.max(np.abs(net.evaluate(s) - T) / np.abs(T))
 
 
+def realisation_error(net, num, den, s=S):
+    """max |Y_net − T| in units of the two evaluations' rounding bound (tree and Horner):
+    ≤ 1 when the network realises T.  Near the jω-axis zeros and poles of a lossless T
+    that bound reaches ~4e-11 relative, elsewhere ~1e-14."""
+    T = np.polyval(num, s) / np.polyval(den, s)
+    tol = rational_rel_bound(num, den, s) * np.abs(T) + tree_rounding_bound(net.tree, s)
+    return np.max(np.abs(net.evaluate(s) - T) / tol)
+
+
 def test_study_gives_fig3_network_reproducing_table2():
     r = synthesise(*STUDY)
     assert r.form == "five-A1" and len(r.network) == 5 and r.network.reactive == 2
@@ -45,9 +55,12 @@ def test_study_gives_fig3_network_reproducing_table2():
     v = r.network.values()
     num, den = f13(v["c11"], v["c22"], v["c33"], v["k11"], v["b1"])
     scale = STUDY[1][0] / den[0]
-    assert np.allclose(np.array(num) * scale, STUDY[0], rtol=1e-12)
-    assert np.allclose(np.array(den) * scale, STUDY[1], rtol=1e-12)
-    assert r.residual <= 1e-15
+    # sums of products of ≤ 3 rounded values (no cancellation), scaled: ≤ 9 roundings
+    np.testing.assert_allclose(np.array(num) * scale, STUDY[0], rtol=8 * EPS, atol=0)
+    np.testing.assert_allclose(np.array(den) * scale, STUDY[1], rtol=8 * EPS, atol=0)
+    # exact rationals of the rounded values: every coefficient is a sum of positive products
+    # of ≤ len(network) element values, each carrying eps/2, on both sides
+    assert r.residual <= len(r.network) * EPS
     assert {n for n, _ in r.alternatives} >= {"five-A2", "foster-y-kb"}
 
 
@@ -77,6 +90,9 @@ def test_every_closed_form_matches_formula_symbolically():
                 continue
             net = from_tree(t)
             assert all(e.value > 0 for e in net.elements)
+            # the forms' closed formulas run in floats (a0/b0 − a2/b2 can cancel): the
+            # residual is their rounding times that cancellation, ≤ 20·eps for these
+            # draws; 1e-12 allows a cancellation of ~5000
             assert round_trip_residual(net, num, den) < 1e-12
             n, d = net.admittance_poly()
             c = [float(x) for x in n.all_coeffs()], [float(x) for x in d.all_coeffs()]
@@ -105,15 +121,21 @@ def test_lcapy_oracle_on_study():
 
 
 def test_mna_round_trip_with_source_sign():
-    from circuits import parse_string
+    from circuits import Probe, parse_string
     from analog.ac import ac
 
     r = synthesise(*STUDY)
     f = np.logspace(-2, 3, 41)
     res = ac(parse_string(mechanical_netlist(r.network)), f, probes=["i(vbase)", "i(vseat)"])
     T = np.polyval(STUDY[0], 2j * np.pi * f) / np.polyval(STUDY[1], 2j * np.pi * f)
-    assert np.max(np.abs(res["i(vbase)"] + T) / np.abs(T)) < 1e-12   # i(V) = −T·1 (SPICE sign)
-    assert np.max(np.abs(res["i(vseat)"] - T) / np.abs(T)) < 1e-12
+    # modal AC of the 5-element network against Horner's T: both within their rounding
+    # bounds (the modal one including cond(V) for the eigen-decomposition), ~2e-14 relative
+    assert res.method == "modal"
+    system = res.system
+    horner = rational_rel_bound(*STUDY, 2j * np.pi * f) * np.abs(T)
+    for probe, sign in (("i(vbase)", -1), ("i(vseat)", 1)):   # i(V) = −T·1 (SPICE sign)
+        tol = modal_rounding_bound(system, f, Probe.from_text(probe), conditioning=True) + horner
+        assert np.all(np.abs(res[probe] - sign * T) <= tol), probe
 
 
 @pytest.mark.parametrize("num, den, kinds", [
@@ -130,7 +152,7 @@ def test_mna_round_trip_with_source_sign():
 def test_degenerate_cases(num, den, kinds):
     r = synthesise(num, den)
     assert {k: v for k, v in r.network.counts().items() if v} == kinds
-    assert r.residual <= 1e-12 and rel_err(r.network, num, den) < 1e-12
+    assert r.residual <= len(r.network) * EPS and realisation_error(r.network, num, den) <= 1
 
 
 def test_non_regular_biquadratic_uses_bott_duffin():
@@ -140,7 +162,7 @@ def test_non_regular_biquadratic_uses_bott_duffin():
     r = synthesise(num, den)
     assert r.form == "bott-duffin" and r.bott_duffin_cycles == 1
     assert len(r.network) == 8 + (c.min_real_part > 1e-12) and r.network.reactive == 6
-    assert rel_err(r.network, num, den) < 1e-12 and r.residual < 1e-12
+    assert realisation_error(r.network, num, den) <= 1 and r.residual <= len(r.network) * EPS
     with pytest.raises(FormNotApplicable, match="not regular"):
         synthesise(num, den, form="extraction")
     with pytest.raises(FormNotApplicable):
@@ -152,7 +174,7 @@ def test_foster_and_cauer_on_lossless_and_rc():
     for form in ("foster1", "foster2", "cauer1", "cauer2"):
         r = synthesise(*lc, form=form)
         assert r.network.counts()["damper"] == 0 and len(r.network) == 4
-        assert rel_err(r.network, *lc) < 1e-12
+        assert realisation_error(r.network, *lc) <= 1
     # 2(s+1)(s+3)/((s+2)(s+4)): interlacing, zero nearest the origin → dampers and inerters;
     # its reciprocal's shape 2(s+2)(s+4)/((s+1)(s+3)) → dampers and springs
     for fn, absent in ((((2.0, 8.0, 6.0), (1.0, 6.0, 8.0)), "spring"),
@@ -160,7 +182,7 @@ def test_foster_and_cauer_on_lossless_and_rc():
         for form in ("foster1", "foster2", "cauer1", "cauer2"):
             r = synthesise(*fn, form=form)
             assert r.network.counts()[absent] == 0 and r.network.reactive == 2 and len(r.network) <= 5
-            assert rel_err(r.network, *fn) < 1e-12
+            assert realisation_error(r.network, *fn) <= 1
     with pytest.raises(FormNotApplicable, match="foster1"):
         synthesise(*STUDY, form="foster1")
 

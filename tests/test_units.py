@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from circuits.units import ValueSyntaxError, format_value, is_number, parse_value
+from rounding import EPS, NGSPICE_PRINT
 
 VALUES = [
     # every suffix, lower case
@@ -149,6 +150,9 @@ def test_element_values_match_ngspice(ngspice, tmp_path):
                          timeout=60).stdout
     got = {int(k): float(v) for k, v in re.findall(r"v\(n(\d+)\) = (\S+)", out)}
     assert len(got) == len(_NGSPICE_RANGE), out
+    # ngspice prints 16 digits of a value it accumulates digit by digit (exact up to 2^53,
+    # then one rounding per digit, ≤ 7 for the longest mantissa here, and its power of 10)
+    tol = NGSPICE_PRINT + 8 * EPS
     for k, (text, expected) in enumerate(_NGSPICE_RANGE):
-        assert parse_value(text)[0] == pytest.approx(got[k], rel=1e-14, abs=1e-300), text
-        assert expected == pytest.approx(got[k], rel=1e-14, abs=1e-300), text
+        assert parse_value(text)[0] == pytest.approx(got[k], rel=tol, abs=1e-300), text
+        assert expected == pytest.approx(got[k], rel=tol, abs=1e-300), text

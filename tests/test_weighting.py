@@ -6,6 +6,7 @@ import pytest
 import scipy.linalg as sla
 
 from isd.weighting import PARAMETERS, weighting
+from rounding import EPS, lu_solve_bound, rational_rel_bound
 
 # ISO 2631-1:1997 Table 3 (principal weightings) and Table 4 (additional weightings): weighting
 # factors × 1000 at the nominal one-third-octave centre frequencies, as printed
@@ -69,11 +70,20 @@ def test_state_space_matches_transfer_function(name, part):
     assert A.shape == (w.order, w.order) and w.order == len(w.denominator) - 1
     f = np.logspace(-3, 3.5, 400)
     s = 2j * np.pi * f
-    H_ss = np.array([(C @ np.linalg.solve(sk * np.eye(w.order) - A, B))[0, 0] for sk in s]) + D[0, 0]
+    M = s[:, None, None] * np.eye(w.order) - A
+    X = np.array([np.linalg.solve(Mk, B)[:, 0] for Mk in M])
+    H_ss = X @ C[0] + D[0, 0]
     H_tf = np.polyval(w.numerator, s) / np.polyval(w.denominator, s)
-    np.testing.assert_allclose(H_ss, H_tf, rtol=1e-9, atol=1e-14)
-    np.testing.assert_allclose(w.response(f), H_tf, rtol=1e-9, atol=1e-14)
-    np.testing.assert_allclose(w.magnitude(f), np.abs(H_tf), rtol=1e-9, atol=1e-14)
+    # where |H| is tiny (down to 2e-16 for Wf) the floor is the paths' own rounding
+    # (Horner's for the expanded polynomials, Skeel's for (sI − A)⁻¹B, each section's
+    # quadratics), not a fixed atol that would exceed |H| itself
+    floor = (rational_rel_bound(w.numerator, w.denominator, s) * np.abs(H_tf)
+             + lu_solve_bound(M, X) @ np.abs(C[0]) + EPS * abs(D[0, 0]))
+    sections = sum(rational_rel_bound((q.b2, q.b1, q.b0), (1.0, q.omega / q.q, q.omega ** 2), s)
+                   for q in w.sections) * np.abs(H_tf)
+    assert np.all(np.abs(H_ss - H_tf) <= 1e-9 * np.abs(H_tf) + floor)
+    assert np.all(np.abs(w.response(f) - H_tf) <= 1e-9 * np.abs(H_tf) + floor + sections)
+    assert np.all(np.abs(w.magnitude(f) - np.abs(H_tf)) <= 1e-9 * np.abs(H_tf) + floor + sections)
     # state-space poles are the roots of the denominator
     np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(A)),
                                np.sort_complex(np.roots(w.denominator)), rtol=1e-8)
@@ -98,16 +108,24 @@ def test_realisation_is_minimal(name):
 def test_parts_compose_and_band_limiting_is_butterworth():
     f = np.logspace(-2, 3, 200)
     total = weighting("wk").response(f)
+    # the same sections' values multiplied in another grouping: ≤ 2·eps per complex product
+    k = len(weighting("wk").sections)
     np.testing.assert_allclose(total, weighting("wk", "band").response(f)
-                               * weighting("wk", "weighting").response(f), rtol=1e-12)
+                               * weighting("wk", "weighting").response(f), rtol=4 * (k + 1) * EPS)
     s = 2j * np.pi * f
     w1, w2 = 2 * np.pi * 0.4, 2 * np.pi * 100.0
     hh = s ** 2 / (s ** 2 + np.sqrt(2) * w1 * s + w1 ** 2)
     hl = w2 ** 2 / (s ** 2 + np.sqrt(2) * w2 * s + w2 ** 2)
-    np.testing.assert_allclose(weighting("wd", "band").response(f), hh * hl, rtol=1e-12)
+
+    def quadratics(s):  # both sides evaluate these two biquadratics, each to this bound
+        return (rational_rel_bound((1.0, 0.0, 0.0), (1.0, np.sqrt(2) * w1, w1 ** 2), s)
+                + rational_rel_bound((w2 ** 2,), (1.0, np.sqrt(2) * w2, w2 ** 2), s))
+    np.testing.assert_allclose(weighting("wd", "band").response(f), hh * hl,
+                               rtol=np.max(2 * quadratics(s)) + 16 * EPS)
     # Butterworth: |H| = 1/√2 at the corner frequencies
     assert weighting("wk", "band").magnitude(np.array([0.4]))[0] == pytest.approx(
-        np.sqrt(0.5) * abs(w2 ** 2 / (-(w1 ** 2) + np.sqrt(2) * w2 * 1j * w1 + w2 ** 2)), rel=1e-12)
+        np.sqrt(0.5) * abs(w2 ** 2 / (-(w1 ** 2) + np.sqrt(2) * w2 * 1j * w1 + w2 ** 2)),
+        rel=2 * quadratics(1j * w1) + 16 * EPS)
 
 
 def test_wk_weighting_without_band_limit_asymptotes():

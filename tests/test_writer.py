@@ -330,7 +330,15 @@ def test_ngspice_flat_and_hierarchical_agree_with_closed_form(ngspice):
     for res in (a, b):
         np.testing.assert_allclose(res.ac["v(out)"], out, rtol=1e-9)
         np.testing.assert_allclose(res.ac["v(b)"], vb, rtol=1e-9)
-    np.testing.assert_allclose(a.ac["v(out)"], b.ac["v(out)"], rtol=1e-12)
+    # one set of equations, perhaps numbered differently by ngspice's flattening: each run
+    # within the LU rounding bound (Skeel's, on our MNA of the same circuit, ~2e-13)
+    from analog.ac import ac
+    from analog.mna import assemble
+    from rounding import ac_direct_bound
+    system = assemble(net)
+    x = ac(system, f, method="direct").x
+    tol = 2 * ac_direct_bound(system, f, x)[:, system.node_row("out")]
+    assert np.all(np.abs(a.ac["v(out)"] - b.ac["v(out)"]) <= tol)
 
 
 @pytest.mark.ngspice
@@ -434,6 +442,7 @@ Rg g 0 1k
     # SPICE: i(V1) = -2 mA; v(b) = 1 V; v(c) = 2 V; v(d) = 3 V; v(e) = 2 i(V1) 1k; v(g) = 500 i(V1)
     want = {"b": 1, "c": 2, "d": 3, "e": -4, "g": -1}
     got = {k: float(cct[k].V.dc.sympy) for k in want}
+    # lcapy solves in exact rationals: the voltages are these integers, rounded once
     assert got == pytest.approx(want, rel=1e-12)
 
 
