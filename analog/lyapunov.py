@@ -9,8 +9,10 @@ The systems of a design loop are a fixed shaping filter (the first ``q``
 states, e.g. road → vehicle body) driving a circuit: ``A`` is block
 lower-triangular.  :func:`cascade_variances` uses that: the filter's block is
 small, and the circuit's block is diagonalised on its own (a smaller
-eigenproblem than the whole).  All formulas use transposes, never conjugates,
-so they are analytic in the entries and complex-step derivatives pass through.
+eigenproblem than the whole); every modal solution is checked by its Lyapunov
+residual and replaced by Bartels–Stewart where the modal sums cancel.  Complex
+steps do not pass through it (a real system's modal evaluation is complex, so
+rounding reaches the imaginary part): derivatives use :func:`weighted_gradient`.
 
 :func:`weighted_gradient` gives the exact gradient of ``Σ_i w_i var_i`` from the
 two gramians: ``P`` (above) and ``Y`` with ``Aᵀ Y + Y A + Σ w_i c_iᵀ c_i = 0``:
@@ -82,7 +84,8 @@ def output_systems(bss: BatchStateSpace, L: np.ndarray, kinds: Sequence[str],
             elif kind == "rate":
                 C[:, i] = (row @ A)[:, 0]
                 feed = (row @ B)[:, 0, 0]           # must vanish: no noise in the derivative
-                bound = (aCP[:, i:i + 1] @ aB)[:, 0, 0]
+                # ‖c‖₁‖B‖∞: rounding-level entries of B where the exact value is 0 are allowed
+                bound = aCP[:, i].sum(axis=1) * aB.max(axis=(1, 2))
                 ok[:, i] &= np.abs(feed) <= FEED_TOL * np.maximum(bound, 1e-300)
             else:
                 CAinv, regular = _solve_rows(A, row)
@@ -90,8 +93,13 @@ def output_systems(bss: BatchStateSpace, L: np.ndarray, kinds: Sequence[str],
                 ok[:, i] &= regular                 # a mode at s = 0 (e.g. a loop of springs)
                 # whether the DC gain vanishes is structural: decided on the group's first design
                 key = (id(plan), i, L[i].tobytes())
-                if key not in cache:
-                    cache[key] = (plan, dc_gain_vanishes(A[0].real, B[0].real, row[0].real))
+                if key not in cache:  # structural: decided on one regular design of the group
+                    k0 = np.flatnonzero(regular & np.all(np.isfinite(A.real), axis=(1, 2)))
+                    if not len(k0):
+                        ok[:, i] = False
+                        continue
+                    cache[key] = (plan, dc_gain_vanishes(A[k0[0]].real, B[k0[0]].real,
+                                                         row[k0[0]].real))
                 ok[:, i] &= cache[key][1]
         finite[idx] = ok
         out.append((idx, A, B, C))
@@ -158,9 +166,8 @@ def cascade_variances(A: np.ndarray, B: np.ndarray, C: np.ndarray, q: int,
     Returns
     -------
     ndarray (N, p)
-        ``diag(C P Cᵀ)``; real for real input (imaginary rounding dropped),
-        complex for complex-step input.  NaN where a system is not
-        asymptotically stable.
+        ``diag(C P Cᵀ)`` (imaginary rounding dropped for real input).  NaN where
+        a system is not asymptotically stable.
     """
     complex_step = np.iscomplexobj(A) or np.iscomplexobj(B) or np.iscomplexobj(C)
     N, n = A.shape[0], A.shape[1]
@@ -184,22 +191,53 @@ def cascade_variances(A: np.ndarray, B: np.ndarray, C: np.ndarray, q: int,
         Sh = Vsi @ (T + np.swapaxes(T, 1, 2) + Q[:, q:, q:]) @ np.swapaxes(Vsi, 1, 2)
         Z = -Sh / (ls[:, :, None] + ls[:, None, :])
         CsV = Cs @ Vs
-        var = (np.einsum("npi,nij,npj->np", Cf, Pff, Cf)
-               + 2 * np.einsum("npi,nij,npj->np", Cs, Psf, Cf)
-               + np.einsum("npi,nij,npj->np", CsV, Z, CsV))
+        # diag(X M Yᵀ) as row sums: matmuls are much faster than 3-operand einsums here
+        var = (((Cf @ Pff) * Cf).sum(-1) + 2 * ((Cs @ Psf) * Cf).sum(-1)
+               + ((CsV @ Z) * CsV).sum(-1))
+    # a mode at s = 0 within rounding (a loop of springs, a free mass) is not stable:
+    # its sign is noise, so it is refused consistently rather than by chance
     stable = np.ones(N, dtype=bool)
     if q:
-        stable &= lf.real.max(axis=1) < 0
+        stable &= lf.real.max(axis=1) < -ZERO_MODE_TOL * np.abs(Af).max(axis=(1, 2))
     if n - q:
-        stable &= ls.real.max(axis=1) < 0
+        stable &= ls.real.max(axis=1) < -ZERO_MODE_TOL * np.abs(As).max(axis=(1, 2))
     well = (cf < EIG_COND_LIMIT) & (cs < EIG_COND_LIMIT)
     if not complex_step:
         var = var.real
-        for k in np.flatnonzero(stable & ~well):  # no reliable modal basis: Bartels–Stewart
+        with np.errstate(all="ignore"):
+            well &= _residual(As, Af, Asf, Q, q, Vs, Z, Psf, Pff, T) <= RESIDUAL_TOL
+        for k in np.flatnonzero(stable & ~well):  # no reliable modal answer: Bartels–Stewart
             P = sla.solve_continuous_lyapunov(A[k], -Q[k])
             var[k] = np.einsum("pi,ij,pj->p", C[k], P, C[k])
     var = np.where(stable[:, None], var, np.nan)
     return var
+
+
+#: Eigenvalues with real part above −ZERO_MODE_TOL·‖A‖ are modes at s = 0 (not stable).
+ZERO_MODE_TOL = 1e-12
+#: Relative Lyapunov residual above which a modal solution is replaced (Bartels–Stewart):
+#: a backward-stable solve leaves ~n·eps; modal sums that cancel leave far more.
+RESIDUAL_TOL = 1e-10
+
+
+def _residual(As, Af, Asf, Q, q, Vs, Z, Psf, Pff, T) -> np.ndarray:
+    """Relative residuals (N,) of the coupling and circuit blocks' Lyapunov/Sylvester
+    equations for the modal solution: ‖As X + X Afᵀ + R‖ / (‖As‖‖X‖ + ‖Af‖‖X‖ + ‖R‖)."""
+    Pss = (Vs @ Z @ np.swapaxes(Vs, 1, 2)).real
+    Psf, Pff, T = Psf.real, Pff.real, T.real
+
+    def norm(M):
+        return np.abs(M).max(axis=(1, 2), initial=0.0)
+
+    rhs_ss = T + np.swapaxes(T, 1, 2) + Q[:, q:, q:]
+    res_ss = As @ Pss + Pss @ np.swapaxes(As, 1, 2) + rhs_ss
+    rel = norm(res_ss) / np.maximum(2 * norm(As) * norm(Pss) + norm(rhs_ss), 1e-300)
+    if q:
+        rhs_sf = Asf @ Pff + Q[:, q:, :q]
+        res_sf = As @ Psf + Psf @ np.swapaxes(Af, 1, 2) + rhs_sf
+        rel = np.maximum(rel, norm(res_sf) / np.maximum(
+            (norm(As) + norm(Af)) * norm(Psf) + norm(rhs_sf), 1e-300))
+    return np.where(np.isfinite(rel), rel, np.inf)
 
 
 def _modal(M: np.ndarray):

@@ -153,6 +153,7 @@ class _Plan:
     q2: int                # rank of the algebraic block
     pivots: np.ndarray | None  # ζ1 coordinates eliminated by the constraints
     free: np.ndarray | None    # ζ1 coordinates kept as states (filter first)
+    q: int = 0                 # filter order: E11 = diag(filter block, circuit block)
 
     @staticmethod
     def build(E: np.ndarray, A: np.ndarray, q: int) -> _Plan | None:
@@ -172,12 +173,12 @@ class _Plan:
         A22 = U[:, rank:].T @ As @ V[:, rank:]
         m = nz - rank
         if m == 0:
-            return _Plan(r, c, U, V, rank, None, None, 0, None, None)
+            return _Plan(r, c, U, V, rank, None, None, 0, None, None, q)
         Pa, sa, Qah = np.linalg.svd(A22)
         scale = max(np.abs(As).max(), 1e-300)
         q2 = int(np.count_nonzero(sa > RANK_TOL * scale))
         if q2 == m:
-            return _Plan(r, c, U, V, rank, None, None, m, None, None)
+            return _Plan(r, c, U, V, rank, None, None, m, None, None, q)
         K = Pa[:, q2:].T @ U[:, rank:].T @ As @ V[:, :rank]  # constraints K ζ1 = 0
         m2 = m - q2
         # eliminate circuit coordinates only, so the filter states remain states
@@ -186,7 +187,7 @@ class _Plan:
             return None  # dependent constraints: a singular pencil or index above 2
         pivots = q + perm[:m2]
         free = np.concatenate([np.arange(q), q + perm[m2:]])
-        return _Plan(r, c, U, V, rank, Pa, Qah.T, q2, pivots, free)
+        return _Plan(r, c, U, V, rank, Pa, Qah.T, q2, pivots, free, q)
 
     def apply(self, E: np.ndarray, A: np.ndarray, B: np.ndarray):
         """Reduce designs (g, nz, nz) with this structure: (ok mask, (A, B, P, D))."""
@@ -201,7 +202,7 @@ class _Plan:
             off = np.maximum(np.abs(Es[:, k:, :]).max(axis=(1, 2)),
                              np.abs(Es[:, :, k:]).max(axis=(1, 2)))
             ok &= off <= STRUCTURE_TOL * e_scale
-        E11inv, good = _inverse(Es[:, :k, :k])
+        E11inv, good = _block_inverse(Es[:, :k, :k], self.q)
         ok &= good
         A11, A12, A21, A22 = As[:, :k, :k], As[:, :k, k:], As[:, k:, :k], As[:, k:, k:]
         B1, B2 = Bs[:k], Bs[k:]
@@ -262,6 +263,22 @@ class _Plan:
         D = c[None, :, None] * D
         finite = np.all(np.isfinite(Ared), axis=(1, 2)) & np.all(np.isfinite(Pz), axis=(1, 2))
         return ok & finite, (Ared, np.broadcast_to(Bred, (g,) + Bred.shape[-2:]).copy(), Pz, D)
+
+
+def _block_inverse(M: np.ndarray, q: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_inverse` of ``diag(D, M22)`` with a diagonal filter block ``D`` (q × q):
+    the filter coordinates are not rotated, so the off-diagonal blocks are exact zeros."""
+    if q == 0:
+        return _inverse(M)
+    inv22, good = _inverse(M[:, q:, q:])
+    d = np.diagonal(M[:, :q, :q], axis1=1, axis2=2)
+    inv = np.zeros_like(M)
+    inv[:, q:, q:] = inv22
+    idx = np.arange(q)
+    with np.errstate(all="ignore"):
+        inv[:, idx, idx] = 1.0 / d
+    good &= np.all(np.isfinite(1.0 / np.where(d == 0, np.nan, d)), axis=1)
+    return inv, good
 
 
 def _inverse(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

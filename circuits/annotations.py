@@ -71,7 +71,10 @@ def parse_annotations(text: str, path: str = "<string>") -> tuple[Annotation, ..
         start = 3 if cont else 2
         words, locs = _words(line, start, SourceLoc(path, lineno, 1, line))
         if cont:
-            if out and words:
+            if not out:
+                raise NetlistError(f"{path}:{lineno}:1: error: '*@+' continues an annotation, "
+                                   "but no '*@' line comes before it")
+            if words:
                 last = out[-1]
                 out[-1] = Annotation(last.key, last.args + tuple(words), last.loc,
                                      last.arg_locs + tuple(locs))

@@ -77,7 +77,7 @@ class Roles:
 
         Errors name the configuration key (``roles.probes.head``).
         """
-        known = {"input", "probes", "sws", "transmissibility", "output"}
+        known = {"input", "probes", "sws", "transmissibility", "output", "network"}
         unknown = sorted(set(config) - known)
         if unknown:
             raise RoleError(f"{key}.{unknown[0]}: unknown role (known: {', '.join(sorted(known))})")
@@ -94,15 +94,23 @@ class Roles:
             for name, text in table.items():
                 probes[_probe_name(name, f"{key}.probes.{name}")] = _probe_text(
                     text, f"{key}.probes.{name}")
-                where[f"probe.{name}"] = f"{key}.probes.{name}"
+                where[f"probe.{name.lower()}"] = f"{key}.probes.{name}"
             kw["probes"] = probes
         for role in ("sws", "transmissibility"):
             if role in config:
                 pair = config[role]
                 if not (isinstance(pair, (list, tuple)) and len(pair) == 2):
                     raise RoleError(f"{key}.{role}: expected two names, e.g. [\"base\", \"seat\"]")
-                kw[role] = tuple(_word(x, f"{key}.{role}", "a name") for x in pair)
+                names = tuple(_word(x, f"{key}.{role}", "a name") for x in pair)
+                # probe names are case-insensitive, as in the annotations
+                kw[role] = tuple(x.lower() for x in names) if role == "transmissibility" else names
                 where[role] = f"{key}.{role}"
+        if "network" in config:
+            members = config["network"]
+            if not (isinstance(members, (list, tuple)) and members):
+                raise RoleError(f"{key}.network: expected a list of element or instance names")
+            kw["network"] = tuple(_word(x, f"{key}.network", "a name") for x in members)
+            where["network"] = f"{key}.network"
         if "output" in config:
             kw["output"] = _probe_text(config["output"], f"{key}.output")
             where["output"] = f"{key}.output"

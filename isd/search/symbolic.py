@@ -6,21 +6,26 @@ element symbols (``c1, k1, b1, ...`` [N·s/m, N/m, kg]); N and D are coprime
 (their polynomial gcd is divided out) and primitive with positive coefficients,
 hence unique.
 
-Two equivalences group networks into *families*:
+Three equivalences group networks into *families*, from fine to coarse:
 
 * :func:`family_key` — **renaming**: the same rational function up to a
   renaming of same-kind element symbols (dampers among dampers, ...).  Exact:
-  the keys are the canonical (permutation-minimal) term lists of N and D.
-  Limit: it does not see re-parameterisations, e.g. ``c ∥ (c + k)`` and
-  ``c + (c ∥ k)`` realise the same set of functions
-  (a0 + a1·s)/(b0 + b1·s) with T(0) > T(∞) through different formulas of
-  their coefficients, and are different families under this rule.
+  the keys are the canonical (permutation-minimal) term lists of N and D.  No
+  two reduced networks of up to 6 elements share a key, so this rule groups
+  nothing; it does not see re-parameterisations.
+* :func:`same_family` / :func:`reparameterisation_classes` —
+  **re-parameterisation**: the two networks realise the same *set* of functions
+  as their element values range over the positive reals, e.g. ``c ∥ (c + k)``
+  and ``c + (c ∥ k)`` both give every (a0 + a1·s)/(b0 + b1·s) with
+  T(0) > T(∞) > 0, through different formulas for the coefficients.  Numerical
+  evidence (least-squares fits of one network to random samples of the other,
+  both ways, :func:`realises`), not a proof; see there for the limits.
 * :func:`form_key` — **form**: the powers of s present in N and in D (hence
   the McMillan degree) and the family's dimension (the number of independent
   parameters of the realised functions; generic rank of the coefficient map).
-  Equal forms are necessary for two networks to realise the same set of
-  functions, not sufficient (``c ∥ (c + b)`` rises with frequency,
-  ``c ∥ (c + k)`` falls; both have the form {0, 1}/{0, 1}, dimension 3).
+  Equal forms are necessary for equal sets of functions, not sufficient
+  (``c ∥ (c + b)`` rises with frequency, ``c ∥ (c + k)`` falls; both have the
+  form {0, 1}/{0, 1}, dimension 3).
 """
 from __future__ import annotations
 
@@ -35,8 +40,7 @@ from sympy import ZZ, Expr
 from sympy.polys.matrices import DomainMatrix
 from sympy.polys.rings import PolyElement, PolyRing, ring
 
-from .enumerate import (KINDS, PARALLEL, Network, admittance, element_names, is_leaf,
-                        kind_counts, size)
+from .enumerate import KINDS, PARALLEL, Network, element_names, is_leaf, kind_counts
 
 #: Seed of the random integer point at which generic ranks are evaluated.
 RANK_SEED = 20240531
@@ -220,25 +224,50 @@ def group(nets: Iterable[Network], key: Callable[[Network], Hashable] = family_k
 
 
 # --------------------------------------------------------------------------- re-parameterisation
-#: Angular frequencies [rad/s] at which :func:`realises` compares admittances.
-FIT_OMEGA = np.logspace(-2, 2, 25)
+#: Points of the open right half-plane [rad/s] at which :func:`realises` compares
+#: admittances: magnitudes 0.01 ... 100 on the ray at 45° (off the jω axis, where
+#: lossless functions have their poles).
+FIT_S = np.logspace(-2, 2, 25) * np.exp(0.25j * np.pi)
 
 
-def _log_admittance_fun(net: Network) -> Callable[[np.ndarray], np.ndarray]:
-    names = element_names(net)
-    s = 1j * FIT_OMEGA
-    return lambda x: admittance(net, s, dict(zip(names, np.exp(x))))
+class _Model:
+    """T(s) at :data:`FIT_S` and its Jacobian in the log element values x
+    (canonical symbol order), from the terms of the reduced N and D."""
+
+    def __init__(self, net: Network):
+        s = FIT_S
+        self.parts = []
+        for p in admittance_poly(net):
+            terms = p.terms()
+            expo = np.array([m[1:] for m, _ in terms], dtype=float)
+            coef = np.array([float(c) for _, c in terms])
+            powers = s[None, :] ** np.array([m[0] for m, _ in terms])[:, None]
+            self.parts.append((expo, coef, powers))
+        self.dim = len(symbol_names(net))
+
+    def __call__(self, x: np.ndarray, jac: bool = False):
+        x = np.clip(x, -30.0, 30.0)
+        vals, ders = [], []
+        for expo, coef, powers in self.parts:
+            w = coef * np.exp(expo @ x)
+            vals.append(w @ powers)
+            if jac:
+                ders.append((w[:, None] * expo).T @ powers)      # (dim, F)
+        n, d = vals
+        if not jac:
+            return n / d
+        return n / d, (ders[0] * d - n * ders[1]) / d ** 2
 
 
-def realises(net: Network, target: Network, samples: int = 3, starts: int = 8,
-             tol: float = 1e-7, seed: int = 0) -> bool:
+def realises(net: Network, target: Network, samples: int = 3, starts: int = 16,
+             tol: float = 1e-7, seed: int = 0, nfev: int = 100) -> bool:
     """Whether ``net`` realises the functions of ``target`` (numerically).
 
     For ``samples`` random element values of ``target`` (log-uniform in
-    e^±2 [N·s/m, N/m, kg]), the element values of ``net`` are fitted by least
-    squares (log-parameters, up to ``starts`` random starts) to ``target``'s
-    T(jω) at :data:`FIT_OMEGA`; ``net`` realises ``target`` when every sample is
-    reproduced to ``tol`` (max relative error).
+    e^±2 [N·s/m, N/m, kg]), the element values of ``net`` are fitted by
+    Levenberg–Marquardt least squares (log-parameters, up to ``starts`` random
+    starts) to ``target``'s T(s) at :data:`FIT_S`; ``net`` realises
+    ``target`` when every sample is reproduced to ``tol`` (max relative error).
 
     Limits: a sample on or near the boundary of ``net``'s family, or a fit
     stuck in a local minimum, gives a false "no"; a ``target`` family that is
@@ -248,19 +277,26 @@ def realises(net: Network, target: Network, samples: int = 3, starts: int = 8,
     """
     from scipy.optimize import least_squares
     rng = np.random.default_rng(seed)
-    f_net, f_target = _log_admittance_fun(net), _log_admittance_fun(target)
-    p, q = size(net), size(target)
+    f_net, f_target = _Model(net), _Model(target)
     for _ in range(samples):
-        y = f_target(rng.uniform(-2, 2, q))
+        y = f_target(rng.uniform(-2, 2, f_target.dim))
         scale = np.abs(y)
 
         def residual(x):
-            d = (f_net(x) - y) / scale
-            return np.concatenate([d.real, d.imag])
+            with np.errstate(all="ignore"):
+                d = (f_net(x) - y) / scale
+            return np.nan_to_num(np.concatenate([d.real, d.imag]), nan=1e6, posinf=1e6,
+                                 neginf=-1e6)
+
+        def jacobian(x):
+            with np.errstate(all="ignore"):
+                j = f_net(x, jac=True)[1] / scale
+            return np.nan_to_num(np.concatenate([j.real, j.imag], axis=1).T, nan=0.0,
+                                 posinf=0.0, neginf=0.0)
 
         for _ in range(starts):
-            r = least_squares(residual, rng.uniform(-3, 3, p), method="lm", xtol=1e-15,
-                              ftol=1e-15, gtol=1e-15, max_nfev=400 * (p + 1))
+            r = least_squares(residual, rng.uniform(-3, 3, f_net.dim), jac=jacobian, method="lm",
+                              xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=nfev * f_net.dim)
             if np.max(np.abs(residual(r.x))) <= tol:
                 break
         else:
