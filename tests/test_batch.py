@@ -30,6 +30,7 @@ from analog.statespace import state_space
 from analog.stochastic import ShapingFilter, stationary
 from circuits import Probe, parse_file, parse_string
 from circuits.elements import Mutual
+from oracles import psd_variance
 from rounding import EPS, lu_solve_bound
 
 NETLISTS = Path(__file__).resolve().parent.parent / "netlists"
@@ -265,6 +266,7 @@ def test_batched_variances_equal_the_one_design_path(name, fname):
     L = batch.output_matrix(list(case.probes))
     q = filt.A.shape[0]
     refs = [one_design(net, vals, k) for k in range(N)]
+    oracle: dict = {}
     for kind in ("value", "rate"):
         kinds = [kind] * len(case.probes)
         var = variances(bss, L, kinds)
@@ -280,6 +282,16 @@ def test_batched_variances_equal_the_one_design_path(name, fname):
                         continue
                     if scale is None:
                         scale = modal_scale(A[j], B[j], C[j], q, filt.psd)
+                    if case.file and case.file.startswith("vehicle"):
+                        # the one-design reduction of the vehicle chain is the weaker path
+                        # (~1e-9, depending on the BLAS kernel): the frequency integral of
+                        # direct MNA solves is the oracle there, converged to `err`
+                        if (k, kind) not in oracle:
+                            net_k = dataclasses.replace(net, elements=with_values(net, vals, k))
+                            oracle[k, kind] = psd_variance(net_k, case.source, filt,
+                                                           list(case.probes), kind)
+                        v, err = oracle[k, kind][0][i], oracle[k, kind][1][i]
+                        ref = (v, err * v)
                     tol = tolerance(scale[i], *ref)
                     assert tol < 1e-6, (kind, k, probe, tol)  # the bound has teeth
                     assert abs(var[k, i] - ref[0]) <= tol * ref[0], (kind, k, probe, var[k, i], ref)

@@ -124,7 +124,12 @@ def test_exact_gradient_equals_finite_differences(setup):
     prob = op.Problem(space, VARIABLES, obj, ref)
     x = prob.encode(paper)
     J, g = prob.value_and_gradient(x)
-    assert J == pytest.approx(prob.cost(x[None, :])[0], rel=1e-12)
+    # J from Bartels–Stewart (gradient path) vs the modal solver (cost path) on the same
+    # reduced system: they differ by rounding amplified by the modal basis' condition
+    systems, *_ = space.systems({k: np.array([v]) for k, v in paper.items()})
+    A = systems[0][1][0]
+    kappa = np.linalg.cond(np.linalg.eig(A)[1])
+    assert J == pytest.approx(prob.cost(x[None, :])[0], rel=8 * A.shape[0] * np.finfo(float).eps * kappa)
 
     def central(i, h):
         e = np.zeros_like(x)

@@ -10,6 +10,7 @@ from isd.design import DesignSpace
 from isd.models import base_filter, load, netlist_metrics, seat_response
 from isd.networks_tf import declared_network_tf
 from isd.road import Road
+from isd.roles import roles_of
 
 
 @pytest.fixture(scope="module")
@@ -44,33 +45,55 @@ def test_table3_network_from_the_netlist_reproduces_table2(params):
     np.testing.assert_allclose(den / den[0], t2d / t2d[0], rtol=5e-3)
 
 
-# one-way seats driven by the quarter car, and the two-way netlists driven by the road
+# one-way seats driven by the quarter car, and the netlists of vehicle + seat driven by the road
 ONE_WAY = ["seat_passive", "seat_isd_network", "seat_mechatronic"]
 TWO_WAY = ["vehicle_seat_isd", "vehicle_seat_coupled_passive", "vehicle_seat_coupled_isd"]
 
 
-@pytest.mark.parametrize("name", ONE_WAY + TWO_WAY)
+@pytest.mark.parametrize("name", ONE_WAY)
 def test_batched_evaluation_equals_one_design_path(name, base):
-    """Every study model, at its own values and at 5 random designs of k1 and c2 (a seat and a
-    human parameter): the batched path equals re-parsing + generalized Schur + Lyapunov.
-
-    Metrics the study optimises and constrains (seat RMS, SWS, T, Wk) agree to 1e-9; the
-    two-way head acceleration is excluded from the bound because the one-design reduction
-    loses ~2e-9 on it (a frequency-integral oracle agrees with the batched value to 5e-14)."""
+    """Every one-way study model, at its own values and at 5 random designs of k1 and c2 (a
+    seat and a human parameter): the batched path equals re-parsing + generalized Schur +
+    Lyapunov to 1e-9 (both paths are backward stable on these well-scaled seats; measured
+    ≤ 1e-10 on several BLAS kernels)."""
     net = load(name)
-    drive = base if name in ONE_WAY else Road.iso("C", 36.0).velocity_filter()
-    space = DesignSpace(net, drive, ["k1", "c2"])
+    space = DesignSpace(net, base, ["k1", "c2"])
     rng = np.random.default_rng(7)
     k1 = np.r_[net.param("k1"), rng.uniform(8e3, 3e4, 5)]
     c2 = np.r_[net.param("c2"), rng.uniform(1e3, 5e3, 5)]
     m = space.metrics({"k1": k1, "c2": c2}, ["seat", "base"])
     par = Parametric(net, ["k1", "c2"])
     for k in range(len(k1)):
-        ref = netlist_metrics(par.netlist_at({"k1": k1[k], "c2": c2[k]}), drive, None, ["seat", "base"])
+        ref = netlist_metrics(par.netlist_at({"k1": k1[k], "c2": c2[k]}), base, None, ["seat", "base"])
         for key, want in ref.items():
-            tol = 1e-9 if key in ("rms.seat", "sws", "transmissibility", "wk.seat", "wk.base",
-                                  "seat_factor", "rms.base") or name in ONE_WAY else 1e-8
-            assert m[key][k] == pytest.approx(want, rel=tol), (key, k)
+            assert m[key][k] == pytest.approx(want, rel=1e-9), (key, k)
+
+
+@pytest.mark.parametrize("name", TWO_WAY)
+def test_two_way_models_equal_the_frequency_integral(name):
+    """The road-driven vehicle + seat netlists, at their own values and two random designs:
+    RMS accelerations and the working space equal ∫|H|²S df of direct MNA solves (the
+    oracle; two quadrature rules agree to its `err`).  The one-design reduction is not the
+    oracle here: on the vehicle chain it loses ~1e-9 depending on the BLAS kernel."""
+    from oracles import psd_variance
+
+    net = load(name)
+    drive = Road.iso("C", 36.0).velocity_filter()
+    roles = roles_of(net)
+    space = DesignSpace(net, drive, ["k1", "c2"])
+    rng = np.random.default_rng(3)
+    k1 = np.r_[net.param("k1"), rng.uniform(8e3, 3e4, 2)]
+    c2 = np.r_[net.param("c2"), rng.uniform(1e3, 5e3, 2)]
+    m = space.metrics({"k1": k1, "c2": c2})
+    par = Parametric(net, ["k1", "c2"])
+    sws = "v({},{})".format(*roles.sws)
+    for k in range(len(k1)):
+        design = par.netlist_at({"k1": k1[k], "c2": c2[k]})
+        for probe, key, kind in ((roles.probes["seat"], "rms.seat", "rate"),
+                                 (roles.probes["head"], "rms.head", "rate"), (sws, "sws", "integral")):
+            var, err = psd_variance(design, roles.source, drive, probe, kind)
+            assert err < 1e-12
+            assert m[key][k] == pytest.approx(np.sqrt(var), rel=1e-10), (key, k)
 
 
 def test_mechatronic_seat_equals_network_seat(base):

@@ -1,0 +1,73 @@
+"""Independent oracles for the tests: stationary variances by frequency integration.
+
+``var = ∫₀^∞ |H(j2πf)|² S(f) df`` with ``H`` from direct MNA solves
+``(G + sC) x = B`` at each frequency (pointwise accurate, no state-space
+reduction) times the drive filter's transfer, integrated by Gauss–Legendre rules
+on [0, fmin] and on logarithmic segments up to fmax, plus the power-law tail
+beyond fmax (its exponent measured at fmax and 2·fmax).  Two rules of different order give the quadrature
+error, so a test can assert that the oracle has converged.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from analog.mna import assemble
+from circuits import Probe
+
+
+def psd_variance(net, source: str, drive, probe, kind: str = "rate",
+                 fmin: float = 1e-5, fmax: float = 1e6, segments: int = 160,
+                 nodes: int = 20):
+    """``(variance, estimated relative quadrature error)`` of an output driven at ``source``
+    (or arrays of them, for a list of probes).
+
+    ``kind``: ``"value"`` (the probe itself), ``"rate"`` (its time derivative: × s) or
+    ``"integral"`` (its time integral: / s).  The drive is a ShapingFilter
+    (white noise of one-sided PSD ``drive.psd``).
+    """
+    system = assemble(net, sparse=False)
+    G, C = system.dense()
+    j = [s.lower() for s in system.inputs].index(source.lower())
+    b = system.B[:, j]
+    many = not isinstance(probe, str)
+    L = system.output_matrix([Probe.from_text(p) for p in (probe if many else [probe])])
+
+    def spectrum(f: np.ndarray) -> np.ndarray:
+        s = 2j * np.pi * f
+        y = np.linalg.solve(G[None] + s[:, None, None] * C[None],
+                            np.broadcast_to(b[:, None], (len(s), len(b), 1)))[..., 0]
+        h = (y @ L.T) * drive.transfer(f)[:, None]
+        if kind == "rate":
+            h = h * s[:, None]
+        elif kind == "integral":
+            h = h / s[:, None]
+        return np.abs(h) ** 2 * drive.psd
+
+    def tail() -> np.ndarray:
+        # beyond fmax the spectrum falls as a power law a·f^-p: ∫ = f·S(f)/(p − 1) at fmax
+        g1, g2 = spectrum(np.array([fmax, 2 * fmax]))
+        with np.errstate(all="ignore"):
+            p = np.log2(g1 / g2)
+        return np.where((g1 > 0) & (p > 1.5), fmax * g1 / (p - 1), 0.0)
+
+    def integral(n: int) -> float:
+        x, w = np.polynomial.legendre.leggauss(n)
+        edges = np.linspace(np.log(fmin), np.log(fmax), segments + 1)
+        mid, half = 0.5 * (edges[1:] + edges[:-1]), 0.5 * np.diff(edges)
+        lf = (mid[:, None] + half[:, None] * x[None, :]).ravel()
+        f = np.concatenate([0.5 * fmin * (1 + x), np.exp(lf)])  # [0, fmin] linearly, then log
+        wt = np.concatenate([0.5 * fmin * w / f[:n], (half[:, None] * w[None, :]).ravel()])
+        s = 2j * np.pi * f
+        y = np.linalg.solve(G[None] + s[:, None, None] * C[None],
+                            np.broadcast_to(b[:, None], (len(s), len(b), 1)))[..., 0]
+        h = (y @ L.T) * drive.transfer(f)[:, None]
+        if kind == "rate":
+            h = h * s[:, None]
+        elif kind == "integral":
+            h = h / s[:, None]
+        body = np.sum((wt * f)[:, None] * np.abs(h) ** 2, axis=0) * drive.psd
+        return body + tail()
+
+    fine, coarse = integral(nodes), integral(nodes - 8)
+    err = np.abs(fine - coarse) / fine
+    return (fine, err) if many else (float(fine[0]), float(err[0]))
