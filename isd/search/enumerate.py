@@ -217,8 +217,8 @@ def _rooted(n: int, root: str) -> tuple[Network, ...]:
 
 def networks(n: int) -> tuple[Network, ...]:
     """All reduced series–parallel networks of exactly ``n`` elements, each once,
-    in canonical order (leaves, then series-rooted, then parallel-rooted networks
-    sorted by expression).
+    in canonical order (series-rooted, then parallel-rooted networks, each sorted
+    by :func:`sort_key`).
 
     Parameters
     ----------

@@ -266,14 +266,36 @@ def realises(net: Network, target: Network, samples: int = 3, starts: int = 16,
     For ``samples`` random element values of ``target`` (log-uniform in
     e^±2 [N·s/m, N/m, kg]), the element values of ``net`` are fitted by
     Levenberg–Marquardt least squares (log-parameters, up to ``starts`` random
-    starts) to ``target``'s T(s) at :data:`FIT_S`; ``net`` realises
-    ``target`` when every sample is reproduced to ``tol`` (max relative error).
+    starts) to ``target``'s T(s) at :data:`FIT_S`.
 
-    Limits: a sample on or near the boundary of ``net``'s family, or a fit
-    stuck in a local minimum, gives a false "no"; a ``target`` family that is
-    only partly inside ``net``'s may pass when all samples fall inside.
-    Scaling all elements scales T(s), scaling frequency maps each family to
-    itself, so the fixed value and frequency ranges lose no generality.
+    Parameters
+    ----------
+    net, target : Network
+    samples : int
+        Random members of ``target``'s family that ``net`` must reproduce.
+    starts : int
+        Random starting points per sample before giving up.
+    tol : float
+        Largest accepted relative error of T(s) at any point of :data:`FIT_S`.
+    seed : int
+        Seed of the samples and starting points.
+    nfev : int
+        Residual evaluations per fit, per element of ``net``.
+
+    Returns
+    -------
+    bool
+        True when every sample is reproduced to ``tol``.
+
+    Notes
+    -----
+    Limits: a fit stuck in local minima from every start, or a sample near the
+    boundary of ``net``'s family, gives a false "no" (at 5 elements the classes
+    of :func:`reparameterisation_classes` vary by about 1 % with ``seed``); a
+    ``target`` family only partly inside ``net``'s passes when all samples fall
+    inside.  Scaling all elements scales T(s) and scaling frequency maps each
+    family to itself, so unit-centred values and |s| from 0.01 to 100 rad/s are
+    no restriction of scale, but widely separated time constants are not drawn.
     """
     from scipy.optimize import least_squares
     rng = np.random.default_rng(seed)
@@ -313,7 +335,11 @@ def same_family(a: Network, b: Network, **options) -> bool:
 def reparameterisation_classes(nets: Iterable[Network], **options) -> list[list[Network]]:
     """Networks grouped by :func:`same_family`: within each form, a network joins
     the first class whose first member it is the same family as (greedy; the
-    relation is assumed transitive)."""
+    relation is assumed transitive).
+
+    Slow beyond 4 elements (a few seconds at 4, minutes at 5: every rejection
+    costs ``starts`` failed fits); ``options`` as for :func:`realises`.
+    """
     classes: list[list[Network]] = []
     for bucket in group(nets, form_key).values():
         mine: list[list[Network]] = []
