@@ -51,7 +51,10 @@ def _pulse(w: Pulse, t: np.ndarray, tstep: float, tstop: float) -> np.ndarray:
     pw = w.pw if w.pw is not None else tstop
     per = w.per if w.per else tstop
     tau = t - w.td
-    phase = np.where(tau > 0, np.mod(tau, per) if per > 0 else tau, -1.0)
+    # ngspice 39 (vsrcload.c) wraps only once time − td exceeds PER, so t = td + PER is
+    # still the first period (the last sample of pulse(0 1) keeps v2)
+    wrapped = tau - per * np.floor(tau / per) if per > 0 else tau
+    phase = np.where(tau > 0, np.where(tau > per, wrapped, tau), -1.0)
     v = np.full(t.shape, w.v1, dtype=float)
     rising = (phase >= 0) & (phase < tr)
     high = (phase >= tr) & (phase < tr + pw)

@@ -300,6 +300,10 @@ def test_tran_fixed_step_order(path, method):
     system = assemble(net)
     spec = _spec(net, TranSpec)
     probes = _probes(net, "tran")
+    from circuits import Pulse
+    if any(isinstance(getattr(e, "waveform", None), Pulse) and None in (e.waveform.tr, e.waveform.tf)
+           for e in net.elements):
+        pytest.skip("PULSE with default tr/tf = tstep: the waveform itself changes with the step")
     rho = _h_lambda(system, spec)
     if rho > 0.5:
         pytest.skip(f"h*max|lambda| = {rho:.3g}: the fastest mode is not resolved by the step")
