@@ -125,6 +125,14 @@ def _equilibrate(A: np.ndarray, E: np.ndarray, iterations: int = 8) -> tuple[np.
     return 2.0 ** np.round(np.log2(r)), 2.0 ** np.round(np.log2(c))
 
 
+def _time_scale(A: np.ndarray, E: np.ndarray) -> float:
+    """A power of two γ ≈ ‖A‖/‖E‖ of the equilibrated pencil (1 when E = 0)."""
+    a, e = np.abs(A).max(initial=0.0), np.abs(E).max(initial=0.0)
+    if a == 0 or e == 0:
+        return 1.0
+    return float(2.0 ** np.round(np.log2(a / e)))
+
+
 def state_space(system: MnaSystem) -> StateSpace:
     """Reduce an MNA system to explicit state space.
 
@@ -139,6 +147,11 @@ def state_space(system: MnaSystem) -> StateSpace:
     r, c = _equilibrate(A0, E0)
     A = r[:, None] * A0 * c[None, :]
     E = r[:, None] * E0 * c[None, :]
+    # time scaling t' = γ t (γ a power of two): the pencil (A, γE) has the circuit's own
+    # time scale, so "infinite" (|β| ≤ FINITE_TOL·|α|) is relative to the circuit, and a
+    # 1 Ω / 0.1 pF stage (1e13 rad/s) is a finite mode, not an algebraic one
+    gamma = _time_scale(A, E)
+    E = gamma * E
     Bt = r[:, None] * system.B
     if n == 0:
         z = np.zeros((0, 0))
@@ -168,8 +181,9 @@ def state_space(system: MnaSystem) -> StateSpace:
         X, Y = np.zeros((k, n - k)), np.zeros((k, n - k))
     B1 = Bh[:k] + Y @ Bh[k:]
     B2 = Bh[k:]
-    As = np.linalg.solve(E11, A11) if k else np.zeros((0, 0))
-    Bs = np.linalg.solve(E11, B1) if k else np.zeros((0, m))
+    # back to real time: d/dt = γ d/dt'
+    As = gamma * np.linalg.solve(E11, A11) if k else np.zeros((0, 0))
+    Bs = gamma * np.linalg.solve(E11, B1) if k else np.zeros((0, m))
     Z1, Z2 = Z[:, :k], Z[:, k:]
     P = c[:, None] * Z1
     P2 = c[:, None] * (Z1 @ X + Z2)
@@ -178,8 +192,8 @@ def state_space(system: MnaSystem) -> StateSpace:
         N = np.linalg.solve(A22, E22)  # nilpotent
         F = -np.linalg.solve(A22, B2)
         scale_ref = max(np.abs(P2 @ F).max(initial=0.0), 1e-300)
-        for _ in range(n - k):
-            Mk = P2 @ F
+        for j in range(n - k):
+            Mk = P2 @ F / gamma ** j  # u^(j) in t' is γ^-j times the real-time derivative
             M.append(Mk)
             F = N @ F
             if np.abs(P2 @ F).max(initial=0.0) <= 1e-12 * scale_ref:

@@ -300,3 +300,16 @@ def test_stationary_equals_monte_carlo(quarter_car_rms):
     exact = np.array([var[0], var_acc])
     assert np.all(stderr < 0.02 * exact)  # the check is sharp enough to mean something
     assert np.all(np.abs(mean - exact) <= 4 * stderr), (mean / exact - 1, stderr / exact)
+
+
+def test_ramp_response_of_a_very_fast_stage_is_exact():
+    """A pole at 1e13 rad/s (1 Ω, 0.1 pF) is a finite mode of the circuit: on a ramp of slope
+    a the output lags by τ, v(out) = a·(t − τ(1 − e^(−t/τ))).  The exact transient is a
+    matrix exponential of a 1 × 1 system, accurate to a few eps of the range."""
+    net = parse_string("fast RC\nV1 in 0 pwl(0 0 1p 1 2p 1)\nR1 in out 1\nC1 out 0 0.1p\n"
+                       ".tran 0.01p 1p\n.print tran v(out)\n.end\n")
+    res = tran(net)
+    tau, a = 1e-13, 1e12
+    t = res.time
+    want = a * (t - tau * (1 - np.exp(-t / tau)))
+    assert np.abs(res["v(out)"] - want).max() <= 1e-12 * np.ptp(want)
