@@ -29,7 +29,29 @@ def test_modal_ac_equals_direct_solve(path):
     fast = ac(system, freqs).x
     scale = np.max(np.abs(direct), axis=0)
     scale[scale == 0] = 1.0
-    assert np.max(np.abs(fast - direct) / scale) < 1e-9
+    # 1e-9 of each vector's peak, or the modal sum's own rounding where feed-through and
+    # mode terms cancel (a very fast pole: i(V) of an RC stage at ω ≪ 1/τ is D + r/(s − λ)
+    # with |D| ≈ |r/λ| ≫ the result)
+    err = np.abs(fast - direct)
+    assert np.all(err <= np.maximum(1e-9 * scale, _all_unknowns_bound(system, freqs)))
+
+
+def _all_unknowns_bound(system, freqs):
+    """Modal rounding bound (with the eigenbasis conditioning) of every unknown:
+    n·eps·cond(V)·(Σ_i |p_i v_i||b̃_i u|/|s − λ_i| + Σ_k |M_k u||s|^k), per frequency."""
+    try:
+        ss = state_space(system)
+    except ArithmeticError:
+        return np.zeros((len(freqs), system.size))
+    lam, V, Bv, cond = ss.modal
+    u = system.ac_vector()
+    s = 2j * np.pi * np.asarray(freqs)
+    terms = np.abs(Bv @ u)[None, :] / np.abs(s[:, None] - lam[None, :]) if ss.order else \
+        np.zeros((len(s), 0))
+    total = terms @ np.abs(ss.P @ V).T if ss.order else np.zeros((len(s), system.size))
+    for k, Mk in enumerate(ss.M):
+        total = total + np.abs(Mk @ u)[None, :] * np.abs(s)[:, None] ** k
+    return 8 * system.size * np.finfo(float).eps * max(cond, 1.0) * total
 
 
 def test_probe_only_ac_equals_full():
