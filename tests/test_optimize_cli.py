@@ -365,3 +365,26 @@ def test_version_and_help(capsys):
     for key in ("road_class", "speed_kmh", "[[constraints]]", "[variables]", "[objective]",
                 "[optimizer]", "vehicle", "optimum.json", "optimum.net", "--force"):
         assert key in out_h, key
+
+
+def test_failed_netlist_check_exits_3(tmp_path, monkeypatch, capsys):
+    """A one-design path that disagrees by 1e-6 (as a wrong model would) fails the
+    batched-vs-netlist check: the command exits 3, names the check, and writes nothing."""
+    import isd.runspec as runspec
+    from isd.optimize_cli import main
+
+    real = runspec.netlist_metrics
+
+    def off(*args, **kw):
+        return {k: v * (1 + 1e-6) for k, v in real(*args, **kw).items()}
+
+    monkeypatch.setattr(runspec, "netlist_metrics", off)
+    spec = tmp_path / "s.toml"
+    spec.write_text('netlist = "seat_isd_network.net"\nreference = "seat_passive.net"\n'
+                    '[input]\nvehicle = "quarter_car.net"\n[variables]\nb0 = { low = 0, high = 200 }\n'
+                    '[objective]\nterms = { "rms.seat" = 1.0 }\n'
+                    '[optimizer]\nparticles = 4\niterations = 2\npolish = false\n')
+    assert main([str(spec), "-o", str(tmp_path / "out")]) == 3
+    err = capsys.readouterr().err
+    assert "check 'batched vs netlist' failed" in err and "Traceback" not in err
+    assert not (tmp_path / "out" / "optimum.json").exists()

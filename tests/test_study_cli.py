@@ -104,3 +104,27 @@ def test_parameter_override_changes_the_study(tmp_path):
     assert stiff.metrics["passive"]["transmissibility"] > base.metrics["passive"]["transmissibility"]
     assert stiff.metrics["passive"]["rms"]["base"] == pytest.approx(base.metrics["passive"]["rms"]["base"],
                                                                      rel=1e-9)
+
+
+def test_a_failed_self_check_exits_3_naming_it(tmp_path, capsys, monkeypatch):
+    """The checks are real: with the frequency-integral tolerance below what the 0–200 Hz
+    integral can reach (~2e-5, the tail above 200 Hz), the study refuses its result."""
+    import isd.study as study
+
+    monkeypatch.setitem(study.CHECKS, "integral_vs_exact_rel", 1e-9)
+    cfg = tmp_path / "cfg.json"
+    cfg.write_text(json.dumps(SMALL))
+    assert main(["--out", str(tmp_path / "o"), "--config", str(cfg)]) == 3
+    err = capsys.readouterr().err
+    assert "self-check 'integral_vs_exact_rel' failed" in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_infeasible_tradeoff_points_are_marked_not_reported(tmp_path):
+    from isd.config import StudyConfig
+    from isd.study import run
+
+    r = run(StudyConfig(**{**SMALL, "alphas": (1e-6, 1.0)}), progress=False)
+    tiny, one = r.tradeoff
+    assert not tiny["feasible"] and tiny["sws"] > tiny["sws_limit"]
+    assert one["feasible"] and one["sws"] <= one["sws_limit"] * (1 + 1e-12)
