@@ -1,4 +1,5 @@
-"""``python -m circuits``: check a netlist, or convert it to another form.
+"""``python -m circuits``: check a netlist, convert it to another form, or print the
+driving-point admittance and impedance of a port.
 
 Exit codes: 0 success; 2 bad input (unreadable file, syntax or topology
 errors, refused output file, bad arguments).
@@ -12,6 +13,7 @@ from typing import Sequence, TextIO
 from . import fileio
 from .elements import KINDS
 from .errors import NetlistError
+from .immittance import MAX_ELEMENTS, MAX_SYMBOLIC_ELEMENTS
 from .netlist import Netlist
 from .parser import SUPPORTED_CARDS, parse_file
 from .writer import analysis_card, to_lcapy, to_net, to_ngspice
@@ -42,8 +44,40 @@ Examples:
   python -m circuits convert seat.net --to ngspice -o seat.cir
   python -m circuits convert seat.net --to ngspice --hier
   python -m circuits convert seat.net --to lcapy
+  python -m circuits immittance seat.net --port base seat
 
 Exit codes: 0 ok, 2 bad input (parse or topology errors, refused output).
+"""
+
+
+_IMMITTANCE = f"""\
+Print the driving-point admittance Y(s) and impedance Z(s) = 1/Y(s) between nodes P
+and N of FILE as ratios of polynomials in s, highest power first, solved exactly by
+lcapy.  Every independent source is set to zero (V shorted, I opened); initial
+conditions are ignored; common factors are cancelled.
+
+Numeric (default): both denominators monic, coefficients that read back exactly.
+--symbolic: a value written as an expression of .param names keeps it, so the
+symbols are the parameters (Rc11 base seat {{1/c11}} gives c11); a value given as a
+number becomes a symbol named after its element (R1 a b 1k gives R1); parameters
+named like lcapy/sympy names (s, t, f, gamma...) are written p_<name>.  The
+symbols' values are listed.
+
+Units: Y in S, Z in Ω.  In the mobility analogy (velocity = voltage, force =
+current) Y = F/v [N·s/m] is the mechanical admittance between the two points and
+Z = v/F [m/(N·s)].
+
+Size: at most {MAX_ELEMENTS} components numerically, {MAX_SYMBOLIC_ELEMENTS} symbolically
+(two-ports count once); for numeric coefficients of larger circuits use
+analog.immittance.admittance(netlist, P, N).
+
+Exit codes: 0 ok (an open port prints Y(s) = 0); 2 bad input: unreadable file,
+netlist errors, unknown node, P equal to N, a short-circuited port (Y infinite),
+a circuit too large or one lcapy cannot solve, a refused output file.
+
+Examples:
+  python -m circuits immittance seat.net --port base seat
+  python -m circuits immittance tnet.net --port base 0 --symbolic -o tnet_y.txt
 """
 
 
@@ -56,9 +90,10 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser (its ``--help`` lists the element library)."""
     p = argparse.ArgumentParser(
         prog="python -m circuits", formatter_class=argparse.RawDescriptionHelpFormatter,
-        description="Check SPICE netlists of linear circuits and convert them.",
+        description="Check SPICE netlists of linear circuits, convert them, and print "
+        "port immittances.",
         epilog=_epilog())
-    sub = p.add_subparsers(dest="command", metavar="{check,convert}")
+    sub = p.add_subparsers(dest="command", metavar="{check,convert,immittance}")
     c = sub.add_parser("check", help="parse a netlist and report topology problems",
                        description="Parse FILE, print a summary and every diagnostic "
                        "(parse warnings, floating nodes, voltage loops, current cut-sets).",
@@ -78,6 +113,19 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--hier", action="store_true",
                    help="ngspice only: keep the subcircuit hierarchy (definitions inlined)")
     v.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
+    m = sub.add_parser("immittance", help="print the admittance Y(s) and impedance Z(s) "
+                       "between two nodes", formatter_class=argparse.RawDescriptionHelpFormatter,
+                       description=_IMMITTANCE)
+    m.add_argument("file", metavar="FILE", help="netlist to solve")
+    m.add_argument("--port", nargs=2, metavar=("P", "N"), required=True,
+                   help="the port's nodes: Y is the current into P (out of N) per volt of "
+                   "v(P) - v(N); N may be 0 (ground)")
+    m.add_argument("--symbolic", action="store_true",
+                   help="coefficients in the .param names the values are written with, and "
+                   "in element names for numeric values (default: numbers)")
+    m.add_argument("-o", "--output", metavar="OUT", help="write to OUT (atomically) instead "
+                   "of stdout")
+    m.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
     return p
 
 
@@ -93,6 +141,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     if args.command == "check":
         return _check(args.file, args.analysis, sys.stdout, sys.stderr)
+    if args.command == "immittance":
+        return _immittance(args, sys.stdout, sys.stderr)
     return _convert(args, sys.stdout, sys.stderr)
 
 
@@ -167,6 +217,32 @@ def _convert(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     return EXIT_OK
 
 
+def _immittance(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from .immittance import PortError, format_immittance, port_immittance
 
-
-
+    if args.output is not None:
+        refusal = fileio.refusal(args.output, args.file, force=args.force)
+        if refusal:
+            print(f"error: {refusal}", file=err)
+            return EXIT_BAD_INPUT
+    netlist = _load(args.file, err)
+    if netlist is None:
+        return EXIT_BAD_INPUT
+    for w in netlist.warnings:
+        print(w.format(), file=err)
+    p, n = args.port
+    try:
+        result = port_immittance(netlist, p, n, symbolic=args.symbolic)
+    except PortError as exc:
+        print(f"error: {args.file}: {exc}", file=err)
+        return EXIT_BAD_INPUT
+    text = format_immittance(result, netlist.title)
+    if args.output is None:
+        out.write(text)
+        return EXIT_OK
+    problem = fileio.write_output(args.output, text, args.file, netlist.files)
+    if problem:
+        print(f"error: {problem}", file=err)
+        return EXIT_BAD_INPUT
+    print(f"wrote {args.output}", file=err)
+    return EXIT_OK
