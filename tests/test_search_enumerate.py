@@ -279,14 +279,11 @@ def test_cli_rejects_bad_element_counts(bad):
     assert "Traceback" not in proc.stderr and not proc.stdout
 
 
-def test_cli_help_version_and_pending_options(capsys):
+def test_cli_help_version_and_count_options(capsys):
     assert _run("--help")[0] == 0 and "--max-elements" in capsys.readouterr().out
     assert _run("--version")[0] == 0 and __version__ in capsys.readouterr().out
-    for opt in (["--out", "d"], ["--workers", "2"], ["--scheduler", "x"], ["--scenarios", "f"]):
-        rc, out, err = _run("--max-elements", "3", *opt)
-        assert rc == 2 and "not implemented yet" in err and not out
     rc, out, err = _run("--max-elements", "2", "--count", "--out", "d")
-    assert rc == 0 and "not implemented yet" in err and len(out.splitlines()) == 2
+    assert rc == 0 and "ignored with --count/--list" in err and len(out.splitlines()) == 2
     rc, out, err = _run("--max-elements", "2", "--list")
     assert rc == 0 and out.splitlines()[3] == "2\tc + k"
-    assert _run("--count")[0] == 2
+    assert _run("--count")[0] == 2 and _run("--max-elements", "3")[0] == 2

@@ -1,0 +1,285 @@
+"""The network search: every network of 1 … N elements × every scenario, each task
+optimised (:func:`isd.search.task.evaluate`) on Dask workers or in this process,
+each result stored as it arrives (:class:`isd.search.store.Store`).
+
+A search directory is resumed: tasks whose (network, scenario) is stored are not
+run again, so a killed search loses only the tasks in flight.  A resumed search
+must use the settings it was started with (seed, particles, iterations, polish):
+they are kept in the store and compared.
+
+Dask: ``workers=K`` starts a ``distributed.LocalCluster`` of K single-threaded
+worker processes on this machine, ``scheduler=ADDRESS`` connects to a running
+cluster (whose workers have this package installed), ``workers=0`` runs the
+tasks here without Dask.  At most a few tasks per worker are in flight, so the
+client's memory does not grow with the number of networks.
+"""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable, Sequence, TextIO
+
+from isd.errors import IsdError
+
+from .enumerate import expression, networks
+from .scenarios import Scenario, default_scenarios
+from .store import Store
+from .task import (B0_RANGE, RANGES, SETTINGS, evaluate, inline, make_task, recheck_passed,
+                   seat_template)
+
+#: Tasks in flight per worker.
+IN_FLIGHT = 4
+
+
+class SearchError(IsdError):
+    """The search cannot run as asked (bad settings, a settings clash with the store)."""
+
+
+@dataclass
+class Summary:
+    """What a run did.
+
+    Attributes
+    ----------
+    path : Path
+        The results file.
+    total : int
+        Tasks of the search (networks × scenarios).
+    resumed : int
+        Tasks found stored and skipped.
+    computed : int
+        Tasks run and stored by this run.
+    failures : list of dict
+        Tasks that raised (network, scenario, error): not stored.
+    check_failures : list of dict
+        Stored rows of this search whose one-design re-check failed.
+    uncertified : list of dict
+        Stored rows whose T(s) :func:`isd.positive_real.certify` does not certify.
+    seconds : float
+        Wall time [s].
+    interrupted : bool
+        Stopped early (``limit`` reached or interrupted): rerun to continue.
+    """
+
+    path: Path
+    total: int
+    resumed: int
+    computed: int = 0
+    failures: list[dict] = field(default_factory=list)
+    check_failures: list[dict] = field(default_factory=list)
+    uncertified: list[dict] = field(default_factory=list)
+    seconds: float = 0.0
+    interrupted: bool = False
+
+
+def plan(max_elements: int, scenarios: Sequence[Scenario]) -> list[tuple[str, Scenario]]:
+    """Every (network expression, scenario) of the search, smallest networks first."""
+    return [(expression(net), sc) for n in range(1, max_elements + 1) for net in networks(n)
+            for sc in scenarios]
+
+
+def run_search(max_elements: int, out: str | Path, scenarios: Sequence[Scenario] | None = None,
+               *, particles: int = SETTINGS["particles"], iterations: int = SETTINGS["iterations"],
+               polish: bool = SETTINGS["polish"], seed: int = 1, workers: int = 2,
+               scheduler: str | None = None, force: bool = False, limit: int | None = None,
+               progress: bool | None = None, err: TextIO | None = None) -> Summary:
+    """Run (or resume) a search into ``out/results.sqlite``.
+
+    Parameters
+    ----------
+    max_elements : int
+        Networks of 1 … N elements.
+    out : path
+        The search directory.
+    scenarios : sequence of Scenario, optional
+        By default ISO classes B, C, D × 36, 72, 108 km/h.
+    particles, iterations : int
+        PSO swarm size and iterations per task.
+    polish : bool
+        Refine each PSO optimum with SLSQP (exact gradients).
+    seed : int
+        Search seed; each task's PSO seed derives from it, the network and the
+        scenario, so any schedule gives the same rows.
+    workers : int
+        Local Dask worker processes (0: no Dask, run here).
+    scheduler : str, optional
+        Address of a running Dask scheduler (instead of local workers).
+    force : bool
+        Delete the stored results and start afresh.
+    limit : int, optional
+        Stop after this many new results (the rest is left for a rerun).
+    progress : bool, optional
+        Progress bar on ``err``; by default when ``err`` is a terminal.
+
+    Raises
+    ------
+    SearchError
+        Bad settings, or settings that differ from the stored search's.
+    StoreError
+        The results cannot be written.
+    """
+    t0 = time.perf_counter()
+    err = err or sys.stderr
+    scenarios = list(scenarios or default_scenarios())
+    if particles < 2 or iterations < 1:
+        raise SearchError(f"need --particles >= 2 and --iterations >= 1, got {particles}, "
+                          f"{iterations}")
+    if workers < 0:
+        raise SearchError(f"--workers must be >= 0, got {workers}")
+    settings = {"particles": int(particles), "iterations": int(iterations), "polish": bool(polish)}
+    meta = {"seed": int(seed), **settings, "ranges": {**RANGES, "b0": list(B0_RANGE)},
+            "objective": "rms.seat / passive, subject to sws <= passive sws"}
+    store = Store(out, fresh=force)
+    try:
+        _check_resume(store, meta, scenarios)
+        store.set_meta(meta)
+        done, everything = store.keys(), plan(max_elements, scenarios)
+        todo = [(n, sc) for n, sc in everything if (n, sc.name) not in done]
+        summary = Summary(store.path, len(everything), len(everything) - len(todo))
+        if limit is not None:
+            summary.interrupted = len(todo) > limit
+            todo = todo[:max(0, limit)]
+        if todo:
+            from isd.models import NETLISTS
+            texts = (seat_template(), inline(NETLISTS / "quarter_car.net"),
+                     inline(NETLISTS / "seat_passive.net"))
+            tasks = (make_task(n, sc.to_dict(), *texts, settings, seed) for n, sc in todo)
+            bar = _Bar(len(todo), err, err.isatty() if progress is None else progress)
+
+            def record(result: dict) -> None:
+                if result["ok"]:
+                    store.add(result["row"])
+                    summary.computed += 1
+                else:
+                    summary.failures.append(result)
+                    store.add_failure(result["network"], result["scenario"], result["error"],
+                                      result["seconds"])
+                bar.step(len(summary.failures))
+
+            try:
+                if scheduler is None and workers == 0:
+                    for task in tasks:
+                        record(evaluate(task))
+                else:
+                    _distributed(tasks, record, workers, scheduler)
+            except KeyboardInterrupt:
+                summary.interrupted = True
+            finally:
+                bar.close()
+        keys = {(n, sc.name) for n, sc in everything}
+        rows = [r for r in store.rows() if (r["network"], r["scenario"]) in keys]
+        summary.check_failures = [r for r in rows if not recheck_passed(r)]
+        summary.uncertified = [r for r in rows if not r["pr_certified"]]
+    finally:
+        store.close()
+    summary.seconds = time.perf_counter() - t0
+    return summary
+
+
+def _check_resume(store: Store, meta: dict, scenarios: Sequence[Scenario]) -> None:
+    """Refuse to mix results of different settings or of redefined scenarios."""
+    if not store.keys():
+        return
+    old, meta = store.meta(), json.loads(json.dumps(meta))  # compare as stored
+    flags = {"seed": "--seed", "particles": "--particles", "iterations": "--iterations",
+             "polish": "--no-polish"}
+    for key, value in meta.items():
+        if key in old and old[key] != value:
+            raise SearchError(f"{store.path} holds a search with {key} = {old[key]!r} (this run: "
+                              f"{value!r}{', ' + flags[key] if key in flags else ''}); rerun "
+                              "with the same settings to resume it, or use --force to start afresh")
+    stored = store.scenarios()
+    for sc in scenarios:
+        if sc.name in stored and (stored[sc.name][0], float(stored[sc.name][1])) != \
+                (sc.road_class, sc.speed_kmh):
+            c, v = stored[sc.name]
+            raise SearchError(f"scenario {sc.name!r} is stored as class {c} at {v:g} km/h, "
+                              f"now class {sc.road_class} at {sc.speed_kmh:g} km/h: rename it, "
+                              "or use --force to start afresh")
+
+
+def _distributed(tasks: Iterable[dict], record: Callable[[dict], None], workers: int,
+                 scheduler: str | None) -> None:
+    """Run the tasks on Dask, ``record`` each result as it completes."""
+    import logging
+    import signal
+
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    try:
+        if scheduler is not None:
+            try:
+                client = Client(scheduler, timeout="20s")
+            except (OSError, TimeoutError) as exc:
+                raise SearchError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") \
+                    from None
+        else:
+            # worker processes inherit an ignored SIGINT: Ctrl-C stops this process only
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            try:
+                cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1,
+                                       processes=True, dashboard_address=None,
+                                       silence_logs=logging.ERROR)
+            finally:
+                signal.signal(signal.SIGINT, previous)
+            client = Client(cluster)
+        with client:
+            slots = IN_FLIGHT * max(1, sum(client.nthreads().values()))
+            pending, inflight = iter(tasks), {}
+
+            def submit(task: dict):
+                future = client.submit(evaluate, task, key=f"isd-search-{task['seed']:016x}",
+                                       pure=False)
+                inflight[future.key] = (task["network"], task["scenario"]["name"])
+                return future
+
+            ac = as_completed([submit(t) for _, t in zip(range(slots), pending)])
+            for future in ac:
+                network, scenario = inflight.pop(future.key)
+                try:
+                    result = future.result()
+                except Exception as exc:  # a worker died or the task was lost
+                    result = {"ok": False, "network": network, "scenario": scenario,
+                              "error": f"{type(exc).__name__}: {exc}", "seconds": 0.0}
+                future.release()
+                record(result)
+                task = next(pending, None)
+                if task is not None:
+                    ac.add(submit(task))
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+class _Bar:
+    """Progress over tasks on a terminal: done/total, failures, elapsed and ETA."""
+
+    def __init__(self, total: int, stream: TextIO, show: bool, width: int = 30):
+        self.total, self.stream, self.show, self.width = total, stream, show, width
+        self.done, self.t0 = 0, time.perf_counter()
+        if show:
+            self._draw(0)
+
+    def step(self, failed: int) -> None:
+        self.done += 1
+        if self.show:
+            self._draw(failed)
+
+    def _draw(self, failed: int) -> None:
+        elapsed = time.perf_counter() - self.t0
+        eta = f"{elapsed / self.done * (self.total - self.done):.0f} s" if self.done else "?"
+        filled = int(self.width * self.done / max(1, self.total))
+        fail = f", {failed} failed" if failed else ""
+        self.stream.write(f"\rsearch [{'#' * filled}{'.' * (self.width - filled)}] "
+                          f"{self.done}/{self.total}{fail}  {elapsed:.0f} s, eta {eta} ")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.show:
+            self.stream.write("\n")
+            self.stream.flush()
+

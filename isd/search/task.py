@@ -1,0 +1,362 @@
+"""One task of the network search: optimise one network on one road scenario.
+
+The seat is ``netlists/seat_tnet.net`` (spring k1 ∥ inerter b0 ∥ network T(s)
+between base and seat, the five-DOF human above) with its ``.include`` files
+inlined (:func:`seat_template`), so a task's netlist text runs anywhere; the
+network's ``.subckt TNET`` (:func:`isd.search.enumerate.subckt`) replaces the
+library class.  Search parameters carry the prefix ``t_`` (``t_c1``, ``t_k1``,
+``t_b1`` for the network's elements, ``t_b0`` for the seat's inerter) so that
+they never clash with the human's c2…c5, k2…k5 or the seat's k1.
+
+:func:`evaluate` is a pure function of plain data (a task dictionary, see
+:func:`make_task`) that never raises: it runs on a Dask worker or in the
+calling process with identical results, since the PSO seed derives from the
+search seed, the network and the scenario (:func:`task_seed`).
+
+Objective (the study's): seat RMS acceleration [m/s²] relative to the passive
+seat, with SWS ≤ the passive seat's SWS; Formula 9's
+J = (BA/BAp + SWS/SWSp + T/Tp)/3 is recorded at the optimum.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+import tempfile
+import time
+import warnings
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Mapping
+
+from .enumerate import element_names, element_values, expression, parse_expression, size, subckt
+
+#: Prefix of the search's global parameters.
+PREFIX = "t_"
+#: The seat inerter's design parameter.
+B0 = PREFIX + "b0"
+#: Element ranges per kind (log scale): dampers [N·s/m], springs [N/m], inerters [kg].
+RANGES = {"c": (1.0, 2.0e4), "k": (100.0, 1.0e6), "b": (1.0, 2000.0)}
+#: The seat inerter's range [kg] (linear: it may vanish).
+B0_RANGE = (0.0, 200.0)
+#: A seat inerter below this [kg] is removed (set to 0): the batched evaluator loses
+#: accuracy on nearly vanishing elements (a polish may stop a rounding error off the bound).
+B0_ZERO = 1e-6
+#: Largest relative difference allowed between the batched and the one-design metrics.
+CHECK_RTOL = 1e-9
+#: Default optimiser settings.
+SETTINGS = {"particles": 40, "iterations": 100, "polish": True}
+#: Iteration budget of the SLSQP polish.
+POLISH_ITERATIONS = 100
+#: Where the network block goes in a seat template.
+MARKER = "* TNET-BLOCK"
+_XT = re.compile(r"^(Xt\s+\S+\s+\S+\s+)tnet_\w+\s*$", re.I | re.M)
+_CB0 = re.compile(r"^(Cb0\s+\S+\s+\S+\s+)\{b0\}\s*$", re.I | re.M)
+_INCLUDE = re.compile(r"^\.include\s+(\S+)\s*$", re.I | re.M)
+
+
+# --------------------------------------------------------------------------- netlist texts
+def inline(path: str | Path, skip: tuple[str, ...] = ()) -> str:
+    """A netlist file's text with its ``.include`` files inlined (their comment
+    lines dropped); includes whose file name is in ``skip`` become :data:`MARKER`."""
+    path = Path(path)
+
+    def body(m: re.Match) -> str:
+        target = Path(m.group(1))
+        if target.name in skip:
+            return MARKER
+        target = target if target.is_absolute() else path.parent / target
+        lines = [ln for ln in inline(target).splitlines() if ln.strip() and not ln.startswith("*")]
+        return "\n".join([f"* --- {m.group(1)}"] + lines)
+
+    return _INCLUDE.sub(body, path.read_text(encoding="utf-8"))
+
+
+def seat_template(path: str | Path | None = None) -> str:
+    """The self-contained seat text with :data:`MARKER` where the network goes.
+
+    Parameters
+    ----------
+    path : path, optional
+        A seat netlist like ``netlists/seat_tnet.net`` (the default): an
+        ``Xt A B tnet_<class>`` line, a ``Cb0 A B {b0}`` line and an
+        ``.include`` of ``networks.lib``.
+
+    Raises
+    ------
+    ValueError
+        The netlist lacks one of those lines.
+    """
+    from isd.models import NETLISTS
+    from isd.networks import LIBRARY_FILE, SEAT_FILE
+
+    path = Path(path) if path is not None else NETLISTS / SEAT_FILE
+    text = inline(path, skip=(LIBRARY_FILE,))
+    if MARKER not in text or not _XT.search(text) or not _CB0.search(text):
+        raise ValueError(f"{path}: need '.include ...{LIBRARY_FILE}', 'Xt A B tnet_<class>' and "
+                         "'Cb0 A B {b0}' lines to place a searched network")
+    text = _XT.sub(lambda m: m.group(1) + "TNET", text, count=1)
+    text = _CB0.sub(lambda m: m.group(1) + "{" + B0 + "}", text, count=1)
+    return text.replace("*@ transmissibility", "*@ network Xt\n*@ transmissibility", 1)
+
+
+def render(template: str, tnet: str, b0: float, parameters: Mapping[str, float] | None = None,
+           title: str | None = None) -> str:
+    """A seat netlist: the template with a network subcircuit and b0.
+
+    Parameters
+    ----------
+    template : str
+        From :func:`seat_template`.
+    tnet : str
+        The ``.subckt TNET p n params: …`` … ``.ends`` text.
+    b0 : float
+        The seat inerter [kg] (global ``.param t_b0``).
+    parameters : mapping, optional
+        Element name → value: the instance sets each element to a global
+        ``.param t_<name>`` of that value (the design variables); without it
+        the subcircuit's own defaults hold.
+    title : str, optional
+        Replaces the first line.
+    """
+    parameters = dict(parameters or {})
+    block = [f".param {B0}={b0!r}"] + [f".param {PREFIX}{n}={v!r}" for n, v in parameters.items()]
+    block.append(tnet.rstrip("\n"))
+    text = template.replace(MARKER, "\n".join(block), 1)
+    if parameters:
+        args = " ".join(f"{n}={{{PREFIX}{n}}}" for n in parameters)
+        text = re.sub(r"^(Xt\s+\S+\s+\S+\s+TNET)\s*$", lambda m: f"{m.group(1)} {args}", text,
+                      count=1, flags=re.I | re.M)
+    if title is not None:
+        text = title + "\n" + text.partition("\n")[2]
+    return text
+
+
+def task_seed(seed: int, network: str, scenario: str) -> int:
+    """The PSO seed of one task: 63 bits of SHA-256 of the search seed, the network
+    expression and the scenario name (the same in every process)."""
+    digest = hashlib.sha256(f"{int(seed)}\x00{network}\x00{scenario}".encode()).digest()
+    return int.from_bytes(digest[:8], "big") >> 1
+
+
+def make_task(network: str, scenario: Mapping[str, Any], template: str, vehicle: str, passive: str,
+              settings: Mapping[str, Any], seed: int) -> dict[str, Any]:
+    """The plain-data task of :func:`evaluate`.
+
+    Parameters
+    ----------
+    network : str
+        Expression (:func:`isd.search.enumerate.expression`).
+    scenario : mapping
+        ``name``, ``road_class``, ``speed_kmh`` [km/h].
+    template, vehicle, passive : str
+        Self-contained netlist texts: the seat template, the vehicle that turns
+        the road into the seat's base velocity, the passive reference seat.
+    settings : mapping
+        ``particles``, ``iterations``, ``polish``.
+    seed : int
+        The search seed.
+    """
+    return {"network": network, "scenario": dict(scenario), "template": template,
+            "vehicle": vehicle, "passive": passive, "settings": {**SETTINGS, **settings},
+            "seed": task_seed(seed, network, scenario["name"])}
+
+
+# --------------------------------------------------------------------------- evaluation
+def evaluate(task: Mapping[str, Any]) -> dict[str, Any]:
+    """Run one task; never raises.
+
+    Returns
+    -------
+    dict
+        ``{"ok": True, "row": {...}}`` (the columns of :mod:`isd.search.store`)
+        or ``{"ok": False, "network", "scenario", "error", "seconds"}``.
+    """
+    from threadpoolctl import threadpool_limits
+
+    t0 = time.perf_counter()
+    try:
+        # the same in any process: one BLAS thread (the summation order of a multithreaded
+        # BLAS changes the last digits) and every warning recorded, whatever the filters
+        with threadpool_limits(limits=1), warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            row = _optimise(task, t0)
+        row["warnings"] = json.dumps(sorted({f"{w.category.__name__}: {w.message}"
+                                             for w in caught}))
+        return {"ok": True, "row": row}
+    except Exception as exc:  # reported per task, never a traceback
+        return {"ok": False, "network": task.get("network"),
+                "scenario": (task.get("scenario") or {}).get("name"),
+                "error": f"{type(exc).__name__}: {exc}", "seconds": time.perf_counter() - t0}
+
+
+@lru_cache(maxsize=16)
+def _context(vehicle: str, passive: str, road_class: str, speed_kmh: float):
+    """(drive filter, passive reference metrics) of a scenario."""
+    from circuits import parse_string
+    from isd.models import netlist_metrics, vehicle_filter
+    from isd.road import Road
+    from isd.roles import roles_from_text
+
+    car = parse_string(vehicle)
+    drive = vehicle_filter(Road.iso(road_class, speed_kmh), car, roles_from_text(vehicle, car))
+    seat = parse_string(passive)
+    return drive, netlist_metrics(seat, drive, roles_from_text(passive, seat))
+
+
+def _optimise(task: Mapping[str, Any], t0: float) -> dict[str, Any]:
+    import numpy as np
+
+    from circuits import parse_file
+    from isd.design import DesignSpace, Variable
+    from isd.models import netlist_metrics
+    from isd.networks_tf import declared_network_tf
+    from isd.optimize import Constraint, Objective, Problem, Settings, polish, pso
+    from isd.positive_real import certify
+    from isd.roles import roles_of
+
+    from .symbolic import mcmillan_degree
+
+    sc, st = task["scenario"], task["settings"]
+    net = parse_expression(task["network"])
+    expr, names = expression(net), element_names(net)
+    drive, ref = _context(task["vehicle"], task["passive"], sc["road_class"],
+                          float(sc["speed_kmh"]))
+    variables = [Variable(PREFIX + n, *RANGES[n[0]]) for n in names]
+    variables.append(Variable(B0, *B0_RANGE, "linear"))
+    objective = Objective((("rms.seat", 1.0),), (Constraint("sws", 1.0),))
+    with tempfile.TemporaryDirectory(prefix="isd-search-") as tmp:
+        design_path, final_path = Path(tmp) / "design.net", Path(tmp) / "optimum.net"
+        design_path.write_text(render(task["template"], subckt(net), 0.5 * sum(B0_RANGE),
+                                      element_values(net)), encoding="utf-8")
+        seat = parse_file(design_path)
+        roles = roles_of(seat)
+        space = DesignSpace(seat, drive, [v.name for v in variables], roles)
+        problem = Problem(space, variables, objective, ref)
+        result = pso(problem, np.random.default_rng(task["seed"]),
+                     Settings(int(st["particles"]), int(st["iterations"])), progress=False)
+        if st.get("polish", True):
+            result = polish(problem, result, maxiter=POLISH_ITERATIONS)
+        if 0.0 < result.design[B0] < B0_ZERO:
+            result = _at(problem, result, {**result.design, B0: 0.0})
+        design = result.design
+        values = {n: design[PREFIX + n] for n in names}
+        tnet = subckt(net, values=values)
+        # one-design re-checks: the parametric re-parse, and the stored subcircuit itself
+        final_path.write_text(render(task["template"], tnet, design[B0],
+                                     title=f"ISD seat, searched network T(s) = {expr}"),
+                              encoding="utf-8")
+        final = parse_file(final_path)
+        m = result.metrics
+        rel = None  # no stationary response at the optimum (e.g. no damper at all): no re-check
+        if math.isfinite(result.objective) and all(math.isfinite(v) for v in m.values()):
+            again = [netlist_metrics(space.param.netlist_at(design), drive, roles),
+                     netlist_metrics(final, drive, roles_of(final))]
+            rel = max(abs(a[k] - m[k]) / abs(m[k]) for a in again for k in ("rms.seat", "sws"))
+        num, den = declared_network_tf(final)
+        cert = certify(num, den)
+    formula9 = (m["rms.seat"] / ref["rms.seat"] + m["sws"] / ref["sws"]
+                + m["transmissibility"] / ref["transmissibility"]) / 3
+    row = {
+        "network": expr, "elements": size(net), "scenario": sc["name"],
+        "road_class": sc["road_class"], "speed_kmh": float(sc["speed_kmh"]),
+        "objective": float(result.objective), "seat_rms": m["rms.seat"], "sws": m["sws"],
+        "transmissibility": m["transmissibility"], "feasible": int(result.feasible),
+        "status": _status(net, result), "b0": design[B0], "subckt": tnet,
+        "passive_seat_rms": ref["rms.seat"], "passive_sws": ref["sws"],
+        "passive_transmissibility": ref["transmissibility"],
+        "reduction": 1.0 - m["rms.seat"] / ref["rms.seat"], "formula9": formula9,
+        "values": json.dumps({**values, "b0": design[B0]}),
+        "metrics": json.dumps({k: _finite(v) for k, v in m.items()}),
+        "pr_certified": int(cert.positive_real),
+        "pr_reason": None if cert.positive_real else f"{cert.violated}: {cert.reason}",
+        "netlist_check_rel": rel,
+        "mcmillan_degree": mcmillan_degree(net), "evaluations": int(result.evaluations),
+        "particles": int(st["particles"]), "iterations": int(st["iterations"]),
+        "polish": int(bool(st.get("polish", True))), "seed": int(task["seed"]),
+        "seconds": time.perf_counter() - t0,
+    }
+    return {k: _finite(v) if isinstance(v, float) else v for k, v in row.items()}
+
+
+def _at(problem, result, design: Mapping[str, float]):
+    """``result`` moved to another design, with its metrics, objective and feasibility."""
+    import dataclasses
+
+    import numpy as np
+
+    x = problem.encode(design)[None, :]
+    J, m = problem.evaluate(x)
+    design = {k: float(v[0]) for k, v in problem.decode(x).items()}  # as evaluated
+    row = m.row(0)
+    feasible = bool(problem.objective.feasible({k: np.array([v]) for k, v in row.items()},
+                                               problem.reference)[0]) and bool(m.valid[0])
+    return dataclasses.replace(result, design=dict(design), metrics=row, objective=float(J[0]),
+                               feasible=feasible,
+                               constraints=problem.objective.margins(row, problem.reference))
+
+
+def spring_path(net) -> bool:
+    """True when springs alone connect the network's ports."""
+    if isinstance(net, str):
+        return net == "k"
+    kind, parts = net
+    return (any if kind == "P" else all)(spring_path(p) for p in parts)
+
+
+def inerter_cut(net) -> bool:
+    """True when cutting inerters alone separates the network's ports."""
+    if isinstance(net, str):
+        return net == "b"
+    kind, parts = net
+    return (all if kind == "P" else any)(inerter_cut(p) for p in parts)
+
+
+def conserved_mode(net) -> str | None:
+    """A loop of springs or a cutset of inerters of the seat with this network, or None.
+
+    ``spring-loop``: springs alone join the ports (a loop with the seat's k1), or
+    two branches of a parallel connection do; ``inerter-cutset``: inerters alone
+    bound some internal nodes (two parts of a series connection can each be cut
+    by inerters).  Either conserves a quantity (the loop's spring force, the
+    cutset's momentum): a mode at s = 0 that the batched evaluator does not
+    remove, so no design of such a network gets a stationary response.
+    """
+    if spring_path(net):
+        return "spring-loop"
+
+    def walk(node) -> str | None:
+        if isinstance(node, str):
+            return None
+        kind, parts = node
+        if kind == "P" and sum(map(spring_path, parts)) >= 2:
+            return "spring-loop"
+        if kind == "S" and sum(map(inerter_cut, parts)) >= 2:
+            return "inerter-cutset"
+        return next((m for m in map(walk, parts) if m), None)
+
+    return walk(net)
+
+
+def _status(net, result) -> str:
+    """``feasible``, ``infeasible`` (SWS above the passive seat's), or, when no design
+    had a finite stationary response, the :func:`conserved_mode` that prevents it
+    (``spring-loop``, ``inerter-cutset``) or else ``no-response``."""
+    if result.feasible:
+        return "feasible"
+    if math.isfinite(result.objective):
+        return "infeasible"
+    return conserved_mode(net) or "no-response"
+
+
+def _finite(v: float) -> float | None:
+    """``v``, or None (SQL NULL, JSON null) when it is not finite."""
+    return float(v) if math.isfinite(v) else None
+
+
+def recheck_passed(row: Mapping[str, Any]) -> bool:
+    """True when the one-design re-check of a row's optimum agrees within
+    :data:`CHECK_RTOL` (or the optimum has no stationary response to check)."""
+    rel = row["netlist_check_rel"]
+    return rel is None or float(rel) <= CHECK_RTOL

@@ -1,0 +1,265 @@
+"""The network search (isd.search.run): serial and Dask runs give identical rows,
+a killed or partial search resumes without recomputing stored tasks, stored
+optima re-evaluate from their subcircuit text through the one-design path and
+are certified positive-real, and the command line reports bad input by key."""
+from __future__ import annotations
+
+import io
+import json
+import re
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import pytest
+
+from analog.immittance import admittance
+from circuits import parse_file, parse_string
+from isd.models import NETLISTS, base_filter, netlist_metrics
+from isd.positive_real import certify
+from isd.road import Road
+from isd.search.cli import main
+from isd.search.run import plan, run_search
+from isd.search.scenarios import Scenario, load_scenarios
+from isd.search.task import task_seed
+
+SCENARIO = Scenario("C36", "C", 36.0)
+TINY = {"particles": 8, "iterations": 5, "polish": True}   # 2 elements: 9 networks
+TIME_DEPENDENT = {"seconds"}
+
+
+def _rows(directory) -> dict[tuple[str, str], dict]:
+    db = sqlite3.connect(directory / "results.sqlite")
+    cur = db.execute("SELECT * FROM results")
+    names = [d[0] for d in cur.description]
+    out = {(r[0], r[2]): dict(zip(names, r)) for r in cur}
+    db.close()
+    return out
+
+
+def _same(a: dict, b: dict) -> bool:
+    return {k: v for k, v in a.items() if k not in TIME_DEPENDENT} == \
+        {k: v for k, v in b.items() if k not in TIME_DEPENDENT}
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial")
+    summary = run_search(2, out, [SCENARIO], workers=0, seed=7, progress=False, **TINY)
+    assert summary.total == 9 and summary.computed == 9 and not summary.failures
+    return out, _rows(out)
+
+
+def test_serial_run_stores_one_row_per_network(serial):
+    _, rows = serial
+    assert set(rows) == {(n, "C36") for n, _ in plan(2, [SCENARIO])}
+    fig = rows[("c + b", "C36")]
+    assert fig["elements"] == 2 and fig["feasible"] == 1 and fig["status"] == "feasible"
+    assert fig["subckt"].splitlines()[1].startswith(".subckt TNET p n params: c1=")
+    assert set(json.loads(fig["values"])) == {"c1", "b1", "b0"}
+    assert 0 < fig["seat_rms"] < fig["passive_seat_rms"]
+    assert fig["sws"] <= fig["passive_sws"] * (1 + 1e-12)
+    assert fig["reduction"] == pytest.approx(1 - fig["seat_rms"] / fig["passive_seat_rms"])
+    assert fig["formula9"] == pytest.approx((fig["seat_rms"] / fig["passive_seat_rms"]
+                                             + fig["sws"] / fig["passive_sws"]
+                                             + fig["transmissibility"]
+                                             / fig["passive_transmissibility"]) / 3)
+    assert fig["seed"] == task_seed(7, "c + b", "C36")
+    # a lone spring beside k1 closes a loop of springs: stored, marked, not an optimum
+    assert rows[("k", "C36")]["status"] == "spring-loop" and rows[("k", "C36")]["feasible"] == 0
+
+
+def test_distributed_run_gives_identical_rows(serial, tmp_path):
+    _, want = serial
+    t0 = time.perf_counter()
+    summary = run_search(2, tmp_path, [SCENARIO], workers=2, seed=7, progress=False, **TINY)
+    assert summary.computed == 9 and not summary.failures
+    got = _rows(tmp_path)
+    assert set(got) == set(want)
+    for key in want:
+        assert _same(got[key], want[key]), key
+    assert time.perf_counter() - t0 < 40
+
+
+def test_existing_scheduler_gives_identical_rows(serial, tmp_path):
+    """--scheduler ADDRESS: a cluster started elsewhere (here: by the test)."""
+    import logging
+
+    from distributed import LocalCluster
+
+    _, want = serial
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=None, silence_logs=logging.ERROR) as cluster:
+        rc, out, err = _cli("--max-elements", "2", "-o", str(tmp_path), "--scheduler",
+                            cluster.scheduler_address, "--scenarios", str(_scenario_file(tmp_path)),
+                            "--seed", "7", "--particles", "8", "--iterations", "5")
+    assert rc == 0, err
+    assert "9 computed now" in out and "c + b" in out
+    got = _rows(tmp_path)
+    assert set(got) == set(want) and all(_same(got[k], want[k]) for k in want)
+
+
+def test_partial_run_resumes_only_the_missing_tasks(serial, tmp_path):
+    _, want = serial
+    first = run_search(2, tmp_path, [SCENARIO], workers=0, seed=7, limit=4, progress=False, **TINY)
+    assert first.computed == 4 and first.interrupted
+    db = sqlite3.connect(tmp_path / "results.sqlite")
+    db.execute("DELETE FROM results WHERE network = (SELECT network FROM results LIMIT 1)")
+    db.commit()
+    db.close()
+    kept = _rows(tmp_path)
+    assert len(kept) == 3
+    again = run_search(2, tmp_path, [SCENARIO], workers=0, seed=7, progress=False, **TINY)
+    assert (again.resumed, again.computed, again.interrupted) == (3, 6, False)
+    rows = _rows(tmp_path)
+    for key, row in kept.items():
+        assert rows[key]["seconds"] == row["seconds"], key       # not recomputed
+    assert all(_same(rows[k], want[k]) for k in want)
+    # nothing left: a third run computes nothing; --force starts afresh
+    assert run_search(2, tmp_path, [SCENARIO], workers=0, seed=7, progress=False,
+                      **TINY).computed == 0
+    # other settings do not mix into a stored search
+    rc, _, err = _cli("--max-elements", "2", "-o", str(tmp_path), "--workers", "0",
+                      "--scenarios", str(_scenario_file(tmp_path)), "--seed", "8",
+                      "--particles", "8", "--iterations", "5")
+    assert rc == 2 and "seed" in err and "--force" in err
+
+
+def test_killed_search_resumes(serial, tmp_path):
+    out = tmp_path / "run"
+    args = [sys.executable, "-m", "isd.search", "--max-elements", "2", "-o", str(out),
+            "--workers", "0", "--scenarios", str(_scenario_file(tmp_path)), "--seed", "7",
+            "--particles", "8", "--iterations", "60"]
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 30
+    stored = 0
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / "results.sqlite").exists():
+            try:
+                stored = len(_rows(out))
+            except sqlite3.OperationalError:  # the table is being created
+                stored = 0
+            if stored >= 2:
+                break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    before = _rows(out)
+    assert 2 <= len(before) < 9, "the search ended before it could be killed"
+    done = subprocess.run(args, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    m = re.search(r"(\d+) computed now, (\d+) stored before", done.stdout)
+    assert m and (int(m.group(1)), int(m.group(2))) == (9 - len(before), len(before))
+    after = _rows(out)
+    assert len(after) == 9 and all(after[k]["seconds"] == r["seconds"] for k, r in before.items())
+
+
+def test_stored_subcircuit_reproduces_the_optimum(serial, tmp_path):
+    """The seat of netlists/seat_tnet.net with the row's subckt text and b0, built
+    here by text substitution and evaluated by the one-design path."""
+    _, rows = serial
+    drive = base_filter(Road.iso("C", 36.0))
+    seat = (NETLISTS / "seat_tnet.net").read_text(encoding="utf-8")
+    for lib in ("paper_params.lib", "human.lib"):
+        seat = seat.replace(f".include lib/{lib}", f".include {NETLISTS}/lib/{lib}")
+    checked = 0
+    for row in rows.values():
+        if row["seat_rms"] is None:
+            continue
+        text = re.sub(r"^\.include lib/networks\.lib$", row["subckt"].rstrip(), seat, flags=re.M)
+        text = re.sub(r"^Xt base seat tnet_\w+$", "Xt base seat TNET", text, flags=re.M)
+        text = text.replace("Cb0 base seat {b0}", f"Cb0 base seat {row['b0']!r}")
+        path = tmp_path / f"seat_{checked}.net"
+        path.write_text(text, encoding="utf-8")
+        m = netlist_metrics(parse_file(path), drive)
+        assert abs(m["rms.seat"] - row["seat_rms"]) <= 1e-9 * row["seat_rms"], row["network"]
+        assert abs(m["sws"] - row["sws"]) <= 1e-9 * row["sws"], row["network"]
+        assert row["netlist_check_rel"] <= 1e-9
+        checked += 1
+    assert checked >= 5
+
+
+def test_every_stored_optimum_is_certified_positive_real(serial):
+    _, rows = serial
+    for row in rows.values():
+        assert row["pr_certified"] == 1 and row["pr_reason"] is None, row["network"]
+        num, den = admittance(parse_string("T\n" + row["subckt"] + "Xt p 0 TNET\n.end\n"), "p")
+        assert certify(num, den).positive_real, row["network"]
+
+
+def test_conserved_modes_are_named():
+    from isd.search import networks, parse_expression
+    from isd.search.task import conserved_mode
+
+    assert conserved_mode(parse_expression("k")) == "spring-loop"            # beside k1
+    assert conserved_mode(parse_expression("c ∥ (k + (c ∥ k))")) == "spring-loop"
+    assert conserved_mode(parse_expression("b + (b ∥ (c + b))")) == "inerter-cutset"
+    assert conserved_mode(parse_expression("c ∥ (k + (c ∥ (c + b)))")) is None
+    assert conserved_mode(parse_expression("b + (c ∥ b)")) is None
+    modes = [conserved_mode(n) for n in networks(4)]
+    assert (modes.count("spring-loop"), modes.count("inerter-cutset")) == (27, 2)
+
+
+# --------------------------------------------------------------------------- command line
+def _scenario_file(tmp_path, entries=None, suffix=".json"):
+    path = tmp_path / f"scenarios{suffix}"
+    if suffix == ".json":
+        path.write_text(json.dumps(entries or [SCENARIO.to_dict()]), encoding="utf-8")
+    else:
+        path.write_text(entries, encoding="utf-8")
+    return path
+
+
+def _cli(*argv):
+    out, err = io.StringIO(), io.StringIO()
+    try:
+        rc = main(list(argv), out, err)
+    except SystemExit as exc:
+        rc = exc.code
+    return rc, out.getvalue(), err.getvalue()
+
+
+@pytest.mark.parametrize("entries, key", [
+    ([{"name": "x", "road_class": "C", "speed_kmh": "fast"}], "scenarios[0].speed_kmh"),
+    ([{"name": "x", "road_class": "C", "speed_kmh": 36}, {"name": "y", "speed_kmh": 72}],
+     "scenarios[1].road_class"),
+    ([{"name": "x", "road_class": "Z", "speed_kmh": 36}], "scenarios[0].road_class"),
+    ([{"name": "x", "road_class": "C", "speed_kmh": 36, "speed": 1}], "scenarios[0].speed"),
+    ([{"name": "x", "road_class": "C", "speed_kmh": 36}, {"name": "x", "road_class": "D",
+                                                          "speed_kmh": 36}], "scenarios[1].name"),
+])
+def test_bad_scenarios_file_exits_2_naming_the_key(tmp_path, entries, key):
+    path = _scenario_file(tmp_path, entries)
+    rc, out, err = _cli("--max-elements", "1", "-o", str(tmp_path / "out"),
+                        "--scenarios", str(path))
+    assert rc == 2 and err.startswith("error: ") and key in err and not out
+    assert "Traceback" not in err and not (tmp_path / "out").exists()
+
+
+def test_scenarios_in_toml_and_bad_files(tmp_path):
+    toml = _scenario_file(tmp_path, '[[scenarios]]\nroad_class = "d"\nspeed_kmh = 72\n', ".toml")
+    assert load_scenarios(toml) == [Scenario("D72", "D", 72.0)]
+    bad = _scenario_file(tmp_path, '[[scenarios]]\nroad_class = "C"\nspeed_kmh = -1\n', ".toml")
+    rc, _, err = _cli("--max-elements", "1", "-o", str(tmp_path / "o"), "--scenarios", str(bad))
+    assert rc == 2 and "scenarios[0].speed_kmh" in err
+    rc, _, err = _cli("--max-elements", "1", "-o", str(tmp_path / "o"), "--scenarios",
+                      str(tmp_path / "missing.json"))
+    assert rc == 2 and "missing.json" in err
+
+
+def test_cli_conventions(tmp_path):
+    rc, out, err = _cli("--max-elements", "3", "--count")
+    assert rc == 0 and not err and out.splitlines()[-1] == "elements=3 networks=20"
+    rc, out, err = _cli("--max-elements", "2")
+    assert rc == 2 and err.startswith("error: ") and "-o DIR" in err
+    assert _cli("--max-elements", "2", "-o", "d", "--workers", "1", "--scheduler", "x")[0] == 2
+    afile = tmp_path / "file"
+    afile.write_text("x")
+    rc, _, err = _cli("--max-elements", "1", "-o", str(afile), "--workers", "0",
+                      "--scenarios", str(_scenario_file(tmp_path)))
+    assert rc == 4 and err.startswith("error: ") and "Traceback" not in err
+    proc = subprocess.run([sys.executable, "-m", "isd.search", "--help"], capture_output=True,
+                          text=True)
+    assert proc.returncode == 0 and "--force" in proc.stdout and "resumed" in proc.stdout
