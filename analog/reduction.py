@@ -38,6 +38,10 @@ RANK_TOL = 1e-11
 STRUCTURE_TOL = 1e-9
 #: A retained block with a 1-norm condition number above this is singular.
 COND_LIMIT = 1e12
+#: A design joins a plan built on another design only below this condition number.
+JOIN_COND = 1e6
+#: Plans a Reducer keeps across calls.
+MAX_PLANS = 16
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,6 +117,7 @@ class Reducer:
             if tried < len(self._plans):
                 plan = self._plans[tried]
                 tried += 1
+                new = False
             else:
                 rep = int(todo[0])
                 plan = _Plan.build(E[rep].real, A[rep].real, self.q)
@@ -120,12 +125,24 @@ class Reducer:
                     todo = todo[1:]  # the representative itself cannot be reduced
                     continue
                 tried = len(self._plans) + 1
-            ok, mats = plan.apply(E[todo], A[todo], B)
-            if plan not in self._plans:
-                if not ok[0]:  # the representative fails its own checks: degenerate
-                    todo = todo[1:]
-                    continue
+                new = True
+            # Designs join a plan only when its retained blocks are well conditioned for
+            # them (JOIN_COND): a near-singular block (b0 = 1e-10 kg in a plan built with
+            # b0 = 50 kg) would cost accuracy, and the answer would depend on which plan
+            # happened to be tried first.  Such a design gets a plan built on itself.
+            ok, mats = plan.apply(E[todo], A[todo], B, JOIN_COND)
+            if new:
+                if not ok[0]:
+                    ok0, mats0 = plan.apply(E[todo[:1]], A[todo[:1]], B, COND_LIMIT)
+                    if not ok0[0]:  # the representative fails its own checks: degenerate
+                        todo = todo[1:]
+                        continue
+                    ok = ok.copy()
+                    ok[0] = True  # its own plan, at the plain singularity limit
+                    mats = tuple(np.concatenate([m0, m[1:]]) for m0, m in zip(mats0, mats))
                 self._plans.append(plan)
+                del self._plans[:-MAX_PLANS]  # a long design loop keeps the recent structures
+                tried = len(self._plans)
             if np.any(ok):
                 idx = todo[ok]
                 groups.append((idx,) + tuple(m[ok] for m in mats) + (plan,))
@@ -189,8 +206,9 @@ class _Plan:
         free = np.concatenate([np.arange(q), q + perm[m2:]])
         return _Plan(r, c, U, V, rank, Pa, Qah.T, q2, pivots, free, q)
 
-    def apply(self, E: np.ndarray, A: np.ndarray, B: np.ndarray):
-        """Reduce designs (g, nz, nz) with this structure: (ok mask, (A, B, P, D))."""
+    def apply(self, E: np.ndarray, A: np.ndarray, B: np.ndarray, limit: float = COND_LIMIT):
+        """Reduce designs (g, nz, nz) with this structure: (ok mask, (A, B, P, D)); the
+        retained blocks must have condition numbers below ``limit``."""
         g, nz = E.shape[0], E.shape[1]
         r, c, U, V, k = self.r_scale, self.c_scale, self.U, self.V, self.rank
         Es = U.T @ (r[:, None] * E * c[None, :]) @ V
@@ -202,14 +220,14 @@ class _Plan:
             off = np.maximum(np.abs(Es[:, k:, :]).max(axis=(1, 2)),
                              np.abs(Es[:, :, k:]).max(axis=(1, 2)))
             ok &= off <= STRUCTURE_TOL * e_scale
-        E11inv, good = _block_inverse(Es[:, :k, :k], self.q)
+        E11inv, good = _block_inverse(Es[:, :k, :k], self.q, limit)
         ok &= good
         A11, A12, A21, A22 = As[:, :k, :k], As[:, :k, k:], As[:, k:, :k], As[:, k:, k:]
         B1, B2 = Bs[:k], Bs[k:]
         V1, V2 = V[:, :k], V[:, k:]
         if self.Pa is None:  # index 1 (or an ODE)
             if nz - k:
-                A22inv, good = _inverse(A22)
+                A22inv, good = _inverse(A22, limit)
                 ok &= good
                 X = -A22inv @ A21  # ζ2 = X ζ1 + Xb w
                 Xb = -A22inv @ B2
@@ -229,7 +247,7 @@ class _Plan:
             off = np.maximum(np.abs(R2[:, q2:, :]).max(axis=(1, 2)),
                              np.abs(R2[:, :, q2:]).max(axis=(1, 2)))
             ok &= off <= STRUCTURE_TOL * a_scale
-            Sinv, good = _inverse(R2[:, :q2, :q2])
+            Sinv, good = _inverse(R2[:, :q2, :q2], limit)
             ok &= good
             R = Pa.T @ A21
             Ra, Kc = R[:, :q2], R[:, q2:]
@@ -240,7 +258,7 @@ class _Plan:
             m2 = Kc.shape[1]
             G12 = A12 @ Qa
             Ga, Gb = G12[:, :, :q2], G12[:, :, q2:]
-            Kainv, good = _inverse(Kc[:, :, self.pivots])
+            Kainv, good = _inverse(Kc[:, :, self.pivots], limit)
             ok &= good
             N = np.zeros((g, k, k - m2), dtype=As.dtype)  # ζ1 = N ξ
             N[:, self.pivots, :] = -Kainv @ Kc[:, :, self.free]
@@ -250,7 +268,7 @@ class _Plan:
             M_F = E11inv @ ((A11 + Ga @ Y) @ N)
             M_Gb = E11inv @ Gb
             M_B = E11inv @ (B1 + Ga @ Yb)
-            Hinv, good = _inverse(Kc @ M_Gb)  # hidden constraint K ζ1' = 0
+            Hinv, good = _inverse(Kc @ M_Gb, limit)  # hidden constraint K ζ1' = 0
             ok &= good
             Z_F = -Hinv @ (Kc @ M_F)  # η2 = Z_F ξ + Z_B w
             Z_B = -Hinv @ (Kc @ M_B)
@@ -265,12 +283,12 @@ class _Plan:
         return ok & finite, (Ared, np.broadcast_to(Bred, (g,) + Bred.shape[-2:]).copy(), Pz, D)
 
 
-def _block_inverse(M: np.ndarray, q: int) -> tuple[np.ndarray, np.ndarray]:
+def _block_inverse(M: np.ndarray, q: int, limit: float = None) -> tuple[np.ndarray, np.ndarray]:
     """:func:`_inverse` of ``diag(D, M22)`` with a diagonal filter block ``D`` (q × q):
     the filter coordinates are not rotated, so the off-diagonal blocks are exact zeros."""
     if q == 0:
-        return _inverse(M)
-    inv22, good = _inverse(M[:, q:, q:])
+        return _inverse(M, limit)
+    inv22, good = _inverse(M[:, q:, q:], limit)
     d = np.diagonal(M[:, :q, :q], axis1=1, axis2=2)
     inv = np.zeros_like(M)
     inv[:, q:, q:] = inv22
@@ -281,7 +299,7 @@ def _block_inverse(M: np.ndarray, q: int) -> tuple[np.ndarray, np.ndarray]:
     return inv, good
 
 
-def _inverse(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _inverse(M: np.ndarray, limit: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Inverses of a stack and a mask of the well-conditioned ones (1-norm
     condition number below :data:`COND_LIMIT`); rejected entries are replaced."""
     g, n = M.shape[0], M.shape[-1]
@@ -303,6 +321,6 @@ def _inverse(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
                 except np.linalg.LinAlgError:
                     inv[i], good[i] = np.eye(n), False
         cond = np.abs(Ms).sum(axis=1).max(axis=1) * np.abs(inv).sum(axis=1).max(axis=1)
-    good &= np.isfinite(cond) & (cond < COND_LIMIT)
+    good &= np.isfinite(cond) & (cond < (COND_LIMIT if limit is None else limit))
     inv[~good] = np.eye(n)
     return inv, good

@@ -146,3 +146,17 @@ def test_wk_weighted_seat_rms_equals_weighted_psd_integral(base):
     assert np.sqrt(np.trapezoid(psd, f)) == pytest.approx(r.wk["seat"], rel=1e-5)
     # the implementation's own expression on the same two numbers (same operations)
     assert r.seat_factor == pytest.approx(100 * r.wk["seat"] / r.wk["base"], rel=1e-12)
+
+
+def test_results_do_not_depend_on_what_was_evaluated_before(base):
+    """A tiny inertance (1.3e-10 kg) after b0 = 50 kg: the first design's structure plan is
+    near-singular for it, so it must get a plan of its own — same answer as a fresh
+    evaluation, and the one-design path's to 1e-9."""
+    net = load("seat_isd_network")
+    warm = DesignSpace(net, base, ["b0"])
+    warm.metrics({"b0": np.array([50.0])})
+    after = warm.metrics({"b0": np.array([1.328e-10])})["rms.seat"][0]
+    fresh = DesignSpace(net, base, ["b0"]).metrics({"b0": np.array([1.328e-10])})["rms.seat"][0]
+    want = netlist_metrics(load("seat_isd_network", {"b0": 1.328e-10}), base)["rms.seat"]
+    assert after == pytest.approx(fresh, rel=1e-12)
+    assert after == pytest.approx(want, rel=1e-9)
