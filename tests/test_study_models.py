@@ -148,15 +148,25 @@ def test_wk_weighted_seat_rms_equals_weighted_psd_integral(base):
     assert r.seat_factor == pytest.approx(100 * r.wk["seat"] / r.wk["base"], rel=1e-12)
 
 
-def test_results_do_not_depend_on_what_was_evaluated_before(base):
-    """A tiny inertance (1.3e-10 kg) after b0 = 50 kg: the first design's structure plan is
-    near-singular for it, so it must get a plan of its own — same answer as a fresh
-    evaluation, and the one-design path's to 1e-9."""
-    net = load("seat_isd_network")
-    warm = DesignSpace(net, base, ["b0"])
-    warm.metrics({"b0": np.array([50.0])})
-    after = warm.metrics({"b0": np.array([1.328e-10])})["rms.seat"][0]
-    fresh = DesignSpace(net, base, ["b0"]).metrics({"b0": np.array([1.328e-10])})["rms.seat"][0]
-    want = netlist_metrics(load("seat_isd_network", {"b0": 1.328e-10}), base)["rms.seat"]
-    assert after == pytest.approx(fresh, rel=1e-12)
+def test_results_do_not_depend_on_what_was_evaluated_before(tmp_path):
+    """A tiny inertance (1.3e-10 kg) after b0 = 50 kg, on the seat with the network k + b
+    (road B at 108 km/h): the first design's structure plan is near-singular for it, so it
+    must get a plan of its own — the one-design path's answer to 1e-9 (joining the plan
+    cost 2.7e-6), and the same as a fresh evaluation."""
+    from circuits import parse_file
+    from isd.search.enumerate import parse_expression, subckt
+    from isd.search.task import render, seat_template
+
+    text = render(seat_template(), subckt(parse_expression("k + b"),
+                                          values={"k1": 9410.178272792673, "b1": 76.91128585067095}), 0.0)
+    path = tmp_path / "seat.net"
+    path.write_text(text)
+    net = parse_file(path)
+    drive = base_filter(Road.iso("B", 108.0))
+    warm = DesignSpace(net, drive, ["t_b0"])
+    warm.metrics({"t_b0": np.array([50.0])})
+    after = warm.metrics({"t_b0": np.array([1.328e-10])})["rms.seat"][0]
+    fresh = DesignSpace(net, drive, ["t_b0"]).metrics({"t_b0": np.array([1.328e-10])})["rms.seat"][0]
+    want = netlist_metrics(parse_file(path, params={"t_b0": 1.328e-10}), drive)["rms.seat"]
     assert after == pytest.approx(want, rel=1e-9)
+    assert after == pytest.approx(fresh, rel=1e-9)
