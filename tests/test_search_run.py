@@ -263,3 +263,21 @@ def test_cli_conventions(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "isd.search", "--help"], capture_output=True,
                           text=True)
     assert proc.returncode == 0 and "--force" in proc.stdout and "resumed" in proc.stdout
+
+
+def test_cli_run_writes_the_report(tmp_path):
+    """A tiny search through the command line: results, then report.md naming the best
+    network per element count (read back from the database) and the front figure."""
+    import sqlite3
+
+    out = tmp_path / "s"
+    rc, stdout, err = _cli("--max-elements", "1", "-o", str(out), "--workers", "0",
+                           "--scenarios", str(_scenario_file(tmp_path)), "--particles", "6",
+                           "--iterations", "3", "--no-polish")
+    assert rc == 0, err
+    assert "report: " in stdout
+    report = (out / "report.md").read_text()
+    best = sqlite3.connect(out / "results.sqlite").execute(
+        "SELECT network FROM results WHERE feasible = 1 ORDER BY objective LIMIT 1").fetchone()[0]
+    assert f"`{best}`" in report and "| 1 | 3 |" in report
+    assert (out / "pareto.png").stat().st_size > 0 and (out / "pareto.svg").stat().st_size > 0

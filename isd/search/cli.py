@@ -171,6 +171,13 @@ def _search(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
           f"{summary.resumed} stored before, {len(summary.failures)} failed; "
           f"{summary.seconds:.1f} s)", file=out)
     print(report(summary.path, args.max_elements), file=out, end="")
+    try:
+        from .report import write_report
+        written = write_report(summary.path.parent, args.max_elements)
+        print(f"report: {summary.path.parent / written[0]}", file=out)
+    except OSError as exc:
+        print(f"error: cannot write the report: {exc.strerror or exc}", file=err)
+        return 4
     for f in summary.failures[:5]:
         print(f"error: {f['network']} on {f['scenario']}: {f['error']}", file=err)
     if summary.failures:

@@ -1,0 +1,115 @@
+"""``DIR/report.md`` and ``DIR/pareto.png`` (+ ``.svg``) of a network search, from results.sqlite.
+
+Per scenario: the best network of each element count (seat RMS reduction under the
+working-space limit, Formula 9's J), where the study's Fig. 3 network ranks among the
+networks of its size, how the best networks move across scenarios, and the front of
+seat-RMS reduction against element count.  Matplotlib is imported lazily.
+"""
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+from circuits.fileio import write_atomic
+
+from .store import Store
+
+#: The study's network c11 ∥ [k11 — (c33 ∥ (c22 — b1))] in the search's notation.
+FIG3 = "c ∥ (k + (c ∥ (c + b)))"
+
+
+def write_report(directory: str | Path, max_elements: int) -> list[str]:
+    """Write the report and figure; returns the names of the files written."""
+    directory = Path(directory)
+    with Store(directory) as store:
+        rows = [r for r in store.rows() if r["elements"] <= max_elements]
+    by: dict[str, list[dict]] = {}
+    for r in rows:
+        by.setdefault(r["scenario"], []).append(r)
+    lines = ["# Which network? Exhaustive search over spring–damper–inerter networks", "",
+             f"{len(rows)} results ({len({r['network'] for r in rows})} networks of 1…{max_elements} "
+             f"elements × {len(by)} scenario(s)) from `results.sqlite`. Objective: seat RMS "
+             "acceleration [m/s²] with the working space ≤ the passive seat's; the seat is "
+             "k1 ∥ b0 ∥ T(s) with the five-DOF human, T(s) the network (mobility analogy). "
+             "Reductions are against the passive seat; J is the study's Formula 9 at the optimum.",
+             ""]
+    best_by: dict[str, dict[int, dict]] = {}
+    for name, group in by.items():
+        group = sorted(group, key=lambda r: (r["objective"] is None, r["objective"] or 0.0))
+        r0 = group[0]
+        lines += [f"## Scenario {name}: ISO class {r0['road_class']}, {r0['speed_kmh']:g} km/h", "",
+                  f"Passive seat: RMS {r0['passive_seat_rms']:.4f} m/s², SWS "
+                  f"{1e3 * r0['passive_sws']:.3f} mm.", "",
+                  "| elements | networks | feasible | mode at s = 0 | best network | seat RMS [m/s²] | "
+                  "reduction [%] | SWS / passive | J (Formula 9) |", "|---|---|---|---|---|---|---|---|---|"]
+        best_by[name] = {}
+        for n in sorted({r["elements"] for r in group}):
+            sub = [r for r in group if r["elements"] == n]
+            feas = [r for r in sub if r["feasible"]]
+            loops = sum(r["status"] in ("spring-loop", "inerter-cutset") for r in sub)
+            if not feas:
+                lines.append(f"| {n} | {len(sub)} | 0 | {loops} | – | – | – | – | – |")
+                continue
+            b = feas[0]
+            best_by[name][n] = b
+            lines.append(f"| {n} | {len(sub)} | {len(feas)} | {loops} | `{b['network']}` | "
+                         f"{b['seat_rms']:.4f} | {100 * b['reduction']:.2f} | "
+                         f"{b['sws'] / b['passive_sws']:.4f} | {b['formula9']:.4f} |")
+        fig3 = [r for r in group if r["network"] == FIG3]
+        if fig3 and fig3[0]["feasible"]:
+            same = [r for r in group if r["elements"] == fig3[0]["elements"] and r["feasible"]]
+            rank = 1 + sum(r["objective"] < fig3[0]["objective"] for r in same)
+            lines += ["", f"The study's Fig. 3 network `{FIG3}` ranks {rank} of {len(same)} feasible "
+                      f"{fig3[0]['elements']}-element networks: seat RMS {fig3[0]['seat_rms']:.4f} "
+                      f"m/s² ({100 * fig3[0]['reduction']:.2f} % below passive)."]
+        lines.append("")
+    if len(best_by) > 1:
+        counts = sorted({n for d in best_by.values() for n in d})
+        lines += ["## How the best networks move across scenarios", "",
+                  "| scenario | " + " | ".join(f"best of {n}" for n in counts) + " |",
+                  "|---|" + "---|" * len(counts)]
+        for name, d in best_by.items():
+            cells = [f"`{d[n]['network']}` ({100 * d[n]['reduction']:.1f} %)" if n in d else "–"
+                     for n in counts]
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
+        lines.append("")
+    lines += ["The optimum values of every network are stored as a `.subckt TNET p n` (column "
+              "`subckt`); plug one into `netlists/seat_tnet.net`, or synthesise its T(s) with "
+              "`python -m isd.synth`.", ""]
+    files = ["report.md"]
+    if rows:
+        files += _pareto(directory, by)
+        lines += ["![seat RMS reduction against element count](pareto.png)", ""]
+    write_atomic(directory / "report.md", "\n".join(lines))
+    return files
+
+
+def _pareto(directory: Path, by: dict[str, list[dict]]) -> list[str]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for name, group in by.items():
+        feas = [r for r in group if r["feasible"]]
+        if not feas:
+            continue
+        xs = [r["elements"] for r in feas]
+        ys = [100 * r["reduction"] for r in feas]
+        pts = ax.plot(xs, ys, ".", alpha=0.35, ms=4)
+        front = {}
+        for r in feas:
+            front[r["elements"]] = max(front.get(r["elements"], -1e9), 100 * r["reduction"])
+        ks = sorted(front)
+        ax.plot(ks, [front[k] for k in ks], "-o", color=pts[0].get_color(), label=f"best, {name}")
+    ax.set(xlabel="number of elements of the network", ylabel="seat RMS reduction vs passive [%]",
+           title="networks meeting the working-space limit")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    for ext, kw in (("png", {"dpi": 200}), ("svg", {})):
+        buf = io.BytesIO()
+        fig.savefig(buf, format=ext, **kw)
+        write_atomic(directory / f"pareto.{ext}", buf.getvalue())
+    plt.close(fig)
+    return ["pareto.png", "pareto.svg"]
