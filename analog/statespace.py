@@ -161,8 +161,10 @@ def state_space(system: MnaSystem) -> StateSpace:
         return np.abs(beta) > FINITE_TOL * np.abs(alpha)
 
     AA, BB, alpha, beta, Q, Z = sla.ordqz(A, E, sort=finite, output="real")
-    both_zero = (np.abs(alpha) < 1e-13 * max(1.0, np.abs(AA).max())) & \
-                (np.abs(beta) < 1e-13 * max(1.0, np.abs(BB).max()))
+    # singular pencil: α and β both at the rounding level of their own matrix (after the
+    # time scaling E may be far from O(1), so the levels are relative, not absolute)
+    both_zero = (np.abs(alpha) <= 1e-13 * np.abs(AA).max(initial=0.0)) & \
+                (np.abs(beta) <= 1e-13 * np.abs(BB).max(initial=0.0))
     if np.any(both_zero):
         from .diagnostics import explain
         raise explain(system, G + C, "ac")

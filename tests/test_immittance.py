@@ -180,3 +180,14 @@ def test_every_catalogue_class_at_random_values():
             worst, worst_estimate = max(worst, err), max(worst_estimate, estimate)
     print(f"catalogue classes: worst coefficient error {worst:.2g}, "
           f"conditioning estimate {worst_estimate:.2g}")
+
+
+def test_capacitor_with_a_huge_leak_is_not_singular():
+    """68 F across the port with a 1e12 Ω leak (time constant 6.8e13 s): Y = 68 s + 1e-12.
+    The pencil is regular; a singularity test at an absolute level would call it singular
+    once the time scale of the circuit is normalised."""
+    from circuits import parse_string
+
+    num, den = admittance(parse_string("leaky C\nC1 a 0 68\nRleak a 0 1e12\n.end\n"), "a")
+    assert list(den) == [1.0]
+    np.testing.assert_allclose(num, [68.0, 1e-12], rtol=1e-12)

@@ -73,10 +73,23 @@ def write_report(directory: str | Path, max_elements: int) -> list[str]:
                      for n in counts]
             lines.append(f"| {name} | " + " | ".join(cells) + " |")
         lines.append("")
+    files = ["report.md"]
+    best = [r for r in rows if r["feasible"]]
+    if best:
+        b = min(best, key=lambda r: r["objective"])
+        text, rel = _mechatronic(b)
+        write_atomic(directory / "best_mechatronic.lib", text)
+        files.append("best_mechatronic.lib")
+        lines += ["## The best network as a mechatronic inerter", "",
+                  f"`{b['network']}` ({b['scenario']}, {100 * b['reduction']:.2f} % below passive) with "
+                  f"b0 = {b['b0']:.6g} kg, mapped by Formula 14 (R = Km/c, L = Km/k, C = b/Km) onto the "
+                  "motor's external network of the same topology: `best_mechatronic.lib` "
+                  "(`.subckt TMECH p n`, motor from `netlists/lib/twoports.lib` inlined). Its "
+                  f"admittance equals b0·s + T(s) of the stored network to {rel:.1e} (0.01–1000 Hz, "
+                  "both solved by MNA).", ""]
     lines += ["The optimum values of every network are stored as a `.subckt TNET p n` (column "
               "`subckt`); plug one into `netlists/seat_tnet.net`, or synthesise its T(s) with "
               "`python -m isd.synth`.", ""]
-    files = ["report.md"]
     if rows:
         files += _pareto(directory, by)
         lines += ["![seat RMS reduction against element count](pareto.png)", ""]
@@ -113,3 +126,25 @@ def _pareto(directory: Path, by: dict[str, list[dict]]) -> list[str]:
         write_atomic(directory / f"pareto.{ext}", buf.getvalue())
     plt.close(fig)
     return ["pareto.png", "pareto.svg"]
+
+
+def _mechatronic(row: dict) -> tuple[str, float]:
+    """The row's network as b0 ∥ motor + R/L/C (``.subckt TMECH``), and the largest relative
+    difference of its admittance from b0·s + T(s) over 0.01–1000 Hz."""
+    import numpy as np
+
+    from analog.immittance import admittance
+    from circuits import parse_string
+
+    from ..mechatronic import km_study
+    from .mechatronic import mechatronic_subckt
+
+    text = mechatronic_subckt(row["subckt"], float(row["b0"]), km_study())
+    s = 2j * np.pi * np.logspace(-2, 3, 60)
+
+    def y(body: str, sub: str) -> np.ndarray:
+        num, den = admittance(parse_string(f"bench\n{body}\nXd a 0 {sub}\nRleak a 0 1e12\n.end\n"), "a")
+        return np.polyval(num, s) / np.polyval(den, s)
+
+    want = y(row["subckt"], "TNET") + float(row["b0"]) * s
+    return text, float(np.max(np.abs(y(text, "TMECH") / want - 1)))
