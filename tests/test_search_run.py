@@ -281,3 +281,6 @@ def test_cli_run_writes_the_report(tmp_path):
         "SELECT network FROM results WHERE feasible = 1 ORDER BY objective LIMIT 1").fetchone()[0]
     assert f"`{best}`" in report and "| 1 | 3 |" in report
     assert (out / "pareto.png").stat().st_size > 0 and (out / "pareto.svg").stat().st_size > 0
+    assert (out / "best_network.png").stat().st_size > 0
+    lib = (out / "best_mechatronic.lib").read_text()
+    assert ".subckt TMECH p n" in lib and "motor km={km}" in lib and "admittance equals" in report

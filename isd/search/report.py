@@ -80,6 +80,8 @@ def write_report(directory: str | Path, max_elements: int) -> list[str]:
         text, rel = _mechatronic(b)
         write_atomic(directory / "best_mechatronic.lib", text)
         files.append("best_mechatronic.lib")
+        files += _schematic(directory, b)
+        lines += ["## The best network", "", "![the best network](best_network.png)", ""]
         lines += ["## The best network as a mechatronic inerter", "",
                   f"`{b['network']}` ({b['scenario']}, {100 * b['reduction']:.2f} % below passive) with "
                   f"b0 = {b['b0']:.6g} kg, mapped by Formula 14 (R = Km/c, L = Km/k, C = b/Km) onto the "
@@ -148,3 +150,33 @@ def _mechatronic(row: dict) -> tuple[str, float]:
 
     want = y(row["subckt"], "TNET") + float(row["b0"]) * s
     return text, float(np.max(np.abs(y(text, "TMECH") / want - 1)))
+
+
+def _schematic(directory: Path, row: dict) -> list[str]:
+    """``best_network.png``: the row's network with its optimum values (synthesis drawing)."""
+    import json
+    import tempfile
+
+    from ..synthesis.drawing import schematic_png
+    from ..synthesis.network import Leaf, Parallel, Series, from_tree
+    from .enumerate import is_leaf, parse_expression
+
+    values = json.loads(row["values"]) if row.get("values") else {}
+    kinds = {"c": "damper", "k": "spring", "b": "inerter"}
+    seen = {"c": 0, "k": 0, "b": 0}
+
+    def convert(t):
+        if is_leaf(t):
+            seen[t] += 1
+            name = f"{t}{seen[t]}"
+            return Leaf(kinds[t], float(values.get(name, values.get(f"t_{name}", 1.0))), name)
+        parts = tuple(convert(ch) for ch in t[1])
+        return Series(parts) if t[0] == "S" else Parallel(parts)
+
+    net = from_tree(convert(parse_expression(row["network"])))
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "best_network.png"
+        schematic_png(str(path), net, f"{row['network']}  ({100 * row['reduction']:.2f} % below passive, "
+                                      f"b0 = {row['b0']:.4g} kg in parallel)")
+        write_atomic(directory / "best_network.png", path.read_bytes())
+    return ["best_network.png"]
