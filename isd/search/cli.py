@@ -185,7 +185,8 @@ def _search(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
               "a rerun retries them)", file=err)
     for r in summary.check_failures[:5]:
         print(f"error: {r['network']} on {r['scenario']}: the one-design re-check differs by "
-              f"{r['netlist_check_rel']:.3g} (relative; allowed {CHECK_RTOL:g})", file=err)
+              f"{r['netlist_check_rel']:.3g} (relative; allowed "
+              f"{r.get('netlist_check_tol') or CHECK_RTOL:.3g})", file=err)
     if summary.uncertified:
         print(f"warning: {len(summary.uncertified)} optimum(s) not certified positive-real by "
               "isd.positive_real.certify (column pr_reason), e.g. "

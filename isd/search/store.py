@@ -34,6 +34,8 @@ pr_reason                 the violated condition otherwise
 netlist_check_rel         largest relative difference of seat_rms and sws between
                           the batched and the one-design evaluation (NULL when the
                           optimum has no stationary response)
+netlist_check_tol         its tolerance: 1e-9, or ~64·eps/ζ for an optimum with a mode
+                          of damping ratio ζ that makes the variance ill-conditioned
 mcmillan_degree           McMillan degree of T(s)
 evaluations, particles,   the optimiser's work and settings
 iterations, polish
@@ -63,7 +65,7 @@ COLUMNS: dict[str, str] = {
     "subckt": "TEXT", "passive_seat_rms": "REAL", "passive_sws": "REAL",
     "passive_transmissibility": "REAL", "reduction": "REAL", "formula9": "REAL",
     "values": "TEXT", "metrics": "TEXT", "pr_certified": "INTEGER", "pr_reason": "TEXT",
-    "netlist_check_rel": "REAL",
+    "netlist_check_rel": "REAL", "netlist_check_tol": "REAL",
     "mcmillan_degree": "INTEGER", "evaluations": "INTEGER", "particles": "INTEGER",
     "iterations": "INTEGER", "polish": "INTEGER", "seed": "INTEGER", "seconds": "REAL",
     "warnings": "TEXT",
