@@ -184,65 +184,62 @@ def _check(path: str, analysis: str | None, out: TextIO, err: TextIO) -> int:
     return EXIT_BAD_INPUT if errors else EXIT_OK
 
 
+def _open(args: argparse.Namespace, err: TextIO):
+    """The netlist of a command that may write ``--output``: refuses an existing output
+    first (before any work), prints the netlist's warnings; None after an error."""
+    if args.output is not None:
+        refusal = fileio.refusal(args.output, args.file, force=args.force)
+        if refusal:
+            print(f"error: {refusal}", file=err)
+            return None
+    netlist = _load(args.file, err)
+    if netlist is not None:
+        for w in netlist.warnings:
+            print(w.format(), file=err)
+    return netlist
+
+
+def _emit(args: argparse.Namespace, text: str, netlist, out: TextIO, err: TextIO) -> int:
+    """Text to stdout, or to ``--output`` — never over the netlist's own files (it and its
+    includes)."""
+    if args.output is None:
+        out.write(text)
+        return EXIT_OK
+    problem = fileio.write_output(args.output, text, args.file, netlist.files)
+    if problem:
+        print(f"error: {problem}", file=err)
+        return EXIT_BAD_INPUT
+    print(f"wrote {args.output}", file=err)
+    return EXIT_OK
+
+
 def _convert(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     if args.hier and args.fmt != "ngspice":
         print("error: --hier applies to --to ngspice only (.net output always keeps the "
               "hierarchy; lcapy output is flat)", file=err)
         return EXIT_BAD_INPUT
-    if args.output is not None:
-        refusal = fileio.refusal(args.output, args.file, force=args.force)
-        if refusal:
-            print(f"error: {refusal}", file=err)
-            return EXIT_BAD_INPUT
-    netlist = _load(args.file, err)
+    netlist = _open(args, err)
     if netlist is None:
         return EXIT_BAD_INPUT
-    for w in netlist.warnings:
-        print(w.format(), file=err)
     if args.fmt == "net":
         text = to_net(netlist)
     elif args.fmt == "ngspice":
         text = to_ngspice(netlist, flatten=not args.hier)
     else:
         text = to_lcapy(netlist)
-    if args.output is None:
-        out.write(text)
-        return EXIT_OK
-    # never over the netlist's own files (it and its includes)
-    problem = fileio.write_output(args.output, text, args.file, netlist.files)
-    if problem:
-        print(f"error: {problem}", file=err)
-        return EXIT_BAD_INPUT
-    print(f"wrote {args.output}", file=err)
-    return EXIT_OK
+    return _emit(args, text, netlist, out, err)
 
 
 def _immittance(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from .immittance import PortError, format_immittance, port_immittance
 
-    if args.output is not None:
-        refusal = fileio.refusal(args.output, args.file, force=args.force)
-        if refusal:
-            print(f"error: {refusal}", file=err)
-            return EXIT_BAD_INPUT
-    netlist = _load(args.file, err)
+    netlist = _open(args, err)
     if netlist is None:
         return EXIT_BAD_INPUT
-    for w in netlist.warnings:
-        print(w.format(), file=err)
     p, n = args.port
     try:
         result = port_immittance(netlist, p, n, symbolic=args.symbolic)
     except PortError as exc:
         print(f"error: {args.file}: {exc}", file=err)
         return EXIT_BAD_INPUT
-    text = format_immittance(result, netlist.title)
-    if args.output is None:
-        out.write(text)
-        return EXIT_OK
-    problem = fileio.write_output(args.output, text, args.file, netlist.files)
-    if problem:
-        print(f"error: {problem}", file=err)
-        return EXIT_BAD_INPUT
-    print(f"wrote {args.output}", file=err)
-    return EXIT_OK
+    return _emit(args, format_immittance(result, netlist.title), netlist, out, err)

@@ -24,7 +24,6 @@ infeasible designs are reported as such, never as optima.
 """
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass, field
 from typing import Callable, Mapping, Sequence
@@ -33,6 +32,7 @@ import numpy as np
 
 from .design import DesignSpace, Variable
 from .errors import SpecError
+from .progress import Bar
 
 
 @dataclass(frozen=True)
@@ -311,7 +311,7 @@ def pso(problem: Problem, rng: np.random.Generator, settings: Settings = Setting
     g = int(np.argmin(J))
     gbest, gJ = X[g].copy(), J[g]
     history = np.empty(settings.iterations)
-    bar = _Bar("PSO", settings.iterations, progress)
+    bar = Bar("PSO", settings.iterations, progress)
     for it in range(settings.iterations):
         w = settings.inertia[0] + (settings.inertia[1] - settings.inertia[0]) * it / max(1, settings.iterations - 1)
         r1, r2 = rng.uniform(size=(P, d)), rng.uniform(size=(P, d))
@@ -325,7 +325,7 @@ def pso(problem: Problem, rng: np.random.Generator, settings: Settings = Setting
         if pJ[g] < gJ:
             gbest, gJ = pbest[g].copy(), pJ[g]
         history[it] = gJ
-        bar(it + 1, gJ)
+        bar.draw(it + 1, f"best J = {gJ:.5f}")
     bar.close()
     return _result(problem, gbest, history, "pso", t0)
 
@@ -338,7 +338,7 @@ def evolve(problem: Problem, rng: np.random.Generator, settings: Settings = Sett
     t0 = time.perf_counter()
     d = len(problem.variables)
     history: list[float] = []
-    bar = _Bar("DE", settings.iterations, progress)
+    bar = Bar("DE", settings.iterations, progress)
     pop = rng.uniform(size=(max(settings.particles, 5), d))
     for k, design in enumerate(list(init)[:len(pop)]):
         pop[k] = problem.encode(design)
@@ -348,7 +348,7 @@ def evolve(problem: Problem, rng: np.random.Generator, settings: Settings = Sett
 
     def callback(intermediate_result):
         history.append(float(intermediate_result.fun))
-        bar(len(history), history[-1])
+        bar.draw(len(history), f"best J = {history[-1]:.5f}")
 
     res = differential_evolution(func, [(0.0, 1.0)] * d, maxiter=settings.iterations,
                                  init=pop, rng=rng, vectorized=True, updating="deferred",
@@ -422,26 +422,6 @@ def _replace_time(r: Result, seconds: float, info: dict) -> Result:
 
 
 OPTIMIZERS: dict[str, Callable[..., Result]] = {"pso": pso, "de": evolve}
-
-
-class _Bar:
-    """A progress bar on stderr when it is a terminal."""
-
-    def __init__(self, label: str, total: int, show: bool | None, width: int = 30):
-        self.label, self.total, self.width = label, total, width
-        self.show = sys.stderr.isatty() if show is None else show
-
-    def __call__(self, done: int, best: float) -> None:
-        if not self.show:
-            return
-        filled = int(self.width * min(done, self.total) / self.total)
-        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (self.width - filled)}] "
-                         f"{done}/{self.total}  best J = {best:.5f}")
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.show:
-            sys.stderr.write("\n")
 
 
 if __name__ == "__main__":

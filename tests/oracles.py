@@ -57,16 +57,7 @@ def psd_variance(net, source: str, drive, probe, kind: str = "rate",
         lf = (mid[:, None] + half[:, None] * x[None, :]).ravel()
         f = np.concatenate([0.5 * fmin * (1 + x), np.exp(lf)])  # [0, fmin] linearly, then log
         wt = np.concatenate([0.5 * fmin * w / f[:n], (half[:, None] * w[None, :]).ravel()])
-        s = 2j * np.pi * f
-        y = np.linalg.solve(G[None] + s[:, None, None] * C[None],
-                            np.broadcast_to(b[:, None], (len(s), len(b), 1)))[..., 0]
-        h = (y @ L.T) * drive.transfer(f)[:, None]
-        if kind == "rate":
-            h = h * s[:, None]
-        elif kind == "integral":
-            h = h / s[:, None]
-        body = np.sum((wt * f)[:, None] * np.abs(h) ** 2, axis=0) * drive.psd
-        return body + tail()
+        return np.sum((wt * f)[:, None] * spectrum(f), axis=0) + tail()
 
     fine, coarse = integral(nodes), integral(nodes - 8)
     err = np.abs(fine - coarse) / fine

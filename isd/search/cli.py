@@ -203,29 +203,24 @@ def _search(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 def report(path, max_elements: int) -> str:
     """Per scenario and element count: networks stored, feasible, and the best one."""
+    from .report import summarise
     from .store import Store
 
     with Store(path.parent) as store:
         rows = [r for r in store.rows() if r["elements"] <= max_elements]
-    lines, by = [], {}
-    for r in rows:
-        by.setdefault(r["scenario"], []).append(r)
-    for name, group in by.items():
-        r0 = group[0]
+    lines = []
+    for name, table in summarise(rows).items():
+        r0 = next(r for r in rows if r["scenario"] == name)
         lines.append(f"scenario {name} (class {r0['road_class']}, {r0['speed_kmh']:g} km/h; "
                      f"passive seat RMS {r0['passive_seat_rms']:.4f} m/s^2, "
                      f"SWS {1e3 * r0['passive_sws']:.3f} mm)")
         lines.append(f"  {'n':>2} {'nets':>5} {'feas':>5} {'s=0':>5}  {'seat RMS':>8} "
                      f"{'reduct':>7} {'SWS/p':>6} {'J9':>6}  best network")
-        for n in sorted({r["elements"] for r in group}):
-            sub = [r for r in group if r["elements"] == n]
-            feas = [r for r in sub if r["feasible"]]
-            loops = sum(r["status"] in ("spring-loop", "inerter-cutset") for r in sub)
-            if not feas:
-                lines.append(f"  {n:>2} {len(sub):>5} {0:>5} {loops:>5}  (none feasible)")
+        for n, count, feas, loops, b in table:
+            if b is None:
+                lines.append(f"  {n:>2} {count:>5} {0:>5} {loops:>5}  (none feasible)")
                 continue
-            b = feas[0]  # rows are ordered by objective
-            lines.append(f"  {n:>2} {len(sub):>5} {len(feas):>5} {loops:>5}  {b['seat_rms']:>8.4f} "
+            lines.append(f"  {n:>2} {count:>5} {len(feas):>5} {loops:>5}  {b['seat_rms']:>8.4f} "
                          f"{100 * b['reduction']:>6.2f}% {b['sws'] / b['passive_sws']:>6.3f} "
                          f"{b['formula9']:>6.4f}  {b['network']}")
     return "\n".join(lines) + ("\n" if lines else "")

@@ -18,6 +18,25 @@ from .store import Store
 FIG3 = "c ∥ (k + (c ∥ (c + b)))"
 
 
+def summarise(rows: list[dict]) -> dict[str, list[tuple]]:
+    """Per scenario, per element count: ``(n, networks, feasible rows, modes at s = 0,
+    best feasible row or None)``, the rows ordered by objective."""
+    by: dict[str, list[dict]] = {}
+    for r in rows:
+        by.setdefault(r["scenario"], []).append(r)
+    out = {}
+    for name, group in by.items():
+        group = sorted(group, key=lambda r: (r["objective"] is None, r["objective"] or 0.0))
+        table = []
+        for n in sorted({r["elements"] for r in group}):
+            sub = [r for r in group if r["elements"] == n]
+            feas = [r for r in sub if r["feasible"]]
+            loops = sum(r["status"] in ("spring-loop", "inerter-cutset") for r in sub)
+            table.append((n, len(sub), feas, loops, feas[0] if feas else None))
+        out[name] = table
+    return out
+
+
 def write_report(directory: str | Path, max_elements: int) -> list[str]:
     """Write the report and figure; returns the names of the files written."""
     directory = Path(directory)
@@ -34,6 +53,7 @@ def write_report(directory: str | Path, max_elements: int) -> list[str]:
              "Reductions are against the passive seat; J is the study's Formula 9 at the optimum.",
              ""]
     best_by: dict[str, dict[int, dict]] = {}
+    tables = summarise(rows)
     for name, group in by.items():
         group = sorted(group, key=lambda r: (r["objective"] is None, r["objective"] or 0.0))
         r0 = group[0]
@@ -43,16 +63,12 @@ def write_report(directory: str | Path, max_elements: int) -> list[str]:
                   "| elements | networks | feasible | mode at s = 0 | best network | seat RMS [m/s²] | "
                   "reduction [%] | SWS / passive | J (Formula 9) |", "|---|---|---|---|---|---|---|---|---|"]
         best_by[name] = {}
-        for n in sorted({r["elements"] for r in group}):
-            sub = [r for r in group if r["elements"] == n]
-            feas = [r for r in sub if r["feasible"]]
-            loops = sum(r["status"] in ("spring-loop", "inerter-cutset") for r in sub)
-            if not feas:
-                lines.append(f"| {n} | {len(sub)} | 0 | {loops} | – | – | – | – | – |")
+        for n, count, feas, loops, b in tables[name]:
+            if b is None:
+                lines.append(f"| {n} | {count} | 0 | {loops} | – | – | – | – | – |")
                 continue
-            b = feas[0]
             best_by[name][n] = b
-            lines.append(f"| {n} | {len(sub)} | {len(feas)} | {loops} | `{b['network']}` | "
+            lines.append(f"| {n} | {count} | {len(feas)} | {loops} | `{b['network']}` | "
                          f"{b['seat_rms']:.4f} | {100 * b['reduction']:.2f} | "
                          f"{b['sws'] / b['passive_sws']:.4f} | {b['formula9']:.4f} |")
         fig3 = [r for r in group if r["network"] == FIG3]

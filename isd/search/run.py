@@ -256,30 +256,24 @@ def _distributed(tasks: Iterable[dict], record: Callable[[dict], None], workers:
 
 
 class _Bar:
-    """Progress over tasks on a terminal: done/total, failures, elapsed and ETA."""
+    """Progress over tasks: done/total, failures, elapsed and ETA (:class:`isd.progress.Bar`)."""
 
-    def __init__(self, total: int, stream: TextIO, show: bool, width: int = 30):
-        self.total, self.stream, self.show, self.width = total, stream, show, width
-        self.done, self.t0 = 0, time.perf_counter()
-        if show:
-            self._draw(0)
+    def __init__(self, total: int, stream: TextIO, show: bool):
+        from ..progress import Bar
+        self.bar = Bar("search", total, show, stream)
+        self.total, self.done, self.t0 = total, 0, time.perf_counter()
+        self._draw(0)
 
     def step(self, failed: int) -> None:
         self.done += 1
-        if self.show:
-            self._draw(failed)
+        self._draw(failed)
 
     def _draw(self, failed: int) -> None:
         elapsed = time.perf_counter() - self.t0
         eta = f"{elapsed / self.done * (self.total - self.done):.0f} s" if self.done else "?"
-        filled = int(self.width * self.done / max(1, self.total))
         fail = f", {failed} failed" if failed else ""
-        self.stream.write(f"\rsearch [{'#' * filled}{'.' * (self.width - filled)}] "
-                          f"{self.done}/{self.total}{fail}  {elapsed:.0f} s, eta {eta} ")
-        self.stream.flush()
+        self.bar.draw(self.done, f"{elapsed:.0f} s, eta {eta}{fail} ")
 
     def close(self) -> None:
-        if self.show:
-            self.stream.write("\n")
-            self.stream.flush()
+        self.bar.close()
 
