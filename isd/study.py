@@ -42,11 +42,18 @@ PAPER_TABLE5 = {
     "viscera": (0.7330, 0.4817, 34.24), "pelvis": (0.5500, 0.3533, 36.36),
     "seat": (0.4851, 0.4099, 16.33), "transmissibility": (0.7598, 0.6420, 15.78),
 }
-#: The searched network class: the study's c11 ∥ [k11 — (c33 ∥ (c22 — b1))] and b0
-#: (.params of seat_isd_network.net), with their ranges [SI units].
-VARIABLES = (Variable("c11", 10.0, 2e4), Variable("c22", 1.0, 2e4), Variable("c33", 0.1, 2e4),
-             Variable("k11", 100.0, 1e6), Variable("b1", 1.0, 2000.0),
-             Variable("b0", 0.0, 200.0, "linear"))
+#: The study's search, written once: netlists/optimize_seat.toml (its [variables] are the
+#: .params of seat_isd_network.net's network c11 ∥ [k11 — (c33 ∥ (c22 — b1))] and b0).
+SPEC = "optimize_seat.toml"
+
+
+def _variables() -> tuple[Variable, ...]:
+    from .models import NETLISTS
+    from .spec import load_spec
+    return tuple(Variable(*v) for v in load_spec(NETLISTS / SPEC).variables)
+
+
+VARIABLES = _variables()
 NETWORK = tuple(v.name for v in VARIABLES)
 #: Tolerances of the self-checks (relative; the simulation in standard errors).
 CHECKS = {"batched_vs_netlist_rel": 1e-9, "integral_vs_exact_rel": 1e-3, "simulation_sigma": 4.0}
