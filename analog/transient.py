@@ -1,8 +1,10 @@
 """Transient analysis of linear circuits.
 
 ``method="exact"`` (default) integrates the state-space form *exactly* for the
-chosen hold of the input between samples: ``"foh"`` (inputs joined linearly,
-as SPICE's piecewise-linear sources) or ``"zoh"`` (held constant).  The
+chosen hold of the input between samples: ``"foh"`` (the exact waveforms:
+piecewise-linear parts joined linearly between breakpoints, SIN and EXP in
+closed form as complex exponentials) or ``"zoh"`` (every source sampled and
+held constant).  The
 discretisation comes from one matrix exponential of an augmented matrix (Van
 Loan); the recurrence runs per mode as first-order filters when the modal basis
 is well conditioned, and as a direct matrix recurrence otherwise.
@@ -30,7 +32,7 @@ from .mna import MnaSystem, assemble
 from .op import solve_dc
 from .results import _probe, write_csv_atomic
 from .statespace import StateSpace, state_space
-from .waveforms import breakpoints, source_values
+from .waveforms import ExpTerms, breakpoints, exponential_terms, linear_part
 
 Method = Literal["exact", "trap", "gear2"]
 Hold = Literal["foh", "zoh"]
@@ -111,14 +113,22 @@ def time_grid(spec: TranSpec, breaks: np.ndarray | None = None) -> tuple[np.ndar
 def input_samples(system: MnaSystem, t: np.ndarray, spec: TranSpec,
                   rng: np.random.Generator | None) -> np.ndarray:
     """Source values at ``t``, shape (K, m); TRNOISE streams drawn from ``rng``."""
+    u, terms = input_parts(system, t, spec, rng)
+    return u if terms is None else u + terms.derivative(0, u.shape[1])
+
+
+def input_parts(system: MnaSystem, t: np.ndarray, spec: TranSpec,
+                rng: np.random.Generator | None) -> tuple[np.ndarray, ExpTerms | None]:
+    """The sources on the grid ``t`` as a part linear between the grid points, shape
+    (K, m), plus the exponential parts of SIN and EXP sources (``None`` if none)."""
     if rng is None:
         rng = np.random.default_rng(int(system.netlist.option("seed", 0) or 0))
     u = np.empty((len(t), len(system.inputs)))
-    for j, name in enumerate(system.inputs):
-        src = system.source(name)
+    sources = [system.source(name) for name in system.inputs]
+    for j, src in enumerate(sources):
         stream = rng.spawn(1)[0] if isinstance(src.waveform, TrNoise) else rng
-        u[:, j] = source_values(src, t, spec.tstep, spec.tstop, stream)
-    return u
+        u[:, j] = linear_part(src, t, spec.tstep, spec.tstop, stream)
+    return u, exponential_terms(sources, t, spec.tstep, spec.tstop)
 
 
 def initial_state(system: MnaSystem, u0: np.ndarray, uic: bool) -> np.ndarray:
@@ -193,10 +203,14 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
     breaks = np.concatenate([breakpoints(system.source(n), spec.tstep, spec.tstop)
                              for n in system.inputs] + [np.zeros(0)])
     t, out_idx = time_grid(spec, breaks)
-    u = input_samples(system, t, spec, rng)
+    u_lin, terms = input_parts(system, t, spec, rng)
+    u = u_lin if terms is None else u_lin + terms.derivative(0, u_lin.shape[1])
     x0 = initial_state(system, u[0], spec.uic)
     if method == "exact":
-        y = _exact(system, L, x0, u, t, hold)
+        # a zero-order hold samples every waveform; the first-order hold is exact for
+        # piecewise-linear parts and takes SIN/EXP parts in closed form
+        y = _exact(system, L, x0, u, t, hold) if hold == "zoh" or terms is None else \
+            _exact(system, L, x0, u_lin, t, hold, terms)
     elif method in ("trap", "gear2"):
         y = _fixed_step(system, L, x0, u, t, method)
     else:
@@ -207,17 +221,26 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
 
 
 def _exact(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u: np.ndarray, t: np.ndarray,
-           hold: Hold) -> np.ndarray:
-    """Outputs ``L x`` at ``t``, independent sub-circuits reduced and run separately."""
+           hold: Hold, terms: ExpTerms | None = None) -> np.ndarray:
+    """Outputs ``L x`` at ``t``, independent sub-circuits reduced and run separately.
+
+    ``u`` holds the inputs' parts that follow the hold between samples; ``terms``
+    their exponential parts (first-order hold only).
+    """
     from .blocks import split
 
     # input-major copies: each block then reads and writes contiguous rows
     yT = np.zeros((L.shape[0], len(t)))
-    uT = np.ascontiguousarray(u.T)
-    rateT = np.zeros_like(uT)
+    m = u.shape[1]
+    # derivatives of the inputs at the samples: the hold's slope (from the right) plus
+    # those of the exponential parts; orders ≥ 2 feed improper outputs (D2 ü, ...)
+    derivs = [np.ascontiguousarray(u.T), np.zeros((m, len(t)))]
     if len(t) > 1 and hold == "foh":
-        rateT[:, :-1] = np.diff(uT, axis=1) / np.diff(t)[None, :]
-        rateT[:, -1] = rateT[:, -2]
+        derivs[1][:, :-1] = np.diff(derivs[0], axis=1) / np.diff(t)[None, :]
+        derivs[1][:, -1] = derivs[1][:, -2]
+    if terms is not None:
+        derivs[0] = derivs[0] + terms.derivative(0, m).T
+        derivs[1] += terms.derivative(1, m).T
     reduced: dict[str, StateSpace] = {}
     for block in split(system):
         Lb = L[:, block.rows]
@@ -227,11 +250,18 @@ def _exact(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u: np.ndarray, t: n
         if block.key not in reduced:
             reduced[block.key] = state_space(block.system)
         ss = reduced[block.key]
-        ubT = uT[block.inputs]
+        bterms = None if terms is None else terms.subset(block.inputs)
         C, D = ss.output(Lb[rows])
-        ybT = recurrence(ss, ss.W @ x0[block.rows], ubT.T, t, hold, C=C).T + D[0] @ ubT
-        if len(D) > 1:
-            ybT += D[1] @ rateT[block.inputs]
+        ybT = recurrence(ss, ss.W @ x0[block.rows], u[:, block.inputs], t, hold, C=C,
+                         terms=bterms).T
+        for order, Dk in enumerate(D):
+            if not np.any(Dk):
+                continue
+            while len(derivs) <= order:
+                # impulses of a piecewise-linear input's higher derivatives are not sampled
+                derivs.append(np.zeros((m, len(t))) if terms is None
+                              else terms.derivative(len(derivs), m).T)
+            ybT += Dk @ derivs[order][block.inputs]
         yT[rows] += ybT
     return yT.T
 
@@ -247,15 +277,28 @@ def _phi(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return p1, p2
 
 
+def _psi(lam: np.ndarray, sigma: complex, h: np.ndarray) -> np.ndarray:
+    """``∫₀ʰ e^{λ(h−s)} e^{σs} ds`` [s], exact also when σ = λ (resonant drive)."""
+    d = (sigma - lam) * h
+    p1, _ = _phi(d)
+    near = np.abs(d) <= 1.0
+    with np.errstate(over="ignore", invalid="ignore"):
+        # h e^{λh} φ1(d) cannot overflow for |d| ≤ 1; the difference form is safe beyond
+        far = (np.exp(sigma * h) - np.exp(lam * h)) / np.where(near, 1.0, sigma - lam)
+    return np.where(near, h * np.exp(lam * h) * p1, far)
+
+
 def recurrence(ss: StateSpace, w0: np.ndarray, u: np.ndarray, t: np.ndarray,
-               hold: Hold = "foh", C: np.ndarray | None = None) -> np.ndarray:
+               hold: Hold = "foh", C: np.ndarray | None = None,
+               terms: ExpTerms | None = None) -> np.ndarray:
     """Exact states (or outputs ``C w``) at the times ``t`` (K,) for inputs ``u`` (K, m).
 
-    Between samples the input follows the hold.  In modal coordinates
-    (``A = V Λ V⁻¹``) each step is ``z⁺ = e^{λh} z + h φ1(λh) b̃ u + h² φ2(λh) b̃ u̇``;
-    runs of equal steps are evaluated as first-order recursive filters, one per
-    real mode or conjugate pair.  An ill-conditioned modal basis falls back to
-    ``expm`` and a direct recurrence.
+    Between samples the input follows the hold, plus the exponential parts in
+    ``terms`` (first-order hold).  In modal coordinates (``A = V Λ V⁻¹``) each
+    step is ``z⁺ = e^{λh} z + h φ1(λh) b̃ u + h² φ2(λh) b̃ u̇ + Σ_q b̃ a_q ψ(λ, σ_q, h)``
+    with ``ψ = ∫₀ʰ e^{λ(h−s)} e^{σ_q s} ds``; runs of equal steps are evaluated
+    as first-order recursive filters, one per real mode or conjugate pair.  An
+    ill-conditioned modal basis falls back to ``expm`` and a direct recurrence.
 
     Returns
     -------
@@ -271,7 +314,7 @@ def recurrence(ss: StateSpace, w0: np.ndarray, u: np.ndarray, t: np.ndarray,
     lam, V = np.linalg.eig(ss.A)
     if np.linalg.cond(V) >= MODAL_COND_LIMIT:
         rate = np.diff(u, axis=0) / h[:, None] if hold == "foh" else np.zeros((K - 1, u.shape[1]))
-        return _direct(ss, w0, u, h, rate) @ Cout.T
+        return _direct(ss, w0, u, h, rate, terms) @ Cout.T
     from scipy.signal import lfilter, lfiltic  # ~0.8 s import: only when a transient runs
     # a real system's modes come in exact conjugate pairs: filter one of each pair
     keep = np.flatnonzero(lam.imag >= 0)
@@ -281,6 +324,14 @@ def recurrence(ss: StateSpace, w0: np.ndarray, u: np.ndarray, t: np.ndarray,
     out = (Cout @ V)[:, keep] * weight[None, :]  # (p, r')
     z = np.empty((len(keep), K), dtype=complex)
     z[:, 0] = np.linalg.solve(V, w0.astype(complex))[keep]
+    # the exponential parts' forcing of each kept mode over each step
+    force = None
+    if terms is not None and len(terms.inputs):
+        force = np.zeros((len(keep), K - 1), dtype=complex)
+        for q, j in enumerate(terms.inputs):
+            if np.any(Bt[:, j] != 0):
+                force += (Bt[:, j, None] * terms.amp[q, None, :-1]
+                          * _psi(lam_k[:, None], terms.sigma[q], h[None, :]))
     # runs of equal steps share one filter per mode
     # (steps of the uniform grid differ only by the round-off of t = k·h)
     edges = np.flatnonzero(np.abs(np.diff(h)) > 1e-7 * h[1:]) + 1
@@ -306,21 +357,39 @@ def recurrence(ss: StateSpace, w0: np.ndarray, u: np.ndarray, t: np.ndarray,
                 acc = part if acc is None else acc + part
             if acc is None:  # a mode no input reaches decays freely
                 acc = z[i, a] * mu[i] ** np.arange(1, b - a + 1)
+            if force is not None and np.any(force[i, a:b]):
+                acc = acc + lfilter([1.0], den, force[i, a:b])
             z[i, a + 1:b + 1] = acc
     return (out @ z).real.T
 
 
 def _direct(ss: StateSpace, w0: np.ndarray, u: np.ndarray, h: np.ndarray,
-            rate: np.ndarray) -> np.ndarray:
+            rate: np.ndarray, terms: ExpTerms | None = None) -> np.ndarray:
     w = np.empty((len(u), ss.order))
     w[0] = w0
+    r = ss.order
     cache: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    # ∫₀ʰ e^{A(h−s)} b_j e^{σ s} ds from one expm of [[A, b_j], [0, σ]]·h (Van Loan)
+    psi_cache: dict[tuple[float, int], np.ndarray] = {}
+
+    def psi(hk: float, q: int) -> np.ndarray:
+        if (hk, q) not in psi_cache:
+            M = np.zeros((r + 1, r + 1), dtype=complex)
+            M[:r, :r] = ss.A
+            M[:r, r] = ss.B[:, terms.inputs[q]]
+            M[r, r] = terms.sigma[q]
+            psi_cache[hk, q] = sla.expm(M * hk)[:r, r]
+        return psi_cache[hk, q]
+
     for k in range(1, len(u)):
         hk = float(h[k - 1])
         if hk not in cache:
             cache[hk] = discretize(ss, hk, "foh")
         Phi, G0, G1 = cache[hk]
         w[k] = Phi @ w[k - 1] + G0 @ u[k - 1] + G1 @ rate[k - 1]
+        if terms is not None:
+            for q in np.flatnonzero(terms.amp[:, k - 1]):
+                w[k] += (psi(hk, q) * terms.amp[q, k - 1]).real
     return w
 
 

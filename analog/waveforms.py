@@ -1,14 +1,23 @@
-"""Independent-source values over time: DC, SIN, PULSE, PWL and seeded TRNOISE.
+"""Independent-source values over time: DC, SIN, EXP, PULSE, PWL and seeded TRNOISE.
 
 Waveform semantics follow ngspice 39 (defaults resolved against the
 transient's ``tstep``/``tstop``).  Noise comes from an explicit
 ``numpy.random.Generator``.
+
+For the exact transient every waveform is split into a part that is linear
+between breakpoints (PULSE, PWL, TRNOISE, constants) and, for SIN and EXP, a
+sum of complex exponentials ``Σ c·e^{σ(t − t₀)}`` per piece between
+breakpoints (:func:`exponential_pieces`), which the integrator takes in closed
+form.
 """
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 
-from circuits.elements import Pulse, Pwl, Sin, Source, TrNoise
+from circuits.elements import Exp, Pulse, Pwl, Sin, Source, TrNoise
 
 
 def source_values(src: Source, t: np.ndarray, tstep: float, tstop: float,
@@ -31,11 +40,19 @@ def source_values(src: Source, t: np.ndarray, tstep: float, tstop: float,
     if w is None:
         return np.full(t.shape, src.dc or 0.0)
     if isinstance(w, Sin):
-        freq = w.freq if w.freq is not None else 1.0 / tstop
+        freq = sin_freq(w, tstop)
         tau = t - w.td
         env = np.where(tau > 0, np.exp(-np.maximum(tau, 0.0) * w.theta), 1.0)
         arg = np.where(tau > 0, 2 * np.pi * freq * tau, 0.0) + np.deg2rad(w.phase)
         return w.vo + w.va * env * np.sin(arg)
+    if isinstance(w, Exp):
+        td1, tau1, td2, tau2 = exp_times(w, tstep)
+        v = np.full(t.shape, w.v1, dtype=float)
+        on1, on2 = t > td1, t > td2
+        v[on1] += (w.v2 - w.v1) * -np.expm1(-(t[on1] - td1) / tau1)
+        both = on1 & on2  # ngspice: the second edge only after the first has started
+        v[both] += (w.v1 - w.v2) * -np.expm1(-(t[both] - td2) / tau2)
+        return v
     if isinstance(w, Pulse):
         return _pulse(w, t, tstep, tstop)
     if isinstance(w, Pwl):
@@ -78,10 +95,74 @@ def trnoise(w: TrNoise, t: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.interp(t, w.nt * np.arange(n), samples)
 
 
+def sin_freq(w: Sin, tstop: float) -> float:
+    """SIN frequency [Hz]: omitted or 0 means ``1/tstop`` (ngspice 39)."""
+    return w.freq if w.freq else 1.0 / tstop
+
+
+def exp_times(w: Exp, tstep: float) -> tuple[float, float, float, float]:
+    """``(td1, tau1, td2, tau2)`` [s] of an EXP waveform; omitted or zero fields take
+    ngspice 39's defaults (``tstep``, ``tstep``, ``td1 + tstep``, ``tstep``)."""
+    td1 = w.td1 or tstep
+    return td1, w.tau1 or tstep, w.td2 or td1 + tstep, w.tau2 or tstep
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One piece of a waveform's exponential part: ``Σ_q c_q e^{σ_q (t − start)}`` for
+    ``start ≤ t < stop`` [s]; ``sigma`` [1/s] and ``c`` [V or A] are complex and
+    closed under conjugation, so the sum is real."""
+
+    start: float
+    stop: float
+    c: tuple[complex, ...]
+    sigma: tuple[complex, ...]
+
+
+def exponential_pieces(src: Source, tstep: float, tstop: float) -> tuple[float, tuple[Piece, ...]] | None:
+    """Split a SIN or EXP waveform into ``offset + Σ pieces`` (``None`` for the others).
+
+    Returns
+    -------
+    offset : float
+        The constant part [V or A].
+    pieces : tuple of Piece
+        Consecutive pieces from ``-inf`` on, each a sum of exponentials.
+    """
+    w = src.waveform
+    if isinstance(w, Sin):
+        before = w.va * math.sin(math.radians(w.phase))
+        # va·e^{−θτ}·sin(ωτ + φ) = Re(c e^{στ}) with c = −j·va·e^{jφ}, σ = −θ + jω
+        c = -1j * w.va * complex(math.cos(math.radians(w.phase)), math.sin(math.radians(w.phase)))
+        sigma = complex(-w.theta, 2 * math.pi * sin_freq(w, tstop))
+        return w.vo, (Piece(-math.inf, w.td, (complex(before),), (0j,)),
+                      Piece(w.td, math.inf, (c / 2, c.conjugate() / 2), (sigma, sigma.conjugate())))
+    if isinstance(w, Exp):
+        td1, tau1, td2, tau2 = exp_times(w, tstep)
+        dv = w.v2 - w.v1
+        mid = max(td1, td2)
+        pieces = [Piece(-math.inf, td1, (0j,), (0j,))]
+        if mid > td1:  # the rising edge alone
+            pieces.append(Piece(td1, mid, (complex(dv), complex(-dv)), (0j, complex(-1 / tau1))))
+        # both edges: dv·(e^{−(t−td2)/τ2} − e^{−(t−td1)/τ1}), written from t0 = mid
+        pieces.append(Piece(mid, math.inf,
+                            (complex(dv * math.exp(-(mid - td2) / tau2)),
+                             complex(-dv * math.exp(-(mid - td1) / tau1))),
+                            (complex(-1 / tau2), complex(-1 / tau1))))
+        return w.v1, tuple(pieces)
+    return None
+
+
 def breakpoints(src: Source, tstep: float, tstop: float) -> np.ndarray:
     """Times [s] in [0, tstop] where the waveform's slope jumps (PULSE corners,
-    PWL points, TRNOISE sample times); empty for smooth waveforms."""
+    PWL points, TRNOISE sample times) or its exponential form changes (SIN's
+    delay, EXP's two edges)."""
     w = src.waveform
+    if isinstance(w, Sin):
+        return np.array([w.td]) if 0 < w.td < tstop else np.zeros(0)
+    if isinstance(w, Exp):
+        td1, _, td2, _ = exp_times(w, tstep)
+        return np.array([b for b in (td1, max(td1, td2)) if 0 < b < tstop])
     if isinstance(w, Pwl):
         return np.asarray(w.times)
     if isinstance(w, TrNoise):
@@ -95,3 +176,72 @@ def breakpoints(src: Source, tstep: float, tstop: float) -> np.ndarray:
         periods = np.arange(int(np.floor(max(tstop - w.td, 0.0) / per)) + 1) if per > 0 else np.zeros(1)
         return (w.td + (periods[:, None] * per + corners[None, :])).ravel()
     return np.zeros(0)
+
+
+@dataclass(frozen=True, eq=False)
+class ExpTerms:
+    """The exponential parts of a set of inputs on a time grid ``t`` (K,).
+
+    Term ``q`` belongs to input ``inputs[q]`` and, on the grid interval that
+    starts at ``t[k]``, contributes ``amp[q, k]·e^{sigma[q]·(t − t[k])}``
+    (``amp`` is zero where the term's piece does not hold).
+    """
+
+    inputs: np.ndarray   # (Q,) int
+    sigma: np.ndarray    # (Q,) complex [1/s]
+    amp: np.ndarray      # (Q, K) complex
+
+    def subset(self, inputs: np.ndarray) -> "ExpTerms":
+        """The terms of ``inputs`` (indices into the full input list), renumbered."""
+        where = {int(j): n for n, j in enumerate(inputs)}
+        keep = np.array([int(j) in where for j in self.inputs], dtype=bool)
+        return ExpTerms(np.array([where[int(j)] for j in self.inputs[keep]], dtype=int),
+                        self.sigma[keep], self.amp[keep])
+
+    def derivative(self, order: int, m: int) -> np.ndarray:
+        """The ``order``-th time derivative of the exponential parts at ``t``, shape (K, m)."""
+        out = np.zeros((self.amp.shape[1], m))
+        for q, j in enumerate(self.inputs):
+            out[:, j] += (self.amp[q] * self.sigma[q] ** order).real
+        return out
+
+
+def exponential_terms(sources: list[Source], t: np.ndarray, tstep: float,
+                      tstop: float) -> ExpTerms | None:
+    """:class:`ExpTerms` of the SIN/EXP sources among ``sources`` on the grid ``t`` [s],
+    ``None`` when there are none.  Pieces must start on grid points (see
+    :func:`breakpoints`)."""
+    inputs, sigmas, amps = [], [], []
+    tol = 1e-9 * (t[-1] - t[0] if len(t) > 1 else 1.0)
+    for j, src in enumerate(sources):
+        split = exponential_pieces(src, tstep, tstop)
+        if split is None:
+            continue
+        for piece in split[1]:
+            # the piece holds on the intervals that start in [start, stop)
+            # (the waveforms are continuous, so a sample on a boundary may take either side)
+            on = (t >= piece.start - tol) & (t < piece.stop - tol)
+            if not on.any():
+                continue
+            start = piece.start if math.isfinite(piece.start) else 0.0
+            for c, sigma in zip(piece.c, piece.sigma):
+                if c == 0:
+                    continue
+                a = np.zeros(len(t), dtype=complex)
+                a[on] = c * np.exp(sigma * (t[on] - start))
+                inputs.append(j)
+                sigmas.append(sigma)
+                amps.append(a)
+    if not inputs:
+        return None
+    return ExpTerms(np.array(inputs, dtype=int), np.array(sigmas, dtype=complex), np.array(amps))
+
+
+def linear_part(src: Source, t: np.ndarray, tstep: float, tstop: float,
+                rng: np.random.Generator) -> np.ndarray:
+    """The part of a source that is linear between breakpoints: the whole waveform,
+    or the constant offset of SIN and EXP."""
+    split = exponential_pieces(src, tstep, tstop)
+    if split is None:
+        return source_values(src, t, tstep, tstop, rng)
+    return np.full(np.shape(t), split[0], dtype=float)

@@ -6,7 +6,7 @@ that need them).
 """
 from .directives import AcSpec, NoiseSpec, OpSpec, PrintSpec, Probe, TranSpec
 from .elements import (CCCS, CCVS, GROUND, KINDS, VCCS, VCVS, Capacitor, CurrentSource,
-                       Element, Inductor, Mutual, Pulse, Pwl, Resistor, Sin, Source, Stamper,
+                       Element, Exp, Inductor, Mutual, Pulse, Pwl, Resistor, Sin, Source, Stamper,
                        TrNoise, VoltageSource)
 from .errors import Diagnostic, NetlistError, SourceLoc
 from .netlist import Instance, Netlist, Param, SubcktDef
@@ -16,7 +16,7 @@ from .units import format_value, parse_value
 __all__ = [
     "AcSpec", "NoiseSpec", "OpSpec", "PrintSpec", "Probe", "TranSpec", "CCCS", "CCVS", "GROUND",
     "KINDS", "VCCS", "VCVS", "Capacitor", "CurrentSource", "Element", "Inductor", "Mutual",
-    "Pulse", "Pwl", "Resistor", "Sin", "Source", "Stamper", "TrNoise", "VoltageSource",
+    "Exp", "Pulse", "Pwl", "Resistor", "Sin", "Source", "Stamper", "TrNoise", "VoltageSource",
     "Diagnostic", "NetlistError", "SourceLoc", "Instance", "Netlist", "Param", "SubcktDef",
     "parse_file", "parse_string", "format_value", "parse_value",
 ]

@@ -203,12 +203,17 @@ def _source_fields(tokens: list[Token], scope: Scope, base_dir: str) -> dict:
                 continue
             args, i = _group(tokens, i + 1, scope)
             out["waveform"] = _waveform(tok, args, scope)
+        elif low in ("sffm", "am"):
+            # modulated carriers are neither piecewise linear nor sums of exponentials,
+            # so the exact transient cannot represent them
+            scope.fail(tok.loc, f"{tok.text.upper()} (modulated) waveforms are not supported; "
+                       "use SIN, EXP, PULSE, PWL or TRNOISE")
         elif is_value_token(tok) and "dc" not in out and i == 0:
             out["dc"] = scope.value(tok, "DC value")[0]
             i += 1
         else:
             scope.fail(tok.loc, f"unexpected '{tok.text}' in source (expected DC, AC, "
-                       "SIN, PULSE, PWL or TRNOISE)")
+                       "SIN, EXP, PULSE, PWL or TRNOISE)")
     return out
 
 

@@ -15,6 +15,7 @@ equations.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import ClassVar, Protocol
 
@@ -55,7 +56,8 @@ class Stamper(Protocol):
 class Sin:
     """``SIN(vo va [freq [td [theta [phase]]]])``: offset, amplitude, Hz, s, 1/s, degrees.
 
-    An omitted ``freq`` is ``None`` and means ``1/tstop`` (ngspice's default).
+    An omitted ``freq`` is ``None``; it and ``freq = 0`` mean ``1/tstop``
+    (ngspice's default).  Until ``td`` the value is ``vo + va·sin(phase)``.
     """
 
     vo: float
@@ -88,6 +90,28 @@ class Pulse:
 
     keyword: ClassVar[str] = "pulse"
     fields: ClassVar[tuple[str, ...]] = ("v1", "v2", "td", "tr", "tf", "pw", "per")
+    required: ClassVar[int] = 2
+
+
+@dataclass(frozen=True)
+class Exp:
+    """``EXP(v1 v2 [td1 [tau1 [td2 [tau2]]]])``: two exponential edges [V or A, s].
+
+    From ``v1`` the value rises towards ``v2`` after ``td1`` with time constant
+    ``tau1`` and returns towards ``v1`` after ``td2`` with ``tau2``.  As in
+    ngspice 39, a field that is omitted *or zero* takes its default when a
+    transient runs: ``td1 = tau1 = tau2 = tstep`` and ``td2 = td1 + tstep``.
+    """
+
+    v1: float
+    v2: float
+    td1: float = 0.0
+    tau1: float = 0.0
+    td2: float = 0.0
+    tau2: float = 0.0
+
+    keyword: ClassVar[str] = "exp"
+    fields: ClassVar[tuple[str, ...]] = ("v1", "v2", "td1", "tau1", "td2", "tau2")
     required: ClassVar[int] = 2
 
 
@@ -126,8 +150,8 @@ class TrNoise:
     required: ClassVar[int] = 2
 
 
-Waveform = Sin | Pulse | Pwl | TrNoise
-WAVEFORMS: dict[str, type] = {w.keyword: w for w in (Sin, Pulse, Pwl, TrNoise)}
+Waveform = Sin | Exp | Pulse | Pwl | TrNoise
+WAVEFORMS: dict[str, type] = {w.keyword: w for w in (Sin, Exp, Pulse, Pwl, TrNoise)}
 
 
 # --------------------------------------------------------------------------- elements
@@ -261,8 +285,13 @@ class Source(Element):
         if w is None:
             return self.dc or 0.0
         if isinstance(w, Sin):
-            return w.vo
-        if isinstance(w, Pulse):
+            if w.td >= 0:
+                return w.vo + w.va * math.sin(math.radians(w.phase))
+            # a negative delay starts the damped sine before t = 0 (ngspice: time − td > 0)
+            f = w.freq or 0.0  # 1/tstop is unknown here; only used when freq is given
+            return w.vo + w.va * math.exp(w.td * w.theta) * math.sin(
+                -2 * math.pi * f * w.td + math.radians(w.phase))
+        if isinstance(w, (Pulse, Exp)):
             return w.v1
         if isinstance(w, Pwl):
             return w.values[0]
@@ -275,7 +304,7 @@ class VoltageSource(Source):
     unit: ClassVar[str] = "V"
     n_branches: ClassVar[int] = 1
     description: ClassVar[str] = ("voltage   V<name> n+ n- [DC v] [AC mag [phase]] "
-                                  "[SIN(..)|PULSE(..)|PWL(..)|TRNOISE(..)]")
+                                  "[SIN(..)|EXP(..)|PULSE(..)|PWL(..)|TRNOISE(..)]")
 
     def stamp(self, s: Stamper) -> None:
         a, b, k = s.node(self.nodes[0]), s.node(self.nodes[1]), s.branch(self.name)
@@ -288,7 +317,7 @@ class CurrentSource(Source):
     letter: ClassVar[str] = "i"
     unit: ClassVar[str] = "A"
     description: ClassVar[str] = ("current   I<name> n+ n- [DC i] [AC mag [phase]] "
-                                  "[SIN(..)|PULSE(..)|PWL(..)|TRNOISE(..)]")
+                                  "[SIN(..)|EXP(..)|PULSE(..)|PWL(..)|TRNOISE(..)]")
 
     def stamp(self, s: Stamper) -> None:
         a, b = s.node(self.nodes[0]), s.node(self.nodes[1])

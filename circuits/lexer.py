@@ -128,7 +128,7 @@ def tokenize_line(line: str, loc: SourceLoc, sink: DiagnosticSink,
 
 # Fields of each element letter (after the name) and the index of its value.
 _VALUE_AT = {"r": 2, "l": 2, "c": 2, "k": 2, "e": 4, "g": 4, "f": 3, "h": 3}
-_SOURCE_WORDS = ("dc", "ac", "sin", "pulse", "pwl", "trnoise")
+_SOURCE_WORDS = ("dc", "ac", "sin", "exp", "pulse", "pwl", "trnoise")
 
 
 def looks_like_card(line: str) -> bool:

@@ -76,7 +76,7 @@ def _wrap(line: str) -> str:
 
 
 def waveform_text(w: el.Waveform) -> str:
-    """``SIN(...)``, ``PULSE(...)`` (trailing defaults omitted), ``PWL(...)`` or ``TRNOISE(...)``."""
+    """``SIN(...)``, ``EXP(...)``, ``PULSE(...)`` (trailing defaults omitted), ``PWL(...)`` or ``TRNOISE(...)``."""
     if isinstance(w, el.Pwl):
         return "PWL(" + " ".join(f"{number_text(t)} {number_text(v)}" for t, v in zip(w.times, w.values)) + ")"
     values = [getattr(w, f) for f in w.fields]

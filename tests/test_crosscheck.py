@@ -42,7 +42,7 @@ from analog.noise import noise
 from analog.op import op
 from analog.statespace import state_space
 from analog.transient import tran
-from circuits import NoiseSpec, OpSpec, Probe, TranSpec, parse_file
+from circuits import Exp, NoiseSpec, OpSpec, Probe, Sin, TranSpec, parse_file
 from rounding import EPS
 
 GOLDEN = Path(__file__).resolve().parent / "golden"
@@ -202,14 +202,52 @@ def _phi12(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             np.where(small, series2, (np.expm1(xs) - xs) / xs ** 2))
 
 
+def _generators(system: MnaSystem, spec: TranSpec, t: np.ndarray):
+    """SIN and EXP inputs as linear generators ``g' = Ω g``, written from ngspice's
+    definitions: the source is ``(its piecewise-linear part) + coef·g₁``.
+
+    * SIN, ``τ = t − td ≥ 0``: ``vo + va·g₁`` with ``g = e^{−θτ}·[sin(ωτ + φ), cos(ωτ + φ)]``.
+    * EXP: ``v1 + Δ·[t > td1] − Δ·[t > td2] − Δ·e^{−(t−td1)/τ1} + Δ·e^{−(t−td2)/τ2}``
+      (``Δ = v2 − v1``, the second edge only after the first); two one-state generators.
+
+    Returns ``[(j, coef, Ω, g(t))]`` with ``g = 0`` where the generator is not yet on.
+    """
+    out = []
+    on_at = lambda t0: (t >= t0 - 1e-12 * spec.tstop)  # noqa: E731
+    for j, name in enumerate(system.inputs):
+        w = system.source(name).waveform
+        if isinstance(w, Sin):
+            omega = 2 * np.pi * (w.freq or 1.0 / spec.tstop)
+            tau = t - w.td
+            env = np.exp(-w.theta * np.maximum(tau, 0.0)) * on_at(w.td)
+            arg = omega * tau + np.deg2rad(w.phase)
+            g = np.column_stack([env * np.sin(arg), env * np.cos(arg)])
+            out.append((j, w.va, np.array([[-w.theta, omega], [-omega, -w.theta]]), g))
+        elif isinstance(w, Exp):
+            # ngspice 39 defaults, fields omitted or zero (checked by this file set)
+            td1 = w.td1 or spec.tstep
+            tau1, tau2 = w.tau1 or spec.tstep, w.tau2 or spec.tstep
+            td2 = w.td2 or td1 + spec.tstep
+            dv = w.v2 - w.v1
+            first = on_at(td1)
+            both = first & on_at(td2)
+            g1 = (np.exp(-np.maximum(t - td1, 0.0) / tau1) * first)[:, None]
+            g2 = (np.exp(-np.maximum(t - td2, 0.0) / tau2) * both)[:, None]
+            out.append((j, -dv, np.array([[-1.0 / tau1]]), g1))
+            out.append((j, dv, np.array([[-1.0 / tau2]]), g2))
+    return out
+
+
 def exact_at(system: MnaSystem, spec: TranSpec, probes: list[Probe], times: np.ndarray,
              method: str = "exact", base: np.ndarray | None = None) -> np.ndarray:
     """Outputs at arbitrary ``times`` from a :func:`tran` run on its uniform grid.
 
     From the grid state ``x_k`` at ``t_k <= t`` the state space ``w' = A w + B u`` is
-    propagated exactly over ``dt = t - t_k`` with the input joined linearly towards
-    ``u_{k+1}`` (the solver's own hold).  In modal coordinates ``A = V Λ V⁻¹``:
-    ``z(t) = e^{λ dt} z_k + dt φ1(λ dt) b̃ u_k + dt² φ2(λ dt) b̃ u̇_k``.
+    propagated exactly over ``dt = t - t_k``: the piecewise-linear part of the input joined
+    linearly towards ``u_{k+1}``; in modal coordinates ``A = V Λ V⁻¹``
+    ``z(t) = e^{λ dt} z_k + dt φ1(λ dt) b̃ u_k + dt² φ2(λ dt) b̃ u̇_k``.  A SIN source is a
+    linear generator ``g' = Ω g`` whose response comes from one matrix exponential of
+    ``[[A, va·b e₁ᵀ], [0, Ω]]·dt`` (Van Loan), independent of the solver's closed form.
     ``base`` overrides the grid index ``k`` each time is propagated from (default: the last
     one at or before it).
     """
@@ -221,8 +259,15 @@ def exact_at(system: MnaSystem, spec: TranSpec, probes: list[Probe], times: np.n
     X = np.column_stack([res[p] for p in unknowns])
     ss = state_space(system)
     w = X @ ss.W.T
+    sines = _generators(system, spec, t)
+    # the linear part at each interval's start and (from the left) at its end: the
+    # generator jumps from 0 at the delay, so its end value is propagated from the start
+    lin, lin_end = u.copy(), u[1:].copy()
+    for j, va, Om, g in sines:
+        lin[:, j] -= va * g[:, 0]
+        lin_end[:, j] -= va * (g[:-1] @ sla.expm(Om * h).T)[:, 0]
     rate = np.zeros_like(u)
-    rate[:-1] = np.diff(u, axis=0) / h
+    rate[:-1] = (lin_end - lin[:-1]) / h
     rate[-1] = rate[-2]
     k = np.clip(np.floor(times / h + 1e-9).astype(int), 0, len(t) - 1) if base is None else base
     dt = times - t[k]
@@ -233,7 +278,7 @@ def exact_at(system: MnaSystem, spec: TranSpec, probes: list[Probe], times: np.n
         Bt = np.linalg.solve(V, ss.B.astype(complex))
         x = lam[None, :] * dt[:, None]
         p1, p2 = _phi12(x)
-        wt = (V @ (np.exp(x) * z[k] + dt[:, None] * p1 * (u[k] @ Bt.T)
+        wt = (V @ (np.exp(x) * z[k] + dt[:, None] * p1 * (lin[k] @ Bt.T)
                    + dt[:, None] ** 2 * p2 * (rate[k] @ Bt.T)).T).T.real
     else:  # defective A (repeated poles, e.g. two equal RC sections): Van Loan expm per point
         r, m = ss.B.shape
@@ -241,11 +286,24 @@ def exact_at(system: MnaSystem, spec: TranSpec, probes: list[Probe], times: np.n
         aug[:r, :r], aug[:r, r:r + m], aug[r:r + m, r + m:] = ss.A, ss.B, np.eye(m)
         E = sla.expm(aug[None] * dt[:, None, None])
         wt = (np.einsum("kij,kj->ki", E[:, :r, :r], w[k])
-              + np.einsum("kij,kj->ki", E[:, :r, r:r + m], u[k])
+              + np.einsum("kij,kj->ki", E[:, :r, r:r + m], lin[k])
               + np.einsum("kij,kj->ki", E[:, :r, r + m:], rate[k]))
-    state = wt @ ss.P.T + (u[k] + rate[k] * dt[:, None]) @ ss.M[0].T
+    u_t, du_t = lin[k] + rate[k] * dt[:, None], rate[k].copy()
+    r = ss.order
+    for j, va, Om, g in sines:
+        n = len(Om)
+        M = np.zeros((r + n, r + n))
+        M[:r, :r], M[:r, r], M[r:, r:] = ss.A, va * ss.B[:, j], Om
+        E = sla.expm(M[None] * dt[:, None, None])
+        gk = g[k]
+        wt = wt + np.einsum("kij,kj->ki", E[:, :r, r:], gk)
+        g_t = np.einsum("kij,kj->ki", E[:, r:, r:], gk)
+        u_t[:, j] += va * g_t[:, 0]
+        du_t[:, j] += va * (g_t @ Om.T)[:, 0]
+    state = wt @ ss.P.T + u_t @ ss.M[0].T
     if len(ss.M) > 1:
-        state = state + rate[k] @ ss.M[1].T
+        state = state + du_t @ ss.M[1].T
+    assert len(ss.M) <= 2, "golden files have at most first-derivative feedthrough"
     return state @ system.output_matrix(probes).T
 
 
@@ -301,9 +359,12 @@ def test_tran_fixed_step_order(path, method):
     spec = _spec(net, TranSpec)
     probes = _probes(net, "tran")
     from circuits import Pulse
-    if any(isinstance(getattr(e, "waveform", None), Pulse) and None in (e.waveform.tr, e.waveform.tf)
-           for e in net.elements):
-        pytest.skip("PULSE with default tr/tf = tstep: the waveform itself changes with the step")
+
+    def step_dependent(w) -> bool:
+        return ((isinstance(w, Pulse) and None in (w.tr, w.tf))
+                or (isinstance(w, Exp) and 0 in (w.td1, w.tau1, w.td2, w.tau2)))
+    if any(step_dependent(getattr(e, "waveform", None)) for e in net.elements):
+        pytest.skip("PULSE or EXP with fields defaulted to tstep: the waveform changes with the step")
     rho = _h_lambda(system, spec)
     if rho > 0.5:
         pytest.skip(f"h*max|lambda| = {rho:.3g}: the fastest mode is not resolved by the step")

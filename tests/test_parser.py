@@ -231,7 +231,8 @@ def test_sin_source():
     assert n.element("V2").waveform == Sin(0.0, 1.0, 1e3)
     w3 = n.element("V3").waveform
     assert (w3.vo, w3.va, w3.freq, w3.td, w3.theta, w3.phase) == (1.0, 2.0, None, 0.0, 0.0, 0.0)
-    assert n.element("V1").dc_value() == 0.5  # waveform at t = 0 when DC is absent
+    # waveform at t = 0 when DC is absent: vo + va·sin(phase), as ngspice's .op (test_tran_waveforms)
+    assert n.element("V1").dc_value() == 2.5
     assert n.element("V4").dc_value() == 7.0
 
 

@@ -73,7 +73,7 @@ CASES = [
     ("K1 L1 L2 «0\nL1 a 0 1\nL2 b 0 1", r"coupling coefficient"),
     ("K1 L1 «L1 1\nL1 a 0 1", r"couples 'L1' with itself"),
     # sources
-    ("V1 a 0 «foo", r"unexpected 'foo' in source \(expected DC, AC, SIN, PULSE, PWL or TRNOISE\)"),
+    ("V1 a 0 «foo", r"unexpected 'foo' in source \(expected DC, AC, SIN, EXP, PULSE, PWL or TRNOISE\)"),
     ("V1 a 0 1 «2", r"unexpected '2' in source"),
     ("V1 a 0 «DC", r"DC needs a value"),
     ("V1 a 0 AC 1 2 «3", r"unexpected '3' in source"),
