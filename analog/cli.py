@@ -21,6 +21,10 @@ outputs (with --out DIR), for the outputs listed on the file's .print cards
   DIR/<stem>.tran.csv   time,<out>,...               [s, V or A]
   DIR/<stem>.noise.csv  freq,onoise,inoise           [Hz, V/sqrt(Hz), V/sqrt(Hz) or A/sqrt(Hz)]
 numbers are written with 17 significant digits. Existing CSV files in DIR are replaced.
+with --format raw: DIR/<stem>.raw, ngspice's binary rawfile holding every analysis in
+card order with all node voltages v(node) [V] and branch currents i(name) [A] (noise:
+onoise_spectrum, inoise_spectrum); ngspice's `load` command and analog.ngspice.read_raw
+read it.
 exit codes: 0 ok, 2 bad netlist, 3 singular circuit, 4 cannot write outputs.
 """
 
@@ -34,6 +38,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", metavar="DIR", help="write CSV results into DIR")
     parser.add_argument("--method", choices=("exact", "trap", "gear2"), default="exact",
                         help="transient integration (default: exact discretisation)")
+    parser.add_argument("--format", choices=("csv", "raw"), default="csv",
+                        help="with --out: one CSV per analysis (default) or one ngspice "
+                        "binary rawfile")
     args = parser.parse_args(argv)
 
     from circuits import NetlistError, parse_file
@@ -70,9 +77,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .mna import assemble
     stem = os.path.splitext(os.path.basename(args.file))[0]
     system = assemble(netlist)
+    raw = args.out and args.format == "raw"
     try:
-        for spec in netlist.analyses:
-            _run(spec, system, args, stem)
+        plots = [_run(spec, system, args, stem) for spec in netlist.analyses]
+        if raw:  # one file for every analysis, written once all have succeeded
+            from circuits.fileio import write_atomic
+            from .rawfile import to_raw
+            write_atomic(os.path.join(args.out, f"{stem}.raw"), to_raw(netlist.title, plots))
     except SingularCircuitError as exc:
         print(f"{args.file}: {exc.reason}", file=sys.stderr)
         return 3
@@ -100,8 +111,12 @@ def _probes(system, analysis: str):
     return default_probes(system, analysis)
 
 
-def _run(spec, system, args, stem: str) -> None:
+def _run(spec, system, args, stem: str):
+    """Run one analysis card; print its summary or write its CSV, or return its
+    :class:`~analog.rawfile.RawPlot` for ``--format raw``."""
     out = args.out
+    if out and args.format == "raw":
+        return _raw_plot(spec, system, args)
     if spec.kind == "op":
         from .op import op
         res = op(system)
@@ -147,3 +162,25 @@ def _run(spec, system, args, stem: str) -> None:
             print(f"  output noise {res.total_output_rms():.6g} V rms over "
                   f"{res.freqs[0]:g}..{res.freqs[-1]:g} Hz")
 
+
+def _raw_plot(spec, system, args):
+    """Every MNA unknown of one analysis, as a rawfile plot."""
+    from . import rawfile
+    if spec.kind == "op":
+        from .op import op
+        return rawfile.op_plot(system, op(system).x)
+    if spec.kind == "ac":
+        from .ac import ac
+        res = ac(system, spec)
+        return rawfile.ac_plot(system, res.freqs, res.x)
+    if spec.kind == "tran":
+        from circuits import Probe
+        from .transient import tran
+        unknowns = ([Probe("v", (n,)) for n in system.nodes]
+                    + [Probe("i", (b,)) for b in system.branches])
+        res = tran(system, spec, probes=unknowns, method=args.method)
+        x = np.column_stack([res[p] for p in unknowns]) if unknowns else np.zeros((len(res.time), 0))
+        return rawfile.tran_plot(system, res.time, x)
+    from .noise import noise
+    res = noise(system, spec)
+    return rawfile.noise_plot(res.freqs, res.onoise, res.inoise)

@@ -36,13 +36,29 @@ def apply_modifier(values: np.ndarray, modifier: str) -> np.ndarray:
     raise ValueError(f"unknown output modifier '{modifier}'")
 
 
+#: Rows formatted per string operation when every column is numeric.
+CSV_CHUNK = 65536
+
+
 def write_csv_atomic(path: str | os.PathLike, header: Sequence[str], columns: Sequence[np.ndarray]) -> None:
-    """Write columns as CSV with 17 significant digits, atomically (temp file + rename)."""
+    """Write columns as CSV with 17 significant digits, atomically (temp file + rename).
+
+    Rows end in ``\r\n`` (the csv module's dialect).  All-numeric columns are
+    formatted a chunk of rows per ``%`` operation, which is C-speed.
+    """
     buf = io.StringIO(newline="")
     w = csv.writer(buf)
     w.writerow(header)
-    for row in zip(*columns):
-        w.writerow([v if isinstance(v, str) else f"{v:.17g}" for v in row])
+    numeric = all(isinstance(c, np.ndarray) and c.dtype.kind in "fiu" for c in columns)
+    if numeric and columns:
+        table = np.column_stack([np.asarray(c, dtype=float) for c in columns])
+        row = ",".join(["%.17g"] * table.shape[1]) + "\r\n"
+        for a in range(0, len(table), CSV_CHUNK):
+            part = table[a:a + CSV_CHUNK]
+            buf.write((row * len(part)) % tuple(part.ravel().tolist()))
+    else:
+        for row in zip(*columns):
+            w.writerow([v if isinstance(v, str) else f"{v:.17g}" for v in row])
     write_atomic(path, buf.getvalue())
 
 

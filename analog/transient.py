@@ -288,6 +288,83 @@ def _psi(lam: np.ndarray, sigma: complex, h: np.ndarray) -> np.ndarray:
     return np.where(near, h * np.exp(lam * h) * p1, far)
 
 
+#: Complex numbers held by one block of the scan (bounds its temporaries to ~64 MB each).
+SCAN_BLOCK = 4_000_000
+
+
+def _row_chunks(rows: int, n: int) -> list[slice]:
+    """Slices of modes so that one block of the scan holds ≤ SCAN_BLOCK numbers."""
+    per = max(1, SCAN_BLOCK // max(n, 1))
+    return [slice(i, min(i + per, rows)) for i in range(0, rows, per)]
+
+
+def _scan(x: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """``Y[:, k] = Σ_{j≤k} e^{(k−j)·x} X[:, j]``: the recursion ``Y_k = e^{x} Y_{k−1} + X_k``
+    of each row, vectorised.
+
+    The columns are cut into blocks of ``B ≈ √n``; inside every block a doubling
+    (Hillis–Steele) scan takes ``log₂ B`` passes over all blocks at once, then one
+    sweep over the blocks carries each block's last value into the next.  Every
+    factor ``e^{d·x}`` is evaluated directly (not by repeated squaring), so for
+    decaying and oscillating modes it has modulus ≤ 1 and the rounding stays that
+    of a sum of ``log₂ n`` terms.
+    """
+    r, n = X.shape
+    B = 1 << max(4, math.ceil(math.log2(max(n, 1)) / 2))
+    nb = -(-n // B)
+    Y = np.zeros((r, nb * B), dtype=complex)
+    Y[:, :n] = X
+    Yb = Y.reshape(r, nb, B)
+    d = 1
+    while d < B:
+        # the product is formed before the in-place add, so it reads the previous pass
+        Yb[:, :, d:] += np.exp(d * x)[:, None, None] * Yb[:, :, :-d]
+        d *= 2
+    decay = np.exp(x[:, None] * np.arange(1, B + 1)[None, :])  # e^{(k+1)x}, k in a block
+    for blk in range(1, nb):
+        Yb[:, blk] += Yb[:, blk - 1, -1:] * decay
+    return Y[:, :n]
+
+
+def _psi(lam: np.ndarray, sigma: complex, h: np.ndarray) -> np.ndarray:
+    """``∫₀ʰ e^{λ(h−s)} e^{σs} ds`` [s], exact also when σ = λ (resonant drive)."""
+    d = (sigma - lam) * h
+    p1, _ = _phi(d)
+    near = np.abs(d) <= 1.0
+    with np.errstate(over="ignore", invalid="ignore"):
+        # h e^{λh} φ1(d) cannot overflow for |d| ≤ 1; the difference form is safe beyond
+        far = (np.exp(sigma * h) - np.exp(lam * h)) / np.where(near, 1.0, sigma - lam)
+    return np.where(near, h * np.exp(lam * h) * p1, far)
+
+
+#: Complex numbers held by one block of the scan (bounds its temporaries to ~64 MB each).
+SCAN_BLOCK = 4_000_000
+
+
+def _row_chunks(rows: int, n: int) -> list[slice]:
+    """Slices of modes so that one block of the scan holds ≤ SCAN_BLOCK numbers."""
+    per = max(1, SCAN_BLOCK // max(n, 1))
+    return [slice(i, min(i + per, rows)) for i in range(0, rows, per)]
+
+
+def _scan(x: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """``Y[:, k] = Σ_{j≤k} e^{(k−j)·x} X[:, j]``: the recursion ``Y_k = e^{x} Y_{k−1} + X_k``
+    of each row, by a doubling (Hillis–Steele) scan: ⌈log₂ n⌉ vectorised passes.
+
+    Each pass multiplies by ``e^{d·x}`` evaluated directly (not by repeated
+    squaring), so for decaying and oscillating modes every factor has modulus ≤ 1
+    and the rounding error stays that of a sum of ``log₂ n`` terms.
+    """
+    Y = np.array(X, dtype=complex)
+    n = Y.shape[1]
+    d = 1
+    while d < n:
+        # the product is formed before the in-place add, so it reads the previous pass
+        Y[:, d:] += np.exp(d * x)[:, None] * Y[:, :-d]
+        d *= 2
+    return Y
+
+
 def recurrence(ss: StateSpace, w0: np.ndarray, u: np.ndarray, t: np.ndarray,
                hold: Hold = "foh", C: np.ndarray | None = None,
                terms: ExpTerms | None = None) -> np.ndarray:
@@ -315,8 +392,7 @@ def recurrence(ss: StateSpace, w0: np.ndarray, u: np.ndarray, t: np.ndarray,
     if np.linalg.cond(V) >= MODAL_COND_LIMIT:
         rate = np.diff(u, axis=0) / h[:, None] if hold == "foh" else np.zeros((K - 1, u.shape[1]))
         return _direct(ss, w0, u, h, rate, terms) @ Cout.T
-    from scipy.signal import lfilter, lfiltic  # ~0.8 s import: only when a transient runs
-    # a real system's modes come in exact conjugate pairs: filter one of each pair
+    # a real system's modes come in exact conjugate pairs: propagate one of each pair
     keep = np.flatnonzero(lam.imag >= 0)
     weight = np.where(lam[keep].imag > 0, 2.0, 1.0)
     lam_k = lam[keep]
@@ -332,7 +408,7 @@ def recurrence(ss: StateSpace, w0: np.ndarray, u: np.ndarray, t: np.ndarray,
             if np.any(Bt[:, j] != 0):
                 force += (Bt[:, j, None] * terms.amp[q, None, :-1]
                           * _psi(lam_k[:, None], terms.sigma[q], h[None, :]))
-    # runs of equal steps share one filter per mode
+    # runs of equal steps share one scan per mode
     # (steps of the uniform grid differ only by the round-off of t = k·h)
     edges = np.flatnonzero(np.abs(np.diff(h)) > 1e-7 * h[1:]) + 1
     starts = np.concatenate([[0], edges])
@@ -340,26 +416,17 @@ def recurrence(ss: StateSpace, w0: np.ndarray, u: np.ndarray, t: np.ndarray,
     for a, b in zip(starts, stops):
         hk = h[a]
         x = lam_k * hk
-        mu = np.exp(x)
         p1, p2 = _phi(x)
-        # z⁺ = μ z + α u + β (u⁺ − u)/h  =  μ z + (α − β/h) u + (β/h) u⁺ : one IIR filter
+        # z⁺ = μ z + α u + β (u⁺ − u)/h  =  μ z + (α − β/h) u + (β/h) u⁺
         alpha, beta = hk * p1, (hk * p2 if hold == "foh" else 0.0 * p2)
         c_new, c_old = beta, alpha - beta
-        den_all = np.stack([np.ones_like(mu), -mu], axis=1)
-        for i in range(len(keep)):
-            den = den_all[i]
-            acc = None
-            for j in np.flatnonzero(Bt[i] != 0):
-                num = [Bt[i, j] * c_new[i], Bt[i, j] * c_old[i]]
-                # the run's initial state enters through the filter's initial conditions
-                zi = lfiltic(num, den, y=[z[i, a] if acc is None else 0.0], x=[u[a, j]])
-                part = lfilter(num, den, u[a + 1:b + 1, j], zi=zi)[0]
-                acc = part if acc is None else acc + part
-            if acc is None:  # a mode no input reaches decays freely
-                acc = z[i, a] * mu[i] ** np.arange(1, b - a + 1)
-            if force is not None and np.any(force[i, a:b]):
-                acc = acc + lfilter([1.0], den, force[i, a:b])
-            z[i, a + 1:b + 1] = acc
+        for rows in _row_chunks(len(keep), b - a):
+            X = ((Bt[rows] * c_new[rows, None]) @ u[a + 1:b + 1].T
+                 + (Bt[rows] * c_old[rows, None]) @ u[a:b].T)
+            if force is not None:
+                X += force[rows, a:b]
+            X[:, 0] += np.exp(x[rows]) * z[rows, a]  # the run's initial state
+            z[rows, a + 1:b + 1] = _scan(x[rows], X)
     return (out @ z).real.T
 
 
