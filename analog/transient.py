@@ -300,60 +300,12 @@ def _row_chunks(rows: int, n: int) -> list[slice]:
 
 def _scan(x: np.ndarray, X: np.ndarray) -> np.ndarray:
     """``Y[:, k] = Σ_{j≤k} e^{(k−j)·x} X[:, j]``: the recursion ``Y_k = e^{x} Y_{k−1} + X_k``
-    of each row, vectorised.
-
-    The columns are cut into blocks of ``B ≈ √n``; inside every block a doubling
-    (Hillis–Steele) scan takes ``log₂ B`` passes over all blocks at once, then one
-    sweep over the blocks carries each block's last value into the next.  Every
-    factor ``e^{d·x}`` is evaluated directly (not by repeated squaring), so for
-    decaying and oscillating modes it has modulus ≤ 1 and the rounding stays that
-    of a sum of ``log₂ n`` terms.
-    """
-    r, n = X.shape
-    B = 1 << max(4, math.ceil(math.log2(max(n, 1)) / 2))
-    nb = -(-n // B)
-    Y = np.zeros((r, nb * B), dtype=complex)
-    Y[:, :n] = X
-    Yb = Y.reshape(r, nb, B)
-    d = 1
-    while d < B:
-        # the product is formed before the in-place add, so it reads the previous pass
-        Yb[:, :, d:] += np.exp(d * x)[:, None, None] * Yb[:, :, :-d]
-        d *= 2
-    decay = np.exp(x[:, None] * np.arange(1, B + 1)[None, :])  # e^{(k+1)x}, k in a block
-    for blk in range(1, nb):
-        Yb[:, blk] += Yb[:, blk - 1, -1:] * decay
-    return Y[:, :n]
-
-
-def _psi(lam: np.ndarray, sigma: complex, h: np.ndarray) -> np.ndarray:
-    """``∫₀ʰ e^{λ(h−s)} e^{σs} ds`` [s], exact also when σ = λ (resonant drive)."""
-    d = (sigma - lam) * h
-    p1, _ = _phi(d)
-    near = np.abs(d) <= 1.0
-    with np.errstate(over="ignore", invalid="ignore"):
-        # h e^{λh} φ1(d) cannot overflow for |d| ≤ 1; the difference form is safe beyond
-        far = (np.exp(sigma * h) - np.exp(lam * h)) / np.where(near, 1.0, sigma - lam)
-    return np.where(near, h * np.exp(lam * h) * p1, far)
-
-
-#: Complex numbers held by one block of the scan (bounds its temporaries to ~64 MB each).
-SCAN_BLOCK = 4_000_000
-
-
-def _row_chunks(rows: int, n: int) -> list[slice]:
-    """Slices of modes so that one block of the scan holds ≤ SCAN_BLOCK numbers."""
-    per = max(1, SCAN_BLOCK // max(n, 1))
-    return [slice(i, min(i + per, rows)) for i in range(0, rows, per)]
-
-
-def _scan(x: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """``Y[:, k] = Σ_{j≤k} e^{(k−j)·x} X[:, j]``: the recursion ``Y_k = e^{x} Y_{k−1} + X_k``
     of each row, by a doubling (Hillis–Steele) scan: ⌈log₂ n⌉ vectorised passes.
 
     Each pass multiplies by ``e^{d·x}`` evaluated directly (not by repeated
     squaring), so for decaying and oscillating modes every factor has modulus ≤ 1
-    and the rounding error stays that of a sum of ``log₂ n`` terms.
+    and the rounding stays that of a sum of ``log₂ n`` terms.  (A blocked variant
+    with fewer passes measured slower: the passes are memory-bound either way.)
     """
     Y = np.array(X, dtype=complex)
     n = Y.shape[1]
