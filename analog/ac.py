@@ -19,6 +19,15 @@ CHUNK = 512
 MODAL_COND_LIMIT = 1e8
 #: Pointwise relative accuracy the automatic method demands of the modal path.
 AUTO_RTOL = 1e-6
+#: Direct solves use a sparse LU per frequency above this many unknowns (a batched
+#: dense solve below: 0.1 ms a point at 50 unknowns, 13 ms at 400 against 0.3 ms sparse).
+SPARSE_SOLVE_ABOVE = 80
+#: ``auto`` up to this size always tries the modal path (it costs milliseconds).
+MODAL_ALWAYS_BELOW = 64
+#: Cost model of ``auto`` above that size [s], measured on this project's benchmarks:
+#: the dense state-space reduction ≈ MODAL_N3·n³; one sparse LU solve ≈
+#: LU_FIXED + LU_PER_NNZ·nnz(L + U).  Deterministic: it depends on the structure only.
+MODAL_N3, LU_FIXED, LU_PER_NNZ = 1e-8, 5e-5, 1.5e-7
 
 
 def ac(circuit: Netlist | MnaSystem, freqs: np.ndarray | AcSpec | None = None,
@@ -72,6 +81,8 @@ def ac(circuit: Netlist | MnaSystem, freqs: np.ndarray | AcSpec | None = None,
     if method not in ("auto", "modal", "direct"):
         raise ValueError(f"unknown AC method {method!r} (known: auto, modal, direct)")
     y, used = None, "direct"
+    if method == "auto" and not _modal_pays(system, len(freqs)):
+        method = "direct"
     if method in ("auto", "modal"):
         y = _modal(system, freqs, uu, L, strict=method == "modal", verify=method == "auto")
         used = "modal"
@@ -83,6 +94,26 @@ def ac(circuit: Netlist | MnaSystem, freqs: np.ndarray | AcSpec | None = None,
         return AcResult(freqs, y, system, method=used)
     return AcResult(freqs, None, system, {Probe(p.quantity, p.args).text: y[:, k]
                                           for k, p in enumerate(plist)}, method=used)
+
+
+def _modal_pays(system: MnaSystem, n_freqs: int) -> bool:
+    """Whether the modal path is expected to be cheaper than direct solves at
+    ``n_freqs`` points (see :data:`MODAL_N3`); the LU's fill is measured by one
+    factorisation of ``G + jC`` (ω = 1 rad/s): structure, not timing, decides."""
+    n = system.size
+    if n <= MODAL_ALWAYS_BELOW:
+        return True
+    import scipy.sparse as sp
+    G, C = (system.G, system.C) if system.is_sparse else (sp.csr_matrix(system.G),
+                                                         sp.csr_matrix(system.C))
+    try:
+        lu = spla.splu((G + 1j * C).tocsc())
+        nnz = lu.L.nnz + lu.U.nnz
+    except RuntimeError:  # singular at that frequency: let the paths themselves decide
+        return True
+    direct = n_freqs * (LU_FIXED + LU_PER_NNZ * nnz)
+    modal = MODAL_N3 * n ** 3 + 24 * (LU_FIXED + LU_PER_NNZ * nnz)  # + its verification
+    return modal < direct
 
 
 def _verified(system: MnaSystem, freqs: np.ndarray, H: np.ndarray, sel: np.ndarray,
@@ -155,7 +186,7 @@ def solve_ac(system: MnaSystem, freqs: np.ndarray, rhs: np.ndarray) -> np.ndarra
     Returns shape (F, n) or (F, n, k).
     """
     w = 2.0 * np.pi * np.asarray(freqs, dtype=float)
-    if system.is_sparse:
+    if system.is_sparse or system.size > SPARSE_SOLVE_ABOVE:
         return _solve_sparse(system, w, rhs)
     G, C = system.dense()
     vector = rhs.ndim == 1
@@ -182,7 +213,8 @@ def _first_singular(M: np.ndarray) -> int:
 
 
 def _solve_sparse(system: MnaSystem, w: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    G, C = system.G.astype(complex), system.C.astype(complex)
+    import scipy.sparse as sp
+    G, C = sp.csr_matrix(system.G, dtype=complex), sp.csr_matrix(system.C, dtype=complex)
     out = np.empty((len(w),) + rhs.shape, dtype=complex)
     for k, wk in enumerate(w):
         M = (G + 1j * wk * C).tocsc()

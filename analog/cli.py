@@ -36,8 +36,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("file", help="netlist (.net or .cir)")
     parser.add_argument("--out", metavar="DIR", help="write CSV results into DIR")
-    parser.add_argument("--method", choices=("exact", "trap", "gear2"), default="exact",
-                        help="transient integration (default: exact discretisation)")
+    parser.add_argument("--method", choices=("auto", "exact", "trap", "gear2", "trbdf2"),
+                        default="auto",
+                        help="transient integration: exact discretisation, or a second-order "
+                        "fixed-step integrator on the sparse circuit (default auto: exact up "
+                        "to 400 unknowns per independent block, trbdf2 beyond)")
     parser.add_argument("--format", choices=("csv", "raw"), default="csv",
                         help="with --out: one CSV per analysis (default) or one ngspice "
                         "binary rawfile")
@@ -145,11 +148,12 @@ def _run(spec, system, args, stem: str):
     elif spec.kind == "tran":
         from .transient import tran
         res = tran(system, spec, method=args.method)
+        _note_method(args, res)
         if out:
             res.to_csv(os.path.join(out, f"{stem}.tran.csv"))
         else:
             print(f".tran  {len(res.time)} points, {res.time[0]:g} s .. {res.time[-1]:g} s "
-                  f"({args.method})")
+                  f"({res.method})")
             for name, v in res.values.items():
                 print(f"  {name:<20s} min {v.min(): .6g}  max {v.max(): .6g}  final {v[-1]: .6g}")
     elif spec.kind == "noise":
@@ -179,8 +183,18 @@ def _raw_plot(spec, system, args):
         unknowns = ([Probe("v", (n,)) for n in system.nodes]
                     + [Probe("i", (b,)) for b in system.branches])
         res = tran(system, spec, probes=unknowns, method=args.method)
+        _note_method(args, res)
         x = np.column_stack([res[p] for p in unknowns]) if unknowns else np.zeros((len(res.time), 0))
         return rawfile.tran_plot(system, res.time, x)
     from .noise import noise
     res = noise(system, spec)
     return rawfile.noise_plot(res.freqs, res.onoise, res.inoise)
+
+
+def _note_method(args, res) -> None:
+    """Say so when ``auto`` integrated instead of solving exactly."""
+    if args.method == "auto" and res.method != "exact":
+        from .transient import TRAN_EXACT_LIMIT
+        print(f"note: .tran: a block of more than {TRAN_EXACT_LIMIT} unknowns is beyond the "
+              f"exact solver's dense reduction: integrated by {res.method} (second order, "
+              "L-stable, step min(tstep, tmax)); lower tmax for more accuracy", file=sys.stderr)

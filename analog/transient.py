@@ -34,10 +34,14 @@ from .results import _probe, write_csv_atomic
 from .statespace import StateSpace, state_space
 from .waveforms import ExpTerms, breakpoints, exponential_terms, linear_part
 
-Method = Literal["exact", "trap", "gear2"]
+Method = Literal["auto", "exact", "trap", "gear2", "trbdf2"]
 Hold = Literal["foh", "zoh"]
 #: Above this eigenvector condition number the modal recurrence is not trusted.
 MODAL_COND_LIMIT = 1e8
+#: ``method="auto"``: the exact solver's dense state-space reduction (O(n³), ~0.5 s at
+#: 400 unknowns) is used while every independent block has at most this many unknowns;
+#: larger circuits are integrated by sparse TR-BDF2 (:mod:`analog.integrators`).
+TRAN_EXACT_LIMIT = 400
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,12 +56,15 @@ class TranResult:
         Probe text (``"v(out)"``) → samples [V or A].
     inputs : ndarray (K, m)
         Source values at the output times.
+    method : str
+        How the run was integrated: ``exact``, ``trap``, ``gear2`` or ``trbdf2``.
     """
 
     time: np.ndarray
     values: dict[str, np.ndarray]
     inputs: np.ndarray
     system: MnaSystem = field(repr=False)
+    method: str = "exact"
 
     def __getitem__(self, probe: Probe | str) -> np.ndarray:
         return self.values[_probe(probe).text]
@@ -174,7 +181,7 @@ def discretize(ss: StateSpace, h: float, hold: Hold = "foh") -> tuple[np.ndarray
 
 
 def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
-         probes: Sequence[Probe | str] | None = None, method: Method = "exact",
+         probes: Sequence[Probe | str] | None = None, method: Method = "auto",
          hold: Hold = "foh", rng: np.random.Generator | None = None) -> TranResult:
     """Transient analysis.
 
@@ -185,8 +192,12 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         Time step, stop time [s], ... (default: the netlist's ``.tran`` card).
     probes : sequence of Probe or str, optional
         Outputs (default: ``.print tran`` outputs, else all node voltages).
-    method : {"exact", "trap", "gear2"}
-        Exact discretisation of the linear system, or a fixed-step integrator.
+    method : {"auto", "exact", "trap", "gear2", "trbdf2"}
+        Exact discretisation of the linear system, or a fixed-step integrator on the
+        descriptor system (:mod:`analog.integrators`).  ``auto`` (default) is
+        ``exact`` while every independent block has at most
+        :data:`TRAN_EXACT_LIMIT` unknowns and ``trbdf2`` (sparse LU) beyond;
+        ``result.method`` says which ran.
     hold : {"foh", "zoh"}
         How inputs vary between internal samples (``exact`` only).
     rng : numpy.random.Generator, optional
@@ -205,19 +216,29 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
     t, out_idx = time_grid(spec, breaks)
     u_lin, terms = input_parts(system, t, spec, rng)
     u = u_lin if terms is None else u_lin + terms.derivative(0, u_lin.shape[1])
+    if method not in ("auto", "exact", "trap", "gear2", "trbdf2"):
+        raise ValueError(f"unknown method {method!r} (known: auto, exact, trap, gear2, trbdf2)")
+    if method == "auto":
+        from .blocks import split
+        largest = max((len(b.rows) for b in split(system)), default=0)
+        method = "exact" if largest <= TRAN_EXACT_LIMIT else "trbdf2"
     x0 = initial_state(system, u[0], spec.uic)
     if method == "exact":
         # a zero-order hold samples every waveform; the first-order hold is exact for
         # piecewise-linear parts and takes SIN/EXP parts in closed form
         y = _exact(system, L, x0, u, t, hold) if hold == "zoh" or terms is None else \
             _exact(system, L, x0, u_lin, t, hold, terms)
-    elif method in ("trap", "gear2"):
-        y = _fixed_step(system, L, x0, u, t, method)
     else:
-        raise ValueError(f"unknown method {method!r} (known: exact, trap, gear2)")
+        from .integrators import GAMMA, fixed_step
+        u_mid = None
+        if method == "trbdf2" and len(t) > 1:
+            u_mid = (1 - GAMMA) * u_lin[:-1] + GAMMA * u_lin[1:]
+            if terms is not None:
+                u_mid += terms.at_fraction(np.diff(t), GAMMA, u_lin.shape[1])
+        y = fixed_step(system, L, x0, u, t, method, u_mid)
     keep = out_idx[t[out_idx] >= spec.tstart - 1e-12 * spec.tstop]
     values = {p.text: y[keep, k] for k, p in enumerate(plist)}
-    return TranResult(t[keep], values, u[keep], system)
+    return TranResult(t[keep], values, u[keep], system, method)
 
 
 def _exact(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u: np.ndarray, t: np.ndarray,
@@ -410,36 +431,3 @@ def _direct(ss: StateSpace, w0: np.ndarray, u: np.ndarray, h: np.ndarray,
             for q in np.flatnonzero(terms.amp[:, k - 1]):
                 w[k] += (psi(hk, q) * terms.amp[q, k - 1]).real
     return w
-
-
-def _fixed_step(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u: np.ndarray, t: np.ndarray,
-               method: str) -> np.ndarray:
-    """Trapezoidal or BDF2 (variable-step form) on ``C x' + G x = B u``, one LU per step size."""
-    G, C = system.dense()
-    Bu = u @ system.B.T
-    K = len(u)
-    x = np.empty((K, system.size))
-    x[0] = x0
-    lus: dict[tuple[str, float, float], tuple] = {}
-
-    def lu(kind: str, a: float, b: float, matrix):
-        key = (kind, a, b)
-        if key not in lus:
-            lus[key] = sla.lu_factor(matrix())
-        return lus[key]
-
-    for k in range(1, K):
-        h = float(t[k] - t[k - 1])
-        rho = h / float(t[k - 1] - t[k - 2]) if k > 1 else 1.0
-        # BDF2 is restarted with a trapezoidal step after large step-size changes
-        if method == "trap" or k == 1 or not 0.5 <= rho <= 2.0:
-            f = lu("trap", h, 0.0, lambda: C / h + G / 2.0)
-            x[k] = sla.lu_solve(f, (C / h - G / 2.0) @ x[k - 1] + 0.5 * (Bu[k] + Bu[k - 1]))
-        else:
-            # variable-step BDF2: a0 x_k + a1 x_{k-1} + a2 x_{k-2} = h x'_k
-            a0 = (1 + 2 * rho) / (1 + rho)
-            a1 = -(1 + rho)
-            a2 = rho * rho / (1 + rho)
-            f = lu("bdf", h, rho, lambda: a0 * C / h + G)
-            x[k] = sla.lu_solve(f, Bu[k] - C @ (a1 * x[k - 1] + a2 * x[k - 2]) / h)
-    return x @ L.T

@@ -198,6 +198,13 @@ class ExpTerms:
         return ExpTerms(np.array([where[int(j)] for j in self.inputs[keep]], dtype=int),
                         self.sigma[keep], self.amp[keep])
 
+    def at_fraction(self, h: np.ndarray, frac: float, m: int) -> np.ndarray:
+        """The exponential parts at ``t[k] + frac·h[k]`` inside each interval, (K − 1, m)."""
+        out = np.zeros((len(h), m))
+        for q, j in enumerate(self.inputs):
+            out[:, j] += (self.amp[q, :-1] * np.exp(self.sigma[q] * frac * h)).real
+        return out
+
     def derivative(self, order: int, m: int) -> np.ndarray:
         """The ``order``-th time derivative of the exponential parts at ``t``, shape (K, m)."""
         out = np.zeros((self.amp.shape[1], m))

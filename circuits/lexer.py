@@ -59,8 +59,14 @@ class Source:
 _COMMENT = re.compile(r";|(?:(?<=\s)|^)\$(?=\s|$)")
 
 
+_PLAIN = re.compile(r"[^;$'\"{}]*\Z")  # nothing that can start a comment, brace or quote
+_WORD_OR_PUNCT = re.compile(r"[^\s(),=]+|[(),=]")
+
+
 def strip_comment(line: str) -> str:
     """Remove a ``;`` or `` $ `` inline comment (outside braces and quotes)."""
+    if _PLAIN.match(line):
+        return line
     depth, quote = 0, None
     for i, ch in enumerate(line):
         if quote:
@@ -81,6 +87,12 @@ def strip_comment(line: str) -> str:
 def tokenize_line(line: str, loc: SourceLoc, sink: DiagnosticSink,
                   start: int = 0) -> list[Token]:
     """Split one physical line (comment already stripped) into tokens."""
+    if _PLAIN.match(line, start):
+        # no braces or quotes: words and punctuation only (the common line, C-speed)
+        path, number, text = loc.path, loc.line, loc.text
+        return [Token(m.group(), "punct" if m.group() in PUNCT else "word",
+                      SourceLoc(path, number, m.start() + 1, text))
+                for m in _WORD_OR_PUNCT.finditer(line, start)]
     tokens: list[Token] = []
     i, n = start, len(line)
     while i < n:

@@ -21,7 +21,7 @@ Tolerances, each relative to a stated scale:
   0.03 ≤ ``h·max|λ|`` ≤ 0.4 (cccs_mirror, twin_t_notch, transformer_rl,
   all_controlled_sources, rc_ladder10, coupled_inductors) and 3.5e-3 on stiff_rc
   (``h·max|λ|`` = 1000, its 1 ms mode sampled at 1 ms); gear2 (BDF2) is 4–90× less accurate
-  than trap at the same step.  ngspice reaches 1e-4 only because it adapts its step; the
+  than trap at the same step, TR-BDF2 (two stages, one LU) 2.0–2.1× more accurate.  ngspice reaches 1e-4 only because it adapts its step; the
   exact solver does not depend on the step.
 * op: node voltages ≤ 1e-9 of the largest node voltage, branch currents ≤ 1e-9 of the
   largest branch current (an all-zero group is scaled through the largest conductance).
@@ -351,7 +351,7 @@ def _fixed_step_error(system, spec, probes, method: str, div: int) -> float:
     return max(np.abs(fs[p][::div] - ex[p][::div]).max() / np.ptp(ex[p]) for p in probes)
 
 
-@pytest.mark.parametrize("method", ["trap", "gear2"])
+@pytest.mark.parametrize("method", ["trap", "gear2", "trbdf2"])
 @pytest.mark.parametrize("path", TRAN_FILES, ids=_ids)
 def test_tran_fixed_step_order(path, method):
     net = parse_file(path)
@@ -372,10 +372,10 @@ def test_tran_fixed_step_order(path, method):
     e2 = _fixed_step_error(system, spec, probes, method, 2)
     # second order: halving the step divides the error by 4 (BDF2 reaches it more slowly,
     # its first step is trapezoidal and its error constant larger)
-    low, high = (3.8, 4.2) if method == "trap" else (2.8, 4.2)
+    low, high = (3.8, 4.2) if method != "gear2" else (2.8, 4.2)
     assert low <= e1 / e2 <= high, f"error ratio {e1 / e2:.3f} ({e1:.2e} -> {e2:.2e})"
-    if method == "trap" and rho <= 0.01:
-        assert e1 <= TRAN_TOL, f"trap: {e1:.2e} of the range at h*max|lambda| = {rho:.3g}"
+    if method in ("trap", "trbdf2") and rho <= 0.01:
+        assert e1 <= TRAN_TOL, f"{method}: {e1:.2e} of the range at h*max|lambda| = {rho:.3g}"
 
 
 def test_stiff_exact_is_step_independent():

@@ -1,0 +1,81 @@
+"""Circuit size against ngspice 39: RC ladders of 1 000, 10 000 and 100 000 elements.
+
+Each deck is an RC ladder (``R = 10 Ω``, ``C = 1 nF`` per section) driven at one end by a
+source with ``ac 1`` and a PULSE, run as a user runs it, each a fresh process:
+
+* AC: ``.ac dec 100 1k 1meg`` (301 points), two printed outputs;
+* transient: ``.tran 1u 1m`` (1 001 points), two printed outputs.
+
+For ``ngspice -b deck`` and ``python -m analog deck --out DIR`` it prints the median wall
+time of ``REPEAT`` runs (1 for the largest decks), the ratio ours / ngspice and the peak
+resident memory of our process.  ``python -m analog`` chooses its paths itself: sparse LU
+per frequency for these AC sweeps, sparse TR-BDF2 for transients beyond 400 unknowns per
+independent block.  Run:  ``python bench/bench_scale.py [--max 100000]``
+"""
+from __future__ import annotations
+
+import argparse
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from _common import environment
+
+from analog.ngspice import find_ngspice
+
+REPEAT = 3
+
+
+def ladder(sections: int, cards: list[str]) -> str:
+    lines = [f"RC ladder of {sections} sections ({2 * sections} R and C elements)",
+             "V1 n0 0 dc 0 ac 1 pulse(0 1 0 1u 1u 1m 2m)"]
+    for i in range(sections):
+        lines += [f"R{i + 1} n{i} n{i + 1} 10", f"C{i + 1} n{i + 1} 0 1n"]
+    return "\n".join(lines + cards + [".end"]) + "\n"
+
+
+def run(cmd: list[str], cwd: str, repeat: int) -> tuple[float, float]:
+    """Median wall time [s] and the peak RSS [MB] of the largest child so far."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        subprocess.run(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+        times.append(time.perf_counter() - t0)
+    rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    return statistics.median(times), rss
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--max", type=int, default=100_000, help="largest element count")
+    args = ap.parse_args()
+    ng = find_ngspice()
+    if ng is None:
+        print("ngspice not found: install Debian's ngspice to run the comparison", file=sys.stderr)
+        return 1
+    print(environment())
+    print(f"{'elements':>9s} {'analysis':>8s} {'ngspice [s]':>12s} {'ours [s]':>9s} {'ours/ng':>8s} "
+          f"{'peak RSS so far [MB]':>21s}")
+    with tempfile.TemporaryDirectory() as tmp:
+        for elements in (1_000, 10_000, 100_000):
+            if elements > args.max:
+                break
+            n = elements // 2
+            repeat = 1 if elements >= 100_000 else REPEAT
+            for kind, cards in (("ac", [".ac dec 100 1k 1meg", f".print ac v(n{n}) v(n{n // 2})"]),
+                                ("tran", [".tran 1u 1m", f".print tran v(n{n}) v(n{n // 2})"])):
+                path = Path(tmp) / f"{kind}{elements}.cir"
+                path.write_text(ladder(n, cards))
+                t_ng, _ = run([ng, "-b", str(path)], tmp, repeat)
+                t_us, rss = run([sys.executable, "-m", "analog", str(path), "--out",
+                                 str(Path(tmp) / "out")], tmp, repeat)
+                print(f"{elements:9d} {kind:>8s} {t_ng:12.3f} {t_us:9.3f} {t_us / t_ng:8.2f} {rss:21.0f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
