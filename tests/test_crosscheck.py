@@ -114,6 +114,10 @@ def test_golden_set_covers_the_brief():
 def test_ac(case, path):
     net, system, ref = case(path)
     f = ref.ac["frequency"]
+    # our sweep of the card is ngspice's, spans that are not whole decades or octaves
+    # included (ngspice multiplies its step in: ≤ 2·N ulps apart)
+    mine = ac(system, probes=[Probe("v", (system.nodes[0],))]).freqs
+    np.testing.assert_allclose(mine, f, rtol=2 * len(f) * EPS, atol=0)
     ours = ac(system, f)
     names = [k for k in ref.ac.vectors if k != "frequency"]
     printed = {f"{p.quantity}({p.args[0]})" for p in _probes(net, "ac") if len(p.args) == 1}
