@@ -133,6 +133,16 @@ def _time_scale(A: np.ndarray, E: np.ndarray) -> float:
     return float(2.0 ** np.round(np.log2(a / e)))
 
 
+def structurally_singular(G, C) -> bool:
+    """Whether the pencil ``G + sC`` is singular for *every* value of its nonzero entries:
+    its sparsity pattern has no perfect matching of equations to unknowns (structural
+    rank < n, :func:`scipy.sparse.csgraph.structural_rank`)."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import structural_rank
+    pattern = sp.csr_matrix((np.asarray(G) != 0) | (np.asarray(C) != 0), dtype=float)
+    return structural_rank(pattern) < pattern.shape[0]
+
+
 def state_space(system: MnaSystem) -> StateSpace:
     """Reduce an MNA system to explicit state space.
 
@@ -143,6 +153,11 @@ def state_space(system: MnaSystem) -> StateSpace:
     """
     G, C = system.dense()
     n, m = G.shape[0], system.B.shape[1]
+    if n and structurally_singular(G, C):
+        # no assignment of values makes G + sC regular: decided by a bipartite matching
+        # of unknowns to equations, before any numerical threshold enters
+        from .diagnostics import explain
+        raise explain(system, G + C, "ac")
     A0, E0 = -G, C
     r, c = _equilibrate(A0, E0)
     A = r[:, None] * A0 * c[None, :]

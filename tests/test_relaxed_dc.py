@@ -218,3 +218,33 @@ def test_the_badly_scaled_circuit_agrees_with_ngspice(ngspice, tmp_path):
     vm, vx = (float(v) for v in out.split("Index")[1].splitlines()[2].split()[1:3])
     res = op(parse_string(LEAKY))
     assert vm == pytest.approx(res["v(m)"], rel=1e-6) and abs(vx - res["v(x)"]) <= 1e-6
+
+
+def test_structural_singularity_is_decided_by_matching_not_thresholds():
+    """A node driven only by a VCCS has no equation that can fix it (structural rank
+    n − 1, whatever the values); a VCVS of gain exactly 1 controlled by its own output
+    is structurally regular but singular by value.  Both are refused with the unknown
+    named; a gain of 1 ± 1e-9 is a valid (if touchy) circuit and runs."""
+    from analog.ac import ac
+    from analog.mna import assemble
+    from analog.statespace import state_space, structurally_singular
+
+    structural = parse_string("t\nV1 in 0 ac 1\nR1 in 0 1k\nG1 x 0 in 0 1m\nC1 x y 1n\n"
+                              "R2 y 0 1k\nG2 x y in 0 1m\n.end\n")
+    system = assemble(structural)
+    G, C = system.dense()
+    assert not structurally_singular(G, C)  # C1 ties x to y: a matching exists
+    cut = parse_string("t\nV1 in 0 ac 1\nR1 in 0 1k\nG1 x 0 in 0 1m\n.end\n")
+    system = assemble(cut)
+    assert structurally_singular(*system.dense())
+    with pytest.raises(SingularCircuitError, match=r"node 'x'"):
+        state_space(system)
+    for gain, singular in (("1", True), ("1.000000001", False)):
+        net = parse_string(f"t\nV1 in 0 ac 1\nR1 in a 1k\nE2 b 0 b 0 {gain}\nR3 b a 1k\n"
+                           ".end\n")
+        if singular:
+            with pytest.raises(SingularCircuitError, match=r"v\(b\)|i\(e2\)"):
+                ac(net, [1.0, 10.0])
+        else:
+            # v(b) = 0, so a and its two equal resistors halve the source
+            assert abs(ac(net, [1.0])["v(a)"][0]) == pytest.approx(0.5, rel=1e-6)
