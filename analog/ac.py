@@ -9,7 +9,7 @@ import scipy.sparse.linalg as spla
 from circuits import AcSpec, Netlist, Probe
 
 from .diagnostics import explain
-from .mna import MnaSystem, assemble
+from .mna import MnaSystem, assemble, small_signal_system
 from .results import AcResult
 from .sweep import reltol_of, sweep_frequencies
 
@@ -65,7 +65,7 @@ def ac(circuit: Netlist | MnaSystem, freqs: np.ndarray | AcSpec | None = None,
     SingularCircuitError
         When ``G + jωC`` is singular at some frequency, with the reason.
     """
-    system = circuit if isinstance(circuit, MnaSystem) else assemble(circuit)
+    system = small_signal_system(circuit if isinstance(circuit, MnaSystem) else assemble(circuit))
     if freqs is None:
         specs = [a for a in system.netlist.analyses if isinstance(a, AcSpec)]
         if not specs:

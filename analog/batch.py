@@ -93,6 +93,10 @@ class BatchAssembler:
 
     def __init__(self, netlist: Netlist, varying: Iterable[str]):
         self.netlist = netlist
+        with_ac = [e.name for e in netlist.elements if getattr(e, "ac", None) is not None]
+        if with_ac:
+            raise ValueError("resistors with a separate ac= resistance cannot be evaluated in a "
+                             f"batch (their AC and DC matrices differ): {', '.join(with_ac)}")
         self.template = assemble(netlist, sparse=False)
         keys = {k.lower() for k in varying}
         for e in netlist.elements:

@@ -29,7 +29,9 @@ SPARSE_THRESHOLD = 400
 class MnaStamper:
     """Collects stamps as COO triplets (local to one :func:`assemble` call)."""
 
-    def __init__(self, nodes: Sequence[str], branches: Sequence[str], sources: Sequence[str]):
+    def __init__(self, nodes: Sequence[str], branches: Sequence[str], sources: Sequence[str],
+                 small_signal: bool = False):
+        self.small_signal = small_signal
         self.node_index = {n: i for i, n in enumerate(nodes)}
         offset = len(nodes)
         self.branch_index = {b.lower(): offset + i for i, b in enumerate(branches)}
@@ -81,6 +83,9 @@ class MnaSystem:
         ``(row_p, row_n, psd [A²/Hz one-sided], element)`` thermal-noise currents.
     netlist : Netlist
         What was assembled.
+    small_signal : bool
+        Whether G holds the small-signal values (a resistor's ``ac=``) of the AC and
+        noise analyses; see :func:`small_signal_system`.
     """
 
     G: np.ndarray | sp.csr_matrix
@@ -91,6 +96,7 @@ class MnaSystem:
     inputs: tuple[str, ...]
     noise_sources: tuple[tuple[int | None, int | None, float, str], ...]
     netlist: Netlist = field(repr=False)
+    small_signal: bool = False
 
     @property
     def size(self) -> int:
@@ -167,7 +173,7 @@ class MnaSystem:
         return np.array([self.source(n).dc_value() for n in self.inputs], dtype=float)
 
 
-def assemble(netlist: Netlist, sparse: bool | None = None) -> MnaSystem:
+def assemble(netlist: Netlist, sparse: bool | None = None, small_signal: bool = False) -> MnaSystem:
     """Assemble the MNA descriptor system of a netlist.
 
     Parameters
@@ -177,11 +183,14 @@ def assemble(netlist: Netlist, sparse: bool | None = None) -> MnaSystem:
     sparse : bool, optional
         Force sparse (CSR) or dense matrices; by default sparse above
         :data:`SPARSE_THRESHOLD` unknowns.
+    small_signal : bool
+        Stamp the small-signal matrices of the AC and noise analyses (a resistor's
+        ``ac=`` value) instead of the DC/transient ones.
     """
     nodes = netlist.nodes
     branches = tuple(e.name for e in netlist.elements if e.n_branches)
     sources = tuple(e.name for e in netlist.elements if isinstance(e, Source))
-    st = MnaStamper(nodes, branches, sources)
+    st = MnaStamper(nodes, branches, sources, small_signal)
     for e in netlist.elements:
         e.stamp(st)
     n, m = len(nodes) + len(branches), len(sources)
@@ -200,4 +209,13 @@ def assemble(netlist: Netlist, sparse: bool | None = None) -> MnaSystem:
     for r, c, v in st.b:
         B[r, c] += v
     return MnaSystem(build(st.g), build(st.c), B, tuple(nodes), branches, sources,
-                     tuple(st.noise), netlist)
+                     tuple(st.noise), netlist, small_signal)
+
+
+def small_signal_system(system: MnaSystem) -> MnaSystem:
+    """The system the AC and noise analyses solve: ``system`` itself unless a resistor
+    has an ``ac=`` value, then the netlist re-assembled with it."""
+    if system.small_signal or not any(getattr(e, "ac", None) is not None
+                                      for e in system.netlist.elements):
+        return system
+    return assemble(system.netlist, sparse=system.is_sparse, small_signal=True)

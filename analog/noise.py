@@ -18,7 +18,7 @@ import numpy as np
 from circuits import NoiseSpec, Netlist, Probe
 
 from .ac import solve_ac
-from .mna import MnaSystem, assemble
+from .mna import MnaSystem, assemble, small_signal_system
 from .results import write_csv_atomic
 from .sweep import reltol_of, sweep_frequencies
 
@@ -64,7 +64,7 @@ class NoiseResult:
 
 def noise(circuit: Netlist | MnaSystem, spec: NoiseSpec | None = None) -> NoiseResult:
     """Noise analysis for a ``.noise`` spec (default: the netlist's first ``.noise`` card)."""
-    system = circuit if isinstance(circuit, MnaSystem) else assemble(circuit)
+    system = small_signal_system(circuit if isinstance(circuit, MnaSystem) else assemble(circuit))
     if spec is None:
         specs = [a for a in system.netlist.analyses if isinstance(a, NoiseSpec)]
         if not specs:

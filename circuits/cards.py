@@ -8,6 +8,7 @@ the file is collected.
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass
 from typing import Callable
 
@@ -58,6 +59,13 @@ class Scope:
         try:
             v, warning = parse_value(tok.text)
         except ValueSyntaxError:
+            if _IDENTIFIER.match(tok.text):
+                # a bare parameter name (`R1 1 2 rval`, `PULSE(0 vdd ...)`): ngspice 39
+                # substitutes it as if written {rval}
+                try:
+                    return evaluate(parse_expr(tok.text), self.lookup), tok.text
+                except ExprError:
+                    pass
             hint = f"; to use a parameter write {{{tok.text}}}" if tok.text[0].isalpha() else ""
             self.fail(tok.loc, f"'{tok.text}' is not a number for the {what}{hint}")
         if warning:
@@ -73,6 +81,9 @@ class Scope:
         if tok.kind != "word" or tok.text[0] in ".+-0123456789":
             self.fail(tok.loc, f"expected the name of {what}, got '{tok.text}'")
         return tok.text
+
+
+_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 
 def is_value_token(tok: Token) -> bool:
@@ -104,6 +115,30 @@ def key_values(tokens: list[Token], scope: Scope, what: str) -> dict[str, tuple[
 
 
 # --------------------------------------------------------------------------- elements
+#: Node fields of each element letter that may be grouped in parentheses.
+_NODE_COUNT = {"r": 2, "l": 2, "c": 2, "e": 4, "g": 4, "f": 2, "h": 2}
+
+
+def _ungroup_nodes(tokens: list[Token], count: int) -> list[Token]:
+    """``E1 (a 0) (b 0) 10`` → ``E1 a 0 b 0 10``: ngspice's parenthesised node groups."""
+    if not count or not any(t.kind == "punct" and t.text in "()" for t in tokens[1:count + 3]):
+        return tokens
+    out, i, seen, depth = [tokens[0]], 1, 0, 0
+    while i < len(tokens) and seen < count:
+        t = tokens[i]
+        if t.kind == "punct" and t.text in "()":
+            depth += 1 if t.text == "(" else -1
+        else:
+            out.append(t)
+            seen += 1
+        i += 1
+    while i < len(tokens) and depth > 0 and tokens[i].kind == "punct" and tokens[i].text == ")":
+        depth -= 1
+        i += 1
+    # unbalanced groups are left as written, for the usual "expected a node name" error
+    return out + tokens[i:] if depth == 0 else tokens
+
+
 def build_element(tokens: list[Token], name: str, nodes_of: Callable[[list[Token]], tuple[str, ...]],
                   scope: Scope, loc: SourceLoc, path: str, rename: Callable[[str], str],
                   base_dir: str) -> el.Element | None:
@@ -111,20 +146,30 @@ def build_element(tokens: list[Token], name: str, nodes_of: Callable[[list[Token
     letter = tokens[0].lower[0]
     cls = el.KINDS[letter]
     common = dict(name=name, loc=loc, scope=path)
+    tokens = _ungroup_nodes(tokens, _NODE_COUNT.get(letter, 0))
     try:
         if letter in "rlc":
             _need(tokens, 4, scope, "n1 n2 value")
             nodes = nodes_of(tokens[1:3])
             value, expr = scope.value(tokens[3], f"{cls.__name__.lower()} value")
             extra = key_values(tokens[4:], scope, tokens[0].text)
-            allowed = {"ic"} if letter in "lc" else set()
+            allowed = {"ic"} if letter in "lc" else set(el.Resistor.options)
             for key, (_, _, tok) in extra.items():
                 if key not in allowed:
                     scope.fail(tok.loc, f"unsupported parameter '{key}' for {tokens[0].text}"
                                + (f" (supported: {', '.join(sorted(allowed))})" if allowed else ""))
             if letter == "r" and value == 0:
                 scope.fail(tokens[3].loc, "zero resistance: use a 0 V source for a short")
-            kw = {"ic": extra["ic"][0]} if "ic" in extra else {}
+            kw = {k: v for k, (v, _, _) in extra.items()}
+            if letter == "r":
+                if "noisy" in kw:
+                    kw["noisy"] = kw["noisy"] != 0
+                for key in ("ac", "m"):
+                    if key in kw and kw[key] <= 0:
+                        scope.fail(extra[key][2].loc, f"{key} must be > 0, got {kw[key]:g}")
+                if (1.0 + kw.get("tc1", 0.0) * kw.get("dtemp", 0.0)
+                        + kw.get("tc2", 0.0) * kw.get("dtemp", 0.0) ** 2) <= 0:
+                    scope.fail(tokens[3].loc, "tc1/tc2/dtemp make the resistance <= 0")
             return cls(**common, nodes=nodes, value=value, expr=expr, **kw)
         if letter in "vi":
             _need(tokens, 3, scope, "n+ n- [DC v] [AC mag [phase]] [waveform]")
@@ -153,8 +198,8 @@ def build_element(tokens: list[Token], name: str, nodes_of: Callable[[list[Token
                            "coefficient")
             l1, l2 = (rename(scope.name(t, "an inductor")) for t in tokens[1:3])
             value, expr = scope.value(tokens[3], "coupling coefficient")
-            if not 0 < value <= 1:
-                scope.fail(tokens[3].loc, f"coupling coefficient must be in (0, 1], got {value:g}")
+            if not 0 <= value <= 1:  # k = 0 (no coupling) is valid, as in ngspice
+                scope.fail(tokens[3].loc, f"coupling coefficient must be in [0, 1], got {value:g}")
             return cls(**common, nodes=(), inductors=(l1, l2), value=value, expr=expr)
     except CardError:
         return None
@@ -174,6 +219,9 @@ def _source_fields(tokens: list[Token], scope: Scope, base_dir: str) -> dict:
     while i < len(tokens):
         tok = tokens[i]
         low = tok.lower
+        if low in ("dc", "ac") and i + 1 < len(tokens) and tokens[i + 1].text == "=":
+            # the keyword form `dc=1 ac=1` of ngspice decks
+            tokens = tokens[:i + 1] + tokens[i + 2:]
         if low == "dc":
             if i + 1 >= len(tokens):
                 scope.fail(tok.loc, "DC needs a value")

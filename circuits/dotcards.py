@@ -31,7 +31,7 @@ def build_directive(tokens: list[Token], scope: Scope):
             if len(tokens) > 1:
                 scope.fail(tokens[1].loc, ".op takes no arguments")
             return OpSpec(loc=tokens[0].loc)
-        if head == ".print":
+        if head in (".print", ".plot"):  # .plot: a line-printer plot in ngspice, same outputs
             return _print(tokens, scope)
         if head in (".options", ".option", ".opt"):
             return _options(tokens, scope)
@@ -146,9 +146,14 @@ def _noise(tokens: list[Token], scope: Scope) -> NoiseSpec:
     return NoiseSpec(probe.args[0], ref, src.text, kind, pts, f1, f2, summary, loc=tokens[0].loc)
 
 
-def _print(tokens: list[Token], scope: Scope) -> PrintSpec:
+def _print(tokens: list[Token], scope: Scope) -> PrintSpec | None:
+    if len(tokens) >= 2 and tokens[1].lower in _PROBE_HEADS:
+        # ngspice 39 ignores a .print without its analysis ("no nodes given")
+        scope.sink.warning(tokens[1].loc, f"{tokens[0].text} without an analysis type "
+                           f"({', '.join(PRINT_ANALYSES)}) is ignored, as in ngspice")
+        return None
     if len(tokens) < 3:
-        scope.fail(tokens[0].loc, ".print needs an analysis type and at least one output")
+        scope.fail(tokens[0].loc, f"{tokens[0].text} needs an analysis type and at least one output")
     kind = tokens[1].lower
     if kind not in PRINT_ANALYSES:
         scope.fail(tokens[1].loc, f".print analysis must be one of {', '.join(PRINT_ANALYSES)}, "

@@ -37,6 +37,10 @@ class Stamper(Protocol):
     def branch(self, element: str) -> int:
         """Index of the branch current owned by the named element."""
 
+    #: True while stamping the small-signal (AC, noise) matrices, where an element may
+    #: differ from its DC stamp (a resistor's ``ac=``); False for DC and transient.
+    small_signal: bool
+
     def add_g(self, row: int | None, col: int | None, value: float) -> None:
         """Add ``value`` to the conductance/incidence matrix ``G``."""
 
@@ -197,18 +201,52 @@ class TwoTerminal(Element):
 
 @dataclass(frozen=True)
 class Resistor(TwoTerminal):
+    """``R<name> n1 n2 value [ac=R] [m=M] [tc1=T1] [tc2=T2] [dtemp=dT] [noisy=0|1]`` [Ω].
+
+    As ngspice 39: the resistance at the instance temperature is
+    ``value·(1 + tc1·ΔT + tc2·ΔT²)/m`` with ``ΔT = dtemp`` [K] (the circuit runs at its
+    nominal temperature); ``ac=`` is the resistance of the small-signal (AC, noise)
+    analyses, scaled the same way, while DC and transient use ``value``; the thermal
+    noise is that of the DC resistance at ``T + dtemp``, none with ``noisy=0``.
+    """
+
+    ac: float | None = None
+    m: float = 1.0
+    tc1: float = 0.0
+    tc2: float = 0.0
+    dtemp: float = 0.0
+    noisy: bool = True
+
     letter: ClassVar[str] = "r"
     unit: ClassVar[str] = "Ohm"
-    description: ClassVar[str] = "resistor  R<name> n1 n2 value[Ohm]"
+    description: ClassVar[str] = ("resistor  R<name> n1 n2 value[Ohm] [ac=Ohm] [m=] [tc1=1/K] "
+                                  "[tc2=1/K^2] [dtemp=K] [noisy=0|1]")
+    #: instance parameters accepted on the card
+    options: ClassVar[tuple[str, ...]] = ("ac", "m", "tc1", "tc2", "dtemp", "noisy")
+
+    def _factor(self) -> float:
+        return (1.0 + self.tc1 * self.dtemp + self.tc2 * self.dtemp ** 2) / self.m
+
+    @property
+    def resistance(self) -> float:
+        """DC (and transient) resistance [Ω] at the instance temperature."""
+        return self.value * self._factor()
+
+    @property
+    def ac_resistance(self) -> float:
+        """Small-signal resistance [Ω]: ``ac=`` if given, else :attr:`resistance`."""
+        return self.resistance if self.ac is None else self.ac * self._factor()
 
     def stamp(self, s: Stamper) -> None:
         a, b = s.node(self.nodes[0]), s.node(self.nodes[1])
-        g = 1.0 / self.value
+        g_dc = 1.0 / self.resistance
+        g = 1.0 / self.ac_resistance if getattr(s, "small_signal", False) else g_dc
         s.add_g(a, a, g)
         s.add_g(b, b, g)
         s.add_g(a, b, -g)
         s.add_g(b, a, -g)
-        s.add_noise(a, b, 4.0 * BOLTZMANN * NOISE_TEMPERATURE * g, self.name)
+        if self.noisy:
+            s.add_noise(a, b, 4.0 * BOLTZMANN * (NOISE_TEMPERATURE + self.dtemp) * g_dc, self.name)
 
 
 @dataclass(frozen=True)

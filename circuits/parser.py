@@ -22,8 +22,9 @@ from .netlist import Instance, Netlist, Param, SubcktDef
 from .params import ParamDef, ParamTable, param_defs
 
 SUPPORTED_CARDS = (".param", ".subckt", ".ends", ".include", ".ac", ".tran", ".noise", ".op",
-                   ".print", ".options", ".title", ".end", ".save (accepted; outputs come from "
-                   ".print)", ".control/.endc (skipped)")
+                   ".print", ".plot", ".options", ".title", ".end", ".global",
+                   ".save/.probe (accepted; outputs come from .print)",
+                   ".meas (accepted, not evaluated)", ".control/.endc (skipped)")
 UNSUPPORTED_LETTERS = {
     "d": "diode", "q": "bipolar transistor", "m": "MOSFET", "j": "JFET", "z": "MESFET",
     "b": "behavioural source", "a": "XSPICE code model", "s": "voltage switch",
@@ -89,30 +90,27 @@ def node_name(tok: Token, sink: DiagnosticSink) -> str:
 
 # --------------------------------------------------------------------------- structure
 def _split(cards: tuple[Card, ...], sink: DiagnosticSink) -> tuple[list[Card], dict[str, SubcktDef]]:
+    """Top-level cards and the subcircuit definitions.  A ``.subckt`` nested in another
+    is defined where it stands (a stack of open definitions) and, unlike ngspice's local
+    scope, is visible everywhere; two nested definitions of one name are a duplicate."""
     top: list[Card] = []
     subckts: dict[str, SubcktDef] = {}
-    current: tuple[Card, list[Card]] | None = None
+    stack: list[tuple[Card, list[Card]]] = []
     for card in cards:
         head = card.head
         if head == ".subckt":
-            if current is not None:
-                sink.error(card.loc, "nested .subckt definitions are not supported "
-                           f"(inside '{_subckt_name(current[0])}')")
-                continue
-            current = (card, [])
+            stack.append((card, []))
         elif head == ".ends":
-            if current is None:
+            if not stack:
                 sink.error(card.loc, ".ends without .subckt")
                 continue
-            _define(current[0], current[1], subckts, sink)
-            current = None
-        elif current is not None:
-            current[1].append(card)
+            _define(*stack.pop(), subckts, sink)
+        elif stack:
+            stack[-1][1].append(card)
         else:
             top.append(card)
-    if current is not None:
-        sink.error(current[0].loc, f".subckt '{_subckt_name(current[0])}' "
-                   "is not closed by .ends")
+    for head_card, _ in stack:
+        sink.error(head_card.loc, f".subckt '{_subckt_name(head_card)}' is not closed by .ends")
     return top, subckts
 
 
@@ -176,6 +174,7 @@ class _Builder:
         self.directives: list = []
         self.instance_locs: dict[str, SourceLoc] = {}
         self.too_many = False
+        self.globals: set[str] = set()  # .global net names
         self.output_locs: dict[int, list[SourceLoc]] = {}  # id(PrintSpec) -> each output's
         self.tokens: dict[str, list[Token]] = {}  # element key -> its card (F H K)
         self.global_table: ParamTable | None = None
@@ -216,7 +215,8 @@ class _Builder:
 
     def _dot(self, card: Card, path: str, scope: Scope) -> None:
         head = card.head
-        if head in (".ac", ".tran", ".noise", ".op", ".print", ".options", ".option", ".opt"):
+        if head in (".ac", ".tran", ".noise", ".op", ".print", ".plot", ".options", ".option",
+                    ".opt"):
             if path:
                 self.sink.error(card.loc, f"{head} inside a .subckt is not supported")
                 return
@@ -232,6 +232,16 @@ class _Builder:
             # ngspice's choice of vectors to keep: outputs here are the .print cards, and
             # ngspice decks written by convert carry their own '.save all'
             return
+        elif head == ".probe":
+            # ngspice 39 accepts .probe (a request to save vectors) without effect on the run
+            self.sink.warning(card.loc, ".probe is accepted and ignored: outputs come from "
+                              ".print/.plot (every unknown with --format raw)")
+        elif head == ".global":
+            if path:
+                self.sink.error(card.loc, ".global inside a .subckt is not supported")
+        elif head in (".meas", ".measure"):
+            self.sink.warning(card.loc, f"{card.tokens[0].text} is accepted but not evaluated: "
+                              "compute the measurement from the .print/.plot outputs")
         elif head == ".endc":
             self.sink.error(card.loc, ".endc without .control")
         elif head == ".model":
@@ -320,8 +330,8 @@ class _Builder:
         port_map = dict(zip(sub.ports, actual))
 
         def sub_nodes(n: str) -> str:
-            if n == el.GROUND:
-                return n
+            if n == el.GROUND or (n in self.globals and n not in port_map):
+                return n  # ground, or a .global net shared by every subcircuit
             return port_map.get(n, f"{inst_path}.{n}")
 
         def sub_rename(n: str) -> str:
@@ -360,13 +370,17 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     base = os.path.dirname(os.path.abspath(path)) if path != "<string>" else os.getcwd()
     b = _Builder(subckts, sink, base)
     b.global_table = table
+    # .global nets are known before any instance is expanded, wherever the card stands
+    for card in top:
+        if card.head == ".global":
+            b.globals.update(t.lower for t in card.tokens[1:] if t.kind == "word")
     for card in top:
         b.card(card, "", lambda n: n, lambda n: n, table, ())
     elements = _cross_check(b.elements, sink, b.tokens)
     analyses = tuple(s for h, s in b.directives if h in (".ac", ".tran", ".noise", ".op"))
-    prints = tuple(s for h, s in b.directives if h == ".print")
+    prints = tuple(s for h, s in b.directives if h in (".print", ".plot"))
     options = tuple(kv for h, s in b.directives if h.startswith(".opt") for kv in s)
-    _check_outputs(elements, analyses, prints, sink, b.output_locs)
+    prints = _check_outputs(elements, analyses, prints, sink, b.output_locs)
     if not elements and not sink.errors and not subckts:
         sink.warning(source.title_loc, "the netlist has no elements")
     # a subcircuit's definition is re-evaluated for each instance: say each thing once
@@ -424,23 +438,33 @@ _BRANCH_KINDS = (el.VoltageSource, el.VCVS, el.CCVS, el.Inductor)
 
 
 def _check_outputs(elements: list[el.Element], analyses, prints: tuple[PrintSpec, ...],
-                   sink: DiagnosticSink, output_locs: dict[int, list[SourceLoc]]) -> None:
+                   sink: DiagnosticSink, output_locs: dict[int, list[SourceLoc]]
+                   ) -> tuple[PrintSpec, ...]:
+    """Check the outputs of the .print cards; an output naming a node the circuit does not
+    have is dropped with a warning (as ngspice 39, "can't parse ...: ignored")."""
     nodes = {n for e in elements for n in e.nodes}
     by_key = {e.key: e for e in elements}
+    kept_prints = []
     for p in prints:
         locs = output_locs.get(id(p), [])
+        kept = []
         for k, probe in enumerate(p.outputs):
             loc = locs[k] if k < len(locs) else p.loc
+            kept.append(probe)
             if probe.quantity == "v":
-                for n in probe.args:
-                    if n != el.GROUND and n not in nodes:
-                        sink.error(loc, f".print: {probe.text}: no node '{n}' in the netlist")
+                missing = [n for n in probe.args if n != el.GROUND and n not in nodes]
+                if missing:
+                    sink.warning(loc, f".print: {probe.text}: no node '{missing[0]}' in the "
+                                 "netlist; the output is dropped (as ngspice)")
+                    kept.pop()
             elif probe.quantity == "i":
                 e = by_key.get(probe.args[0])
                 if not isinstance(e, _BRANCH_KINDS):
                     what = "no such element" if e is None else f"{e.name} has no branch current"
                     sink.error(loc, f".print: {probe.text}: {what} (use i() of a V, E, H or "
                                "L element)")
+        if kept:
+            kept_prints.append(dataclasses.replace(p, outputs=tuple(kept)))
     for a in analyses:
         if isinstance(a, NoiseSpec):
             for n in (a.output, a.ref):
@@ -450,3 +474,4 @@ def _check_outputs(elements: list[el.Element], analyses, prints: tuple[PrintSpec
             if not isinstance(src, el.Source):
                 sink.error(a.loc, f".noise: input source '{a.source}' is not an independent "
                            "V or I source of this netlist")
+    return tuple(kept_prints)

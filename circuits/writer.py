@@ -116,7 +116,14 @@ def _spice_card(e: el.Element, exprs: bool) -> str:
     if isinstance(e, (el.CCCS, el.CCVS)):
         return f"{e.name} {nodes} {e.control} {value}"
     ic = getattr(e, "ic", None)
-    return f"{e.name} {nodes} {value}" + (f" ic={number_text(ic)}" if ic is not None else "")
+    extra = f" ic={number_text(ic)}" if ic is not None else ""
+    if isinstance(e, el.Resistor):  # instance parameters that differ from their defaults
+        defaults = {f.name: f.default for f in dc_fields(e)}
+        for key in el.Resistor.options:
+            v = getattr(e, key)
+            if v != defaults[key]:
+                extra += f" {key}={int(v) if isinstance(v, bool) else number_text(v)}"
+    return f"{e.name} {nodes} {value}{extra}"
 
 
 def analysis_card(spec: AcSpec | TranSpec | NoiseSpec | OpSpec) -> str:

@@ -69,8 +69,7 @@ CASES = [
     ("F1 a 0 «{} 2", r"expected the name of the controlling voltage source"),
     ("K1 L1 «L2 0.5\nL1 a 0 1", r"K1: 'L2' does not exist; K couples two inductors"),
     ("K1 «R1 L1 0.5\nL1 a 0 1\nR1 a 0 1", r"'R1' is a Resistor"),
-    ("K1 L1 L2 «1.5\nL1 a 0 1\nL2 b 0 1", r"coupling coefficient must be in \(0, 1\], got 1\.5"),
-    ("K1 L1 L2 «0\nL1 a 0 1\nL2 b 0 1", r"coupling coefficient"),
+    ("K1 L1 L2 «1.5\nL1 a 0 1\nL2 b 0 1", r"coupling coefficient must be in \[0, 1\], got 1\.5"),
     ("K1 L1 «L1 1\nL1 a 0 1", r"couples 'L1' with itself"),
     # sources
     ("V1 a 0 «foo", r"unexpected 'foo' in source \(expected DC, AC, SIN, EXP, PULSE, PWL or TRNOISE\)"),
@@ -136,8 +135,6 @@ CASES = [
     ("«.noise v(zz) V1 dec 1 1 2\nV1 a 0 1", r"\.noise: no node 'zz'"),
     ("«.noise", r"\.noise needs"),
     (".print tran «vdb(a)\nR1 a 0 1", r"vdb\(a\): magnitude/phase modifiers are for \.print ac"),
-    (".print ac «v(zz)\nR1 a 0 1", r"\.print: v\(zz\): no node 'zz' in the netlist"),
-    (".print ac v(a) «v(a,zz)\nR1 a 0 1", r"no node 'zz'"),
     (".print ac v(a) «i(R1)\nR1 a 0 1", r"i\(r1\): R1 has no branch current"),
     (".print ac «i(Vq)\nR1 a 0 1", r"i\(vq\): no such element"),
     (".print «foo v(a)", r"\.print analysis must be one of ac, tran, noise, op, dc"),
@@ -155,8 +152,6 @@ CASES = [
     (".subckt s a «a\nR1 a 0 1\n.ends", r"port 'a' is listed twice"),
     ("«.subckt s a b\nR1 a b 1", r"\.subckt 's' is not closed by \.ends"),
     ("«.subckt\n.ends", r"\.subckt needs a name"),
-    (".subckt s a b\n«.subckt t c d\n.ends\n.ends", r"nested \.subckt definitions are not "
-     r"supported \(inside 's'\)", True),
     (".subckt s a b\n«X1 a b s\n.ends\nX1 n 0 s", r"recursive subcircuit: s -> s"),
     (".subckt s a b\nX1 a b t\n.ends\n.subckt t a b\n«X1 a b s\n.ends\nX1 n 0 s",
      r"recursive subcircuit: s -> t -> s"),
@@ -240,7 +235,7 @@ def test_netlist_error_is_a_value_error():
 
 def test_several_errors_in_one_file_are_all_reported_in_line_order():
     text = ("t\n"
-            ".print ac v(nowhere)\n"   # 2: checked last, reported in order
+            ".print ac i(nowhere)\n"   # 2: checked last, reported in order
             "R1 a b xyz\n"             # 3
             "Q1 c b e mod\n"           # 4
             ".param p={1/0}\n"         # 5
