@@ -20,6 +20,7 @@ outputs (with --out DIR), for the outputs listed on the file's .print cards
   DIR/<stem>.ac.csv     freq,<out>.re,<out>.im,...   [Hz, V or A]
   DIR/<stem>.tran.csv   time,<out>,...               [s, V or A]
   DIR/<stem>.noise.csv  freq,onoise,inoise           [Hz, V/sqrt(Hz), V/sqrt(Hz) or A/sqrt(Hz)]
+  DIR/<stem>.pz.csv     kind,re,im                   (poles and zeros) [rad/s]
 numbers are written with 17 significant digits. Existing CSV files in DIR are replaced.
 with --format raw: DIR/<stem>.raw, ngspice's binary rawfile holding every analysis in
 card order with all node voltages v(node) [V] and branch currents i(name) [A] (noise:
@@ -31,7 +32,7 @@ exit codes: 0 ok, 2 bad netlist, 3 singular circuit, 4 cannot write outputs.
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m analog", description="Run the analysis cards (.op .ac .tran .noise) "
+        prog="python -m analog", description="Run the analysis cards (.op .ac .tran .noise .pz) "
         "of a SPICE netlist with the exact linear solver.", epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("file", help="netlist (.net or .cir)")
@@ -68,7 +69,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{args.file}: no such file", file=sys.stderr)
         return 2
     if not netlist.analyses:
-        print(f"{args.file}: no analysis card (.op, .ac, .tran or .noise) to run", file=sys.stderr)
+        print(f"{args.file}: no analysis card (.op, .ac, .tran, .noise or .pz) to run", file=sys.stderr)
         return 2
     if args.out:
         try:
@@ -156,6 +157,17 @@ def _run(spec, system, args, stem: str):
                   f"({res.method})")
             for name, v in res.values.items():
                 print(f"  {name:<20s} min {v.min(): .6g}  max {v.max(): .6g}  final {v[-1]: .6g}")
+    elif spec.kind == "pz":
+        from .pz import pz
+        res = pz(system.netlist, spec)
+        if out:
+            res.to_csv(os.path.join(out, f"{stem}.pz.csv"))
+        else:
+            print(f".pz  v({spec.out_p},{spec.out_n}) / {spec.input} at ({spec.in_p},{spec.in_n})"
+                  f" [rad/s]")
+            for kind, values in (("pole", res.poles), ("zero", res.zeros)):
+                for k, z in enumerate(values, 1):
+                    print(f"  {kind}({k}) = {z.real: .9g}, {z.imag: .9g}")
     elif spec.kind == "noise":
         from .noise import noise
         res = noise(system, spec)
@@ -186,6 +198,10 @@ def _raw_plot(spec, system, args):
         _note_method(args, res)
         x = np.column_stack([res[p] for p in unknowns]) if unknowns else np.zeros((len(res.time), 0))
         return rawfile.tran_plot(system, res.time, x)
+    if spec.kind == "pz":
+        from .pz import pz
+        res = pz(system.netlist, spec)
+        return rawfile.pz_plot(res.poles, res.zeros)
     from .noise import noise
     res = noise(system, spec)
     return rawfile.noise_plot(res.freqs, res.onoise, res.inoise)

@@ -29,7 +29,7 @@ __all__ = ["NgspiceError", "NgspiceNotFound", "NgspiceResult", "Plot", "find_ngs
 # ngspice "Plotname:" → short analysis kind
 PLOT_KINDS = {"ac analysis": "ac", "transient analysis": "tran", "operating point": "op",
               "noise spectral density curves": "noise", "integrated noise": "noise_total",
-              "dc transfer characteristic": "dc"}
+              "dc transfer characteristic": "dc", "pole-zero analysis": "pz"}
 # Lines that mean the run failed even when ngspice exits with status 0 (a
 # singular matrix is "rescued" by gmin stepping, which changes the circuit).
 _FAILURE = re.compile(r"^\s*error\b|singular matrix|circuit not parsed|simulation\(s\) aborted"
@@ -166,7 +166,9 @@ def read_raw(data: bytes) -> list[Plot]:
         else:
             table, pos = _ascii_values(data, pos, npts, len(names), is_complex)
         vectors = {n: np.array(table[:, i]) for i, n in enumerate(names)}
-        if is_complex and names:  # the scale is stored complex with a junk imaginary part
+        if is_complex and names and names[0] in ("frequency", "time"):
+            # the scale is stored complex with a junk imaginary part (a pole-zero plot
+            # has no scale: its first vector is a pole)
             vectors[names[0]] = vectors[names[0]].real.copy()
         name = header.get("plotname", "")
         plots.append(Plot(name, PLOT_KINDS.get(name.lower(), name.lower()), vectors))

@@ -20,7 +20,7 @@ import numpy as np
 
 from .mna import MnaSystem
 
-__all__ = ["RawPlot", "to_raw", "ac_plot", "noise_plot", "op_plot", "tran_plot"]
+__all__ = ["RawPlot", "to_raw", "ac_plot", "noise_plot", "op_plot", "pz_plot", "tran_plot"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,6 +65,13 @@ def noise_plot(freqs: np.ndarray, onoise: np.ndarray, inoise: np.ndarray) -> Raw
                    (("frequency", "frequency", np.asarray(freqs, dtype=float)),
                     ("onoise_spectrum", "voltage-density", np.asarray(onoise, dtype=float)),
                     ("inoise_spectrum", "voltage-density", np.asarray(inoise, dtype=float))))
+
+
+def pz_plot(poles: np.ndarray, zeros: np.ndarray) -> RawPlot:
+    """Poles and zeros [rad/s], one complex point each, named as ngspice 39 names them."""
+    vectors = [(f"v(pole({k}))", "voltage", np.array([z], dtype=complex)) for k, z in enumerate(poles, 1)]
+    vectors += [(f"v(zero({k}))", "voltage", np.array([z], dtype=complex)) for k, z in enumerate(zeros, 1)]
+    return RawPlot("Pole-Zero Analysis", tuple(vectors))
 
 
 def to_raw(title: str, plots: Sequence[RawPlot], date: str | None = None) -> bytes:

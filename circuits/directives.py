@@ -69,7 +69,24 @@ class OpSpec:
     kind = "op"
 
 
-Analysis = AcSpec | TranSpec | NoiseSpec | OpSpec
+@dataclass(frozen=True)
+class PzSpec:
+    """``.pz n1 n2 n3 n4 vol|cur pol|zer|pz``: poles and/or zeros [rad/s] of the transfer
+    from the input port (n1, n2) to the output voltage v(n3) − v(n4); ``vol``: the input
+    is a voltage across the port (shorted for the poles), ``cur``: a current into it."""
+
+    in_p: str
+    in_n: str
+    out_p: str
+    out_n: str
+    input: Literal["vol", "cur"] = "vol"
+    which: Literal["pol", "zer", "pz"] = "pz"
+    loc: SourceLoc = field(default=SourceLoc(), compare=False, repr=False)
+
+    kind = "pz"
+
+
+Analysis = AcSpec | TranSpec | NoiseSpec | OpSpec | PzSpec
 
 
 @dataclass(frozen=True)
@@ -112,4 +129,4 @@ class PrintSpec:
     loc: SourceLoc = field(default=SourceLoc(), compare=False, repr=False)
 
 
-ANALYSIS_CARDS = (".ac", ".tran", ".noise", ".op")
+ANALYSIS_CARDS = (".ac", ".tran", ".noise", ".op", ".pz")

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 
 from .cards import CardError, Scope, is_value_token
-from .directives import AcSpec, NoiseSpec, OpSpec, PrintSpec, Probe, TranSpec
+from .directives import AcSpec, NoiseSpec, OpSpec, PrintSpec, Probe, PzSpec, TranSpec
 from .lexer import Token
 
 SWEEPS = ("dec", "oct", "lin")
@@ -31,6 +31,8 @@ def build_directive(tokens: list[Token], scope: Scope):
             if len(tokens) > 1:
                 scope.fail(tokens[1].loc, ".op takes no arguments")
             return OpSpec(loc=tokens[0].loc)
+        if head == ".pz":
+            return _pz(tokens, scope)
         if head in (".print", ".plot"):  # .plot: a line-printer plot in ngspice, same outputs
             return _print(tokens, scope)
         if head in (".options", ".option", ".opt"):
@@ -76,6 +78,23 @@ def _ac(tokens: list[Token], scope: Scope) -> AcSpec:
                    f"one step (1/{pts} decade); ngspice 39 computes no point for it (use more "
                    "points per decade or a wider span)")
     return AcSpec(kind, pts, f1, f2, loc=tokens[0].loc)
+
+
+def _pz(tokens: list[Token], scope: Scope) -> PzSpec:
+    if len(tokens) != 7:
+        scope.fail(tokens[0].loc, ".pz needs: in+ in- out+ out- vol|cur pol|zer|pz")
+    nodes = []
+    for t in tokens[1:5]:
+        if t.kind != "word":
+            scope.fail(t.loc, f"expected a node name, got '{t.text}'")
+        nodes.append("0" if t.lower in ("0", "gnd") else t.lower)
+    if tokens[5].lower not in ("vol", "cur"):
+        scope.fail(tokens[5].loc, f".pz input must be vol or cur, got '{tokens[5].text}'")
+    if tokens[6].lower not in ("pol", "zer", "pz"):
+        scope.fail(tokens[6].loc, f".pz asks for pol, zer or pz, got '{tokens[6].text}'")
+    if nodes[0] == nodes[1]:
+        scope.fail(tokens[2].loc, ".pz: the input port's two nodes are the same")
+    return PzSpec(*nodes, tokens[5].lower, tokens[6].lower, loc=tokens[0].loc)
 
 
 def _tran(tokens: list[Token], scope: Scope) -> TranSpec:
