@@ -21,6 +21,7 @@ outputs (with --out DIR), for the outputs listed on the file's .print cards
   DIR/<stem>.tran.csv   time,<out>,...               [s, V or A]
   DIR/<stem>.noise.csv  freq,onoise,inoise           [Hz, V/sqrt(Hz), V/sqrt(Hz) or A/sqrt(Hz)]
   DIR/<stem>.pz.csv     kind,re,im                   (poles and zeros) [rad/s]
+  DIR/<stem>.sens.csv   name,value (DC) or freq,<name>.re,<name>.im,... (AC)
 numbers are written with 17 significant digits. Existing CSV files in DIR are replaced.
 with --format raw: DIR/<stem>.raw, ngspice's binary rawfile holding every analysis in
 card order with all node voltages v(node) [V] and branch currents i(name) [A] (noise:
@@ -32,7 +33,7 @@ exit codes: 0 ok, 2 bad netlist, 3 singular circuit, 4 cannot write outputs.
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m analog", description="Run the analysis cards (.op .ac .tran .noise .pz) "
+        prog="python -m analog", description="Run the analysis cards (.op .ac .tran .noise .pz .sens) "
         "of a SPICE netlist with the exact linear solver.", epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("file", help="netlist (.net or .cir)")
@@ -69,7 +70,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{args.file}: no such file", file=sys.stderr)
         return 2
     if not netlist.analyses:
-        print(f"{args.file}: no analysis card (.op, .ac, .tran, .noise or .pz) to run", file=sys.stderr)
+        print(f"{args.file}: no analysis card (.op, .ac, .tran, .noise, .pz or .sens) to run", file=sys.stderr)
         return 2
     if args.out:
         try:
@@ -168,6 +169,20 @@ def _run(spec, system, args, stem: str):
             for kind, values in (("pole", res.poles), ("zero", res.zeros)):
                 for k, z in enumerate(values, 1):
                     print(f"  {kind}({k}) = {z.real: .9g}, {z.imag: .9g}")
+    elif spec.kind == "sens":
+        from .sens import sens
+        res = sens(system.netlist, spec)
+        if out:
+            res.to_csv(os.path.join(out, f"{stem}.sens.csv"))
+        elif res.freqs is None:
+            print(f".sens  d {spec.output.text} / d parameter (DC)")
+            for n, v in zip(res.names, res.values):
+                print(f"  {n:<24s} {v: .9g}")
+        else:
+            print(f".sens  d {spec.output.text} / d parameter, {len(res.freqs)} frequencies "
+                  f"{res.freqs[0]:g} .. {res.freqs[-1]:g} Hz: largest magnitude")
+            for k, n in enumerate(res.names):
+                print(f"  {n:<24s} {np.abs(res.values[:, k]).max(): .6g}")
     elif spec.kind == "noise":
         from .noise import noise
         res = noise(system, spec)
@@ -202,6 +217,10 @@ def _raw_plot(spec, system, args):
         from .pz import pz
         res = pz(system.netlist, spec)
         return rawfile.pz_plot(res.poles, res.zeros)
+    if spec.kind == "sens":
+        from .sens import sens
+        res = sens(system.netlist, spec)
+        return rawfile.sens_plot(res.names, res.values, res.freqs)
     from .noise import noise
     res = noise(system, spec)
     return rawfile.noise_plot(res.freqs, res.onoise, res.inoise)

@@ -20,7 +20,7 @@ import numpy as np
 
 from .mna import MnaSystem
 
-__all__ = ["RawPlot", "to_raw", "ac_plot", "noise_plot", "op_plot", "pz_plot", "tran_plot"]
+__all__ = ["RawPlot", "to_raw", "ac_plot", "noise_plot", "op_plot", "pz_plot", "sens_plot", "tran_plot"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,6 +72,16 @@ def pz_plot(poles: np.ndarray, zeros: np.ndarray) -> RawPlot:
     vectors = [(f"v(pole({k}))", "voltage", np.array([z], dtype=complex)) for k, z in enumerate(poles, 1)]
     vectors += [(f"v(zero({k}))", "voltage", np.array([z], dtype=complex)) for k, z in enumerate(zeros, 1)]
     return RawPlot("Pole-Zero Analysis", tuple(vectors))
+
+
+def sens_plot(names, values: np.ndarray, freqs: np.ndarray | None) -> RawPlot:
+    """Sensitivities as ngspice 39 stores them: ``v(<parameter>)``, one point at DC, or
+    complex over ``frequency`` in an AC sweep."""
+    if freqs is None:
+        return RawPlot("Sensitivity Analysis",
+                       tuple((f"v({n})", "voltage", np.array([v])) for n, v in zip(names, values)))
+    return RawPlot("Sensitivity Analysis", (("frequency", "frequency", np.asarray(freqs, dtype=complex)),
+                   *((f"v({n})", "voltage", values[:, k]) for k, n in enumerate(names))))
 
 
 def to_raw(title: str, plots: Sequence[RawPlot], date: str | None = None) -> bytes:

@@ -86,7 +86,22 @@ class PzSpec:
     kind = "pz"
 
 
-Analysis = AcSpec | TranSpec | NoiseSpec | OpSpec | PzSpec
+@dataclass(frozen=True)
+class SensSpec:
+    """``.sens v(a[,b])|i(Vx) [ac dec|oct|lin N fstart fstop]``: derivatives of one output
+    with respect to every element's value, at DC or over a frequency sweep."""
+
+    output: "Probe"
+    sweep: Sweep | None = None
+    points: int = 0
+    fstart: float = 0.0
+    fstop: float = 0.0
+    loc: SourceLoc = field(default=SourceLoc(), compare=False, repr=False)
+
+    kind = "sens"
+
+
+Analysis = AcSpec | TranSpec | NoiseSpec | OpSpec | PzSpec | SensSpec
 
 
 @dataclass(frozen=True)
@@ -129,4 +144,4 @@ class PrintSpec:
     loc: SourceLoc = field(default=SourceLoc(), compare=False, repr=False)
 
 
-ANALYSIS_CARDS = (".ac", ".tran", ".noise", ".op", ".pz")
+ANALYSIS_CARDS = (".ac", ".tran", ".noise", ".op", ".pz", ".sens")

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 
 from .cards import CardError, Scope, is_value_token
-from .directives import AcSpec, NoiseSpec, OpSpec, PrintSpec, Probe, PzSpec, TranSpec
+from .directives import AcSpec, NoiseSpec, OpSpec, PrintSpec, Probe, PzSpec, SensSpec, TranSpec
 from .lexer import Token
 
 SWEEPS = ("dec", "oct", "lin")
@@ -33,6 +33,8 @@ def build_directive(tokens: list[Token], scope: Scope):
             return OpSpec(loc=tokens[0].loc)
         if head == ".pz":
             return _pz(tokens, scope)
+        if head == ".sens":
+            return _sens(tokens, scope)
         if head in (".print", ".plot"):  # .plot: a line-printer plot in ngspice, same outputs
             return _print(tokens, scope)
         if head in (".options", ".option", ".opt"):
@@ -95,6 +97,23 @@ def _pz(tokens: list[Token], scope: Scope) -> PzSpec:
     if nodes[0] == nodes[1]:
         scope.fail(tokens[2].loc, ".pz: the input port's two nodes are the same")
     return PzSpec(*nodes, tokens[5].lower, tokens[6].lower, loc=tokens[0].loc)
+
+
+def _sens(tokens: list[Token], scope: Scope) -> SensSpec:
+    if len(tokens) < 2:
+        scope.fail(tokens[0].loc, ".sens needs an output: .sens v(a[,b])|i(Vx) [ac dec N f1 f2]")
+    probe, i = parse_probe(tokens, 1, scope)
+    if probe.modifier:
+        scope.fail(tokens[1].loc, f".sens {probe.text}: no magnitude/phase modifiers")
+    if i == len(tokens):
+        return SensSpec(probe, loc=tokens[0].loc)
+    if tokens[i].lower != "ac":
+        scope.fail(tokens[i].loc, f"expected 'ac' and a sweep after the .sens output, got "
+                   f"'{tokens[i].text}' (a DC sweep of .sens is not supported)")
+    kind, pts, f1, f2 = _sweep(tokens, i + 1, scope, ".sens ac")
+    if len(tokens) > i + 5:
+        scope.fail(tokens[i + 5].loc, f"unexpected '{tokens[i + 5].text}' after the .sens sweep")
+    return SensSpec(probe, kind, pts, f1, f2, loc=tokens[0].loc)
 
 
 def _tran(tokens: list[Token], scope: Scope) -> TranSpec:

@@ -14,7 +14,7 @@ from typing import Callable, Mapping
 from . import elements as el
 from .cards import CardError, Scope, build_element
 from .dotcards import build_directive, print_output_tokens
-from .directives import NoiseSpec, PrintSpec, PzSpec
+from .directives import NoiseSpec, PrintSpec, PzSpec, SensSpec
 from .errors import DiagnosticSink, SourceLoc
 from .expr import ExprError
 from .lexer import Card, Source, Token, card_text, lex_file, lex_text, strip_comment
@@ -22,7 +22,7 @@ from .netlist import Instance, Netlist, Param, SubcktDef
 from .params import ParamDef, ParamTable, param_defs
 
 SUPPORTED_CARDS = (".param", ".subckt", ".ends", ".include", ".ac", ".tran", ".noise", ".op",
-                   ".pz", ".print", ".plot", ".options", ".title", ".end", ".global",
+                   ".pz", ".sens", ".print", ".plot", ".options", ".title", ".end", ".global",
                    ".save/.probe (accepted; outputs come from .print)",
                    ".meas (accepted, not evaluated)", ".control/.endc (skipped)")
 UNSUPPORTED_LETTERS = {
@@ -215,8 +215,8 @@ class _Builder:
 
     def _dot(self, card: Card, path: str, scope: Scope) -> None:
         head = card.head
-        if head in (".ac", ".tran", ".noise", ".op", ".pz", ".print", ".plot", ".options",
-                    ".option", ".opt"):
+        if head in (".ac", ".tran", ".noise", ".op", ".pz", ".sens", ".print", ".plot",
+                    ".options", ".option", ".opt"):
             if path:
                 self.sink.error(card.loc, f"{head} inside a .subckt is not supported")
                 return
@@ -377,7 +377,8 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     for card in top:
         b.card(card, "", lambda n: n, lambda n: n, table, ())
     elements = _cross_check(b.elements, sink, b.tokens)
-    analyses = tuple(s for h, s in b.directives if h in (".ac", ".tran", ".noise", ".op", ".pz"))
+    analyses = tuple(s for h, s in b.directives
+                     if h in (".ac", ".tran", ".noise", ".op", ".pz", ".sens"))
     prints = tuple(s for h, s in b.directives if h in (".print", ".plot"))
     options = tuple(kv for h, s in b.directives if h.startswith(".opt") for kv in s)
     prints = _check_outputs(elements, analyses, prints, sink, b.output_locs)
@@ -466,6 +467,13 @@ def _check_outputs(elements: list[el.Element], analyses, prints: tuple[PrintSpec
         if kept:
             kept_prints.append(dataclasses.replace(p, outputs=tuple(kept)))
     for a in analyses:
+        if isinstance(a, SensSpec):
+            p = a.output
+            bad = ([n for n in p.args if n != el.GROUND and n not in nodes] if p.quantity == "v"
+                   else [] if isinstance(by_key.get(p.args[0]), _BRANCH_KINDS) else [p.args[0]])
+            if bad:
+                sink.error(a.loc, f".sens {p.text}: no {'node' if p.quantity == 'v' else 'branch current'} "
+                           f"'{bad[0]}' in the netlist")
         if isinstance(a, PzSpec):
             for n in (a.in_p, a.in_n, a.out_p, a.out_n):
                 if n != el.GROUND and n not in nodes:

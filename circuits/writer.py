@@ -34,7 +34,7 @@ from dataclasses import fields as dc_fields
 from typing import Callable, Literal, overload
 
 from . import elements as el
-from .directives import AcSpec, NoiseSpec, OpSpec, PrintSpec, PzSpec, TranSpec
+from .directives import AcSpec, NoiseSpec, OpSpec, PrintSpec, PzSpec, SensSpec, TranSpec
 from .expr import BinOp, Name, Neg, Node, Num, names, parse_expr
 from .lexer import Card, Token, card_text
 from .netlist import Instance, Netlist, SubcktDef
@@ -144,6 +144,10 @@ def analysis_card(spec: AcSpec | TranSpec | NoiseSpec | OpSpec) -> str:
         return card + (f" {spec.pts_per_summary}" if spec.pts_per_summary is not None else "")
     if isinstance(spec, OpSpec):
         return ".op"
+    if isinstance(spec, SensSpec):
+        tail = (f" ac {spec.sweep} {spec.points} {number_text(spec.fstart)} "
+                f"{number_text(spec.fstop)}" if spec.sweep else "")
+        return f".sens {spec.output.text}{tail}"
     if isinstance(spec, PzSpec):
         return f".pz {spec.in_p} {spec.in_n} {spec.out_p} {spec.out_n} {spec.input} {spec.which}"
     raise TypeError(f"not an analysis spec: {spec!r}")
