@@ -22,6 +22,7 @@ outputs (with --out DIR), for the outputs listed on the file's .print cards
   DIR/<stem>.noise.csv  freq,onoise,inoise           [Hz, V/sqrt(Hz), V/sqrt(Hz) or A/sqrt(Hz)]
   DIR/<stem>.pz.csv     kind,re,im                   (poles and zeros) [rad/s]
   DIR/<stem>.sens.csv   name,value (DC) or freq,<name>.re,<name>.im,... (AC)
+  DIR/<stem>.sp.csv     freq,S_1_1.re,S_1_1.im,...,Y_k_j [S],Z_k_j [Ohm]
 numbers are written with 17 significant digits. Existing CSV files in DIR are replaced.
 with --format raw: DIR/<stem>.raw, ngspice's binary rawfile holding every analysis in
 card order with all node voltages v(node) [V] and branch currents i(name) [A] (noise:
@@ -33,7 +34,7 @@ exit codes: 0 ok, 2 bad netlist, 3 singular circuit, 4 cannot write outputs.
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m analog", description="Run the analysis cards (.op .ac .tran .noise .pz .sens) "
+        prog="python -m analog", description="Run the analysis cards (.op .ac .tran .noise .pz .sens .sp) "
         "of a SPICE netlist with the exact linear solver.", epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("file", help="netlist (.net or .cir)")
@@ -70,7 +71,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{args.file}: no such file", file=sys.stderr)
         return 2
     if not netlist.analyses:
-        print(f"{args.file}: no analysis card (.op, .ac, .tran, .noise, .pz or .sens) to run", file=sys.stderr)
+        print(f"{args.file}: no analysis card (.op, .ac, .tran, .noise, .pz, .sens or .sp) to run", file=sys.stderr)
         return 2
     if args.out:
         try:
@@ -169,6 +170,18 @@ def _run(spec, system, args, stem: str):
             for kind, values in (("pole", res.poles), ("zero", res.zeros)):
                 for k, z in enumerate(values, 1):
                     print(f"  {kind}({k}) = {z.real: .9g}, {z.imag: .9g}")
+    elif spec.kind == "sp":
+        from .sp import sp
+        res = sp(system.netlist, spec)
+        if out:
+            res.to_csv(os.path.join(out, f"{stem}.sp.csv"))
+        else:
+            print(f".sp  {len(res.ports)} ports ({', '.join(res.ports)}), {len(res.freqs)} points "
+                  f"{res.freqs[0]:g} .. {res.freqs[-1]:g} Hz")
+            for name, v in res.vectors().items():
+                if name.startswith("S"):
+                    db = 20 * np.log10(np.maximum(np.abs(v), 1e-300))
+                    print(f"  {name:<8s} |S| dB  min {db.min():.6g}  max {db.max():.6g}")
     elif spec.kind == "sens":
         from .sens import sens
         res = sens(system.netlist, spec)
@@ -217,6 +230,11 @@ def _raw_plot(spec, system, args):
         from .pz import pz
         res = pz(system.netlist, spec)
         return rawfile.pz_plot(res.poles, res.zeros)
+    if spec.kind == "sp":
+        from .sp import sp
+        res = sp(system.netlist, spec)
+        return rawfile.RawPlot("SP Analysis", (("frequency", "frequency", res.freqs.astype(complex)),
+                               *((f"v({n})", "voltage", v) for n, v in res.vectors().items())))
     if spec.kind == "sens":
         from .sens import sens
         res = sens(system.netlist, spec)

@@ -30,7 +30,7 @@ __all__ = ["NgspiceError", "NgspiceNotFound", "NgspiceResult", "Plot", "find_ngs
 PLOT_KINDS = {"ac analysis": "ac", "transient analysis": "tran", "operating point": "op",
               "noise spectral density curves": "noise", "integrated noise": "noise_total",
               "dc transfer characteristic": "dc", "pole-zero analysis": "pz",
-              "sensitivity analysis": "sens"}
+              "sensitivity analysis": "sens", "sp analysis": "sp"}
 # Lines that mean the run failed even when ngspice exits with status 0 (a
 # singular matrix is "rescued" by gmin stepping, which changes the circuit).
 _FAILURE = re.compile(r"^\s*error\b|singular matrix|circuit not parsed|simulation\(s\) aborted"

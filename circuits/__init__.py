@@ -4,7 +4,8 @@ This layer has no numerics beyond reading values; it never imports ``analog``
 or ``isd``, nor lcapy or matplotlib (those are loaded lazily by the writers
 that need them).
 """
-from .directives import AcSpec, NoiseSpec, OpSpec, PrintSpec, Probe, PzSpec, SensSpec, TranSpec
+from .directives import (AcSpec, NoiseSpec, OpSpec, PrintSpec, Probe, PzSpec, SensSpec, SpSpec,
+                         TranSpec)
 from .elements import (CCCS, CCVS, GROUND, KINDS, VCCS, VCVS, Capacitor, CurrentSource,
                        Element, Exp, Inductor, Mutual, Pulse, Pwl, Resistor, Sin, Source, Stamper,
                        TrNoise, VoltageSource)
@@ -14,7 +15,7 @@ from .parser import parse_file, parse_string
 from .units import format_value, parse_value
 
 __all__ = [
-    "AcSpec", "NoiseSpec", "OpSpec", "PrintSpec", "Probe", "PzSpec", "SensSpec", "TranSpec", "CCCS", "CCVS", "GROUND",
+    "AcSpec", "NoiseSpec", "OpSpec", "PrintSpec", "Probe", "PzSpec", "SensSpec", "SpSpec", "TranSpec", "CCCS", "CCVS", "GROUND",
     "KINDS", "VCCS", "VCVS", "Capacitor", "CurrentSource", "Element", "Inductor", "Mutual",
     "Exp", "Pulse", "Pwl", "Resistor", "Sin", "Source", "Stamper", "TrNoise", "VoltageSource",
     "Diagnostic", "NetlistError", "SourceLoc", "Instance", "Netlist", "Param", "SubcktDef",

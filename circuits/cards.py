@@ -173,8 +173,12 @@ def build_element(tokens: list[Token], name: str, nodes_of: Callable[[list[Token
             return cls(**common, nodes=nodes, value=value, expr=expr, **kw)
         if letter in "vi":
             _need(tokens, 3, scope, "n+ n- [DC v] [AC mag [phase]] [waveform]")
-            return cls(**common, nodes=nodes_of(tokens[1:3]),
-                       **_source_fields(tokens[3:], scope, base_dir))
+            fields = _source_fields(tokens[3:], scope, base_dir)
+            if letter == "i" and ("portnum" in fields or "z0" in fields):
+                scope.fail(tokens[0].loc, "portnum/z0 belong to voltage sources (ngspice ports)")
+            if "z0" in fields and "portnum" not in fields:
+                scope.fail(tokens[0].loc, "z0 needs portnum: only a port has an internal impedance")
+            return cls(**common, nodes=nodes_of(tokens[1:3]), **fields)
         if letter in "eg":
             _need(tokens, 6, scope, "n+ n- nc+ nc- gain")
             if len(tokens) > 6:
@@ -251,6 +255,24 @@ def _source_fields(tokens: list[Token], scope: Scope, base_dir: str) -> dict:
                 continue
             args, i = _group(tokens, i + 1, scope)
             out["waveform"] = _waveform(tok, args, scope)
+        elif low in ("portnum", "z0"):
+            j = i + 2 if i + 2 < len(tokens) and tokens[i + 1].text == "=" else i + 1
+            if j >= len(tokens):
+                scope.fail(tok.loc, f"{low} needs a value")
+            v = scope.value(tokens[j], "port number" if low == "portnum" else "port impedance z0 [Ohm]")[0]
+            if low == "portnum" and (v != int(v) or v < 1):
+                scope.fail(tokens[j].loc, f"portnum must be a positive integer, got {v:g}")
+            if low == "z0" and v <= 0:
+                scope.fail(tokens[j].loc, f"z0 must be > 0 Ohm, got {v:g}")
+            out[low] = int(v) if low == "portnum" else v
+            i = j + 1
+        elif low in ("distof1", "distof2"):
+            # inputs of ngspice's .disto analysis; every analysis here is linear
+            j = i + 1
+            while j < len(tokens) and j < i + 3 and is_value_token(tokens[j]):
+                j += 1
+            scope.sink.warning(tok.loc, f"{tok.text.upper()} (a .disto input) is ignored")
+            i = j
         elif low in ("sffm", "am"):
             # modulated carriers are neither piecewise linear nor sums of exponentials,
             # so the exact transient cannot represent them

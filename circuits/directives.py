@@ -101,7 +101,21 @@ class SensSpec:
     kind = "sens"
 
 
-Analysis = AcSpec | TranSpec | NoiseSpec | OpSpec | PzSpec | SensSpec
+@dataclass(frozen=True)
+class SpSpec:
+    """``.sp dec|oct|lin N fstart fstop``: S-, Y- and Z-parameters of the ports (voltage
+    sources with ``portnum``) over a frequency sweep (ngspice 39)."""
+
+    sweep: Sweep
+    points: int
+    fstart: float
+    fstop: float
+    loc: SourceLoc = field(default=SourceLoc(), compare=False, repr=False)
+
+    kind = "sp"
+
+
+Analysis = AcSpec | TranSpec | NoiseSpec | OpSpec | PzSpec | SensSpec | SpSpec
 
 
 @dataclass(frozen=True)
@@ -144,4 +158,4 @@ class PrintSpec:
     loc: SourceLoc = field(default=SourceLoc(), compare=False, repr=False)
 
 
-ANALYSIS_CARDS = (".ac", ".tran", ".noise", ".op", ".pz", ".sens")
+ANALYSIS_CARDS = (".ac", ".tran", ".noise", ".op", ".pz", ".sens", ".sp")

@@ -4,7 +4,8 @@ from __future__ import annotations
 import math
 
 from .cards import CardError, Scope, is_value_token
-from .directives import AcSpec, NoiseSpec, OpSpec, PrintSpec, Probe, PzSpec, SensSpec, TranSpec
+from .directives import (AcSpec, NoiseSpec, OpSpec, PrintSpec, Probe, PzSpec, SensSpec, SpSpec,
+                         TranSpec)
 from .lexer import Token
 
 SWEEPS = ("dec", "oct", "lin")
@@ -35,6 +36,12 @@ def build_directive(tokens: list[Token], scope: Scope):
             return _pz(tokens, scope)
         if head == ".sens":
             return _sens(tokens, scope)
+        if head == ".sp":
+            kind, pts, f1, f2 = _sweep(tokens, 1, scope, ".sp")
+            if len(tokens) > 5:
+                scope.fail(tokens[5].loc, f"unexpected '{tokens[5].text}' after the .sp sweep "
+                           "(the noise option of .sp is not supported)")
+            return SpSpec(kind, pts, f1, f2, loc=tokens[0].loc)
         if head in (".print", ".plot"):  # .plot: a line-printer plot in ngspice, same outputs
             return _print(tokens, scope)
         if head in (".options", ".option", ".opt"):

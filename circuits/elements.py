@@ -338,16 +338,26 @@ class Source(Element):
 
 @dataclass(frozen=True)
 class VoltageSource(Source):
+    """A voltage source; with ``portnum N [z0 R]`` (ngspice 39) it is port N of an ``.sp``
+    analysis and has the internal series resistance ``z0`` [Ω] (default 50) in every
+    analysis: ``v(n+) − v(n−) − z0·i = value``."""
+
+    portnum: int | None = None
+    z0: float = 50.0
+
     letter: ClassVar[str] = "v"
     unit: ClassVar[str] = "V"
     n_branches: ClassVar[int] = 1
     description: ClassVar[str] = ("voltage   V<name> n+ n- [DC v] [AC mag [phase]] "
-                                  "[SIN(..)|EXP(..)|PULSE(..)|PWL(..)|TRNOISE(..)]")
+                                  "[SIN(..)|EXP(..)|PULSE(..)|PWL(..)|TRNOISE(..)] "
+                                  "[portnum N [z0 Ohm]]")
 
     def stamp(self, s: Stamper) -> None:
         a, b, k = s.node(self.nodes[0]), s.node(self.nodes[1]), s.branch(self.name)
         _incidence(s, a, b, k)
         s.add_b(k, self.name, 1.0)
+        if self.portnum is not None:
+            s.add_g(k, k, -self.z0)
 
 
 @dataclass(frozen=True)

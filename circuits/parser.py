@@ -14,7 +14,7 @@ from typing import Callable, Mapping
 from . import elements as el
 from .cards import CardError, Scope, build_element
 from .dotcards import build_directive, print_output_tokens
-from .directives import NoiseSpec, PrintSpec, PzSpec, SensSpec
+from .directives import NoiseSpec, PrintSpec, PzSpec, SensSpec, SpSpec
 from .errors import DiagnosticSink, SourceLoc
 from .expr import ExprError
 from .lexer import Card, Source, Token, card_text, lex_file, lex_text, strip_comment
@@ -22,7 +22,8 @@ from .netlist import Instance, Netlist, Param, SubcktDef
 from .params import ParamDef, ParamTable, param_defs
 
 SUPPORTED_CARDS = (".param", ".subckt", ".ends", ".include", ".ac", ".tran", ".noise", ".op",
-                   ".pz", ".sens", ".print", ".plot", ".options", ".title", ".end", ".global",
+                   ".pz", ".sens", ".sp", ".print", ".plot", ".options", ".title", ".end",
+                   ".global",
                    ".save/.probe (accepted; outputs come from .print)",
                    ".meas (accepted, not evaluated)", ".control/.endc (skipped)")
 UNSUPPORTED_LETTERS = {
@@ -215,7 +216,7 @@ class _Builder:
 
     def _dot(self, card: Card, path: str, scope: Scope) -> None:
         head = card.head
-        if head in (".ac", ".tran", ".noise", ".op", ".pz", ".sens", ".print", ".plot",
+        if head in (".ac", ".tran", ".noise", ".op", ".pz", ".sens", ".sp", ".print", ".plot",
                     ".options", ".option", ".opt"):
             if path:
                 self.sink.error(card.loc, f"{head} inside a .subckt is not supported")
@@ -378,7 +379,7 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
         b.card(card, "", lambda n: n, lambda n: n, table, ())
     elements = _cross_check(b.elements, sink, b.tokens)
     analyses = tuple(s for h, s in b.directives
-                     if h in (".ac", ".tran", ".noise", ".op", ".pz", ".sens"))
+                     if h in (".ac", ".tran", ".noise", ".op", ".pz", ".sens", ".sp"))
     prints = tuple(s for h, s in b.directives if h in (".print", ".plot"))
     options = tuple(kv for h, s in b.directives if h.startswith(".opt") for kv in s)
     prints = _check_outputs(elements, analyses, prints, sink, b.output_locs)
@@ -467,6 +468,15 @@ def _check_outputs(elements: list[el.Element], analyses, prints: tuple[PrintSpec
         if kept:
             kept_prints.append(dataclasses.replace(p, outputs=tuple(kept)))
     for a in analyses:
+        if isinstance(a, SpSpec):
+            ports = sorted((e.portnum, e.name) for e in elements
+                           if getattr(e, "portnum", None) is not None)
+            numbers = [p for p, _ in ports]
+            if not ports:
+                sink.error(a.loc, ".sp needs ports: voltage sources with 'portnum N'")
+            elif numbers != list(range(1, len(numbers) + 1)):
+                sink.error(a.loc, f".sp: ports must be numbered 1..{len(numbers)} once each, "
+                           f"got {', '.join(f'{n} ({s})' for n, s in ports)}")
         if isinstance(a, SensSpec):
             p = a.output
             bad = ([n for n in p.args if n != el.GROUND and n not in nodes] if p.quantity == "v"

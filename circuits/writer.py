@@ -34,7 +34,7 @@ from dataclasses import fields as dc_fields
 from typing import Callable, Literal, overload
 
 from . import elements as el
-from .directives import AcSpec, NoiseSpec, OpSpec, PrintSpec, PzSpec, SensSpec, TranSpec
+from .directives import AcSpec, NoiseSpec, OpSpec, PrintSpec, PzSpec, SensSpec, SpSpec, TranSpec
 from .expr import BinOp, Name, Neg, Node, Num, names, parse_expr
 from .lexer import Card, Token, card_text
 from .netlist import Instance, Netlist, SubcktDef
@@ -101,6 +101,8 @@ def _source_spec(e: el.Source) -> str:
         parts.append(f"AC {number_text(e.ac_mag)}" + (f" {number_text(e.ac_phase)}" if e.ac_phase else ""))
     if e.waveform is not None:
         parts.append(waveform_text(e.waveform))
+    if getattr(e, "portnum", None) is not None:
+        parts.append(f"portnum {e.portnum} z0 {number_text(e.z0)}")
     return "".join(" " + p for p in parts)
 
 
@@ -144,6 +146,8 @@ def analysis_card(spec: AcSpec | TranSpec | NoiseSpec | OpSpec) -> str:
         return card + (f" {spec.pts_per_summary}" if spec.pts_per_summary is not None else "")
     if isinstance(spec, OpSpec):
         return ".op"
+    if isinstance(spec, SpSpec):
+        return f".sp {spec.sweep} {spec.points} {number_text(spec.fstart)} {number_text(spec.fstop)}"
     if isinstance(spec, SensSpec):
         tail = (f" ac {spec.sweep} {spec.points} {number_text(spec.fstart)} "
                 f"{number_text(spec.fstop)}" if spec.sweep else "")
