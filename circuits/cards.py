@@ -202,8 +202,12 @@ def build_element(tokens: list[Token], name: str, nodes_of: Callable[[list[Token
                            "coefficient")
             l1, l2 = (rename(scope.name(t, "an inductor")) for t in tokens[1:3])
             value, expr = scope.value(tokens[3], "coupling coefficient")
-            if not 0 <= value <= 1:  # k = 0 (no coupling) is valid, as in ngspice
-                scope.fail(tokens[3].loc, f"coupling coefficient must be in [0, 1], got {value:g}")
+            # ngspice 39 takes any k: a negative one reverses the dot convention, and
+            # |k| > 1 (a coupling that stores negative energy) only draws a warning
+            if abs(value) > 1:
+                scope.sink.warning(tokens[3].loc, f"coupling coefficient {value:g}: |k| > 1 "
+                                   "makes the inductance matrix indefinite (not positive "
+                                   "definite): the circuit can be unstable")
             return cls(**common, nodes=(), inductors=(l1, l2), value=value, expr=expr)
     except CardError:
         return None

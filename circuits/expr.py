@@ -2,9 +2,13 @@
 
 Grammar (precedence low → high)::
 
-    expr   := term (('+' | '-') term)*
+    expr   := or ('?' expr ':' expr)?              (ngspice's ternary_fcn(c, a, b))
+    or     := and ('||' and)*
+    and    := cmp ('&&' cmp)*
+    cmp    := sum (('==' | '!=' | '<' | '<=' | '>' | '>=') sum)?   (1 or 0)
+    sum    := term (('+' | '-') term)*
     term   := unary (('*' | '/') unary)*
-    unary  := ('+' | '-') unary | power
+    unary  := ('+' | '-' | '!') unary | power      (!x is x == 0)
     power  := atom (('**' | '^') signed)?       (no chains: a^b^c is an error)
     signed := ('+' | '-') signed | atom
     atom   := NUMBER | NAME | NAME '(' expr (',' expr)* ')' | '(' expr ')'
@@ -43,7 +47,20 @@ FUNCTIONS: dict[str, tuple[Callable[..., float], int]] = {
     "tan": (math.tan, 1), "atan": (math.atan, 1), "sinh": (math.sinh, 1),
     "cosh": (math.cosh, 1), "tanh": (math.tanh, 1), "pow": (math.pow, 2),
     "min": (min, 2), "max": (max, 2),
+    # ngspice 39's numparam functions (values checked against ngspice itself): int
+    # truncates, nint rounds half to even, pwr(x, y) = |x|^y, sqr(x) = x²
+    "sgn": (lambda x: float((x > 0) - (x < 0)), 1), "int": (lambda x: float(math.trunc(x)), 1),
+    "nint": (lambda x: float(round(x)), 1), "floor": (lambda x: float(math.floor(x)), 1),
+    "ceil": (lambda x: float(math.ceil(x)), 1), "asin": (math.asin, 1), "acos": (math.acos, 1),
+    "arctan": (math.atan, 1), "asinh": (math.asinh, 1), "acosh": (math.acosh, 1),
+    "atanh": (math.atanh, 1), "pwr": (lambda x, y: math.pow(abs(x), y), 2),
+    "sqr": (lambda x: x * x, 1),
+    "ternary_fcn": (lambda c, a, b: a if c else b, 3),
 }
+#: Comparison and logical operators: their value is 1.0 (true) or 0.0.
+LOGICAL = {"==": lambda a, b: a == b, "!=": lambda a, b: a != b, "<": lambda a, b: a < b,
+           "<=": lambda a, b: a <= b, ">": lambda a, b: a > b, ">=": lambda a, b: a >= b,
+           "&&": lambda a, b: (a != 0) & (b != 0), "||": lambda a, b: (a != 0) | (b != 0)}
 CONSTANTS = {"pi": math.pi}
 MAX_NESTING = 50
 MIL_IN_EXPRESSION = ("'{text}': ngspice 39 reads 'mil' as milli inside .param values and "
@@ -97,7 +114,7 @@ _TOKEN = re.compile(r"""
     (?P<ws>\s+)
   | (?P<num>(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?[a-zA-Z]*)
   | (?P<name>[A-Za-z_][A-Za-z0-9_.]*)
-  | (?P<op>\*\*|[-+*/^(),])
+  | (?P<op>\*\*|==|!=|<=|>=|&&|\|\||[-+*/^(),<>!?:])
 """, re.VERBOSE)
 
 
@@ -149,6 +166,42 @@ class _Parser:
         return node
 
     def expr(self) -> Node:
+        node = self.lor()
+        if self.peek()[1] == "?":
+            _, _, off = self.take()
+            self.deeper(off)
+            yes = self.expr()
+            self.expect(":")
+            no = self.expr()
+            self.depth -= 1
+            node = Call("ternary_fcn", (node, yes, no), off)
+        return node
+
+    def lor(self) -> Node:
+        node = self.land()
+        while self.peek()[1] == "||":
+            _, op, off = self.take()
+            node = BinOp(op, node, self.land(), off)
+        return node
+
+    def land(self) -> Node:
+        node = self.cmp()
+        while self.peek()[1] == "&&":
+            _, op, off = self.take()
+            node = BinOp(op, node, self.cmp(), off)
+        return node
+
+    def cmp(self) -> Node:
+        node = self.sum()
+        if self.peek()[1] in ("==", "!=", "<", "<=", ">", ">="):
+            _, op, off = self.take()
+            node = BinOp(op, node, self.sum(), off)
+            if self.peek()[1] in ("==", "!=", "<", "<=", ">", ">="):
+                raise ExprError("chained comparisons a < b < c are ambiguous: add "
+                                "parentheses or &&", self.peek()[2])
+        return node
+
+    def sum(self) -> Node:
         node = self.term()
         while self.peek()[1] in ("+", "-"):
             _, op, off = self.take()
@@ -164,11 +217,13 @@ class _Parser:
 
     def unary(self) -> Node:
         kind, text, off = self.peek()
-        if text in ("+", "-"):
+        if text in ("+", "-", "!"):
             self.take()
             self.deeper(off)
             operand = self.unary()
             self.depth -= 1
+            if text == "!":
+                return BinOp("==", operand, Num(0.0, off), off)
             return Neg(operand, off) if text == "-" else operand
         return self.power()
 
@@ -301,6 +356,9 @@ def _eval(node: Node, lookup: Callable[[str, int], float]) -> float:
         if len(node.args) != arity:
             raise ExprError(f"{node.func}() takes {arity} argument(s), got {len(node.args)}",
                             node.offset)
+        if node.func == "ternary_fcn":  # only the chosen branch is evaluated
+            chosen = node.args[1] if _eval(node.args[0], lookup) != 0 else node.args[2]
+            return _eval(chosen, lookup)
         args = [_eval(a, lookup) for a in node.args]
         try:
             result = func(*args)
@@ -324,6 +382,8 @@ def _eval(node: Node, lookup: Callable[[str, int], float]) -> float:
 
 
 def _binop(node: BinOp, left: float, right: float) -> float:
+    if node.op in LOGICAL:
+        return 1.0 if LOGICAL[node.op](left, right) else 0.0
     try:
         if node.op == "+":
             result = left + right
@@ -367,7 +427,12 @@ def _array_functions() -> dict[str, Callable[..., Any]]:
     table = {"sqrt": np.sqrt, "exp": np.exp, "ln": np.log, "log": np.log, "log10": np.log10,
              "abs": np.abs, "sin": np.sin, "cos": np.cos, "tan": np.tan, "atan": np.arctan,
              "sinh": np.sinh, "cosh": np.cosh, "tanh": np.tanh, "pow": np.power,
-             "min": py_min, "max": py_max}
+             "min": py_min, "max": py_max, "sgn": np.sign, "int": np.trunc, "nint": np.rint,
+             "floor": np.floor, "ceil": np.ceil, "asin": np.arcsin, "acos": np.arccos,
+             "arctan": np.arctan, "asinh": np.arcsinh, "acosh": np.arccosh,
+             "atanh": np.arctanh, "pwr": lambda x, y: np.power(np.abs(x), y),
+             "sqr": lambda x: x * x,
+             "ternary_fcn": lambda c, a, b: np.where(c != 0, a, b)}
     assert table.keys() == FUNCTIONS.keys()  # a new scalar function needs its twin here
     return table
 
@@ -448,6 +513,8 @@ def _eval_array(node: Node, lookup: Callable[[str, int], Any]) -> Any:
             raise ExprError(f"{node.func}() takes {arity} argument(s), got {len(node.args)}",
                             node.offset)
         args = [_eval_array(a, lookup) for a in node.args]
+        if node.func == "ternary_fcn":  # a NaN in the branch not taken does not matter
+            return _clean(_array_functions()[node.func](*args), args[0])
         return _clean(_array_functions()[node.func](*args), *args)
     spine = []  # the left spine of a long chain, in a loop as in _eval
     while isinstance(node, BinOp):
@@ -464,6 +531,8 @@ def _eval_array(node: Node, lookup: Callable[[str, int], Any]) -> Any:
             result = acc * right
         elif op.op == "/":
             result = acc / right
+        elif op.op in LOGICAL:
+            result = LOGICAL[op.op](acc, right).astype(float)
         else:
             result = np.power(acc, right)
         acc = _clean(result, acc, right)

@@ -239,6 +239,10 @@ def _lex_lines(lines: list[str], path: str, first_line: int, base: str, stack: l
             continue
         if not stripped or stripped.startswith("*"):
             continue
+        if stripped.startswith("%"):  # ngspice 39 reads it as a comment, with a warning
+            sink.warning(loc, "a line starting with '%' is taken as a comment (as ngspice); "
+                         "write '*' for comments")
+            continue
         if low.startswith(".control"):
             in_control = loc
             sink.warning(loc, ".control ... .endc block skipped (ngspice scripting is not "
@@ -275,8 +279,9 @@ def _lex_lines(lines: list[str], path: str, first_line: int, base: str, stack: l
             cards.extend(list(c.tokens) for c in _include(tokens, base, stack, files, sink))
             continue
         cards.append(tokens)
-    if in_control is not None:
-        sink.error(in_control, ".control block is not closed by .endc")
+    if in_control is not None:  # ngspice 39 warns "Missing .endc" and runs the circuit
+        sink.warning(in_control, ".control block is not closed by .endc: the rest of the "
+                     "file is skipped with it")
     # structure cards are kept even when broken, so that one bad character does
     # not turn a whole .subckt body into top-level cards
     return [Card(tuple(t)) for k, t in enumerate(cards)

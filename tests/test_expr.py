@@ -146,7 +146,7 @@ def test_errors_carry_offsets(text, offset, message):
 
 def test_unknown_function_lists_the_known_ones():
     with pytest.raises(ExprError, match="known: .*sqrt"):
-        ev("sqr(2)")
+        ev("sqrtt(2)")
 
 
 def test_expr_error_is_a_value_error():
@@ -157,7 +157,7 @@ UNSAFE = [
     "__import__('os')", "__import__", "__import__(os)", "a.__class__", "().__class__",
     "x.__class__.__bases__", "open('f')", "eval(1)", "exec(1)", "globals()", "os.system(1)",
     "[1]", "{1: 2}", "lambda: 1", "1 if 1 else 2", "a[0]", "a;b", "a = 1", "`1`", "f'x'",
-    "\"s\"", "1 .real", "(1).real", "not 1", "1 and 2", "1 < 2", "1 == 1", "~1", "1 % 2",
+    "\"s\"", "1 .real", "(1).real", "not 1", "1 and 2", "1 < 2 < 3", "1 = 1", "~1", "1 % 2",
     "1 // 2", "1 << 2", "__builtins__", "getattr(a, 'b')", "sqrt.__call__(4)",
 ]
 
@@ -229,3 +229,53 @@ def test_shared_expressions_match_ngspice(ngspice, tmp_path):
     # numbers' parsing, libm functions within an ulp)
     for k, text in enumerate(SHARED):
         assert ev(text) == pytest.approx(got[k], rel=NGSPICE_PRINT + 16 * EPS, abs=1e-300), text
+
+
+NGSPICE_FUNCTIONS = """ngspice numparam functions and operators
+V1 a1 0 {sgn(-3)}
+V2 a2 0 {int(-2.7)}
+V3 a3 0 {nint(2.5)}
+V4 a4 0 {nint(-2.5)}
+V5 a5 0 {nint(3.5)}
+V6 a6 0 {ceil(-2.5)}
+V7 a7 0 {asin(0.5) + acos(0.5) + arctan(1)}
+V8 a8 0 {asinh(1) + acosh(2) + atanh(0.5)}
+V9 a9 0 {pwr(-2,3)}
+V10 a10 0 {sqr(-3) + pwr(-2,0.5)}
+V11 a11 0 {1 > 2 ? 5 : 7}
+V12 a12 0 {(2 >= 2) + (1 == 1) + (3 != 3) + (1 < 2)*10 + (2 <= 1)*100}
+V13 a13 0 {(1 && 0) + (1 || 0)*2 + !0 * 4}
+V14 a14 0 {int(2.7) + floor(2.5)}
+V15 a15 0 {0 ? 1/0 : 3}
+.op
+.end
+"""
+
+
+@pytest.mark.ngspice
+def test_ngspice_functions_and_operators_agree_with_ngspice(ngspice):
+    """ngspice prints numparam values through ~15-digit text, so agreement is 1e-14."""
+    from analog.ngspice import run
+    from analog.op import op
+    from circuits import parse_string
+
+    ours = op(parse_string(NGSPICE_FUNCTIONS))
+    ref = run(NGSPICE_FUNCTIONS, executable=ngspice).op
+    for k in range(1, 16):
+        assert ours[f"v(a{k})"] == pytest.approx(ref[f"v(a{k})"][0], rel=1e-14, abs=1e-14), k
+    assert ours["v(a15)"] == 3.0  # the branch not taken (1/0) is never evaluated
+
+
+def test_operator_precedence_and_arrays():
+    import numpy as np
+
+    from circuits.expr import evaluate_array
+    assert ev("1 + 2 > 2 && 3 < 4") == 1.0      # + before >, > before &&
+    assert ev("0 || 1 && 0") == 0.0             # && before ||
+    assert ev("1 ? 2 : 0 ? 3 : 4") == 2.0       # the ternary nests to the right
+    assert ev("-2 > -3") == 1.0 and ev("!(2 > 1)") == 0.0
+    with pytest.raises(ExprError, match="chained comparisons"):
+        ev("1 < 2 < 3")
+    x = np.array([-1.0, 0.0, 2.0])
+    got = evaluate_array(parse_expr("x > 0 ? sqrt(x) : sgn(x)"), {"x": x})
+    np.testing.assert_array_equal(got, [-1.0, 0.0, np.sqrt(2.0)])

@@ -91,8 +91,12 @@ def test_evaluate_array_equals_the_scalar_evaluator_per_design(text):
 
 def test_evaluate_array_has_a_twin_for_every_function_and_checks_arity():
     for name, (_, arity) in FUNCTIONS.items():
-        text = f"{name}({', '.join(['0.5'] * arity)})"
-        assert float(evaluate_array(parse_expr(text), {})) == evaluate(parse_expr(text), {})
+        arg = "1.5" if name == "acosh" else "0.5"  # acosh is defined from 1 on
+        text = f"{name}({', '.join([arg] * arity)})"
+        # numpy's vectorised elementary functions (SVML on AVX-512 CPUs) may differ from
+        # libm's by a few ulps (numpy documents ≤ 4): the twins agree to that, not bitwise
+        assert float(evaluate_array(parse_expr(text), {})) == pytest.approx(
+            evaluate(parse_expr(text), {}), rel=8 * np.finfo(float).eps, abs=0)
         with pytest.raises(ExprError, match="argument"):
             evaluate_array(parse_expr(f"{name}({', '.join(['0.5'] * (arity + 1))})"), {})
     with pytest.raises(ExprError, match="unknown function 'foo'"):
@@ -254,8 +258,9 @@ def test_a_coupling_outside_0_1_is_nan_for_that_design():
     par = make(MUTUAL, ["kc"])
     v = par.values({"kc": [0.5, 1.0, 1.5, 0.0]})["k1"]
     assert v[:2].tolist() == [0.5, 1.0] and np.isnan(v[2:]).all()
-    with pytest.raises(NetlistError, match="coupling coefficient"):
-        par.netlist_at({"kc": 1.5})
+    # as a netlist, |k| > 1 is valid (ngspice runs it) and draws a warning
+    net = par.netlist_at({"kc": 1.5})
+    assert any("|k| > 1" in w.message for w in net.warnings)
 
 
 # --------------------------------------------------------------------------- shapes, NaN

@@ -69,7 +69,6 @@ CASES = [
     ("F1 a 0 «{} 2", r"expected the name of the controlling voltage source"),
     ("K1 L1 «L2 0.5\nL1 a 0 1", r"K1: 'L2' does not exist; K couples two inductors"),
     ("K1 «R1 L1 0.5\nL1 a 0 1\nR1 a 0 1", r"'R1' is a Resistor"),
-    ("K1 L1 L2 «1.5\nL1 a 0 1\nL2 b 0 1", r"coupling coefficient must be in \[0, 1\], got 1\.5"),
     ("K1 L1 «L1 1\nL1 a 0 1", r"couples 'L1' with itself"),
     # sources
     ("V1 a 0 «foo", r"unexpected 'foo' in source \(expected DC, AC, SIN, EXP, PULSE, PWL or TRNOISE\)"),
@@ -113,7 +112,6 @@ CASES = [
     ("R1 a b «\"x", r"unterminated \"quote\""),
     ("R1 a b 1«}", r"unbalanced '\}'"),
     ("«+ R1 a b 1", r"continuation line '\+' with nothing to continue"),
-    ("«.control\nrun", r"\.control block is not closed by \.endc"),
     # analysis cards
     (".ac «foo 10 1 2", r"sweep type must be dec, oct or lin, got 'foo'"),
     (".ac dec «1.5 1 2", r"number of points must be a positive integer, got 1\.5"),

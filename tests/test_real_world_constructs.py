@@ -83,6 +83,14 @@ X1 b1 bias
 X2 b2 bias
 R3 b1 b2 1k
 """,
+    "negative_coupling": """a negative coupling coefficient reverses the dot convention
+V1 in 0 dc 0 ac 1
+R1 in a 10
+L1 a 0 1m
+R2 b 0 10
+L2 b 0 4m
+K1 L1 L2 -0.7
+""",
 }
 
 OUTPUTS = {
@@ -93,6 +101,7 @@ OUTPUTS = {
     "zero_coupling": ["v(a)", "v(b)"],
     "nested_subckt": ["v(out)", "v(x1.mid)"],
     "global_net": ["v(b1)", "v(b2)"],
+    "negative_coupling": ["v(a)", "v(b)"],
 }
 
 
@@ -152,3 +161,27 @@ def test_written_decks_keep_the_resistor_parameters():
     assert (r2.ac, r2.m, r2.tc1, r2.tc2, r2.dtemp) == (3e3, 2.0, 1e-3, 1e-5, 5.0)
     r3 = [e for e in again.elements if e.name == "R3"][0]
     assert r3.noisy is False
+
+
+def test_lines_ngspice_reads_leniently():
+    """'%' comment lines, a .control block left open, .print pz all, and |k| > 1: ngspice
+    39 warns and runs each; so do we, with a warning where ngspice warns."""
+    net = parse_string("""lenient lines
+% a comment in another simulator's style
+V1 in 0 dc 0 ac 1
+R1 in out 1k
+C1 out 0 1n
+L1 out 0 1m
+L2 x 0 1m
+R2 x 0 1k
+K1 L1 L2 1.005
+.pz in 0 out 0 vol pz
+.print pz all
+.control
+run
+""")
+    messages = " | ".join(w.message for w in net.warnings)
+    assert "'%' is taken as a comment" in messages
+    assert "not closed by .endc" in messages
+    assert "|k| > 1" in messages
+    assert [a.kind for a in net.analyses] == ["pz"] and not net.prints
