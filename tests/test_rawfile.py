@@ -141,3 +141,44 @@ def test_fast_csv_path_is_the_csv_module_byte_for_byte(tmp_path):
     for row in zip(*cols):
         w.writerow([f"{float(v):.17g}" for v in row])
     assert path.read_bytes() == buf.getvalue().encode()
+
+
+NEW_ANALYSES = """pz, sens and sp through the command line
+V1 in 0 dc 1 ac 1 portnum 1 z0 50
+V2 out 0 dc 0 ac 0 portnum 2 z0 75
+R1 in m 100
+C1 m 0 1n
+L1 m out 1u
+.pz in 0 m 0 vol pz
+.sens v(m)
+.sp dec 5 1meg 100meg
+.end
+"""
+
+
+def test_pz_sens_and_sp_reach_csv_and_rawfile(tmp_path):
+    from analog.pz import pz
+    from analog.sens import sens
+    from analog.sp import sp
+
+    (tmp_path / "deck.cir").write_text(NEW_ANALYSES)
+    for fmt in ("csv", "raw"):
+        proc = run_cli("deck.cir", "--out", fmt, "--format", fmt, cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr
+    net = parse_string(NEW_ANALYSES)
+    p, s, q = pz(net), sens(net), sp(net)
+    def table(name: str) -> list[list[str]]:
+        with open(tmp_path / "csv" / name, newline="") as fh:
+            return list(csv.reader(fh))
+
+    rows = table("deck.pz.csv")[1:]
+    got = np.array([complex(float(r[1]), float(r[2])) for r in rows])
+    np.testing.assert_array_equal(got, np.concatenate([p.poles, p.zeros]))
+    rows = dict(table("deck.sens.csv")[1:])
+    assert {k: float(v) for k, v in rows.items()} == dict(zip(s.names, s.values.tolist()))
+    plots = {pl.kind: pl for pl in read_raw((tmp_path / "raw" / "deck.raw").read_bytes())}
+    assert set(plots) == {"pz", "sens", "sp"}
+    np.testing.assert_array_equal(plots["sp"]["v(s_2_1)"], q.vectors()["S_2_1"])
+    assert plots["sens"]["v(r1)"][0] == s["r1"]
+    header = table("deck.sp.csv")[0]
+    assert header[:3] == ["freq", "S_1_1.re", "S_1_1.im"] and "Z_2_2.im" in header
