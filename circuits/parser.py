@@ -92,8 +92,9 @@ def node_name(tok: Token, sink: DiagnosticSink) -> str:
 # --------------------------------------------------------------------------- structure
 def _split(cards: tuple[Card, ...], sink: DiagnosticSink) -> tuple[list[Card], dict[str, SubcktDef]]:
     """Top-level cards and the subcircuit definitions.  A ``.subckt`` nested in another
-    is defined where it stands (a stack of open definitions) and, unlike ngspice's local
-    scope, is visible everywhere; two nested definitions of one name are a duplicate."""
+    is local to it, as in ngspice: it is stored under its qualified name
+    ``parent/name`` and instances inside the parent find it first (see
+    :meth:`_Builder._resolve`), so two parents may each define their own ``sub``."""
     top: list[Card] = []
     subckts: dict[str, SubcktDef] = {}
     stack: list[tuple[Card, list[Card]]] = []
@@ -105,7 +106,8 @@ def _split(cards: tuple[Card, ...], sink: DiagnosticSink) -> tuple[list[Card], d
             if not stack:
                 sink.error(card.loc, ".ends without .subckt")
                 continue
-            _define(*stack.pop(), subckts, sink)
+            scope = "/".join(_subckt_name(c).lower() for c, _ in stack[:-1])
+            _define(*stack.pop(), subckts, sink, scope)
         elif stack:
             stack[-1][1].append(card)
         else:
@@ -134,12 +136,13 @@ def _default_defs(head: Card, sink: DiagnosticSink) -> dict[str, ParamDef]:
     return param_defs([Card((head.tokens[0], *kv))], sink, what=f".subckt {_subckt_name(head)}")
 
 
-def _define(head: Card, body: list[Card], subckts: dict[str, SubcktDef], sink: DiagnosticSink) -> None:
+def _define(head: Card, body: list[Card], subckts: dict[str, SubcktDef], sink: DiagnosticSink,
+            scope: str = "") -> None:
     toks = list(head.tokens)
     if len(toks) < 2 or toks[1].kind != "word":
         sink.error(head.loc, ".subckt needs a name and its ports")
         return
-    name = toks[1].lower
+    name = f"{scope}/{toks[1].lower}" if scope else toks[1].lower
     port_toks, _ = _header(head)
     ports = []
     for t in port_toks:
@@ -252,6 +255,16 @@ class _Builder:
             self.sink.error(card.loc, f"unsupported card '{card.tokens[0].text}' "
                             f"(supported: {', '.join(SUPPORTED_CARDS)})")
 
+    def _resolve(self, name: str, stack: tuple[str, ...]) -> str:
+        """The definition an instance inside ``stack[-1]`` means by ``name``: one nested in
+        the enclosing definition (or in its parents, innermost first), else the global one."""
+        scope = stack[-1] if stack else ""
+        while scope:
+            if f"{scope}/{name}" in self.subckts:
+                return f"{scope}/{name}"
+            scope = scope.rpartition("/")[0]
+        return name
+
     def _instance(self, toks: list[Token], path: str, nodes: Callable[[str], str],
                   parent: ParamTable, stack: tuple[str, ...]) -> None:
         scope = Scope(parent.lookup, self.sink)
@@ -261,11 +274,11 @@ class _Builder:
             self.sink.error(toks[0].loc, f"{toks[0].text}: expected X<name> nodes... subckt [k=v ...]")
             return
         sub_tok = rest[k - 1]
-        sub_name = sub_tok.lower
+        sub_name = self._resolve(sub_tok.lower, stack)
         local = toks[0].text
         inst_path = f"{path}.{local.lower()}" if path else local.lower()
         if sub_name not in self.subckts:
-            known = ", ".join(sorted(self.subckts)) or "none defined"
+            known = ", ".join(sorted(n for n in self.subckts if "/" not in n)) or "none defined"
             self.sink.error(sub_tok.loc, f"unknown subcircuit '{sub_tok.text}' (known: {known})")
             return
         sub = self.subckts[sub_name]

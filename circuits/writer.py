@@ -191,15 +191,21 @@ def _directives(netlist: Netlist, ngspice: bool) -> list[str]:
 
 
 def _used_subckts(netlist: Netlist) -> list[SubcktDef]:
-    return [s for s in netlist.subckts if s.name in {i.subckt for i in netlist.instances}]
+    """The used top-level definitions; a nested one (``parent/name``) is written inside
+    its parent by :func:`_subckt_lines`."""
+    used = {i.subckt for i in netlist.instances}
+    return [s for s in netlist.subckts if s.name in used and "/" not in s.name]
 
 
 def _subckt_lines(s: SubcktDef, body: Callable[[Card], str],
-                  rhs: Callable[[str], str]) -> list[str]:
-    head = f".subckt {s.name} {' '.join(s.ports)}"
+                  rhs: Callable[[str], str], defs: tuple[SubcktDef, ...] = ()) -> list[str]:
+    local = s.name.rpartition("/")[2]
+    head = f".subckt {local} {' '.join(s.ports)}"
     if s.default_text:
         head += " params: " + " ".join(f"{n}={rhs(t)}" for n, t in s.default_text)
-    return [head, *(body(c) for c in s.body), f".ends {s.name}"]
+    inner = [line for d in defs if d.name.rpartition("/")[0] == s.name
+             for line in _subckt_lines(d, body, rhs, defs)]
+    return [head, *inner, *(body(c) for c in s.body), f".ends {local}"]
 
 
 def _top_items(netlist: Netlist) -> list[el.Element | Instance]:
@@ -256,7 +262,7 @@ def to_net(netlist: Netlist) -> str:
     """
     lines = [f".param {p.name}={_rhs(p.expr)}" for p in netlist.params]
     for s in _used_subckts(netlist):
-        lines += _subckt_lines(s, lambda c: card_text(c.tokens), _rhs)
+        lines += _subckt_lines(s, lambda c: card_text(c.tokens), _rhs, netlist.subckts)
     lines += _top_cards(netlist, exprs=True) + _directives(netlist, ngspice=False) + [".end"]
     return netlist.title + "\n" + "\n".join(_wrap(x) for x in lines) + "\n"
 
@@ -287,7 +293,7 @@ def to_ngspice(netlist: Netlist, flatten: bool = True) -> str:
     else:
         lines += [f".param {p.name}={number_text(p.value)}" for p in netlist.params]
         for s in _used_subckts(netlist):
-            lines += _subckt_lines(s, _ngspice_body_card, _ngspice_rhs)
+            lines += _subckt_lines(s, _ngspice_body_card, _ngspice_rhs, netlist.subckts)
         lines += _top_cards(netlist, exprs=False)
     lines += _directives(netlist, ngspice=True) + [".end"]
     return (netlist.title or "untitled") + "\n" + "\n".join(_wrap(x) for x in lines) + "\n"

@@ -48,6 +48,8 @@ class StudyConfig:
         _check(isinstance(self.road_class, str) and self.road_class.upper() in ISO_CLASSES, "road_class",
                f"one of {', '.join(ISO_CLASSES)}", self.road_class)
         _positive(self.speed_kmh, "speed_kmh", "km/h")
+        _check(self.speed_kmh <= MAX_SPEED_KMH, "speed_kmh",
+               f"a road vehicle's speed, <= {MAX_SPEED_KMH:g} km/h", self.speed_kmh)
         _check(isinstance(self.road_form, str) and self.road_form in ("standard", "paper"), "road_form", "'standard' or 'paper'",
                self.road_form)
         _check(isinstance(self.white_noise, str) and self.white_noise in WHITE_NOISE, "white_noise", f"one of {', '.join(WHITE_NOISE)}",
@@ -66,21 +68,40 @@ class StudyConfig:
         _positive(self.sim_dt, "sim_dt", "s")
         _check(isinstance(self.params, dict), "params", "an object of parameter values", self.params)
         _check(self.sim_dt < self.sim_duration / 100, "sim_dt", "< sim_duration/100 s", self.sim_dt)
+        _check(self.sim_duration / self.sim_dt <= MAX_SIM_STEPS, "sim_duration",
+               f"at most {MAX_SIM_STEPS:.0e} steps of sim_dt (the time cross-check holds every "
+               "state at every step)", self.sim_duration)
         for k, v in self.params.items():
             _check(isinstance(k, str) and _num(v), f"params.{k}", "a finite number (SI units)", v)
 
 
 def _num(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    if not isinstance(v, (int, float)) or isinstance(v, bool):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:  # an integer beyond the float range
+        return False
+
+
+def _shown(v) -> str:
+    text = repr(v)
+    return text if len(text) <= 60 else f"{text[:40]}… ({len(text)} characters)"
 
 
 def _check(ok: bool, key: str, expected: str, got) -> None:
     if not ok:
-        raise ConfigError(f"config key '{key}': expected {expected}, got {got!r}")
+        raise ConfigError(f"config key '{key}': expected {expected}, got {_shown(got)}")
 
 
 def _positive(v, key: str, unit: str) -> None:
     _check(_num(v) and v > 0, key, f"a number > 0 [{unit}]", v)
+
+
+#: Bounds that keep a run finite: the fastest road vehicles, and 5e6 steps of the time
+#: cross-check (~1 GB of states; the default is 1e6).
+MAX_SPEED_KMH = 500.0
+MAX_SIM_STEPS = 5e6
 
 
 def load_config(path: str | os.PathLike | None) -> StudyConfig:
@@ -101,6 +122,9 @@ def load_config(path: str | os.PathLike | None) -> StudyConfig:
             data = json.loads(raw.decode("utf-8"))
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{path}:{exc.lineno}:{exc.colno}: invalid JSON: {exc.msg}") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: invalid {'TOML' if path.endswith('.toml') else 'JSON'}: "
+                          "nested too deeply") from None
     except Exception as exc:  # tomllib.TOMLDecodeError, UnicodeDecodeError
         raise ConfigError(f"{path}: invalid {'TOML' if path.endswith('.toml') else 'JSON'}: {exc}") from None
     if not isinstance(data, dict):

@@ -50,6 +50,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except CheckError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
+    except (ValueError, ArithmeticError) as exc:
+        # a numerical failure of the model itself (e.g. params that make the seat unstable)
+        print(f"error: the study cannot be computed with this configuration: {exc}",
+              file=sys.stderr)
+        return 3
     if not result.optimized.feasible:
         print("error: the optimiser found no design meeting the constraints; nothing is reported "
               "as an optimum (try more particles/iterations or a larger SWS limit)", file=sys.stderr)

@@ -88,6 +88,8 @@ def load_spec(path: str, km_override: float | None = None) -> Spec:
         data = json.loads(text, parse_constant=lambda c: math.nan)
     except json.JSONDecodeError as exc:
         raise SpecError(f"{path}:{exc.lineno}:{exc.colno}: error: invalid JSON: {exc.msg}") from None
+    except RecursionError:
+        raise SpecError(f"{path}: error: invalid JSON: nested too deeply") from None
     if not isinstance(data, dict):
         raise SpecError(f"{path}: error: the top level must be a JSON object "
                         f"with keys {', '.join(_KEYS)}")

@@ -15,6 +15,7 @@ each curve's peak.  matplotlib is imported only to plot.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from pathlib import Path
@@ -23,6 +24,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from analog.ac import ac
+from analog.errors import SingularCircuitError
 from circuits import NetlistError, Netlist, parse_file
 
 NETLISTS = Path(__file__).resolve().parent.parent / "netlists"
@@ -34,7 +36,7 @@ DESIGNS: dict[str, str] = {
 }
 #: Body → node of the seat netlists.
 BODIES: dict[str, str] = {"seat": "seat", "head": "xh.head", "viscera": "xh.viscera"}
-EXIT_OK, EXIT_BAD_INPUT = 0, 2
+EXIT_OK, EXIT_BAD_INPUT, EXIT_NUMERICAL, EXIT_CANNOT_WRITE = 0, 2, 3, 4
 
 
 def transmissibility(netlist: Netlist, nodes: Sequence[str], freqs: np.ndarray,
@@ -108,8 +110,15 @@ def plot(data: Mapping[str, Mapping[str, np.ndarray]], freqs: np.ndarray,
     return paths
 
 
+#: Bounds of the sweep: a seat's transmissibility is a 0.1–100 Hz matter; a plot needs no
+#: more than this many points (10 million took 491 s and 7.6 GB).
+MAX_FREQUENCY = 1e6
+MAX_POINTS = 100_000
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m isd.transmissibility``; returns the exit code (0 ok, 2 bad input)."""
+    """``python -m isd.transmissibility``; returns the exit code (0 ok, 2 bad input, 3 a
+    singular circuit, 4 cannot write)."""
     p = argparse.ArgumentParser(
         prog="python -m isd.transmissibility",
         description="Plot the seat, head and viscera acceleration transmissibility "
@@ -125,8 +134,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = p.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
-    if not 0 < args.fmin < args.fmax or args.points < 2:
-        print("error: need 0 < --fmin < --fmax and --points >= 2", file=sys.stderr)
+    if not (math.isfinite(args.fmin) and math.isfinite(args.fmax)
+            and 0 < args.fmin < args.fmax <= MAX_FREQUENCY):
+        print(f"error: need 0 < --fmin < --fmax <= {MAX_FREQUENCY:g} Hz (finite), got "
+              f"--fmin {args.fmin:g} --fmax {args.fmax:g}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if not 2 <= args.points <= MAX_POINTS:
+        print(f"error: need 2 <= --points <= {MAX_POINTS}, got {args.points}", file=sys.stderr)
         return EXIT_BAD_INPUT
     out = Path(args.output)
     names = ["transmissibility.png"] + [f"transmissibility_{b}.png" for b in BODIES]
@@ -141,12 +155,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except NetlistError as exc:
         print(exc, file=sys.stderr)
         return EXIT_BAD_INPUT
+    except SingularCircuitError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_NUMERICAL
     try:
         os.makedirs(out, exist_ok=True)
         paths = plot(data, freqs, out)
     except OSError as exc:
         print(f"error: cannot write to '{out}': {exc.strerror or exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return EXIT_CANNOT_WRITE
     for label, per_body in data.items():
         peaks = ", ".join(f"{b} {v.max():.3f} at {freqs[v.argmax()]:.2f} Hz"
                           for b, v in per_body.items())

@@ -83,6 +83,27 @@ X1 b1 bias
 X2 b2 bias
 R3 b1 b2 1k
 """,
+    "nested_subckt_scopes": """two parents, each with its own nested 'leg'
+.subckt one a
+.subckt leg p
+R1 p 0 4k
+.ends leg
+X1 a leg
+R1 a 0 4k
+.ends one
+.subckt two a
+.subckt leg p
+R1 p 0 2k
+.ends leg
+X1 a leg
+R1 a 0 2k
+.ends two
+V1 in 0 dc 1 ac 1
+R1 in b1 1k
+R2 in b2 1k
+X1 b1 one
+X2 b2 two
+""",
     "negative_coupling": """a negative coupling coefficient reverses the dot convention
 V1 in 0 dc 0 ac 1
 R1 in a 10
@@ -102,6 +123,7 @@ OUTPUTS = {
     "nested_subckt": ["v(out)", "v(x1.mid)"],
     "global_net": ["v(b1)", "v(b2)"],
     "negative_coupling": ["v(a)", "v(b)"],
+    "nested_subckt_scopes": ["v(b1)", "v(b2)"],
 }
 
 
@@ -185,3 +207,17 @@ run
     assert "not closed by .endc" in messages
     assert "|k| > 1" in messages
     assert [a.kind for a in net.analyses] == ["pz"] and not net.prints
+
+
+@pytest.mark.ngspice
+def test_nested_definitions_stay_local_and_are_written_nested(ngspice):
+    """ngspice keeps a nested .subckt local to its parent; so do we, and the written deck
+    nests it again, so ngspice reads our output the same way."""
+    from circuits.writer import to_net, to_ngspice
+    net = parse_string(deck("nested_subckt_scopes"))
+    assert op(net)["v(b1)"] == pytest.approx(2 / 3, rel=1e-14)   # 1k over 4k || 4k
+    assert op(net)["v(b2)"] == pytest.approx(0.5, rel=1e-14)     # 1k over 2k || 2k
+    again = parse_string(to_net(net))
+    assert op(again)["v(b1)"] == op(net)["v(b1)"] and op(again)["v(b2)"] == op(net)["v(b2)"]
+    ref = run(to_ngspice(net), executable=ngspice).op
+    assert ref["v(b2)"][0] == pytest.approx(0.5, rel=1e-12)

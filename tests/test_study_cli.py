@@ -52,7 +52,10 @@ def test_refuses_to_write_into_a_used_directory(run_dir, capsys):
 @pytest.mark.parametrize("cfg, key", [({"speed_kmh": -5}, "speed_kmh"), ({"road_class": "Q"}, "road_class"),
                                       ({"particles": 1}, "particles"), ({"colour": 1}, "colour"),
                                       ({"params": {"k1": "soft"}}, "params.k1"),
-                                      ({"weights": [1, 2]}, "weights")])
+                                      ({"weights": [1, 2]}, "weights"),
+                                      ({"speed_kmh": 10 ** 400}, "speed_kmh"),
+                                      ({"speed_kmh": 1e300}, "speed_kmh"),
+                                      ({"sim_duration": 1e9}, "sim_duration")])
 def test_bad_configuration_names_the_key(tmp_path, capsys, cfg, key):
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(cfg))
@@ -128,3 +131,12 @@ def test_infeasible_tradeoff_points_are_marked_not_reported(tmp_path):
     tiny, one = r.tradeoff
     assert not tiny["feasible"] and tiny["sws"] > tiny["sws_limit"]
     assert one["feasible"] and one["sws"] <= one["sws_limit"] * (1 + 1e-12)
+
+
+def test_an_unstable_seat_is_a_numerical_failure_not_a_traceback(tmp_path, capsys):
+    """k1 < 0 (a negative seat spring) has no stationary response: exit 3, said in words."""
+    path = tmp_path / "unstable.json"
+    path.write_text(json.dumps({"params": {"k1": -15000}, "particles": 4, "iterations": 2}))
+    assert main(["--out", str(tmp_path / "o"), "--config", str(path)]) == 3
+    err = capsys.readouterr().err
+    assert "not asymptotically stable" in err and "Traceback" not in err

@@ -187,3 +187,12 @@ def test_subprocess_no_traceback(tmp_path):
     assert proc.returncode == 2 and "Traceback" not in proc.stderr and ":1:" in proc.stderr
     proc = subprocess.run([sys.executable, "-m", "isd.synth", "--help"], capture_output=True, text=True)
     assert proc.returncode == 0 and "Exit codes" in proc.stdout
+
+
+def test_deeply_nested_json_is_a_clean_error(tmp_path):
+    path = tmp_path / "deep.json"
+    path.write_text("[" * 100_000)
+    proc = subprocess.run([sys.executable, "-m", "isd.synth", str(path), "-o", str(tmp_path / "o")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "nested too deeply" in proc.stderr
+    assert "Traceback" not in proc.stderr
