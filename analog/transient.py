@@ -253,15 +253,17 @@ def _exact(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u: np.ndarray, t: n
     # input-major copies: each block then reads and writes contiguous rows
     yT = np.zeros((L.shape[0], len(t)))
     m = u.shape[1]
-    # derivatives of the inputs at the samples: the hold's slope (from the right) plus
-    # those of the exponential parts; orders ≥ 2 feed improper outputs (D2 ü, ...)
+    # derivatives of the inputs at the samples, as limits from the left (ngspice reports a
+    # sample at a corner as the end of the step that reaches it; t = 0 is the DC state, at
+    # rest): the hold's slope plus those of the exponential parts; orders ≥ 2 feed improper
+    # outputs (D2 ü, ...)
+    h = np.diff(t)
     derivs = [np.ascontiguousarray(u.T), np.zeros((m, len(t)))]
     if len(t) > 1 and hold == "foh":
-        derivs[1][:, :-1] = np.diff(derivs[0], axis=1) / np.diff(t)[None, :]
-        derivs[1][:, -1] = derivs[1][:, -2]
+        derivs[1][:, 1:] = np.diff(derivs[0], axis=1) / h[None, :]
     if terms is not None:
         derivs[0] = derivs[0] + terms.derivative(0, m).T
-        derivs[1] += terms.derivative(1, m).T
+        derivs[1] += terms.left_derivative(1, m, h).T
     reduced: dict[str, StateSpace] = {}
     for block in split(system):
         Lb = L[:, block.rows]
@@ -281,7 +283,7 @@ def _exact(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u: np.ndarray, t: n
             while len(derivs) <= order:
                 # impulses of a piecewise-linear input's higher derivatives are not sampled
                 derivs.append(np.zeros((m, len(t))) if terms is None
-                              else terms.derivative(len(derivs), m).T)
+                              else terms.left_derivative(len(derivs), m, h).T)
             ybT += Dk @ derivs[order][block.inputs]
         yT[rows] += ybT
     return yT.T

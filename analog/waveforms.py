@@ -205,6 +205,15 @@ class ExpTerms:
             out[:, j] += (self.amp[q, :-1] * np.exp(self.sigma[q] * frac * h)).real
         return out
 
+    def left_derivative(self, order: int, m: int, h: np.ndarray) -> np.ndarray:
+        """The ``order``-th derivative at each sample as the limit from the left (the end of
+        the interval before it, steps ``h``); zero at the first sample (at rest before it)."""
+        out = np.zeros((self.amp.shape[1], m))
+        for q, j in enumerate(self.inputs):
+            out[1:, j] += (self.amp[q, :-1] * np.exp(self.sigma[q] * h)
+                           * self.sigma[q] ** order).real
+        return out
+
     def derivative(self, order: int, m: int) -> np.ndarray:
         """The ``order``-th time derivative of the exponential parts at ``t``, shape (K, m)."""
         out = np.zeros((self.amp.shape[1], m))

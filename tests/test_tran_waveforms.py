@@ -208,3 +208,29 @@ R3 c 0 1k
     assert ours["v(b)"] == pytest.approx(opplot["v(b)"][0], rel=1e-12)
     assert ours["v(b)"] == pytest.approx(0.75 * (0.5 + 2 * math.sin(math.radians(30))), rel=1e-12)
     assert ours["v(c)"] == pytest.approx(opplot["v(c)"][0], rel=1e-12) == -1.0
+
+
+CORNERS = """capacitor across a PWL source: its current jumps at the corners
+V1 a 0 PWL(0 0 1m 1 2m 1 3m -1 4m -1)
+C1 a 0 1u
+R1 a 0 1k
+.tran 0.5m 5m
+.print tran i(V1)
+.end
+"""
+
+
+@pytest.mark.ngspice
+def test_a_current_that_jumps_at_a_corner_is_reported_from_the_left(ngspice):
+    """i(V1) = −C·dv/dt − v/R jumps at every PWL corner.  ngspice reports the sample at a
+    corner as the end of the step that reaches it (and t = 0 as the DC state, at rest);
+    so does the exact solver: −C·(slope before) − v/R."""
+    res = tran(parse_string(CORNERS))
+    ref = run(CORNERS, executable=ngspice).tran
+    for corner, slope_before, v in ((0.0, 0.0, 0.0), (1e-3, 1e3, 1.0), (2e-3, 0.0, 1.0),
+                                    (3e-3, -2e3, -1.0), (4e-3, 0.0, -1.0)):
+        want = -1e-6 * slope_before - v / 1e3
+        k = int(np.argmin(np.abs(res.time - corner)))
+        j = int(np.argmin(np.abs(ref["time"] - corner)))
+        assert res["i(V1)"][k] == pytest.approx(want, rel=1e-12, abs=1e-18), corner
+        assert ref["i(v1)"][j] == pytest.approx(want, rel=1e-9, abs=1e-15), corner
