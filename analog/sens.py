@@ -11,7 +11,8 @@ value ``p + i·h`` (exact to rounding for any analytic stamp, ``1/R`` included),
 element kind is special-cased.  As in ngspice, an inductance is varied with the mutual
 inductance ``M = k·√(L1·L2)`` of its couplings held at its value.  Parameters are named as ngspice 39 names
 them: ``r1`` [V/Ω or A/Ω], ``c1``, ``l1`` (AC only), ``e1_gain`` (E, F, G, H) and
-``v1``/``i1`` (a source's DC value: zero for an AC output).  ngspice also lists
+``v1``/``i1`` (a source's DC value: zero for an AC output) and, in an AC sweep,
+``v1_acmag`` (its AC magnitude).  ngspice also lists
 derivatives with respect to device multipliers and geometry (``r1_m``, ``r1_scale``, …),
 which are not reported here.  ngspice computes its values by perturbation (DC: ~1e-6
 relative); these are exact.  ngspice 39's AC sensitivities agree at the sweep's first
@@ -92,6 +93,8 @@ def _parameters(netlist: Netlist, ac: bool) -> list[tuple[str, el.Element]]:
             out.append((f"{e.name.lower()}_gain", e))
         elif isinstance(e, el.Source):
             out.append((e.name.lower(), e))
+            if ac:  # and its AC magnitude, as ngspice's <name>_acmag
+                out.append((f"{e.name.lower()}_acmag", e))
     return out
 
 
@@ -152,7 +155,11 @@ def sens(circuit: Netlist, spec: SensSpec | None = None) -> SensResult:
             raise SingularCircuitError(f".sens: G + jωC is singular at {f:g} Hz") from None
         for k, (name, e) in enumerate(params):
             if isinstance(e, el.Source):
-                values[f_i, k] = 0.0  # its DC value does not move a small-signal output
+                if name.endswith("_acmag"):  # ∂/∂mag of the phasor mag·e^{jφ}
+                    j = system.inputs.index(e.name)
+                    values[f_i, k] = lam @ system.B[:, j] * np.exp(1j * np.deg2rad(e.ac_phase))
+                else:
+                    values[f_i, k] = 0.0  # its DC value does not move a small-signal output
             else:
                 dG, dC = derivs[name]
                 values[f_i, k] = -lam @ ((dG + 1j * w * dC) @ x)

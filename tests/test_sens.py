@@ -78,6 +78,9 @@ def test_ac_sensitivities_match_central_differences():
         # central difference: truncation ~d² = 1e-10 relative, rounding ~eps/d = 2e-11
         assert np.abs(got - fd).max() <= 1e-7 * np.abs(fd).max(), key
     assert np.all(res["v1"] == 0)  # a source's DC value does not move the AC output
+    # the output is linear in the only source's phasor: ∂y/∂mag = y/mag (mag = 1 here)
+    y = ac(net, res.freqs)["v(e)"]
+    np.testing.assert_allclose(res["v1_acmag"], y, rtol=1e-12)
 
 
 @pytest.mark.ngspice
