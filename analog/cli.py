@@ -12,6 +12,7 @@ import sys
 from typing import Sequence
 
 import numpy as np
+from circuits.cliutil import add_out, add_version
 
 EPILOG = """\
 outputs (with --out DIR), for the outputs listed on the file's .print cards
@@ -23,7 +24,8 @@ outputs (with --out DIR), for the outputs listed on the file's .print cards
   DIR/<stem>.pz.csv     kind,re,im                   (poles and zeros) [rad/s]
   DIR/<stem>.sens.csv   name,value (DC) or freq,<name>.re,<name>.im,... (AC)
   DIR/<stem>.sp.csv     freq,S_1_1.re,S_1_1.im,...,Y_k_j [S],Z_k_j [Ohm]
-numbers are written with 17 significant digits. Existing CSV files in DIR are replaced.
+numbers are written with 17 significant digits. An existing output file is replaced only
+with --force; the outputs appear together, once every analysis has succeeded.
 with --format raw: DIR/<stem>.raw, ngspice's binary rawfile holding every analysis in
 card order with all node voltages v(node) [V] and branch currents i(name) [A] (noise:
 onoise_spectrum, inoise_spectrum); ngspice's `load` command and analog.ngspice.read_raw
@@ -38,12 +40,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         "of a SPICE netlist with the exact linear solver.", epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("file", help="netlist (.net or .cir)")
-    parser.add_argument("--out", metavar="DIR", help="write CSV results into DIR")
+    add_out(parser, metavar="DIR", help="write CSV results (or, with --format raw, a rawfile) "
+            "into DIR")
+    add_version(parser)
     parser.add_argument("--method", choices=("auto", "exact", "trap", "gear2", "trbdf2"),
                         default="auto",
                         help="transient integration: exact discretisation, or a second-order "
                         "fixed-step integrator on the sparse circuit (default auto: exact up "
                         "to 400 unknowns per independent block, trbdf2 beyond)")
+    parser.add_argument("--force", action="store_true", help="replace existing output files")
     parser.add_argument("--format", choices=("csv", "raw"), default="csv",
                         help="with --out: one CSV per analysis (default) or one ngspice "
                         "binary rawfile")
@@ -73,15 +78,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not netlist.analyses:
         print(f"{args.file}: no analysis card (.op, .ac, .tran, .noise, .pz, .sens or .sp) to run", file=sys.stderr)
         return 2
-    if args.out:
+    stem = os.path.splitext(os.path.basename(args.file))[0]
+    final_dir = args.out
+    if final_dir:
+        names = ([f"{stem}.raw"] if args.format == "raw" else
+                 list(dict.fromkeys(f"{stem}.{spec.kind}.csv" for spec in netlist.analyses)))
+        existing = [n for n in names if os.path.exists(os.path.join(final_dir, n))]
+        if existing and not args.force:
+            print(f"error: {os.path.join(final_dir, existing[0])} exists (use --force to "
+                  "replace it)", file=sys.stderr)
+            return 2
         try:
-            os.makedirs(args.out, exist_ok=True)
+            os.makedirs(final_dir, exist_ok=True)
+            import tempfile
+            # every output is written into a private directory first and moved into place
+            # only when all analyses have succeeded: all or nothing
+            args.out = tempfile.mkdtemp(prefix=".analog-", dir=final_dir)
         except OSError as exc:
-            print(f"cannot create output directory {args.out}: {exc.strerror}", file=sys.stderr)
+            print(f"error: cannot write into '{final_dir}': {exc.strerror or exc}", file=sys.stderr)
             return 4
     from .errors import SingularCircuitError
     from .mna import assemble
-    stem = os.path.splitext(os.path.basename(args.file))[0]
     system = assemble(netlist)
     raw = args.out and args.format == "raw"
     try:
@@ -90,12 +107,19 @@ def main(argv: Sequence[str] | None = None) -> int:
             from circuits.fileio import write_atomic
             from .rawfile import to_raw
             write_atomic(os.path.join(args.out, f"{stem}.raw"), to_raw(netlist.title, plots))
+        if final_dir:
+            for name in sorted(os.listdir(args.out)):
+                os.replace(os.path.join(args.out, name), os.path.join(final_dir, name))
     except SingularCircuitError as exc:
         print(f"{args.file}: {exc.reason}", file=sys.stderr)
         return 3
     except OSError as exc:
-        print(f"cannot write results: {exc}", file=sys.stderr)
+        print(f"error: cannot write results: {exc}", file=sys.stderr)
         return 4
+    finally:
+        if final_dir:
+            import shutil
+            shutil.rmtree(args.out, ignore_errors=True)
     return 0
 
 

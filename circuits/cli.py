@@ -17,6 +17,7 @@ from .immittance import MAX_ELEMENTS, MAX_SYMBOLIC_ELEMENTS
 from .netlist import Netlist
 from .parser import SUPPORTED_CARDS, parse_file
 from .writer import analysis_card, to_lcapy, to_net, to_ngspice
+from .cliutil import add_out, add_version
 
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
 #: Analyses ``check`` knows (the values of ``circuits.graph.ANALYSES``).
@@ -93,6 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Check SPICE netlists of linear circuits, convert them, and print "
         "port immittances.",
         epilog=_epilog())
+    add_version(p)
     sub = p.add_subparsers(dest="command", metavar="{check,convert,immittance}")
     c = sub.add_parser("check", help="parse a netlist and report topology problems",
                        description="Parse FILE, print a summary and every diagnostic "
@@ -109,7 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="net: canonical netlist with subcircuits inlined; ngspice: a "
                    "self-contained deck for 'ngspice -b' (flattened unless --hier); "
                    "lcapy: lcapy netlist text (two-ports as TF/GY)")
-    v.add_argument("-o", "--output", metavar="OUT", help="write to OUT (atomically)")
+    add_out(v, "--output", dest="output", metavar="OUT", help="write to OUT (atomically)")
     v.add_argument("--hier", action="store_true",
                    help="ngspice only: keep the subcircuit hierarchy (definitions inlined)")
     v.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
@@ -123,7 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--symbolic", action="store_true",
                    help="coefficients in the .param names the values are written with, and "
                    "in element names for numeric values (default: numbers)")
-    m.add_argument("-o", "--output", metavar="OUT", help="write to OUT (atomically) instead "
+    add_out(m, "--output", dest="output", metavar="OUT", help="write to OUT (atomically) instead "
                    "of stdout")
     m.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
     return p

@@ -9,6 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 from typing import Sequence
+from circuits.cliutil import add_out, add_version
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -16,7 +17,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         prog="python -m isd.study",
         description="Reproduce the mechatronic-inerter seat study from the bundled netlists, "
                     "optimise a realisable ISD seat and write a report.")
-    parser.add_argument("--out", default="out/study", help="output directory (default: out/study)")
+    add_out(parser, default="out/study", help="output directory (default: out/study)")
+    add_version(parser)
     parser.add_argument("--seed", type=int, help="random seed of the optimiser and the time simulation")
     parser.add_argument("--config", help="JSON or TOML settings (see isd.config.StudyConfig)")
     parser.add_argument("--force", action="store_true", help="write into an existing, non-empty --out")

@@ -41,6 +41,7 @@ import sys
 from typing import Sequence
 
 from circuits.fileio import write_atomic
+from circuits.cliutil import add_out, add_version
 
 __all__ = ["main", "load_spec", "default_km", "SpecError", "Spec"]
 
@@ -156,7 +157,8 @@ def _parser() -> argparse.ArgumentParser:
         epilog="Exit codes: 0 ok, 2 malformed input, 3 not positive-real / not realisable "
                "by the form, 4 outputs cannot be written.")
     p.add_argument("spec", metavar="T.json", help="the admittance T(s) (see the schema above)")
-    p.add_argument("-o", "--outdir", help="output directory (default: synth_<name>/)")
+    add_out(p, "--outdir", dest="outdir", help="output directory (default: synth_<name>/)")
+    add_version(p)
     p.add_argument("--form", default="auto",
                    help="realisation form (default auto; e.g. five-A1, bott-duffin, foster1, "
                         "cauer1; an unknown name lists them all)")

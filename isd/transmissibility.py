@@ -26,6 +26,7 @@ import numpy as np
 from analog.ac import ac
 from analog.errors import SingularCircuitError
 from circuits import NetlistError, Netlist, parse_file
+from circuits.cliutil import add_out, add_version
 
 NETLISTS = Path(__file__).resolve().parent.parent / "netlists"
 #: Design label → netlist file (in ``netlists/``).
@@ -124,12 +125,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         description="Plot the seat, head and viscera acceleration transmissibility "
         "|a/a_base| = |v/v_base| (unit base velocity) of the passive, ISD-network and "
         "mechatronic seats (netlists/seat_*.net), AC analysis by this project's solver.")
-    p.add_argument("-o", "--output", metavar="DIR", default="out",
+    add_out(p, "--output", dest="output", metavar="DIR", default="out",
                    help="directory for the PNGs (created if missing; default: out)")
     p.add_argument("--fmin", type=float, default=0.5, help="lowest frequency [Hz] (0.5)")
     p.add_argument("--fmax", type=float, default=20.0, help="highest frequency [Hz] (20)")
     p.add_argument("--points", type=int, default=400, help="log-spaced points (400)")
     p.add_argument("--force", action="store_true", help="replace existing PNGs")
+    add_version(p)
     try:
         args = p.parse_args(argv)
     except SystemExit as exc:

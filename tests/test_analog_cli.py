@@ -212,3 +212,36 @@ def test_ac_summary_prints_each_probe_in_its_unit(tmp_path):
     assert first["vdb(out)"] == pytest.approx(-10 * math.log10(1 + 1e-4), rel=1e-5)
     assert first["vp(out)"] == pytest.approx(-math.atan(0.01), rel=1e-5)
     assert first["|v(out)|"] == pytest.approx(1 / math.sqrt(1 + 1e-4), rel=1e-5)
+
+
+def test_outputs_are_replaced_only_with_force_and_appear_all_or_nothing(tmp_path):
+    deck = tmp_path / "d.cir"
+    deck.write_text(GOOD)
+    out = tmp_path / "o"
+    first = run_cli(str(deck), "-o", str(out))
+    assert first.returncode == 0, first.stderr
+    files = sorted(p.name for p in out.iterdir())
+    assert files == ["d.ac.csv", "d.noise.csv", "d.op.csv", "d.tran.csv"]
+    again = run_cli(str(deck), "--out", str(out))
+    assert again.returncode == 2 and again.stderr.startswith("error:") and "--force" in again.stderr
+    assert run_cli(str(deck), "-o", str(out), "--force").returncode == 0
+    # a deck whose second analysis fails writes nothing, not the first analysis's CSV
+    bad = tmp_path / "bad.cir"
+    bad.write_text("t\nV1 a 0 dc 1 ac 1\nR1 a 0 1k\nE1 b 0 b 0 1\nR2 b 0 1k\n.op\n"
+                   ".ac lin 2 1 10\n.end\n")
+    failed = run_cli(str(bad), "-o", str(tmp_path / "b"))
+    assert failed.returncode == 3
+    assert list((tmp_path / "b").iterdir()) == []
+
+
+def test_every_command_has_version_and_out(tmp_path):
+    for module in ("circuits", "circuits.analogy", "analog", "isd.study", "isd.synth",
+                   "isd.transmissibility", "isd.optimize", "isd.search"):
+        proc = subprocess.run([sys.executable, "-m", module, "--version"], capture_output=True,
+                              text=True, timeout=120, cwd=ROOT)
+        assert proc.returncode == 0 and proc.stdout.startswith(f"python -m {module} "), module
+    for module in ("circuits.analogy", "analog", "isd.study", "isd.synth",
+                   "isd.transmissibility"):
+        proc = subprocess.run([sys.executable, "-m", module, "--help"], capture_output=True,
+                              text=True, timeout=120, cwd=ROOT)
+        assert "-o" in proc.stdout and "--out" in proc.stdout, module

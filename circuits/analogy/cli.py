@@ -16,6 +16,7 @@ from ..writer import analysis_card
 from . import text as tx
 from .mechanics import ANALOGY, MechanicalError
 from .reading import read_mechanical
+from ..cliutil import add_out, add_version
 
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
 
@@ -60,7 +61,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write the force-voltage (impedance) netlist instead of the reading")
     p.add_argument("--to", choices=("mechanical",), dest="to",
                    help="mechanical: a Markdown summary table of the mechanics")
-    p.add_argument("-o", "--output", metavar="OUT", help="write to OUT instead of stdout")
+    add_out(p, "--output", dest="output", metavar="OUT", help="write to OUT instead of stdout")
+    add_version(p)
     p.add_argument("--force", action="store_true", help="replace OUT if it exists")
     return p
 
