@@ -65,7 +65,17 @@ class Spec:
 
 
 def _number(v: object) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    if not isinstance(v, (int, float)) or isinstance(v, bool):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:  # an integer beyond the float range
+        return False
+
+
+def _shown(v: object) -> str:
+    text = json.dumps(v)
+    return text if len(text) <= 40 else f"{text[:24]}… ({len(text)} characters)"
 
 
 def default_km() -> float:
@@ -91,6 +101,9 @@ def load_spec(path: str, km_override: float | None = None) -> Spec:
         raise SpecError(f"{path}:{exc.lineno}:{exc.colno}: error: invalid JSON: {exc.msg}") from None
     except RecursionError:
         raise SpecError(f"{path}: error: invalid JSON: nested too deeply") from None
+    except ValueError:  # json's only other refusal: an integer beyond Python's digit limit
+        raise SpecError(f"{path}: error: invalid JSON: a number has more than "
+                        f"{sys.get_int_max_str_digits()} digits") from None
     if not isinstance(data, dict):
         raise SpecError(f"{path}: error: the top level must be a JSON object "
                         f"with keys {', '.join(_KEYS)}")
@@ -116,7 +129,8 @@ def load_spec(path: str, km_override: float | None = None) -> Spec:
             raise bad(key, f"{len(v)} coefficients: order {len(v) - 1} exceeds {_MAX_ORDER}")
         for i, c in enumerate(v):
             if not _number(c):
-                raise bad(key, f"element {i} ({json.dumps(c)}) is not a finite number")
+                raise bad(key, f"element {i} ({_shown(c)}) is not a finite number within "
+                          "the float range")
         if all(c == 0 for c in v):
             raise bad(key, "all coefficients are zero")
         coeffs[key] = tuple(float(c) for c in v)

@@ -196,3 +196,14 @@ def test_deeply_nested_json_is_a_clean_error(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "nested too deeply" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("digits, words", [(400, "not a finite number within the float range"),
+                                           (5000, "a number has more than")])
+def test_huge_integers_are_clean_errors(tmp_path, digits, words):
+    path = tmp_path / "huge.json"
+    path.write_text('{"numerator": [%s, 1, 1], "denominator": [1, 2, 1], "b0": 1}' % ("9" * digits))
+    proc = subprocess.run([sys.executable, "-m", "isd.synth", str(path), "-o", str(tmp_path / "o")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and words in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr) < 400  # the number is shortened, not echoed
