@@ -7,16 +7,16 @@ cross-references → raise every error at once, or return the netlist.
 """
 from __future__ import annotations
 
-import dataclasses
 import os
 from typing import Callable, Mapping
 
 from . import elements as el
 from .cards import CardError, Scope, build_element
 from .dotcards import build_directive, print_output_tokens
-from .directives import NoiseSpec, PrintSpec, PzSpec, SensSpec, SpSpec
+from .directives import PrintSpec
 from .errors import DiagnosticSink, SourceLoc
 from .expr import ExprError
+from .consistency import check_outputs, cross_check
 from .lexer import Card, Source, Token, card_text, lex_file, lex_text, strip_comment
 from .netlist import Instance, Netlist, Param, SubcktDef
 from .params import ParamDef, ParamTable, param_defs
@@ -390,12 +390,12 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
             b.globals.update(t.lower for t in card.tokens[1:] if t.kind == "word")
     for card in top:
         b.card(card, "", lambda n: n, lambda n: n, table, ())
-    elements = _cross_check(b.elements, sink, b.tokens)
+    elements = cross_check(b.elements, sink, b.tokens)
     analyses = tuple(s for h, s in b.directives
                      if h in (".ac", ".tran", ".noise", ".op", ".pz", ".sens", ".sp"))
     prints = tuple(s for h, s in b.directives if h in (".print", ".plot"))
     options = tuple(kv for h, s in b.directives if h.startswith(".opt") for kv in s)
-    prints = _check_outputs(elements, analyses, prints, sink, b.output_locs)
+    prints = check_outputs(elements, analyses, prints, sink, b.output_locs)
     if not elements and not sink.errors and not subckts:
         sink.warning(source.title_loc, "the netlist has no elements")
     # a subcircuit's definition is re-evaluated for each instance: say each thing once
@@ -407,106 +407,3 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
                    subckts=tuple(subckts.values()), params=params, analyses=analyses,
                    prints=prints, options=options, warnings=tuple(sink.warnings),
                    files=source.files, path=path)
-
-
-def _cross_check(elements: list[el.Element], sink: DiagnosticSink,
-                 tokens: dict[str, list[Token]]) -> list[el.Element]:
-    def at(e: el.Element, k: int) -> SourceLoc:  # location of field k of e's card
-        toks = tokens.get(e.key, [])
-        return toks[k].loc if k < len(toks) else e.loc
-
-    by_key: dict[str, el.Element] = {}
-    for e in elements:
-        if e.key in by_key:
-            first = by_key[e.key].loc
-            sink.error(e.loc, f"duplicate element name '{e.name}' (first defined at "
-                       f"{first.path}:{first.line})")
-        else:
-            by_key[e.key] = e
-    out: list[el.Element] = []
-    for e in elements:
-        if isinstance(e, (el.CCCS, el.CCVS)):
-            ctrl = by_key.get(e.control.lower())
-            if not isinstance(ctrl, el.VoltageSource):
-                what = "does not exist" if ctrl is None else f"is a {type(ctrl).__name__}"
-                sink.error(at(e, 3), f"{e.name}: controlling element '{e.control}' {what}; "
-                           "it must be a voltage source (V) through which the current flows")
-        if isinstance(e, el.Mutual):
-            inds = [by_key.get(n.lower()) for n in e.inductors]
-            bad = [n for n, i in zip(e.inductors, inds) if not isinstance(i, el.Inductor)]
-            if bad:
-                what = ("does not exist" if by_key.get(bad[0].lower()) is None
-                        else f"is a {type(by_key[bad[0].lower()]).__name__}")
-                sink.error(at(e, 1 + e.inductors.index(bad[0])),
-                           f"{e.name}: '{bad[0]}' {what}; K couples two inductors (L)")
-                continue
-            if inds[0] is inds[1]:
-                sink.error(at(e, 2), f"{e.name}: couples '{e.inductors[0]}' with itself")
-                continue
-            e = dataclasses.replace(e, inductors=(inds[0].name, inds[1].name),
-                                    inductances=(inds[0].value, inds[1].value))
-        out.append(e)
-    return out
-
-
-_BRANCH_KINDS = (el.VoltageSource, el.VCVS, el.CCVS, el.Inductor)
-
-
-def _check_outputs(elements: list[el.Element], analyses, prints: tuple[PrintSpec, ...],
-                   sink: DiagnosticSink, output_locs: dict[int, list[SourceLoc]]
-                   ) -> tuple[PrintSpec, ...]:
-    """Check the outputs of the .print cards; an output naming a node the circuit does not
-    have is dropped with a warning (as ngspice 39, "can't parse ...: ignored")."""
-    nodes = {n for e in elements for n in e.nodes}
-    by_key = {e.key: e for e in elements}
-    kept_prints = []
-    for p in prints:
-        locs = output_locs.get(id(p), [])
-        kept = []
-        for k, probe in enumerate(p.outputs):
-            loc = locs[k] if k < len(locs) else p.loc
-            kept.append(probe)
-            if probe.quantity == "v":
-                missing = [n for n in probe.args if n != el.GROUND and n not in nodes]
-                if missing:
-                    sink.warning(loc, f".print: {probe.text}: no node '{missing[0]}' in the "
-                                 "netlist; the output is dropped (as ngspice)")
-                    kept.pop()
-            elif probe.quantity == "i":
-                e = by_key.get(probe.args[0])
-                if not isinstance(e, _BRANCH_KINDS):
-                    what = "no such element" if e is None else f"{e.name} has no branch current"
-                    sink.error(loc, f".print: {probe.text}: {what} (use i() of a V, E, H or "
-                               "L element)")
-        if kept:
-            kept_prints.append(dataclasses.replace(p, outputs=tuple(kept)))
-    for a in analyses:
-        if isinstance(a, SpSpec):
-            ports = sorted((e.portnum, e.name) for e in elements
-                           if getattr(e, "portnum", None) is not None)
-            numbers = [p for p, _ in ports]
-            if not ports:
-                sink.error(a.loc, ".sp needs ports: voltage sources with 'portnum N'")
-            elif numbers != list(range(1, len(numbers) + 1)):
-                sink.error(a.loc, f".sp: ports must be numbered 1..{len(numbers)} once each, "
-                           f"got {', '.join(f'{n} ({s})' for n, s in ports)}")
-        if isinstance(a, SensSpec):
-            p = a.output
-            bad = ([n for n in p.args if n != el.GROUND and n not in nodes] if p.quantity == "v"
-                   else [] if isinstance(by_key.get(p.args[0]), _BRANCH_KINDS) else [p.args[0]])
-            if bad:
-                sink.error(a.loc, f".sens {p.text}: no {'node' if p.quantity == 'v' else 'branch current'} "
-                           f"'{bad[0]}' in the netlist")
-        if isinstance(a, PzSpec):
-            for n in (a.in_p, a.in_n, a.out_p, a.out_n):
-                if n != el.GROUND and n not in nodes:
-                    sink.error(a.loc, f".pz: no node '{n}' in the netlist")
-        if isinstance(a, NoiseSpec):
-            for n in (a.output, a.ref):
-                if n != el.GROUND and n not in nodes:
-                    sink.error(a.loc, f".noise: no node '{n}' in the netlist")
-            src = by_key.get(a.source.lower())
-            if not isinstance(src, el.Source):
-                sink.error(a.loc, f".noise: input source '{a.source}' is not an independent "
-                           "V or I source of this netlist")
-    return tuple(kept_prints)
