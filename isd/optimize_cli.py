@@ -1,8 +1,8 @@
 """``python -m isd.optimize SPEC.toml [-o DIR] [--seed N] [--force]``.
 
 Exit codes: 0 ok (a feasible optimum), 2 bad input (the key or file:line:col is
-named), 3 numerical failure (no feasible design, or a failed self-check), 4 the
-outputs cannot be written (or exist without ``--force``).
+named, or outputs that exist without ``--force``), 3 numerical failure (no
+feasible design, or a failed self-check), 4 the outputs cannot be written.
 """
 from __future__ import annotations
 
@@ -68,7 +68,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     existing = [n for n in ("optimum.json", "optimum.net") if (out / n).exists()]
     if existing and not args.force:
         print(f"error: {out / existing[0]} already exists (use --force to replace it)", file=sys.stderr)
-        return 4
+        return 2
     problem = _writable(out)  # before the search, not after it
     if problem:
         print(f"error: {problem}", file=sys.stderr)

@@ -38,7 +38,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if out.exists() and not out.is_dir():
         print(f"error: --out {out} is a file, not a directory; pick another --out",
               file=sys.stderr)
-        return 2
+        return 4
     if out.exists() and any(out.iterdir()) and not args.force:
         print(f"error: {out} exists and is not empty; use --force to write into it or pick "
               "another --out", file=sys.stderr)

@@ -26,9 +26,10 @@ subcircuit inlined), ``synthesis.json``, ``report.md``, ``bode.png`` and
 every file is written atomically.
 
 Exit codes: 0 ok; 2 malformed input (the JSON key and why; bad JSON as
-``path:line:col``); 3 not positive real (the violated condition and witness)
-or not realisable by the requested form; 4 outputs cannot be written (or exist
-and ``--force`` is not given).
+``path:line:col``) or existing outputs without ``--force``; 3 not positive real
+(the violated condition and witness) or not realisable by the requested form;
+4 outputs cannot be written (the file is named; the set is written all or
+nothing).
 """
 from __future__ import annotations
 
@@ -222,16 +223,37 @@ def main(argv: Sequence[str] | None = None) -> int:
     existing = [f for f in OUTPUTS if os.path.exists(os.path.join(outdir, f))]
     if existing and not args.force:
         print(f"error: {outdir}: would replace {', '.join(existing)} (use --force)", file=sys.stderr)
-        return 4
+        return 2
     from .synthesis.outputs import build_outputs
 
+    import shutil
+    import tempfile
     try:
         files, summary = build_outputs(spec, syn, outdir)
-        for fname, data in files.items():
-            write_atomic(os.path.join(outdir, fname), data)
+    except OSError as exc:
+        print(f"error: cannot build the outputs for {outdir}: {exc.strerror or exc}",
+              file=sys.stderr)
+        return 4
+    # all or nothing: every file is written into a private directory first and moved into
+    # place only when all are written (a failure leaves the directory as it was)
+    try:
+        private = tempfile.mkdtemp(prefix=".synth-", dir=outdir)
     except OSError as exc:
         print(f"error: cannot write to {outdir}: {exc.strerror or exc}", file=sys.stderr)
         return 4
+    current = outdir
+    try:
+        for fname, data in files.items():
+            current = os.path.join(outdir, fname)
+            write_atomic(os.path.join(private, fname), data)
+        for fname in files:
+            current = os.path.join(outdir, fname)
+            os.replace(os.path.join(private, fname), current)
+    except OSError as exc:
+        print(f"error: cannot write {current}: {exc.strerror or exc}", file=sys.stderr)
+        return 4
+    finally:
+        shutil.rmtree(private, ignore_errors=True)
     print(summary)
     return 0
 

@@ -298,7 +298,7 @@ def test_existing_outputs_need_force(good, capsys):
     shutil.copytree(work / "out", folder)
     before = snapshot(folder)
     rc, out, err = in_process([work / "spec.toml", "-o", folder, "--seed", "2"], capsys)
-    assert rc == 4 and "already exists" in err and "--force" in err
+    assert rc == 2 and "already exists" in err and "--force" in err
     assert "Traceback" not in out + err
     assert snapshot(folder) == before
     rc, out, err = in_process([work / "spec.toml", "-o", folder, "--seed", "2", "--force"], capsys)

@@ -145,7 +145,7 @@ def test_an_unstable_seat_is_a_numerical_failure_not_a_traceback(tmp_path, capsy
 def test_out_naming_a_file_says_so(tmp_path, capsys):
     target = tmp_path / "report.md"
     target.write_text("mine")
-    assert main(["--out", str(target)]) == 2
+    assert main(["--out", str(target)]) == 4  # the output cannot be written there
     err = capsys.readouterr().err
     assert "is a file, not a directory" in err and "--force" not in err
     assert target.read_text() == "mine"

@@ -64,7 +64,7 @@ def test_outputs_and_json(outdir):
 
 
 def test_refuses_to_overwrite(outdir, capsys):
-    assert main([str(STUDY), "-o", str(outdir)]) == 4
+    assert main([str(STUDY), "-o", str(outdir)]) == 2  # bad input, as every command
     assert "--force" in capsys.readouterr().err
     assert main([str(STUDY), "-o", str(outdir), "--force"]) == 0
 
@@ -207,3 +207,23 @@ def test_huge_integers_are_clean_errors(tmp_path, digits, words):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and words in proc.stderr and "Traceback" not in proc.stderr
     assert len(proc.stderr) < 400  # the number is shortened, not echoed
+
+
+def test_a_failed_write_leaves_no_partial_set(tmp_path, monkeypatch, capsys):
+    """The twelve outputs appear together or not at all; the message names the file."""
+    import isd.synth as synth_mod
+    real = synth_mod.write_atomic
+    calls = []
+
+    def failing(path, data):
+        calls.append(path)
+        if len(calls) == 5:
+            raise OSError(28, "No space left on device")
+        real(path, data)
+
+    monkeypatch.setattr(synth_mod, "write_atomic", failing)
+    out = tmp_path / "o"
+    assert main([str(STUDY), "-o", str(out)]) == 4
+    err = capsys.readouterr().err
+    assert "No space left on device" in err and str(out) in err
+    assert [p.name for p in out.iterdir()] == []  # nothing half-written, no private dir left
