@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from typing import Callable, Mapping, Union
+from typing import Callable, Literal, Mapping, Union
 
 from .units import ValueSyntaxError, parse_value, scale_suffix
 
@@ -405,6 +405,34 @@ def _finite(x: float, offset: int) -> float:
         raise ExprError("result is not a finite real number", offset)
     return float(x)
 
+
+# --------------------------------------------------------------------------- rendering
+_SYMPY_FUNCS = {"ln": "log", "abs": "Abs", "min": "Min", "max": "Max"}
+
+
+def render_expr(node: Node, dialect: Literal["ngspice", "sympy"],
+                symbol: Callable[[str], str] = lambda n: n) -> str:
+    """Re-spell an expression tree, fully parenthesised, for ngspice (no ``pi``) or
+    sympy/lcapy (other names for ``ln abs min max log10 pow``)."""
+    def r(n: Node) -> str:
+        if isinstance(n, Num):
+            return repr(n.value)
+        if isinstance(n, Name):
+            if n.name == "pi":
+                return "pi" if dialect == "sympy" else repr(math.pi)
+            return symbol(n.name)
+        if isinstance(n, Neg):
+            return f"(-{r(n.operand)})"
+        if isinstance(n, BinOp):
+            return f"({r(n.left)} {n.op} {r(n.right)})"
+        args = [r(a) for a in n.args]
+        if dialect == "sympy" and n.func == "pow":
+            return f"({args[0]} ** {args[1]})"
+        if dialect == "sympy" and n.func == "log10":
+            return f"log({args[0]}, 10)"
+        func = _SYMPY_FUNCS.get(n.func, n.func) if dialect == "sympy" else n.func
+        return f"{func}({', '.join(args)})"
+    return r(node)
 
 # evaluated for many designs at once (numpy) in its own module, re-exported here
 from .expr_array import evaluate_array  # noqa: E402  (imports this module's names)

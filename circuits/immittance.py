@@ -43,7 +43,7 @@ from typing import Any
 
 from . import elements as el
 from .netlist import Netlist
-from .writer import _lcapy_symbol_ok, _lcapy_twoports, to_lcapy
+from .lcapy_writer import _lcapy_symbol_ok, _lcapy_twoports, to_lcapy
 
 __all__ = ["Immittance", "PortError", "port_immittance", "format_immittance",
            "MAX_ELEMENTS", "MAX_SYMBOLIC_ELEMENTS"]

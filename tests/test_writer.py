@@ -452,7 +452,7 @@ Rg g 0 1k
 
 def test_lcapy_longer_prefixes_match_lcapy_grammar(lcapy):
     from lcapy.grammar import rules
-    from circuits import writer
+    from circuits import lcapy_writer as writer
     types = {ln.split(":", 1)[1].split(";")[0].split()[0][:-4]
              for ln in rules.splitlines() if ":" in ln and ln.split(":", 1)[1].split()}
     for letter in el.KINDS:
