@@ -99,19 +99,26 @@ def _parameters(netlist: Netlist, ac: bool) -> list[tuple[str, el.Element]]:
 
 
 def _stamp_derivative(system: MnaSystem, e: el.Element, small_signal: bool
-                      ) -> tuple[np.ndarray, np.ndarray]:
-    """``(∂G/∂p, ∂C/∂p)`` of element ``e``'s value p (dense), by a complex step."""
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(rows, cols, ∂G/∂p, ∂C/∂p)`` entries of element ``e``'s value p, by a complex
+    step: only the few entries of the element's own stamp (not an n×n matrix per
+    parameter)."""
     h = STEP * max(abs(e.value), 1e-300)
     # only the element's own stamp moves: a coupling keeps its mutual inductance (as ngspice)
     st = MnaStamper(system.nodes, system.branches, system.inputs, small_signal)
     dataclasses.replace(e, value=e.value + 1j * h).stamp(st)
-    n = system.size
-    dG, dC = np.zeros((n, n)), np.zeros((n, n))
-    for r, c, v in st.g:
-        dG[r, c] += np.imag(v) / h
-    for r, c, v in st.c:
-        dC[r, c] += np.imag(v) / h
-    return dG, dC
+    entries = [(r, c, np.imag(v) / h, 0.0) for r, c, v in st.g]
+    entries += [(r, c, 0.0, np.imag(v) / h) for r, c, v in st.c]
+    if not entries:
+        return np.zeros(0, int), np.zeros(0, int), np.zeros(0), np.zeros(0)
+    r, c, dg, dc = (np.array(col) for col in zip(*entries))
+    return r.astype(int), c.astype(int), dg.astype(float), dc.astype(float)
+
+
+def _bilinear(lam: np.ndarray, d: tuple, x: np.ndarray, w: float = 0.0) -> complex:
+    """``λᵀ (∂G/∂p + jω ∂C/∂p) x`` from the stamp's entries."""
+    r, c, dg, dc = d
+    return np.sum(lam[r] * (dg + 1j * w * dc) * x[c]) if w else np.sum(lam[r] * dg * x[c])
 
 
 def sens(circuit: Netlist, spec: SensSpec | None = None) -> SensResult:
@@ -139,7 +146,7 @@ def sens(circuit: Netlist, spec: SensSpec | None = None) -> SensResult:
             raise SingularCircuitError(".sens: the DC matrix is singular (a node without a DC "
                                        "path, or a loop of inductors): no DC sensitivity") from None
         values = np.array([lam @ system.B[:, system.inputs.index(e.name)] if isinstance(e, el.Source)
-                           else -lam @ (derivs[name][0] @ x) for name, e in params])
+                           else -_bilinear(lam, derivs[name], x) for name, e in params])
         return SensResult(spec, tuple(n for n, _ in params), values, None, system)
     freqs = sweep_frequencies(spec.sweep, spec.points, spec.fstart, spec.fstop, "ac",
                               reltol_of(circuit))
@@ -161,6 +168,5 @@ def sens(circuit: Netlist, spec: SensSpec | None = None) -> SensResult:
                 else:
                     values[f_i, k] = 0.0  # its DC value does not move a small-signal output
             else:
-                dG, dC = derivs[name]
-                values[f_i, k] = -lam @ ((dG + 1j * w * dC) @ x)
+                values[f_i, k] = -_bilinear(lam, derivs[name], x, w)
     return SensResult(spec, tuple(n for n, _ in params), values, freqs, system)

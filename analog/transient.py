@@ -117,13 +117,6 @@ def time_grid(spec: TranSpec, breaks: np.ndarray | None = None) -> tuple[np.ndar
     return grid, np.searchsorted(grid, tout - tol)
 
 
-def input_samples(system: MnaSystem, t: np.ndarray, spec: TranSpec,
-                  rng: np.random.Generator | None) -> np.ndarray:
-    """Source values at ``t``, shape (K, m); TRNOISE streams drawn from ``rng``."""
-    u, terms = input_parts(system, t, spec, rng)
-    return u if terms is None else u + terms.derivative(0, u.shape[1])
-
-
 def input_parts(system: MnaSystem, t: np.ndarray, spec: TranSpec,
                 rng: np.random.Generator | None) -> tuple[np.ndarray, ExpTerms | None]:
     """The sources on the grid ``t`` as a part linear between the grid points, shape
@@ -215,7 +208,7 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
                              for n in system.inputs] + [np.zeros(0)])
     t, out_idx = time_grid(spec, breaks)
     u_lin, terms = input_parts(system, t, spec, rng)
-    u = u_lin if terms is None else u_lin + terms.derivative(0, u_lin.shape[1])
+    u = u_lin if terms is None else u_lin + terms.values(u_lin.shape[1])
     if method not in ("auto", "exact", "trap", "gear2", "trbdf2"):
         raise ValueError(f"unknown method {method!r} (known: auto, exact, trap, gear2, trbdf2)")
     if method == "auto":
@@ -262,7 +255,7 @@ def _exact(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u: np.ndarray, t: n
     if len(t) > 1 and hold == "foh":
         derivs[1][:, 1:] = np.diff(derivs[0], axis=1) / h[None, :]
     if terms is not None:
-        derivs[0] = derivs[0] + terms.derivative(0, m).T
+        derivs[0] = derivs[0] + terms.values(m).T
         derivs[1] += terms.left_derivative(1, m, h).T
     reduced: dict[str, StateSpace] = {}
     for block in split(system):

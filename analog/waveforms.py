@@ -214,11 +214,11 @@ class ExpTerms:
                            * self.sigma[q] ** order).real
         return out
 
-    def derivative(self, order: int, m: int) -> np.ndarray:
-        """The ``order``-th time derivative of the exponential parts at ``t``, shape (K, m)."""
+    def values(self, m: int) -> np.ndarray:
+        """The exponential parts at the samples ``t``, shape (K, m)."""
         out = np.zeros((self.amp.shape[1], m))
         for q, j in enumerate(self.inputs):
-            out[:, j] += (self.amp[q] * self.sigma[q] ** order).real
+            out[:, j] += self.amp[q].real
         return out
 
 

@@ -6,6 +6,7 @@ spellings of each command (``--output``, ``--outdir``) stay as aliases.
 from __future__ import annotations
 
 import argparse
+import math
 
 DISTRIBUTION = "isd-circuits"
 
@@ -27,3 +28,19 @@ def add_version(parser: argparse.ArgumentParser) -> None:
 def add_out(parser: argparse.ArgumentParser, *aliases: str, dest: str = "out", **kwargs) -> None:
     """``-o/--out`` (plus the command's older spellings) into ``dest``."""
     parser.add_argument("-o", "--out", *aliases, dest=dest, **kwargs)
+
+
+def finite_number(v: object) -> bool:
+    """A JSON/TOML value that is a finite real number (not a bool, not an integer beyond
+    the float range)."""
+    if not isinstance(v, (int, float)) or isinstance(v, bool):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:
+        return False
+
+
+def shown(text: str, limit: int = 40) -> str:
+    """``text`` for a message, shortened when it is long (a 5 000-digit number)."""
+    return text if len(text) <= limit else f"{text[:limit - 16]}… ({len(text)} characters)"

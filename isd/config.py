@@ -6,9 +6,10 @@ range and its unit — never a traceback.
 from __future__ import annotations
 
 import json
-import math
 import os
 from dataclasses import dataclass, field, fields
+
+from circuits.cliutil import finite_number as _num, shown
 
 from .errors import IsdError
 from .road import ISO_CLASSES, WHITE_NOISE
@@ -75,23 +76,9 @@ class StudyConfig:
             _check(isinstance(k, str) and _num(v), f"params.{k}", "a finite number (SI units)", v)
 
 
-def _num(v) -> bool:
-    if not isinstance(v, (int, float)) or isinstance(v, bool):
-        return False
-    try:
-        return math.isfinite(v)
-    except OverflowError:  # an integer beyond the float range
-        return False
-
-
-def _shown(v) -> str:
-    text = repr(v)
-    return text if len(text) <= 60 else f"{text[:40]}… ({len(text)} characters)"
-
-
 def _check(ok: bool, key: str, expected: str, got) -> None:
     if not ok:
-        raise ConfigError(f"config key '{key}': expected {expected}, got {_shown(got)}")
+        raise ConfigError(f"config key '{key}': expected {expected}, got {shown(repr(got), 60)}")
 
 
 def _positive(v, key: str, unit: str) -> None:

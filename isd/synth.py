@@ -42,7 +42,7 @@ import sys
 from typing import Sequence
 
 from circuits.fileio import write_atomic
-from circuits.cliutil import add_out, add_version
+from circuits.cliutil import add_out, add_version, finite_number as _number, shown
 
 __all__ = ["main", "load_spec", "default_km", "SpecError", "Spec"]
 
@@ -65,18 +65,6 @@ class Spec:
             name, numerator, denominator, b0, km)
 
 
-def _number(v: object) -> bool:
-    if not isinstance(v, (int, float)) or isinstance(v, bool):
-        return False
-    try:
-        return math.isfinite(v)
-    except OverflowError:  # an integer beyond the float range
-        return False
-
-
-def _shown(v: object) -> str:
-    text = json.dumps(v)
-    return text if len(text) <= 40 else f"{text[:24]}… ({len(text)} characters)"
 
 
 def default_km() -> float:
@@ -130,7 +118,7 @@ def load_spec(path: str, km_override: float | None = None) -> Spec:
             raise bad(key, f"{len(v)} coefficients: order {len(v) - 1} exceeds {_MAX_ORDER}")
         for i, c in enumerate(v):
             if not _number(c):
-                raise bad(key, f"element {i} ({_shown(c)}) is not a finite number within "
+                raise bad(key, f"element {i} ({shown(json.dumps(c))}) is not a finite number within "
                           "the float range")
         if all(c == 0 for c in v):
             raise bad(key, "all coefficients are zero")
