@@ -12,22 +12,9 @@ from .diagnostics import explain
 from .mna import MnaSystem, assemble, small_signal_system
 from .results import AcResult
 from .sweep import reltol_of, sweep_frequencies
+from .defaults import (AC_CHUNK, AUTO_RTOL, LU_FIXED, LU_PER_NNZ, MODAL_ALWAYS_BELOW, MODAL_COND_LIMIT,
+                       MODAL_N3, SPARSE_SOLVE_ABOVE)
 
-#: Frequencies solved per batched dense call (bounds memory to ~CHUNK·n² complex).
-CHUNK = 512
-#: Eigenvector condition number above which the modal AC path is not used.
-MODAL_COND_LIMIT = 1e8
-#: Pointwise relative accuracy the automatic method demands of the modal path.
-AUTO_RTOL = 1e-6
-#: Direct solves use a sparse LU per frequency above this many unknowns (a batched
-#: dense solve below: 0.1 ms a point at 50 unknowns, 13 ms at 400 against 0.3 ms sparse).
-SPARSE_SOLVE_ABOVE = 80
-#: ``auto`` up to this size always tries the modal path (it costs milliseconds).
-MODAL_ALWAYS_BELOW = 64
-#: Cost model of ``auto`` above that size [s], measured on this project's benchmarks:
-#: the dense state-space reduction ≈ MODAL_N3·n³; one sparse LU solve ≈
-#: LU_FIXED + LU_PER_NNZ·nnz(L + U).  Deterministic: it depends on the structure only.
-MODAL_N3, LU_FIXED, LU_PER_NNZ = 1e-8, 5e-5, 1.5e-7
 
 
 def ac(circuit: Netlist | MnaSystem, freqs: np.ndarray | AcSpec | None = None,
@@ -192,8 +179,8 @@ def solve_ac(system: MnaSystem, freqs: np.ndarray, rhs: np.ndarray) -> np.ndarra
     vector = rhs.ndim == 1
     R = rhs[:, None] if vector else rhs
     out = np.empty((len(w),) + R.shape, dtype=complex)
-    for start in range(0, len(w), CHUNK):
-        ws = w[start:start + CHUNK]
+    for start in range(0, len(w), AC_CHUNK):
+        ws = w[start:start + AC_CHUNK]
         M = G[None, :, :] + 1j * ws[:, None, None] * C[None, :, :]
         try:
             out[start:start + len(ws)] = np.linalg.solve(M, np.broadcast_to(R, (len(ws),) + R.shape))

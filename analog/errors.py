@@ -2,7 +2,11 @@
 from __future__ import annotations
 
 
-class SingularCircuitError(ArithmeticError):
+class AnalogError(Exception):
+    """The root of every exception the ``analog`` package raises on purpose."""
+
+
+class SingularCircuitError(AnalogError, ArithmeticError):
     """The circuit's equations have no unique solution for this analysis.
 
     ``reason`` says why in circuit terms (e.g. "node 'n3' has no DC path to
@@ -15,5 +19,5 @@ class SingularCircuitError(ArithmeticError):
         self.elements = elements
 
 
-class AnalysisError(ValueError):
+class AnalysisError(AnalogError, ValueError):
     """An analysis was asked for something the circuit does not have."""

@@ -41,14 +41,11 @@ from circuits import Netlist
 from .errors import AnalysisError, SingularCircuitError
 from .mna import MnaSystem, assemble
 from .statespace import state_space
+from .defaults import ZERO_ROOT_ULPS
 
 __all__ = ["admittance", "impedance", "port_system"]
 
 Circuit = Union[Netlist, MnaSystem]
-#: Root parts within this many ulps of the state matrices' norm are exact zeros (a
-#: root at s = 0 or on the imaginary axis): an eigenvalue solver cannot tell them from
-#: 0, and the structure of a network puts them there.
-ZERO_ROOT_ULPS = 64.0
 #: The gain is evaluated at σ0 = this factor times the largest root magnitude (or 1).
 GAIN_POINT = 2.0
 

@@ -26,13 +26,10 @@ import numpy as np
 import scipy.linalg as sla
 
 from .reduction import BatchStateSpace
+from .defaults import FEED_TOL, MODAL_COND_LIMIT, DC_TOL, ZERO_MODE_TOL, RESIDUAL_TOL
 
 #: Output kinds: the quantity itself, its time derivative, its time integral.
 KINDS = ("value", "rate", "integral")
-#: A white-noise feed-through or DC gain below FEED_TOL × its bound is zero.
-FEED_TOL = 1e-9
-#: Eigenvector condition number above which the dense Bartels–Stewart solver is used.
-EIG_COND_LIMIT = 1e8
 
 
 def output_systems(bss: BatchStateSpace, L: np.ndarray, kinds: Sequence[str],
@@ -106,8 +103,6 @@ def output_systems(bss: BatchStateSpace, L: np.ndarray, kinds: Sequence[str],
     return out, finite
 
 
-#: A DC gain below DC_TOL × the transfer's resonant magnitude is zero (structurally).
-DC_TOL = 1e-8
 
 
 def _solve_rows(A: np.ndarray, row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -201,7 +196,7 @@ def cascade_variances(A: np.ndarray, B: np.ndarray, C: np.ndarray, q: int,
         stable &= lf.real.max(axis=1) < -ZERO_MODE_TOL * np.abs(Af).max(axis=(1, 2))
     if n - q:
         stable &= ls.real.max(axis=1) < -ZERO_MODE_TOL * np.abs(As).max(axis=(1, 2))
-    well = (cf < EIG_COND_LIMIT) & (cs < EIG_COND_LIMIT)
+    well = (cf < MODAL_COND_LIMIT) & (cs < MODAL_COND_LIMIT)
     if not complex_step:
         var = var.real
         with np.errstate(all="ignore"):
@@ -213,11 +208,6 @@ def cascade_variances(A: np.ndarray, B: np.ndarray, C: np.ndarray, q: int,
     return var
 
 
-#: Eigenvalues with real part above −ZERO_MODE_TOL·‖A‖ are modes at s = 0 (not stable).
-ZERO_MODE_TOL = 1e-12
-#: Relative Lyapunov residual above which a modal solution is replaced (Bartels–Stewart):
-#: a backward-stable solve leaves ~n·eps; modal sums that cancel leave far more.
-RESIDUAL_TOL = 1e-10
 
 
 def _residual(As, Af, Asf, Q, q, Vs, Z, Psf, Pff, T) -> np.ndarray:

@@ -21,9 +21,8 @@ import scipy.sparse as sp
 
 from circuits import GROUND, Netlist, Probe
 from circuits.elements import Source
+from .defaults import SPARSE_THRESHOLD
 
-#: Above this many unknowns the matrices are assembled as scipy.sparse CSR.
-SPARSE_THRESHOLD = 400
 
 
 class MnaStamper:

@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .errors import AnalogError
+
 __all__ = ["NgspiceError", "NgspiceNotFound", "NgspiceResult", "Plot", "find_ngspice",
            "read_raw", "run"]
 
@@ -41,7 +43,7 @@ _TAIL_LINES = 20
 _NOISE_LINE = re.compile(r"DRAM|pages =|program size|^Stack =|elapsed time")
 
 
-class NgspiceError(RuntimeError):
+class NgspiceError(AnalogError, RuntimeError):
     """ngspice failed, reported an error, or wrote an unreadable rawfile."""
 
 

@@ -9,9 +9,8 @@ from circuits import Netlist
 from .diagnostics import explain
 from .mna import MnaSystem, assemble
 from .results import OpResult
+from .defaults import RCOND_SINGULAR, RELAX_DENSE_LIMIT, RELAX_TOL
 
-#: A DC matrix whose smallest/largest singular value ratio falls below this is singular.
-RCOND_SINGULAR = 1e-13
 
 
 def op(circuit: Netlist | MnaSystem, u: np.ndarray | None = None) -> OpResult:
@@ -82,8 +81,6 @@ def _equilibration(G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return r, k
 
 
-#: Dense SVDs of singular sparse systems up to this size (a relaxed DC state needs one).
-RELAX_DENSE_LIMIT = 4000
 
 
 def _relaxed(system, G, C, svd, r, k, rhs, analysis: str) -> np.ndarray:
@@ -115,5 +112,3 @@ def _relaxed(system, G, C, svd, r, k, rhs, analysis: str) -> np.ndarray:
     return x - N @ np.linalg.solve(M, L.T @ C @ x)
 
 
-#: A DC right-hand side with |ℓᵀ b| below RELAX_TOL × ‖b‖ (‖ℓ‖ = 1) does not drive the null direction.
-RELAX_TOL = 1e-9

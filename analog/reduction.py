@@ -31,17 +31,8 @@ import scipy.linalg as sla
 
 from .batch import BatchSystem
 from .statespace import _equilibrate
+from .defaults import RANK_TOL, STRUCTURE_TOL, COND_LIMIT, JOIN_COND, MAX_PLANS
 
-#: Singular values below RANK_TOL × the largest are zero (after equilibration).
-RANK_TOL = 1e-11
-#: Structurally zero blocks must be below STRUCTURE_TOL × the block's scale.
-STRUCTURE_TOL = 1e-9
-#: A retained block with a 1-norm condition number above this is singular.
-COND_LIMIT = 1e12
-#: A design joins a plan built on another design only below this condition number.
-JOIN_COND = 1e6
-#: Plans a Reducer keeps across calls.
-MAX_PLANS = 16
 
 
 @dataclass(frozen=True, eq=False)

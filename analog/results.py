@@ -13,6 +13,7 @@ from circuits import Probe
 from circuits.fileio import write_atomic
 
 from .mna import MnaSystem
+from .defaults import CSV_CHUNK
 
 
 def _probe(p: Probe | str) -> Probe:
@@ -36,8 +37,6 @@ def apply_modifier(values: np.ndarray, modifier: str) -> np.ndarray:
     raise ValueError(f"unknown output modifier '{modifier}'")
 
 
-#: Rows formatted per string operation when every column is numeric.
-CSV_CHUNK = 65536
 
 
 def write_csv_atomic(path: str | os.PathLike, header: Sequence[str], columns: Sequence[np.ndarray]) -> None:

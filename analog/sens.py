@@ -34,9 +34,8 @@ from .errors import SingularCircuitError
 from .mna import MnaStamper, MnaSystem, assemble, small_signal_system
 from .results import write_csv_atomic
 from .sweep import reltol_of, sweep_frequencies
+from .defaults import COMPLEX_STEP
 
-#: Complex step, relative to the value: far below rounding, so the derivative is exact.
-STEP = 1e-30
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,7 +102,7 @@ def _stamp_derivative(system: MnaSystem, e: el.Element, small_signal: bool
     """``(rows, cols, ∂G/∂p, ∂C/∂p)`` entries of element ``e``'s value p, by a complex
     step: only the few entries of the element's own stamp (not an n×n matrix per
     parameter)."""
-    h = STEP * max(abs(e.value), 1e-300)
+    h = COMPLEX_STEP * max(abs(e.value), 1e-300)
     # only the element's own stamp moves: a coupling keeps its mutual inductance (as ngspice)
     st = MnaStamper(system.nodes, system.branches, system.inputs, small_signal)
     dataclasses.replace(e, value=e.value + 1j * h).stamp(st)

@@ -26,13 +26,8 @@ import scipy.linalg as sla
 
 from .errors import SingularCircuitError
 from .mna import MnaSystem
+from .defaults import TRANSFER_CHUNK, FINITE_TOL, MODAL_COND_LIMIT
 
-#: Frequencies per block in :meth:`StateSpace.transfer`.
-TRANSFER_CHUNK = 1024
-#: Generalized eigenvalues with |β| ≤ FINITE_TOL·|α| are infinite (|λ| ≥ 1e12 rad/s).
-FINITE_TOL = 1e-12
-#: Above this eigenvector condition number ``transfer`` solves ``(sI − A)`` directly.
-MODAL_COND_LIMIT = 1e8
 
 
 @dataclass(frozen=True, eq=False)

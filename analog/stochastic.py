@@ -15,9 +15,8 @@ import numpy as np
 import scipy.linalg as sla
 
 from .statespace import StateSpace
+from .defaults import FEED_TOL, MODAL_COND_LIMIT, UNDRIVEN_TOL, ZERO_TOL
 
-#: Eigenvector condition number above which the batched solver falls back to Bartels–Stewart.
-EIG_COND_LIMIT = 1e8
 
 
 @dataclass(frozen=True)
@@ -109,8 +108,8 @@ def augment(ss: StateSpace, source: str, filt: ShapingFilter, L: np.ndarray,
             direct[:, i] += (col @ filt.C @ np.linalg.matrix_power(filt.A, k - 1 - i) @ filt.B)[:, 0]
         direct[:, k] += (col @ filt.D)[:, 0]
     scale = np.abs(C).max(initial=0.0) * max(1.0, np.abs(B).max(initial=0.0))
-    if np.any(np.abs(direct) > 1e-9 * max(scale, 1e-300)):
-        bad = np.nonzero(np.abs(direct).max(axis=1) > 1e-9 * max(scale, 1e-300))[0]
+    if np.any(np.abs(direct) > FEED_TOL * max(scale, 1e-300)):
+        bad = np.nonzero(np.abs(direct).max(axis=1) > FEED_TOL * max(scale, 1e-300))[0]
         raise ValueError(f"output(s) {list(bad)} follow the white noise directly: their "
                          "stationary variance is infinite (add filtering or pick another output)")
     return A, B, C
@@ -172,10 +171,6 @@ def solve_lyapunov(A: np.ndarray, Q: np.ndarray, refine: int = 1) -> tuple[np.nd
     return 0.5 * (P + P.T), X
 
 
-#: Singular values of the balanced state matrix below ZERO_TOL × the largest are modes at s = 0.
-ZERO_TOL = 1e-11
-#: A mode at s = 0 is undriven when |ℓᵀB| ≤ UNDRIVEN_TOL × |ℓ|ᵀ|B| (rounding of an exact zero).
-UNDRIVEN_TOL = 1e-9
 
 
 def relax(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
@@ -268,7 +263,7 @@ def variance_batch(A: np.ndarray, B: np.ndarray, C: np.ndarray, psd: float = 1.0
         # 1-norm condition number of the modal basis (cheaper than an SVD per system)
         cond = np.abs(V).sum(axis=1).max(axis=1) * np.abs(Vinv).sum(axis=1).max(axis=1)
     stable = lam.real.max(axis=1) < 0
-    for k in np.nonzero(~(cond < EIG_COND_LIMIT) & stable)[0]:
+    for k in np.nonzero(~(cond < MODAL_COND_LIMIT) & stable)[0]:
         P = sla.solve_continuous_lyapunov(A[k], -0.5 * psd * (B[k] @ B[k].T))
         var[k] = np.einsum("pi,ij,pj->p", C[k], P, C[k])
     var[~stable] = np.nan  # no stationary response

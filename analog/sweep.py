@@ -19,9 +19,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from .defaults import RELTOL
 
-#: ngspice's default relative tolerance (``.options reltol``).
-RELTOL = 1e-3
 
 
 def reltol_of(netlist) -> float:

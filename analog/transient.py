@@ -33,15 +33,10 @@ from .op import solve_dc
 from .results import _probe, write_csv_atomic
 from .statespace import StateSpace, state_space
 from .waveforms import ExpTerms, breakpoints, exponential_terms, linear_part
+from .defaults import MODAL_COND_LIMIT, TRAN_EXACT_LIMIT, SCAN_BLOCK
 
 Method = Literal["auto", "exact", "trap", "gear2", "trbdf2"]
 Hold = Literal["foh", "zoh"]
-#: Above this eigenvector condition number the modal recurrence is not trusted.
-MODAL_COND_LIMIT = 1e8
-#: ``method="auto"``: the exact solver's dense state-space reduction (O(n³), ~0.5 s at
-#: 400 unknowns) is used while every independent block has at most this many unknowns;
-#: larger circuits are integrated by sparse TR-BDF2 (:mod:`analog.integrators`).
-TRAN_EXACT_LIMIT = 400
 
 
 @dataclass(frozen=True, eq=False)
@@ -304,8 +299,6 @@ def _psi(lam: np.ndarray, sigma: complex, h: np.ndarray) -> np.ndarray:
     return np.where(near, h * np.exp(lam * h) * p1, far)
 
 
-#: Complex numbers held by one block of the scan (bounds its temporaries to ~64 MB each).
-SCAN_BLOCK = 4_000_000
 
 
 def _row_chunks(rows: int, n: int) -> list[slice]:

@@ -9,7 +9,7 @@ from .directives import (AcSpec, NoiseSpec, OpSpec, PrintSpec, Probe, PzSpec, Se
 from .elements import (CCCS, CCVS, GROUND, KINDS, VCCS, VCVS, Capacitor, CurrentSource,
                        Element, Exp, Inductor, Mutual, Pulse, Pwl, Resistor, Sin, Source, Stamper,
                        TrNoise, VoltageSource)
-from .errors import Diagnostic, NetlistError, SourceLoc
+from .errors import CircuitError, Diagnostic, NetlistError, SourceLoc
 from .netlist import Instance, Netlist, Param, SubcktDef
 from .parser import parse_file, parse_string
 from .units import format_value, parse_value
@@ -18,6 +18,6 @@ __all__ = [
     "AcSpec", "NoiseSpec", "OpSpec", "PrintSpec", "Probe", "PzSpec", "SensSpec", "SpSpec", "TranSpec", "CCCS", "CCVS", "GROUND",
     "KINDS", "VCCS", "VCVS", "Capacitor", "CurrentSource", "Element", "Inductor", "Mutual",
     "Exp", "Pulse", "Pwl", "Resistor", "Sin", "Source", "Stamper", "TrNoise", "VoltageSource",
-    "Diagnostic", "NetlistError", "SourceLoc", "Instance", "Netlist", "Param", "SubcktDef",
+    "CircuitError", "Diagnostic", "NetlistError", "SourceLoc", "Instance", "Netlist", "Param", "SubcktDef",
     "parse_file", "parse_string", "format_value", "parse_value",
 ]

@@ -13,13 +13,13 @@ from dataclasses import dataclass
 from typing import Callable
 
 from . import elements as el
-from .errors import DiagnosticSink, SourceLoc
+from .errors import CircuitError, DiagnosticSink, SourceLoc
 from .expr import PI_WARNING, ExprError, evaluate, parse_expr, uses_constant
 from .lexer import Token
 from .units import ValueSyntaxError, parse_value
 
 
-class CardError(Exception):
+class CardError(CircuitError, ValueError):
     """Internal: abort building one card; the message is already in the sink."""
 
 

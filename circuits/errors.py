@@ -75,7 +75,11 @@ ECHO_WIDTH = 160
 MAX_SHOWN = 50
 
 
-class NetlistError(ValueError):
+class CircuitError(Exception):
+    """The root of every exception the ``circuits`` package raises on purpose."""
+
+
+class NetlistError(CircuitError, ValueError):
     """A netlist could not be read or is inconsistent.
 
     Carries every error found in the file (``.diagnostics``), not just the first; its

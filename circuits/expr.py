@@ -34,6 +34,7 @@ import re
 from dataclasses import dataclass
 from typing import Callable, Literal, Mapping, Union
 
+from .errors import CircuitError
 from .units import ValueSyntaxError, parse_value, scale_suffix
 
 FUNCTIONS: dict[str, tuple[Callable[..., float], int]] = {
@@ -62,7 +63,7 @@ MIL_IN_EXPRESSION = ("'{text}': ngspice 39 reads 'mil' as milli inside .param va
                      "{{expressions}}; write the value in metres (1mil = 25.4u)")
 
 
-class ExprError(ValueError):
+class ExprError(CircuitError, ValueError):
     """A malformed or unevaluable expression; ``offset`` is 0-based in the text."""
 
     def __init__(self, message: str, offset: int = 0):

@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from . import elements as el
+from .errors import CircuitError
 from .netlist import Netlist
 from .lcapy_writer import _lcapy_symbol_ok, _lcapy_twoports, to_lcapy
 
@@ -56,12 +57,12 @@ MAX_SYMBOLIC_ELEMENTS = 10
 _ADVICE = "for numeric coefficients of a larger circuit use analog.immittance.admittance"
 
 
-class PortError(ValueError):
+class PortError(CircuitError, ValueError):
     """The port cannot be solved: unknown or equal nodes, a short circuit, too
     large a circuit, or a circuit lcapy cannot solve."""
 
 
-class _Unsolvable(Exception):
+class _Unsolvable(CircuitError):
     """lcapy's reason for failing on a circuit whose port is not short-circuited."""
 
 

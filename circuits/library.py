@@ -16,6 +16,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Mapping
 
+from .errors import CircuitError
 from .parser import parse_file
 
 __all__ = ["LIBRARY", "LibraryError", "library_file", "two_port_text", "lib_params", "lib_param"]
@@ -24,7 +25,7 @@ __all__ = ["LIBRARY", "LibraryError", "library_file", "two_port_text", "lib_para
 LIBRARY = Path(__file__).resolve().parents[1] / "netlists" / "lib"
 
 
-class LibraryError(LookupError):
+class LibraryError(CircuitError, LookupError):
     """A library file lacks the subcircuit or ``.param`` asked for."""
 
 

@@ -12,6 +12,8 @@ import math
 import re
 from decimal import MAX_EMAX, MIN_EMIN, Decimal, localcontext
 
+from .errors import CircuitError
+
 EXPONENT = {"f": -15, "p": -12, "n": -9, "u": -6, "m": -3, "k": 3, "meg": 6, "g": 9, "t": 12}
 MIL = Decimal("25.4e-6")  # one thousandth of an inch, in metres
 
@@ -21,7 +23,7 @@ _NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _SUFFIX = re.compile(r"(meg|mil|[fpnumkgt])?([a-z]*)", re.IGNORECASE | re.ASCII)
 
 
-class ValueSyntaxError(ValueError):
+class ValueSyntaxError(CircuitError, ValueError):
     """Text is not a SPICE number."""
 
 

@@ -11,11 +11,11 @@ from dataclasses import dataclass, field, fields
 
 from circuits.cliutil import finite_number as _num, shown
 
-from .errors import IsdError
+from .errors import InputError
 from .road import ISO_CLASSES, WHITE_NOISE
 
 
-class ConfigError(IsdError):
+class ConfigError(InputError):
     """A configuration file or value is invalid (the message names the key)."""
 
 

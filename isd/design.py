@@ -27,6 +27,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from analog.batch import BatchAssembler
+from analog.defaults import COMPLEX_STEP  # relative to each variable's value
 from analog.lyapunov import cascade_variances, output_systems, weighted_gradient
 from analog.reduction import Reducer
 from analog.stochastic import ShapingFilter
@@ -36,8 +37,6 @@ from circuits.parametric import Parametric
 from .errors import SpecError
 from .roles import Roles, roles_of
 
-#: Complex-step size for derivatives of the reduced matrices (relative to the value).
-COMPLEX_STEP = 1e-30
 
 
 @dataclass(frozen=True)

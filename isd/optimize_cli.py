@@ -53,12 +53,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     from circuits import NetlistError
     from circuits.fileio import write_set
 
-    from .errors import CheckError, IsdError, error_text
+    from .errors import CheckError, InputError, error_text
     from .runspec import run
     from .spec import load_spec
     try:
         spec = load_spec(args.spec)
-    except IsdError as exc:
+    except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     out = Path(args.out) if args.out else Path("out") / spec.path.stem
@@ -75,7 +75,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 4
     try:
         r = run(spec, seed=args.seed)
-    except (IsdError, NetlistError) as exc:
+    except (InputError, NetlistError) as exc:
         print(error_text(exc), file=sys.stderr)
         return 2
     except CheckError as exc:

@@ -47,10 +47,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from . import report
     from .study import run
-    from .errors import CheckError, IsdError, error_text
+    from .errors import CheckError, InputError, error_text
     try:
         result = run(config)
-    except (NetlistError, FileNotFoundError, IsdError) as exc:
+    except (NetlistError, FileNotFoundError, InputError) as exc:
         print(error_text(exc), file=sys.stderr)
         return 2
     except CheckError as exc:

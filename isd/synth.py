@@ -41,8 +41,10 @@ import re
 import sys
 from typing import Sequence
 
-from circuits.fileio import write_atomic
 from circuits.cliutil import add_out, add_version, finite_number as _number, shown
+from circuits.fileio import write_atomic
+
+from .errors import InputError
 
 __all__ = ["main", "load_spec", "default_km", "SpecError", "Spec"]
 
@@ -51,7 +53,7 @@ _MAX_ORDER = 8
 _UNITS = ("N*s/m", "N·s/m", "Ns/m", "N s/m")
 
 
-class SpecError(ValueError):
+class SpecError(InputError):
     """Malformed T.json; the message names the file, key and reason."""
 
 

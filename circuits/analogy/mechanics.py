@@ -38,6 +38,7 @@ from types import MappingProxyType
 from typing import ClassVar, Literal, Mapping
 
 from ..elements import GROUND, Waveform
+from ..errors import CircuitError
 
 __all__ = ["MechanicalError", "MechanicalElement", "Mass", "Spring", "Damper", "Inerter",
            "MechanicalSource", "ForceSource", "VelocitySource", "DisplacementSource",
@@ -48,7 +49,7 @@ __all__ = ["MechanicalError", "MechanicalElement", "Mass", "Spring", "Damper", "
 _NAME = re.compile(r"""[^\s(){}=,;'"*+.][^\s(){}=,;'"]*\Z""")
 
 
-class MechanicalError(ValueError):
+class MechanicalError(CircuitError, ValueError):
     """A mechanical element or network that cannot exist (negative mass, ...)."""
 
 

@@ -262,26 +262,10 @@ def read_mechanical(netlist: Netlist) -> Reading:
                    tuple(dict.fromkeys(r.notes)), tuple(r.sink.warnings), netlist)
 
 
-class _UnionFind:
-    """Connected groups of nodes (path halving); ``uf[n]`` is n's representative."""
-
-    def __init__(self) -> None:
-        self.parent: dict[str, str] = {}
-
-    def __getitem__(self, n: str) -> str:
-        p = self.parent.setdefault(n, n)
-        while p != self.parent[p]:
-            self.parent[p] = self.parent[self.parent[p]]
-            p = self.parent[p]
-        return p
-
-    def union(self, a: str, b: str) -> None:
-        self.parent[self[a]] = self[b]
-
-
 def _domains(r: _Reader, rest: list[el.Element], motors: list[Instance]) -> dict[str, str]:
     """Electrical node → the motor instance whose network it belongs to."""
-    uf = _UnionFind()
+    from networkx.utils import UnionFind  # networkx's: one union–find in the project
+    uf = UnionFind()
     for e in rest:
         ns = [n for n in e.nodes if n != el.GROUND]
         for n in ns:

@@ -144,7 +144,7 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
 
 
 def _search(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
-    from isd.errors import IsdError
+    from isd.errors import InputError
 
     from .run import run_search
     from .scenarios import load_scenarios
@@ -159,7 +159,7 @@ def _search(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             seed=1 if args.seed is None else args.seed,
             workers=2 if args.workers is None else args.workers, scheduler=args.scheduler,
             force=args.force, limit=args.limit, err=err)
-    except IsdError as exc:
+    except InputError as exc:
         print(f"error: {exc}", file=err)
         return 2
     except StoreError as exc:

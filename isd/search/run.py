@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable, Sequence, TextIO
 
-from isd.errors import IsdError
+from isd.errors import InputError
 
 from .enumerate import expression, networks
 from .scenarios import Scenario, default_scenarios
@@ -34,7 +34,7 @@ from .task import (B0_RANGE, RANGES, SETTINGS, evaluate, ill_conditioned, inline
 IN_FLIGHT = 4
 
 
-class SearchError(IsdError):
+class SearchError(InputError):
     """The search cannot run as asked (bad settings, a settings clash with the store)."""
 
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from isd.errors import IsdError
+from isd.errors import InputError
 
 #: ISO 8608 classes the search accepts (those of :data:`isd.road.ISO_CLASSES`).
 ROAD_CLASSES = "ABCDEFGH"
@@ -30,7 +30,7 @@ DEFAULT_SPEEDS = (36.0, 72.0, 108.0)
 _KEYS = ("name", "road_class", "speed_kmh")
 
 
-class ScenarioError(IsdError):
+class ScenarioError(InputError):
     """A scenario file or entry is invalid (the message names the key)."""
 
 

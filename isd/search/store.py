@@ -65,6 +65,8 @@ import sqlite3
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
+from isd.errors import IsdError
+
 FILE = "results.sqlite"
 #: Column → SQL type of ``results`` (in order).
 COLUMNS: dict[str, str] = {
@@ -83,7 +85,7 @@ COLUMNS: dict[str, str] = {
 }
 
 
-class StoreError(OSError):
+class StoreError(IsdError, OSError):
     """The results file cannot be created, read or written."""
 
 

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import mpmath
 from mpmath import mp, mpf
 
+from ..errors import IsdError
 from .network import Leaf, Parallel, Series, Tree
 
 __all__ = ["SynthesisFailure", "realise", "EngineStats"]
@@ -47,7 +48,7 @@ _MAX_STEPS = 400
 _ZERO_TOL = mpf(10) ** -45
 
 
-class SynthesisFailure(ArithmeticError):
+class SynthesisFailure(IsdError, ArithmeticError):
     """The procedure met a value it cannot realise (non-PR input or round-off)."""
 
 

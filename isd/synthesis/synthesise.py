@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from ..errors import IsdError
 from ..positive_real import Certificate, certify
 from .catalogue import FIVE_ELEMENT, first_order, five_element_forms
 from .foster import foster
@@ -40,7 +41,7 @@ FORMS: dict[str, str] = {
 RESIDUAL_LIMIT = 1e-9
 
 
-class SynthesisError(ValueError):
+class SynthesisError(IsdError, ValueError):
     """T(s) cannot be realised (as the requested form); ``certificate`` attached."""
 
     def __init__(self, message: str, certificate: Certificate | None = None) -> None:
