@@ -48,6 +48,11 @@ class NoiseResult:
     contributions: dict[str, np.ndarray]
     system: MnaSystem = field(repr=False)
 
+    def to_dict(self) -> dict:
+        """``{"freq": [Hz], "onoise": [V/√Hz], "inoise": [V/√Hz or A/√Hz]}``."""
+        return {"freq": self.freqs.tolist(), "onoise": self.onoise.tolist(),
+                "inoise": self.inoise.tolist()}
+
     def to_csv(self, path: str | os.PathLike) -> None:
         """``freq,onoise,inoise`` [Hz, V/√Hz, V/√Hz or A/√Hz]."""
         write_csv_atomic(path, ["freq", "onoise", "inoise"], [self.freqs, self.onoise, self.inoise])

@@ -54,3 +54,86 @@ def plot_noise(result, ax=None):
     ax.legend()
     ax.grid(True, which="both", alpha=0.3)
     return ax
+
+
+def plot_op(result, ax=None):
+    """Node voltages [V] of an operating point as bars."""
+    plt = _pyplot()
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 4))
+    nodes = list(result.system.nodes)
+    ax.bar(nodes, [result.voltage(n) for n in nodes])
+    ax.set_ylabel("node voltage [V]")
+    ax.grid(True, axis="y", alpha=0.3)
+    return ax
+
+
+def plot_pz(result, ax=None):
+    """Poles (x) and zeros (o) in the s-plane [rad/s]."""
+    plt = _pyplot()
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(5, 5))
+    ax.plot(result.poles.real, result.poles.imag, "x", label="poles")
+    ax.plot(result.zeros.real, result.zeros.imag, "o", mfc="none", label="zeros")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.axvline(0, color="k", lw=0.5)
+    ax.set_xlabel("Re s [rad/s]")
+    ax.set_ylabel("Im s [rad/s]")
+    ax.legend()
+    ax.grid(True, alpha=0.3)
+    return ax
+
+
+def plot_sens(result, ax=None):
+    """DC sensitivities as bars, or AC sensitivity magnitudes against frequency [Hz]."""
+    plt = _pyplot()
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 4))
+    if result.freqs is None:
+        ax.bar(list(result.names), np.asarray(result.values, dtype=float))
+        ax.set_ylabel(f"d {result.spec.output} / d parameter")
+    else:
+        for k, name in enumerate(result.names):
+            ax.loglog(result.freqs, np.abs(result.values[:, k]), label=name)
+        ax.set_xlabel("frequency [Hz]")
+        ax.set_ylabel(f"|d {result.spec.output} / d parameter|")
+        ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
+    return ax
+
+
+def plot_sp(result, ax=None):
+    """|S_kj| [dB] against frequency [Hz]."""
+    plt = _pyplot()
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 4))
+    P = len(result.ports)
+    for k in range(P):
+        for j in range(P):
+            mag = np.maximum(np.abs(result.S[:, k, j]), 1e-300)
+            ax.semilogx(result.freqs, 20 * np.log10(mag), label=f"S{k + 1}{j + 1}")
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("|S| [dB]")
+    ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
+    return ax
+
+
+def plot_stationary(result, freqs=None, ax=None):
+    """One-sided output PSDs [unit²/Hz] of a stationary response, log axes."""
+    plt = _pyplot()
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 4))
+    if freqs is None:
+        lam = np.abs(np.linalg.eigvals(result.A))
+        lam = lam[lam > 0]
+        lo, hi = (lam.min(), lam.max()) if len(lam) else (1.0, 1.0)
+        freqs = np.logspace(np.log10(lo / (2 * np.pi)) - 1, np.log10(hi / (2 * np.pi)) + 1, 400)
+    psd = result.output_psd(freqs)
+    for k in range(psd.shape[1]):
+        ax.loglog(freqs, psd[:, k], label=f"output {k} (rms {result.rms[k]:.4g})")
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("one-sided PSD [unit²/Hz]")
+    ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
+    return ax

@@ -55,6 +55,11 @@ class PzResult:
         values = np.concatenate([self.poles, self.zeros]).astype(complex)
         write_csv_atomic(path, ["kind", "re", "im"], [kinds, list(values.real), list(values.imag)])
 
+    def plot(self, ax=None):
+        """Pole-zero map in the s-plane [rad/s] (matplotlib, lazily)."""
+        from .plotting import plot_pz
+        return plot_pz(self, ax=ax)
+
 
 def _port_system(netlist: Netlist, spec: PzSpec) -> tuple[MnaSystem, str]:
     """The netlist with the analysis's input source (the deck's own, or one added)."""

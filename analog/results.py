@@ -5,7 +5,7 @@ import csv
 import io
 import os
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
@@ -14,6 +14,35 @@ from circuits.fileio import write_atomic
 
 from .mna import MnaSystem
 from .defaults import CSV_CHUNK
+
+
+@runtime_checkable
+class Result(Protocol):
+    """What every analysis result offers (the one result protocol of the project).
+
+    ``to_dict()`` — JSON-ready numbers (complex values as ``[re, im]``, SI units);
+    ``to_csv(path)`` — the same numbers as one atomic CSV file (``%.17g``: reading it
+    back gives the same floats); ``plot(ax=None)`` — a matplotlib figure, imported
+    lazily (:mod:`analog.plotting` keeps it apart from the numerics).
+    """
+
+    def to_dict(self) -> dict: ...
+
+    def to_csv(self, path: str | os.PathLike) -> None: ...
+
+    def plot(self, ax=None): ...
+
+
+def pairs(values: np.ndarray) -> list[list[float]]:
+    """Complex samples as JSON-ready ``[re, im]`` pairs."""
+    v = np.asarray(values, dtype=complex)
+    return np.stack([v.real, v.imag], axis=-1).tolist()
+
+
+def _all_unknowns(system: MnaSystem) -> list[Probe]:
+    """``v(node)`` for every node and ``i(X)`` for every branch current."""
+    return ([Probe("v", (n,)) for n in system.nodes]
+            + [Probe("i", (b,)) for b in system.branches])
 
 
 def _probe(p: Probe | str) -> Probe:
@@ -110,19 +139,31 @@ class AcResult:
         """Complex branch current of a V, E, H or L element [A]."""
         return self[Probe("i", (element,))]
 
-    def to_csv(self, path: str | os.PathLike, probes: Sequence[Probe | str]) -> None:
+    def _outputs(self, probes) -> list[Probe]:
+        if probes:
+            return [_probe(p) for p in probes]
+        if self.x is None:
+            return [Probe.from_text(t) for t in self.values]
+        return _all_unknowns(self.system)
+
+    def to_dict(self, probes: Sequence[Probe | str] | None = None) -> dict:
+        """``{"freq": [Hz...], "<probe>": [[re, im], ...]}`` (default: every computed output)."""
+        return {"freq": self.freqs.tolist(),
+                **{p.text: pairs(self[p]) for p in self._outputs(probes)}}
+
+    def to_csv(self, path: str | os.PathLike, probes: Sequence[Probe | str] | None = None) -> None:
         """``freq,<out>.re,<out>.im,...`` with one row per frequency."""
         header, cols = ["freq"], [self.freqs]
-        for p in map(_probe, probes):
+        for p in self._outputs(probes):
             v = self[p]
             header += [f"{p.text}.re", f"{p.text}.im"]
             cols += [np.real(v), np.imag(v)]
         write_csv_atomic(path, header, cols)
 
-    def plot(self, probes: Sequence[Probe | str], ax=None):
+    def plot(self, probes: Sequence[Probe | str] | None = None, ax=None):
         """Bode magnitude/phase plot (matplotlib, imported lazily)."""
         from .plotting import plot_ac
-        return plot_ac(self, [_probe(p) for p in probes], ax=ax)
+        return plot_ac(self, self._outputs(probes), ax=ax)
 
 
 @dataclass(frozen=True, eq=False)
@@ -141,3 +182,17 @@ class OpResult:
 
     def current(self, element: str) -> float:
         return self[Probe("i", (element,))]
+
+    def to_dict(self) -> dict:
+        """``{"v(node)": V, ..., "i(X)": A, ...}``: every node voltage and branch current."""
+        return {p.text: self[p] for p in _all_unknowns(self.system)}
+
+    def to_csv(self, path: str | os.PathLike) -> None:
+        """``name,value`` [V or A], one row per unknown."""
+        d = self.to_dict()
+        write_csv_atomic(path, ["name", "value"], [list(d), list(d.values())])
+
+    def plot(self, ax=None):
+        """Node voltages [V] as bars (matplotlib, lazily)."""
+        from .plotting import plot_op
+        return plot_op(self, ax=ax)

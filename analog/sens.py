@@ -63,11 +63,17 @@ class SensResult:
         return self.values[k] if self.freqs is None else self.values[:, k]
 
     def to_dict(self) -> dict:
+        """DC: ``{name: derivative}``; AC: ``{"freq": [Hz], name: [[re, im], ...]}``."""
         if self.freqs is None:
             return {n: float(v) for n, v in zip(self.names, self.values)}
         return {"freq": self.freqs.tolist(),
                 **{n: [[float(z.real), float(z.imag)] for z in self.values[:, k]]
                    for k, n in enumerate(self.names)}}
+
+    def plot(self, ax=None):
+        """DC: a bar per parameter; AC: |derivative| against frequency (matplotlib, lazily)."""
+        from .plotting import plot_sens
+        return plot_sens(self, ax=ax)
 
     def to_csv(self, path: str | os.PathLike) -> None:
         """DC: ``name,value``; AC: ``freq,<name>.re,<name>.im,...``."""

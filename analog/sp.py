@@ -51,8 +51,14 @@ class SpResult:
         return out
 
     def to_dict(self) -> dict:
+        """``{"freq", "ports", "z0", "S_1_1": [[re, im], ...], ...}`` (Y [S], Z [Ω])."""
         return {"freq": self.freqs.tolist(), "ports": list(self.ports), "z0": self.z0.tolist(),
                 **{n: [[float(z.real), float(z.imag)] for z in v] for n, v in self.vectors().items()}}
+
+    def plot(self, ax=None):
+        """|S_kj| [dB] against frequency [Hz] (matplotlib, lazily)."""
+        from .plotting import plot_sp
+        return plot_sp(self, ax=ax)
 
     def to_csv(self, path: str | os.PathLike) -> None:
         """``freq,S_1_1.re,S_1_1.im,...`` then Y [S] and Z [Ω]."""

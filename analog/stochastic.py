@@ -9,6 +9,7 @@ output's one-sided PSD is ``|H(j2πf)|²·psd`` and ∫₀^∞ of it equals ``va
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -68,7 +69,24 @@ class Stationary:
 
     @property
     def rms(self) -> np.ndarray:
+        """Output RMS values [unit of each output]."""
         return np.sqrt(self.variance)
+
+    def to_dict(self) -> dict:
+        """``{"output": [k...], "variance": [unit²], "rms": [unit], "psd": w's one-sided PSD}``."""
+        return {"output": list(range(len(self.variance))), "variance": self.variance.tolist(),
+                "rms": self.rms.tolist(), "psd": float(self.psd)}
+
+    def to_csv(self, path: str | os.PathLike) -> None:
+        """``output,variance,rms``, one row per output."""
+        from .results import write_csv_atomic
+        write_csv_atomic(path, ["output", "variance", "rms"],
+                         [np.arange(len(self.variance)), self.variance, self.rms])
+
+    def plot(self, freqs: np.ndarray | None = None, ax=None):
+        """One-sided output PSDs [unit²/Hz] on log axes (matplotlib, lazily)."""
+        from .plotting import plot_stationary
+        return plot_stationary(self, freqs, ax=ax)
 
     def output_psd(self, freqs: np.ndarray) -> np.ndarray:
         """One-sided output PSDs [unit²/Hz], shape (F, p)."""

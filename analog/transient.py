@@ -64,6 +64,11 @@ class TranResult:
     def __getitem__(self, probe: Probe | str) -> np.ndarray:
         return self.values[_probe(probe).text]
 
+    def to_dict(self, probes: Sequence[Probe | str] | None = None) -> dict:
+        """``{"time": [s...], "<probe>": [...]}`` [V or A]."""
+        names = [_probe(p).text for p in probes] if probes else list(self.values)
+        return {"time": self.time.tolist(), **{n: self.values[n].tolist() for n in names}}
+
     def to_csv(self, path: str | os.PathLike, probes: Sequence[Probe | str] | None = None) -> None:
         """``time,<out>,...`` with one row per output time."""
         names = [_probe(p).text for p in probes] if probes else list(self.values)

@@ -209,8 +209,8 @@ def _emit(args: argparse.Namespace, text: str, netlist, out: TextIO, err: TextIO
         return EXIT_OK
     problem = fileio.write_output(args.output, text, args.file, netlist.files)
     if problem:
-        print(f"error: {problem}", file=err)
-        return EXIT_BAD_INPUT
+        print(f"error: {problem[1]}", file=err)
+        return problem[0]
     print(f"wrote {args.output}", file=err)
     return EXIT_OK
 

@@ -22,7 +22,7 @@ def cross_check(elements: list[el.Element], sink: DiagnosticSink,
         if e.key in by_key:
             first = by_key[e.key].loc
             sink.error(e.loc, f"duplicate element name '{e.name}' (first defined at "
-                       f"{first.path}:{first.line})")
+                       f"{first.relative_to(e.loc)})")
         else:
             by_key[e.key] = e
     out: list[el.Element] = []

@@ -35,7 +35,16 @@ class SourceLoc:
     text: str = ""
 
     def __str__(self) -> str:
+        if self.line <= 0:  # the file as a whole (unreadable, empty): no line to point at
+            return self.path
         return f"{self.path}:{self.line}:{self.col}"
+
+    def relative_to(self, here: "SourceLoc") -> str:
+        """Where this is, said from ``here``: ``line 13`` in the same file, else
+        ``inc.lib:13`` (the other file named)."""
+        if self.path == here.path:
+            return f"line {self.line}"
+        return f"{self.path}:{self.line}"
 
     def at_col(self, col: int) -> "SourceLoc":
         """Return the same line with another column."""

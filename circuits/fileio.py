@@ -49,16 +49,20 @@ def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
         raise
 
 
-def write_output(output: str, text: str, source: str, includes: Iterable[str]) -> str | None:
+def write_output(output: str, text: str, source: str,
+                 includes: Iterable[str]) -> tuple[int, str] | None:
     """Write a converted netlist to ``output`` unless that would replace the input or a
-    file it includes; returns the error message, or None on success."""
+    file it includes; returns ``(exit code, message)`` — 2 for a refused target, 4 when
+    it cannot be written — or None on success."""
     problem = refusal(output, source, includes, force=True)
     if problem:
-        return problem
+        return 2, problem
+    if os.path.isdir(output):
+        return 4, f"cannot write '{output}': it is a directory; name a file"
     try:
         write_atomic(output, text)
     except OSError as exc:
-        return f"cannot write '{output}': {exc.strerror or exc}"
+        return 4, f"cannot write '{output}': {exc.strerror or exc}"
     return None
 
 

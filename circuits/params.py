@@ -201,8 +201,8 @@ def param_defs(cards: list[Card], sink: DiagnosticSink, start: int = 1,
                                          and toks[j].kind == "word"):
                 j += 1
             if name in defs:
-                sink.warning(toks[i].loc, f"parameter '{name}' redefined (first at line "
-                             f"{defs[name].loc.line}); the last definition wins")
+                sink.warning(toks[i].loc, f"parameter '{name}' redefined (first at "
+                             f"{defs[name].loc.relative_to(toks[i].loc)}); the last definition wins")
             if name in CONSTANTS or _PARAM_NAME.fullmatch(name) is None:
                 sink.error(toks[i].loc, f"'{toks[i].text}' cannot be a parameter name "
                            "(letters, digits, '_' and '.', not starting with a digit"

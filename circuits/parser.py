@@ -161,7 +161,7 @@ def _define(head: Card, body: list[Card], subckts: dict[str, SubcktDef], sink: D
         text.append((pname, d.text))
     if name in subckts:  # as ngspice 39: "redefinition of .subckt ..., ignored"
         sink.warning(head.loc, f"subcircuit '{name}' redefined (first at "
-                     f"{subckts[name].loc}); the first definition is used, as in ngspice")
+                     f"{subckts[name].loc.relative_to(head.loc)}); the first definition is used, as in ngspice")
         return
     subckts[name] = SubcktDef(name, tuple(ports), tuple(defaults), tuple(body), head.loc,
                               tuple(text))
@@ -297,7 +297,7 @@ class _Builder:
         if inst_path in self.instance_locs:
             first = self.instance_locs[inst_path]
             self.sink.error(toks[0].loc, f"duplicate instance name '{local}' (first defined at "
-                            f"{first.path}:{first.line})")
+                            f"{first.relative_to(toks[0].loc)})")
             return
         self.instance_locs[inst_path] = toks[0].loc
         try:

@@ -377,7 +377,38 @@ class ComfortMetrics:
                 (f"SEAT (ISO 10326-1, {w}-weighted)", "%", float(self.seat_factor))]
         return out
 
-    def table(self, *others: "ComfortMetrics", labels: Sequence[str] | None = None) -> str:
+    def named(self) -> dict[str, object]:
+        """The metrics in the optimiser's names: ``rms.<part>``, ``<weighting>.<part>``,
+        ``sws``, ``transmissibility``, ``seat_factor`` (floats, or arrays of a batch)."""
+        out = {f"rms.{n}": v for n, v in self.rms.items()}
+        out.update({f"{self.weighting}.{n}": v for n, v in self.weighted_rms.items()})
+        out.update(sws=self.sws, transmissibility=self.transmissibility, seat_factor=self.seat_factor)
+        return out
+
+    def to_dict(self) -> dict:
+        """JSON-ready: ``{"rms": {part: m/s²}, "sws": m, "transmissibility": -,
+        "<weighting>_rms": {part: m/s²}, "seat_factor_percent": %}`` (the study's
+        ``summary.json`` entries; lists for a batch)."""
+        def j(v):
+            return np.asarray(v, dtype=float).tolist()
+        return {"rms": {n: j(v) for n, v in self.rms.items()}, "sws": j(self.sws),
+                "transmissibility": j(self.transmissibility),
+                f"{self.weighting}_rms": {n: j(v) for n, v in self.weighted_rms.items()},
+                "seat_factor_percent": j(self.seat_factor)}
+
+    def to_csv(self, path) -> None:
+        """One column per metric (:meth:`named`), one row per design."""
+        from analog.results import write_csv_atomic
+        named = self.named()
+        write_csv_atomic(path, list(named), [np.atleast_1d(np.asarray(v, dtype=float))
+                                            for v in named.values()])
+
+    def plot(self, ax=None):
+        """RMS accelerations per part [m/s²], plain and weighted (matplotlib, lazily)."""
+        from .plotting import plot_comfort
+        return plot_comfort(self, ax=ax)
+
+    def to_markdown(self, *others: "ComfortMetrics", labels: Sequence[str] | None = None) -> str:
         """Markdown table of these metrics (and of ``others``, one column each).
 
         Raises
@@ -387,7 +418,7 @@ class ComfortMetrics:
         """
         cols = (self,) + others
         if any(c.batch_shape for c in cols):
-            raise ValueError("table() needs single-design metrics: use .design(k)")
+            raise ValueError("to_markdown() needs single-design metrics: use .design(k)")
         labels = list(labels) if labels is not None else (
             ["value"] if not others else [f"design {i + 1}" for i in range(len(cols))])
         if len(labels) != len(cols):

@@ -76,6 +76,37 @@ class StudyConfig:
             _check(isinstance(k, str) and _num(v), f"params.{k}", "a finite number (SI units)", v)
 
 
+#: What each key of a study configuration holds (shown by ``python -m isd.study --help``).
+KEYS = {
+    "road_class": "ISO 8608 road class, one of A–H",
+    "speed_kmh": "vehicle speed [km/h], > 0 and <= 500",
+    "road_form": "'standard' (ISO 8608 constants) or 'paper' (the study's first-order road)",
+    "white_noise": "convention of the road's white noise: " + ", ".join(WHITE_NOISE),
+    "seed": "seed of the optimiser and the time simulation, an integer >= 0",
+    "particles": "PSO particles, an integer in [2, 10000]",
+    "iterations": "PSO iterations, an integer in [1, 100000]",
+    "weights": "[w1, w2, w3] of Formula 9 (seat RMS, SWS, transmissibility), >= 0",
+    "alphas": "SWS limits of the trade-off curve, multiples of the passive seat's SWS",
+    "sim_duration": "length of the time-domain cross-check [s]",
+    "sim_dt": "its step [s], < sim_duration/100, at most 5e6 steps",
+    "params": "overrides of netlists/lib/paper_params.lib, e.g. {\"k1\": 15000} [SI units]",
+}
+
+
+def config_help() -> str:
+    """The configuration keys with their meaning and default, for ``--help``."""
+    defaults = StudyConfig()
+    lines = ["configuration keys (JSON or TOML; every key optional):"]
+    for f in fields(StudyConfig):
+        value = getattr(defaults, f.name)
+        shown_default = (f"{list(value)}" if isinstance(value, tuple) else
+                         "{}" if isinstance(value, dict) else f"{value!r}")
+        if f.name == "weights":
+            shown_default = "[1/3, 1/3, 1/3]"
+        lines.append(f"  {f.name:<13} {KEYS[f.name]} (default {shown_default})")
+    return "\n".join(lines)
+
+
 def _check(ok: bool, key: str, expected: str, got) -> None:
     if not ok:
         raise ConfigError(f"config key '{key}': expected {expected}, got {shown(repr(got), 60)}")

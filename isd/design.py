@@ -97,6 +97,23 @@ class Metrics:
         """The metrics of design ``k`` as floats."""
         return {name: float(v[k]) for name, v in self.values.items()}
 
+    def to_dict(self) -> dict:
+        """``{metric: [value per design], "valid": [bool]}`` (NaN where invalid → null)."""
+        def j(v):
+            return [None if not np.isfinite(x) else float(x) for x in np.real(v)]
+        return {**{n: j(v) for n, v in self.values.items()}, "valid": self.valid.tolist()}
+
+    def to_csv(self, path) -> None:
+        """One column per metric plus ``valid``, one row per design."""
+        from analog.results import write_csv_atomic
+        write_csv_atomic(path, list(self.values) + ["valid"],
+                         [np.real(v) for v in self.values.values()] + [self.valid.astype(int)])
+
+    def plot(self, ax=None):
+        """Each metric against the design index (matplotlib, lazily)."""
+        from .plotting import plot_metrics
+        return plot_metrics(self, ax=ax)
+
 
 class DesignSpace:
     """Exact batched evaluation of designs of one seat netlist.

@@ -30,7 +30,7 @@ from analog.statespace import StateSpace, state_space
 from analog.stochastic import ShapingFilter, augment, cascade, relax, solve_lyapunov, stationary
 from circuits import Netlist, Probe, parse_file
 
-from .comfort import append_filter, stationary_variance
+from .comfort import ComfortMetrics, append_filter, stationary_variance
 from .road import Road
 from .roles import Roles, roles_of
 
@@ -135,53 +135,23 @@ def sws_system(ss: StateSpace, drive: ShapingFilter, roles: Roles):
     return A, B, np.linalg.solve(A.T, C.T).T
 
 
-@dataclass(frozen=True)
-class SeatResponse:
-    """Exact stationary response of a seat (the study's summary entries).
-
-    Attributes
-    ----------
-    rms : dict
-        RMS accelerations [m/s²] of every declared probe (the study's seats:
-        ``seat pelvis upper_trunk viscera head base``).
-    sws : float
-        Suspension working space: RMS relative displacement across the declared
-        nodes [m].
-    transmissibility : float
-        rms(seat) / rms(base), unweighted (the study's T).
-    wk : dict
-        ISO 2631-1 Wk-weighted RMS accelerations [m/s²] of the seat and base.
-    seat_factor : float
-        ISO 10326-1 SEAT = Wk RMS(seat) / Wk RMS(base) × 100 [%].
-    """
-
-    rms: dict[str, float]
-    sws: float
-    transmissibility: float
-    wk: dict[str, float]
-    seat_factor: float
-
-    def to_dict(self) -> dict:
-        return {"rms": dict(self.rms), "sws": self.sws, "transmissibility": self.transmissibility,
-                "wk_rms": dict(self.wk), "seat_factor_percent": self.seat_factor}
-
-    as_dict = to_dict
-
-
 def seat_response(seat: Netlist | StateSpace, base: ShapingFilter,
-                  roles: Roles | None = None) -> SeatResponse:
-    """The study's view of :func:`netlist_metrics`: RMS per part, SWS, T, Wk and SEAT."""
+                  roles: Roles | None = None) -> ComfortMetrics:
+    """The study's view of :func:`netlist_metrics` as :class:`isd.comfort.ComfortMetrics`:
+    RMS per declared probe [m/s²], SWS [m], T [-], Wk RMS of the seat and base [m/s²] and
+    SEAT [%] (the declared transmissibility pair)."""
     ss = seat if isinstance(seat, StateSpace) else state_space(assemble(seat))
     roles = roles_of(ss.system.netlist) if roles is None else roles
     roles.require("input", "probes", "sws", "transmissibility")
     pair = list(roles.transmissibility)
     m = netlist_metrics(ss, base, roles, pair)
     rms = {k[4:]: v for k, v in m.items() if k.startswith("rms.")}
-    wk = {"seat": m[f"wk.{pair[0]}"], "base": m[f"wk.{pair[1]}"]}
-    return SeatResponse(rms, m["sws"], m["transmissibility"], wk, m["seat_factor"])
+    wk = {p: m[f"wk.{p}"] for p in pair}
+    return ComfortMetrics(rms, wk, m["sws"], m["transmissibility"], m["seat_factor"], "wk",
+                          "stationary", pair[0])
 
 
-def study_responses(road: Road, params: Mapping[str, float] | None = None) -> dict[str, SeatResponse]:
+def study_responses(road: Road, params: Mapping[str, float] | None = None) -> dict[str, ComfortMetrics]:
     """Passive, ISD-network (Table 3) and mechatronic (Table 4) seats on the same road."""
     base = base_filter(road, params)
     return {key: seat_response(load(file, params), base) for key, file in SEATS.items()}

@@ -284,6 +284,19 @@ class Result:
                 "feasible": self.feasible, "evaluations": self.evaluations,
                 "seconds": self.seconds, "polish": self.polish}
 
+    def to_csv(self, path) -> None:
+        """``kind,name,value``: the variables, the metrics and the objective."""
+        from analog.results import write_csv_atomic
+        rows = ([("variable", k, v) for k, v in self.design.items()]
+                + [("metric", k, v) for k, v in self.metrics.items()]
+                + [("objective", "J", self.objective)])
+        write_csv_atomic(path, ["kind", "name", "value"], [list(c) for c in zip(*rows)])
+
+    def plot(self, ax=None):
+        """The best objective against the iteration (matplotlib, lazily)."""
+        from .plotting import plot_history
+        return plot_history(self, ax=ax)
+
 
 def _result(problem: Problem, x: np.ndarray, history, method: str, t0: float,
             polish_info: dict | None = None) -> Result:

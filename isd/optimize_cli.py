@@ -34,20 +34,24 @@ specification (TOML; SI units; paths relative to the file, else the bundled netl
 
 outputs (DIR, default out/<spec stem>): optimum.json (variables, objective, every metric, each
 constraint with its margin, feasible, checks) and optimum.net (the netlist with the optimum
-substituted; runs in ngspice 39)."""
+substituted; runs in ngspice 39).
+exit codes: 0 ok (a feasible optimum); 2 bad input (the key or file:line:col is named) or
+  outputs that exist without --force; 3 numerical failure (no feasible design, or a failed
+  self-check); 4 the outputs cannot be written
+"""
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from . import __version__
+    from circuits.cliutil import add_out, add_version
     parser = argparse.ArgumentParser(
         prog="python -m isd.optimize", formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Optimise the .param design variables of a seat netlist for ride comfort "
                     "(exact stationary response to an ISO 8608 road).", epilog=EPILOG)
     parser.add_argument("spec", help="the specification (TOML)")
-    parser.add_argument("-o", "--out", help="output directory (default: out/<spec stem>)")
+    add_out(parser, help="output directory (default: out/<spec stem>)")
     parser.add_argument("--seed", type=int, help="random seed (overrides optimizer.seed)")
     parser.add_argument("--force", action="store_true", help="replace existing output files")
-    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    add_version(parser)
     args = parser.parse_args(argv)
 
     from circuits import NetlistError

@@ -12,15 +12,23 @@ from typing import Sequence
 from circuits.cliutil import add_out, add_version
 
 
+def _epilog() -> str:
+    from .config import config_help
+    return (config_help() + "\n\nexit codes: 0 ok; 2 bad configuration (the key is named) or "
+            "--out not empty without --force;\n  3 a self-check failed or the optimum could not "
+            "be realised; 4 --out cannot be written")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m isd.study",
         description="Reproduce the mechatronic-inerter seat study from the bundled netlists, "
-                    "optimise a realisable ISD seat and write a report.")
+                    "optimise a realisable ISD seat and write a report.",
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=_epilog())
     add_out(parser, default="out/study", help="output directory (default: out/study)")
     add_version(parser)
     parser.add_argument("--seed", type=int, help="random seed of the optimiser and the time simulation")
-    parser.add_argument("--config", help="JSON or TOML settings (see isd.config.StudyConfig)")
+    parser.add_argument("--config", help="JSON or TOML settings (the keys are listed below)")
     parser.add_argument("--force", action="store_true", help="write into an existing, non-empty --out")
     args = parser.parse_args(argv)
 

@@ -124,7 +124,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         prog="python -m isd.transmissibility",
         description="Plot the seat, head and viscera acceleration transmissibility "
         "|a/a_base| = |v/v_base| (unit base velocity) of the passive, ISD-network and "
-        "mechatronic seats (netlists/seat_*.net), AC analysis by this project's solver.")
+        "mechatronic seats (netlists/seat_*.net), AC analysis by this project's solver.",
+        epilog="exit codes: 0 ok; 2 bad input, or PNGs that exist without --force; 3 a "
+               "singular circuit; 4 the PNGs cannot be written")
     add_out(p, "--output", dest="output", metavar="DIR", default="out",
                    help="directory for the PNGs (created if missing; default: out)")
     p.add_argument("--fmin", type=float, default=0.5, help="lowest frequency [Hz] (0.5)")

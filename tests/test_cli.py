@@ -103,7 +103,9 @@ def test_parse_errors_exit_2_with_caret_and_no_traceback(tmp_path):
 def test_unreadable_file_exits_2(tmp_path, capsys):
     missing = str(tmp_path / "missing.net")
     assert main(["check", missing]) == 2
-    assert "cannot read netlist" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    # the file as a whole: no line or column to point at
+    assert err.startswith(f"{missing}: error: cannot read netlist") and ":0:" not in err
     assert main(["convert", str(tmp_path), "--to", "net"]) == 2  # a directory
     assert "cannot read netlist" in capsys.readouterr().err
 
@@ -172,3 +174,15 @@ def test_module_entry_point(tmp_path, fmt):
     proc = subprocess.run([sys.executable, "-m", "circuits", "convert", path, "--to", fmt],
                           cwd=ROOT, capture_output=True, text=True)
     assert proc.returncode == 0 and proc.stdout.strip()
+
+
+def test_a_redefinition_names_the_file_of_the_first_definition(tmp_path, capsys):
+    (tmp_path / "inc.lib").write_text("* values\n.param k1=1\n")
+    net = _write(tmp_path, "t\n.include inc.lib\n.param k1=2\nR1 1 0 {k1}\nV1 1 0 1\n.op\n")
+    assert main(["check", net]) == 0
+    err = capsys.readouterr().err
+    first = os.path.relpath(tmp_path / "inc.lib")  # a path valid from here
+    assert f"{net}:3:8: warning: parameter 'k1' redefined (first at {first}:2)" in err
+    same = _write(tmp_path, "t\n.param k1=1\n.param k1=2\nR1 1 0 {k1}\nV1 1 0 1\n.op\n", "same.net")
+    assert main(["check", same]) == 0
+    assert "(first at line 2)" in capsys.readouterr().err

@@ -318,7 +318,7 @@ def test_long_time_simulation_agrees_with_exact_metrics():
 def test_metrics_table_and_immutability():
     met = _metrics_single(C_D, K)
     other = _metrics_single(2 * C_D, K)
-    text = met.table(other, labels=["c", "2c"])
+    text = met.to_markdown(other, labels=["c", "2c"])
     lines = text.splitlines()
     assert lines[0] == "| quantity | unit | c | 2c |" and lines[1] == "|---|---|---|---|"
     assert f"| SWS (RMS seat-to-base displacement) | m | {met.sws:.4g} | {other.sws:.4g} |" in lines
@@ -333,9 +333,9 @@ def test_metrics_table_and_immutability():
     batch = cf.stationary_metrics(A, B, C, S0, parts={"seat": SEAT_ACC}, base=BASE_ACC)
     assert np.all(np.isnan(batch.sws))
     with pytest.raises(ValueError, match="design"):
-        batch.table()
+        batch.to_markdown()
     with pytest.raises(ValueError, match="labels"):
-        met.table(other, labels=["one"])
+        met.to_markdown(other, labels=["one"])
     with pytest.raises(ValueError, match="seat part"):
         cf.stationary_metrics(*sdof(), S0, parts={"head": 0}, base=BASE_ACC)
 

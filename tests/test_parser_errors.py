@@ -170,7 +170,7 @@ CASES = [
      r"parameter 'q': undefined parameter 'z'", True),
     ("X1 n 0 s\n«X1 n 0 s\n.subckt s a b\nR1 a b 1\n.ends", r"duplicate instance name 'X1'"),
     # names
-    ("R1 a 0 1\n«R1 b 0 2", r"duplicate element name 'R1' \(first defined at .*case\.net:2\)"),
+    ("R1 a 0 1\n«R1 b 0 2", r"duplicate element name 'R1' \(first defined at line 2\)"),
     ("r1 a 0 1\n«R1 b 0 2", r"duplicate element name 'R1'"),
     (".subckt s a b\nR1 a b 1\n«R1 a b 2\n.ends\nX1 n 0 s", r"duplicate element name 'r\.x1\.r1'"),
     # includes

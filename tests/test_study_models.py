@@ -143,9 +143,9 @@ def test_wk_weighted_seat_rms_equals_weighted_psd_integral(base):
     st = stationary(ss, "Vbase", base, ss.system.output_matrix([Probe("v", ("seat",))]), derivative=True)
     f = np.concatenate([np.linspace(0, 1, 20001)[:-1], np.linspace(1, 400, 200001)])
     psd = st.output_psd(f)[:, 0] * weighting("wk").magnitude(f) ** 2
-    assert np.sqrt(np.trapezoid(psd, f)) == pytest.approx(r.wk["seat"], rel=1e-5)
+    assert np.sqrt(np.trapezoid(psd, f)) == pytest.approx(r.weighted_rms["seat"], rel=1e-5)
     # the implementation's own expression on the same two numbers (same operations)
-    assert r.seat_factor == pytest.approx(100 * r.wk["seat"] / r.wk["base"], rel=1e-12)
+    assert r.seat_factor == pytest.approx(100 * r.weighted_rms["seat"] / r.weighted_rms["base"], rel=1e-12)
 
 
 def test_results_do_not_depend_on_what_was_evaluated_before(tmp_path):

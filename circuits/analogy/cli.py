@@ -115,8 +115,8 @@ def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     # never over the netlist's own files (it and its includes)
     problem = fileio.write_output(args.output, text, args.file, netlist.files)
     if problem:
-        print(f"error: {problem}", file=err)
-        return EXIT_BAD_INPUT
+        print(f"error: {problem[1]}", file=err)
+        return problem[0]
     print(f"wrote {args.output}", file=err)
     return EXIT_OK
 
