@@ -22,12 +22,20 @@ TABLE3_WD = ("62.4 97.3 158 243 365 530 713 853 944 992 1011 1008 968 890 776 64
 TABLE4_WC = ("843 929 972 991 1000 1007 1012 1017 1022 1024 1013 974 891 776 647 512 409 325 "
              "256 199 156 118 84.4")
 
-# Entries the Annex A formulas do not reproduce to the printed rounding:
-# Wk at 1.25 Hz and 16 Hz evaluate to 484.55 and 768.70 (one unit in the last
-# printed digit from 484 and 768); Wd at 10 Hz is printed 212, but Wd falls as
-# 1/f above 2 Hz (8 Hz: 253, 12.5 Hz: 161) and the formula gives 201.7.
-LAST_DIGIT = {("wk", 1.25), ("wk", 16)}
-MISPRINT = {("wd", 10)}
+# Entries of the printed tables that the Annex A formulas do not reproduce to the printed
+# rounding (every other entry of Tables 3 and 4 does, to half a unit of its last digit):
+# Wk at 1.25 Hz and 16 Hz evaluate to 484.55 and 768.70, printed 484 and 768: the formula
+# rounded as the standard rounds (to the printed digits) is exactly one unit above the print.
+ONE_UNIT_BELOW = {("wk", 1.25), ("wk", 16)}
+# Wd at 10 Hz is printed 212, but above f4 = 2 Hz Wd is a velocity weighting: f·|Wd(f)| is
+# ≈ ω4·(1 + (f4/f)²·(1 − 1/(2·Q4²))/2) · |band limit|, which *decreases* with f (Q4 = 0.63, the
+# band-limit's low-pass falls too), so 10·Wd(10) lies between 12.5·Wd(12.5) and 8·Wd(8) —
+# the printed neighbours 161 and 253, each ± half a unit.  The formula's 201.7 does; 212 does not.
+MISPRINT = {("wd", 10): ((8, "253"), (12.5, "161"))}
+
+
+def _half_unit(printed: str) -> float:
+    return 0.5 * 10.0 ** Decimal(printed).as_tuple().exponent
 
 
 def _cases():
@@ -42,14 +50,16 @@ def _cases():
 @pytest.mark.parametrize("name,freq,printed", list(_cases()))
 def test_tabulated_weighting_factors(name, freq, printed):
     got = 1000 * weighting(name).magnitude(np.array([freq]))[0]
-    value = float(printed)
-    half_unit = 0.5 * 10.0 ** Decimal(printed).as_tuple().exponent
+    value, half_unit = float(printed), _half_unit(printed)
     if (name, freq) in MISPRINT:
         assert abs(got - value) > 10 * half_unit  # the printed value is not the curve's
-        neighbours = np.sqrt(253 * 161)  # 1/f slope between the printed 8 Hz and 12.5 Hz values
-        assert got == pytest.approx(neighbours, rel=0.01)
-    elif (name, freq) in LAST_DIGIT:
-        assert abs(got - value) <= 2 * half_unit  # one unit of the last digit
+        lo_hi = [f * (float(v) + sign * _half_unit(v)) for f, v in MISPRINT[(name, freq)]
+                 for sign in (-1, 1)]
+        assert min(lo_hi) <= freq * got <= max(lo_hi)
+        assert not min(lo_hi) <= freq * value <= max(lo_hi)
+    elif (name, freq) in ONE_UNIT_BELOW:
+        # rounded to the printed digits, the formula's value is the printed one plus one unit
+        assert value + half_unit <= got < value + 3 * half_unit
     else:
         assert abs(got - value) <= half_unit
 
