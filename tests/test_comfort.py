@@ -75,8 +75,12 @@ def test_vdv_gaussian_expectation():
     a = sigma * rng.standard_normal(n)
     dose = cf.vdv(a, dt) ** 4
     expected = cf.vdv_gaussian(sigma, n * dt) ** 4
-    # a product of four factors and its fourth root and power: a few roundings apart
-    assert expected == pytest.approx(3 * sigma ** 4 * n * dt, rel=1e-12)
+    # independent oracle for E[a⁴]·T: Gauss–Hermite quadrature (weight e^{-x²/2}) with 3 nodes
+    # integrates the degree-4 moment exactly; the sums of 3 positive terms and the fourth
+    # root and power of vdv_gaussian are ≤ 16 roundings apart
+    x, w = np.polynomial.hermite_e.hermegauss(3)
+    moment4 = np.sum(w * (sigma * x) ** 4) / np.sum(w)
+    assert expected == pytest.approx(moment4 * n * dt, rel=16 * EPS)
     # Var(a⁴) = (105 − 9)σ⁸ for iid Gaussian samples: relative s.d. of the mean √(96/9/n)
     assert abs(dose / expected - 1) < 4 * np.sqrt(96 / 9 / n)
 
