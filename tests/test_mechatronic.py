@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from circuits import parse_file
+from circuits import parse_file, parse_string
 from isd import mechatronic as m
 from isd.synthesis import synthesise
 from rounding import EPS, modal_rounding_bound, rational_rel_bound, tree_rounding_bound
@@ -24,20 +24,72 @@ TABLE2 = {"numerator": tuple(PAPER[f"t2_a{i}"] for i in (2, 1, 0)),
 TABLE4 = {k: PAPER["t4_" + k.lower()] for k in ("R1", "R2", "R3", "L", "C")}
 
 
+# Fig. 3's network (c11 ∥ [k11 — (c33 ∥ (c22 — b1))]) as a circuit, values from the library
+FIG3 = f"""Fig. 3 network of T(s), driven by a unit velocity across its port
+.include {LIB}
+V1 p 0 dc 0 ac 1
+Rc11 p 0 {{1/c11}}
+Lk11 p n1 {{1/k11}}
+Rc33 n1 0 {{1/c33}}
+Rc22 n1 n2 {{1/c22}}
+Cb1 n2 0 {{b1}}
+.end
+"""
+
+
+def _printed(name: str) -> str:
+    """A value of the library exactly as printed there (the paper's digits)."""
+    import re
+    return re.search(rf"^\.param {name}=(\S+)", LIB.read_text(), re.M).group(1)
+
+
+def _half_unit(text: str) -> float:
+    from decimal import Decimal
+    return 0.5 * 10.0 ** Decimal(text).as_tuple().exponent
+
+
 def test_table3_to_table2():
+    """Formula 13's coefficients on Table 3 (a) equal the admittance the simulator gives for
+    the Fig. 3 circuit, and (b) round to Table 2 as printed (three significant figures)."""
+    from analog.ac import ac
+    from analog.mna import assemble
+    from rounding import ac_direct_bound
+
     r = m.table3_to_table2()
+    f = np.logspace(-2, 3, 26)
+    s = 2j * np.pi * f
+    system = assemble(parse_string(FIG3, str(ROOT / "netlists" / "fig3.net")))
+    res = ac(system, f, method="direct")
+    y = -res["i(v1)"]                       # the current driven into p by the unit velocity
+    T = np.polyval(r["numerator"], s) / np.polyval(r["denominator"], s)
+    # the direct solve's Skeel bound; each element value twice rounded (1/(1/c)) on the
+    # circuit's side and once on Formula 13's (the tree bound, ×4); Horner's on the quadratics
+    # and ≤ 8 roundings in each of Formula 13's sums of positive products
+    tol = (ac_direct_bound(system, f, res.x)[:, system.branch_row("V1")]
+           + 4 * tree_rounding_bound(m.table3_network().tree, s)
+           + (rational_rel_bound(r["numerator"], r["denominator"], s) + 8 * EPS) * np.abs(T))
+    assert np.all(np.abs(y - T) <= tol), np.max(np.abs(y - T) / tol)
+    # Table 2 prints three significant figures: each exact coefficient lies within half a
+    # unit of the printed third digit (t2_* as printed in the library)
+    for side, names in (("numerator", ("t2_a2", "t2_a1", "t2_a0")),
+                        ("denominator", ("t2_b2", "t2_b1", "t2_b0"))):
+        for got, name in zip(r[side], names):
+            text = _printed(name)
+            mant, exp = text.lower().split("e")
+            assert abs(got - float(text)) <= _half_unit(mant) * 10.0 ** int(exp), (name, got, text)
     assert r["matches"]
-    # independent: Formula 13 numerator at s = 0 is k11·c22·(c11 + c33)
-    t = m.table3()
-    assert r["numerator"][2] == pytest.approx(t["k11"] * t["c22"] * (t["c11"] + t["c33"]))
 
 
 def test_table3_to_table4():
     r = m.table3_to_table4(4055)
+    # Table 4 as printed: each value within half a unit of its last printed digit, except
+    # R2 (printed 89.92 where 4055/45.09 = 89.9312: one unit of the last digit off)
     for k, v in r["values"].items():
-        assert v == pytest.approx(TABLE4[k], rel=0.03)   # Table 4 prints 2–5 figures
-    assert r["digits"] == {"R1": 2, "R2": 4, "R3": 5, "L": 2, "C": 2}
-    assert r["values"]["R2"] == pytest.approx(89.93, abs=0.005)  # printed 89.92: last digit off
+        text = _printed("t4_" + k.lower())
+        miss = abs(v - float(text)) - _half_unit(text)
+        assert (miss > 0) == (k == "R2"), (k, v, text)
+        assert r["digits"][k] == len(text.replace(".", "").lstrip("0"))
+    assert 2 * _half_unit("89.92") < r["values"]["R2"] - 89.92 < 4 * _half_unit("89.92")
     assert r["matches"] == {"R1": True, "R2": False, "R3": True, "L": True, "C": True}
     assert m.table3_to_table4() == r                     # default: the library's km
 
