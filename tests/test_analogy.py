@@ -440,6 +440,11 @@ def test_reading_keeps_param_values_exactly():
 
 
 # --------------------------------------------------------------------------- teaching netlists
+# The closed forms are the ones each netlist's header states (written there from the
+# equations of motion of its two masses); they are evaluated here at 40 digits (mpmath), so
+# that the only rounding left is the simulator's own: the direct AC solve's Skeel bound
+# 8n·eps·|M⁻¹||L||U||x| (which also covers each element value's ≤ 2 eps rounding, since
+# |M| ≤ |L||U|).
 def _two_mass(s, p):
     y1, y2 = p["c1"] * s + p["k1"], p["c2"] * s + p["k2"]
     d = ((p["m1"] * s ** 2 + (p["c1"] + p["c2"]) * s + p["k1"] + p["k2"])
@@ -457,14 +462,26 @@ def _inerter_vs_mass(s, p):
 TEACHING = {"two_mass.net": _two_mass, "inerter_vs_mass.net": _inerter_vs_mass}
 
 
+def _exact(form, freqs, p):
+    import mpmath
+    with mpmath.workdps(40):
+        s = np.array([mpmath.mpc(0, 2 * mpmath.pi * mpmath.mpf(float(f))) for f in freqs],
+                     dtype=object)
+        out = form(s, {k: mpmath.mpf(v) for k, v in p.items()})
+        return {k: np.array([complex(x) for x in v]) for k, v in out.items()}
+
+
 @pytest.mark.parametrize("name", sorted(TEACHING))
 def test_teaching_netlists_match_their_closed_forms(name):
     net = parse_file(NETLISTS / name)
     assert not net.warnings
     p = {x.name: x.value for x in net.params}
-    res = ac(net)
-    for probe, h in TEACHING[name](2j * np.pi * res.freqs, p).items():
-        assert rel(res[probe], h) <= 1e-9, probe
+    res = ac(net, method="direct")
+    bound = ac_direct_bound(res.system, res.freqs, res.x)
+    for probe, h in _exact(TEACHING[name], res.freqs, p).items():
+        node = probe[2:-1]
+        tol = bound[:, res.system.node_row(node)] + EPS * np.abs(h)  # + the exact form's rounding
+        assert np.all(np.abs(res[probe] - h) <= tol), probe
 
 
 @pytest.mark.ngspice
@@ -477,32 +494,71 @@ def test_teaching_netlists_in_ngspice(ngspice, name):
         assert rel(res[probe], h) <= 1e-6, probe
 
 
+def _printed_tol(text: str) -> float:
+    """Half a unit of the last digit of a number as the netlist's header prints it."""
+    from decimal import Decimal
+    return 0.5 * 10.0 ** Decimal(text).as_tuple().exponent
+
+
+def _header_number(path: Path, pattern: str) -> list[str]:
+    """The numbers a netlist's header comment states, as printed (the claims checked)."""
+    header = " ".join(ln[1:].strip() for ln in path.read_text().splitlines() if ln.startswith("*"))
+    hit = re.search(pattern, header)
+    assert hit, pattern
+    return list(hit.groups())
+
+
 def test_inerter_vs_mass_states_true_physics():
-    net = parse_file(NETLISTS / "inerter_vs_mass.net")
+    """The header's numbers, each checked to half a unit of its printed last digit: the
+    natural frequencies from the parameters, the peaks, the antiresonance and the
+    high-frequency floor from the simulator's own AC response (a 1e-4 Hz grid, far below
+    the printed resolution of 0.01 Hz)."""
+    path = NETLISTS / "inerter_vs_mass.net"
+    net = parse_file(path)
     p = {x.name: x.value for x in net.params}
-    f = np.linspace(0.5, 20, 195001)
-    h = _inerter_vs_mass(2j * np.pi * f, p)
+    (fn,) = _header_number(path, r"sqrt\(k/\(m\+b\)\)/\(2 pi\) = ([\d.]+) Hz")
+    (fz,) = _header_number(path, r"sqrt\(k/b\)/\(2 pi\) = ([\d.]+) Hz")
+    pa, fa, pb, fb = _header_number(path, r"peaks\s+([\d.]+) at ([\d.]+) Hz for A, ([\d.]+) at ([\d.]+) Hz")
+    dip, fdip = _header_number(path, r"smallest, ([\d.]+), at ([\d.]+) Hz")
+    (floor,) = _header_number(path, r"b/\(m\+b\) = ([\d.]+)")
     zeros = np.abs(np.roots([p["b"], p["c"], p["k"]])) / (2 * np.pi)
-    assert zeros == pytest.approx([7.118, 7.118], abs=5e-4)     # sqrt(k/b)/(2 pi)
-    k = np.argmin(np.abs(h["v(pb)"]))
-    assert (f[k], abs(h["v(pb)"][k])) == pytest.approx((7.431, 0.0810), abs=5e-4)
-    assert abs(_inerter_vs_mass(2j * np.pi * np.array([1e5]), p)["v(pb)"][0]) == \
-        pytest.approx(0.2, rel=1e-6)
     poles = np.abs(np.roots([p["m"] + p["b"], p["c"], p["k"]])) / (2 * np.pi)
-    assert poles == pytest.approx([3.183, 3.183], abs=5e-4)     # the same for A and B
-    ka, kb = (np.argmax(np.abs(h[x])) for x in ("v(pa)", "v(pb)"))
-    assert (f[ka], abs(h["v(pa)"][ka])) == pytest.approx((3.166, 6.759), abs=1e-3)
-    assert (f[kb], abs(h["v(pb)"][kb])) == pytest.approx((3.157, 5.458), abs=1e-3)
+    assert np.all(np.abs(zeros - float(fz)) <= _printed_tol(fz))
+    assert np.all(np.abs(poles - float(fn)) <= _printed_tol(fn))   # the same for A and B
+    f = np.linspace(0.5, 20, 195001)
+    res = ac(net, f, probes=["v(pa)", "v(pb)"])
+    step = f[1] - f[0]
+    for probe, (val, at), pick in (("v(pa)", (pa, fa), np.argmax), ("v(pb)", (pb, fb), np.argmax),
+                                   ("v(pb)", (dip, fdip), np.argmin)):
+        mag = np.abs(res[probe])
+        k = pick(mag)
+        assert 0 < k < len(f) - 1, probe                    # an interior extremum
+        assert abs(f[k] - float(at)) <= _printed_tol(at) + step, (probe, f[k], at)
+        assert abs(mag[k] - float(val)) <= _printed_tol(val), (probe, mag[k], val)
+    high = ac(net, np.array([1e5]), probes=["v(pa)", "v(pb)"])
+    assert abs(abs(high["v(pb)"][0]) - float(floor)) <= _printed_tol(floor)
+    assert abs(high["v(pa)"][0]) < _printed_tol(floor)      # the mass copy has rolled off
     r = read_mechanical(net)
     assert isinstance(r.network.element("ba"), Mass)
     assert isinstance(r.network.element("bb"), Inerter)
 
 
 def test_two_mass_states_true_physics():
-    p = {x.name: x.value for x in parse_file(NETLISTS / "two_mass.net").params}
+    path = NETLISTS / "two_mass.net"
+    net = parse_file(path)
+    p = {x.name: x.value for x in net.params}
+    f1, f2 = _header_number(path, r"natural frequencies ([\d.]+) Hz and ([\d.]+) Hz")
+    peak, at = _header_number(path, r"peaks at ([\d.]+) near ([\d.]+) Hz")
     mk = np.array([[p["k1"] + p["k2"], -p["k2"]], [-p["k2"], p["k2"]]])
     w = np.sqrt(np.sort(np.linalg.eigvals(mk / np.array([[p["m1"]], [p["m2"]]]))))
-    assert w / (2 * np.pi) == pytest.approx([1.989, 9.537], abs=1e-3)
+    assert abs(w[0] / (2 * np.pi) - float(f1)) <= _printed_tol(f1)
+    assert abs(w[1] / (2 * np.pi) - float(f2)) <= _printed_tol(f2)
+    f = np.linspace(0.5, 5, 45001)
+    mag = np.abs(ac(net, f, probes=["v(occupant)"])["v(occupant)"])
+    k = np.argmax(mag)
+    assert 0 < k < len(f) - 1
+    assert abs(mag[k] - float(peak)) <= _printed_tol(peak)
+    assert abs(f[k] - float(at)) <= _printed_tol(at) + (f[1] - f[0])
 
 
 # --------------------------------------------------------------------------- command line
