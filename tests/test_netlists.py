@@ -5,8 +5,10 @@ import numpy as np
 import pytest
 
 import circuits
+from analog.ac import ac
+from analog.mna import assemble
 from analog.ngspice import run
-from rounding import EPS
+from rounding import EPS, NGSPICE_PRINT, ac_direct_bound
 
 NETLISTS = Path(__file__).resolve().parent.parent / "netlists"
 FILES = sorted(NETLISTS.glob("*.net"))
@@ -17,15 +19,101 @@ def _ids(p: Path) -> str:
     return p.name
 
 
-def test_files_found():
-    assert len(FILES) >= 5
+def _readme_table() -> dict[str, str]:
+    """file → circuit description, from the table of netlists/README.md."""
+    lines = (NETLISTS / "README.md").read_text().splitlines()
+    start = lines.index("| file | circuit | closed form |")
+    rows = {}
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        rows[cells[0].strip("`")] = cells[1]
+    return rows
+
+
+def test_every_netlist_is_documented_and_every_documented_file_exists():
+    rows = _readme_table()
+    listed = {name for name in rows if name.endswith(".net")}
+    assert listed == {p.name for p in FILES}
+    for name in rows:
+        assert (NETLISTS / name).is_file(), name
 
 
 @pytest.mark.parametrize("path", FILES, ids=_ids)
 def test_parses(path):
     net = circuits.parse_file(path)  # raises NetlistError on any error
     assert net.elements and net.analyses
-    assert any(isinstance(a, circuits.AcSpec) for a in net.analyses)
+    spec = next(a for a in net.analyses if isinstance(a, circuits.AcSpec))
+    # every .print ac output is a quantity the simulator computes: finite at the sweep's start
+    probes = [p for pr in net.prints if pr.analysis == "ac" for p in pr.outputs]
+    assert probes, "no .print ac"
+    res = ac(net, np.array([spec.fstart]), probes=[p.text for p in probes])
+    for p in probes:
+        assert np.all(np.isfinite(res[p.text])), p.text
+
+
+# README: "Every seat netlist declares its roles ... the input source, the body-part velocity
+# probes, the working-space nodes, the transmissibility pair and the network T(s);
+# quarter_car.net declares its road source and its output v(body)".
+SEATS = [p for p in FILES if "seat" in p.stem]
+
+
+@pytest.mark.parametrize("path", SEATS + [NETLISTS / "quarter_car.net"], ids=_ids)
+def test_declared_roles_name_parts_of_the_circuit(path):
+    from isd.roles import roles_of
+
+    net = circuits.parse_file(path)
+    roles = roles_of(net)
+    system = assemble(net)
+    assert roles.source.lower() in {x.lower() for x in system.inputs}
+    nodes = {n.lower() for n in system.nodes}
+    if path.stem == "quarter_car":
+        assert roles.output == "v(body)" and "body" in nodes
+        return
+    assert {"seat", "base"} <= set(roles.probes)
+    for probe in roles.probes.values():
+        q = circuits.Probe.from_text(probe)
+        assert q.quantity == "v" and all(a.lower() in nodes for a in q.args), probe
+    assert all(n.lower() in nodes for n in roles.sws)
+    assert set(roles.transmissibility) <= set(roles.probes)
+    if roles.network:   # the members are elements or instances of the netlist
+        names = {e.key.lower() for e in net.elements} | {i.name.lower() for i in net.instances}
+        assert {m.lower() for m in roles.network} <= names
+
+
+@pytest.mark.ngspice
+@pytest.mark.parametrize("path", FILES, ids=_ids)
+def test_ngspice_solution_satisfies_our_equations(ngspice, path):
+    """ngspice's AC solution (every node voltage and branch current it writes, at each of
+    its frequencies) put into *our* MNA equations (G + jωC) x = b: the residual is what an
+    independent solve of the same equations leaves, so any difference between our reading
+    of the netlist (elements, values, subcircuits, controlled sources) and ngspice's shows.
+
+    Bound: a backward-stable solve (ngspice's sparse LU, growth taken ≤ 1) leaves row i a
+    residual ≤ 8n·eps·Σ_j |M_ij|·z_j + |b_i|·eps, z_j the largest |x| of unknowns of j's kind
+    (voltages or currents), and the rawfile's 16 printed digits add NGSPICE_PRINT·Σ_j |M_ij||x_j|.
+    """
+    net = circuits.parse_file(path)
+    ref = run(path, executable=ngspice).ac
+    f = ref["frequency"]
+    system = assemble(net)
+    G, C = system.dense()
+    n = system.size
+    b = system.B @ system.ac_vector()
+    names = ([f"v({x.lower()})" for x in system.nodes]
+             + [f"i({x.lower()})" for x in system.branches])
+    assert set(names) <= set(ref.vectors), set(names) - set(ref.vectors)
+    X = np.stack([ref[k] for k in names], axis=1)
+    M = G[None] + (2j * np.pi * f)[:, None, None] * C[None]
+    r = np.abs(np.einsum("fij,fj->fi", M, X) - b[None])
+    kind = np.array([0] * len(system.nodes) + [1] * len(system.branches))
+    z = np.stack([np.abs(X[:, kind == k]).max(axis=1, initial=0.0) for k in (0, 1)], axis=1)[:, kind]
+    absM = np.abs(M)
+    bound = (8 * n * EPS * np.einsum("fij,fj->fi", absM, z) + EPS * np.abs(b)[None]
+             + NGSPICE_PRINT * np.einsum("fij,fj->fi", absM, np.abs(X)))
+    worst = np.unravel_index(np.argmax(r - bound), r.shape)
+    assert np.all(r <= bound), f"row {worst[1]} at {f[worst[0]]:.4g} Hz: {r[worst]:.3g} > {bound[worst]:.3g}"
 
 
 @pytest.mark.ngspice
@@ -128,18 +216,44 @@ def test_ac_matches_closed_form(ngspice, name):
                                   f"at {f[rel.argmax()]:.4g} Hz"
 
 
-def test_closed_forms_state_the_documented_physics():
-    s = 2j * np.pi * np.array([1e3])
-    # |H(f0)| = 1: at f0 the denominator's s² + ω0² cancels to rounding, ≤ eps·ω0², against
-    # its ω0²/Q remainder: Q·eps relative (Q = 10), times the few operations of each form
-    assert abs(_rlc(s)["v(out)"][0]) == pytest.approx(1, rel=8 * 10 * EPS)
-    assert abs(_gyrator(s)["v(top)"][0]) == pytest.approx(1, rel=8 * 10 * EPS)
-    assert 1 / (2 * np.pi * 1e3 * 159.15e-9) == pytest.approx(1e3, rel=1e-4)  # fc of the RC
-    p_load = abs(_transformer(s)["v(load)"][0]) ** 2 / (2 * 800)
-    assert p_load == pytest.approx(1 / (8 * 50), rel=8 * EPS)  # the available power, 2.5 mW
+def _product_ac(name, f):
+    """The simulator's direct AC solve of a bundled netlist at ``f`` and its Skeel bound."""
+    system = assemble(circuits.parse_file(NETLISTS / name))
+    res = ac(system, np.atleast_1d(np.asarray(f, dtype=float)), method="direct")
+    return system, res, ac_direct_bound(system, res.freqs, res.x)
+
+
+def _at(system, res, bound, node):
+    row = system.node_row(node)
+    return res.x[:, row], bound[:, row]
+
+
+def test_netlists_have_the_documented_physics():
+    """README's statements about each circuit, checked on the simulator's own AC solution
+    (not on the closed forms above) to the solve's Skeel bound plus the rounding of the
+    design values the netlists compute (a few operations each)."""
+    # rlc_bandpass, gyrator_inductor: designed for resonance at f0 = 1 kHz, |H(f0)| = 1; the
+    # computed design values shift ω0 by a few eps, which moves |H(f0)| by (Q·δ)²: nothing
+    for name, node in (("rlc_bandpass.net", "out"), ("gyrator_inductor.net", "top")):
+        system, res, bound = _product_ac(name, 1e3)
+        v, e = _at(system, res, bound, node)
+        assert abs(abs(v[0]) - 1) <= e[0] + 8 * EPS, name
+    # rc_lowpass: fc = 1/(2πRC) = 1 kHz with C printed as 159.15 nF: fc is good to the
+    # print's half unit, δ = 0.005/159.15, and |H(1 kHz)| = 1/√2 to δ/2
+    system, res, bound = _product_ac("rc_lowpass.net", 1e3)
+    v, e = _at(system, res, bound, "out")
+    assert abs(np.sqrt(2) * abs(v[0]) - 1) <= 0.5 * 0.005 / 159.15 + np.sqrt(2) * e[0] + 4 * EPS
+    # transformer_match: 800 Ω/n² = 50 Ω, matched: the load takes the available power
+    # V²/(8·50 Ω) = 2.5 mW for V = 1 V, at every frequency
+    system, res, bound = _product_ac("transformer_match.net", [10.0, 1e3, 1e5])
+    v, e = _at(system, res, bound, "load")
+    p_load = np.abs(v) ** 2 / (2 * 800)
+    assert np.all(np.abs(p_load - 1 / (8 * 50)) <= 2 * np.abs(v) * e / (2 * 800) + 4 * EPS * p_load)
+    # mass_spring_damper: the transmissibility amplifies at the undamped natural frequency
     fn = np.sqrt(40e3 / 80) / (2 * np.pi)
-    peak = np.abs(_msd(2j * np.pi * np.array([fn]))["v(mass)"][0])
-    assert peak > 1  # transmissibility amplifies at resonance
+    system, res, bound = _product_ac("mass_spring_damper.net", fn)
+    v, e = _at(system, res, bound, "mass")
+    assert abs(v[0]) - e[0] > 1
 
 
 @pytest.mark.ngspice
