@@ -87,9 +87,60 @@ def _spec(net, kind):
 
 
 # --------------------------------------------------------------------------- the golden set
+def _golden_table() -> dict[str, str]:
+    """file → what it covers, from the table "The circuits" of tests/golden/README.md."""
+    lines = (GOLDEN / "README.md").read_text().splitlines()
+    start = lines.index("| file | covers |")
+    rows = {}
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        name, covers = (c.strip() for c in line.strip().strip("|").split("|", 1))
+        rows[name.strip("`")] = covers
+    return rows
+
+
+#: What a README row claims → how to see it in the parsed netlist.
+_CLAIMS = {
+    r"\bPULSE\b|`pulse\(": lambda n: _has_wave(n, "Pulse"),
+    r"\bSIN\b": lambda n: _has_wave(n, "Sin"),
+    r"\bPWL\b": lambda n: _has_wave(n, "Pwl"),
+    r"\bEXP\b": lambda n: _has_wave(n, "Exp"),
+    r"(?<![\w.`(])E(?=:|,)": lambda n: "VCVS" in n.counts(),
+    r"(?<![\w.`(])G(?=:|,)": lambda n: "VCCS" in n.counts(),
+    r"(?<![\w.`(])F(?=:|,| and)": lambda n: "CCCS" in n.counts(),
+    r"(?<![\w.`(])H(?=:|,| in one)": lambda n: "CCVS" in n.counts(),
+    r"library `gyrator`": lambda n: any(i.subckt == "gyrator" for i in n.instances),
+    r"library `transformer`": lambda n: any(i.subckt == "transformer" for i in n.instances),
+    r"coupled inductors": lambda n: "Mutual" in n.counts(),
+    r"current source": lambda n: "CurrentSource" in n.counts(),
+    r"AC phases?": lambda n: any(getattr(e, "ac_phase", 0) != 0 for e in n.elements),
+    r"`\.op \.ac \.tran \.noise`": lambda n: {a.kind for a in n.analyses} == {"op", "ac", "tran", "noise"},
+    r"\bRLC\b": lambda n: {"Resistor", "Inductor", "Capacitor"} <= set(n.counts()),
+    r"\bRC\b|\bCR\b": lambda n: {"Resistor", "Capacitor"} <= set(n.counts()),
+    r"\bRL\b": lambda n: {"Resistor", "Inductor"} <= set(n.counts()),
+    r"ten-section": lambda n: n.counts()["Capacitor"] == 10 and n.counts()["Resistor"] >= 10,
+    r"1 GΩ resistor": lambda n: any(type(e).__name__ == "Resistor" and e.value == 1e9
+                                    for e in n.elements),
+    r"inerter \(capacitor between two nodes\)": lambda n: any(
+        type(e).__name__ == "Capacitor" and "0" not in e.nodes for e in n.elements),
+}
+
+
+def _has_wave(net, kind: str) -> bool:
+    return any(type(getattr(e, "waveform", None)).__name__ == kind for e in net.elements)
+
+
 def test_golden_set_covers_the_brief():
-    assert len(FILES) >= 22
+    import re
+
+    rows = _golden_table()
+    assert set(rows) == {p.name for p in FILES}       # each file documented, each documented file there
     nets = {p.stem: parse_file(p) for p in FILES}
+    for name, covers in rows.items():                  # each file has what its row says it covers
+        for pattern, holds in _CLAIMS.items():
+            if re.search(pattern, covers):
+                assert holds(nets[name.removesuffix(".cir")]), (name, pattern)
     kinds = set().union(*(set(n.counts()) for n in nets.values()))
     assert {"Resistor", "Capacitor", "Inductor", "Mutual", "VoltageSource", "CurrentSource",
             "VCVS", "VCCS", "CCCS", "CCVS"} <= kinds
