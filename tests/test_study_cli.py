@@ -5,6 +5,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from isd.study_cli import main
@@ -40,6 +41,72 @@ def test_files_and_summary_schema(run_dir):
     assert s["tradeoff"] and all("feasible" in t for t in s["tradeoff"])
     report = (run_dir / "report.md").read_text()
     assert "Table 5 reproduced" in report and "Trade-off" in report
+
+
+def _oracle(name, drive, params=None):
+    """RMS of every declared body part and the working space of a bundled netlist by
+    ∫|H|²S df of direct MNA solves (tests/oracles.py), with a tolerance: the quadrature's
+    own error estimate plus the modal rounding bound 8n·eps·cond(V) of the netlist's state
+    space (the study's exact values come from that state space, whose eigen-decomposition
+    is backward stable: they are the values of a matrix within n·eps of it)."""
+    from analog.mna import assemble
+    from analog.statespace import state_space
+    from circuits.parametric import Parametric
+    from isd.models import load
+    from isd.roles import roles_of
+    from oracles import psd_variance
+    from rounding import EPS
+
+    net = load(name)
+    if params:
+        net = Parametric(net, list(params)).netlist_at(params)
+    roles = roles_of(net)
+    var, err = psd_variance(net, roles.source, drive, list(roles.probes.values()), "rate")
+    sws, sws_err = psd_variance(net, roles.source, drive, "v({},{})".format(*roles.sws), "integral")
+    ss = state_space(assemble(net))
+    rel = 8 * ss.A.shape[0] * EPS * ss.modal[3] + max(err.max(), sws_err)
+    rms = {k: float(np.sqrt(v)) for k, v in zip(roles.probes, var)}
+    return rms, float(np.sqrt(sws)), rel
+
+
+def test_summary_values_equal_an_independent_frequency_integral(run_dir):
+    """summary.json's one-way metrics against ∫|H|²S df of direct MNA solves: the paper's ISD
+    seat and the optimised design on vehicle_seat_isd.net (the quarter car driving the seat
+    through a unity-gain follower: the study's one-way coupling in one netlist, driven by
+    the road itself, so the study's quarter-car reduction is not used), the seat base on
+    quarter_car.net, and the passive seat driven by the base filter."""
+    from isd.models import base_filter, load
+    from isd.road import Road
+
+    s = json.loads((run_dir / "summary.json").read_text())
+    assert "class C" in s["conventions"]["road"] and "at 10 m/s" in s["conventions"]["road"]
+    assert "one-sided-unit" in s["conventions"]["white_noise"]
+    road = Road.iso("C", 36.0)
+    drive = road.velocity_filter()
+    checked = {}
+    for key, params in (("paper_isd", None), ("optimized", s["optimized"]["design"]["elements"])):
+        rms, sws, rel = _oracle("vehicle_seat_isd", drive, params)
+        got = s[key]
+        assert set(got["rms"]) == set(rms)
+        for part, want in rms.items():
+            assert got["rms"][part] == pytest.approx(want, rel=rel, abs=0), (key, part)
+        assert got["sws"] == pytest.approx(sws, rel=rel, abs=0), key
+        assert got["transmissibility"] == pytest.approx(rms["seat"] / rms["base"], rel=2 * rel + 1e-15)
+        checked[key] = rms["seat"], sws
+    # the base: the road through the quarter car, output v(body) (one netlist, no seat)
+    from oracles import psd_variance
+    base_var, base_err = psd_variance(load("quarter_car"), "Vroad", drive, "v(body)", "rate")
+    _, _, rel_q = _oracle("vehicle_seat_isd", drive)
+    assert s["passive"]["rms"]["base"] == pytest.approx(np.sqrt(base_var), rel=rel_q + base_err, abs=0)
+    rms, sws, rel = _oracle("seat_passive", base_filter(road))
+    for part, want in rms.items():
+        assert s["passive"]["rms"][part] == pytest.approx(want, rel=rel + rel_q, abs=0), part
+    assert s["passive"]["sws"] == pytest.approx(sws, rel=rel + rel_q, abs=0)
+    # what the study claims of its optimum, on the oracle's numbers: within the passive
+    # seat's working space (the constraint, to the two tolerances) and better than the paper
+    seat_opt, sws_opt = checked["optimized"]
+    assert sws_opt <= sws * (1 + rel + rel_q + 1e-12)   # 1e-12: the optimiser's constraint slack
+    assert seat_opt < checked["paper_isd"][0] < rms["seat"]
 
 
 def test_refuses_to_write_into_a_used_directory(run_dir, capsys):
