@@ -36,13 +36,21 @@ def test_quarter_car_netlist_equals_formula_16(params):
 
 
 def test_table3_network_from_the_netlist_reproduces_table2(params):
-    """T(s) of the declared network, computed from the netlist, against the printed Table 2
-    (three significant figures: ≤ 0.5 % per coefficient after normalisation)."""
+    """T(s) of the declared network, computed from the netlist, against the printed Table 2.
+    Table 2 prints three significant figures: each printed coefficient is within half a unit
+    of its third digit, δ_i = 0.5e-2·10^e/|t_i| relative; after normalising by the printed
+    b2 the allowed relative difference is δ_i + δ_b2 (+ the immittance's rounding, far below)."""
     num, den = declared_network_tf(load("seat_isd_network"))
     t2n = np.array([params[f"t2_a{i}"] for i in (2, 1, 0)])
     t2d = np.array([params[f"t2_b{i}"] for i in (2, 1, 0)])
-    np.testing.assert_allclose(num / den[0], t2n / t2d[0], rtol=5e-3)
-    np.testing.assert_allclose(den / den[0], t2d / t2d[0], rtol=5e-3)
+
+    def delta(t):  # half a unit of the third significant digit, relative
+        return 0.5 * 10.0 ** (np.floor(np.log10(np.abs(t))) - 2) / np.abs(t)
+
+    for ours, raw in ((num / den[0], t2n), (den / den[0], t2d)):
+        printed = raw / t2d[0]
+        tol = delta(raw) + delta(t2d[0]) + 1e-12
+        assert np.all(np.abs(ours / printed - 1) <= tol), (ours, printed, tol)
 
 
 # one-way seats driven by the quarter car, and the netlists of vehicle + seat driven by the road
@@ -54,19 +62,33 @@ TWO_WAY = ["vehicle_seat_isd", "vehicle_seat_coupled_passive", "vehicle_seat_cou
 def test_batched_evaluation_equals_one_design_path(name, base):
     """Every one-way study model, at its own values and at 5 random designs of k1 and c2 (a
     seat and a human parameter): the batched path equals re-parsing + generalized Schur +
-    Lyapunov to 1e-9 (both paths are backward stable on these well-scaled seats; measured
-    ≤ 1e-10 on several BLAS kernels)."""
+    Lyapunov.  The designs span the study's sensitivity range of k1, 5–25 kN/m (Figs 10–11,
+    BRIEF "Sensitivity"), and c2 within a factor 2 of Table 1's 2475 N·s/m.
+
+    Tolerance: each path's values are those of a state space within n·eps of the design's
+    (backward-stable eigen/Schur reductions), which moves a modal response by at most
+    8n·eps·cond(V) relative (the modal rounding bound of tests/rounding.py); two paths, so
+    twice that, with V the eigenvectors of the design's state space and of the drive's."""
+    from analog.mna import assemble
+    from analog.statespace import state_space
+    from rounding import EPS
+
     net = load(name)
     space = DesignSpace(net, base, ["k1", "c2"])
     rng = np.random.default_rng(7)
-    k1 = np.r_[net.param("k1"), rng.uniform(8e3, 3e4, 5)]
-    c2 = np.r_[net.param("c2"), rng.uniform(1e3, 5e3, 5)]
+    k1 = np.r_[net.param("k1"), rng.uniform(5e3, 25e3, 5)]
+    c2 = np.r_[net.param("c2"), rng.uniform(2475 / 2, 2 * 2475, 5)]
     m = space.metrics({"k1": k1, "c2": c2}, ["seat", "base"])
     par = Parametric(net, ["k1", "c2"])
+    drive_cond = np.linalg.cond(np.linalg.eig(base.A)[1])
     for k in range(len(k1)):
-        ref = netlist_metrics(par.netlist_at({"k1": k1[k], "c2": c2[k]}), base, None, ["seat", "base"])
+        design = par.netlist_at({"k1": k1[k], "c2": c2[k]})
+        ss = state_space(assemble(design))
+        n = ss.A.shape[0] + base.A.shape[0]
+        rel = 2 * 8 * n * EPS * max(ss.modal[3], drive_cond)
+        ref = netlist_metrics(design, base, None, ["seat", "base"])
         for key, want in ref.items():
-            assert m[key][k] == pytest.approx(want, rel=1e-9), (key, k)
+            assert m[key][k] == pytest.approx(want, rel=rel, abs=0), (key, k)
 
 
 @pytest.mark.parametrize("name", TWO_WAY)
