@@ -1,4 +1,4 @@
-"""Optimisation on the netlist: PR by construction, the 25 % target, seeding, objectives,
+"""Optimisation on the netlist: PR by construction, beating the study's Table 5 seat improvement, seeding, objectives,
 differential evolution, the polish and its exact gradient."""
 from __future__ import annotations
 
@@ -44,12 +44,18 @@ def test_every_candidate_is_a_positive_real_network(setup):
         assert certify(num, den).positive_real
 
 
-def test_seat_objective_beats_25_percent_under_sws_limit(setup):
+def test_seat_objective_beats_the_study_under_sws_limit(setup):
     base, net, space, ref, paper = setup
     prob = op.Problem(space, VARIABLES, SEAT, ref)
     r = op.pso(prob, np.random.default_rng(1), op.Settings(40, 200), progress=False, init=[paper])
     assert r.feasible and r.metrics["sws"] <= ref["sws"] * (1 + 1e-12)
-    assert 1 - r.metrics["rms.seat"] / ref["rms.seat"] >= 0.25
+    # the targets, both sourced: (1) the seat improvement the study reports for its own design,
+    # Table 5 "seat" 16.33 % as printed (good to ±0.005 %; its RMS values 0.4851 → 0.4099 give
+    # only 15.50 %), which the optimum must beat under the SWS constraint the paper's design
+    # violates (test_study_models); (2) the paper's design evaluated on the same netlist here
+    paper_metrics = netlist_metrics(Parametric(net, prob.names).netlist_at(paper), base)
+    assert 1 - r.metrics["rms.seat"] / ref["rms.seat"] > 0.1633 + 0.00005
+    assert r.metrics["rms.seat"] < paper_metrics["rms.seat"]
     # the optimum, re-parsed with its values and solved by the one-design path
     check = netlist_metrics(Parametric(net, prob.names).netlist_at(r.design), base)
     for key in ("rms.seat", "sws", "rms.head", "transmissibility"):
