@@ -217,10 +217,10 @@ def test_written_motor_is_the_library_block():
 
 
 def test_table4_network_from_study_netlist():
-    # the Table 3 network through Formula 14 gives Table 4 to its printed precision
+    # the Table 3 network through Formula 14 gives Table 4 to its printed precision: within
+    # half a unit of each printed last digit (R2, one unit off, is test_table3_to_table4's)
     e = m.to_electrical(m.table3_network(), 4055)
     v = e.values()
-    assert v["R11"] == pytest.approx(TABLE4["R1"], abs=0.01)
-    assert v["R33"] == pytest.approx(TABLE4["R3"], abs=0.05)
-    assert v["L11"] == pytest.approx(TABLE4["L"], abs=0.005)
-    assert v["C1"] == pytest.approx(TABLE4["C"], abs=0.005)
+    for ours, printed in (("R11", "t4_r1"), ("R33", "t4_r3"), ("L11", "t4_l"), ("C1", "t4_c")):
+        text = _printed(printed)
+        assert abs(v[ours] - float(text)) <= _half_unit(text), (ours, v[ours], text)
