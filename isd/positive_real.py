@@ -35,6 +35,8 @@ from typing import Sequence
 import numpy as np
 import sympy as sp
 
+from .pr_text import fmt_complex, fmt_num, formula11, json_value
+
 __all__ = ["Condition", "Certificate", "certify", "formula11", "coefficients"]
 
 _S = sp.Symbol("s")
@@ -95,6 +97,8 @@ class Certificate:
     regular_margin : float or None
         min_ω Re T(jω) − min(Re T(0), Re T(∞)) [N·s/m] (0 when regular, < 0 if
         the minimum is inside).
+    exact_numerator, exact_denominator : tuple of Fraction
+        The reduced coefficients exactly (the same scaling as the float ones).
     """
 
     numerator: tuple[float, ...]
@@ -118,6 +122,8 @@ class Certificate:
     regular_admittance: bool | None = None
     regular_impedance: bool | None = None
     regular_margin: float | None = None
+    exact_numerator: tuple[Fraction, ...] = ()
+    exact_denominator: tuple[Fraction, ...] = ()
 
     def condition(self, name: str) -> Condition:
         """The condition called ``name`` (``KeyError`` listing the names)."""
@@ -127,15 +133,9 @@ class Certificate:
         raise KeyError(f"no condition '{name}' (have: {', '.join(c.name for c in self.conditions)})")
 
     def to_dict(self) -> dict:
-        """JSON-ready dictionary (complex as [re, im], infinities as strings)."""
-        def j(v):
-            if isinstance(v, complex):
-                return [j(v.real), j(v.imag)]
-            if isinstance(v, float) and not math.isfinite(v):
-                return str(v)
-            if isinstance(v, tuple):
-                return [j(x) for x in v]
-            return v
+        """JSON-ready dictionary (complex as [re, im], exact rationals as "p/q" text,
+        infinities as "∞", a missing or NaN value as null)."""
+        j = json_value
         out = {k: j(getattr(self, k)) for k in self.__dataclass_fields__ if k != "conditions"}
         out["conditions"] = [{"name": c.name, "holds": c.holds, "detail": c.detail,
                               "margin": j(c.margin)} for c in self.conditions]
@@ -263,10 +263,7 @@ def _locate(p: sp.Poly, what: str) -> tuple[str | None, complex | None, list[flo
     return None, None, omegas, simple
 
 
-def _fmt_c(z: complex | None) -> str:
-    if z is None:
-        return "?"
-    return f"{z.real:.6g}{z.imag:+.6g}j"
+_fmt_c = fmt_complex
 
 
 def _nonneg(p: sp.Poly) -> bool:
@@ -327,43 +324,6 @@ def _ends(p: sp.Poly, q: sp.Poly) -> sp.Rational:
     return min(r0, rinf)
 
 
-# --------------------------------------------------------------------------- Formula 11
-def formula11(numerator: Sequence[float], denominator: Sequence[float]) -> tuple[bool, float, str]:
-    """The study's Formula 11 for a biquadratic (A2 s² + A1 s + A0)/(B2 s² + B1 s + B0).
-
-    Parameters
-    ----------
-    numerator, denominator : sequence of float
-        ``[A2, A1, A0]`` and ``[B2, B1, B0]`` (shorter lists are padded with
-        leading zeros), N·s/m scaled consistently.
-
-    Returns
-    -------
-    (holds, margin, detail)
-        ``holds``: every coefficient ≥ 0 and A1·B1 ≥ (√(A2B0) − √(A0B2))²,
-        decided exactly (L = A1B1 − A2B0 − A0B2 ≥ 0 or L² ≤ 4·A2B0·A0B2);
-        ``margin`` = A1·B1 − (√(A2B0) − √(A0B2))² (float; −inf if a
-        coefficient is negative).
-    """
-    a = [Fraction(x) for x in (list(numerator) + [])]
-    b = [Fraction(x) for x in denominator]
-    if len(a) > 3 or len(b) > 3:
-        raise ValueError("formula11: a biquadratic has at most three coefficients each")
-    a = [Fraction(0)] * (3 - len(a)) + a
-    b = [Fraction(0)] * (3 - len(b)) + b
-    (a2, a1, a0), (b2, b1, b0) = a, b
-    neg = [n for n, v in zip(("A2", "A1", "A0", "B2", "B1", "B0"), a + b) if v < 0]
-    if neg:
-        return False, -math.inf, f"negative coefficient(s) {', '.join(neg)}"
-    u, v = a2 * b0, a0 * b2
-    lhs = a1 * b1 - u - v
-    holds = lhs >= 0 or lhs * lhs <= 4 * u * v
-    margin = float(a1 * b1) - (math.sqrt(float(u)) - math.sqrt(float(v))) ** 2
-    detail = (f"A1·B1 = {float(a1 * b1):.6g} vs (√(A2B0) − √(A0B2))² = "
-              f"{(math.sqrt(float(u)) - math.sqrt(float(v))) ** 2:.6g}")
-    return holds, margin, detail
-
-
 # --------------------------------------------------------------------------- the test
 def certify(numerator: Sequence[float], denominator: Sequence[float]) -> Certificate:
     """Decide exactly whether T(s) = n(s)/d(s) is positive real.
@@ -421,7 +381,7 @@ def certify(numerator: Sequence[float], denominator: Sequence[float]) -> Certifi
     if dn == dd + 1:
         r_inf = n.LC() / d.LC()
         if r_inf <= 0:
-            residues_ok, res_detail, bad_root = False, f"residue at s = ∞ is {float(r_inf):.6g}", complex(math.inf)
+            residues_ok, res_detail, bad_root = False, f"residue at s = ∞ is {fmt_num(float(r_inf))}", complex(math.inf)
         poles = poles + [math.inf]
     check("jω-axis residues positive", residues_ok, res_detail,
           reason=res_detail, witness_root=bad_root)
@@ -444,7 +404,7 @@ def certify(numerator: Sequence[float], denominator: Sequence[float]) -> Certifi
                                reason=f"Re T(jω) = {float(P.eval(xr) / Q.eval(xr)):.6g} < 0 "
                                       f"at ω = {w_at:.6g} rad/s")
     check("Re T(jω) ≥ 0", re_ok,
-          "Re T(jω) ≡ 0 (lossless)" if lossless else f"min Re T(jω) = {m:.6g} at ω = {w_at:.6g} rad/s",
+          "Re T(jω) ≡ 0 (lossless)" if lossless else f"min Re T(jω) = {fmt_num(m)} at ω = {fmt_num(w_at)} rad/s",
           margin=m, **why)
     zero_fail, zero_root, _zeros, zeros_simple = _locate(n, "numerator")
     check("zeros in closed left half-plane", zero_fail is None, zero_fail or "no zero with Re s > 0",
@@ -476,7 +436,8 @@ def certify(numerator: Sequence[float], denominator: Sequence[float]) -> Certifi
                        witness_root=fail.get("witness_root"), min_real_part=m, omega_at_min=w_at,
                        lossless=lossless, jw_poles=tuple(poles), formula11=f11, formula11_margin=f11m,
                        regular=reg, regular_admittance=reg_a, regular_impedance=reg_i,
-                       regular_margin=reg_m)
+                       regular_margin=reg_m, exact_numerator=tuple(_fractions(n)),
+                       exact_denominator=tuple(_fractions(d)))
 
 
 def _residues(n: sp.Poly, d: sp.Poly, omegas: list[float]) -> tuple[bool, str, complex | None]:
@@ -500,5 +461,5 @@ def _residues(n: sp.Poly, d: sp.Poly, omegas: list[float]) -> tuple[bool, str, c
         w = abs(complex(sp.N(s0, 20)))
         parts.append(f"ω = {w:.6g}: {res.real:.6g}")
         if not (res.real > 0 and abs(res.imag) <= 1e-20 * abs(res)):
-            return False, f"residue at the pole s = ±j{w:.6g} is {res:.6g} (must be real > 0)", complex(0, w)
+            return False, f"residue at the pole s = ±j{w:.6g} is {fmt_complex(res)} (must be real > 0)", complex(0, w)
     return True, "residues " + ", ".join(parts), None

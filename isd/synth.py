@@ -39,6 +39,7 @@ import math
 import os
 import re
 import sys
+from fractions import Fraction
 from typing import Sequence
 
 from circuits.fileio import write_atomic
@@ -49,6 +50,7 @@ __all__ = ["main", "load_spec", "default_km", "SpecError", "Spec"]
 _KEYS = ("name", "numerator", "denominator", "b0", "km", "units")
 _MAX_ORDER = 8
 _UNITS = ("N*s/m", "N·s/m", "Ns/m", "N s/m")
+_DBL_MAX = Fraction(sys.float_info.max)
 
 
 class SpecError(ValueError):
@@ -58,6 +60,7 @@ class SpecError(ValueError):
 class Spec:
     """Validated contents of T.json (plain attributes; built by :func:`load_spec`)."""
 
+    # numerator/denominator: tuples of Fraction (the decimal text exactly); b0, km: float
     __slots__ = ("name", "numerator", "denominator", "b0", "km")
 
     def __init__(self, name: str, numerator: tuple, denominator: tuple, b0: float, km: float):
@@ -65,6 +68,14 @@ class Spec:
             name, numerator, denominator, b0, km)
 
 
+
+
+def _exact_number(v: object) -> bool:
+    """A JSON number (int, or a decimal read as Fraction) that is finite within the
+    double range (the netlists and plots carry doubles)."""
+    if isinstance(v, Fraction):
+        return abs(v) <= _DBL_MAX
+    return _number(v)
 
 
 def default_km() -> float:
@@ -85,7 +96,8 @@ def load_spec(path: str, km_override: float | None = None) -> Spec:
     except UnicodeDecodeError:
         raise SpecError(f"{path}: error: not UTF-8 text") from None
     try:
-        data = json.loads(text, parse_constant=lambda c: math.nan)
+        # numbers exactly as typed: "0.1" is 1/10, not the double nearest to it
+        data = json.loads(text, parse_constant=lambda c: math.nan, parse_float=Fraction)
     except json.JSONDecodeError as exc:
         raise SpecError(f"{path}:{exc.lineno}:{exc.colno}: error: invalid JSON: {exc.msg}") from None
     except RecursionError:
@@ -117,23 +129,23 @@ def load_spec(path: str, km_override: float | None = None) -> Spec:
         if len(v) > _MAX_ORDER + 1:
             raise bad(key, f"{len(v)} coefficients: order {len(v) - 1} exceeds {_MAX_ORDER}")
         for i, c in enumerate(v):
-            if not _number(c):
+            if not _exact_number(c):
                 raise bad(key, f"element {i} ({shown(json.dumps(c))}) is not a finite number within "
                           "the float range")
         if all(c == 0 for c in v):
             raise bad(key, "all coefficients are zero")
-        coeffs[key] = tuple(float(c) for c in v)
+        coeffs[key] = tuple(Fraction(c) for c in v)
     b0 = data.get("b0", 0.0)
-    if not _number(b0) or b0 < 0:
+    if not _exact_number(b0) or b0 < 0:
         raise bad("b0", "must be a finite number >= 0 (physical inerter [kg])")
-    if "km" in data and not (_number(data["km"]) and data["km"] > 0):
+    if "km" in data and not (_exact_number(data["km"]) and data["km"] > 0):
         raise bad("km", "must be a finite number > 0 (motor constant Km [H*N/m])")
     if km_override is not None:
         if not (math.isfinite(km_override) and km_override > 0):
             raise SpecError(f"--km: must be a finite number > 0, got {km_override!r}")
         km = km_override
     elif "km" in data:
-        km = data["km"]
+        km = float(data["km"])
     else:
         try:
             km = default_km()

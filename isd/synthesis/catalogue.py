@@ -3,7 +3,10 @@
 T(s) = (a2 s² + a1 s + a0)/(b2 s² + b1 s + b0) [N·s/m], all six coefficients
 positive and no common factor.  Each form is a series–parallel network whose
 element values are explicit functions of the coefficients; a form is valid for
-T when every value comes out positive and finite.
+T when every value comes out positive and finite.  Given ``fractions.Fraction``
+coefficients, the rational forms (first order, families A–D) compute exactly, so
+their networks realise T with no rounding at all; the Foster-type forms need the
+square root of a discriminant and compute in floats.
 
 Derivations (checked symbolically in ``tests/test_synthesis.py``)
 ------------------------------------------------------------------
@@ -95,7 +98,7 @@ def _bilinear(p1: float, p0: float, q1: float, q0: float, variant: int,
         if _ok(c, c2, b):
             return Parallel((Leaf("damper", c, cp), Series((Leaf("damper", c2, cs), Leaf("inerter", b, r)))))
     if variant == 2 and yinf > y0:
-        c2, c = yinf, 1.0 / (1.0 / y0 - 1.0 / yinf)
+        c2, c = yinf, 1 / (1 / y0 - 1 / yinf)
         b = c / sz
         if _ok(c, c2, b):
             return Series((Leaf("damper", c2, cs), Parallel((Leaf("damper", c, cp), Leaf("inerter", b, r)))))
@@ -105,7 +108,7 @@ def _bilinear(p1: float, p0: float, q1: float, q0: float, variant: int,
         if _ok(c, c2, k):
             return Parallel((Leaf("damper", c, cp), Series((Leaf("damper", c2, cs), Leaf("spring", k, r)))))
     if variant == 4 and yinf < y0:
-        c2, c = y0, 1.0 / (1.0 / yinf - 1.0 / y0)
+        c2, c = y0, 1 / (1 / yinf - 1 / y0)
         k = c * sz
         if _ok(c, c2, k):
             return Series((Leaf("damper", c2, cs), Parallel((Leaf("damper", c, cp), Leaf("spring", k, r)))))

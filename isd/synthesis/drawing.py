@@ -84,7 +84,7 @@ def _symbol(ax, kind: str, x0: float, x1: float, y: float) -> None:
 
 
 def _label(ax, leaf: Leaf, x0: float, x1: float, y: float, unit: str) -> None:
-    ax.text(0.5 * (x0 + x1), y - 0.33, f"{leaf.name} = {leaf.value:.4g} {unit}",
+    ax.text(0.5 * (x0 + x1), y - 0.33, f"{leaf.name} = {float(leaf.value):.4g} {unit}",
             ha="center", va="top", fontsize=7)
 
 

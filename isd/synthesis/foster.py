@@ -17,7 +17,7 @@ from __future__ import annotations
 import mpmath
 from mpmath import mp, mpf
 
-from .general import DPS, SynthesisFailure, _divmod, _eval, _roots, _trim
+from .general import DPS, SynthesisFailure, _divmod, _eval, _roots, _trim, to_mpf
 from .network import Leaf, Parallel, Series, Tree
 
 __all__ = ["foster"]
@@ -108,8 +108,8 @@ def foster(num, den, admittance: bool) -> Tree:
         axes or a negative residue in both expansions).
     """
     with mp.workdps(DPS):
-        n = _trim([mpf(float(c)) for c in num])
-        d = _trim([mpf(float(c)) for c in den])
+        n = _trim([to_mpf(c) for c in num])
+        d = _trim([to_mpf(c) for c in den])
         last: Exception | None = None
         for times_s in (False, True):
             nn, dd = (n, d) if not times_s else (n, d + [mpf(0)])

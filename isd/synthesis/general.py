@@ -31,13 +31,14 @@ the Cauer forms for lossless, damper–spring and damper–inerter functions).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from fractions import Fraction
 
 import mpmath
 from mpmath import mp, mpf
 
 from .network import Leaf, Parallel, Series, Tree
 
-__all__ = ["SynthesisFailure", "realise", "EngineStats"]
+__all__ = ["SynthesisFailure", "realise", "EngineStats", "to_mpf"]
 
 DPS = 60
 _AXIS_TOL = mpf(10) ** -11  # |Re r|/|r| below which a root is taken as on the jω axis: float
@@ -61,6 +62,14 @@ class EngineStats:
 
 
 # --------------------------------------------------------------------------- polynomials
+def to_mpf(c):
+    """A coefficient (float, int or Fraction) as an mpf at the working precision (a
+    Fraction is divided in DPS digits, not rounded to a double first)."""
+    if isinstance(c, Fraction):
+        return mpf(c.numerator) / c.denominator
+    return mpf(c) if isinstance(c, int) else mpf(float(c))
+
+
 def _trim(p: list) -> list:
     i = 0
     while i < len(p) - 1 and p[i] == 0:
@@ -242,8 +251,8 @@ def realise(num, den, admittance: bool = True, policy: str = "auto",
     """
     stats = stats if stats is not None else EngineStats()
     with mp.workdps(DPS):
-        n = _trim([mpf(float(c)) for c in num])
-        d = _trim([mpf(float(c)) for c in den])
+        n = _trim([to_mpf(c) for c in num])
+        d = _trim([to_mpf(c) for c in den])
         t = _realise(n, d, admittance, policy, stats)
     if t is None:
         raise SynthesisFailure("nothing to realise (zero function)")

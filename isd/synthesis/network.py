@@ -15,6 +15,7 @@ admittance by composition; any network also has a nodal-analysis admittance
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import Iterable, Literal, Union
 
 import numpy as np
@@ -41,7 +42,11 @@ class Element:
     n1, n2 : str
         Nodes.
     value : float
-        k [N/m], c [N·s/m] or b [kg]; positive and finite.
+        k [N/m], c [N·s/m] or b [kg]; positive and finite (the network's tree keeps
+        an exact ``Fraction`` when the synthesis computed one).
+    exact : Fraction or None
+        The exact value when the synthesis computed one (closed forms on exact
+        input); ``value`` is its nearest double.  Exact admittances use it.
     """
 
     kind: Kind
@@ -49,6 +54,7 @@ class Element:
     n1: str
     n2: str
     value: float
+    exact: Fraction | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         if self.kind not in UNITS:
@@ -142,9 +148,10 @@ def tree_admittance(t: Tree, exact: bool = True):
 
 def _tree_eval(t: Tree, s: np.ndarray) -> np.ndarray:
     if isinstance(t, Leaf):
+        v = float(t.value)  # an exact (Fraction) value is evaluated as its double
         if t.kind == "damper":
-            return np.full_like(s, t.value)
-        return t.value / s if t.kind == "spring" else t.value * s
+            return np.full_like(s, v)
+        return v / s if t.kind == "spring" else v * s
     ys = [_tree_eval(p, s) for p in t.parts]
     if isinstance(t, Parallel):
         return np.sum(ys, axis=0)
@@ -218,7 +225,7 @@ class Network:
         idx = {x: i for i, x in enumerate(nodes)}
         A = sp.zeros(len(nodes), len(nodes))
         for e in self.elements:
-            v = sp.Rational(e.value)
+            v = sp.Rational(e.exact if e.exact is not None else e.value)
             y = v * s if e.kind == "damper" else v if e.kind == "spring" else v * s ** 2
             i, j = idx.get(e.n1), idx.get(e.n2)
             for a in (i, j):
@@ -305,7 +312,8 @@ def from_tree(tree: Tree, p: str = "p", n: str = "n") -> Network:
     def place(t: Tree, a: str, b: str) -> Tree:
         if isinstance(t, Leaf):
             lf = Leaf(t.kind, t.value, name_of(t))
-            out.append(Element(lf.kind, lf.name, a, b, float(lf.value)))
+            out.append(Element(lf.kind, lf.name, a, b, float(lf.value),
+                               lf.value if isinstance(lf.value, Fraction) else None))
             return lf
         if isinstance(t, Parallel):
             return Parallel(tuple(place(x, a, b) for x in t.parts))

@@ -32,7 +32,7 @@ def _poly_text(c: tuple) -> str:
     terms = []
     for i, a in enumerate(c):
         p = n - i
-        terms.append(f"{a:.6g}" + ("" if p == 0 else " s" if p == 1 else f" s^{p}"))
+        terms.append(f"{float(a):.6g}" + ("" if p == 0 else " s" if p == 1 else f" s^{p}"))
     return " + ".join(terms)
 
 
@@ -63,7 +63,9 @@ def build_outputs(spec, syn: Synthesis, outdir: str) -> tuple[dict[str, str | by
     files["mechatronic.lib"] = mechatronic_lib(enet, spec.b0)
     f = BODE_FREQS
     s = 2j * np.pi * f
-    T = np.polyval(spec.numerator, s) / np.polyval(spec.denominator, s)
+    num_f = np.array([float(c) for c in spec.numerator])
+    den_f = np.array([float(c) for c in spec.denominator])
+    T = np.polyval(num_f, s) / np.polyval(den_f, s)
     Tm = mna_response(mech, f)
     Te = mna_response(elec, f)
     res_m = _rel(Tm, T)
@@ -82,7 +84,10 @@ def build_outputs(spec, syn: Synthesis, outdir: str) -> tuple[dict[str, str | by
     electrical = [{"name": e.name, "kind": e.kind, "nodes": [e.n1, e.n2], "value": e.value,
                    "unit": e.unit} for e in enet.elements]
     data = {"name": spec.name,
-            "input": {"numerator": list(spec.numerator), "denominator": list(spec.denominator),
+            "input": {"numerator": [float(c) for c in spec.numerator],
+                      "denominator": [float(c) for c in spec.denominator],
+                      "numerator_exact": [str(c) for c in spec.numerator],
+                      "denominator_exact": [str(c) for c in spec.denominator],
                       "b0": spec.b0, "km": spec.km, "units": "N*s/m"},
             "certificate": cert.to_dict(), "form": syn.form, "realisation": syn.realisation,
             "structure": net.describe(), "ports": [net.p, net.n], "elements": elements,

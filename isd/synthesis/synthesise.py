@@ -141,7 +141,7 @@ def synthesise(numerator, denominator, form: str = "auto") -> Synthesis:
     cert = certify(numerator, denominator)
     if not cert.positive_real:
         raise NotPositiveReal(f"T(s) is not positive real: {cert.violated}: {cert.reason}", cert)
-    n, d = cert.reduced_numerator, cert.reduced_denominator
+    n, d = cert.exact_numerator, cert.exact_denominator  # exact: closed forms stay rational
     closed: list[tuple[str, str, Network]] = []
     if len(n) <= 2 and len(d) <= 2:
         closed += [("first-order", name, from_tree(t)) for name, t in first_order(n, d)]
