@@ -197,6 +197,19 @@ def _partial_fractions(num: tuple, den: tuple) -> tuple[float, tuple[float, floa
     return finf, poles, [(al0 - al1 * p1) / (b2 * (p2 - p1)), (al0 - al1 * p2) / (b2 * (p1 - p2))]
 
 
+def _checked(t: Tree) -> Tree | None:
+    """``t`` if every element value is positive and finite, else None: the Foster-type
+    forms run in floats, where a near-cancelling pole and zero give a residue of
+    round-off size (even −0.0)."""
+    def values(x):
+        if isinstance(x, Leaf):
+            yield x.value
+        else:
+            for p in x.parts:
+                yield from values(p)
+    return t if _ok(*values(t)) else None
+
+
 def _foster_y(kinds: str) -> Callable[[tuple, tuple], Tree | None]:
     def build(num: tuple, den: tuple) -> Tree | None:
         split = _partial_fractions(num, den)
@@ -217,7 +230,7 @@ def _foster_y(kinds: str) -> Callable[[tuple, tuple], Tree | None]:
         if c0 < -1e-12 * yinf:
             return None
         parts = ([Leaf("damper", c0, "c0")] if c0 > 1e-12 * yinf else []) + branches
-        return Parallel(tuple(parts))
+        return _checked(Parallel(tuple(parts)))
     return build
 
 
@@ -241,7 +254,7 @@ def _foster_z(kinds: str) -> Callable[[tuple, tuple], Tree | None]:
         if z0 < -1e-12 * zinf:
             return None
         parts = ([Leaf("damper", 1 / z0, "c0")] if z0 > 1e-12 * zinf else []) + blocks
-        return Series(tuple(parts))
+        return _checked(Series(tuple(parts)))
     return build
 
 
