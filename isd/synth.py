@@ -1,19 +1,37 @@
-"""``python -m isd.synth T.json [-o OUTDIR] [--form NAME] [--km KM] [--force]``
+"""``python -m isd.synth T.json [-o OUTDIR] [--form NAME] [--tolerance REL] [--km KM] [--force]``
 
 Certify a mechanical admittance T(s) as positive real, synthesise it as a
 network of springs, dampers and inerters, map it onto the mechatronic inerter's
 external R/L/C network, and write netlists, a report and drawings.
 
-Input ``T.json`` (one object; coefficients highest power first, any order ≤ 8)::
+Input ``T.json``: one JSON object; numbers are read exactly as typed (decimal
+text → rational, so 0.1 is 1/10, not the nearest double)::
 
-    {"name": "study",                         # [A-Za-z0-9_.-]+, names OUTDIR
-     "numerator":   [A2, A1, A0],             # T(s) numerator [N·s/m scaling]
-     "denominator": [B2, B1, B0],
-     "b0": 87.93,                             # physical inerter [kg], optional (0)
-     "km": 4055,                              # motor constant Km [H·N/m], optional
-                                              # (default: the study's Km, .param km of
-                                              #  netlists/lib/paper_params.lib)
-     "units": "N*s/m"}                        # optional; only N*s/m is accepted
+    key           type                     unit     default / meaning
+    name          string [A-Za-z0-9_.-]+   -        the file's stem; names OUTDIR
+    numerator     list of numbers          N*s/m    required; T(s) numerator, highest
+                  (1 to 9 entries)                  power of s first (order <= 8)
+    denominator   list of numbers          -        required; highest power first
+    b0            number >= 0              kg       0; physical inerter in parallel
+    km            number > 0               H*N/m    the study's Km (.param km of
+                                                    netlists/lib/paper_params.lib)
+    units         string                   -        "N*s/m" (the only one accepted)
+
+  e.g. {"name": "study", "numerator": [1.28e7, 4.86e9, 4.66e8],
+        "denominator": [2.03e4, 7.15e6, 7.35e5], "b0": 87.93, "km": 4055}
+
+Forms (``--form``; default auto): auto, five-A1 … five-D4 and foster-y-*/foster-z-*
+(closed-form five-element networks of biquadratics), first-order, extraction
+(regular functions, any order), bott-duffin (any PR function that is not lossless),
+foster1, foster2, cauer1, cauer2 (lossless, damper–spring, damper–inerter); an
+unknown name lists them with their structures.
+
+Without ``--tolerance`` the certificate is exact: T must be PR as given.  With
+``--tolerance REL`` a T that is not PR (or has near-common pole–zero factors) is
+replaced by the nearest PR function found within relative coefficient change
+REL (``isd.pr_distance``: root projection onto the jω axis and cancellation,
+or a damper ε added), and the terminal, ``report.md`` and ``synthesis.json`` say
+how far it moved (relative coefficient change, max |ΔT(jω)|/|T(jω)|).
 
 Output (``OUTDIR``, default ``synth_<name>/``): ``mechanical.net`` and
 ``electrical.net`` (runnable test benches: unit velocity source across the
@@ -27,9 +45,9 @@ every file is written atomically.
 
 Exit codes: 0 ok; 2 malformed input (the JSON key and why; bad JSON as
 ``path:line:col``) or existing outputs without ``--force``; 3 not positive real
-(the violated condition and witness) or not realisable by the requested form;
-4 outputs cannot be written (the file is named; the set is written all or
-nothing).
+(the violated condition and witness), not realisable by the requested form, or a
+failed round-trip self-check (the check and its numbers); 4 outputs cannot be
+written (the file is named; the set is written all or nothing).
 """
 from __future__ import annotations
 
@@ -155,7 +173,39 @@ def load_spec(path: str, km_override: float | None = None) -> Spec:
     units = data.get("units", "N*s/m")
     if units not in _UNITS:
         raise bad("units", f"{json.dumps(units)}: T(s) must be an admittance in N*s/m")
-    return Spec(name, coeffs["numerator"], coeffs["denominator"], float(b0), float(km))
+    spec = Spec(name, coeffs["numerator"], coeffs["denominator"], float(b0), float(km))
+    why = _b0_unrepresentable(spec)
+    if why:
+        raise bad("b0", why)
+    return spec
+
+
+def _b0_unrepresentable(spec: Spec) -> str | None:
+    """Why b0 cannot be represented next to T on the mechatronic bench, or None.
+
+    The bench's force is b0·jω + T(jω) in doubles; T is resolved in that sum only to
+    eps·b0·ω absolute.  We require T to be resolved to 1e-6 relative at every
+    frequency of the self-check band (0.01 Hz – 1 kHz), otherwise the electrical
+    network cannot be verified (or meaningfully simulated) at all."""
+    import numpy as np
+
+    from .synthesis.outputs import BODE_FREQS
+
+    if spec.b0 == 0:
+        return None
+    s = 2j * np.pi * BODE_FREQS
+    with np.errstate(all="ignore"):
+        t = np.abs(np.polyval([float(c) for c in spec.numerator], s)
+                   / np.polyval([float(c) for c in spec.denominator], s))
+        ratio = np.finfo(float).eps * spec.b0 * np.abs(s) / t
+    ratio = np.where(np.isfinite(ratio), ratio, np.inf)
+    k = int(np.argmax(ratio))
+    if ratio[k] > 1e-6:
+        return (f"{spec.b0:g} kg is too large next to T(s): at f = {BODE_FREQS[k]:.3g} Hz "
+                f"b0·ω = {spec.b0 * abs(s[k]):.3g} N*s/m against |T| = {t[k]:.3g} N*s/m, so "
+                "T would be lost in the double-precision rounding of b0·jω + T (needs "
+                "eps·b0·ω <= 1e-6·|T| over 0.01 Hz – 1 kHz)")
+    return None
 
 
 
@@ -165,18 +215,42 @@ OUTPUTS = ("mechanical.net", "electrical.net", "mechanical.cir", "electrical.cir
            "synthesis.json", "report.md", "bode.png", "schematic.png")
 
 
+def _tolerance(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not 0 < v < 1:
+        raise argparse.ArgumentTypeError(f"must be in (0, 1), got {text}")
+    return v
+
+
+def _witness(cert) -> str | None:
+    from .pr_text import fmt_complex, fmt_num
+
+    if cert.witness_omega is not None:
+        return (f"witness: ω = {fmt_num(cert.witness_omega)} rad/s, "
+                f"Re T(jω) = {fmt_num(cert.witness_value)} N*s/m")
+    if cert.witness_root is not None:
+        return f"witness: root s = {fmt_complex(cert.witness_root)}"
+    return None
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog="python -m isd.synth", description=__doc__.split("\n\n")[1],
+        prog="python -m isd.synth", description="\n\n".join(__doc__.split("\n\n")[1:-1]),
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="Exit codes: 0 ok, 2 malformed input, 3 not positive-real / not realisable "
-               "by the form, 4 outputs cannot be written.")
+               "by the form / failed self-check, 4 outputs cannot be written.")
     p.add_argument("spec", metavar="T.json", help="the admittance T(s) (see the schema above)")
     add_out(p, "--outdir", dest="outdir", help="output directory (default: synth_<name>/)")
     add_version(p)
     p.add_argument("--form", default="auto",
                    help="realisation form (default auto; e.g. five-A1, bott-duffin, foster1, "
                         "cauer1; an unknown name lists them all)")
+    p.add_argument("--tolerance", type=_tolerance, default=None, metavar="REL",
+                   help="accept the nearest PR function within relative coefficient change REL "
+                        "(0 < REL < 1; e.g. 1e-6) when T is not PR as given; default: exact")
     p.add_argument("--km", type=float, default=None, help="motor constant Km [H*N/m] (overrides the T.json's km; "
                         "default: the study's Km from netlists/lib/paper_params.lib)")
     p.add_argument("--force", action="store_true", help="replace existing output files")
@@ -189,7 +263,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         spec = load_spec(args.spec, args.km)
     except SpecError as exc:
-        print(exc, file=sys.stderr)
+        msg = str(exc)  # "path: error: why" → "error: path: why" (every message starts so)
+        print(msg if msg.startswith("error:") else
+              "error: " + (msg.replace(": error: ", ": ", 1) if ": error: " in msg else msg),
+              file=sys.stderr)
         return 2
     from .synthesis import FORMS, FormNotApplicable, NotPositiveReal, synthesise
 
@@ -198,22 +275,22 @@ def main(argv: Sequence[str] | None = None) -> int:
               + "\n".join(f"  {k:14s} {v}" for k, v in FORMS.items()), file=sys.stderr)
         return 2
     try:
-        syn = synthesise(spec.numerator, spec.denominator, args.form)
+        syn = synthesise(spec.numerator, spec.denominator, args.form, args.tolerance)
     except NotPositiveReal as exc:
-        print(f"{args.spec}: T(s) is not positive real\n{exc.certificate.summary()}", file=sys.stderr)
-        if exc.certificate.witness_omega is not None:
-            print(f"witness: ω = {exc.certificate.witness_omega:.6g} rad/s, "
-                  f"Re T(jω) = {exc.certificate.witness_value:.6g} N*s/m", file=sys.stderr)
-        elif exc.certificate.witness_root is not None:
-            z = exc.certificate.witness_root
-            print(f"witness: root s = {z.real:.6g}{z.imag:+.6g}j", file=sys.stderr)
+        print(f"error: {args.spec}: T(s) is not positive real\n{exc.certificate.summary()}",
+              file=sys.stderr)
+        if args.tolerance is not None:
+            print(f"error: {exc}", file=sys.stderr)
+        w = _witness(exc.certificate)
+        if w:
+            print(w, file=sys.stderr)
         return 3
     except FormNotApplicable as exc:
-        print(f"{args.spec}: {exc}", file=sys.stderr)
+        print(f"error: {args.spec}: {exc}", file=sys.stderr)
         return 3
-    except ValueError as exc:
-        print(f"{args.spec}: error: {exc}", file=sys.stderr)
-        return 2
+    except (ValueError, ArithmeticError) as exc:  # the input was validated: numerical failure
+        print(f"error: {args.spec}: synthesis failed numerically: {exc}", file=sys.stderr)
+        return 3
     outdir = args.outdir or f"synth_{spec.name}"
     try:
         os.makedirs(outdir, exist_ok=True)
@@ -225,11 +302,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: {outdir}: would replace {', '.join(existing)} (use --force)", file=sys.stderr)
         return 2
     from .synthesis.outputs import build_outputs
+    from .synthesis.selfcheck import SelfCheckFailed
 
     import shutil
     import tempfile
     try:
         files, summary = build_outputs(spec, syn, outdir)
+    except SelfCheckFailed as exc:
+        print(f"error: {args.spec}: {exc}", file=sys.stderr)
+        return 3
     except OSError as exc:
         print(f"error: cannot build the outputs for {outdir}: {exc.strerror or exc}",
               file=sys.stderr)

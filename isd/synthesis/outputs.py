@@ -11,7 +11,8 @@ import math
 import numpy as np
 
 from .netlists import mechanical_netlist, network_lib
-from .synthesise import FORMS, Synthesis
+from .selfcheck import SelfCheckFailed, bench_check
+from .synthesise import FORMS, Synthesis, residual_limit
 
 __all__ = ["build_outputs", "mna_response", "BODE_FREQS"]
 
@@ -34,10 +35,6 @@ def _poly_text(c: tuple) -> str:
         p = n - i
         terms.append(f"{float(a):.6g}" + ("" if p == 0 else " s" if p == 1 else f" s^{p}"))
     return " + ".join(terms)
-
-
-def _rel(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.max(np.abs(a - b) / np.abs(b)))
 
 
 def build_outputs(spec, syn: Synthesis, outdir: str) -> tuple[dict[str, str | bytes], str]:
@@ -66,10 +63,15 @@ def build_outputs(spec, syn: Synthesis, outdir: str) -> tuple[dict[str, str | by
     num_f = np.array([float(c) for c in spec.numerator])
     den_f = np.array([float(c) for c in spec.denominator])
     T = np.polyval(num_f, s) / np.polyval(den_f, s)
-    Tm = mna_response(mech, f)
-    Te = mna_response(elec, f)
-    res_m = _rel(Tm, T)
-    res_e = _rel(Te, T + spec.b0 * s)
+    # the strict self-check (tolerances derived in .selfcheck) against the function
+    # realised: T itself, or in tolerance mode the nearest PR function found
+    tn, td = cert.numerator, cert.denominator
+    chk_m, Tm = bench_check("mechanical", mech, f, net, tn, td, syn.residual)
+    chk_e, Te = bench_check("mechatronic", elec, f, net, tn, td, syn.residual, spec.b0, rounds=6)
+    for chk in (chk_m, chk_e):
+        if not chk.ok:
+            raise SelfCheckFailed(chk)
+    res_m, res_e = chk_m.max_rel_error, chk_e.max_rel_error
     buf = io.BytesIO()
     curves = {"T(jω) given": T, "network (MNA)": Tm}
     if spec.b0 > 0:
@@ -92,8 +94,12 @@ def build_outputs(spec, syn: Synthesis, outdir: str) -> tuple[dict[str, str | by
             "certificate": cert.to_dict(), "form": syn.form, "realisation": syn.realisation,
             "structure": net.describe(), "ports": [net.p, net.n], "elements": elements,
             "electrical": electrical,
-            "residual": {"symbolic": syn.residual, "mna_mechanical": res_m,
-                         "mna_mechatronic": res_e, "frequencies_hz": [f[0], f[-1], len(f)]},
+            "residual": {"symbolic": syn.residual, "symbolic_limit": residual_limit(net),
+                         "mna_mechanical": res_m, "mna_mechatronic": res_e,
+                         "mna_mechanical_over_tolerance": chk_m.max_ratio,
+                         "mna_mechatronic_over_tolerance": chk_e.max_ratio,
+                         "frequencies_hz": [f[0], f[-1], len(f)]},
+            "tolerance_mode": _repair_dict(syn.repair),
             "bott_duffin_cycles": syn.bott_duffin_cycles,
             "alternatives": [{"form": n, "structure": a.describe(), "elements": a.values()}
                              for n, a in syn.alternatives]}
@@ -103,6 +109,7 @@ def build_outputs(spec, syn: Synthesis, outdir: str) -> tuple[dict[str, str | by
     reg = ("" if cert.regular is None else ", regular" if cert.regular else ", not regular")
     summary = "\n".join([
         f"{spec.name}: positive-real{reg}; form {syn.form}: {syn.realisation}",
+        *([f"  {syn.repair.summary()}"] if syn.repair is not None else []),
         f"  structure  {net.describe()}",
         *[f"  {e.name:6s} {e.kind:8s} {e.value:14.6g} {e.unit}" for e in net.elements],
         *[f"  {e.name:6s} {e.kind:9s} {e.value:13.6g} {e.unit}   (km = {spec.km:g})"
@@ -113,6 +120,37 @@ def build_outputs(spec, syn: Synthesis, outdir: str) -> tuple[dict[str, str | by
     return files, summary
 
 
+def _repair_lines(rep) -> list[str]:
+    if rep is None:
+        return []
+    if not rep.changed:
+        return ["## Tolerance mode", "", "* T(s) is used as given: it is positive real and no "
+                "near-common factor lies within the tolerance.", ""]
+    lo, hi = rep.omega_range
+    return ["## Tolerance mode", "",
+            "T(s) as given is not used: the nearest positive-real function found "
+            "(`isd.pr_distance`) is realised instead.", "",
+            *[f"* {x}" for x in rep.steps],
+            f"* relative coefficient change: {rep.coefficient_change:.3g}",
+            f"* max |ΔT(jω)|/|T(jω)| for ω = {lo:.3g}…{hi:.3g} rad/s: {rep.response_change:.3g}",
+            f"* realised numerator: {_poly_text(rep.numerator)}",
+            f"* realised denominator: {_poly_text(rep.denominator)}", ""]
+
+
+def _repair_dict(rep) -> dict | None:
+    """Tolerance mode in synthesis.json: what moved and by how much (None: exact mode)."""
+    if rep is None:
+        return None
+    return {"changed": rep.changed, "steps": list(rep.steps),
+            "relative_coefficient_change": rep.coefficient_change,
+            "max_relative_response_change": rep.response_change,
+            "omega_range_rad_s": list(rep.omega_range),
+            "numerator": [float(c) for c in rep.numerator],
+            "denominator": [float(c) for c in rep.denominator],
+            "numerator_exact": [str(c) for c in rep.numerator],
+            "denominator_exact": [str(c) for c in rep.denominator]}
+
+
 def _report(spec, syn: Synthesis, enet, res_m: float, res_e: float) -> str:
     net, cert = syn.network, syn.certificate
     lines = [f"# Synthesis report: {spec.name}", "",
@@ -120,6 +158,7 @@ def _report(spec, syn: Synthesis, enet, res_m: float, res_e: float) -> str:
              f"* numerator: {_poly_text(spec.numerator)}",
              f"* denominator: {_poly_text(spec.denominator)}",
              f"* physical inerter b0 = {spec.b0:g} kg, motor constant Km = {spec.km:g} H·N/m", "",
+             *(_repair_lines(syn.repair)),
              "## Positive-real certificate", "", "| condition | holds | detail |", "|---|---|---|"]
     lines += [f"| {c.name} | {'yes' if c.holds else 'NO'} | {c.detail} |" for c in cert.conditions]
     reg = {None: "n/a", True: "yes", False: "no"}
@@ -140,9 +179,12 @@ def _report(spec, syn: Synthesis, enet, res_m: float, res_e: float) -> str:
     lines += [f"| {e.name} | {e.kind} | {e.value:.6g} | {e.unit} |" for e in enet.elements]
     lines += ["", "## Round trip", "",
               f"* exact (sympy) coefficient residual of N_net·D_T − N_T·D_net: {syn.residual:.3g}",
+              f"  (strict limit {residual_limit(net):.3g}: N·eps for N double-valued elements)",
               f"* MNA of `mechanical.net` vs T(jω), {BODE_FREQS[0]:g}–{BODE_FREQS[-1]:g} Hz: "
               f"max relative error {res_m:.3g}",
-              f"* MNA of `electrical.net` vs b0·jω + T(jω): max relative error {res_e:.3g}", "",
+              f"* MNA of `electrical.net` vs b0·jω + T(jω): max relative error {res_e:.3g}",
+              "* both within their derived rounding tolerances (LU solve, element-value "
+              "rounding, coefficient residual; `isd.synthesis.selfcheck`)", "",
               "![Bode plot](bode.png)", "", "![Schematic](schematic.png)", ""]
     if syn.alternatives:
         lines += ["## Alternatives", ""]
