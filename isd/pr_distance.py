@@ -36,6 +36,7 @@ from fractions import Fraction
 from typing import Sequence
 
 import mpmath
+import sympy as sp
 from mpmath import mp, mpf
 
 from .positive_real import Certificate, certify
@@ -104,9 +105,12 @@ def _mp(c: Fraction):
 def coefficient_distance(a: Sequence[Fraction], b: Sequence[Fraction],
                          a2: Sequence[Fraction], b2: Sequence[Fraction]) -> float:
     """Relative distance of (a2, b2) from (a, b), coefficient by coefficient (module text);
-    polynomials of equal length, highest power first."""
+    highest power first, the shorter of two polynomials padded with leading zeros."""
     worst = Fraction(0)
     for p, q in ((a, a2), (b, b2)):
+        m = max(len(p), len(q))  # a lift or a residue fix may raise the degree
+        p = [Fraction(0)] * (m - len(p)) + list(p)
+        q = [Fraction(0)] * (m - len(q)) + list(q)
         big = max(abs(c) for c in p)
         for c, c2 in zip(p, q):
             worst = max(worst, abs(c2 - c) / (abs(c) if c != 0 else big))
@@ -116,6 +120,9 @@ def coefficient_distance(a: Sequence[Fraction], b: Sequence[Fraction],
 def _roots(p: list[Fraction]) -> tuple[int, list]:
     """(k, roots) with p = s^k·q, roots of q at 60 digits."""
     k = 0
+    p = list(p)
+    while len(p) > 1 and p[0] == 0:
+        p.pop(0)
     while len(p) > 1 and p[-1] == 0:
         p, k = p[:-1], k + 1
     if len(p) < 2:
@@ -160,6 +167,50 @@ def _pair_up(roots: list) -> list:
     return out
 
 
+def _real_residues(n: list[Fraction], d: list[Fraction], axis_zeros: list, kn: int,
+                   pole_omegas: list) -> tuple[list[Fraction], int]:
+    """Make the residue of n/d real at each jω-axis pole pair s² + w (w exact): add
+    t·g to n with g = (d/(s² + w))·A, A the axis factors of n (kept, and g vanishes at
+    every other axis pole, so their residues stay).  The residue n(jω)/(2jω·q(jω)) is
+    real iff n ≡ K·s·q (mod s² + w) for a real K: with n ≡ α s + β, q ≡ γ s + δ and
+    g ≡ γ' s + δ', s·q ≡ δ s − γ w, so t = −(αγw + βδ)/(γ'γw + δ'δ)."""
+    s = sp.Symbol("s")
+    N, D = sp.Poly(n, s, domain="QQ"), sp.Poly(d, s, domain="QQ")
+    A = sp.Poly(s ** kn, s, domain="QQ")
+    for z in axis_zeros:
+        if z.imag > 0:
+            A *= sp.Poly([1, 0, sp.Rational(_frac(z.imag) ** 2)], s, domain="QQ")
+    fixed = 0
+    for w in pole_omegas:
+        f = sp.Poly([1, 0, sp.Rational(_frac(w) ** 2)], s, domain="QQ")
+        q, r = sp.div(D, f)
+        if not r.is_zero:
+            continue
+        al, be = _lin(sp.rem(N, f))
+        gq, dq = _lin(sp.rem(q, f))
+        w2 = f.all_coeffs()[2]
+        tt, g = 0, None
+        # g = q·A, or s·q·A when q·A's remainder is already along the real-residue
+        # direction (no t can then help); the lower degree first, n's degree kept if possible
+        for h in sorted((q * A, q * A * sp.Poly(s, s, domain="QQ")),
+                        key=lambda h: (h.degree() > N.degree(), h.degree())):
+            gg, dg = _lin(sp.rem(h, f))
+            den = gg * gq * w2 + dg * dq
+            if den != 0:
+                tt, g = -(al * gq * w2 + be * dq) / den, h
+                break
+        if tt != 0:
+            N = N + g * tt
+            fixed += 1
+    return [Fraction(int(c.p), int(c.q)) for c in map(sp.Rational, N.all_coeffs())], fixed
+
+
+def _lin(p) -> tuple:
+    c = p.all_coeffs()
+    c = [sp.Rational(0)] * (2 - len(c)) + c
+    return c[0], c[1]
+
+
 def _project(n: list[Fraction], d: list[Fraction], tol: float, steps: list[str]):
     """Root projection (module text, step 1); returns the rebuilt (n, d)."""
     t = mpf(tol)
@@ -179,21 +230,30 @@ def _project(n: list[Fraction], d: list[Fraction], tol: float, steps: list[str])
     for roots in (zn, zd):
         for i, r in enumerate(roots):
             if r.real > -t * abs(r) and r != 0:
-                snapped += 1
+                # a root already on the axis (|Re| at 60-digit round-off) is not "moved"
+                snapped += abs(r.real) > mpf(10) ** -40 * abs(r)
                 roots[i] = mpmath.mpc(0, 0) if abs(r.imag) <= t * abs(r) else mpmath.mpc(0, r.imag)
-    if not cancelled and not snapped:
+    axis_poles = [r for r in zd if r.real == 0 and r != 0]
+    if not cancelled and not snapped and not axis_poles:
         return None
     # a root moved to 0 joins the s^k factor
     kn += sum(1 for r in zn if r == 0)
     kd += sum(1 for r in zd if r == 0)
     n2 = _rebuild(n[0], kn, [r for r in zn if r != 0])
     d2 = _rebuild(d[0], kd, [r for r in zd if r != 0])
+    fixed = 0
+    if axis_poles:
+        n2, fixed = _real_residues(n2, d2, [r for r in zn if r.real == 0], kn,
+                                   [r.imag for r in axis_poles])
     if cancelled:
         steps.append(f"{cancelled} near-common pole–zero factor{'s' if cancelled > 1 else ''} "
                      f"(within {tol:g} relative) made common and cancelled")
     if snapped:
         steps.append(f"{snapped} root{'s' if snapped > 1 else ''} within {tol:g} of the jω axis "
                      "moved onto it")
+    if fixed:
+        steps.append(f"the residue{'s' if fixed > 1 else ''} at {fixed} jω-axis pole pair"
+                     f"{'s' if fixed > 1 else ''} made real (numerator adjusted)")
     return n2, d2
 
 

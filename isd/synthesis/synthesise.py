@@ -18,6 +18,7 @@ import sympy as sp
 from ..positive_real import Certificate, certify
 from .catalogue import FIVE_ELEMENT, first_order, five_element_forms
 from .foster import foster
+from .exact import realise_exact
 from .general import EngineStats, SynthesisFailure, realise
 from .network import Network, from_tree
 
@@ -223,6 +224,12 @@ def synthesise(numerator, denominator, form: str = "auto",
 
     def engine(policy: str, allow_bd: bool) -> tuple[Network, int]:
         st = EngineStats()
+        exact = realise_exact(n, d) if policy == "auto" else None  # rational steps, exactly
+        if exact is not None:
+            try:
+                return from_tree(exact), 0
+            except ValueError:  # a value outside the double range: the 60-digit engine
+                pass
         try:
             net = from_tree(realise(n, d, True, policy, st))
         except (SynthesisFailure, ValueError, ZeroDivisionError) as exc:
@@ -287,8 +294,9 @@ def _bott_duffin_form(n, d, cert: Certificate, result) -> Synthesis:
                                 "(Re T(jω) ≡ 0, springs and inerters only); use --form "
                                 "foster1, foster2, cauer1 or cauer2", cert)
     st = EngineStats()
+    exact = realise_exact(n, d)
     try:
-        net = from_tree(realise(n, d, True, "auto", st))
+        net = from_tree(exact if exact is not None else realise(n, d, True, "auto", st))
     except (SynthesisFailure, ValueError, ZeroDivisionError) as exc:
         raise FormNotApplicable(f"form 'bott-duffin' does not realise T(s): {exc}", cert) from None
     label = "general engine" if st.bott_duffin else "general engine (regular: no Bott–Duffin cycle needed)"
