@@ -16,11 +16,46 @@ def re_on_grid(num, den, w):
     return (np.polyval(num, s) / np.polyval(den, s)).real
 
 
+def min_p_over_x(num, den):
+    """min over ω > 0 of Re[n(jω)·conj(d(jω))]/ω² by dense log sampling and golden-section
+    refinement in mpmath (40 digits)."""
+    import mpmath
+
+    with mpmath.workdps(40):
+        def f(lw):
+            w = mpmath.mpf(10) ** lw
+            s = mpmath.mpc(0, w)
+            return mpmath.re(mpmath.polyval(list(num), s) * mpmath.conj(mpmath.polyval(list(den), s))) / w ** 2
+        grid = [mpmath.mpf(k) / 200 for k in range(-2000, 2001)]  # ω = 1e-10 … 1e10
+        k = min(range(len(grid)), key=lambda i: f(grid[i]))
+        lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+        g = (mpmath.sqrt(5) - 1) / 2
+        for _ in range(150):
+            a, b = hi - g * (hi - lo), lo + g * (hi - lo)
+            lo, hi = (lo, b) if f(a) < f(b) else (a, hi)
+        return float(f((lo + hi) / 2))
+
+
+def test_formula11_margin_oracle_on_random_biquadratics():
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        num, den = tuple(10 ** rng.uniform(-2, 2, 3)), tuple(10 ** rng.uniform(-2, 2, 3))
+        _, margin, _ = formula11(num, den)
+        # the minimum is interior when a2b2·a0b0 > 0; P(x)/x there is a smooth minimum,
+        # so the sampled-and-refined value has ~20 digits; the float margin has cancellation
+        # bounded by |a1b1| + a2b0 + a0b2 times a few eps
+        scale = num[1] * den[1] + num[0] * den[2] + num[2] * den[0]
+        assert abs(margin - min_p_over_x(num, den)) <= 8 * EPS * scale
+
+
 def test_study_is_pr_and_regular():
     c = certify(*STUDY)
     (a2, a1, a0), (b2, b1, b0) = STUDY
     assert c.positive_real and c.formula11
-    assert c.formula11_margin == pytest.approx(a1 * b1 - (math.sqrt(a2 * b0) - math.sqrt(a0 * b2)) ** 2)
+    # independent oracle: Re[n(jω)·conj(d(jω))] = P(ω²) = a2b2x² + (a1b1 − a2b0 − a0b2)x + a0b0,
+    # and Formula 11's margin is min over x > 0 of P(x)/x; found here by sampling and
+    # refining that minimum at 40 digits, without the closed form
+    assert c.formula11_margin == pytest.approx(min_p_over_x(*STUDY), rel=1e-9)
     assert c.regular_admittance and c.regular
     # minimum of Re T at ω = ∞ equals A2/B2 (independent closed form): one division each
     assert c.min_real_part == pytest.approx(a2 / b2, rel=2 * EPS) and c.omega_at_min == math.inf

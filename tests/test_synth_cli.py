@@ -103,7 +103,9 @@ def test_libraries_run_in_ngspice(outdir, ngspice, lib, sub, b0):
     assert np.max(np.abs(plot["i(vseat)"] - ours)) <= 1e-6 * np.max(np.abs(ours))
     from analog.mna import assemble
     assert np.all(np.abs(ours - T_of(f, b0)) <= T_bound(assemble(parse_file(deck)), f, b0))
-    assert to_ngspice(parse_file(deck))
+    # the writer keeps the subcircuit call and the library include as written
+    lines = to_ngspice(parse_file(deck)).splitlines()
+    assert f".include {lib}" in lines and f"X1 base seat {sub}" in lines
 
 
 def write(tmp_path, text, name="T.json"):

@@ -240,15 +240,56 @@ def test_random_non_pr_biquadratics_are_refused(num, den):
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_random_networks_of_higher_order_round_trip(data):
+    """A network of positive elements is PR (the oracle); its exact admittance, given as
+    exact rationals, must be synthesised — never refused — and the result must be
+    exactly T: with every element value rational (preamble and extraction steps) the
+    rational functions are identical; a step with an irrational value (an irrational
+    jω-axis frequency or a Bott–Duffin cycle) rounds each value once, within the
+    N·eps residual bound."""
+    from fractions import Fraction
+
+    from isd.synthesis.synthesise import residual_limit
+
     tree = _random_tree(data.draw, data.draw(st.integers(3, 7)))
     net = from_tree(tree)
     n, d = net.admittance_poly()
-    num, den = [float(x) for x in n.all_coeffs()], [float(x) for x in d.all_coeffs()]
-    c = certify(num, den)
-    if not c.positive_real:   # float rounding broke an exact lossless equality: refused honestly
-        with pytest.raises(NotPositiveReal):
-            synthesise(num, den)
-        return
+    num = [Fraction(int(c.p), int(c.q)) for c in n.all_coeffs()]
+    den = [Fraction(int(c.p), int(c.q)) for c in d.all_coeffs()]
+    assert certify(num, den).positive_real
     r = synthesise(num, den)
-    assert r.residual <= 1e-9
+    assert r.residual <= residual_limit(r.network)
+    if all(e.exact is not None for e in r.network.elements):
+        assert r.residual == 0
+        for nn, dd in (r.network.admittance_poly(), r.network.nodal_admittance()):
+            assert sp.cancel(nn.as_expr() / dd.as_expr() - n.as_expr() / d.as_expr()) == 0
     assert np.max(np.abs(r.network.evaluate(S) - net.evaluate(S)) / np.abs(net.evaluate(S))) <= 1e-9
+
+
+def test_random_networks_are_synthesised_exactly():
+    """Seeded random networks of 3-digit elements: every one that needs no Bott–Duffin
+    cycle and is not lossless (Foster II runs at 60 digits) comes out with exact
+    rational element values whose nodal admittance is T identically."""
+    from fractions import Fraction
+
+    rng = np.random.default_rng(3)
+
+    def tree(leaves):
+        if leaves == 1:
+            return Leaf(("spring", "damper", "inerter")[rng.integers(3)],
+                        Fraction(f"{10 ** rng.uniform(-1, 1):.3g}"))
+        k = int(rng.integers(1, leaves))
+        return (Series, Parallel)[rng.integers(2)]((tree(k), tree(leaves - k)))
+
+    exact = 0
+    for _ in range(20):
+        n, d = from_tree(tree(int(rng.integers(3, 7)))).admittance_poly()
+        num = [Fraction(int(c.p), int(c.q)) for c in n.all_coeffs()]
+        den = [Fraction(int(c.p), int(c.q)) for c in d.all_coeffs()]
+        r = synthesise(num, den)
+        if r.certificate.lossless or r.bott_duffin_cycles:
+            continue
+        assert r.residual == 0 and all(e.exact is not None for e in r.network.elements)
+        nn, dd = r.network.nodal_admittance()
+        assert sp.cancel(nn.as_expr() / dd.as_expr() - n.as_expr() / d.as_expr()) == 0
+        exact += 1
+    assert exact > 0
