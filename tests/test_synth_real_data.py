@@ -156,3 +156,229 @@ def test_rounded_network_data_and_tolerance_mode(tmp_path, capsys):
     for key, (before, after, tol_refused) in rows.items():
         assert after > 0, key            # rounding does break boundary cases
         assert tol_refused < after, key  # and the tolerance mode recovers most
+
+
+# --------------------------------------------------------------------------- CLI helpers
+def run(tmp_path, spec: dict | str, *extra, name="T"):
+    p = tmp_path / f"{name}.json"
+    p.write_text(spec if isinstance(spec, str) else json.dumps(spec))
+    out = tmp_path / f"out_{name}"
+    return main([str(p), "-o", str(out), *extra]), out
+
+
+def near_cancel_texts(delta: str, swap: bool = False):
+    """n = (s+1)(s+1+δ)(s+3), d = (s+1+2δ)(s+2)(s+4) (or zero and pole swapped) as exact
+    decimal texts."""
+    s = sp.Symbol("s")
+    D = sp.Rational(delta)
+    a, b = (2 * D, D) if swap else (D, 2 * D)
+    n = sp.Poly(sp.expand((s + 1) * (s + 1 + a) * (s + 3)), s).all_coeffs()
+    d = sp.Poly(sp.expand((s + 1 + b) * (s + 2) * (s + 4)), s).all_coeffs()
+    txt = lambda c: decimal_text(Fraction(int(c.p), int(c.q)))  # noqa: E731
+    return [txt(c) for c in n], [txt(c) for c in d]
+
+
+# --------------------------------------------------------------------------- item 3
+@pytest.mark.parametrize("delta", ["1e-9", "1e-6"])
+@pytest.mark.parametrize("swap", [False, True])
+def test_near_cancelling_factors_are_never_malformed_input(tmp_path, capsys, delta, swap):
+    n, d = near_cancel_texts(delta, swap)
+    text = '{"name": "nc", "numerator": [%s], "denominator": [%s], "km": 4055}' % (
+        ", ".join(n), ", ".join(d))
+    rc, out = run(tmp_path, text, name="nc")
+    cap = capsys.readouterr()
+    assert rc in (0, 3) and "Traceback" not in cap.err and "key '" not in cap.err
+    if rc == 0:
+        data = json.loads((out / "synthesis.json").read_text())
+        assert all(e["value"] > 0 for e in data["elements"])
+        # exact input, exact engine: the network is T itself, the pair included
+        assert data["residual"]["symbolic"] == 0.0
+    else:
+        assert cap.err.startswith("error:")
+    # tolerance mode: the pair is within 1e-5 of common, cancelled, and said so
+    rc, out = run(tmp_path, text, "--tolerance", "1e-5", "--force", name="nc")
+    cap = capsys.readouterr()
+    assert rc == 0, cap.err
+    assert "near-common pole–zero factor" in cap.out and "cancelled" in cap.out
+    tm = json.loads((out / "synthesis.json").read_text())["tolerance_mode"]
+    nr = [Fraction(x) for x in tm["numerator_exact"]]
+    dr = [Fraction(x) for x in tm["denominator_exact"]]
+    given = [Fraction(x) for x in n], [Fraction(x) for x in d]
+    assert tm["relative_coefficient_change"] == pytest.approx(my_distance(*given, nr, dr),
+                                                               rel=1e-12)
+    # the cancelled pair was δ apart: the coefficients move by O(δ)
+    assert tm["relative_coefficient_change"] <= 10 * float(delta)
+    grid = np.logspace(-3, 3, 61)
+    assert tm["max_relative_response_change"] >= mp_response_gap(*given, nr, dr, grid) * (1 - 1e-9)
+    assert sp.Poly([sp.Rational(c) for c in nr], sp.Symbol("s")).degree() == 3  # not reduced
+    assert certify(nr, dr).reduced_numerator.__len__() == 3                       # but cancels
+
+
+# --------------------------------------------------------------------------- item 2
+FLOAT_BOUNDARY = {"name": "fb",     # b1 — (k1 ∥ c1 ∥ k2) in doubles: Re T < 0 near ω = 1e-8
+                  "numerator": [0.20187705240871012, 12.286608338763356, 0.0, 0.0],
+                  "denominator": [1.5017108261994752, 0.13443137579264838, 8.181740535132363, 0.0],
+                  "km": 4055}
+
+
+def test_tolerance_mode_cli_reports_how_far_it_moved(tmp_path, capsys):
+    rc, out = run(tmp_path, FLOAT_BOUNDARY, name="fb")
+    err = capsys.readouterr().err
+    assert rc == 3 and err.startswith("error:") and "Re T(jω) ≥ 0" in err and "witness: ω =" in err
+    assert not out.exists() or not list(out.iterdir())
+    rc, out = run(tmp_path, FLOAT_BOUNDARY, "--tolerance", "1e-9", name="fb")
+    cap = capsys.readouterr()
+    assert rc == 0, cap.err
+    assert "tolerance mode:" in cap.out and "relative coefficient change" in cap.out
+    data = json.loads((out / "synthesis.json").read_text())
+    tm = data["tolerance_mode"]
+    given = ([Fraction(str(c)) for c in FLOAT_BOUNDARY["numerator"]],
+             [Fraction(str(c)) for c in FLOAT_BOUNDARY["denominator"]])
+    nr = [Fraction(x) for x in tm["numerator_exact"]]
+    dr = [Fraction(x) for x in tm["denominator_exact"]]
+    assert certify(nr, dr).positive_real and tm["changed"]
+    assert tm["relative_coefficient_change"] == pytest.approx(my_distance(*given, nr, dr), rel=1e-12)
+    assert 0 < tm["relative_coefficient_change"] <= 1e-9
+    lo, hi = tm["omega_range_rad_s"]
+    grid = np.logspace(np.log10(lo), np.log10(hi), 50)
+    assert tm["max_relative_response_change"] >= mp_response_gap(*given, nr, dr, grid) * (1 - 1e-9)
+    report = (out / "report.md").read_text()
+    assert "## Tolerance mode" in report and "relative coefficient change" in report
+    # the network realises the repaired function: the strict symbolic check against it
+    assert data["residual"]["symbolic"] <= data["residual"]["symbolic_limit"]
+    # a tolerance too small to reach a PR function: still refused, with the distance
+    rc, _ = run(tmp_path, FLOAT_BOUNDARY, "--tolerance", "1e-16", "--force", name="fb")
+    err = capsys.readouterr().err
+    assert rc == 3 and "no PR function within relative coefficient change 1e-16" in err
+    assert "nearest PR candidate found is" in err
+
+
+def test_tolerance_must_be_a_fraction(tmp_path, capsys):
+    for bad in ("0", "1.5", "x", "nan"):
+        with pytest.raises(SystemExit) as exc:
+            main([str(tmp_path / "x.json"), "--tolerance", bad])
+        assert exc.value.code == 2
+    assert "--tolerance" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- item 1 (CLI)
+def test_json_numbers_are_read_exactly(tmp_path):
+    p = tmp_path / "e.json"
+    p.write_text('{"numerator": [0.1, 3], "denominator": [1, 0.3], "km": 1}')
+    spec = load_spec(str(p))
+    assert spec.numerator == (Fraction(1, 10), Fraction(3)) and spec.denominator[1] == Fraction(3, 10)
+    assert isinstance(spec.b0, float) and spec.km == 1.0
+
+
+# --------------------------------------------------------------------------- item 4
+def test_absurd_b0_is_a_clear_error(tmp_path, capsys):
+    spec = {"name": "big", "numerator": [1.28e7, 4.86e9, 4.66e8],
+            "denominator": [2.03e4, 7.15e6, 7.35e5], "b0": 1e300, "km": 4055}
+    rc, out = run(tmp_path, spec, name="big")
+    err = capsys.readouterr().err
+    assert rc == 2 and err.startswith("error:") and "key 'b0'" in err and "too large" in err
+    assert not out.exists()
+
+
+def test_a_failed_self_check_exits_3_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    """The bench is given a value off by 1e-9 relative: far above its derived rounding
+    tolerance (~1e-15 relative here), so the self-check must fail and name itself."""
+    import isd.synthesis.outputs as outputs
+
+    real = outputs.mechanical_netlist
+
+    def off(net, title="x"):
+        text = real(net, title)
+        e = net.elements[0]
+        return text.replace(f".param {e.name}={e.value!r}", f".param {e.name}={e.value * (1 + 1e-9)!r}")
+
+    monkeypatch.setattr(outputs, "mechanical_netlist", off)
+    spec = {"name": "sc", "numerator": [1, 3, 1], "denominator": [1, 1, 1], "km": 4055}
+    rc, out = run(tmp_path, spec, name="sc")
+    err = capsys.readouterr().err
+    assert rc == 3 and err.startswith("error:")
+    assert "round-trip self-check failed" in err and "mechanical bench" in err
+    assert not out.exists() or not list(out.iterdir())
+
+
+def test_the_self_check_passes_with_room_on_the_study(tmp_path):
+    from pathlib import Path
+
+    study = Path(__file__).resolve().parents[1] / "netlists" / "study_T.json"
+    out = tmp_path / "st"
+    assert main([str(study), "-o", str(out)]) == 0
+    r = json.loads((out / "synthesis.json").read_text())["residual"]
+    assert r["symbolic"] == 0.0          # exact decimals, exact five-A1 values
+    assert r["mna_mechanical_over_tolerance"] <= 1 and r["mna_mechatronic_over_tolerance"] <= 1
+
+
+def test_strict_residual_limit_is_n_eps():
+    from isd.synthesis.synthesise import residual_limit
+
+    net = from_tree(Parallel((Leaf("damper", 1.0), Leaf("spring", 2.0), Leaf("inerter", 3.0))))
+    assert residual_limit(net) == pytest.approx(3 * np.finfo(float).eps, rel=0.02)
+    # c = 1/10 — k = 7/10 exactly: T = ck/(c s + k); the doubles 0.1 and 0.7 (each
+    # within eps/2) are inside the bound, a value 10 ulps off is not
+    tree = Series((Leaf("damper", 0.1), Leaf("spring", 0.7)))
+    num = [Fraction(1, 10) * Fraction(7, 10)]
+    den = [Fraction(1, 10), Fraction(7, 10)]
+    assert round_trip_residual(from_tree(tree), num, den) <= residual_limit(from_tree(tree))
+    far = Series((Leaf("damper", 0.1 * (1 + 10 * 2.0 ** -52)), Leaf("spring", 0.7)))
+    assert round_trip_residual(from_tree(far), num, den) > residual_limit(from_tree(far))
+
+
+# --------------------------------------------------------------------------- item 5
+def test_form_bott_duffin(tmp_path, capsys):
+    num, den = (1, 1, 1), (1, 1, 4)          # PR, not regular (study's test case)
+    r = synthesise(num, den, form="bott-duffin")
+    assert r.bott_duffin_cycles == 1 and "Bott–Duffin" in r.realisation
+    assert r.residual <= residual_limit(r.network)
+    nn, dd = r.network.nodal_admittance()     # independent of the tree
+    s = sp.Symbol("s")
+    T = (s ** 2 + s + 1) / (s ** 2 + s + 4)
+    w = 1j * np.logspace(-2, 2, 41)
+    f = sp.lambdify(s, nn.as_expr() / dd.as_expr() - T, "numpy")
+    assert np.max(np.abs(f(w))) <= 1e-14
+    reg = synthesise((1, 3, 1), (1, 1, 1), form="bott-duffin")   # regular: no cycle
+    assert reg.bott_duffin_cycles == 0 and "no Bott–Duffin cycle needed" in reg.realisation
+    rc, _ = run(tmp_path, {"numerator": [1, 0, 1], "denominator": [1, 0], "km": 1},
+                "--form", "bott-duffin", name="lossless")
+    err = capsys.readouterr().err
+    assert rc == 3 and err.startswith("error:") and "lossless" in err and "foster" in err
+    rc, out = run(tmp_path, {"numerator": [1, 1, 1], "denominator": [1, 1, 4], "km": 1},
+                  "--form", "bott-duffin", name="bd")
+    assert rc == 0
+    assert json.loads((out / "synthesis.json").read_text())["bott_duffin_cycles"] == 1
+
+
+def test_help_shows_schema_and_forms(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"])
+    assert exc.value.code == 0
+    text = capsys.readouterr().out
+    from isd.synthesis import FORMS
+    for key in ("name", "numerator", "denominator", "b0", "km", "units"):
+        assert f"\n    {key} " in text, key
+    for unit in ("N*s/m", "kg", "H*N/m"):
+        assert unit in text
+    for form in ("auto", "five-A1", "first-order", "extraction", "bott-duffin", "foster1",
+                 "foster2", "cauer1", "cauer2"):
+        assert form in text and form in FORMS
+    assert "--tolerance" in text and "Exit codes" in text
+
+
+# --------------------------------------------------------------------------- item 6
+BARE = __import__("re").compile(r"(?<![A-Za-z])(nan|inf)(?![A-Za-z])", __import__("re").I)
+
+
+@pytest.mark.parametrize("num, den", [
+    ((1, 0, 0), (1,)), ((1, 0, 2, 0, 1), (1, 1)), ((-1,), (1,)), ((1,), (1, -1)),
+    ((1, 1), (1, 0, 1)), ((1, 2, 3), (1, 0, 0)), ((1, 0, 1), (1, 1)), ((-1, 0), (1,)),
+    ((1e300, 1), (1, 1e-300)), ((1, 0.1, 1), (1, 1, 4)),
+])
+def test_certificates_print_no_nan_or_inf(num, den):
+    c = certify(num, den)
+    text = c.summary() + json.dumps(c.to_dict(), ensure_ascii=False)
+    assert not BARE.search(text), text
+    from isd.synth import _witness
+    assert not BARE.search(_witness(c) or "")
