@@ -103,9 +103,14 @@ def test_libraries_run_in_ngspice(outdir, ngspice, lib, sub, b0):
     assert np.max(np.abs(plot["i(vseat)"] - ours)) <= 1e-6 * np.max(np.abs(ours))
     from analog.mna import assemble
     assert np.all(np.abs(ours - T_of(f, b0)) <= T_bound(assemble(parse_file(deck)), f, b0))
-    # the writer keeps the subcircuit call and the library include as written
-    lines = to_ngspice(parse_file(deck)).splitlines()
-    assert f".include {lib}" in lines and f"X1 base seat {sub}" in lines
+    # the ngspice deck is flattened: every R/L/C card of the library's subcircuit appears
+    # once as <letter>.x1.<name>, and nothing else of those kinds
+    body = (outdir / lib).read_text().split(f".subckt {sub}")[1].split(".ends")[0]
+    lib_cards = sorted(f"{ln[0].lower()}.x1.{ln.split()[0].lower()}" for ln in body.splitlines()
+                       if ln[:1].upper() in ("R", "L", "C"))
+    flat = sorted(ln.split()[0] for ln in to_ngspice(parse_file(deck)).splitlines()
+                  if ln[:1] in ("r", "l", "c") and ".x1." in ln.split()[0])
+    assert flat == lib_cards and len(lib_cards) == (5 if sub == "TNET" else 6)
 
 
 def write(tmp_path, text, name="T.json"):

@@ -382,3 +382,26 @@ def test_certificates_print_no_nan_or_inf(num, den):
     assert not BARE.search(text), text
     from isd.synth import _witness
     assert not BARE.search(_witness(c) or "")
+
+
+@pytest.mark.ngspice
+def test_ngspice_runs_the_exact_near_cancelling_network(tmp_path, ngspice):
+    """ngspice 39's AC of the emitted deck against T(jω) evaluated at 40 digits from the
+    exact coefficients (the near-cancelling pair kept): the deck realises T."""
+    from analog.ngspice import run as run_ngspice
+
+    n, d = near_cancel_texts("1e-6")
+    text = '{"name": "ncs", "numerator": [%s], "denominator": [%s], "km": 4055}' % (
+        ", ".join(n), ", ".join(d))
+    rc, out = run(tmp_path, text, name="ncs")
+    assert rc == 0
+    plot = run_ngspice(out / "mechanical.cir", executable=ngspice).ac
+    f = np.asarray(plot["frequency"])
+    with mpmath.workdps(40):
+        nn = [mpmath.mpf(Fraction(c).numerator) / Fraction(c).denominator for c in n]
+        dd = [mpmath.mpf(Fraction(c).numerator) / Fraction(c).denominator for c in d]
+        T = np.array([complex(mpmath.polyval(nn, mpmath.mpc(0, 2 * mpmath.pi * x))
+                              / mpmath.polyval(dd, mpmath.mpc(0, 2 * mpmath.pi * x))) for x in f])
+    # the same criterion as the study's decks (tests/test_synth_cli.py): ngspice's printed
+    # 16 digits and its own LU, far inside 1e-6
+    assert np.max(np.abs(plot["i(vseat)"] - T)) <= 1e-6 * np.max(np.abs(T))

@@ -67,6 +67,8 @@ def build_outputs(spec, syn: Synthesis, outdir: str) -> tuple[dict[str, str | by
     # realised: T itself, or in tolerance mode the nearest PR function found
     tn, td = cert.numerator, cert.denominator
     chk_m, Tm = bench_check("mechanical", mech, f, net, tn, td, syn.residual)
+    # electrical values pass through more roundings: the double, Km/c-type mapping, the
+    # card expression and the motor's two-port (Km twice), with one to spare
     chk_e, Te = bench_check("mechatronic", elec, f, net, tn, td, syn.residual, spec.b0, rounds=6)
     for chk in (chk_m, chk_e):
         if not chk.ok:
