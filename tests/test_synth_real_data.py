@@ -390,7 +390,7 @@ def test_ngspice_runs_the_exact_near_cancelling_network(tmp_path, ngspice):
     exact coefficients (the near-cancelling pair kept): the deck realises T."""
     from analog.ngspice import run as run_ngspice
 
-    n, d = near_cancel_texts("1e-6")
+    n, d = near_cancel_texts("1e-3")   # a pair whose effect on T (~1e-3) the check resolves
     text = '{"name": "ncs", "numerator": [%s], "denominator": [%s], "km": 4055}' % (
         ", ".join(n), ", ".join(d))
     rc, out = run(tmp_path, text, name="ncs")
@@ -405,3 +405,8 @@ def test_ngspice_runs_the_exact_near_cancelling_network(tmp_path, ngspice):
     # the same criterion as the study's decks (tests/test_synth_cli.py): ngspice's printed
     # 16 digits and its own LU, far inside 1e-6
     assert np.max(np.abs(plot["i(vseat)"] - T)) <= 1e-6 * np.max(np.abs(T))
+    # ... and it resolves the pair: T with the pair cancelled, (s+1)(s+3)/((s+2)(s+4)),
+    # is more than 1e-5 away on the same grid
+    s = 2j * np.pi * f
+    cancelled = (s + 1) * (s + 3) / ((s + 2) * (s + 4))
+    assert np.max(np.abs(cancelled - T)) > 1e-5 * np.max(np.abs(T))
