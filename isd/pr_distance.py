@@ -257,7 +257,8 @@ def _project(n: list[Fraction], d: list[Fraction], tol: float, steps: list[str])
     return n2, d2
 
 
-def _lift(n: list[Fraction], d: list[Fraction], cert: Certificate, on_impedance: bool):
+def _lift(n: list[Fraction], d: list[Fraction], cert: Certificate, on_impedance: bool,
+          tol: float):
     """Smallest ε found with n + ε·d (or d + ε·n) PR; None if none within 60 tries."""
     a, b = (d, n) if on_impedance else (n, d)
     if on_impedance:
@@ -268,7 +269,8 @@ def _lift(n: list[Fraction], d: list[Fraction], cert: Certificate, on_impedance:
     if m is None or not math.isfinite(m) or m >= 0:
         m = -0.0
     scale = max(abs(float(x)) for x in a) / max(abs(float(x)) for x in b)
-    eps = Fraction(-m) * (1 + Fraction(1, 10 ** 6)) + Fraction(scale) * Fraction(1, 10 ** 15)
+    # a floor far below the tolerance, for a minimum that is a round-off zero
+    eps = Fraction(-m) * (1 + Fraction(1, 10 ** 6)) + Fraction(scale) * Fraction(tol) / 1000
     pad = [Fraction(0)] * (len(b) - len(a))
     a = pad + list(a)
     b = [Fraction(0)] * (len(a) - len(b)) + list(b)
@@ -339,7 +341,7 @@ def nearest_pr(numerator: Sequence, denominator: Sequence, tolerance: float
             if bc.violated != "Re T(jω) ≥ 0":
                 continue
             for imp in (False, True):
-                got = _lift(bn, bd, bc, imp)
+                got = _lift(bn, bd, bc, imp, tolerance)
                 if got is not None:
                     nn, dd, eps = got
                     what = (f"series damper 1/ε added (1/T + ε, ε = {float(eps):.3g} m/(N·s))"

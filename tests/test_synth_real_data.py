@@ -123,12 +123,12 @@ def _rates(tmp_path, rng, count, digits, roundings):
     return rows
 
 
-def _show(title, rows, count):
+def _show(title, rows, count, roundings):
     print(f"\n{title}: refusal rate of {count} PR networks, before (JSON read as doubles) / "
           "after (exact) / after with --tolerance")
     for key, (b, a, t) in rows.items():
         print(f"  {key:14s} {b / count:6.1%}  {a / count:6.1%}  {t / count:6.1%}   "
-              f"(tolerance {ROUNDINGS.get(key, (None, 0))[1]:g})")
+              f"(tolerance {roundings[key][1]:g})")
 
 
 def test_exactly_typed_network_data_is_never_refused(tmp_path, capsys):
@@ -137,9 +137,10 @@ def test_exactly_typed_network_data_is_never_refused(tmp_path, capsys):
     read exactly, none is."""
     rng = np.random.default_rng(20261222)
     count = 60
-    rows = _rates(tmp_path, rng, count, 3, {"exact decimal": (decimal_text, 1e-12)})
+    exact = {"exact decimal": (decimal_text, 1e-12)}
+    rows = _rates(tmp_path, rng, count, 3, exact)
     with capsys.disabled():
-        _show("3-digit elements", rows, count)
+        _show("3-digit elements", rows, count, exact)
     before, after, _ = rows["exact decimal"]
     assert after == 0 and before > 0
 
@@ -152,7 +153,7 @@ def test_rounded_network_data_and_tolerance_mode(tmp_path, capsys):
     count = 60
     rows = _rates(tmp_path, rng, count, None, ROUNDINGS)
     with capsys.disabled():
-        _show("double-valued elements", rows, count)
+        _show("double-valued elements", rows, count, ROUNDINGS)
     for key, (before, after, tol_refused) in rows.items():
         assert after > 0, key            # rounding does break boundary cases
         assert tol_refused < after, key  # and the tolerance mode recovers most
@@ -247,10 +248,11 @@ def test_tolerance_mode_cli_reports_how_far_it_moved(tmp_path, capsys):
     # the network realises the repaired function: the strict symbolic check against it
     assert data["residual"]["symbolic"] <= data["residual"]["symbolic_limit"]
     # a tolerance too small to reach a PR function: still refused, with the distance
-    rc, _ = run(tmp_path, FLOAT_BOUNDARY, "--tolerance", "1e-16", "--force", name="fb")
+    far = {"numerator": [1, 0.1, 1], "denominator": [1, 1, 4], "km": 1}  # min Re T ≈ −0.2
+    rc, _ = run(tmp_path, far, "--tolerance", "1e-3", name="far")
     err = capsys.readouterr().err
-    assert rc == 3 and "no PR function within relative coefficient change 1e-16" in err
-    assert "nearest PR candidate found is" in err
+    assert rc == 3 and "no PR function within relative coefficient change 0.001" in err
+    assert "nearest PR candidate found is" in err and "Re T(jω) ≥ 0" in err
 
 
 def test_tolerance_must_be_a_fraction(tmp_path, capsys):
