@@ -3,7 +3,10 @@
 T(s) = (a2 s² + a1 s + a0)/(b2 s² + b1 s + b0) [N·s/m], all six coefficients
 positive and no common factor.  Each form is a series–parallel network whose
 element values are explicit functions of the coefficients; a form is valid for
-T when every value comes out positive and finite.
+T when every value comes out positive and finite.  Given ``fractions.Fraction``
+coefficients, the rational forms (first order, families A–D) compute exactly, so
+their networks realise T with no rounding at all; the Foster-type forms need the
+square root of a discriminant and compute in floats.
 
 Derivations (checked symbolically in ``tests/test_synthesis.py``)
 ------------------------------------------------------------------
@@ -95,7 +98,7 @@ def _bilinear(p1: float, p0: float, q1: float, q0: float, variant: int,
         if _ok(c, c2, b):
             return Parallel((Leaf("damper", c, cp), Series((Leaf("damper", c2, cs), Leaf("inerter", b, r)))))
     if variant == 2 and yinf > y0:
-        c2, c = yinf, 1.0 / (1.0 / y0 - 1.0 / yinf)
+        c2, c = yinf, 1 / (1 / y0 - 1 / yinf)
         b = c / sz
         if _ok(c, c2, b):
             return Series((Leaf("damper", c2, cs), Parallel((Leaf("damper", c, cp), Leaf("inerter", b, r)))))
@@ -105,7 +108,7 @@ def _bilinear(p1: float, p0: float, q1: float, q0: float, variant: int,
         if _ok(c, c2, k):
             return Parallel((Leaf("damper", c, cp), Series((Leaf("damper", c2, cs), Leaf("spring", k, r)))))
     if variant == 4 and yinf < y0:
-        c2, c = y0, 1.0 / (1.0 / yinf - 1.0 / y0)
+        c2, c = y0, 1 / (1 / yinf - 1 / y0)
         k = c * sz
         if _ok(c, c2, k):
             return Series((Leaf("damper", c2, cs), Parallel((Leaf("damper", c, cp), Leaf("spring", k, r)))))
@@ -194,6 +197,19 @@ def _partial_fractions(num: tuple, den: tuple) -> tuple[float, tuple[float, floa
     return finf, poles, [(al0 - al1 * p1) / (b2 * (p2 - p1)), (al0 - al1 * p2) / (b2 * (p1 - p2))]
 
 
+def _checked(t: Tree) -> Tree | None:
+    """``t`` if every element value is positive and finite, else None: the Foster-type
+    forms run in floats, where a near-cancelling pole and zero give a residue of
+    round-off size (even −0.0)."""
+    def values(x):
+        if isinstance(x, Leaf):
+            yield x.value
+        else:
+            for p in x.parts:
+                yield from values(p)
+    return t if _ok(*values(t)) else None
+
+
 def _foster_y(kinds: str) -> Callable[[tuple, tuple], Tree | None]:
     def build(num: tuple, den: tuple) -> Tree | None:
         split = _partial_fractions(num, den)
@@ -214,7 +230,7 @@ def _foster_y(kinds: str) -> Callable[[tuple, tuple], Tree | None]:
         if c0 < -1e-12 * yinf:
             return None
         parts = ([Leaf("damper", c0, "c0")] if c0 > 1e-12 * yinf else []) + branches
-        return Parallel(tuple(parts))
+        return _checked(Parallel(tuple(parts)))
     return build
 
 
@@ -238,7 +254,7 @@ def _foster_z(kinds: str) -> Callable[[tuple, tuple], Tree | None]:
         if z0 < -1e-12 * zinf:
             return None
         parts = ([Leaf("damper", 1 / z0, "c0")] if z0 > 1e-12 * zinf else []) + blocks
-        return Series(tuple(parts))
+        return _checked(Series(tuple(parts)))
     return build
 
 
