@@ -78,6 +78,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if extra is None:
         print("error: the optimized T(s) could not be synthesised (see above)", file=sys.stderr)
         return 3
+    if not extra:
+        return 4
     report.write(result, out, extra)
     print(report.headline(result))
     print(f"\nseat RMS reduction of the optimized design: "
@@ -88,25 +90,38 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _synthesise(result, out: Path) -> dict[str, str] | None:
-    """Emit the optimized design's circuits with ``isd.synth`` (its own T.json kept beside)."""
-    import contextlib
-    import io
+    """Synthesise the optimized T(s) with the synthesis library and write its circuits (and
+    the T.json that ``python -m isd.synth`` reproduces them from) into ``out/optimized``,
+    all or nothing."""
     import json
+    from fractions import Fraction
 
-    from . import synth
+    from circuits.fileio import write_set
+
+    from .synth import Spec, default_km
+    from .synthesis import SynthesisError, synthesise
+    from .synthesis.outputs import build_outputs
+    from .synthesis.selfcheck import SelfCheckFailed
 
     best = result.optimized
     target = out / "optimized"
-    target.mkdir(parents=True, exist_ok=True)
-    spec = {"name": "optimized", "numerator": result.transfer["numerator"],
-            "denominator": result.transfer["denominator"], "b0": best.design["b0"],
-            "km": float(result.config.params.get("km", synth.default_km())), "units": "N*s/m"}
-    (target / "T.json").write_text(json.dumps(spec, indent=2) + "\n")
-    log = io.StringIO()
-    with contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
-        code = synth.main([str(target / "T.json"), "-o", str(target), "--force"])
-    if code != 0:
-        print(log.getvalue(), file=sys.stderr)
+    num, den = result.transfer["numerator"], result.transfer["denominator"]
+    km = float(result.config.params.get("km", default_km()))
+    t_json = {"name": "optimized", "numerator": num, "denominator": den,
+              "b0": best.design["b0"], "km": km, "units": "N*s/m"}
+    # the coefficients exactly as T.json holds them (its decimal text), as isd.synth reads them
+    spec = Spec("optimized", tuple(Fraction(repr(float(c))) for c in num),
+                tuple(Fraction(repr(float(c))) for c in den), float(best.design["b0"]), km)
+    try:
+        syn = synthesise(spec.numerator, spec.denominator, "auto", None)
+        files, _ = build_outputs(spec, syn, str(target))
+    except (SynthesisError, SelfCheckFailed, ArithmeticError, ValueError) as exc:
+        print(f"error: the optimized T(s): {exc}", file=sys.stderr)
         return None
+    files = {"T.json": json.dumps(t_json, indent=2) + "\n", **files}
+    problem = write_set(target, files, force=True)
+    if problem:
+        print(f"error: {problem}", file=sys.stderr)
+        return {}  # cannot write: exit 4
     return {"optimized/": "the optimized T(s) synthesised (isd.synth): mechanical.net, electrical.net, "
                           ".cir decks, network.lib, mechatronic.lib, synthesis.json, report.md, schematics"}

@@ -78,32 +78,6 @@ def test_tree_and_nodal_admittance_agree():
     assert sp.expand(n1.as_expr() * d2.as_expr() - n2.as_expr() * d1.as_expr()) == 0
 
 
-def test_every_closed_form_matches_formula_symbolically():
-    """Each five-element form: elements → exact admittance → closed form → same elements."""
-    rng = np.random.default_rng(7)
-    for form in FIVE_ELEMENT:
-        hits = 0
-        for _ in range(400):
-            num, den = 10 ** rng.uniform(-1, 1, 3), 10 ** rng.uniform(-1, 1, 3)
-            t = form.build(tuple(num), tuple(den))
-            if t is None:
-                continue
-            net = from_tree(t)
-            assert all(e.value > 0 for e in net.elements)
-            # the forms' closed formulas run in floats (a0/b0 − a2/b2 can cancel): the
-            # residual is their rounding times that cancellation, ≤ 20·eps for these
-            # draws; 1e-12 allows a cancellation of ~5000
-            assert round_trip_residual(net, num, den) < 1e-12
-            n, d = net.admittance_poly()
-            c = [float(x) for x in n.all_coeffs()], [float(x) for x in d.all_coeffs()]
-            again = from_tree(form.build(tuple(c[0]), tuple(c[1])))
-            assert np.allclose(list(again.values().values()), list(net.values().values()), rtol=1e-8)
-            hits += 1
-            if hits == 3:
-                break
-        assert hits, f"no random biquadratic fits {form.name}"
-
-
 def test_lcapy_oracle_on_study():
     import lcapy
     from circuits import parse_string

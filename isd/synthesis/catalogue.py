@@ -8,7 +8,7 @@ coefficients, the rational forms (first order, families A–D) compute exactly, 
 their networks realise T with no rounding at all; the Foster-type forms need the
 square root of a discriminant and compute in floats.
 
-Derivations (checked symbolically in ``tests/test_synthesis.py``)
+Derivations (checked symbolically in ``tests/test_catalogue_symbolic.py``)
 ------------------------------------------------------------------
 **Bilinear remainder** Y1 = (p1 s + p0)/(q1 s + q0), with y0 = p0/q0,
 y∞ = p1/q1, pole −σp (σp = q0/q1) and zero −σz (σz = p0/p1):

@@ -15,6 +15,7 @@ from fractions import Fraction
 
 import sympy as sp
 
+from ..errors import IsdError
 from ..positive_real import _even_part, _in_x, _nonneg
 from .network import Leaf, Parallel, Series, Tree
 
@@ -95,8 +96,8 @@ def realise_exact(num, den, admittance: bool = True) -> Tree | None:
         return None
 
 
-class _Irrational(Exception):
-    pass
+class _Irrational(IsdError):
+    """Internal: the exact extraction needs an irrational value (the caller falls back)."""
 
 
 def _realise(n: sp.Poly, d: sp.Poly, adm: bool, steps: list) -> Tree | None:

@@ -29,6 +29,7 @@ import numpy as np
 import scipy.linalg as sla
 import sympy as sp
 
+from ..errors import IsdError
 from ..pr_text import fmt_num
 
 __all__ = ["Check", "SelfCheckFailed", "bench_check"]
@@ -36,7 +37,7 @@ __all__ = ["Check", "SelfCheckFailed", "bench_check"]
 _EPS = np.finfo(float).eps
 
 
-class SelfCheckFailed(ArithmeticError):
+class SelfCheckFailed(IsdError, ArithmeticError):
     """A bench's response is outside its derived tolerance; ``check`` attached."""
 
     def __init__(self, check: "Check") -> None:
