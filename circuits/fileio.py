@@ -95,6 +95,8 @@ def write_set(folder: str | os.PathLike, files: dict[str, str | bytes], force: b
               inputs: Iterable[str] = ()) -> str | None:
     """Write a set of output files into ``folder``, all or nothing.
 
+    Names may hold subdirectories (``optimized/T.json``); they are created as needed.
+
     Every target is checked first (an existing file needs ``force``; an input is
     never replaced); then each file is written to a temporary file beside its
     target, and only when all of them are written are they renamed into place.
@@ -117,6 +119,7 @@ def write_set(folder: str | os.PathLike, files: dict[str, str | bytes], force: b
     temps: dict[str, str] = {}
     try:
         for name, data in files.items():
+            os.makedirs(os.path.dirname(targets[name]), exist_ok=True)  # "sub/file" names
             fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=name.replace(os.sep, "_"),
                                        dir=os.path.dirname(targets[name]) or ".")
             temps[name] = tmp

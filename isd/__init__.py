@@ -18,7 +18,7 @@ _EXPORTS = {
     "netlist_metrics": "models", "seat_response": "models", "Road": "road",
     "Roles": "roles", "roles_of": "roles",
     # ride-comfort metrics
-    "ComfortMetrics": "comfort", "stationary_metrics": "comfort", "time_metrics": "comfort",
+    "ComfortMetrics": "comfort_metrics", "stationary_metrics": "comfort", "time_metrics": "comfort",
     "frequency_weighting": "weighting:weighting", "Weighting": "weighting",
     # many designs of a netlist, and their optimisation
     "DesignSpace": "design", "Variable": "design", "Metrics": "design",

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from circuits.fileio import write_atomic
+from circuits.fileio import write_set
 
 from .study import PAPER_TABLE5, StudyResult, improvements, paper_recomputed, sweep_peaks
 
@@ -272,16 +272,17 @@ NAMES = {"passive": "passive seat", "paper_isd": "paper's ISD seat (Table 3)",
 STYLES = {"passive": "-", "paper_isd": "--", "mechatronic": ":", "optimized": "-."}
 
 
-def _save(fig, out: Path, stem: str) -> None:
-    """200 dpi PNG and SVG, each written atomically."""
+def _save(fig, blobs: dict[str, bytes], stem: str) -> None:
+    """200 dpi PNG and SVG into ``blobs`` (written with the rest of the set)."""
     import io
     for ext, kw in (("png", {"dpi": 200}), ("svg", {})):
         buf = io.BytesIO()
         fig.savefig(buf, format=ext, **kw)
-        write_atomic(out / f"{stem}.{ext}", buf.getvalue())
+        blobs[f"{stem}.{ext}"] = buf.getvalue()
 
 
-def figures(result: StudyResult, out: Path) -> dict[str, str]:
+def figures(result: StudyResult, blobs: dict[str, bytes]) -> dict[str, str]:
+    """Draw the figures into ``blobs`` (file name → bytes); returns their descriptions."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -296,7 +297,7 @@ def figures(result: StudyResult, out: Path) -> dict[str, str]:
         ax.grid(alpha=0.3, which="both")
         ax.legend()
     fig.tight_layout()
-    _save(fig, out, "psd")
+    _save(fig, blobs, "psd")
     plt.close(fig)
     files["psd.png"] = "acceleration PSDs of seat and head (Fig. 7), with the optimized seat (also .svg)"
 
@@ -313,7 +314,7 @@ def figures(result: StudyResult, out: Path) -> dict[str, str]:
     for ax in axes[1]:
         ax.set_xlabel("frequency [Hz]")
     fig.tight_layout()
-    _save(fig, out, "sweep")
+    _save(fig, blobs, "sweep")
     plt.close(fig)
     files["sweep.png"] = ("sinusoidal sweep 0.5–20 Hz, head and viscera, base and road input "
                           "(Figs. 8–9), with the optimized seat (also .svg)")
@@ -327,7 +328,7 @@ def figures(result: StudyResult, out: Path) -> dict[str, str]:
     ax.set(xlabel="inertance b0 [kg]", ylabel="seat spring k1 [kN/m]", title="head RMS over k1 × b0")
     ax.legend()
     fig.tight_layout()
-    _save(fig, out, "sensitivity")
+    _save(fig, blobs, "sensitivity")
     plt.close(fig)
     files["sensitivity.png"] = "head RMS over k1 × b0 (Figs. 10–11), the paper's design marked (also .svg)"
 
@@ -343,16 +344,28 @@ def figures(result: StudyResult, out: Path) -> dict[str, str]:
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    _save(fig, out, "tradeoff")
+    _save(fig, blobs, "tradeoff")
     plt.close(fig)
     files["tradeoff.png"] = "seat RMS reduction against the SWS limit (also .svg)"
     return files
 
 
-def write(result: StudyResult, out: Path, extra_files: dict[str, str] | None = None) -> None:
-    out.mkdir(parents=True, exist_ok=True)
-    files = figures(result, out)
+def write(result: StudyResult, out: Path, extra_files: dict[str, str] | None = None,
+          extra_blobs: dict[str, str | bytes] | None = None) -> None:
+    """Write the figures, ``summary.json``, ``report.md`` (and ``extra_blobs``, name →
+    content, described in the report by ``extra_files``) into ``out``, all or nothing.
+
+    Raises
+    ------
+    OSError
+        A file cannot be written (the message names it); nothing of the set is left.
+    """
+    blobs: dict[str, bytes | str] = dict(extra_blobs or {})
+    files = figures(result, blobs)
     files.update(extra_files or {})
     files["summary.json"] = "exact stationary metrics and the optimized design, for other programs"
-    write_atomic(out / "summary.json", json.dumps(summary(result), indent=2) + "\n")
-    write_atomic(out / "report.md", markdown(result, files))
+    blobs["summary.json"] = json.dumps(summary(result), indent=2) + "\n"
+    blobs["report.md"] = markdown(result, files)
+    problem = write_set(out, blobs, force=True)
+    if problem:
+        raise OSError(problem)

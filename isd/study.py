@@ -211,17 +211,16 @@ def _psds(reduced, base, roles) -> dict[str, np.ndarray]:
 
 def _sweeps(nets, vehicle, roles) -> dict[str, np.ndarray]:
     """|a_part / a_base| for a harmonic base motion, and through the quarter car (Figs. 8–9)."""
+    from .transmissibility import transmissibility
     f = np.logspace(np.log10(0.5), np.log10(20.0), 976)
     out = {"freq": f}
     parts = ("head", "viscera", "seat")
     vroles = roles_of(vehicle)
     qc = ac(vehicle, f, probes=[vroles.output])[Probe.from_text(vroles.output).text]
     for key in ("passive", "paper_isd", "mechatronic", "optimized"):
-        texts = [Probe.from_text(roles.probes[p]).text for p in parts]
-        res = ac(nets[key], f, probes=texts)
-        for part, text in zip(parts, texts):
-            out[f"{key}.{part}"] = np.abs(res[text])
-            out[f"road.{key}.{part}"] = np.abs(qc) * out[f"{key}.{part}"]
+        for part, t in transmissibility(nets[key], f, parts, roles).items():
+            out[f"{key}.{part}"] = t
+            out[f"road.{key}.{part}"] = np.abs(qc) * t
     return out
 
 

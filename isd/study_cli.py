@@ -74,13 +74,19 @@ def main(argv: Sequence[str] | None = None) -> int:
               "as an optimum (try more particles/iterations or a larger SWS limit)", file=sys.stderr)
         return 3
     out.mkdir(parents=True, exist_ok=True)
-    extra = _synthesise(result, out)
-    if extra is None:
+    synthesised = _synthesise(result, out)
+    if synthesised is None:
         print("error: the optimized T(s) could not be synthesised (see above)", file=sys.stderr)
         return 3
-    if not extra:
+    described = {"optimized/": "the optimized T(s) synthesised (as python -m isd.synth "
+                               "optimized/T.json would): mechanical.net, electrical.net, .cir "
+                               "decks, network.lib, mechatronic.lib, synthesis.json, report.md, "
+                               "schematics"}
+    try:  # the report, figures and synthesised circuits: one set, all or nothing
+        report.write(result, out, described, synthesised)
+    except OSError as exc:
+        print(f"error: {exc}", file=sys.stderr)
         return 4
-    report.write(result, out, extra)
     print(report.headline(result))
     print(f"\nseat RMS reduction of the optimized design: "
           f"{100 * (1 - result.optimized.metrics['rms.seat'] / result.metrics['passive']['rms']['seat']):.2f} % "
@@ -89,14 +95,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
-def _synthesise(result, out: Path) -> dict[str, str] | None:
-    """Synthesise the optimized T(s) with the synthesis library and write its circuits (and
-    the T.json that ``python -m isd.synth`` reproduces them from) into ``out/optimized``,
-    all or nothing."""
+def _synthesise(result, out: Path) -> dict[str, str | bytes] | None:
+    """The optimized T(s) synthesised with the synthesis library: ``optimized/<file>`` →
+    content, the T.json that ``python -m isd.synth`` reproduces them from included (None,
+    with the reason printed, when it cannot be realised)."""
     import json
     from fractions import Fraction
-
-    from circuits.fileio import write_set
 
     from .synth import Spec, default_km
     from .synthesis import SynthesisError, synthesise
@@ -119,9 +123,5 @@ def _synthesise(result, out: Path) -> dict[str, str] | None:
         print(f"error: the optimized T(s): {exc}", file=sys.stderr)
         return None
     files = {"T.json": json.dumps(t_json, indent=2) + "\n", **files}
-    problem = write_set(target, files, force=True)
-    if problem:
-        print(f"error: {problem}", file=sys.stderr)
-        return {}  # cannot write: exit 4
-    return {"optimized/": "the optimized T(s) synthesised (isd.synth): mechanical.net, electrical.net, "
-                          ".cir decks, network.lib, mechatronic.lib, synthesis.json, report.md, schematics"}
+    return {f"optimized/{name}": data for name, data in files.items()}
+

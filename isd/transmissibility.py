@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -25,8 +24,12 @@ import numpy as np
 
 from analog.ac import ac
 from analog.errors import SingularCircuitError
-from circuits import NetlistError, Netlist, parse_file
+from circuits import NetlistError, Netlist, Probe, parse_file
 from circuits.cliutil import add_out, add_version
+from circuits.fileio import write_set
+
+from .errors import RoleError
+from .roles import Roles, roles_of
 
 NETLISTS = Path(__file__).resolve().parent.parent / "netlists"
 #: Design label → netlist file (in ``netlists/``).
@@ -35,55 +38,71 @@ DESIGNS: dict[str, str] = {
     "ISD network (k1 ∥ b0 ∥ T(s), Table 3)": "seat_isd_network.net",
     "mechatronic (k1 ∥ b0 ∥ motor + Table 4)": "seat_mechatronic.net",
 }
-#: Body → node of the seat netlists.
-BODIES: dict[str, str] = {"seat": "seat", "head": "xh.head", "viscera": "xh.viscera"}
+#: The declared probes (``*@ probe``) whose transmissibility is plotted, by role name.
+PARTS: tuple[str, ...] = ("seat", "head", "viscera")
 EXIT_OK, EXIT_BAD_INPUT, EXIT_NUMERICAL, EXIT_CANNOT_WRITE = 0, 2, 3, 4
 
 
-def transmissibility(netlist: Netlist, nodes: Sequence[str], freqs: np.ndarray,
-                     base: str = "base") -> dict[str, np.ndarray]:
-    """|v(node)/v(base)| for each node over ``freqs``.
+def transmissibility(netlist: Netlist, freqs: np.ndarray, parts: Sequence[str] = PARTS,
+                     roles: Roles | None = None) -> dict[str, np.ndarray]:
+    """|a_part / a_base| = |v_part / v_base| of declared probes over ``freqs`` (one AC sweep).
+
+    The one transmissibility sweep of the project (the study's figures and this command
+    use it).  Because a(jω) = jω·v(jω) for base and body alike, the velocity ratio is the
+    acceleration transmissibility.
 
     Parameters
     ----------
     netlist : Netlist
-        A mobility netlist whose base moves with a velocity source.
-    nodes : sequence of str
-        Nodes (bodies) to report.
+        A mobility netlist (force–current analogy: node voltage = velocity [m/s]) whose
+        base is driven by an AC source.
     freqs : ndarray
         Frequencies [Hz].
-    base : str
-        The base node.
+    parts : sequence of str
+        Names of ``*@ probe`` declarations (the body parts).
+    roles : Roles, optional
+        By default the netlist's own declarations; the base is the second name of its
+        ``*@ transmissibility SEAT BASE``.
 
     Returns
     -------
     dict of str to ndarray
-        Acceleration (= velocity) transmissibility of each node, dimensionless.
+        Transmissibility of each part [-].
     """
-    res = ac(netlist, np.asarray(freqs, dtype=float),
-             probes=[f"v({n})" for n in (base, *nodes)])
-    vb = res[f"v({base})"]
-    return {n: np.abs(res[f"v({n})"] / vb) for n in nodes}
+    roles = roles_of(netlist) if roles is None else roles
+    roles.require("probes", "transmissibility")
+    base = roles.transmissibility[1]
+    missing = [p for p in (*parts, base) if p not in roles.probes]
+    if missing:
+        raise RoleError(f"no '*@ probe {missing[0]}=...' declared (probes: "
+                        f"{', '.join(roles.probes) or 'none'})")
+    texts = {p: Probe.from_text(roles.probes[p]).text for p in (*parts, base)}
+    res = ac(netlist, np.asarray(freqs, dtype=float), probes=list(dict.fromkeys(texts.values())))
+    vb = res[texts[base]]
+    return {p: np.abs(res[texts[p]] / vb) for p in parts}
 
 
 def curves(freqs: np.ndarray, netlists: Path = NETLISTS,
            designs: Mapping[str, str] = DESIGNS,
-           bodies: Mapping[str, str] = BODIES) -> dict[str, dict[str, np.ndarray]]:
-    """Transmissibility of every body for every design: ``curves[design][body]``."""
-    out = {}
-    for label, name in designs.items():
-        t = transmissibility(parse_file(netlists / name), list(bodies.values()), freqs)
-        out[label] = {body: t[node] for body, node in bodies.items()}
-    return out
+           parts: Sequence[str] = PARTS) -> dict[str, dict[str, np.ndarray]]:
+    """Transmissibility of every part for every design: ``curves[design][part]``."""
+    return {label: transmissibility(parse_file(netlists / name), freqs, parts)
+            for label, name in designs.items()}
 
 
-def plot(data: Mapping[str, Mapping[str, np.ndarray]], freqs: np.ndarray,
-         out_dir: Path) -> list[Path]:
-    """Write the combined and the per-body PNGs; returns their paths."""
+def plot(data: Mapping[str, Mapping[str, np.ndarray]], freqs: np.ndarray) -> dict[str, bytes]:
+    """The combined and the per-part figures as PNG bytes, by file name."""
+    import io
+
     from matplotlib.figure import Figure  # lazily: only plotting needs matplotlib
 
     bodies = list(next(iter(data.values())))
-    paths = []
+    files: dict[str, bytes] = {}
+
+    def png(fig) -> bytes:
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=120)
+        return buf.getvalue()
 
     def draw(ax, body: str) -> None:
         styles = ("-", "-", "--", ":", "-.")  # the mechatronic curve lies on the ISD one
@@ -99,16 +118,14 @@ def plot(data: Mapping[str, Mapping[str, np.ndarray]], freqs: np.ndarray,
     for k, body in enumerate(bodies):
         draw(fig.add_subplot(1, len(bodies), k + 1), body)
     fig.axes[0].legend(fontsize=8)
-    paths.append(out_dir / "transmissibility.png")
-    fig.savefig(paths[-1], dpi=120)
+    files["transmissibility.png"] = png(fig)
     for body in bodies:
         fig = Figure(figsize=(6, 4), layout="constrained")
         ax = fig.add_subplot()
         draw(ax, body)
         ax.legend(fontsize=8)
-        paths.append(out_dir / f"transmissibility_{body}.png")
-        fig.savefig(paths[-1], dpi=120)
-    return paths
+        files[f"transmissibility_{body}.png"] = png(fig)
+    return files
 
 
 #: Bounds of the sweep: a seat's transmissibility is a 0.1–100 Hz matter; a plot needs no
@@ -147,7 +164,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: need 2 <= --points <= {MAX_POINTS}, got {args.points}", file=sys.stderr)
         return EXIT_BAD_INPUT
     out = Path(args.output)
-    names = ["transmissibility.png"] + [f"transmissibility_{b}.png" for b in BODIES]
+    names = ["transmissibility.png"] + [f"transmissibility_{b}.png" for b in PARTS]
     existing = [n for n in names if (out / n).exists()]
     if existing and not args.force:
         print(f"error: {out / existing[0]} already exists (use --force to replace)",
@@ -156,18 +173,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     freqs = np.geomspace(args.fmin, args.fmax, args.points)
     try:
         data = curves(freqs)
-    except NetlistError as exc:
-        print(exc, file=sys.stderr)
+    except (NetlistError, RoleError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except SingularCircuitError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_NUMERICAL
-    try:
-        os.makedirs(out, exist_ok=True)
-        paths = plot(data, freqs, out)
-    except OSError as exc:
-        print(f"error: cannot write to '{out}': {exc.strerror or exc}", file=sys.stderr)
+    problem = write_set(out, plot(data, freqs), force=True)  # all or nothing, atomically
+    if problem:
+        print(f"error: {problem}", file=sys.stderr)
         return EXIT_CANNOT_WRITE
+    paths = [out / n for n in names]
     for label, per_body in data.items():
         peaks = ", ".join(f"{b} {v.max():.3f} at {freqs[v.argmax()]:.2f} Hz"
                           for b, v in per_body.items())

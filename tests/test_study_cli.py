@@ -23,6 +23,21 @@ def run_dir(tmp_path_factory):
     return out
 
 
+def test_the_optimized_circuits_are_what_isd_synth_makes_of_the_kept_T_json(run_dir, tmp_path):
+    """The study synthesises through the library; the same T.json through the command line
+    (a second route) gives byte-identical circuits."""
+    opt = run_dir / "optimized"
+    t_json = json.loads((opt / "T.json").read_text())
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert t_json["numerator"] == summary["optimized"]["design"]["numerator"]
+    assert t_json["b0"] == summary["optimized"]["design"]["b0"]
+    r = subprocess.run([sys.executable, "-m", "isd.synth", str(opt / "T.json"), "-o",
+                        str(tmp_path / "again")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    for name in ("mechanical.net", "electrical.net", "network.lib", "mechatronic.lib"):
+        assert (tmp_path / "again" / name).read_text() == (opt / name).read_text(), name
+
+
 def test_files_and_summary_schema(run_dir):
     for name in ("report.md", "summary.json", "psd.png", "sweep.png", "sensitivity.png", "tradeoff.png"):
         assert (run_dir / name).stat().st_size > 0

@@ -22,4 +22,6 @@ def test_an_unwritable_output_is_exit_4(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("not a directory")
     assert main(["-o", str(blocker / "sub"), "--points", "20"]) == 4
-    assert "cannot write" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err.startswith("error: cannot create the directory") and str(blocker / "sub") in err
+    assert blocker.read_text() == "not a directory"
