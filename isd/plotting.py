@@ -51,3 +51,27 @@ def plot_history(result, ax=None):
     ax.set_title(result.method)
     ax.grid(True, alpha=0.3)
     return ax
+
+
+def plot_certificate(cert, ax=None):
+    """Re T(jω) [N·s/m] of a certified admittance against ω [rad/s] (log axis), with the
+    minimum the certificate reports marked."""
+    ax = _axes(ax)
+    num = np.asarray([float(c) for c in cert.reduced_numerator])
+    den = np.asarray([float(c) for c in cert.reduced_denominator])
+    roots = np.abs(np.concatenate([np.roots(num) if len(num) > 1 else [],
+                                   np.roots(den) if len(den) > 1 else []]))
+    roots = roots[roots > 0]
+    lo, hi = (roots.min() / 100, roots.max() * 100) if len(roots) else (1e-2, 1e2)
+    w = np.geomspace(lo, hi, 800)
+    re = (np.polyval(num, 1j * w) / np.polyval(den, 1j * w)).real
+    ax.semilogx(w, re, label="Re T(jω)")
+    ax.axhline(0.0, color="k", lw=0.6)
+    if np.isfinite(cert.min_real_part) and np.isfinite(cert.omega_at_min) and cert.omega_at_min > 0:
+        ax.plot([cert.omega_at_min], [cert.min_real_part], "o", label="minimum")
+    ax.set_xlabel("ω [rad/s]")
+    ax.set_ylabel("Re T(jω) [N·s/m]")
+    ax.set_title("positive real" if cert.positive_real else f"not positive real: {cert.violated}")
+    ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
+    return ax

@@ -141,7 +141,22 @@ class Certificate:
                               "margin": j(c.margin)} for c in self.conditions]
         return out
 
-    def summary(self) -> str:
+    def to_csv(self, path) -> None:
+        """``condition,holds,margin,detail``, one row per condition (margin [N·s/m] or empty)."""
+        from analog.results import write_csv_atomic
+        margins = ["" if c.margin is None or not math.isfinite(c.margin) else f"{c.margin:.17g}"
+                   for c in self.conditions]
+        write_csv_atomic(path, ["condition", "holds", "margin", "detail"],
+                         [[c.name for c in self.conditions],
+                          [str(c.holds).lower() for c in self.conditions], margins,
+                          [c.detail for c in self.conditions]])
+
+    def plot(self, ax=None):
+        """Re T(jω) [N·s/m] against ω [rad/s], its minimum marked (matplotlib, lazily)."""
+        from .plotting import plot_certificate
+        return plot_certificate(self, ax=ax)
+
+    def to_text(self) -> str:
         """One line per condition, then the verdict."""
         lines = [f"  [{'ok' if c.holds else 'FAIL'}] {c.name}: {c.detail}" for c in self.conditions]
         if self.positive_real:

@@ -79,7 +79,7 @@ class Repair:
         """True when the function differs from the given one."""
         return bool(self.steps)
 
-    def summary(self) -> str:
+    def to_text(self) -> str:
         """One line: what moved and by how much."""
         if not self.changed:
             return "tolerance mode: T(s) used as given (no change needed)"

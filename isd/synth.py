@@ -279,7 +279,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         syn = synthesise(spec.numerator, spec.denominator, args.form, args.tolerance)
     except NotPositiveReal as exc:
-        print(f"error: {args.spec}: T(s) is not positive real\n{exc.certificate.summary()}",
+        print(f"error: {args.spec}: T(s) is not positive real\n{exc.certificate.to_text()}",
               file=sys.stderr)
         if args.tolerance is not None:
             print(f"error: {exc}", file=sys.stderr)

@@ -160,7 +160,7 @@ def test_certificate_to_dict_is_json_ready():
     d = certify((1, 0, 1), (1, 1)).to_dict()
     text = json.dumps(d)
     assert '"violated": "Re T(jω) ≥ 0"' in json.dumps(d, ensure_ascii=False) and text
-    assert certify(*STUDY).summary().endswith("positive-real, regular")
+    assert certify(*STUDY).to_text().endswith("positive-real, regular")
 
 
 def test_bad_coefficients():

@@ -122,7 +122,10 @@ def _isd_results():
     prob = Problem(space, [Variable("k1", 5e3, 25e3), Variable("b0", 0.0, 120.0, "linear")],
                    Objective((("rms.seat", 1.0),), (Constraint("sws", 1.0),)), passive)
     best = pso(prob, np.random.default_rng(1), Settings(6, 3), progress=False)
-    return {"comfort": seat_response(net, base), "metrics": metrics, "optimum": best}
+    from isd.positive_real import certify
+    cert = certify([8.0, 30.0, 2.5], [1.0, 4.0, 3.0])  # Formula 11: 30·4 ≥ (√24 − √7.5)²
+    return {"comfort": seat_response(net, base), "metrics": metrics, "optimum": best,
+            "certificate": cert}
 
 
 ISD_RESULTS = _isd_results()
@@ -143,6 +146,10 @@ def test_application_results_follow_the_protocol(kind, tmp_path):
     from_csv = sorted(float(x) for row in rows[1:] for x in row if _is_number(x))
     if kind == "optimum":  # the CSV holds the variables, metrics and objective
         want = sorted(_flat([d["variables"], d["metrics"], d["objective"]]))
+    elif kind == "certificate":  # the CSV holds each condition's margin
+        want = sorted(float(c["margin"]) for c in d["conditions"] if c["margin"] is not None)
+        assert [r[1] for r in rows[1:]] == [str(c["holds"]).lower() for c in d["conditions"]]
+        assert d["positive_real"] is True
     elif kind == "metrics":  # valid as 0/1 in the CSV, as booleans in JSON
         want = sorted(_flat({k: v for k, v in d.items() if k != "valid"}) + [float(b) for b in d["valid"]])
     else:

@@ -380,7 +380,7 @@ BARE = __import__("re").compile(r"(?<![A-Za-z])(nan|inf)(?![A-Za-z])", __import_
 ])
 def test_certificates_print_no_nan_or_inf(num, den):
     c = certify(num, den)
-    text = c.summary() + json.dumps(c.to_dict(), ensure_ascii=False)
+    text = c.to_text() + json.dumps(c.to_dict(), ensure_ascii=False)
     assert not BARE.search(text), text
     from isd.synth import _witness
     assert not BARE.search(_witness(c) or "")

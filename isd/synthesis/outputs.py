@@ -111,7 +111,7 @@ def build_outputs(spec, syn: Synthesis, outdir: str) -> tuple[dict[str, str | by
     reg = ("" if cert.regular is None else ", regular" if cert.regular else ", not regular")
     summary = "\n".join([
         f"{spec.name}: positive-real{reg}; form {syn.form}: {syn.realisation}",
-        *([f"  {syn.repair.summary()}"] if syn.repair is not None else []),
+        *([f"  {syn.repair.to_text()}"] if syn.repair is not None else []),
         f"  structure  {net.describe()}",
         *[f"  {e.name:6s} {e.kind:8s} {e.value:14.6g} {e.unit}" for e in net.elements],
         *[f"  {e.name:6s} {e.kind:9s} {e.value:13.6g} {e.unit}   (km = {spec.km:g})"
