@@ -85,10 +85,29 @@ class Variable:
 
 @dataclass(frozen=True)
 class Metrics:
-    """Metrics of N designs: name → array (N,), plus which designs are valid."""
+    """Metrics of N designs: name → array (N,), plus which designs are valid.
+
+    The names are :meth:`isd.comfort_metrics.ComfortMetrics.named`'s (``rms.<probe>``,
+    ``wk.<probe>``, ``sws``, ``transmissibility``, ``seat_factor``); :meth:`comfort`
+    gives the batch as the one comfort result object.
+    """
 
     values: dict[str, np.ndarray]
     valid: np.ndarray
+    seat: str | None = None  # the declared transmissibility seat probe
+
+    def comfort(self) -> "ComfortMetrics":
+        """These metrics as a batched :class:`~isd.comfort_metrics.ComfortMetrics` (NaN
+        where a metric was not computed: no declared SWS, transmissibility or Wk)."""
+        from .comfort_metrics import ComfortMetrics
+        n = len(self.valid)
+        nan = np.full(n, np.nan)
+        v = {k: np.real(x) for k, x in self.values.items()}
+        rms = {k[4:]: x for k, x in v.items() if k.startswith("rms.")}
+        wk = {k[3:]: x for k, x in v.items() if k.startswith("wk.")}
+        return ComfortMetrics(rms, wk, v.get("sws", nan), v.get("transmissibility", nan),
+                              v.get("seat_factor", nan), "wk", "stationary",
+                              self.seat or next(iter(rms), "seat"))
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.values[name]
@@ -202,7 +221,8 @@ class DesignSpace:
             Probe names whose Wk-weighted RMS is wanted as well.
         """
         var = self.variances(designs, weighted)
-        return Metrics(self.metrics_from_variances(var, weighted), _valid(var))
+        seat = self.roles.transmissibility[0] if self.roles.transmissibility else None
+        return Metrics(self.metrics_from_variances(var, weighted), _valid(var), seat)
 
     def metrics_from_variances(self, var: np.ndarray, weighted: Sequence[str] = ()) -> dict:
         """The metric values of variance rows (analytic: complex-step safe)."""

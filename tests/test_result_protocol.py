@@ -165,3 +165,19 @@ def test_comfort_metrics_keep_the_study_summary_keys():
     assert set(d) == {"rms", "sws", "transmissibility", "wk_rms", "seat_factor_percent"}
     assert set(d["wk_rms"]) == {"seat", "base"}
     assert d["transmissibility"] == pytest.approx(d["rms"]["seat"] / d["rms"]["base"], rel=1e-14)
+
+
+def test_batched_metrics_are_the_one_comfort_object():
+    """DesignSpace's batch and the one-design netlist path give the same ComfortMetrics."""
+    from isd.design import DesignSpace
+    from isd.models import base_filter, load, seat_response
+    from isd.road import Road
+    base = base_filter(Road.iso("C", 36.0))
+    net = load("seat_isd_network")
+    one = seat_response(net, base)
+    batch = DesignSpace(net, base).metrics({}, ["seat", "base"]).comfort()
+    assert batch.batch_shape == (1,) and batch.seat == one.seat
+    got = batch.design(0).named()
+    for name, value in one.named().items():
+        # the batched and one-design paths' contract (isd.study.CHECKS): ≤ 1e-9 relative
+        assert got[name] == pytest.approx(value, rel=1e-9), name
