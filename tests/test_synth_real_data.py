@@ -412,3 +412,17 @@ def test_ngspice_runs_the_exact_near_cancelling_network(tmp_path, ngspice):
     s = 2j * np.pi * f
     cancelled = (s + 1) * (s + 3) / ((s + 2) * (s + 4))
     assert np.max(np.abs(cancelled - T)) > 1e-5 * np.max(np.abs(T))
+
+
+def test_an_admittance_whose_circuit_values_overflow_is_exit_3_without_traceback(tmp_path):
+    """T(s) ≈ 1e-308 N·s/m: the mechatronic mapping R = Km/c overflows; refused cleanly and
+    nothing is written."""
+    import subprocess
+    import sys
+    spec = tmp_path / "t.json"
+    spec.write_text('{"numerator": [1, 2], "denominator": [1e308, 1e308]}')
+    r = subprocess.run([sys.executable, "-m", "isd.synth", str(spec), "-o", str(tmp_path / "o")],
+                       capture_output=True, text=True)
+    assert r.returncode == 3 and "Traceback" not in r.stderr
+    assert r.stderr.startswith("error:") and "overflows the float range" in r.stderr
+    assert not any((tmp_path / "o").glob("*.net"))
