@@ -47,6 +47,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: --out {out} is a file, not a directory; pick another --out",
               file=sys.stderr)
         return 4
+    blocked = _blocked(out)
+    if blocked:  # found before the run, not after minutes of computing
+        print(f"error: cannot write --out {out}: {blocked}", file=sys.stderr)
+        return 4
     if out.exists() and any(out.iterdir()) and not args.force:
         print(f"error: {out} exists and is not empty; use --force to write into it or pick "
               "another --out", file=sys.stderr)
@@ -73,7 +77,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("error: the optimiser found no design meeting the constraints; nothing is reported "
               "as an optimum (try more particles/iterations or a larger SWS limit)", file=sys.stderr)
         return 3
-    out.mkdir(parents=True, exist_ok=True)
     synthesised = _synthesise(result, out)
     if synthesised is None:
         print("error: the optimized T(s) could not be synthesised (see above)", file=sys.stderr)
@@ -93,6 +96,20 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"(paper's design: {100 * (1 - result.metrics['paper_isd']['rms']['seat'] / result.metrics['passive']['rms']['seat']):.2f} %)")
     print(f"report: {out / 'report.md'}   ({result.timings['total']:.1f} s)")
     return 0
+
+
+def _blocked(out: Path) -> str | None:
+    """Why ``out`` cannot be created or written (its nearest existing ancestor is a file or
+    not writable), or None."""
+    import os
+    probe = out
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        return f"'{probe}' is a file, not a directory"
+    if not os.access(probe, os.W_OK | os.X_OK):
+        return f"'{probe}' is not writable"
+    return None
 
 
 def _synthesise(result, out: Path) -> dict[str, str | bytes] | None:

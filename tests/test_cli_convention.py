@@ -116,3 +116,44 @@ def test_the_study_help_lists_every_configuration_key():
     text = _run("isd.study", "--help").stdout
     for f in fields(StudyConfig):
         assert f"\n  {f.name} " in text, f.name
+
+
+# The bad inputs a new user found (each once a traceback, a hang or a wrong exit code), with
+# the exit code and the words the message must contain.
+BAD_INPUTS = [
+    ("isd.synth", {"t.json": '{"numerator": [' + "9" * 400 + '], "denominator": [1]}'},
+     ["t.json"], 2, "not a finite number within the float range"),
+    ("isd.synth", {"t.json": '{"numerator": [' + "9" * 5000 + '], "denominator": [1]}'},
+     ["t.json"], 2, "digits"),
+    ("isd.synth", {"t.json": "[" * 100_000 + "]" * 100_000}, ["t.json"], 2, "nested too deeply"),
+    ("isd.study", {"c.json": '{"speed_kmh": ' + "9" * 400 + "}"}, ["--config", "c.json"], 2,
+     "speed_kmh"),
+    ("isd.study", {"c.json": '{"speed_kmh": 1e300}'}, ["--config", "c.json"], 2, "speed_kmh"),
+    ("isd.study", {"c.json": '{"sim_duration": 1e9}'}, ["--config", "c.json"], 2, "sim_duration"),
+    ("isd.study", {"c.json": '{"params": {"k1": -15000}}'}, ["--config", "c.json"], 3,
+     "not asymptotically stable"),
+    ("isd.transmissibility", {}, ["--fmax", "inf"], 2, "--fmax"),
+    ("isd.transmissibility", {}, ["--points", "10000000"], 2, "--points"),
+]
+
+
+@pytest.mark.parametrize("cmd, files, argv, code, words", BAD_INPUTS,
+                         ids=[f"{c}-{i}" for i, (c, *_) in enumerate(BAD_INPUTS)])
+def test_bad_inputs_are_clean_errors(cmd, files, argv, code, words, tmp_path):
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    out = tmp_path / "out"
+    r = _run(cmd, *argv, "-o", str(out), cwd=tmp_path)
+    assert r.returncode == code, (r.returncode, r.stderr[-1500:])
+    assert r.stderr.startswith("error:") and words in r.stderr, r.stderr[-1500:]
+    _no_traceback(r)
+    assert not out.exists() or not any(out.iterdir())  # nothing written
+
+
+def test_study_output_in_an_unwritable_place_is_exit_4(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x\n")
+    r = _run("isd.study", "-o", str(blocker / "sub"), cwd=tmp_path)
+    assert r.returncode == 4 and r.stderr.startswith("error:") and str(blocker) in r.stderr
+    _no_traceback(r)
+    assert blocker.read_text() == "x\n"
