@@ -25,19 +25,23 @@ shows why Table 2 → Table 3 cannot be recovered.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
-from circuits.library import lib_param, two_port_text
+from circuits.analogy import (ElectricalElement, MechanicalNetwork, MechatronicInerter,
+                              VelocitySource)
+from circuits.elements import GROUND
+from circuits.library import lib_param
 
 from .synthesis.netlists import AC_CARD, NOOPAC
-from .synthesis.network import Element, Leaf, Network, Parallel, Series, Tree
+from .synthesis.network import Leaf, Network, Parallel, Series, Tree, element
 
 __all__ = ["PAPER_PARAMS", "paper_param", "km_study", "b0_study", "table2", "table3", "table4",
            "KM_STUDY", "B0_STUDY", "TABLE2", "TABLE3", "TABLE4", "ElectricalElement",
            "ElectricalNetwork", "to_electrical", "to_mechanical", "formula13", "table3_network",
            "table3_to_table2", "table3_to_table4", "conditioning", "electrical_netlist",
-           "mechatronic_lib"]
+           "mechatronic_lib", "E_KIND", "E_UNIT"]
 
 #: The library file (in ``netlists/lib/``) holding the study's parameters.
 PAPER_PARAMS = "paper_params.lib"
@@ -108,26 +112,15 @@ def __getattr__(name: str):
         return _ALIASES[name]()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
-_E_KIND = {"damper": "resistor", "spring": "inductor", "inerter": "capacitor"}
-_M_KIND = {v: k for k, v in _E_KIND.items()}
-_E_LETTER = {"resistor": "R", "inductor": "L", "capacitor": "C"}
-_E_UNIT = {"resistor": "Ohm", "inductor": "H", "capacitor": "F"}
 
-
-@dataclass(frozen=True)
-class ElectricalElement:
-    """A resistor [Ω], inductor [H] or capacitor [F] of the external network."""
-
-    kind: str
-    name: str
-    n1: str
-    n2: str
-    value: float
-
-    @property
-    def unit(self) -> str:
-        """SI unit of :attr:`value`."""
-        return _E_UNIT[self.kind]
+# --------------------------------------------------------------------------- Formula 14
+#: Formula 14's pairs: damper ↔ resistor, spring ↔ inductor, inerter ↔ capacitor.
+_E_LETTER = {"damper": "R", "spring": "L", "inerter": "C"}
+_M_KIND = {v: k for k, v in _E_LETTER.items()}
+_M_PREFIX = {"damper": "c", "spring": "k", "inerter": "b"}
+#: Kind word and ASCII SI unit of each electrical element letter (for reports).
+E_KIND: dict[str, str] = {"R": "resistor", "L": "inductor", "C": "capacitor"}
+E_UNIT: dict[str, str] = {"R": "Ohm", "L": "H", "C": "F"}
 
 
 @dataclass(frozen=True)
@@ -136,7 +129,8 @@ class ElectricalNetwork:
 
     Attributes
     ----------
-    elements : tuple of ElectricalElement
+    elements : tuple of circuits.analogy.ElectricalElement
+        R [Ω], L [H], C [F]; netlist name ``kind + name`` (``R11``).
     km : float
         Motor constant used for the mapping [H·N/m].
     p, n : str
@@ -150,8 +144,8 @@ class ElectricalNetwork:
     tree: Tree | None = field(default=None, compare=False, repr=False)
 
     def values(self) -> dict[str, float]:
-        """Element name → value [Ω, H, F]."""
-        return {e.name: e.value for e in self.elements}
+        """Card name (``R11``, ``L11``, ``C1``) → value [Ω, H, F]."""
+        return {e.card_name: e.value for e in self.elements}
 
     def admittance(self):
         """Y_e(s) [S] as a sympy expression: T(s)/Km."""
@@ -159,14 +153,14 @@ class ElectricalNetwork:
 
         return sp.cancel(to_mechanical(self).admittance() / sp.Rational(self.km))
 
-    def cards(self, ports: dict[str, str], prefix: str = "") -> list[str]:
-        """SPICE cards with numeric values."""
-        return [f"{e.name} {ports.get(e.n1, prefix + e.n1)} {ports.get(e.n2, prefix + e.n2)} "
-                f"{e.value!r}" for e in self.elements]
-
-
-def _ename(m: Element) -> str:
-    return _E_LETTER[_E_KIND[m.kind]] + m.name[1:]
+    def motor(self, name: str, a: str, b: str, b0: float) -> MechatronicInerter:
+        """The mechatronic inerter ``name`` between ``a`` and ``b``: ball screw ``b0``
+        [kg] (card ``Cb0``) ∥ motor ``km`` closed by this network, whose terminals
+        are the motor's ``e`` and ground and whose other nodes get the prefix ``e_``."""
+        ren = {self.p: "e", self.n: GROUND}
+        net = tuple(dataclasses.replace(x, n1=ren.get(x.n1, "e_" + x.n1),
+                                        n2=ren.get(x.n2, "e_" + x.n2)) for x in self.elements)
+        return MechatronicInerter(name, a, b, self.km, net, ("e", GROUND), b0, "b0")
 
 
 def to_electrical(net: Network, km: float | None = None) -> ElectricalNetwork:
@@ -179,7 +173,7 @@ def to_electrical(net: Network, km: float | None = None) -> ElectricalNetwork:
     out = []
     for e in net.elements:
         v = e.value / km if e.kind == "inerter" else km / e.value
-        out.append(ElectricalElement(_E_KIND[e.kind], _ename(e), e.n1, e.n2, v))
+        out.append(ElectricalElement(_E_LETTER[e.kind], e.name[1:], e.a, e.b, v))
     return ElectricalNetwork(tuple(out), km, net.p, net.n, net.tree)
 
 
@@ -190,12 +184,11 @@ def to_mechanical(enet: ElectricalNetwork) -> Network:
     for e in enet.elements:
         kind = _M_KIND[e.kind]
         v = e.value * km if kind == "inerter" else km / e.value
-        elems.append(Element(kind, {"damper": "c", "spring": "k", "inerter": "b"}[kind] + e.name[1:],
-                             e.n1, e.n2, v))
+        elems.append(element(kind, _M_PREFIX[kind] + e.name, e.n1, e.n2, v))
     return Network(tuple(elems), enet.p, enet.n, _retree(enet.tree, {e.name: e for e in elems}))
 
 
-def _retree(t: Tree | None, by_name: dict[str, Element]) -> Tree | None:
+def _retree(t: Tree | None, by_name: dict) -> Tree | None:
     """The tree with each leaf (named by its mechanical name) given its new value."""
     if t is None:
         return None
@@ -326,34 +319,27 @@ def conditioning() -> dict:
 def electrical_netlist(enet: ElectricalNetwork, b0: float, title: str = "mechatronic inerter",
                        ac_card: str = AC_CARD) -> str:
     """Runnable ``.net``: unit velocity source across b0 ∥ motor(km) closed by the
-    R/L/C network; ``i(Vseat) = b0·jω + T(jω)``, ``v(e)`` the motor voltage [V]."""
-    lines = [title,
-             "* Mobility analogy (velocity = voltage, force = current).  b0 is the physical",
-             "* inerter; the motor (ideal transformer of ratio sqrt(km)) is closed by the",
-             f"* external R/L/C network [Ohm, H, F] (Formula 14).  km = {enet.km!r} H*N/m.",
-             two_port_text("motor"),
-             "Vbase base 0 dc 0 ac 1",
-             "Vseat seat 0 dc 0",
-             f"Cb0 base seat {b0!r}",
-             f"Xm base seat e 0 motor km={enet.km!r}",
-             *enet.cards({enet.p: "e", enet.n: "0"}, "e_"),
-             ac_card, NOOPAC,
-             ".print ac i(vseat) i(vbase) v(e)",
-             ".end"]
-    return "\n".join(lines) + "\n"
+    R/L/C network; ``i(Vseat) = b0·jω + T(jω)`` [N·s/m], ``v(e)`` the motor voltage [V].
+
+    Written by :meth:`circuits.analogy.MechanicalNetwork.to_net` from the
+    mechatronic inerter ``m`` (:meth:`ElectricalNetwork.motor`) between ``base``
+    and ``seat``; ``b0`` [kg] is the ball screw's inertance.
+    """
+    mech = MechanicalNetwork((VelocitySource("base", "base", dc=0.0, ac=1.0),
+                              VelocitySource("seat", "seat", dc=0.0),
+                              enet.motor("m", "base", "seat", b0)), title)
+    return mech.to_net((ac_card, NOOPAC), ["i(vseat)", "i(vbase)", "v(e)"],
+                       notes=["b0 is the physical inerter; the motor is closed by the external",
+                              f"R/L/C network [Ohm, H, F] (Formula 14).  km = {enet.km!r} H*N/m."])
 
 
 def mechatronic_lib(enet: ElectricalNetwork, b0: float, name: str = "TMECH") -> str:
-    """``.subckt TMECH p n``: inerter b0 ∥ motor closed by the network; admittance
-    b0·s + T(s).  The motor's electrical side is referenced to ground node 0
-    (the motor's controlled sources isolate it from the mechanical side)."""
-    body = [f"* {name}: mechatronic inerter, admittance b0*s + T(s) [N*s/m], mobility analogy",
+    """``.subckt TMECH p n``: inerter b0 [kg] ∥ motor closed by the network; admittance
+    b0·s + T(s) [N·s/m].  The motor's electrical side is referenced to ground node 0
+    (the motor's controlled sources isolate it from the mechanical side).  Written by
+    :meth:`circuits.analogy.MechanicalNetwork.subckt_text`, values as ``params:``."""
+    head = [f"* {name}: mechatronic inerter, admittance b0*s + T(s) [N*s/m], mobility analogy",
             f"* b0 = {b0!r} kg, km = {enet.km!r} H*N/m; external network [Ohm, H, F]:",
-            *[f"*   {e.name} = {e.value:.6g} {e.unit}" for e in enet.elements],
-            two_port_text("motor"),
-            f".subckt {name} p n",
-            f"Cb0 p n {b0!r}",
-            f"Xm p n e 0 motor km={enet.km!r}",
-            *enet.cards({enet.p: "e", enet.n: "0"}, "e_"),
-            f".ends {name}"]
-    return "\n".join(body) + "\n"
+            *[f"*   {e.card_name} = {e.value:.6g} {E_UNIT[e.kind]}" for e in enet.elements]]
+    mech = MechanicalNetwork((enet.motor("m", "p", "n", b0),))
+    return "\n".join(head) + "\n" + mech.subckt_text(name, ("p", "n"))

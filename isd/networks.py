@@ -39,7 +39,6 @@ from circuits.library import lib_params
 
 from .design import Variable
 from .synthesis.catalogue import FIVE_ELEMENT, first_order
-from .synthesis.netlists import element_cards
 from .synthesis.network import UNITS, Kind, Leaf, Network, Tree, from_tree, tree_admittance
 
 __all__ = ["TYPICAL", "RANGES", "Parameter", "NetworkClass", "classes", "network_class", "tnet",
@@ -253,11 +252,13 @@ def library_text() -> str:
         lines = [f"* --- {cls.name}: {_ascii(net.describe())}"]
         for e in net.elements:
             lines.append(f".param {cls.global_name(e.name)}={_number(e.value)} ; {e.kind} "
-                         f"[{e.unit}]")
-        params = [f"{e.name}={{{cls.global_name(e.name)}}}" for e in net.elements]
-        lines += _wrap([f".subckt {cls.subckt_name} p n params:"] + params)
-        lines += element_cards(net, {net.p: "p", net.n: "n"})
-        lines.append(f".ends {cls.subckt_name}")
+                         f"[{UNITS[e.kind]}]")
+        mech = net.to_mechanical().renamed({net.p: "p", net.n: "n"})
+        # one .param per element, in element order: each defaults to its class global
+        defaults = {p: f"{{{cls.global_name(e.name)}}}" for p, e in zip(mech.params(),
+                                                                      net.elements)}
+        lines.append(mech.subckt_text(cls.subckt_name, ("p", "n"), defaults,
+                                      comments=False).rstrip("\n"))
         blocks.append("\n".join(lines))
     return "\n\n".join(blocks) + "\n"
 
@@ -391,16 +392,6 @@ def _number(v: float) -> str:
     """Shortest exact text of a float (``16291``, ``1.1``, ``1e-05``)."""
     r = repr(float(v))
     return r[:-2] if r.endswith(".0") else r
-
-
-def _wrap(words: list[str], width: int = 100) -> list[str]:
-    """Words on lines of at most ``width`` characters, continued with ``+``."""
-    lines = [words[0]]
-    for w in words[1:]:
-        if len(lines[-1]) + 1 + len(w) > width:
-            lines.append("+")
-        lines[-1] += " " + w
-    return lines
 
 
 def _ascii(text: str) -> str:

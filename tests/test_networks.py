@@ -61,7 +61,8 @@ def test_every_catalogue_form_is_a_class_with_its_elements():
         assert kinds == Counter(re.findall(r"[kcb](?=\d|\W|$)", form.structure)), form.name
     assert {"damper", "ck-parallel", "ck-series"} <= set(have)
     text, params = tnet("five-A1")
-    assert text.splitlines()[5].startswith(".subckt TNET p n params: c11=633.29 k11=16291")
+    # values in circuits' exact spelling (circuits.writer.number_text): 16.291k = 16291
+    assert text.splitlines()[5].startswith(".subckt TNET p n params: c11=633.29 k11=16.291k")
     assert [(p.name, p.kind, p.unit) for p in params] == [
         ("c11", "damper", "N*s/m"), ("k11", "spring", "N/m"), ("c33", "damper", "N*s/m"),
         ("c22", "damper", "N*s/m"), ("b1", "inerter", "kg")]

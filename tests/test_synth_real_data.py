@@ -290,9 +290,13 @@ def test_a_failed_self_check_exits_3_and_writes_nothing(tmp_path, capsys, monkey
     real = outputs.mechanical_netlist
 
     def off(net, title="x"):
+        from circuits.writer import number_text
+
         text = real(net, title)
         e = net.elements[0]
-        return text.replace(f".param {e.name}={e.value!r}", f".param {e.name}={e.value * (1 + 1e-9)!r}")
+        card = f".param {e.name}={number_text(e.value)} "   # circuits' exact spelling
+        assert text.count(card) == 1
+        return text.replace(card, f".param {e.name}={number_text(e.value * (1 + 1e-9))} ")
 
     monkeypatch.setattr(outputs, "mechanical_netlist", off)
     spec = {"name": "sc", "numerator": [1, 3, 1], "denominator": [1, 1, 1], "km": 4055}

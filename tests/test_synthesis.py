@@ -232,7 +232,7 @@ def test_random_networks_of_higher_order_round_trip(data):
     assert certify(num, den).positive_real
     r = synthesise(num, den)
     assert r.residual <= residual_limit(r.network)
-    if all(e.exact is not None for e in r.network.elements):
+    if all(r.network.exact_value(e.name) is not None for e in r.network.elements):
         assert r.residual == 0
         for nn, dd in (r.network.admittance_poly(), r.network.nodal_admittance()):
             assert sp.cancel(nn.as_expr() / dd.as_expr() - n.as_expr() / d.as_expr()) == 0
@@ -262,7 +262,8 @@ def test_random_networks_are_synthesised_exactly():
         r = synthesise(num, den)
         if r.certificate.lossless or r.bott_duffin_cycles:
             continue
-        assert r.residual == 0 and all(e.exact is not None for e in r.network.elements)
+        assert r.residual == 0 and all(r.network.exact_value(e.name) is not None
+                                       for e in r.network.elements)
         nn, dd = r.network.nodal_admittance()
         assert sp.cancel(nn.as_expr() / dd.as_expr() - n.as_expr() / d.as_expr()) == 0
         exact += 1

@@ -19,13 +19,13 @@ from .dual import ForceVoltage, to_force_voltage
 from .mechanics import (ANALOGY, AnalogyRow, Damper, DisplacementSource, ElectricalElement,
                         Follower, ForceSource, Inerter, Mass, MechanicalElement, MechanicalError,
                         MechanicalSource, MechatronicInerter, Spring, VelocitySource)
-from .network import DEFAULT_AC, MechanicalNetwork, electrical
+from .network import DEFAULT_AC, MechanicalNetwork, electrical, mobility_cards
 from .reading import ElementReading, NodeReading, Reading, read_mechanical
 
 __all__ = [
     "ANALOGY", "AnalogyRow", "Damper", "DisplacementSource", "ElectricalElement", "Follower",
     "ForceSource", "Inerter", "Mass", "MechanicalElement", "MechanicalError", "MechanicalSource",
     "MechatronicInerter", "Spring", "VelocitySource", "DEFAULT_AC", "MechanicalNetwork",
-    "electrical", "ForceVoltage", "to_force_voltage", "ElementReading", "NodeReading",
+    "electrical", "mobility_cards", "ForceVoltage", "to_force_voltage", "ElementReading", "NodeReading",
     "Reading", "read_mechanical",
 ]

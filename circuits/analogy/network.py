@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Iterable, Sequence
+from typing import Iterable, Mapping, Sequence
 
 from ..elements import GROUND
 from ..library import two_port_text
@@ -12,7 +12,7 @@ from ..parser import parse_string
 from . import spice
 from .mechanics import (Damper, DisplacementSource, ElectricalElement, Follower, ForceSource,
                         Inerter, Mass, MechanicalElement, MechanicalError, MechatronicInerter,
-                        Spring, VelocitySource)
+                        Spring, VelocitySource, normal_node)
 
 DEFAULT_AC = ".ac dec 100 0.1 100"
 
@@ -162,7 +162,7 @@ class MechanicalNetwork:
 
     # -- netlists
     def to_net(self, analyses: Sequence[str] = (DEFAULT_AC,),
-               outputs: Sequence[str] | None = None) -> str:
+               outputs: Sequence[str] | None = None, notes: Sequence[str] = ()) -> str:
         """The force-current (mobility) netlist as ``.net`` text.
 
         Parameters
@@ -171,6 +171,8 @@ class MechanicalNetwork:
             Analysis cards written as given (default ``.ac dec 100 0.1 100``).
         outputs : sequence of str, optional
             ``.print ac`` outputs; default the velocity ``v(node)`` of every point.
+        notes : sequence of str
+            One-line comments written after the analogy header.
 
         Returns
         -------
@@ -179,20 +181,75 @@ class MechanicalNetwork:
             per element value (named after the element), the motor two-port
             inlined, each card commented with its mechanical meaning.
         """
-        params = spice.ParamNames()
-        pcards, cards = [], []
-        uses_motor = False
-        for e in self.elements:
-            p, c = _mobility_cards(e, params)
-            pcards += p
-            cards += c
-            uses_motor |= isinstance(e, MechatronicInerter)
+        pcards, cards, uses_motor = _deck(self.elements, True)
         outs = list(outputs) if outputs is not None else [f"v({n})" for n in self.nodes]
-        lines = [self.title, _HEADER, *pcards]
+        lines = [self.title, _HEADER, *(f"* {x}" for x in notes),
+                 *(spice.param_card(*p) for p in pcards)]
         if uses_motor:
             lines.append(two_port_text("motor"))
         lines += cards + list(analyses) + spice.print_cards(outs) + [".end"]
         return "\n".join(lines) + "\n"
+
+    def subckt_text(self, name: str, ports: Sequence[str],
+                    defaults: Mapping[str, str] | None = None, comments: bool = True) -> str:
+        """The mobility network as a ``.subckt NAME ports params: ...`` block.
+
+        Parameters
+        ----------
+        name : str
+            Subcircuit name.
+        ports : sequence of str
+            Points of the network that are the subcircuit's pins, in order
+            (``"0"`` is never a pin: it is the global ground, the inertial frame).
+        defaults : mapping of str to str, optional
+            ``.param`` name → default text written after ``name=`` in the
+            ``params:`` list (e.g. ``{five_a1_c11}``); other parameters default
+            to their values in SI units (the names are those of :meth:`params`).
+        comments : bool
+            Comment each card with its mechanical meaning.
+
+        Returns
+        -------
+        str
+            The motor two-port (if a mechatronic inerter is present) followed
+            by the block; every element value is a subcircuit parameter named
+            after its element, so an instance can override it.
+
+        Raises
+        ------
+        MechanicalError
+            A port that is not a point of the network, or is ground.
+        """
+        pins = tuple(normal_node(p, "port") for p in ports)
+        for p in pins:
+            if p == GROUND or p not in self.nodes:
+                raise MechanicalError(f"port '{p}' is not a point of the network")
+        pcards, cards, uses_motor = _deck(self.elements, comments)
+        defaults = dict(defaults or {})
+        unknown = set(defaults) - {p[0] for p in pcards}
+        if unknown:
+            raise MechanicalError(f"no parameter(s) {sorted(unknown)} to give defaults to")
+        params = [f"{p}={defaults.get(p, spice.num(v))}" for p, v, _ in pcards]
+        head = spice.wrap(f".subckt {name} {' '.join(pins)}"
+                          + (" params: " + " ".join(params) if params else ""))
+        lines = ([two_port_text("motor")] if uses_motor else []) + [head, *cards, f".ends {name}"]
+        return "\n".join(lines) + "\n"
+
+    def params(self) -> dict[str, float]:
+        """``.param`` name → value [SI] of every parameter the writers use, in order."""
+        return {p: v for p, v, _ in _deck(self.elements, False)[0]}
+
+    def renamed(self, nodes: Mapping[str, str]) -> "MechanicalNetwork":
+        """The same network with its nodes renamed by ``nodes`` (others kept).
+
+        The renaming applies to mechanical points and motor networks' nodes
+        alike; ground may be a target but is never renamed.
+        """
+        table = {normal_node(k): normal_node(v) for k, v in nodes.items()}
+        if table.get(GROUND, GROUND) != GROUND:
+            raise MechanicalError("ground (node 0, the inertial frame) cannot be renamed")
+        return dataclasses.replace(self, elements=tuple(_renamed(e, table)
+                                                        for e in self.elements))
 
     def to_netlist(self, analyses: Sequence[str] = (DEFAULT_AC,),
                    outputs: Sequence[str] | None = None, path: str = "<string>") -> Netlist:
@@ -232,6 +289,70 @@ def _card_names(elements: Iterable[MechanicalElement]) -> list[str]:
     return out
 
 
+_NODE_FIELDS = {Mass: ("node",), Spring: ("a", "b"), Damper: ("a", "b"), Inerter: ("a", "b"),
+                ForceSource: ("node", "ref"), VelocitySource: ("node", "ref"),
+                DisplacementSource: ("node", "ref"),
+                Follower: ("node", "ctrl", "ref", "ctrl_ref")}
+
+
+def _renamed(e: MechanicalElement, table: Mapping[str, str]) -> MechanicalElement:
+    def r(n: str) -> str:
+        return table.get(n, n)
+
+    if isinstance(e, MechatronicInerter):
+        return dataclasses.replace(
+            e, a=r(e.a), b=r(e.b), terminals=tuple(map(r, e.terminals)),
+            network=tuple(dataclasses.replace(x, n1=r(x.n1), n2=r(x.n2)) for x in e.network))
+    return dataclasses.replace(e, **{f: r(getattr(e, f)) for f in _NODE_FIELDS[type(e)]})
+
+
+def mobility_cards(elements: Iterable[MechanicalElement], comments: bool = True
+                   ) -> tuple[list[str], list[str]]:
+    """The force-current (mobility) cards of ``elements``: the one card writer.
+
+    Parameters
+    ----------
+    elements : iterable of MechanicalElement
+        Springs [N/m], dampers [N·s/m], inerters and masses [kg], sources,
+        followers and mechatronic inerters, on their own nodes.
+    comments : bool
+        Comment each card with its mechanical meaning (``; spring between a and b``).
+
+    Returns
+    -------
+    (params, cards) : tuple of list of str
+        ``.param <name>=<value>`` cards, one per element value (named after the
+        element), and the element cards referring to them: damper
+        ``R<name> a b {1/c}``, spring ``L<name> a b {1/k}``, inerter and mass
+        ``C<name> a b {b}``, a motor's network ``R|L|C<name> n1 n2 {value}``.
+        A mechatronic inerter's cards need the ``motor`` two-port
+        (:func:`circuits.library.two_port_text`) in the same deck.
+    """
+    pcards, cards, _ = _deck(elements, comments)
+    return [spice.param_card(*p) for p in pcards], cards
+
+
+def _deck(elements: Iterable[MechanicalElement], comments: bool
+          ) -> tuple[list[tuple[str, float, str]], list[str], bool]:
+    """(parameters as (name, value, comment), cards, whether a motor is used)."""
+    params = spice.ParamNames()
+    pcards: list[tuple[str, float, str]] = []
+    cards: list[str] = []
+    uses_motor = False
+    for e in elements:
+        p, c = _mobility_cards(e, params)
+        pcards += p
+        cards += c if comments else [_bare(x) for x in c if not x.startswith("*")]
+        uses_motor |= isinstance(e, MechatronicInerter)
+    return pcards, cards, uses_motor
+
+
+def _bare(card: str) -> str:
+    """A card without its trailing ``; comment``."""
+    head, sep, _ = card.partition(" ; ")
+    return head.rstrip() if sep else card
+
+
 def _value_card(letter: str, name: str, nodes: tuple[str, str], expr: str,
                 ic: float | None, comment: str) -> str:
     card = f"{letter}{name} {nodes[0]} {nodes[1]} {{{expr}}}"
@@ -240,8 +361,9 @@ def _value_card(letter: str, name: str, nodes: tuple[str, str], expr: str,
     return spice.with_comment(card, comment)
 
 
-def _mobility_cards(e: MechanicalElement, params: spice.ParamNames) -> tuple[list[str], list[str]]:
-    """(.param cards, element cards) of one element in the force-current analogy."""
+def _mobility_cards(e: MechanicalElement, params: spice.ParamNames
+                    ) -> tuple[list[tuple[str, float, str]], list[str]]:
+    """(parameters, element cards) of one element in the force-current analogy."""
     where = " and ".join(n if n != GROUND else "the frame" for n in e.nodes)
     if isinstance(e, (Mass, Spring, Damper, Inerter)):
         p = params.get(e.name)
@@ -249,7 +371,7 @@ def _mobility_cards(e: MechanicalElement, params: spice.ParamNames) -> tuple[lis
         expr = f"1/{p}" if inverse else p
         ic = getattr(e, "v0", None) if letter == "C" else getattr(e, "f0", None)
         at = f"at {e.node}" if isinstance(e, Mass) else f"between {where}"
-        return ([spice.param_card(p, e.value, f"{e.kind} {e.symbol} [{e.unit}]")],
+        return ([(p, e.value, f"{e.kind} {e.symbol} [{e.unit}]")],
                 [_value_card(letter, e.name, e.nodes, expr, ic, f"{e.kind} {at}")])
     if isinstance(e, ForceSource):
         card = f"I{e.name} {e.ref} {e.node}{spice.drive(e)}"
@@ -278,14 +400,14 @@ def _mobility_cards(e: MechanicalElement, params: spice.ParamNames) -> tuple[lis
 
 
 def _motor_cards(e: MechatronicInerter, params: spice.ParamNames,
-                 where: str) -> tuple[list[str], list[str]]:
+                 where: str) -> tuple[list[tuple[str, float, str]], list[str]]:
     pk = params.get("k" + e.name)
-    pcards = [spice.param_card(pk, e.km, f"motor constant km = K^2 of {e.name} [H*N/m]")]
+    pcards = [(pk, e.km, f"motor constant km = K^2 of {e.name} [H*N/m]")]
     cards = [f"* mechatronic inerter {e.name}: ball screw || motor (ideal transformer, "
              f"K = {spice.sqrt_text(e.km)}) closed by its network"]
     if e.inertance > 0:
         pb = params.get(e.inertance_name)
-        pcards.append(spice.param_card(pb, e.inertance, "ball-screw inertance [kg]"))
+        pcards.append((pb, e.inertance, "ball-screw inertance [kg]"))
         cards.append(_value_card("C", e.inertance_name, e.nodes, pb, None,
                                  f"ball-screw inerter between {where}"))
     ep, en = e.terminals
@@ -293,7 +415,7 @@ def _motor_cards(e: MechatronicInerter, params: spice.ParamNames,
                                     "mechanical port, electrical port"))
     for x in e.network:
         p = params.get(x.card_name)
-        pcards.append(spice.param_card(p, x.value, f"[{x.unit[x.kind]}] of {e.name}'s network"))
+        pcards.append((p, x.value, f"[{x.unit[x.kind]}] of {e.name}'s network"))
         cards.append(_value_card(x.kind, x.name, x.nodes, p, x.ic, "electrical"))
     return pcards, cards
 

@@ -95,3 +95,14 @@ def print_cards(outputs: list[str], width: int = 96) -> list[str]:
 def sqrt_text(x: float) -> str:
     """√x to four significant digits, for comments."""
     return f"{math.sqrt(x):.4g}"
+
+
+def wrap(line: str, width: int = 100) -> str:
+    """A long card split at spaces into ``+`` continuation lines of at most ``width``
+    characters (a single word longer than that stays whole)."""
+    out = [""]
+    for w in line.split(" "):
+        if out[-1] and len(out[-1]) + 1 + len(w) > width:
+            out.append("+")
+        out[-1] = (out[-1] + " " + w).strip()
+    return "\n".join(out)

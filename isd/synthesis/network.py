@@ -16,62 +16,41 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Iterable, Literal, Union
+from types import MappingProxyType
+from typing import Iterable, Literal, Mapping, Union
 
 import numpy as np
 
-__all__ = ["Kind", "UNITS", "Element", "Leaf", "Series", "Parallel", "Tree", "Network",
-           "from_tree", "tree_admittance"]
+from circuits.analogy import Damper, Inerter, MechanicalError, MechanicalNetwork, Spring
+from circuits.analogy.mechanics import normal_node
+
+__all__ = ["Kind", "UNITS", "ELEMENTS", "Element", "element", "Leaf", "Series", "Parallel",
+           "Tree", "Network", "from_tree", "tree_admittance"]
 
 Kind = Literal["spring", "damper", "inerter"]
 #: SI unit of each element value.
 UNITS: dict[str, str] = {"spring": "N/m", "damper": "N*s/m", "inerter": "kg"}
 _PREFIX = {"spring": "k", "damper": "c", "inerter": "b"}
-_SPICE = {"spring": "L", "damper": "R", "inerter": "C"}
 
 
-@dataclass(frozen=True)
-class Element:
-    """One mechanical element between nodes ``n1`` and ``n2``.
+#: The circuits.analogy element of each kind (they validate names, nodes and SI values).
+ELEMENTS = {"spring": Spring, "damper": Damper, "inerter": Inerter}
+#: An element of a synthesised network: circuits.analogy's spring, damper or inerter.
+Element = Union[Spring, Damper, Inerter]
 
-    Attributes
-    ----------
-    kind : {"spring", "damper", "inerter"}
-    name : str
-        Parameter name, e.g. ``c11`` (letter k, c or b first).
-    n1, n2 : str
-        Nodes.
-    value : float
-        k [N/m], c [N·s/m] or b [kg]; positive and finite (the network's tree keeps
-        an exact ``Fraction`` when the synthesis computed one).
-    exact : Fraction or None
-        The exact value when the synthesis computed one (closed forms on exact
-        input); ``value`` is its nearest double.  Exact admittances use it.
+
+def element(kind: Kind, name: str, a: str, b: str, value: float) -> Element:
+    """The spring k [N/m], damper c [N·s/m] or inerter b [kg] ``name`` between ``a`` and ``b``.
+
+    Raises
+    ------
+    circuits.analogy.MechanicalError
+        (a ``ValueError``) for an unknown kind, a value that is not positive and
+        finite, an invalid name or node, or both ends on one node.
     """
-
-    kind: Kind
-    name: str
-    n1: str
-    n2: str
-    value: float
-    exact: Fraction | None = field(default=None, compare=False)
-
-    def __post_init__(self) -> None:
-        if self.kind not in UNITS:
-            raise ValueError(f"unknown element kind '{self.kind}'")
-        if not (self.value > 0 and np.isfinite(self.value)):
-            raise ValueError(f"{self.kind} {self.name}: value must be positive and finite, "
-                             f"got {self.value!r}")
-
-    @property
-    def unit(self) -> str:
-        """SI unit of :attr:`value`."""
-        return UNITS[self.kind]
-
-    def spice(self) -> tuple[str, str]:
-        """(card letter, value expression) in the mobility analogy: R = 1/c, L = 1/k, C = b."""
-        letter = _SPICE[self.kind]
-        return letter, (self.name if self.kind == "inerter" else f"1/{self.name}")
+    if kind not in ELEMENTS:
+        raise MechanicalError(f"unknown element kind '{kind}'")
+    return ELEMENTS[kind](name, a, b, float(value))
 
 
 @dataclass(frozen=True)
@@ -164,19 +143,47 @@ def _tree_eval(t: Tree, s: np.ndarray) -> np.ndarray:
 class Network:
     """A two-terminal mechanical network.
 
+    The elements are :mod:`circuits.analogy`'s :class:`~circuits.analogy.Spring`,
+    :class:`~circuits.analogy.Damper` and :class:`~circuits.analogy.Inerter`
+    (``kind``, ``name``, ``nodes``, ``value`` in N/m, N·s/m, kg); the network
+    adds the ports, the synthesis tree and the exact values.
+
     Attributes
     ----------
-    elements : tuple of Element
+    elements : tuple of Spring, Damper or Inerter
     p, n : str
         Port nodes; T(s) is the admittance seen between them.
     tree : Tree or None
         The series–parallel structure, if known (not part of equality).
+    exact : mapping of str to Fraction
+        Element name → its exact value, where the synthesis computed one
+        (closed forms on exact input); the element's ``value`` is its nearest
+        double.  Exact admittances use it (not part of equality).
     """
 
     elements: tuple[Element, ...]
     p: str = "p"
     n: str = "n"
     tree: Tree | None = field(default=None, compare=False, repr=False)
+    exact: Mapping[str, Fraction] = field(default_factory=dict, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "elements", tuple(self.elements))
+        for e in self.elements:
+            if not isinstance(e, (Spring, Damper, Inerter)):
+                raise MechanicalError(f"not a spring, damper or inerter: {e!r}")
+        for port in ("p", "n"):
+            object.__setattr__(self, port, normal_node(getattr(self, port), "port"))
+        object.__setattr__(self, "exact", MappingProxyType(dict(self.exact)))
+
+    def exact_value(self, name: str) -> Fraction | None:
+        """The exact value of element ``name`` [SI], None when only its double is known."""
+        return self.exact.get(name)
+
+    def to_mechanical(self, title: str = "synthesised network T(s)") -> MechanicalNetwork:
+        """The network as :class:`circuits.analogy.MechanicalNetwork` (same elements,
+        names, nodes and values), whose writer gives every netlist of it."""
+        return MechanicalNetwork(self.elements, title)
 
     def __len__(self) -> int:
         return len(self.elements)
@@ -198,7 +205,7 @@ class Network:
         """All nodes, ports first."""
         seen = [self.p, self.n]
         for e in self.elements:
-            for x in (e.n1, e.n2):
+            for x in e.nodes:
                 if x not in seen:
                     seen.append(x)
         return tuple(seen)
@@ -225,9 +232,10 @@ class Network:
         idx = {x: i for i, x in enumerate(nodes)}
         A = sp.zeros(len(nodes), len(nodes))
         for e in self.elements:
-            v = sp.Rational(e.exact if e.exact is not None else e.value)
+            x = self.exact.get(e.name)
+            v = sp.Rational(x if x is not None else e.value)
             y = v * s if e.kind == "damper" else v if e.kind == "spring" else v * s ** 2
-            i, j = idx.get(e.n1), idx.get(e.n2)
+            i, j = (idx.get(x) for x in e.nodes)
             for a in (i, j):
                 if a is not None:
                     A[a, a] += y
@@ -250,32 +258,17 @@ class Network:
 
     def subckt(self, name: str = "TNET") -> str:
         """``.subckt NAME p n`` in the mobility analogy (R = 1/c, L = 1/k, C = b),
-        element values as ``params:`` with their mechanical names."""
-        params = " ".join(f"{e.name}={e.value!r}" for e in self.elements)
-        lines = [f"* {e.kind} {e.name} = {e.value:.6g} {e.unit}" for e in self.elements]
-        lines.append(_wrap(f".subckt {name} p n params: {params}"))
-        ren = {self.p: "p", self.n: "n"}
-        for e in self.elements:
-            letter, val = e.spice()
-            a, b = ren.get(e.n1, e.n1), ren.get(e.n2, e.n2)
-            lines.append(f"{letter}{e.name} {a} {b} {{{val}}}")
-        lines.append(f".ends {name}")
-        return "\n".join(lines) + "\n"
+        element values as ``params:`` with their mechanical names (written by
+        :meth:`circuits.analogy.MechanicalNetwork.subckt_text`)."""
+        mech = self.to_mechanical().renamed({self.p: "p", self.n: "n"})
+        lines = [f"* {e.kind} {e.name} = {e.value:.6g} {UNITS[e.kind]}" for e in self.elements]
+        return "\n".join(lines) + "\n" + mech.subckt_text(name, ("p", "n"))
 
     def describe(self) -> str:
         """The structure as text, e.g. ``c11 ∥ [k11 — (c33 ∥ (c22 — b1))]``."""
         if self.tree is None:
-            return ", ".join(f"{e.name}({e.n1},{e.n2})" for e in self.elements)
+            return ", ".join(f"{e.name}({e.a},{e.b})" for e in self.elements)
         return describe(self.tree)
-
-
-def _wrap(line: str, width: int = 100) -> str:
-    words, out = line.split(" "), [""]
-    for w in words:
-        if out[-1] and len(out[-1]) + 1 + len(w) > width:
-            out.append("+")
-        out[-1] = (out[-1] + " " + w).strip()
-    return "\n".join(out)
 
 
 def describe(t: Tree, top: bool = True) -> str:
@@ -291,13 +284,15 @@ def from_tree(tree: Tree, p: str = "p", n: str = "n") -> Network:
 
     Leaves without a name get ``k1, k2 …``, ``c1 …``, ``b1 …`` in tree order
     (names already used by named leaves are skipped); internal nodes are
-    ``i1, i2 …``.  Raises ``ValueError`` for a non-positive element value.
+    ``i1, i2 …``.  Raises ``ValueError`` (:class:`circuits.analogy.MechanicalError`)
+    for an element value that is not positive and finite.
     """
     tree = simplify(tree)
     taken = {lf.name for lf in _leaves(tree) if lf.name}
     counter = {"spring": 0, "damper": 0, "inerter": 0}
     nodes = [0]
     out: list[Element] = []
+    exact: dict[str, Fraction] = {}
 
     def name_of(lf: Leaf) -> str:
         if lf.name:
@@ -312,8 +307,9 @@ def from_tree(tree: Tree, p: str = "p", n: str = "n") -> Network:
     def place(t: Tree, a: str, b: str) -> Tree:
         if isinstance(t, Leaf):
             lf = Leaf(t.kind, t.value, name_of(t))
-            out.append(Element(lf.kind, lf.name, a, b, float(lf.value),
-                               lf.value if isinstance(lf.value, Fraction) else None))
+            out.append(element(lf.kind, lf.name, a, b, lf.value))
+            if isinstance(lf.value, Fraction):
+                exact[lf.name] = lf.value
             return lf
         if isinstance(t, Parallel):
             return Parallel(tuple(place(x, a, b) for x in t.parts))
@@ -325,4 +321,4 @@ def from_tree(tree: Tree, p: str = "p", n: str = "n") -> Network:
         return Series(tuple(place(x, ends[i], ends[i + 1]) for i, x in enumerate(t.parts)))
 
     named_tree = place(tree, p, n)
-    return Network(tuple(out), p, n, named_tree)
+    return Network(tuple(out), p, n, named_tree, exact)

@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from .netlists import mechanical_netlist, network_lib
+from .network import UNITS
 from .selfcheck import SelfCheckFailed, bench_check
 from .synthesise import FORMS, Synthesis, residual_limit
 
@@ -42,7 +43,7 @@ def build_outputs(spec, syn: Synthesis, outdir: str) -> tuple[dict[str, str | by
     from circuits import parse_string
     from circuits.writer import to_lcapy, to_ngspice
 
-    from ..mechatronic import electrical_netlist, mechatronic_lib, to_electrical
+    from ..mechatronic import E_KIND, E_UNIT, electrical_netlist, mechatronic_lib, to_electrical
     from .drawing import bode_png, schematic_png
 
     net, cert = syn.network, syn.certificate
@@ -83,10 +84,10 @@ def build_outputs(spec, syn: Synthesis, outdir: str) -> tuple[dict[str, str | by
     buf = io.BytesIO()
     schematic_png(buf, net, f"{spec.name}: {net.describe()}")
     files["schematic.png"] = buf.getvalue()
-    elements = [{"name": e.name, "kind": e.kind, "nodes": [e.n1, e.n2], "value": e.value,
-                 "unit": e.unit} for e in net.elements]
-    electrical = [{"name": e.name, "kind": e.kind, "nodes": [e.n1, e.n2], "value": e.value,
-                   "unit": e.unit} for e in enet.elements]
+    elements = [{"name": e.name, "kind": e.kind, "nodes": list(e.nodes), "value": e.value,
+                 "unit": UNITS[e.kind]} for e in net.elements]
+    electrical = [{"name": e.card_name, "kind": E_KIND[e.kind], "nodes": list(e.nodes),
+                   "value": e.value, "unit": E_UNIT[e.kind]} for e in enet.elements]
     data = {"name": spec.name,
             "input": {"numerator": [float(c) for c in spec.numerator],
                       "denominator": [float(c) for c in spec.denominator],
@@ -113,9 +114,9 @@ def build_outputs(spec, syn: Synthesis, outdir: str) -> tuple[dict[str, str | by
         f"{spec.name}: positive-real{reg}; form {syn.form}: {syn.realisation}",
         *([f"  {syn.repair.summary()}"] if syn.repair is not None else []),
         f"  structure  {net.describe()}",
-        *[f"  {e.name:6s} {e.kind:8s} {e.value:14.6g} {e.unit}" for e in net.elements],
-        *[f"  {e.name:6s} {e.kind:9s} {e.value:13.6g} {e.unit}   (km = {spec.km:g})"
-          for e in enet.elements],
+        *[f"  {e.name:6s} {e.kind:8s} {e.value:14.6g} {UNITS[e.kind]}" for e in net.elements],
+        *[f"  {e.card_name:6s} {E_KIND[e.kind]:9s} {e.value:13.6g} {E_UNIT[e.kind]}   "
+          f"(km = {spec.km:g})" for e in enet.elements],
         f"  round trip: symbolic {syn.residual:.2e}, MNA {res_m:.2e} (mechanical), "
         f"{res_e:.2e} (mechatronic)",
         f"  wrote {len(files)} files to {outdir}/"])
@@ -154,6 +155,8 @@ def _repair_dict(rep) -> dict | None:
 
 
 def _report(spec, syn: Synthesis, enet, res_m: float, res_e: float) -> str:
+    from ..mechatronic import E_KIND, E_UNIT
+
     net, cert = syn.network, syn.certificate
     lines = [f"# Synthesis report: {spec.name}", "",
              "T(s) = F/v, mechanical admittance [N·s/m], force–current (mobility) analogy.", "",
@@ -173,12 +176,13 @@ def _report(spec, syn: Synthesis, enet, res_m: float, res_e: float) -> str:
               f"* class: {syn.realisation}",
               f"* structure: {net.describe()} (ports p = base, n = seat)", "",
               "| element | kind | nodes | value | unit |", "|---|---|---|---|---|"]
-    lines += [f"| {e.name} | {e.kind} | {e.n1}–{e.n2} | {e.value:.6g} | {e.unit} |"
+    lines += [f"| {e.name} | {e.kind} | {e.a}–{e.b} | {e.value:.6g} | {UNITS[e.kind]} |"
               for e in net.elements]
     lines += ["", f"External electrical network of the motor (Formula 14, Km = {spec.km:g}; "
               "R = Km/c, L = Km/k, C = b/Km):", "",
               "| element | kind | value | unit |", "|---|---|---|---|"]
-    lines += [f"| {e.name} | {e.kind} | {e.value:.6g} | {e.unit} |" for e in enet.elements]
+    lines += [f"| {e.card_name} | {E_KIND[e.kind]} | {e.value:.6g} | {E_UNIT[e.kind]} |"
+              for e in enet.elements]
     lines += ["", "## Round trip", "",
               f"* exact (sympy) coefficient residual of N_net·D_T − N_T·D_net: {syn.residual:.3g}",
               f"  (strict limit {residual_limit(net):.3g}: N·eps for N double-valued elements)",

@@ -136,7 +136,7 @@ def residual_limit(network: Network) -> float:
 
 
 def _exact_values(net: Network) -> bool:
-    return all(e.exact is not None for e in net.elements)
+    return all(net.exact_value(e.name) is not None for e in net.elements)
 
 
 def synthesise(numerator, denominator, form: str = "auto",
