@@ -4,7 +4,10 @@
   damper, inerter, force/velocity/displacement sources, follower, mechatronic
   inerter) and the analogy table;
 * :class:`MechanicalNetwork` — an immutable network that writes its
-  force-current (mobility) netlist (:meth:`~MechanicalNetwork.to_net`);
+  force-current (mobility) netlist (:meth:`~MechanicalNetwork.to_net`, or a
+  ``.subckt`` block, :meth:`~MechanicalNetwork.subckt_text`); :func:`mobility_cards`
+  is the one card writer (``isd.synthesis`` and ``isd.mechatronic`` write
+  through it);
 * :func:`read_mechanical` — a mobility netlist read back as mechanics, each
   element's reading stated, impossible readings reported with ``path:line:col``;
 * :func:`to_force_voltage` — the force-voltage (impedance) netlist of a
@@ -26,6 +29,6 @@ __all__ = [
     "ANALOGY", "AnalogyRow", "Damper", "DisplacementSource", "ElectricalElement", "Follower",
     "ForceSource", "Inerter", "Mass", "MechanicalElement", "MechanicalError", "MechanicalSource",
     "MechatronicInerter", "Spring", "VelocitySource", "DEFAULT_AC", "MechanicalNetwork",
-    "electrical", "mobility_cards", "ForceVoltage", "to_force_voltage", "ElementReading", "NodeReading",
-    "Reading", "read_mechanical",
+    "electrical", "mobility_cards", "ForceVoltage", "to_force_voltage", "ElementReading",
+    "NodeReading", "Reading", "read_mechanical",
 ]
