@@ -430,3 +430,18 @@ def test_an_admittance_whose_circuit_values_overflow_is_exit_3_without_traceback
     assert r.returncode == 3 and "Traceback" not in r.stderr
     assert r.stderr.startswith("error:") and "overflows the float range" in r.stderr
     assert not any((tmp_path / "o").glob("*.net"))
+
+
+def test_foster_on_a_repeated_pole_is_refused_with_the_reason(tmp_path):
+    """(s+1)²/(s²+3s+3) as foster1 expands 1/T with a double pole at s = −1: not a Foster
+    function, refused (exit 3) with the reason, not a ZeroDivisionError."""
+    import subprocess
+    import sys
+    spec = tmp_path / "t.json"
+    spec.write_text('{"numerator": [1, 2, 1], "denominator": [1, 3, 3]}')
+    r = subprocess.run([sys.executable, "-m", "isd.synth", str(spec), "-o", str(tmp_path / "o"),
+                        "--form", "foster1"], capture_output=True, text=True)
+    assert r.returncode == 3 and "repeated pole" in r.stderr and "Traceback" not in r.stderr
+    ok = subprocess.run([sys.executable, "-m", "isd.synth", str(spec), "-o", str(tmp_path / "a")],
+                        capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr  # the same T by the default form

@@ -58,8 +58,12 @@ def _expand(n: list, d: list):
         break
     deriv = [c * (len(d) - 1 - i) for i, c in enumerate(d[:-1])]
     jw, real = [], []
+    scale = max(abs(c) for c in d) * max(1, len(d))
     for p in _roots(d):
-        res = _eval(rem, p) / _eval(deriv, p)
+        slope = _eval(deriv, p)
+        if abs(slope) <= _TOL * scale * max(1, abs(p)) ** (len(d) - 2):
+            return None  # a repeated pole: no Foster form (its terms are simple poles)
+        res = _eval(rem, p) / slope
         if abs(mpmath.re(p)) <= _TOL * abs(p) and mpmath.im(p) > 0:
             jw.append((mpmath.im(p) ** 2, 2 * mpmath.re(res)))
         elif abs(mpmath.im(p)) <= _TOL * abs(p) and mpmath.re(p) < 0:
@@ -115,7 +119,7 @@ def foster(num, den, admittance: bool) -> Tree:
             nn, dd = (n, d) if not times_s else (n, d + [mpf(0)])
             terms = _expand(nn, dd)
             if terms is None:
-                last = SynthesisFailure("a pole off the real and imaginary axes")
+                last = SynthesisFailure("a pole off the real and imaginary axes, or a repeated pole (Foster terms are simple poles)")
                 continue
             try:
                 parts = _blocks(terms, admittance, times_s)
