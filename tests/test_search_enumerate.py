@@ -138,7 +138,7 @@ def test_subcircuit_admittance_equals_tree_admittance_up_to_four_elements():
 def test_subcircuit_text_and_parameter_defaults():
     net = parse_expression(FIG3)
     text = subckt(net)
-    assert ".subckt TNET p n params: c1=1000 k1=10000 c2=1000 c3=1000 b1=100" in text
+    assert ".subckt TNET p n params: c1=1k k1=10k c2=1k c3=1k b1=100" in text  # circuits.analogy spelling
     for card in ("Rc1 p n {1/c1}", "Lk1 p n1 {1/k1}", "Rc2 n1 n {1/c2}",
                  "Rc3 n1 n2 {1/c3}", "Cb1 n2 n {b1}", ".ends TNET"):
         assert card in text.splitlines()

@@ -320,18 +320,19 @@ def subckt(net: Network, name: str = "TNET", values: Mapping[str, float] | None 
     str
         The ``.subckt`` ... ``.ends`` text, newline-terminated.
     """
+    from circuits.analogy import Damper, Inerter, MechanicalNetwork, Spring
+
     vals = element_values(net, values)
     names = iter(vals)
-    cards: list[str] = []
+    kinds = {"c": Damper, "k": Spring, "b": Inerter}
+    elements = []
     internal = 0
-    letter = {"c": "R", "k": "L", "b": "C"}
 
     def place(node: Network, a: str, b: str) -> None:
         nonlocal internal
         if is_leaf(node):
             nm = next(names)
-            value = f"{{1/{nm}}}" if node in "ck" else f"{{{nm}}}"
-            cards.append(f"{letter[node]}{nm} {a} {b} {value}")
+            elements.append(kinds[node](nm, a, b, vals[nm]))
         elif node[0] == PARALLEL:
             for ch in node[1]:
                 place(ch, a, b)
@@ -345,13 +346,18 @@ def subckt(net: Network, name: str = "TNET", values: Mapping[str, float] | None 
                 place(ch, nodes[i], nodes[i + 1])
 
     place(net, "p", "n")
-    head, words = f".subckt {name} p n params:", [f"{k}={v:.17g}" for k, v in vals.items()]
-    lines = [f"* {expression(net)}  (c [N*s/m], k [N/m], b [kg])"]
-    line = head
+    # the project's one mobility writer (circuits.analogy): R = {1/c}, L = {1/k}, C = {b}
+    body = MechanicalNetwork(tuple(elements)).subckt_text(name, ["p", "n"], comments=False)
+    lines = body.rstrip("\n").split("\n")
+    head, cards = lines[0], lines[1:]
+    words = head.split(" params:", 1)[1].split() if " params:" in head else []
+    out = [f"* {expression(net)}  (c [N*s/m], k [N/m], b [kg])"]
+    line = head.split(" params:", 1)[0] + " params:"
+    first = line
     for w in words:
-        if len(line) + 1 + len(w) > width and line not in (head, "+"):
-            lines.append(line)
+        if len(line) + 1 + len(w) > width and line not in (first, "+"):
+            out.append(line)
             line = "+"
         line += " " + w
-    lines.append(line)
-    return "\n".join(lines + cards + [f".ends {name}"]) + "\n"
+    out.append(line)
+    return "\n".join(out + cards) + "\n"
