@@ -30,6 +30,22 @@ def add_out(parser: argparse.ArgumentParser, *aliases: str, dest: str = "out", *
     parser.add_argument("-o", "--out", *aliases, dest=dest, **kwargs)
 
 
+def unwritable(out) -> str | None:
+    """Why the directory ``out`` cannot be created or written into — its nearest existing
+    ancestor is a file or not writable — or None.  Checked before a long run, so that a bad
+    ``--out`` is exit 4 at once, not after the computation."""
+    import os
+    from pathlib import Path
+    probe = Path(out).resolve()
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        return f"cannot create the directory '{out}': '{probe}' is a file"
+    if not os.access(probe, os.W_OK | os.X_OK):
+        return f"cannot write into '{probe}'"
+    return None
+
+
 def finite_number(v: object) -> bool:
     """A JSON/TOML value that is a finite real number (not a bool, not an integer beyond
     the float range)."""

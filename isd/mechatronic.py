@@ -173,6 +173,11 @@ def to_electrical(net: Network, km: float | None = None) -> ElectricalNetwork:
     out = []
     for e in net.elements:
         v = e.value / km if e.kind == "inerter" else km / e.value
+        if not (0.0 < v < math.inf):  # a T(s) too small or too large for doubles
+            formula = f"{e.name}/km" if e.kind == "inerter" else f"km/{e.name}"
+            raise ValueError(f"{_E_LETTER[e.kind]}{e.name[1:]} = {formula} = {v!r} overflows the "
+                             f"float range ({e.name} = {e.value!r}, km = {km!r}); T(s) is too "
+                             "small or too large to map onto an R/L/C network")
         out.append(ElectricalElement(_E_LETTER[e.kind], e.name[1:], e.a, e.b, v))
     return ElectricalNetwork(tuple(out), km, net.p, net.n, net.tree)
 

@@ -42,7 +42,7 @@ exit codes: 0 ok (a feasible optimum); 2 bad input (the key or file:line:col is 
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from circuits.cliutil import add_out, add_version
+    from circuits.cliutil import add_out, add_version, unwritable
     parser = argparse.ArgumentParser(
         prog="python -m isd.optimize", formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Optimise the .param design variables of a seat netlist for ride comfort "
@@ -73,7 +73,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if existing and not args.force:
         print(f"error: {out / existing[0]} already exists (use --force to replace it)", file=sys.stderr)
         return 2
-    problem = _writable(out)  # before the search, not after it
+    problem = unwritable(out)  # before the search, not after it
     if problem:
         print(f"error: {problem}", file=sys.stderr)
         return 4
@@ -103,19 +103,6 @@ def main(argv: Sequence[str] | None = None) -> int:
               "not an optimum (try more particles/iterations or looser constraints)", file=sys.stderr)
         return 3
     return 0
-
-
-def _writable(out: Path) -> str | None:
-    """Why ``out`` cannot receive the outputs, or None."""
-    import os
-    probe = out.resolve()
-    while not probe.exists():  # nothing is created before the run has results
-        probe = probe.parent
-    if not probe.is_dir():
-        return f"cannot create the directory '{out}': '{probe}' is a file"
-    if not os.access(probe, os.W_OK | os.X_OK):
-        return f"cannot write into '{probe}'"
-    return None
 
 
 def summary(r) -> dict:

@@ -9,7 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 from typing import Sequence
-from circuits.cliutil import add_out, add_version
+from circuits.cliutil import add_out, add_version, unwritable
 
 
 def _epilog() -> str:
@@ -47,9 +47,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: --out {out} is a file, not a directory; pick another --out",
               file=sys.stderr)
         return 4
-    blocked = _blocked(out)
+    blocked = unwritable(out)
     if blocked:  # found before the run, not after minutes of computing
-        print(f"error: cannot write --out {out}: {blocked}", file=sys.stderr)
+        print(f"error: --out: {blocked}", file=sys.stderr)
         return 4
     if out.exists() and any(out.iterdir()) and not args.force:
         print(f"error: {out} exists and is not empty; use --force to write into it or pick "
@@ -96,20 +96,6 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"(paper's design: {100 * (1 - result.metrics['paper_isd']['rms']['seat'] / result.metrics['passive']['rms']['seat']):.2f} %)")
     print(f"report: {out / 'report.md'}   ({result.timings['total']:.1f} s)")
     return 0
-
-
-def _blocked(out: Path) -> str | None:
-    """Why ``out`` cannot be created or written (its nearest existing ancestor is a file or
-    not writable), or None."""
-    import os
-    probe = out
-    while not probe.exists() and probe != probe.parent:
-        probe = probe.parent
-    if not probe.is_dir():
-        return f"'{probe}' is a file, not a directory"
-    if not os.access(probe, os.W_OK | os.X_OK):
-        return f"'{probe}' is not writable"
-    return None
 
 
 def _synthesise(result, out: Path) -> dict[str, str | bytes] | None:

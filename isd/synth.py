@@ -315,9 +315,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 3
     except (ValueError, ArithmeticError) as exc:  # e.g. an element value beyond the float range
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        if re.search(r"\binf\b", first):  # Km/c, Km/k or b/Km beyond the float range
-            first = ("an element value of the R/L/C network overflows the float range "
-                     f"({first.split(': error:')[0]}); T(s) is too small or too large to map")
         print(f"error: {args.spec}: the synthesised network cannot be written as circuits: "
               f"{first}", file=sys.stderr)
         return 3

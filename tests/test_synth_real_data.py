@@ -428,7 +428,7 @@ def test_an_admittance_whose_circuit_values_overflow_is_exit_3_without_traceback
     r = subprocess.run([sys.executable, "-m", "isd.synth", str(spec), "-o", str(tmp_path / "o")],
                        capture_output=True, text=True)
     assert r.returncode == 3 and "Traceback" not in r.stderr
-    assert r.stderr.startswith("error:") and "overflows the float range" in r.stderr
+    assert r.stderr.startswith("error:") and "R1 = km/c1 = inf overflows the float range" in r.stderr
     assert not any((tmp_path / "o").glob("*.net"))
 
 

@@ -17,7 +17,7 @@ import sympy as sp
 
 from ..errors import IsdError
 from ..positive_real import _even_part, _in_x, _nonneg
-from .network import Leaf, Parallel, Series, Tree
+from .network import Leaf, Parallel, Series, Tree, combine
 
 __all__ = ["realise_exact"]
 
@@ -104,12 +104,7 @@ def _realise(n: sp.Poly, d: sp.Poly, adm: bool, steps: list) -> Tree | None:
     parts: list[Tree] = []
 
     def done(extra: Tree | None = None) -> Tree | None:
-        items = parts + ([extra] if extra is not None else [])
-        if not items:
-            return None
-        if len(items) == 1:
-            return items[0]
-        return Parallel(tuple(items)) if adm else Series(tuple(items))
+        return combine(parts + ([extra] if extra is not None else []), adm)
 
     while True:
         steps[0] += 1

@@ -37,7 +37,7 @@ import mpmath
 from mpmath import mp, mpf
 
 from ..errors import IsdError
-from .network import Leaf, Parallel, Series, Tree
+from .network import Leaf, Parallel, Series, Tree, combine
 
 __all__ = ["SynthesisFailure", "realise", "EngineStats", "to_mpf"]
 
@@ -264,12 +264,7 @@ def _realise(n: list, d: list, adm: bool, policy: str, st: EngineStats) -> Tree 
     parts: list[Tree] = []
 
     def done(extra: Tree | None = None) -> Tree | None:
-        items = parts + ([extra] if extra is not None else [])
-        if not items:
-            return None
-        if len(items) == 1:
-            return items[0]
-        return Parallel(tuple(items)) if adm else Series(tuple(items))
+        return combine(parts + ([extra] if extra is not None else []), adm)
 
     while True:
         st.steps += 1

@@ -79,6 +79,16 @@ class Parallel:
 Tree = Union[Leaf, Series, Parallel]
 
 
+def combine(parts: list[Tree], admittance: bool) -> Tree | None:
+    """Parts extracted from an admittance (in parallel) or an impedance (in series) as one
+    tree: None for no part, the part itself for one."""
+    if not parts:
+        return None
+    if len(parts) == 1:
+        return parts[0]
+    return Parallel(tuple(parts)) if admittance else Series(tuple(parts))
+
+
 def _leaves(t: Tree) -> Iterable[Leaf]:
     if isinstance(t, Leaf):
         yield t
