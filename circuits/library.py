@@ -1,16 +1,17 @@
-"""The bundled netlist library ``netlists/lib/``: its subcircuit text and ``.param`` values.
+"""Subcircuit text and ``.param`` values of a netlist library file.
 
-The library files are the one source of the two-port subcircuits and of the
-study's parameters.  Writers that must emit self-contained netlists inline the
-text read here instead of keeping their own copies, and Python code that needs
-a library value reads it here instead of repeating the number.
+A library file (``.lib``) is an ordinary netlist of ``.subckt`` definitions and
+global ``.param`` cards.  Writers that must emit self-contained netlists inline
+the text read here instead of keeping their own copies, and code that needs a
+library value reads it here instead of repeating the number.
 
-The directory is found relative to this package (``<repository>/netlists/lib``),
-as for the bundled netlists, so the project must run from its source tree
-(``pip install -e .``).  Files are read once per process.
+This module knows no project layout: every function takes the library's path.
+The project's own libraries are package data of :mod:`netlists`
+(``netlists.lib("twoports.lib")``).  Files are read once per process.
 """
 from __future__ import annotations
 
+import os
 from functools import lru_cache
 from pathlib import Path
 from types import MappingProxyType
@@ -19,29 +20,22 @@ from typing import Mapping
 from .errors import CircuitError
 from .parser import parse_file
 
-__all__ = ["LIBRARY", "LibraryError", "library_file", "two_port_text", "lib_params", "lib_param"]
-
-#: The library directory, ``netlists/lib`` of the repository.
-LIBRARY = Path(__file__).resolve().parents[1] / "netlists" / "lib"
+__all__ = ["LibraryError", "LibraryNotFound", "subckt_text", "lib_params", "lib_param"]
 
 
 class LibraryError(CircuitError, LookupError):
-    """A library file lacks the subcircuit or ``.param`` asked for."""
+    """A library file lacks the subcircuit or ``.param`` asked for, or is missing."""
 
 
-def library_file(name: str) -> Path:
-    """Path of ``netlists/lib/<name>``.
+class LibraryNotFound(LibraryError, FileNotFoundError):
+    """The library file does not exist."""
 
-    Raises
-    ------
-    FileNotFoundError
-        The file is absent (the project is not run from its source tree).
-    """
-    path = LIBRARY / name
+
+def _existing(path: str | os.PathLike) -> Path:
+    path = Path(path)
     if not path.is_file():
-        raise FileNotFoundError(f"netlist library file {path} not found: run the project from its "
-                                "source tree (pip install -e .) so that netlists/lib/ is available")
-    return path
+        raise LibraryNotFound(f"netlist library file {path} not found")
+    return path.resolve()
 
 
 @lru_cache(maxsize=None)
@@ -64,13 +58,15 @@ def _subckt_blocks(path: Path) -> Mapping[str, str]:
     return MappingProxyType(blocks)
 
 
-def two_port_text(name: str) -> str:
-    """Text of subcircuit ``name`` of ``netlists/lib/twoports.lib``, for inlining.
+def subckt_text(path: str | os.PathLike, name: str) -> str:
+    """Text of subcircuit ``name`` of the library file ``path``, for inlining.
 
     Parameters
     ----------
+    path : path-like
+        The library file.
     name : str
-        ``transformer``, ``gyrator``, ``motor`` or ``motor_fv`` (case-insensitive).
+        The subcircuit (case-insensitive).
 
     Returns
     -------
@@ -80,12 +76,12 @@ def two_port_text(name: str) -> str:
 
     Raises
     ------
-    FileNotFoundError
-        ``twoports.lib`` is absent.
+    LibraryNotFound
+        The file is absent.
     LibraryError
         It defines no subcircuit ``name``.
     """
-    path = library_file("twoports.lib")
+    path = _existing(path)
     blocks = _subckt_blocks(path)
     try:
         return blocks[name.lower()]
@@ -99,8 +95,8 @@ def _params(path: Path) -> Mapping[str, float]:
     return MappingProxyType({p.name: p.value for p in parse_file(path).params})
 
 
-def lib_params(name: str) -> Mapping[str, float]:
-    """Every global ``.param`` of ``netlists/lib/<name>``, evaluated (SI units).
+def lib_params(path: str | os.PathLike) -> Mapping[str, float]:
+    """Every global ``.param`` of the library file ``path``, evaluated (SI units).
 
     Returns
     -------
@@ -109,26 +105,26 @@ def lib_params(name: str) -> Mapping[str, float]:
 
     Raises
     ------
-    FileNotFoundError
+    LibraryNotFound
         The file is absent.
     circuits.NetlistError
         The file does not parse.
     """
-    return _params(library_file(name))
+    return _params(_existing(path))
 
 
-def lib_param(name: str, param: str) -> float:
-    """The value of ``.param <param>`` of ``netlists/lib/<name>`` (SI units).
+def lib_param(path: str | os.PathLike, param: str) -> float:
+    """The value of ``.param <param>`` of the library file ``path`` (SI units).
 
     Raises
     ------
-    FileNotFoundError
+    LibraryNotFound
         The file is absent.
     LibraryError
-        The file defines no such ``.param``.
+        It defines no such ``.param``.
     """
-    values = lib_params(name)
+    values = lib_params(path)
     try:
         return values[param.lower()]
     except KeyError:
-        raise LibraryError(f"{LIBRARY / name} has no '.param {param}'") from None
+        raise LibraryError(f"{path} has no '.param {param}'") from None

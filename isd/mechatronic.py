@@ -29,6 +29,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
+import netlists
 from circuits.analogy import (ElectricalElement, MechanicalNetwork, MechatronicInerter,
                               VelocitySource)
 from circuits.elements import GROUND
@@ -43,22 +44,21 @@ __all__ = ["PAPER_PARAMS", "paper_param", "km_study", "b0_study", "table2", "tab
            "table3_to_table2", "table3_to_table4", "conditioning", "electrical_netlist",
            "mechatronic_lib", "E_KIND", "E_UNIT"]
 
-#: The library file (in ``netlists/lib/``) holding the study's parameters.
+#: The library file (bundled ``lib/`` of :mod:`netlists`) holding the study's parameters.
 PAPER_PARAMS = "paper_params.lib"
 
 
 # --------------------------------------------------------------------------- the study's numbers
 def paper_param(name: str) -> float:
-    """``.param name`` of ``netlists/lib/paper_params.lib`` (SI units; the file is read once).
+    """``.param name`` of the bundled ``lib/paper_params.lib`` (SI units; read once).
 
     Raises
     ------
-    FileNotFoundError
-        The library file is absent.
     circuits.library.LibraryError
-        It has no such ``.param`` (the message names the file and the parameter).
+        The library file is absent, or has no such ``.param`` (the message names
+        the file and the parameter).
     """
-    return lib_param(PAPER_PARAMS, name)
+    return lib_param(netlists.lib(PAPER_PARAMS), name)
 
 
 def km_study() -> float:

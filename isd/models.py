@@ -24,6 +24,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+import netlists
 from analog.lyapunov import dc_gain_vanishes
 from analog.mna import assemble
 from analog.statespace import StateSpace, state_space
@@ -34,7 +35,8 @@ from .comfort import ComfortMetrics, append_filter, stationary_variance
 from .road import Road
 from .roles import Roles, roles_of
 
-NETLISTS = Path(__file__).resolve().parents[1] / "netlists"
+#: The bundled netlists (package data of :mod:`netlists`).
+NETLISTS = netlists.directory()
 #: The study's seats (bundled netlists): passive, ISD network (Table 3), mechatronic (Table 4).
 SEATS = {"passive": "seat_passive.net", "paper_isd": "seat_isd_network.net",
          "mechatronic": "seat_mechatronic.net"}
@@ -47,8 +49,7 @@ def bundled(name: str) -> Path:
     """Path of a bundled netlist (``.net`` added if missing)."""
     path = NETLISTS / (name if name.endswith((".net", ".cir")) else name + ".net")
     if not path.is_file():
-        raise FileNotFoundError(f"bundled netlist {path} not found: install the project from its "
-                                "source tree (pip install -e .) so that netlists/ is available")
+        raise FileNotFoundError(f"no bundled netlist '{path.name}' (the bundled ones are in {NETLISTS})")
     return path
 
 

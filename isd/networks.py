@@ -35,6 +35,7 @@ from itertools import product
 from pathlib import Path
 from typing import Mapping, Sequence
 
+import netlists
 from circuits.library import lib_params
 
 from .design import Variable
@@ -372,7 +373,7 @@ def _first_order_trees() -> dict[str, Tree]:
 @lru_cache(maxsize=None)
 def _study_admittance() -> tuple[tuple[float, ...], tuple[float, ...]]:
     """The study's T(s) coefficients: the five-A1 tree at Table 3's values."""
-    p = lib_params("paper_params.lib")
+    p = lib_params(netlists.lib("paper_params.lib"))
     tree = _five_element_trees()["five-A1"]
     num, den = tree_admittance(_with_values(tree, {lf.name: p[lf.name] for lf in _leaves(tree)}))
     return tuple(float(c) for c in num.all_coeffs()), tuple(float(c) for c in den.all_coeffs())
@@ -413,8 +414,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     import sys
 
     from circuits.cliutil import add_out, add_version
+    import netlists
     from circuits.fileio import write_atomic
-    from circuits.library import LIBRARY
 
     ap = argparse.ArgumentParser(prog="python -m isd.networks", description=main.__doc__)
     add_version(ap)
@@ -434,7 +435,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         except KeyError as exc:
             print(f"error: {exc.args[0]}", file=sys.stderr)
             return 2
-    path = LIBRARY / LIBRARY_FILE
+    path = netlists.lib(LIBRARY_FILE)
     if args.write:
         write_atomic(path, library_text())
         print(f"wrote {path}")

@@ -22,6 +22,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+import netlists
 from analog.ac import ac
 from analog.errors import SingularCircuitError
 from circuits import NetlistError, Netlist, Probe, parse_file
@@ -31,7 +32,7 @@ from circuits.fileio import write_set
 from .errors import RoleError
 from .roles import Roles, roles_of
 
-NETLISTS = Path(__file__).resolve().parent.parent / "netlists"
+NETLISTS = netlists.directory()
 #: Design label → netlist file (in ``netlists/``).
 DESIGNS: dict[str, str] = {
     "passive (k1 ∥ c1)": "seat_passive.net",

@@ -28,7 +28,8 @@ from circuits.analogy import (Damper, ElectricalElement, Follower, Inerter, Mass
 from circuits.analogy.cli import main
 from circuits.analogy.reading import NOTE_INERTER, NOTE_MASS
 from circuits.graph import to_graph
-from circuits.library import LibraryError, two_port_text
+from circuits.analogy.spice import two_port_text
+from circuits.library import LibraryError
 from circuits.lexer import card_text
 from rounding import EPS, ac_direct_bound
 
@@ -148,9 +149,10 @@ def test_writers_inline_the_library_two_ports():
 
 
 def test_missing_two_port_library_is_a_clear_error(tmp_path, monkeypatch):
+    import netlists
     from circuits import library
 
-    monkeypatch.setattr(library, "LIBRARY", tmp_path)
+    monkeypatch.setattr(netlists, "lib", lambda name: tmp_path / name)
     with pytest.raises(FileNotFoundError, match="twoports.lib not found"):
         two_port_text("motor")
     (tmp_path / "twoports.lib").write_text("* partial\n" + lib_block("transformer") + "\n")

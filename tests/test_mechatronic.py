@@ -133,9 +133,10 @@ def test_tables_are_read_from_the_library():
 
 
 def test_missing_library_value_is_a_clear_error(tmp_path, monkeypatch):
+    import netlists
     from circuits import library
 
-    monkeypatch.setattr(library, "LIBRARY", tmp_path)
+    monkeypatch.setattr(netlists, "lib", lambda name: tmp_path / name)
     with pytest.raises(FileNotFoundError, match="paper_params.lib not found"):
         m.km_study()
     (tmp_path / "paper_params.lib").write_text(

@@ -13,7 +13,8 @@ import pytest
 from analog.immittance import admittance
 from analog.ngspice import run
 from circuits import parse_file, parse_string
-from circuits.library import LIBRARY, lib_params
+import netlists
+from circuits.library import lib_params
 from isd.design import DesignSpace, Variable
 from isd.models import NETLISTS, base_filter, load, netlist_metrics
 from isd.networks import LIBRARY_FILE, classes, library_text, network_class, seat_text, tnet
@@ -45,7 +46,7 @@ def _seat_file(tmp_path, name: str):
 
 # --------------------------------------------------------------------------- the classes
 def test_library_file_is_the_generators_output():
-    text = (LIBRARY / LIBRARY_FILE).read_text(encoding="utf-8")
+    text = netlists.lib(LIBRARY_FILE).read_text(encoding="utf-8")
     assert text == library_text(), "stale: run  python -m isd.networks --write"
 
 
@@ -95,7 +96,7 @@ def test_each_tree_is_its_own_closed_form():
 
 
 def test_defaults_realise_the_study_network():
-    paper = lib_params("paper_params.lib")
+    paper = lib_params(netlists.lib("paper_params.lib"))
     a1 = {p.name: p.default for p in network_class("five-A1").parameters}
     assert a1 == {k: paper[k] for k in ("c11", "k11", "c33", "c22", "b1")}
     net = parse_file(NETLISTS / "seat_tnet.net")
@@ -109,7 +110,7 @@ def test_every_class_runs_in_ngspice(ngspice):
     out: its lone spring closes a loop with the sources, singular at ngspice's DC
     operating point)."""
     names = [n for n in classes() if n != "ck-parallel"]
-    lines = ["every network class", f".include {LIBRARY / LIBRARY_FILE}", "V1 a 0 dc 0 ac 1"]
+    lines = ["every network class", f".include {netlists.lib(LIBRARY_FILE)}", "V1 a 0 dc 0 ac 1"]
     for i, name in enumerate(names):
         lines += [f"Vs{i} a m{i} dc 0", f"X{i} m{i} 0 {network_class(name).subckt_name}"]
     lines += [".ac dec 10 0.01 1000", ".end"]
@@ -136,7 +137,7 @@ def test_switching_the_class_keeps_the_seat(tmp_path, drive):
     net = parse_file(path)
     assert any(i.subckt == "tnet_five_b1" for i in net.instances)
     # the human keeps its c2, c3 although the class's subcircuit has elements c2, c3
-    assert net.element("r.xh.rc2").value == 1 / lib_params("paper_params.lib")["c2"]
+    assert net.element("r.xh.rc2").value == 1 / lib_params(netlists.lib("paper_params.lib"))["c2"]
     with pytest.raises(ValueError, match="tnet_"):
         seat_text("five-B1", NETLISTS / "seat_passive.net")
 

@@ -144,7 +144,8 @@ def test_bad_keys_are_named(tmp_path, capsys, patch, key):
 
 
 def test_km_defaults_to_the_library(tmp_path, capsys, monkeypatch):
-    from circuits import library, parse_file
+    import netlists
+    from circuits import parse_file
     from isd.synth import load_spec
 
     lib = {p.name: p.value for p in parse_file(ROOT / "netlists" / "lib" / "paper_params.lib").params}
@@ -155,7 +156,7 @@ def test_km_defaults_to_the_library(tmp_path, capsys, monkeypatch):
     with pytest.raises(SystemExit):
         main(["--help"])
     assert "netlists/lib/paper_params.lib" in " ".join(capsys.readouterr().out.split())
-    monkeypatch.setattr(library, "LIBRARY", tmp_path / "nowhere")
+    monkeypatch.setattr(netlists, "lib", lambda name: tmp_path / "nowhere" / name)
     assert main([p, "-o", str(tmp_path / "o")]) == 2   # no library, no km: a clear message
     err = capsys.readouterr().err
     assert "key 'km' not given" in err and "paper_params.lib not found" in err

@@ -32,10 +32,10 @@ from types import MappingProxyType
 from typing import Callable, Mapping, Sequence
 
 from ..elements import GROUND
-from ..library import two_port_text
 from ..netlist import Netlist
 from ..parser import parse_string
 from . import spice
+from .spice import two_port_text
 from .mechanics import (Damper, DisplacementSource, Follower, ForceSource, Inerter, Mass,
                         MechanicalElement, MechanicalError, MechatronicInerter, Spring,
                         VelocitySource)

@@ -6,10 +6,10 @@ from dataclasses import dataclass
 from typing import Iterable, Mapping, Sequence
 
 from ..elements import GROUND
-from ..library import two_port_text
 from ..netlist import Netlist
 from ..parser import parse_string
 from . import spice
+from .spice import two_port_text
 from .mechanics import (Damper, DisplacementSource, ElectricalElement, Follower, ForceSource,
                         Inerter, Mass, MechanicalElement, MechanicalError, MechatronicInerter,
                         Spring, VelocitySource, normal_node)

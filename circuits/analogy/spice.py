@@ -2,16 +2,19 @@
 
 Numbers are written with :func:`circuits.writer.number_text`, so that parsing
 the text gives back exactly the same floats.  The two-port subcircuits are not
-kept here: writers inline the text of ``netlists/lib/twoports.lib``
-(:func:`circuits.library.two_port_text`), so that a generated netlist needs no
-``.include`` and the library stays their only definition.
+kept here: writers inline the text of the bundled ``twoports.lib``
+(:func:`two_port_text`, package data of :mod:`netlists`), so that a generated
+netlist needs no ``.include`` and the library stays their only definition.
 """
 from __future__ import annotations
 
 import math
 import re
 
+import netlists
+
 from ..expr import CONSTANTS, FUNCTIONS
+from ..library import subckt_text
 from ..writer import number_text, waveform_text
 from .mechanics import MechanicalSource
 
@@ -19,6 +22,32 @@ _IDENT = re.compile(r"[a-z_][a-z0-9_]*\Z")
 # names an expression or ngspice reads as something else
 _RESERVED = frozenset(FUNCTIONS) | frozenset(CONSTANTS) | {"time", "temp", "hertz", "e", "i",
                                                            "j", "x", "gnd"}
+
+
+#: The two-port library the writers inline (``transformer``, ``gyrator``, ``motor``,
+#: ``motor_fv``).
+TWO_PORTS = "twoports.lib"
+
+
+def two_port_text(name: str) -> str:
+    """Text of subcircuit ``name`` of the bundled ``twoports.lib``, for inlining.
+
+    Parameters
+    ----------
+    name : str
+        ``transformer``, ``gyrator``, ``motor`` or ``motor_fv`` (case-insensitive).
+
+    Returns
+    -------
+    str
+        The lines from ``.subckt name`` through ``.ends``, exactly as in the file.
+
+    Raises
+    ------
+    circuits.library.LibraryError
+        The file is absent or defines no subcircuit ``name``.
+    """
+    return subckt_text(netlists.lib(TWO_PORTS), name)
 
 
 # one spelling of numbers and waveforms for every writer

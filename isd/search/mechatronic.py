@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import re
 
-from circuits.library import two_port_text
+from circuits.analogy.spice import two_port_text
 
 _CARD = re.compile(r"^([RLC])(\S*)\s+(\S+)\s+(\S+)\s+\{(.+)\}\s*$", re.I)
 _MAP = {"r": ("1/", "{km/%s}"), "l": ("1/", "{km/%s}"), "c": ("", "{%s/km}")}
