@@ -8,13 +8,20 @@ import scipy.sparse.linalg as spla
 
 from circuits import AcSpec, Netlist, Probe
 
+from .defaults import (
+    AC_CHUNK,
+    AUTO_RTOL,
+    LU_FIXED,
+    LU_PER_NNZ,
+    MODAL_ALWAYS_BELOW,
+    MODAL_COND_LIMIT,
+    MODAL_N3,
+    SPARSE_SOLVE_ABOVE,
+)
 from .diagnostics import explain
 from .mna import MnaSystem, assemble, small_signal_system
 from .results import AcResult
 from .sweep import reltol_of, sweep_frequencies
-from .defaults import (AC_CHUNK, AUTO_RTOL, LU_FIXED, LU_PER_NNZ, MODAL_ALWAYS_BELOW, MODAL_COND_LIMIT,
-                       MODAL_N3, SPARSE_SOLVE_ABOVE)
-
 
 
 def ac(circuit: Netlist | MnaSystem, freqs: np.ndarray | AcSpec | None = None,

@@ -12,6 +12,7 @@ import sys
 from typing import Sequence
 
 import numpy as np
+
 from circuits.cliutil import add_out, add_version
 
 EPILOG = """\
@@ -105,6 +106,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         plots = [_run(spec, system, args, stem) for spec in netlist.analyses]
         if raw:  # one file for every analysis, written once all have succeeded
             from circuits.fileio import write_atomic
+
             from .rawfile import to_raw
             write_atomic(os.path.join(args.out, f"{stem}.raw"), to_raw(netlist.title, plots))
         if final_dir:
@@ -243,6 +245,7 @@ def _raw_plot(spec, system, args):
         return rawfile.ac_plot(system, res.freqs, res.x)
     if spec.kind == "tran":
         from circuits import Probe
+
         from .transient import tran
         unknowns = ([Probe("v", (n,)) for n in system.nodes]
                     + [Probe("i", (b,)) for b in system.branches])

@@ -38,10 +38,10 @@ import numpy as np
 
 from circuits import Netlist
 
+from .defaults import ZERO_ROOT_ULPS
 from .errors import AnalysisError, SingularCircuitError
 from .mna import MnaSystem, assemble
 from .statespace import state_space
-from .defaults import ZERO_ROOT_ULPS
 
 __all__ = ["admittance", "impedance", "port_system"]
 

@@ -25,8 +25,8 @@ from typing import Sequence
 import numpy as np
 import scipy.linalg as sla
 
+from .defaults import DC_TOL, FEED_TOL, MODAL_COND_LIMIT, RESIDUAL_TOL, ZERO_MODE_TOL
 from .reduction import BatchStateSpace
-from .defaults import FEED_TOL, MODAL_COND_LIMIT, DC_TOL, ZERO_MODE_TOL, RESIDUAL_TOL
 
 #: Output kinds: the quantity itself, its time derivative, its time integral.
 KINDS = ("value", "rate", "integral")

@@ -21,8 +21,8 @@ import scipy.sparse as sp
 
 from circuits import GROUND, Netlist, Probe
 from circuits.elements import Source
-from .defaults import SPARSE_THRESHOLD
 
+from .defaults import SPARSE_THRESHOLD
 
 
 class MnaStamper:

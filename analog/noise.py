@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from circuits import NoiseSpec, Netlist, Probe
+from circuits import Netlist, NoiseSpec, Probe
 
 from .ac import solve_ac
 from .mna import MnaSystem, assemble, small_signal_system

@@ -6,11 +6,10 @@ import scipy.sparse.linalg as spla
 
 from circuits import Netlist
 
+from .defaults import RCOND_SINGULAR, RELAX_DENSE_LIMIT, RELAX_TOL
 from .diagnostics import explain
 from .mna import MnaSystem, assemble
 from .results import OpResult
-from .defaults import RCOND_SINGULAR, RELAX_DENSE_LIMIT, RELAX_TOL
-
 
 
 def op(circuit: Netlist | MnaSystem, u: np.ndarray | None = None) -> OpResult:

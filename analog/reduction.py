@@ -30,9 +30,8 @@ import numpy as np
 import scipy.linalg as sla
 
 from .batch import BatchSystem
+from .defaults import COND_LIMIT, JOIN_COND, MAX_PLANS, RANK_TOL, STRUCTURE_TOL
 from .statespace import _equilibrate
-from .defaults import RANK_TOL, STRUCTURE_TOL, COND_LIMIT, JOIN_COND, MAX_PLANS
-
 
 
 @dataclass(frozen=True, eq=False)
@@ -238,7 +237,7 @@ class _Plan:
         q = self.q
         if not ok[0] or mats[0].shape[1] == q:
             return self
-        Ar, Br = mats[0][0].real, mats[1][0].real
+        Ar = mats[0][0].real
         As = Ar[q:, q:]
         Ab, (d, _) = sla.matrix_balance(As, permute=False, separate=True)  # Ab = D⁻¹ As D
         Ub, s, _ = np.linalg.svd(Ab)

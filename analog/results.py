@@ -12,8 +12,8 @@ import numpy as np
 from circuits import Probe
 from circuits.fileio import write_atomic
 
-from .mna import MnaSystem
 from .defaults import CSV_CHUNK
+from .mna import MnaSystem
 
 
 @runtime_checkable

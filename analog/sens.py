@@ -30,12 +30,11 @@ import numpy as np
 from circuits import Netlist, SensSpec
 from circuits import elements as el
 
+from .defaults import COMPLEX_STEP
 from .errors import SingularCircuitError
 from .mna import MnaStamper, MnaSystem, assemble, small_signal_system
 from .results import write_csv_atomic
 from .sweep import reltol_of, sweep_frequencies
-from .defaults import COMPLEX_STEP
-
 
 
 @dataclass(frozen=True, eq=False)

@@ -24,10 +24,9 @@ from functools import cached_property
 import numpy as np
 import scipy.linalg as sla
 
+from .defaults import FINITE_TOL, MODAL_COND_LIMIT, TRANSFER_CHUNK
 from .errors import SingularCircuitError
 from .mna import MnaSystem
-from .defaults import TRANSFER_CHUNK, FINITE_TOL, MODAL_COND_LIMIT
-
 
 
 @dataclass(frozen=True, eq=False)

@@ -15,9 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
-from .statespace import StateSpace
 from .defaults import FEED_TOL, MODAL_COND_LIMIT, UNDRIVEN_TOL, ZERO_TOL
-
+from .statespace import StateSpace
 
 
 @dataclass(frozen=True)

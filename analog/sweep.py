@@ -19,8 +19,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from .defaults import RELTOL
 
+from .defaults import RELTOL
 
 
 def reltol_of(netlist) -> float:

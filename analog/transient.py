@@ -28,12 +28,12 @@ import scipy.linalg as sla
 from circuits import Netlist, Probe, TranSpec
 from circuits.elements import Capacitor, Inductor, TrNoise
 
+from .defaults import MODAL_COND_LIMIT, SCAN_BLOCK, TRAN_EXACT_LIMIT
 from .mna import MnaSystem, assemble
 from .op import solve_dc
 from .results import _probe, write_csv_atomic
 from .statespace import StateSpace, state_space
 from .waveforms import ExpTerms, breakpoints, exponential_terms, linear_part
-from .defaults import MODAL_COND_LIMIT, TRAN_EXACT_LIMIT, SCAN_BLOCK
 
 Method = Literal["auto", "exact", "trap", "gear2", "trbdf2"]
 Hold = Literal["foh", "zoh"]

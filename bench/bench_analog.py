@@ -10,7 +10,6 @@ import sys
 import time
 
 import numpy as np
-
 from _common import NETLISTS, environment, median_time, seat_chain
 
 from analog.ac import ac

@@ -1,4 +1,4 @@
-"""Benchmarks of the batched design loop (isd.design / isd.optimize), medians, same run.
+"""Benchmarks of the batched design loop (isd.design.space / isd.optimize), medians, same run.
 
 1. PSO 40 × 200 (8 040 designs) on the study problem (six ``.param`` of the ISD
    network, rms.seat with sws ≤ passive), the whole ``pso()`` call.
@@ -19,14 +19,13 @@ import statistics
 import time
 
 import numpy as np
-
 from _common import ROOT, environment, median_time
 
 from circuits.parametric import Parametric
-from isd.design import DesignSpace, Variable
-from isd.models import base_filter, load, netlist_metrics
-from isd.optimize import Constraint, Objective, Problem, Settings, polish, pso
-from isd.road import Road
+from isd.design.optimize import Constraint, Objective, Problem, Settings, polish, pso
+from isd.design.space import DesignSpace, Variable
+from isd.ride.road import Road
+from isd.seat.models import base_filter, load, netlist_metrics
 
 VARIABLES = [Variable("c11", 10, 2e4), Variable("c22", 1, 2e4), Variable("c33", 0.1, 2e4),
              Variable("k11", 100, 1e6), Variable("b1", 1, 2000), Variable("b0", 0, 200, "linear")]
@@ -129,7 +128,7 @@ def main() -> int:
     diff_pso = max_rel_diff(m_pso.values, rows_pso)
     d40 = prob.decode(rng.uniform(size=(40, len(VARIABLES))))
     t_b40 = median_time(lambda: space.metrics(d40), repeat=21)
-    print(f"\n3. one-design path (re-parse + netlist_metrics), median per design of 20:")
+    print("\n3. one-design path (re-parse + netlist_metrics), median per design of 20:")
     print(f"   map designs:   {t_one * 1e3:.2f} ms/design (baseline; re-parse {p_one * 1e3:.2f});"
           f" batched 2500 {per_batched * 1e6:.0f} us/design -> ratio batched/one-design"
           f" {per_batched / t_one:.4f} ({t_one / per_batched:.0f}x faster)")

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
-
 from _common import NETLISTS, environment, median_time
 
 from analog.mna import assemble

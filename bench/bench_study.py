@@ -13,13 +13,12 @@ import statistics
 import time
 
 import numpy as np
-
 from _common import environment, median_time
 
 from analog.stochastic import simulate
-from isd.design import DesignSpace, Variable
-from isd.models import base_filter, load
-from isd.road import Road
+from isd.design.space import DesignSpace, Variable
+from isd.ride.road import Road
+from isd.seat.models import base_filter, load
 
 VARIABLES = [Variable("c11", 10, 2e4), Variable("c22", 1, 2e4), Variable("c33", 0.1, 2e4),
              Variable("k11", 100, 1e6), Variable("b1", 1, 2000), Variable("b0", 0, 200, "linear")]

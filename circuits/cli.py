@@ -11,13 +11,13 @@ import sys
 from typing import Sequence, TextIO
 
 from . import fileio
+from .cliutil import add_out, add_version
 from .elements import KINDS
 from .errors import NetlistError
 from .immittance import MAX_ELEMENTS, MAX_SYMBOLIC_ELEMENTS
 from .netlist import Netlist
 from .parser import SUPPORTED_CARDS, parse_file
 from .writer import analysis_card, to_lcapy, to_net, to_ngspice
-from .cliutil import add_out, add_version
 
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
 #: Analyses ``check`` knows (the values of ``circuits.graph.ANALYSES``).
@@ -233,6 +233,7 @@ def _convert(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 
 def _immittance(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from .errors import MissingExtra
     from .immittance import PortError, format_immittance, port_immittance
 
     netlist = _open(args, err)
@@ -243,5 +244,8 @@ def _immittance(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         result = port_immittance(netlist, p, n, symbolic=args.symbolic)
     except PortError as exc:
         print(f"error: {args.file}: {exc}", file=err)
+        return EXIT_BAD_INPUT
+    except MissingExtra as exc:
+        print(f"error: {exc}", file=err)
         return EXIT_BAD_INPUT
     return _emit(args, format_immittance(result, netlist.title), netlist, out, err)

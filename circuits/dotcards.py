@@ -4,8 +4,17 @@ from __future__ import annotations
 import math
 
 from .cards import CardError, Scope, is_value_token
-from .directives import (AcSpec, NoiseSpec, OpSpec, PrintSpec, Probe, PzSpec, SensSpec, SpSpec,
-                         TranSpec)
+from .directives import (
+    AcSpec,
+    NoiseSpec,
+    OpSpec,
+    PrintSpec,
+    Probe,
+    PzSpec,
+    SensSpec,
+    SpSpec,
+    TranSpec,
+)
 from .lexer import Token
 
 SWEEPS = ("dec", "oct", "lin")

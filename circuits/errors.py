@@ -105,6 +105,11 @@ class NetlistError(CircuitError, ValueError):
         super().__init__("\n".join(shown))
 
 
+class MissingExtra(CircuitError, ImportError):
+    """An optional dependency (a package extra) is not installed; the message says which
+    ``pip install`` brings it."""
+
+
 @dataclass
 class DiagnosticSink:
     """Collects diagnostics while one file is processed (local to a parse call)."""

@@ -435,5 +435,3 @@ def render_expr(node: Node, dialect: Literal["ngspice", "sympy"],
         return f"{func}({', '.join(args)})"
     return r(node)
 
-# evaluated for many designs at once (numpy) in its own module, re-exported here
-from .expr_array import evaluate_array  # noqa: E402  (imports this module's names)

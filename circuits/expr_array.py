@@ -9,8 +9,19 @@ from __future__ import annotations
 from functools import cache
 from typing import TYPE_CHECKING, Any, Callable, Mapping
 
-from .expr import (CONSTANTS, FUNCTIONS, LOGICAL, BinOp, Call, ExprError, Name, Neg, Node, Num,
-                   _mapping_lookup)
+from .expr import (
+    CONSTANTS,
+    FUNCTIONS,
+    LOGICAL,
+    BinOp,
+    Call,
+    ExprError,
+    Name,
+    Neg,
+    Node,
+    Num,
+    _mapping_lookup,
+)
 
 if TYPE_CHECKING:
     import numpy as np

@@ -43,8 +43,8 @@ from typing import Any
 
 from . import elements as el
 from .errors import CircuitError
-from .netlist import Netlist
 from .lcapy_writer import _lcapy_symbol_ok, _lcapy_twoports, to_lcapy
+from .netlist import Netlist
 
 __all__ = ["Immittance", "PortError", "port_immittance", "format_immittance",
            "MAX_ELEMENTS", "MAX_SYMBOLIC_ELEMENTS"]
@@ -277,8 +277,11 @@ def _element_symbols(text: str, subs: dict[str, float],
 def _solve(text: str, lp: str, ln: str, p: str, n: str,
            symbolic: bool) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
     """lcapy's ``Y(s)`` of the port, as normalised coefficient tuples."""
-    import lcapy
     import sympy
+
+    from .lazy import require
+
+    lcapy = require("lcapy", "symbolic", "the exact immittance (lcapy)")
     from lcapy.sym import ssym
 
     with warnings.catch_warnings():

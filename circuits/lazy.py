@@ -54,3 +54,29 @@ def lazy_exports(package: str, table: Mapping[str, str]) -> None:
     module = sys.modules[package]
     module.__class__ = _Package
     object.__setattr__(module, "_exports", dict(table))
+
+
+def require(module: str, extra: str, purpose: str) -> types.ModuleType:
+    """Import ``module`` of the optional dependency group ``extra``, or say how to get it.
+
+    Parameters
+    ----------
+    module : str
+        The module to import (``lcapy``, ``distributed``).
+    extra : str
+        The package extra that installs it (``symbolic``, ``search``).
+    purpose : str
+        What needs it, for the message.
+
+    Raises
+    ------
+    circuits.errors.MissingExtra
+        The module cannot be imported.
+    """
+    from .errors import MissingExtra
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise MissingExtra(f"{purpose} needs the optional package '{module.split('.')[0]}', "
+                           f"which is not installed: pip install 'isd-circuits[{extra}]'") from None

@@ -11,7 +11,8 @@ import re
 from typing import Callable, Literal, overload
 
 from . import elements as el
-from .expr import names, parse_expr, render_expr as _render
+from .expr import names, parse_expr
+from .expr import render_expr as _render
 from .lexer import card_text
 from .netlist import Instance, Netlist, SubcktDef
 

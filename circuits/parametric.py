@@ -31,7 +31,8 @@ from numpy.typing import ArrayLike
 
 from . import elements as el
 from .errors import Diagnostic, DiagnosticSink, NetlistError, SourceLoc
-from .expr import Node, evaluate, evaluate_array, names, parse_expr
+from .expr import Node, evaluate, names, parse_expr
+from .expr_array import evaluate_array
 from .netlist import Netlist
 from .params import ParamDef, param_defs
 from .parser import parse_file, parse_string

@@ -13,8 +13,20 @@ from typing import Callable
 
 from .cards import expr_loc
 from .errors import DiagnosticSink, SourceLoc
-from .expr import (CONSTANTS, MIL_IN_EXPRESSION, PI_WARNING, BinOp, Call, ExprError, Name, Neg,
-                   Node, evaluate, parse_expr, uses_constant)
+from .expr import (
+    CONSTANTS,
+    MIL_IN_EXPRESSION,
+    PI_WARNING,
+    BinOp,
+    Call,
+    ExprError,
+    Name,
+    Neg,
+    Node,
+    evaluate,
+    parse_expr,
+    uses_constant,
+)
 from .lexer import Card, Token
 from .units import ValueSyntaxError, parse_value, scale_suffix
 

@@ -12,11 +12,11 @@ from typing import Callable, Mapping
 
 from . import elements as el
 from .cards import CardError, Scope, build_element
-from .dotcards import build_directive, print_output_tokens
+from .consistency import check_outputs, cross_check
 from .directives import PrintSpec
+from .dotcards import build_directive, print_output_tokens
 from .errors import DiagnosticSink, SourceLoc
 from .expr import ExprError
-from .consistency import check_outputs, cross_check
 from .lexer import Card, Source, Token, card_text, lex_file, lex_text, strip_comment
 from .netlist import Instance, Netlist, Param, SubcktDef
 from .params import ParamDef, ParamTable, param_defs

@@ -29,11 +29,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import fields as dc_fields
-from typing import Callable, Literal
+from typing import Callable
 
 from . import elements as el
 from .directives import AcSpec, NoiseSpec, OpSpec, PrintSpec, PzSpec, SensSpec, SpSpec, TranSpec
-from .expr import parse_expr, render_expr as _render
+from .expr import parse_expr
+from .expr import render_expr as _render
 from .lexer import Card, Token, card_text
 from .netlist import Instance, Netlist, SubcktDef
 from .units import format_value, is_number

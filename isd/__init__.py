@@ -14,27 +14,27 @@ __version__ = _version()
 
 _EXPORTS = {
     # models, road and the seat's responses
-    "load": "models", "bundled": "models", "base_filter": "models", "vehicle_filter": "models",
-    "netlist_metrics": "models", "seat_response": "models", "Road": "road",
-    "Roles": "roles", "roles_of": "roles",
+    "load": "seat.models", "bundled": "seat.models", "base_filter": "seat.models", "vehicle_filter": "seat.models",
+    "netlist_metrics": "seat.models", "seat_response": "seat.models", "Road": "ride.road",
+    "Roles": "seat.roles", "roles_of": "seat.roles",
     # ride-comfort metrics
-    "ComfortMetrics": "comfort_metrics", "stationary_metrics": "comfort", "time_metrics": "comfort",
-    "frequency_weighting": "weighting:weighting", "Weighting": "weighting",
+    "ComfortMetrics": "ride.comfort_metrics", "stationary_metrics": "ride.comfort", "time_metrics": "ride.comfort",
+    "frequency_weighting": "ride.weighting:weighting", "Weighting": "ride.weighting",
     # many designs of a netlist, and their optimisation
-    "DesignSpace": "design", "Variable": "design", "Metrics": "design",
-    "Problem": "optimize", "Objective": "optimize", "Constraint": "optimize",
-    "Settings": "optimize", "pso": "optimize", "evolve": "optimize", "polish": "optimize",
-    "load_spec": "spec", "run_spec": "runspec:run",
+    "DesignSpace": "design.space", "Variable": "design.space", "Metrics": "design.space",
+    "Problem": "design.optimize", "Objective": "design.optimize", "Constraint": "design.optimize",
+    "Settings": "design.optimize", "pso": "design.optimize", "evolve": "design.optimize", "polish": "design.optimize",
+    "load_spec": "design.spec", "run_spec": "design.runspec:run",
     # positive-real functions and their networks
-    "certify": "positive_real", "Certificate": "positive_real", "formula11": "positive_real",
+    "certify": "synthesis.positive_real", "Certificate": "synthesis.positive_real", "formula11": "synthesis.positive_real",
     "synthesise": "synthesis", "Synthesis": "synthesis",
-    "network_class": "networks", "network_classes": "networks:classes",
+    "network_class": "design.networks", "network_classes": "design.networks:classes",
     # the study
-    "StudyConfig": "config", "load_config": "config", "run_study": "study:run",
-    "StudyResult": "study", "transmissibility_sweep": "transmissibility:transmissibility",
+    "StudyConfig": "study.config", "load_config": "study.config", "run_study": "study.pipeline:run",
+    "StudyResult": "study.pipeline", "transmissibility_sweep": "seat.transmissibility:transmissibility",
     # errors
     "IsdError": "errors", "InputError": "errors", "RoleError": "errors", "SpecError": "errors",
-    "CheckError": "errors", "ConfigError": "config",
+    "CheckError": "errors", "ConfigError": "study.config",
 }
 __all__ = sorted(_EXPORTS) + ["__version__"]
 lazy_exports(__name__, _EXPORTS)

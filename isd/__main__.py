@@ -1,3 +1,3 @@
-from .study_cli import main
+from isd.study.cli import main
 
 raise SystemExit(main())

@@ -10,13 +10,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rounding import EPS
 
 from analog.ac import ac
 from analog.noise import noise
 from analog.op import op
 from analog.transient import tran
 from circuits import parse_file
-from rounding import EPS
 
 ROOT = Path(__file__).resolve().parent.parent
 

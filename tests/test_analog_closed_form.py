@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from rounding import EPS, modal_rounding_bound, rational_rel_bound
 
 from analog.ac import ac, solve_ac
 from analog.mna import assemble
@@ -18,7 +19,6 @@ from analog.statespace import state_space
 from analog.stochastic import ShapingFilter, stationary
 from analog.transient import tran
 from circuits import Probe, TranSpec, parse_file, parse_string
-from rounding import EPS, modal_rounding_bound, rational_rel_bound
 
 TOL = 1e-9
 GOLDEN = Path(__file__).resolve().parent / "golden"

@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from rounding import EPS, modal_rounding_bound
 
 from analog.ac import ac
 from analog.blocks import split
@@ -14,7 +15,6 @@ from analog.statespace import state_space
 from analog.stochastic import variance_batch
 from analog.transient import tran
 from circuits import TranSpec, parse_file, parse_string
-from rounding import EPS, modal_rounding_bound
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = sorted((ROOT / "tests" / "golden").glob("*.cir"))

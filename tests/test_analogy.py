@@ -17,21 +17,31 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from rounding import EPS, ac_direct_bound
 
 import circuits
 from analog.ac import ac
 from analog.ngspice import run
 from circuits import NetlistError, parse_file, parse_string
-from circuits.analogy import (Damper, ElectricalElement, Follower, Inerter, Mass,
-                              MechanicalError, MechanicalNetwork, MechatronicInerter, Spring,
-                              VelocitySource, read_mechanical)
+from circuits.analogy import (
+    Damper,
+    ElectricalElement,
+    Follower,
+    Inerter,
+    Mass,
+    MechanicalError,
+    MechanicalNetwork,
+    MechatronicInerter,
+    Spring,
+    VelocitySource,
+    read_mechanical,
+)
 from circuits.analogy.cli import main
 from circuits.analogy.reading import NOTE_INERTER, NOTE_MASS
-from circuits.graph import to_graph
 from circuits.analogy.spice import two_port_text
-from circuits.library import LibraryError
+from circuits.graph import to_graph
 from circuits.lexer import card_text
-from rounding import EPS, ac_direct_bound
+from circuits.library import LibraryError
 
 ROOT = Path(__file__).resolve().parent.parent
 NETLISTS = ROOT / "netlists"
@@ -150,7 +160,6 @@ def test_writers_inline_the_library_two_ports():
 
 def test_missing_two_port_library_is_a_clear_error(tmp_path, monkeypatch):
     import netlists
-    from circuits import library
 
     monkeypatch.setattr(netlists, "lib", lambda name: tmp_path / name)
     with pytest.raises(FileNotFoundError, match="twoports.lib not found"):

@@ -15,7 +15,7 @@ import isd
 
 ROOT = Path(__file__).resolve().parent.parent
 ROOTS = {"circuits": circuits.CircuitError, "analog": analog.AnalogError, "isd": isd.IsdError}
-BUILTIN = (ValueError, ArithmeticError, LookupError, RuntimeError, OSError)
+BUILTIN = (ValueError, ArithmeticError, LookupError, RuntimeError, OSError, ImportError)
 
 
 def _modules(package: str):
@@ -58,7 +58,7 @@ def test_package_level_exports_resolve_and_are_documented(package):
 def test_importing_the_packages_loads_no_heavy_module():
     """The exports are lazy: ``import analog, isd`` loads neither scipy nor the optimisers."""
     code = ("import sys, analog, isd, circuits; "
-            "print(sorted(m for m in ('scipy', 'matplotlib', 'lcapy', 'sympy', 'isd.optimize') "
+            "print(sorted(m for m in ('scipy', 'matplotlib', 'lcapy', 'sympy', 'isd.design.optimize') "
             "if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
@@ -66,8 +66,8 @@ def test_importing_the_packages_loads_no_heavy_module():
 
 def test_the_exports_are_the_module_objects():
     from analog.ac import ac
-    from isd.optimize import pso
-    from isd.study import run
+    from isd.design.optimize import pso
+    from isd.study.pipeline import run
     assert analog.ac is ac and isd.pso is pso and isd.run_study is run
 
 

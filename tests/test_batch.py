@@ -19,19 +19,24 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from oracles import psd_variance
+from rounding import EPS, lu_solve_bound
 
 from analog.batch import BatchAssembler, assemble_batch
 from analog.errors import SingularCircuitError
-from analog.lyapunov import (cascade_variances, dc_gain_vanishes, output_systems, variances,
-                             weighted_gradient)
+from analog.lyapunov import (
+    cascade_variances,
+    dc_gain_vanishes,
+    output_systems,
+    variances,
+    weighted_gradient,
+)
 from analog.mna import assemble
 from analog.reduction import Reducer, reduce_driven
 from analog.statespace import state_space
 from analog.stochastic import ShapingFilter, stationary
 from circuits import Probe, parse_file, parse_string
 from circuits.elements import Mutual
-from oracles import psd_variance
-from rounding import EPS, lu_solve_bound
 
 NETLISTS = Path(__file__).resolve().parent.parent / "netlists"
 
@@ -530,7 +535,7 @@ def test_the_integral_decision_does_not_depend_on_a_degenerate_first_design():
 
 
 # --------------------------------------------------------------------------- 4. derivatives
-H_STEP = 1e-30  # complex step, relative to the value (as isd.design uses)
+H_STEP = 1e-30  # complex step, relative to the value (as isd.design.space uses)
 
 
 def _complex_step_systems(net, case, keys, probes, kinds, filt):

@@ -7,7 +7,6 @@ never a traceback.
 """
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -55,7 +54,7 @@ def test_version_and_help(cmd):
     assert "--out" in r.stdout and "--force" in r.stdout
     top = _run(cmd, "--help").stdout.lower()
     assert "exit code" in top, f"{cmd} --help does not list its exit codes"
-    assert "see above" not in top and "isd.config." not in top  # the schema itself, not a pointer
+    assert "see above" not in top and "isd.study.config." not in top  # the schema itself, not a pointer
 
 
 @pytest.mark.parametrize("cmd", sorted(COMMANDS))
@@ -112,7 +111,7 @@ def test_an_output_that_cannot_be_written_is_exit_4(cmd, tmp_path):
 def test_the_study_help_lists_every_configuration_key():
     from dataclasses import fields
 
-    from isd.config import StudyConfig
+    from isd.study.config import StudyConfig
     text = _run("isd.study", "--help").stdout
     for f in fields(StudyConfig):
         assert f"\n  {f.name} " in text, f.name

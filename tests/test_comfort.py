@@ -5,14 +5,14 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 import scipy.signal as sig
+from rounding import EPS, lu_solve_bound
 
 from analog.mna import assemble
 from analog.statespace import state_space
 from analog.stochastic import ShapingFilter, augment
 from circuits import Probe, parse_string
-from isd import comfort as cf
-from isd.weighting import weighting
-from rounding import EPS, lu_solve_bound
+from isd.ride import comfort as cf
+from isd.ride.weighting import weighting
 
 # A seated mass on a spring–damper, base-excited by a velocity that is white noise through a
 # two-pole Butterworth low-pass.  States ξ = [v_b, a_b, x_r, v_s] (x_r = z_seat − z_base).

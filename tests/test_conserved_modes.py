@@ -13,20 +13,20 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from oracles import psd_variance, richardson_gradient
 
 from analog.mna import assemble
 from analog.statespace import state_space
 from analog.stochastic import ShapingFilter, relax, stationary
 from circuits import Probe, parse_file, parse_string
-from isd import optimize as op
-from isd.design import DesignSpace, Variable
-from isd.models import base_filter, netlist_metrics
-from isd.road import Road
-from isd.roles import roles_of
+from isd.design import optimize as op
+from isd.design.space import DesignSpace, Variable
+from isd.ride.road import Road
 from isd.search import networks, parse_expression
 from isd.search.enumerate import element_names, expression, subckt
 from isd.search.task import B0, PREFIX, RANGES, conserved_mode, render, seat_template
-from oracles import psd_variance, richardson_gradient
+from isd.seat.models import base_filter, netlist_metrics
+from isd.seat.roles import roles_of
 
 VALUES = {"c": 1500.0, "k": 2.0e4, "b": 40.0}  # N·s/m, N/m, kg
 B0_VALUE = 20.0  # kg

@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from rounding import EPS
 
 from analog.ac import ac
 from analog.mna import MnaSystem, assemble
@@ -43,7 +44,6 @@ from analog.op import op
 from analog.statespace import state_space
 from analog.transient import tran
 from circuits import Exp, NoiseSpec, OpSpec, Probe, Sin, TranSpec, parse_file
-from rounding import EPS
 
 GOLDEN = Path(__file__).resolve().parent / "golden"
 FILES = sorted(GOLDEN.glob("*.cir"))

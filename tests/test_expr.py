@@ -10,9 +10,9 @@ import re
 import subprocess
 
 import pytest
-
-from circuits.expr import (FUNCTIONS, MAX_NESTING, ExprError, evaluate, names, parse_expr)
 from rounding import EPS, NGSPICE_PRINT
+
+from circuits.expr import FUNCTIONS, MAX_NESTING, ExprError, evaluate, names, parse_expr
 
 
 def ev(text, **env):
@@ -269,7 +269,7 @@ def test_ngspice_functions_and_operators_agree_with_ngspice(ngspice):
 def test_operator_precedence_and_arrays():
     import numpy as np
 
-    from circuits.expr import evaluate_array
+    from circuits.expr_array import evaluate_array
     assert ev("1 + 2 > 2 && 3 < 4") == 1.0      # + before >, > before &&
     assert ev("0 || 1 && 0") == 0.0             # && before ||
     assert ev("1 ? 2 : 0 ? 3 : 4") == 2.0       # the ternary nests to the right

@@ -28,9 +28,10 @@ import sympy as sp
 
 lcapy = pytest.importorskip("lcapy")
 
-from isd.synthesis.foster import foster  # noqa: E402
-from isd.synthesis.network import Leaf, Parallel, Series  # noqa: E402
 from rounding import EPS  # noqa: E402
+
+from isd.synthesis.foster import foster  # noqa: E402
+from isd.synthesis.network import Leaf, Series  # noqa: E402
 
 S = sp.Symbol("s")
 

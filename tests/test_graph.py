@@ -14,7 +14,14 @@ import networkx as nx
 import pytest
 
 from circuits import Capacitor, Inductor, Mutual, Resistor, TranSpec, parse_string
-from circuits.graph import RELAXED_CUTSET, RELAXED_LOOP, check, relaxed_directions, summary, to_graph
+from circuits.graph import (
+    RELAXED_CUTSET,
+    RELAXED_LOOP,
+    check,
+    relaxed_directions,
+    summary,
+    to_graph,
+)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 LIB = os.path.join(ROOT, "netlists", "lib", "twoports.lib")

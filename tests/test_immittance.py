@@ -26,7 +26,7 @@ from analog.immittance import admittance, impedance, port_system
 from analog.mna import assemble
 from analog.statespace import state_space
 from circuits import parse_string
-from isd.networks import classes, network_class
+from isd.design.networks import classes, network_class
 
 EPS = np.finfo(float).eps
 #: Element scales [N·s/m, N/m, kg] around which random values are drawn (two decades).

@@ -23,8 +23,7 @@ from numpy.polynomial import Polynomial
 from analog.immittance import admittance, impedance
 from circuits import parse_file, parse_string
 from circuits.cli import main
-from circuits.immittance import (MAX_ELEMENTS, MAX_SYMBOLIC_ELEMENTS, PortError,
-                                 port_immittance)
+from circuits.immittance import MAX_ELEMENTS, MAX_SYMBOLIC_ELEMENTS, PortError, port_immittance
 
 ROOT = Path(__file__).resolve().parents[1]
 

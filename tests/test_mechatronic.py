@@ -1,7 +1,7 @@
 """Formula 14 mapping, the study's Tables 2–4, and the conditioning of Table 2 → Table 3.
 
 The tables are compared with ``netlists/lib/paper_params.lib`` read here by the
-parser (``t2_*``, ``t4_*`` are the printed values), not through isd.mechatronic's
+parser (``t2_*``, ``t4_*`` are the printed values), not through isd.synthesis.mechatronic's
 loader, so that the loader is checked too.
 """
 import json
@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
+from rounding import EPS, modal_rounding_bound, rational_rel_bound, tree_rounding_bound
 
 from circuits import parse_file, parse_string
-from isd import mechatronic as m
+from isd.synthesis import mechatronic as m
 from isd.synthesis import synthesise
-from rounding import EPS, modal_rounding_bound, rational_rel_bound, tree_rounding_bound
 
 ROOT = Path(__file__).resolve().parents[1]
 LIB = ROOT / "netlists" / "lib" / "paper_params.lib"
@@ -51,9 +51,10 @@ def _half_unit(text: str) -> float:
 def test_table3_to_table2():
     """Formula 13's coefficients on Table 3 (a) equal the admittance the simulator gives for
     the Fig. 3 circuit, and (b) round to Table 2 as printed (three significant figures)."""
+    from rounding import ac_direct_bound
+
     from analog.ac import ac
     from analog.mna import assemble
-    from rounding import ac_direct_bound
 
     r = m.table3_to_table2()
     f = np.logspace(-2, 3, 26)
@@ -184,8 +185,8 @@ def test_table2_to_table3_is_ill_conditioned():
 
 
 def test_electrical_netlist_mna():
-    from circuits import parse_string
     from analog.ac import ac
+    from circuits import parse_string
 
     r = synthesise(*TABLE2.values())
     e = m.to_electrical(r.network)

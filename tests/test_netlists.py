@@ -3,12 +3,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rounding import EPS, NGSPICE_PRINT, ac_direct_bound
 
 import circuits
 from analog.ac import ac
 from analog.mna import assemble
 from analog.ngspice import run
-from rounding import EPS, NGSPICE_PRINT, ac_direct_bound
 
 NETLISTS = Path(__file__).resolve().parent.parent / "netlists"
 FILES = sorted(NETLISTS.glob("*.net"))
@@ -61,7 +61,7 @@ SEATS = [p for p in FILES if "seat" in p.stem]
 
 @pytest.mark.parametrize("path", SEATS + [NETLISTS / "quarter_car.net"], ids=_ids)
 def test_declared_roles_name_parts_of_the_circuit(path):
-    from isd.roles import roles_of
+    from isd.seat.roles import roles_of
 
     net = circuits.parse_file(path)
     roles = roles_of(net)

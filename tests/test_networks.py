@@ -10,18 +10,18 @@ from collections import Counter
 import numpy as np
 import pytest
 
+import netlists
 from analog.immittance import admittance
 from analog.ngspice import run
 from circuits import parse_file, parse_string
-import netlists
 from circuits.library import lib_params
-from isd.design import DesignSpace, Variable
-from isd.models import NETLISTS, base_filter, load, netlist_metrics
-from isd.networks import LIBRARY_FILE, classes, library_text, network_class, seat_text, tnet
-from isd.optimize import Constraint, Objective, Problem, Settings, pso
-from isd.positive_real import certify
-from isd.road import Road
+from isd.design.networks import LIBRARY_FILE, classes, library_text, network_class, seat_text, tnet
+from isd.design.optimize import Constraint, Objective, Problem, Settings, pso
+from isd.design.space import DesignSpace, Variable
+from isd.ride.road import Road
+from isd.seat.models import NETLISTS, base_filter, load, netlist_metrics
 from isd.synthesis.catalogue import FIVE_ELEMENT
+from isd.synthesis.positive_real import certify
 
 #: Classes optimised (one per family A–D, a Foster form and a small one).
 OPTIMISED = ("five-A1", "five-B1", "five-C1", "five-D1", "foster-z-kb", "cb-series")

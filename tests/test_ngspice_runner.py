@@ -4,10 +4,17 @@ import struct
 
 import numpy as np
 import pytest
-
-from analog.ngspice import (NgspiceError, NgspiceNotFound, NgspiceResult, Plot, find_ngspice,
-                            read_raw, run)
 from rounding import EPS, NGSPICE_PRINT, lu_solve_bound
+
+from analog.ngspice import (
+    NgspiceError,
+    NgspiceNotFound,
+    NgspiceResult,
+    Plot,
+    find_ngspice,
+    read_raw,
+    run,
+)
 
 K_BOLTZMANN = 1.380649e-23  # J/K (exact, SI 2019)
 T_NGSPICE = 300.15          # K: ngspice's default TEMP = 27 degC (it prints "TEMP = 27.000000")

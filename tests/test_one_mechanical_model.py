@@ -21,14 +21,22 @@ from pathlib import Path
 import mpmath
 import numpy as np
 import pytest
+from rounding import ac_direct_bound
 
 from analog.ac import ac
 from circuits import parse_file, parse_string
-from circuits.analogy import (Damper, ElectricalElement, Inerter, MechanicalNetwork,
-                              MechatronicInerter, Spring, VelocitySource, read_mechanical)
-from isd.synth import main
+from circuits.analogy import (
+    Damper,
+    ElectricalElement,
+    Inerter,
+    MechanicalNetwork,
+    MechatronicInerter,
+    Spring,
+    VelocitySource,
+    read_mechanical,
+)
 from isd.synthesis import FIVE_ELEMENT, FormNotApplicable, Leaf, Parallel, synthesise
-from rounding import ac_direct_bound
+from isd.synthesis.cli import main
 
 PAPER = {p.name: p.value for p in parse_file(Path(__file__).resolve().parents[1] / "netlists"
                                              / "lib" / "paper_params.lib").params}

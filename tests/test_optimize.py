@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from oracles import richardson_gradient
 
 from circuits.parametric import Parametric
-from isd import optimize as op
-from isd.design import DesignSpace
-from isd.models import base_filter, load, netlist_metrics
-from isd.networks_tf import declared_network_tf
-from isd.positive_real import certify
-from isd.road import Road
-from isd.study import VARIABLES
-from oracles import richardson_gradient
+from isd.design import optimize as op
+from isd.design.space import DesignSpace
+from isd.ride.road import Road
+from isd.seat.models import base_filter, load, netlist_metrics
+from isd.seat.networks_tf import declared_network_tf
+from isd.study.pipeline import VARIABLES
+from isd.synthesis.positive_real import certify
 
 
 @pytest.fixture(scope="module")

@@ -4,8 +4,8 @@ infeasible specification (exit 3), --version and --help.
 
 The ordinary run and the bad inputs run ``python -m isd.optimize`` in subprocesses (as a user
 runs it; independent ones started together); the refusals, the infeasible case and the umask
-077 run call ``isd.optimize_cli.main`` in-process to keep the file fast.  Oracles: the
-one-design path ``isd.models.netlist_metrics`` on the written optimum.net, and ngspice 39 on
+077 run call ``isd.design.cli.main`` in-process to keep the file fast.  Oracles: the
+one-design path ``isd.seat.models.netlist_metrics`` on the written optimum.net, and ngspice 39 on
 the same file.
 """
 from __future__ import annotations
@@ -25,10 +25,10 @@ from analog.ac import ac
 from analog.ngspice import run as ngspice_run
 from circuits import parse_file
 from isd import __version__
-from isd.models import netlist_metrics, vehicle_filter
-from isd.optimize_cli import main
-from isd.spec import load_spec
-from isd.road import Road
+from isd.design.cli import main
+from isd.design.spec import load_spec
+from isd.ride.road import Road
+from isd.seat.models import netlist_metrics, vehicle_filter
 
 ROOT = Path(__file__).resolve().parents[1]
 NETLISTS = ROOT / "netlists"
@@ -370,8 +370,8 @@ def test_version_and_help(capsys):
 def test_failed_netlist_check_exits_3(tmp_path, monkeypatch, capsys):
     """A one-design path that disagrees by 1e-6 (as a wrong model would) fails the
     batched-vs-netlist check: the command exits 3, names the check, and writes nothing."""
-    import isd.runspec as runspec
-    from isd.optimize_cli import main
+    import isd.design.runspec as runspec
+    from isd.design.cli import main
 
     real = runspec.netlist_metrics
 

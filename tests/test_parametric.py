@@ -22,7 +22,8 @@ import pytest
 
 from circuits import Mutual, NetlistError, parse_file, parse_string
 from circuits import parametric as pm
-from circuits.expr import FUNCTIONS, BinOp, ExprError, Neg, evaluate, evaluate_array, parse_expr
+from circuits.expr import FUNCTIONS, BinOp, ExprError, Neg, evaluate, parse_expr
+from circuits.expr_array import evaluate_array
 from circuits.parametric import Parametric, ParametricError
 
 NETLISTS = Path(__file__).resolve().parent.parent / "netlists"

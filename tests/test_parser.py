@@ -9,12 +9,33 @@ import subprocess
 from pathlib import Path
 
 import pytest
-
-from circuits import (CCCS, CCVS, VCCS, VCVS, AcSpec, Capacitor, CurrentSource, Inductor,
-                      Mutual, NetlistError, NoiseSpec, OpSpec, PrintSpec, Probe, Pulse, Pwl,
-                      Resistor, Sin, TranSpec, TrNoise, VoltageSource, parse_file,
-                      parse_string)
 from rounding import EPS, NGSPICE_PRINT
+
+from circuits import (
+    CCCS,
+    CCVS,
+    VCCS,
+    VCVS,
+    AcSpec,
+    Capacitor,
+    CurrentSource,
+    Inductor,
+    Mutual,
+    NetlistError,
+    NoiseSpec,
+    OpSpec,
+    PrintSpec,
+    Probe,
+    Pulse,
+    Pwl,
+    Resistor,
+    Sin,
+    TranSpec,
+    TrNoise,
+    VoltageSource,
+    parse_file,
+    parse_string,
+)
 
 DATA = Path(__file__).resolve().parent / "data"
 LIB = Path(__file__).resolve().parent.parent / "netlists" / "lib" / "twoports.lib"

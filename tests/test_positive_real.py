@@ -3,10 +3,11 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
-
-from isd.positive_real import certify, formula11
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from rounding import EPS, rational_rel_bound
+
+from isd.synthesis.positive_real import certify, formula11
 
 STUDY = ((1.28e7, 4.86e9, 4.66e8), (2.03e4, 7.15e6, 7.35e5))
 

@@ -109,11 +109,10 @@ def test_values_agree_with_the_closed_form():
 
 
 def _isd_results():
-    from isd.design import DesignSpace
-    from isd.models import base_filter, load, seat_response
-    from isd.optimize import Constraint, Objective, Problem, Settings, pso
-    from isd.design import Variable
-    from isd.road import Road
+    from isd.design.optimize import Constraint, Objective, Problem, Settings, pso
+    from isd.design.space import DesignSpace, Variable
+    from isd.ride.road import Road
+    from isd.seat.models import base_filter, load, seat_response
     base = base_filter(Road.iso("C", 36.0))
     net = load("seat_isd_network")
     space = DesignSpace(net, base, ["k1", "b0"])
@@ -122,7 +121,7 @@ def _isd_results():
     prob = Problem(space, [Variable("k1", 5e3, 25e3), Variable("b0", 0.0, 120.0, "linear")],
                    Objective((("rms.seat", 1.0),), (Constraint("sws", 1.0),)), passive)
     best = pso(prob, np.random.default_rng(1), Settings(6, 3), progress=False)
-    from isd.positive_real import certify
+    from isd.synthesis.positive_real import certify
     cert = certify([8.0, 30.0, 2.5], [1.0, 4.0, 3.0])  # Formula 11: 30·4 ≥ (√24 − √7.5)²
     return {"comfort": seat_response(net, base), "metrics": metrics, "optimum": best,
             "certificate": cert}
@@ -169,9 +168,9 @@ def test_comfort_metrics_keep_the_study_summary_keys():
 
 def test_batched_metrics_are_the_one_comfort_object():
     """DesignSpace's batch and the one-design netlist path give the same ComfortMetrics."""
-    from isd.design import DesignSpace
-    from isd.models import base_filter, load, seat_response
-    from isd.road import Road
+    from isd.design.space import DesignSpace
+    from isd.ride.road import Road
+    from isd.seat.models import base_filter, load, seat_response
     base = base_filter(Road.iso("C", 36.0))
     net = load("seat_isd_network")
     one = seat_response(net, base)

@@ -1,15 +1,12 @@
 """ISO 8608 road model: PSDs, variances and realisations against closed forms."""
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
-
-from analog.stochastic import filter_variance
-from isd.road import ISO_CLASSES, Road, class_bounds
 from rounding import EPS
 
+from analog.stochastic import filter_variance
+from isd.ride.road import ISO_CLASSES, Road, class_bounds
 
 # ISO 8608:1995, Table 1: degree of roughness Gd(n0) [10⁻⁶ m³] at n0 = 0.1 cycle/m, per class:
 # lower limit, geometric mean, upper limit ("-" where the standard prints none).  Integers,

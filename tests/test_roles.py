@@ -1,4 +1,4 @@
-"""Roles declared in ``*@`` annotations (circuits.annotations, isd.roles).
+"""Roles declared in ``*@`` annotations (circuits.annotations, isd.seat.roles).
 
 Oracles: the netlist itself (every declared source, node and member must exist in the
 parsed circuit, every probe must be a mass or a driven node), the file's text (each
@@ -19,7 +19,7 @@ from circuits import Probe, parse_file, parse_string
 from circuits.annotations import parse_annotations
 from circuits.elements import VCVS, Capacitor, Source, VoltageSource
 from isd.errors import RoleError
-from isd.roles import Roles, roles_from_text, roles_of
+from isd.seat.roles import Roles, roles_from_text, roles_of
 
 NETLISTS = Path(__file__).resolve().parent.parent / "netlists"
 SEATS = ["seat_passive", "seat_isd_network", "seat_mechatronic", "vehicle_seat_isd",

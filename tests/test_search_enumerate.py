@@ -20,9 +20,22 @@ import sympy as sp
 from analog.ac import ac
 from circuits import parse_string
 from isd import __version__
-from isd.search import (DEFAULT_VALUES, KINDS, admittance, combine, count, element_names,
-                        element_values, expression, is_leaf, kind_counts, networks,
-                        parse_expression, size, subckt)
+from isd.search import (
+    DEFAULT_VALUES,
+    KINDS,
+    admittance,
+    combine,
+    count,
+    element_names,
+    element_values,
+    expression,
+    is_leaf,
+    kind_counts,
+    networks,
+    parse_expression,
+    size,
+    subckt,
+)
 from isd.search import symbolic as sym
 from isd.search.cli import main
 

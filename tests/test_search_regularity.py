@@ -72,7 +72,7 @@ def test_integer_coefficients_are_exact():
 
 @pytest.mark.parametrize("scale", [1, 10 ** 400])
 def test_certify_takes_integers_of_any_size(scale):
-    from isd.positive_real import certify
+    from isd.synthesis.positive_real import certify
 
     net = parse_expression("(c ∥ k) + (b ∥ (c + k))")
     num, den = coefficients_at(net, family_regularity(net).witness)

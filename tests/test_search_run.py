@@ -18,13 +18,13 @@ import pytest
 
 from analog.immittance import admittance
 from circuits import parse_file, parse_string
-from isd.models import NETLISTS, base_filter, netlist_metrics
-from isd.positive_real import certify
-from isd.road import Road
+from isd.ride.road import Road
 from isd.search.cli import main
 from isd.search.run import plan, run_search
 from isd.search.scenarios import Scenario, load_scenarios
 from isd.search.task import task_seed
+from isd.seat.models import NETLISTS, base_filter, netlist_metrics
+from isd.synthesis.positive_real import certify
 
 SCENARIO = Scenario("C36", "C", 36.0)
 TINY = {"particles": 8, "iterations": 5, "polish": True}   # 2 elements: 9 networks

@@ -34,12 +34,12 @@ from scipy.integrate import simpson
 
 from analog.ngspice import run as ngspice_run
 from circuits import Probe, parse_file
-from isd import report
-from isd.design import DesignSpace
-from isd.models import netlist_metrics, seat_response, vehicle_filter
-from isd.road import Road
+from isd.design.space import DesignSpace
 from isd.errors import RoleError
-from isd.roles import roles_of
+from isd.ride.road import Road
+from isd.seat.models import netlist_metrics, seat_response, vehicle_filter
+from isd.seat.roles import roles_of
+from isd.study import report
 
 ROOT = Path(__file__).resolve().parents[1]
 NETLISTS = ROOT / "netlists"
@@ -323,11 +323,11 @@ def test_optimize_cli_stale_probes_exit_2_located(cli_runs, seats):
 # --------------------------------------------------------------------------- isd.study
 def test_study_on_an_edited_copy(seats, monkeypatch):
     """isd.study has no setting for its netlists (StudyConfig has no path keys; the seats are
-    the bundled names of isd.models.SEATS), so the edited cushion seat is substituted there.
+    the bundled names of isd.seat.models.SEATS), so the edited cushion seat is substituted there.
     Its numbers then flow into the study's metrics, the optimum and the summary."""
-    from isd import models
-    from isd.config import StudyConfig
-    from isd.study import run
+    from isd.seat import models
+    from isd.study.config import StudyConfig
+    from isd.study.pipeline import run
 
     edited = seats["cushion"]
     monkeypatch.setitem(models.SEATS, "paper_isd", str(edited))

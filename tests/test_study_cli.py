@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from isd.study_cli import main
+from isd.study.cli import main
 
 SMALL = {"particles": 8, "iterations": 6, "alphas": [1.0], "sim_duration": 200.0, "sim_dt": 0.01}
 
@@ -64,13 +64,14 @@ def _oracle(name, drive, params=None):
     own error estimate plus the modal rounding bound 8n·eps·cond(V) of the netlist's state
     space (the study's exact values come from that state space, whose eigen-decomposition
     is backward stable: they are the values of a matrix within n·eps of it)."""
+    from oracles import psd_variance
+    from rounding import EPS
+
     from analog.mna import assemble
     from analog.statespace import state_space
     from circuits.parametric import Parametric
-    from isd.models import load
-    from isd.roles import roles_of
-    from oracles import psd_variance
-    from rounding import EPS
+    from isd.seat.models import load
+    from isd.seat.roles import roles_of
 
     net = load(name)
     if params:
@@ -90,8 +91,8 @@ def test_summary_values_equal_an_independent_frequency_integral(run_dir):
     through a unity-gain follower: the study's one-way coupling in one netlist, driven by
     the road itself, so the study's quarter-car reduction is not used), the seat base on
     quarter_car.net, and the passive seat driven by the base filter."""
-    from isd.models import base_filter, load
-    from isd.road import Road
+    from isd.ride.road import Road
+    from isd.seat.models import base_filter, load
 
     s = json.loads((run_dir / "summary.json").read_text())
     assert "class C" in s["conventions"]["road"] and "at 10 m/s" in s["conventions"]["road"]
@@ -179,8 +180,8 @@ def test_unknown_parameter_override_is_reported(tmp_path, capsys):
 def test_parameter_override_changes_the_study(tmp_path):
     from dataclasses import replace
 
-    from isd.config import StudyConfig
-    from isd.study import run
+    from isd.study.config import StudyConfig
+    from isd.study.pipeline import run
 
     cfg = StudyConfig(**{**SMALL, "alphas": (1.0,)})
     stiff = run(replace(cfg, params={"k1": 300000.0}), progress=False)  # a nearly rigid seat
@@ -194,7 +195,7 @@ def test_parameter_override_changes_the_study(tmp_path):
 def test_a_failed_self_check_exits_3_naming_it(tmp_path, capsys, monkeypatch):
     """The checks are real: with the frequency-integral tolerance below what the 0–200 Hz
     integral can reach (~2e-5, the tail above 200 Hz), the study refuses its result."""
-    import isd.study as study
+    import isd.study.pipeline as study
 
     monkeypatch.setitem(study.CHECKS, "integral_vs_exact_rel", 1e-9)
     cfg = tmp_path / "cfg.json"
@@ -206,8 +207,8 @@ def test_a_failed_self_check_exits_3_naming_it(tmp_path, capsys, monkeypatch):
 
 
 def test_infeasible_tradeoff_points_are_marked_not_reported(tmp_path):
-    from isd.config import StudyConfig
-    from isd.study import run
+    from isd.study.config import StudyConfig
+    from isd.study.pipeline import run
 
     r = run(StudyConfig(**{**SMALL, "alphas": (1e-6, 1.0)}), progress=False)
     tiny, one = r.tradeoff

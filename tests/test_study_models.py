@@ -6,11 +6,11 @@ import pytest
 
 from analog.ac import ac
 from circuits.parametric import Parametric
-from isd.design import DesignSpace
-from isd.models import base_filter, load, netlist_metrics, seat_response
-from isd.networks_tf import declared_network_tf
-from isd.road import Road
-from isd.roles import roles_of
+from isd.design.space import DesignSpace
+from isd.ride.road import Road
+from isd.seat.models import base_filter, load, netlist_metrics, seat_response
+from isd.seat.networks_tf import declared_network_tf
+from isd.seat.roles import roles_of
 
 
 @pytest.fixture(scope="module")
@@ -69,9 +69,10 @@ def test_batched_evaluation_equals_one_design_path(name, base):
     (backward-stable eigen/Schur reductions), which moves a modal response by at most
     8n·eps·cond(V) relative (the modal rounding bound of tests/rounding.py); two paths, so
     twice that, with V the eigenvectors of the design's state space and of the drive's."""
+    from rounding import EPS
+
     from analog.mna import assemble
     from analog.statespace import state_space
-    from rounding import EPS
 
     net = load(name)
     space = DesignSpace(net, base, ["k1", "c2"])
@@ -157,7 +158,7 @@ def test_wk_weighted_seat_rms_equals_weighted_psd_integral(base):
     from analog.statespace import state_space
     from analog.stochastic import stationary
     from circuits import Probe
-    from isd.weighting import weighting
+    from isd.ride.weighting import weighting
 
     net = load("seat_isd_network")
     r = seat_response(net, base)

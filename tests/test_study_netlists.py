@@ -14,15 +14,24 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rounding import ac_direct_bound
 
 from analog.ac import ac
 from analog.ngspice import run
 from circuits import parse_file, parse_string
-from circuits.analogy import (Damper, Follower, Inerter, Mass, MechatronicInerter, Spring,
-                              VelocitySource, read_mechanical)
+from circuits.analogy import (
+    Damper,
+    Follower,
+    Inerter,
+    Mass,
+    MechatronicInerter,
+    Spring,
+    VelocitySource,
+    read_mechanical,
+)
 from circuits.graph import check
-from isd import transmissibility as tr
-from rounding import ac_direct_bound
+from isd import transmissibility as tr_cli
+from isd.seat import transmissibility as tr
 
 NETLISTS = Path(__file__).resolve().parent.parent / "netlists"
 STUDY = ["quarter_car.net", "seat_passive.net", "seat_isd_network.net", "seat_mechatronic.net",
@@ -373,14 +382,14 @@ def test_transmissibility_curves_match_the_equations_of_motion():
 
 def test_transmissibility_command_writes_pngs(tmp_path, capsys):
     out = tmp_path / "plots"
-    assert tr.main(["-o", str(out), "--points", "40"]) == 0
+    assert tr_cli.main(["-o", str(out), "--points", "40"]) == 0
     names = sorted(p.name for p in out.iterdir())
     assert names == ["transmissibility.png", "transmissibility_head.png",
                      "transmissibility_seat.png", "transmissibility_viscera.png"]
     assert all((out / n).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for n in names)
     printed = capsys.readouterr().out
     assert printed.count("peak seat") == 3
-    assert tr.main(["-o", str(out)]) == 2              # refuses to replace
+    assert tr_cli.main(["-o", str(out)]) == 2              # refuses to replace
     assert "already exists" in capsys.readouterr().err
-    assert tr.main(["-o", str(out), "--points", "40", "--force"]) == 0
-    assert tr.main(["--fmin", "5", "--fmax", "1"]) == 2
+    assert tr_cli.main(["-o", str(out), "--points", "40", "--force"]) == 0
+    assert tr_cli.main(["--fmin", "5", "--fmax", "1"]) == 2

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from isd.synth import main
 from rounding import EPS, modal_rounding_bound, rational_rel_bound
+
+from isd.synthesis.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = ROOT / "netlists" / "study_T.json"
@@ -44,7 +44,7 @@ def T_bound(system, f, b0=0.0):
 
 
 def test_outputs_and_json(outdir):
-    from isd.synth import OUTPUTS
+    from isd.synthesis.cli import OUTPUTS
 
     assert sorted(os.listdir(outdir)) == sorted(OUTPUTS)
     data = json.loads((outdir / "synthesis.json").read_text())
@@ -89,10 +89,10 @@ def test_cir_runs_in_ngspice_and_matches_mna(outdir, ngspice, stem, b0):
 @pytest.mark.ngspice
 @pytest.mark.parametrize("lib, sub, b0", [("network.lib", "TNET", 0.0), ("mechatronic.lib", "TMECH", 87.93)])
 def test_libraries_run_in_ngspice(outdir, ngspice, lib, sub, b0):
-    from circuits import parse_file
-    from circuits.writer import to_ngspice
     from analog.ac import ac
     from analog.ngspice import run
+    from circuits import parse_file
+    from circuits.writer import to_ngspice
 
     deck = outdir / f"use_{sub}.net"
     deck.write_text(f"uses {lib}\n.include {lib}\nVbase base 0 dc 0 ac 1\nVseat seat 0 dc 0\n"
@@ -146,7 +146,7 @@ def test_bad_keys_are_named(tmp_path, capsys, patch, key):
 def test_km_defaults_to_the_library(tmp_path, capsys, monkeypatch):
     import netlists
     from circuits import parse_file
-    from isd.synth import load_spec
+    from isd.synthesis.cli import load_spec
 
     lib = {p.name: p.value for p in parse_file(ROOT / "netlists" / "lib" / "paper_params.lib").params}
     p = write(tmp_path, json.dumps(GOOD))
@@ -219,7 +219,7 @@ def test_huge_integers_are_clean_errors(tmp_path, digits, words):
 
 def test_a_failed_write_leaves_no_partial_set(tmp_path, monkeypatch, capsys):
     """The twelve outputs appear together or not at all; the message names the file."""
-    import isd.synth as synth_mod
+    import isd.synthesis.cli as synth_mod
     real = synth_mod.write_atomic
     calls = []
 

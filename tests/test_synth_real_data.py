@@ -7,7 +7,6 @@ analysis); distances are recomputed here from their definitions with Python's
 ``fractions``; frequency responses are compared in mpmath at 40 digits.
 """
 import json
-import math
 from decimal import Decimal, localcontext
 from fractions import Fraction
 
@@ -16,10 +15,10 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from isd.positive_real import certify
-from isd.pr_distance import nearest_pr
-from isd.synth import load_spec, main
 from isd.synthesis import Leaf, Parallel, Series, from_tree, round_trip_residual, synthesise
+from isd.synthesis.cli import load_spec, main
+from isd.synthesis.positive_real import certify
+from isd.synthesis.pr_distance import nearest_pr
 from isd.synthesis.synthesise import residual_limit
 
 KINDS = ("spring", "damper", "inerter")
@@ -72,7 +71,7 @@ def refused_as_floats(path) -> bool:
 
 
 def my_distance(n, d, n2, d2):
-    """Coefficient distance as isd.pr_distance defines it, written out again."""
+    """Coefficient distance as isd.synthesis.pr_distance defines it, written out again."""
     worst = 0
     for p, q in ((n, n2), (d, d2)):
         q = [Fraction(0)] * (len(p) - len(q)) + list(q) if len(q) < len(p) else list(q)
@@ -386,7 +385,7 @@ def test_certificates_print_no_nan_or_inf(num, den):
     c = certify(num, den)
     text = c.to_text() + json.dumps(c.to_dict(), ensure_ascii=False)
     assert not BARE.search(text), text
-    from isd.synth import _witness
+    from isd.synthesis.cli import _witness
     assert not BARE.search(_witness(c) or "")
 
 

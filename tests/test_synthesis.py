@@ -10,14 +10,23 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from rounding import EPS, modal_rounding_bound, rational_rel_bound, tree_rounding_bound
 
 from circuits import parse_file
-from isd.positive_real import certify
-from isd.synthesis import (FIVE_ELEMENT, FORMS, FormNotApplicable, Leaf, NotPositiveReal, Parallel,
-                           Series, from_tree, round_trip_residual, synthesise)
+from isd.synthesis import (
+    FORMS,
+    FormNotApplicable,
+    Leaf,
+    NotPositiveReal,
+    Parallel,
+    Series,
+    from_tree,
+    synthesise,
+)
 from isd.synthesis.netlists import mechanical_netlist
-from rounding import EPS, modal_rounding_bound, rational_rel_bound, tree_rounding_bound
+from isd.synthesis.positive_real import certify
 
 #: The study's parameters, read by the parser (t2_*: Table 2 as printed).
 PAPER = {p.name: p.value for p in parse_file(Path(__file__).resolve().parents[1] / "netlists"
@@ -27,7 +36,7 @@ S = 1j * np.logspace(-3, 3, 61) * 1.000123  # off the integer-born zeros
 
 
 def f13(c11, c22, c33, k11, b1):
-    """Formula 13 (BRIEF.md), typed in independently of isd.mechatronic."""
+    """Formula 13 (BRIEF.md), typed in independently of isd.synthesis.mechatronic."""
     num = [b1 * c11 * (c22 + c33), c11 * c22 * c33 + (c11 + c22 + c33) * k11 * b1,
            k11 * c22 * (c11 + c33)]
     den = [b1 * (c22 + c33), c22 * c33 + k11 * b1, k11 * c22]
@@ -80,6 +89,7 @@ def test_tree_and_nodal_admittance_agree():
 
 def test_lcapy_oracle_on_study():
     import lcapy
+
     from circuits import parse_string
     from circuits.writer import to_lcapy
 
@@ -95,8 +105,8 @@ def test_lcapy_oracle_on_study():
 
 
 def test_mna_round_trip_with_source_sign():
-    from circuits import Probe, parse_string
     from analog.ac import ac
+    from circuits import Probe, parse_string
 
     r = synthesise(*STUDY)
     f = np.logspace(-2, 3, 41)

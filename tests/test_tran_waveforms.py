@@ -18,7 +18,7 @@ import analog.transient as transient
 from analog.ngspice import run
 from analog.op import op
 from analog.transient import tran
-from circuits import NetlistError, TranSpec, parse_string
+from circuits import NetlistError, parse_string
 from circuits.writer import to_net
 
 RC_SIN = """RC low-pass driven by a delayed, damped sine with a phase

@@ -11,9 +11,9 @@ import subprocess
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from rounding import EPS, NGSPICE_PRINT
 
 from circuits.units import ValueSyntaxError, format_value, is_number, parse_value
-from rounding import EPS, NGSPICE_PRINT
 
 VALUES = [
     # every suffix, lower case

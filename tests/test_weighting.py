@@ -4,9 +4,9 @@ from decimal import Decimal
 import numpy as np
 import pytest
 import scipy.linalg as sla
-
-from isd.weighting import PARAMETERS, weighting
 from rounding import EPS, lu_solve_bound, rational_rel_bound
+
+from isd.ride.weighting import PARAMETERS, weighting
 
 # ISO 2631-1:1997 Table 3 (principal weightings) and Table 4 (additional weightings): weighting
 # factors × 1000 at the nominal one-third-octave centre frequencies, as printed

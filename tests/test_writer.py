@@ -336,9 +336,10 @@ def test_ngspice_flat_and_hierarchical_agree_with_closed_form(ngspice):
         np.testing.assert_allclose(res.ac["v(b)"], vb, rtol=1e-9)
     # one set of equations, perhaps numbered differently by ngspice's flattening: each run
     # within the LU rounding bound (Skeel's, on our MNA of the same circuit, ~2e-13)
+    from rounding import ac_direct_bound
+
     from analog.ac import ac
     from analog.mna import assemble
-    from rounding import ac_direct_bound
     system = assemble(net)
     x = ac(system, f, method="direct").x
     tol = 2 * ac_direct_bound(system, f, x)[:, system.node_row("out")]
@@ -452,6 +453,7 @@ Rg g 0 1k
 
 def test_lcapy_longer_prefixes_match_lcapy_grammar(lcapy):
     from lcapy.grammar import rules
+
     from circuits import lcapy_writer as writer
     types = {ln.split(":", 1)[1].split(";")[0].split()[0][:-4]
              for ln in rules.splitlines() if ":" in ln and ln.split(":", 1)[1].split()}

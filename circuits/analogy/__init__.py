@@ -6,7 +6,7 @@
 * :class:`MechanicalNetwork` — an immutable network that writes its
   force-current (mobility) netlist (:meth:`~MechanicalNetwork.to_net`, or a
   ``.subckt`` block, :meth:`~MechanicalNetwork.subckt_text`); :func:`mobility_cards`
-  is the one card writer (``isd.synthesis`` and ``isd.mechatronic`` write
+  is the one card writer (``isd.synthesis`` and ``isd.synthesis.mechatronic`` write
   through it);
 * :func:`read_mechanical` — a mobility netlist read back as mechanics, each
   element's reading stated, impossible readings reported with ``path:line:col``;
@@ -19,9 +19,23 @@ teaching command line.  Nothing here imports ``analog``, ``isd``, lcapy or
 matplotlib.
 """
 from .dual import ForceVoltage, to_force_voltage
-from .mechanics import (ANALOGY, AnalogyRow, Damper, DisplacementSource, ElectricalElement,
-                        Follower, ForceSource, Inerter, Mass, MechanicalElement, MechanicalError,
-                        MechanicalSource, MechatronicInerter, Spring, VelocitySource)
+from .mechanics import (
+                        ANALOGY,
+                        AnalogyRow,
+                        Damper,
+                        DisplacementSource,
+                        ElectricalElement,
+                        Follower,
+                        ForceSource,
+                        Inerter,
+                        Mass,
+                        MechanicalElement,
+                        MechanicalError,
+                        MechanicalSource,
+                        MechatronicInerter,
+                        Spring,
+                        VelocitySource,
+)
 from .network import DEFAULT_AC, MechanicalNetwork, electrical, mobility_cards
 from .reading import ElementReading, NodeReading, Reading, read_mechanical
 

@@ -10,13 +10,13 @@ import sys
 from typing import Sequence, TextIO
 
 from .. import fileio
+from ..cliutil import add_out, add_version
 from ..errors import NetlistError
 from ..parser import parse_file
 from ..writer import analysis_card
 from . import text as tx
 from .mechanics import ANALOGY, MechanicalError
 from .reading import read_mechanical
-from ..cliutil import add_out, add_version
 
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
 

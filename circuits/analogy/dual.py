@@ -29,17 +29,29 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Callable, Mapping, Sequence
 
 from ..elements import GROUND
 from ..netlist import Netlist
 from ..parser import parse_string
 from . import spice
-from .spice import two_port_text
-from .mechanics import (Damper, DisplacementSource, Follower, ForceSource, Inerter, Mass,
-                        MechanicalElement, MechanicalError, MechatronicInerter, Spring,
-                        VelocitySource)
-from .network import DEFAULT_AC, MechanicalNetwork
+from .mechanics import (
+    Damper,
+    DisplacementSource,
+    Follower,
+    ForceSource,
+    Inerter,
+    Mass,
+    MechanicalElement,
+    MechanicalError,
+    MechatronicInerter,
+    Spring,
+    VelocitySource,
+)
+from .spice import DEFAULT_AC, two_port_text
+
+if TYPE_CHECKING:  # pragma: no cover  (network imports this module)
+    from .network import MechanicalNetwork
 
 _HEADER = """\
 * Force-voltage (impedance) analogy: voltage = force [N], current = velocity [m/s].

@@ -9,12 +9,23 @@ from ..elements import GROUND
 from ..netlist import Netlist
 from ..parser import parse_string
 from . import spice
-from .spice import two_port_text
-from .mechanics import (Damper, DisplacementSource, ElectricalElement, Follower, ForceSource,
-                        Inerter, Mass, MechanicalElement, MechanicalError, MechatronicInerter,
-                        Spring, VelocitySource, normal_node)
-
-DEFAULT_AC = ".ac dec 100 0.1 100"
+from .dual import to_force_voltage
+from .mechanics import (
+    Damper,
+    DisplacementSource,
+    ElectricalElement,
+    Follower,
+    ForceSource,
+    Inerter,
+    Mass,
+    MechanicalElement,
+    MechanicalError,
+    MechatronicInerter,
+    Spring,
+    VelocitySource,
+    normal_node,
+)
+from .spice import DEFAULT_AC, two_port_text
 
 _HEADER = """\
 * Force-current (mobility) analogy: node voltage = velocity [m/s], branch current =
@@ -259,7 +270,6 @@ class MechanicalNetwork:
     def to_force_voltage(self, analyses: Sequence[str] = (DEFAULT_AC,),
                          velocities: Sequence[str] | None = None):
         """The force-voltage (impedance) netlist; see :func:`circuits.analogy.dual`."""
-        from .dual import to_force_voltage  # dual builds on this module
 
         return to_force_voltage(self, analyses, velocities)
 

@@ -22,7 +22,6 @@ from __future__ import annotations
 import re
 from collections import defaultdict
 from dataclasses import dataclass, field
-from typing import Literal
 
 from .. import elements as el
 from ..errors import Diagnostic, DiagnosticSink, NetlistError, SourceLoc
@@ -30,10 +29,22 @@ from ..lexer import card_text
 from ..netlist import Instance, Netlist
 from ..writer import TWO_PORT_BODIES
 from . import text as tx
-from .mechanics import (Damper, DisplacementSource, ElectricalElement, Follower, ForceSource,
-                        Inerter, Mass, MechanicalElement, MechanicalError, MechatronicInerter,
-                        Spring, VelocitySource)
+from .mechanics import (
+    Damper,
+    DisplacementSource,
+    ElectricalElement,
+    Follower,
+    ForceSource,
+    Inerter,
+    Mass,
+    MechanicalElement,
+    MechanicalError,
+    MechatronicInerter,
+    Spring,
+    VelocitySource,
+)
 from .network import MechanicalNetwork
+from .records import ElementReading, NodeReading
 
 __all__ = ["ElementReading", "NodeReading", "Reading", "read_mechanical"]
 
@@ -58,25 +69,6 @@ _REJECTED = {
                 "netlist the motor is the transformer 'motor' (a gyrator here would give "
                 "F/v = Z_e/km, orders of magnitude off)",
 }
-
-
-@dataclass(frozen=True)
-class ElementReading:
-    """One netlist element (or X instance) and what it means mechanically."""
-
-    card: str
-    statement: str
-    element: str | None
-    loc: SourceLoc = field(default=SourceLoc(), compare=False)
-
-
-@dataclass(frozen=True)
-class NodeReading:
-    """One node: mechanical point (voltage = velocity), electrical or auxiliary."""
-
-    node: str
-    statement: str
-    domain: Literal["mechanical", "electrical", "auxiliary"] = "mechanical"
 
 
 @dataclass(frozen=True)
@@ -110,6 +102,7 @@ class Reading:
         """Netlist names (as written) of the cards read as mechanical ``element``."""
         return tuple(r.card.split()[0] for r in self.elements
                      if r.element is not None and r.element.lower() == element.lower())
+
 
 
 def _is_library(netlist: Netlist, inst: Instance) -> bool:

@@ -24,6 +24,9 @@ _RESERVED = frozenset(FUNCTIONS) | frozenset(CONSTANTS) | {"time", "temp", "hert
                                                            "j", "x", "gnd"}
 
 
+#: The analysis card of a written netlist unless another is asked for.
+DEFAULT_AC = ".ac dec 100 0.1 100"
+
 #: The two-port library the writers inline (``transformer``, ``gyrator``, ``motor``,
 #: ``motor_fv``).
 TWO_PORTS = "twoports.lib"

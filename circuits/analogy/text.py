@@ -8,13 +8,25 @@ from typing import TYPE_CHECKING
 from .. import elements as el
 from ..netlist import Instance
 from . import spice
-from .mechanics import (Damper, DisplacementSource, ElectricalElement, Follower, ForceSource,
-                        Inerter, Mass, MechanicalElement, MechanicalSource, MechatronicInerter,
-                        Spring, VelocitySource)
+from .mechanics import (
+    Damper,
+    DisplacementSource,
+    ElectricalElement,
+    Follower,
+    ForceSource,
+    Inerter,
+    Mass,
+    MechanicalElement,
+    MechanicalSource,
+    MechatronicInerter,
+    Spring,
+    VelocitySource,
+)
+from .records import NodeReading
 
 if TYPE_CHECKING:  # pragma: no cover
     from .network import MechanicalNetwork
-    from .reading import NodeReading, Reading
+    from .reading import Reading
 
 ARROW = "→"
 _SUFFIX = {-15: "f", -12: "p", -9: "n", -6: "u", -3: "m", 0: "", 3: "k", 6: "meg", 9: "g",
@@ -134,10 +146,8 @@ def acts_as(x: ElectricalElement, km: float) -> str:
             "C": f"an inerter b = km·C = {q(km * x.value)} kg"}[x.kind]
 
 
-def node_readings(network: "MechanicalNetwork", aux: dict[str, str]) -> tuple["NodeReading", ...]:
+def node_readings(network: MechanicalNetwork, aux: dict[str, str]) -> tuple[NodeReading, ...]:
     """Node ↔ body map: which body's velocity each node voltage is."""
-    from .reading import NodeReading
-
     touching: dict[str, list[MechanicalElement]] = {n: [] for n in network.nodes}
     for e in network.elements:
         for n in e.nodes:

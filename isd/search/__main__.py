@@ -1,7 +1,7 @@
 import os
 import sys
 
-from .cli import main
+from isd.search.cli import main
 
 if __name__ == "__main__":  # not when a spawned worker process imports this module
     try:

@@ -15,8 +15,8 @@ import argparse
 import sys
 from typing import Sequence, TextIO
 
-from .enumerate import MAX_ELEMENTS, count, expression, networks
-from .task import B0_RANGE, CHECK_RTOL, RANGES, SETTINGS
+from isd.search.enumerate import MAX_ELEMENTS, count, expression, networks
+from isd.search.task import B0_RANGE, CHECK_RTOL, RANGES, SETTINGS
 
 #: Options of the search, ignored by --count and --list.
 SEARCH_OPTIONS = ("out", "workers", "scheduler", "scenarios", "particles", "iterations", "seed",
@@ -145,10 +145,9 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
 
 def _search(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from isd.errors import InputError
-
-    from .run import run_search
-    from .scenarios import load_scenarios
-    from .store import StoreError
+    from isd.search.run import run_search
+    from isd.search.scenarios import load_scenarios
+    from isd.search.store import StoreError
 
     try:
         scenarios = load_scenarios(args.scenarios) if args.scenarios else None
@@ -173,7 +172,7 @@ def _search(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
           f"{summary.seconds:.1f} s)", file=out)
     print(report(summary.path, args.max_elements), file=out, end="")
     try:
-        from .report import write_report
+        from isd.search.report import write_report
         written = write_report(summary.path.parent, args.max_elements)
         print(f"report: {summary.path.parent / written[0]}", file=out)
     except OSError as exc:
@@ -198,7 +197,7 @@ def _search(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
               f"one-design re-check differs by {r['netlist_check_rel']:.3g}", file=err)
     if summary.uncertified:
         print(f"warning: {len(summary.uncertified)} optimum(s) not certified positive-real by "
-              "isd.positive_real.certify (column pr_reason), e.g. "
+              "isd.synthesis.positive_real.certify (column pr_reason), e.g. "
               f"{summary.uncertified[0]['network']}: {summary.uncertified[0]['pr_reason']}",
               file=err)
     if summary.failures or summary.check_failures:
@@ -212,8 +211,8 @@ def _search(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 def report(path, max_elements: int) -> str:
     """Per scenario and element count: networks stored, feasible, and the best one."""
-    from .report import summarise
-    from .store import Store
+    from isd.search.report import summarise
+    from isd.search.store import Store
 
     with Store(path.parent) as store:
         rows = [r for r in store.rows() if r["elements"] <= max_elements]
@@ -225,11 +224,11 @@ def report(path, max_elements: int) -> str:
                      f"SWS {1e3 * r0['passive_sws']:.3f} mm)")
         lines.append(f"  {'n':>2} {'nets':>5} {'feas':>5} {'s=0':>5}  {'seat RMS':>8} "
                      f"{'reduct':>7} {'SWS/p':>6} {'J9':>6}  best network")
-        for n, count, feas, loops, b in table:
+        for n, nets, feas, loops, b in table:
             if b is None:
-                lines.append(f"  {n:>2} {count:>5} {0:>5} {loops:>5}  (none feasible)")
+                lines.append(f"  {n:>2} {nets:>5} {0:>5} {loops:>5}  (none feasible)")
                 continue
-            lines.append(f"  {n:>2} {count:>5} {len(feas):>5} {loops:>5}  {b['seat_rms']:>8.4f} "
+            lines.append(f"  {n:>2} {nets:>5} {len(feas):>5} {loops:>5}  {b['seat_rms']:>8.4f} "
                          f"{100 * b['reduction']:>6.2f}% {b['sws'] / b['passive_sws']:>6.3f} "
                          f"{b['formula9']:>6.4f}  {b['network']}")
     return "\n".join(lines) + ("\n" if lines else "")

@@ -51,7 +51,7 @@ def mechatronic_subckt(tnet: str, b0: float, km: float, name: str = "TMECH") -> 
         raise ValueError("no .subckt line in the network text")
     params = header.split("params:", 1)[1].strip() if "params:" in header else ""
     motor = two_port_text("motor")
-    return "\n".join([f"* b0 ∥ motor (transformer of ratio sqrt(km)) closed by the network mapped by "
+    return "\n".join(["* b0 ∥ motor (transformer of ratio sqrt(km)) closed by the network mapped by "
                       "Formula 14: R = km/c, L = km/k, C = b/km",
                       motor,
                       f".subckt {name} p n params: km={km!r} b0={b0!r} {params}".rstrip(),

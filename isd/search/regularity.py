@@ -9,7 +9,7 @@ A family is the set of admittances T(s) [N·s/m] of one network for all positive
 element values.  :func:`family_regularity` decides it on exact samples: integer
 element values (log-uniform over six decades, seeded by the network), the
 admittance's integer coefficients from :func:`isd.search.symbolic.admittance_poly`,
-and the exact certificate :func:`isd.positive_real.certify` on each.  A
+and the exact certificate :func:`isd.synthesis.positive_real.certify` on each.  A
 non-regular sample proves the family is not all regular (the witness values are
 returned); regular samples only support that it is.
 """
@@ -21,8 +21,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from .enumerate import Network, expression, parse_expression
-from .symbolic import admittance_poly, symbol_names
+from isd.search.enumerate import Network, expression, parse_expression
+from isd.search.symbolic import admittance_poly, symbol_names
 
 #: Samples per family.
 SAMPLES = 24
@@ -92,7 +92,7 @@ def family_regularity(net: Network | str, samples: int = SAMPLES) -> Regularity:
 
 @lru_cache(maxsize=4096)
 def _family_regularity(expr: str, samples: int) -> Regularity:
-    from isd.positive_real import certify
+    from isd.synthesis.positive_real import certify
 
     net = parse_expression(expr)
     names = symbol_names(net)

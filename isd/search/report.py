@@ -11,8 +11,7 @@ import io
 from pathlib import Path
 
 from circuits.fileio import write_atomic
-
-from .store import Store
+from isd.search.store import Store
 
 #: The study's network c11 ∥ [k11 — (c33 ∥ (c22 — b1))] in the search's notation.
 FIG3 = "c ∥ (k + (c ∥ (c + b)))"
@@ -41,8 +40,8 @@ def _conserved(row: dict) -> str | None:
     """The row's conserved mode (rows stored before the column existed: from the network)."""
     if row.get("conserved") is not None or row.get("status") in ("spring-loop", "inerter-cutset"):
         return row.get("conserved") or row["status"]
-    from .enumerate import parse_expression
-    from .task import conserved_mode
+    from isd.search.enumerate import parse_expression
+    from isd.search.task import conserved_mode
     return conserved_mode(parse_expression(row["network"]))
 
 
@@ -146,13 +145,12 @@ def _synthesised(directory: Path, row: dict) -> tuple[list[str], list[str]]:
     from fractions import Fraction
 
     from circuits.fileio import write_set
-
-    from ..mechatronic import km_study
-    from ..synth import Spec
-    from ..synthesis import SynthesisError, synthesise
-    from ..synthesis.outputs import build_outputs
-    from .enumerate import parse_expression
-    from .regularity import coefficients_at
+    from isd.search.enumerate import parse_expression
+    from isd.search.regularity import coefficients_at
+    from isd.synthesis import SynthesisError, synthesise
+    from isd.synthesis.cli import Spec
+    from isd.synthesis.mechatronic import km_study
+    from isd.synthesis.outputs import build_outputs
 
     values = json.loads(row["values"])
     net = parse_expression(row["network"])
@@ -184,7 +182,7 @@ def _synthesised(directory: Path, row: dict) -> tuple[list[str], list[str]]:
 
 def _rechecks(rows: list[dict]) -> list[str]:
     """How the optima's one-design re-checks went, naming the ill-conditioned ones."""
-    from .task import ill_conditioned, recheck_passed
+    from isd.search.task import ill_conditioned, recheck_passed
 
     checked = [r for r in rows if r.get("netlist_check_rel") is not None]
     if not checked:
@@ -217,7 +215,7 @@ def _regularity(rows: list[dict], best_by: dict[str, dict[int, dict]]) -> list[s
             nets.setdefault(r["network"], r)
     if not nets:
         return []
-    from .regularity import SAMPLES
+    from isd.search.regularity import SAMPLES
     lines = ["## Regularity (Jiang–Smith)", "",
              "A positive-real T(s) is regular when the smallest value of Re T(jω), or of "
              "Re 1/T(jω), is reached at ω = 0 or ω = ∞. Each network's family (all positive "
@@ -279,9 +277,8 @@ def _mechatronic(row: dict) -> tuple[str, float]:
 
     from analog.immittance import admittance
     from circuits import parse_string
-
-    from ..mechatronic import km_study
-    from .mechatronic import mechatronic_subckt
+    from isd.search.mechatronic import mechatronic_subckt
+    from isd.synthesis.mechatronic import km_study
 
     text = mechatronic_subckt(row["subckt"], float(row["b0"]), km_study())
     s = 2j * np.pi * np.logspace(-2, 3, 60)
@@ -299,9 +296,9 @@ def _schematic(directory: Path, row: dict) -> list[str]:
     import json
     import tempfile
 
-    from ..synthesis.drawing import schematic_png
-    from ..synthesis.network import Leaf, Parallel, Series, from_tree
-    from .enumerate import is_leaf, parse_expression
+    from isd.search.enumerate import is_leaf, parse_expression
+    from isd.synthesis.drawing import schematic_png
+    from isd.synthesis.network import Leaf, Parallel, Series, from_tree
 
     values = json.loads(row["values"]) if row.get("values") else {}
     kinds = {"c": "damper", "k": "spring", "b": "inerter"}

@@ -23,12 +23,20 @@ from pathlib import Path
 from typing import Callable, Iterable, Sequence, TextIO
 
 from isd.errors import InputError
-
-from .enumerate import expression, networks
-from .scenarios import Scenario, default_scenarios
-from .store import Store
-from .task import (B0_RANGE, RANGES, SETTINGS, evaluate, ill_conditioned, inline, make_task,
-                   recheck_passed, seat_template)
+from isd.search.enumerate import expression, networks
+from isd.search.scenarios import Scenario, default_scenarios
+from isd.search.store import Store
+from isd.search.task import (
+    B0_RANGE,
+    RANGES,
+    SETTINGS,
+    evaluate,
+    ill_conditioned,
+    inline,
+    make_task,
+    recheck_passed,
+    seat_template,
+)
 
 #: Tasks in flight per worker.
 IN_FLIGHT = 4
@@ -57,7 +65,7 @@ class Summary:
     check_failures : list of dict
         Stored rows of this search whose one-design re-check failed.
     uncertified : list of dict
-        Stored rows whose T(s) :func:`isd.positive_real.certify` does not certify.
+        Stored rows whose T(s) :func:`isd.synthesis.positive_real.certify` does not certify.
     ill_conditioned : list of dict
         Rows whose re-check exceeds a tolerance that is itself above
         :data:`isd.search.task.ILL_CONDITIONED` (an almost undamped mode): reported, not
@@ -148,7 +156,7 @@ def run_search(max_elements: int, out: str | Path, scenarios: Sequence[Scenario]
             summary.interrupted = len(todo) > limit
             todo = todo[:max(0, limit)]
         if todo:
-            from isd.models import NETLISTS
+            from isd.seat.models import NETLISTS
             texts = (seat_template(), inline(NETLISTS / "quarter_car.net"),
                      inline(NETLISTS / "seat_passive.net"))
             tasks = (make_task(n, sc.to_dict(), *texts, settings, seed) for n, sc in todo)
@@ -214,6 +222,9 @@ def _distributed(tasks: Iterable[dict], record: Callable[[dict], None], workers:
     import logging
     import signal
 
+    from circuits.lazy import require
+
+    require("distributed", "search", "the network search (Dask)")
     from distributed import Client, LocalCluster, as_completed
 
     cluster = None
@@ -268,7 +279,7 @@ class _Bar:
     """Progress over tasks: done/total, failures, elapsed and ETA (:class:`isd.progress.Bar`)."""
 
     def __init__(self, total: int, stream: TextIO, show: bool):
-        from ..progress import Bar
+        from isd.progress import Bar
         self.bar = Bar("search", total, show, stream)
         self.total, self.done, self.t0 = total, 0, time.perf_counter()
         self._draw(0)

@@ -22,7 +22,7 @@ from typing import Any
 
 from isd.errors import InputError
 
-#: ISO 8608 classes the search accepts (those of :data:`isd.road.ISO_CLASSES`).
+#: ISO 8608 classes the search accepts (those of :data:`isd.ride.road.ISO_CLASSES`).
 ROAD_CLASSES = "ABCDEFGH"
 #: The default scenarios: classes B, C, D at 36, 72, 108 km/h.
 DEFAULT_CLASSES = ("B", "C", "D")

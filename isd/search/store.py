@@ -29,7 +29,7 @@ reduction                 1 − seat_rms / passive_seat_rms
 formula9                  (BA/BAp + SWS/SWSp + T/Tp) / 3 at the optimum
 values                    JSON: element values [N·s/m, N/m, kg] and b0 [kg]
 metrics                   JSON: every metric of the optimum
-pr_certified              1 when :func:`isd.positive_real.certify` shows the T(s) of
+pr_certified              1 when :func:`isd.synthesis.positive_real.certify` shows the T(s) of
                           the stored network positive-real, exactly: coefficients
                           computed as rationals from its stored values, which the
                           subcircuit's own T(s) (MNA) matches to 1e-9

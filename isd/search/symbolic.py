@@ -40,7 +40,7 @@ from sympy import ZZ, Expr
 from sympy.polys.matrices import DomainMatrix
 from sympy.polys.rings import PolyElement, PolyRing, ring
 
-from .enumerate import KINDS, PARALLEL, Network, element_names, is_leaf, kind_counts
+from isd.search.enumerate import KINDS, PARALLEL, Network, element_names, is_leaf, kind_counts
 
 #: Seed of the random integer point at which generic ranks are evaluated.
 RANK_SEED = 20240531

@@ -30,7 +30,14 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any, Mapping
 
-from .enumerate import element_names, element_values, expression, parse_expression, size, subckt
+from isd.search.enumerate import (
+    element_names,
+    element_values,
+    expression,
+    parse_expression,
+    size,
+    subckt,
+)
 
 #: Prefix of the search's global parameters.
 PREFIX = "t_"
@@ -88,8 +95,8 @@ def seat_template(path: str | Path | None = None) -> str:
     ValueError
         The netlist lacks one of those lines.
     """
-    from isd.models import NETLISTS
-    from isd.networks import LIBRARY_FILE, SEAT_FILE
+    from isd.design.networks import LIBRARY_FILE, SEAT_FILE
+    from isd.seat.models import NETLISTS
 
     path = Path(path) if path is not None else NETLISTS / SEAT_FILE
     text = inline(path, skip=(LIBRARY_FILE,))
@@ -173,6 +180,9 @@ def evaluate(task: Mapping[str, Any]) -> dict[str, Any]:
         ``{"ok": True, "row": {...}}`` (the columns of :mod:`isd.search.store`)
         or ``{"ok": False, "network", "scenario", "error", "seconds"}``.
     """
+    from circuits.lazy import require
+
+    require("threadpoolctl", "search", "the network search")
     from threadpoolctl import threadpool_limits
 
     t0 = time.perf_counter()
@@ -195,9 +205,9 @@ def evaluate(task: Mapping[str, Any]) -> dict[str, Any]:
 def _context(vehicle: str, passive: str, road_class: str, speed_kmh: float):
     """(drive filter, passive reference metrics) of a scenario."""
     from circuits import parse_string
-    from isd.models import netlist_metrics, vehicle_filter
-    from isd.road import Road
-    from isd.roles import roles_from_text
+    from isd.ride.road import Road
+    from isd.seat.models import netlist_metrics, vehicle_filter
+    from isd.seat.roles import roles_from_text
 
     car = parse_string(vehicle)
     drive = vehicle_filter(Road.iso(road_class, speed_kmh), car, roles_from_text(vehicle, car))
@@ -209,14 +219,13 @@ def _optimise(task: Mapping[str, Any], t0: float) -> dict[str, Any]:
     import numpy as np
 
     from circuits import parse_file
-    from isd.design import DesignSpace, Variable
-    from isd.models import netlist_metrics
-    from isd.networks_tf import declared_network_tf
-    from isd.optimize import Constraint, Objective, Problem, Settings, polish, pso
-    from isd.roles import roles_of
-
-    from .regularity import family_regularity
-    from .symbolic import mcmillan_degree
+    from isd.design.optimize import Constraint, Objective, Problem, Settings, polish, pso
+    from isd.design.space import DesignSpace, Variable
+    from isd.search.regularity import family_regularity
+    from isd.search.symbolic import mcmillan_degree
+    from isd.seat.models import netlist_metrics
+    from isd.seat.networks_tf import declared_network_tf
+    from isd.seat.roles import roles_of
 
     sc, st = task["scenario"], task["settings"]
     net = parse_expression(task["network"])
@@ -329,9 +338,8 @@ def exact_certificate(net, values: Mapping[str, float], tf_of_netlist):
 
     import numpy as np
 
-    from isd.positive_real import certify
-
-    from .regularity import coefficients_at
+    from isd.search.regularity import coefficients_at
+    from isd.synthesis.positive_real import certify
 
     num, den = coefficients_at(net, {k: Fraction(v) for k, v in values.items()})
     cert = certify(num, den)
@@ -429,7 +437,7 @@ def check_tolerance(net, drive=None, roles=None) -> float:
     from analog.statespace import state_space
     from analog.stochastic import augment, relax, solve_lyapunov
     from circuits import Probe
-    from isd.models import sws_system
+    from isd.seat.models import sws_system
 
     ss = state_space(assemble(net))
     systems = []

@@ -56,7 +56,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
-from .network import Leaf, Parallel, Series, Tree
+from isd.synthesis.network import Leaf, Parallel, Series, Tree
 
 __all__ = ["Form", "FIVE_ELEMENT", "five_element_forms", "first_order"]
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .network import Leaf, Network, Parallel, Tree
+from isd.synthesis.network import Leaf, Network, Parallel, Tree
 
 __all__ = ["bode_png", "schematic_png"]
 
@@ -120,7 +120,7 @@ def _draw(ax, t: Tree, x0: float, x1: float, y: float, units: dict[str, str]) ->
 
 def schematic_png(path: str, net: Network, title: str) -> None:
     """Draw a series–parallel network between its ports (left p, right n)."""
-    from .network import UNITS
+    from isd.synthesis.network import UNITS
 
     if net.tree is None:
         raise ValueError("schematic drawing needs the series-parallel tree")

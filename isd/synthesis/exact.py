@@ -7,7 +7,7 @@ steps on sympy polynomials over Q and returns a tree whose element values are
 exact ``Fraction`` s — its admittance equals T with no rounding at all — or None
 when a step would need an irrational value or a Bott–Duffin cycle (the 60-digit
 engine takes over).  Decisions are exact: "min Re F(jω) at an end" is
-P(x) − m·Q(x) ≥ 0 on [0, ∞) by Sturm counting (:mod:`isd.positive_real`).
+P(x) − m·Q(x) ≥ 0 on [0, ∞) by Sturm counting (:mod:`isd.synthesis.positive_real`).
 """
 from __future__ import annotations
 
@@ -15,9 +15,9 @@ from fractions import Fraction
 
 import sympy as sp
 
-from ..errors import IsdError
-from ..positive_real import _even_part, _in_x, _nonneg
-from .network import Leaf, Parallel, Series, Tree, combine
+from isd.errors import IsdError
+from isd.synthesis.network import Leaf, Parallel, Series, Tree, combine
+from isd.synthesis.positive_real import _even_part, _in_x, _nonneg
 
 __all__ = ["realise_exact"]
 

@@ -17,8 +17,8 @@ from __future__ import annotations
 import mpmath
 from mpmath import mp, mpf
 
-from .general import DPS, SynthesisFailure, _divmod, _eval, _roots, _trim, to_mpf
-from .network import Leaf, Parallel, Series, Tree
+from isd.synthesis.general import DPS, SynthesisFailure, _divmod, _eval, _roots, _trim, to_mpf
+from isd.synthesis.network import Leaf, Parallel, Series, Tree
 
 __all__ = ["foster"]
 

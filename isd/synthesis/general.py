@@ -36,8 +36,8 @@ from fractions import Fraction
 import mpmath
 from mpmath import mp, mpf
 
-from ..errors import IsdError
-from .network import Leaf, Parallel, Series, Tree, combine
+from isd.errors import IsdError
+from isd.synthesis.network import Leaf, Parallel, Series, Tree, combine
 
 __all__ = ["SynthesisFailure", "realise", "EngineStats", "to_mpf"]
 

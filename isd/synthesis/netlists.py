@@ -17,8 +17,7 @@ runs unmodified in ngspice 39 and in this project's parser.
 from __future__ import annotations
 
 from circuits.analogy import VelocitySource
-
-from .network import Network
+from isd.synthesis.network import Network
 
 __all__ = ["AC_CARD", "NOOPAC", "mechanical_netlist", "network_lib", "bench_nodes"]
 

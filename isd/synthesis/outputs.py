@@ -10,10 +10,10 @@ import math
 
 import numpy as np
 
-from .netlists import mechanical_netlist, network_lib
-from .network import UNITS
-from .selfcheck import SelfCheckFailed, bench_check
-from .synthesise import FORMS, Synthesis, residual_limit
+from isd.synthesis.netlists import mechanical_netlist, network_lib
+from isd.synthesis.network import UNITS
+from isd.synthesis.selfcheck import SelfCheckFailed, bench_check
+from isd.synthesis.synthesise import FORMS, Synthesis, residual_limit
 
 __all__ = ["build_outputs", "mna_response", "BODE_FREQS"]
 
@@ -23,8 +23,8 @@ BODE_FREQS = np.logspace(-2, 3, 201)
 
 def mna_response(netlist_text: str, freqs: np.ndarray, probe: str = "i(vseat)") -> np.ndarray:
     """``probe`` of a test-bench netlist by our MNA solver at ``freqs`` [Hz]."""
-    from circuits import parse_string
     from analog.ac import ac
+    from circuits import parse_string
 
     return ac(parse_string(netlist_text), freqs, probes=[probe])[probe]
 
@@ -42,9 +42,14 @@ def build_outputs(spec, syn: Synthesis, outdir: str) -> tuple[dict[str, str | by
     """File name → content, and the summary printed by the CLI."""
     from circuits import parse_string
     from circuits.writer import to_lcapy, to_ngspice
-
-    from ..mechatronic import E_KIND, E_UNIT, electrical_netlist, mechatronic_lib, to_electrical
-    from .drawing import bode_png, schematic_png
+    from isd.synthesis.drawing import bode_png, schematic_png
+    from isd.synthesis.mechatronic import (
+        E_KIND,
+        E_UNIT,
+        electrical_netlist,
+        mechatronic_lib,
+        to_electrical,
+    )
 
     net, cert = syn.network, syn.certificate
     title = f"{spec.name}: synthesised T(s), {net.describe()}"
@@ -132,7 +137,7 @@ def _repair_lines(rep) -> list[str]:
     lo, hi = rep.omega_range
     return ["## Tolerance mode", "",
             "T(s) as given is not used: the nearest positive-real function found "
-            "(`isd.pr_distance`) is realised instead.", "",
+            "(`isd.synthesis.pr_distance`) is realised instead.", "",
             *[f"* {x}" for x in rep.steps],
             f"* relative coefficient change: {rep.coefficient_change:.3g}",
             f"* max |ΔT(jω)|/|T(jω)| for ω = {lo:.3g}…{hi:.3g} rad/s: {rep.response_change:.3g}",
@@ -155,7 +160,7 @@ def _repair_dict(rep) -> dict | None:
 
 
 def _report(spec, syn: Synthesis, enet, res_m: float, res_e: float) -> str:
-    from ..mechatronic import E_KIND, E_UNIT
+    from isd.synthesis.mechatronic import E_KIND, E_UNIT
 
     net, cert = syn.network, syn.certificate
     lines = [f"# Synthesis report: {spec.name}", "",

@@ -29,8 +29,8 @@ import numpy as np
 import scipy.linalg as sla
 import sympy as sp
 
-from ..errors import IsdError
-from ..pr_text import fmt_num
+from isd.errors import IsdError
+from isd.synthesis.pr_text import fmt_num
 
 __all__ = ["Check", "SelfCheckFailed", "bench_check"]
 

@@ -15,13 +15,13 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from ..errors import IsdError
-from ..positive_real import Certificate, certify
-from .catalogue import FIVE_ELEMENT, first_order, five_element_forms
-from .foster import foster
-from .exact import realise_exact
-from .general import EngineStats, SynthesisFailure, realise
-from .network import Network, from_tree
+from isd.errors import IsdError
+from isd.synthesis.catalogue import FIVE_ELEMENT, first_order, five_element_forms
+from isd.synthesis.exact import realise_exact
+from isd.synthesis.foster import foster
+from isd.synthesis.general import EngineStats, SynthesisFailure, realise
+from isd.synthesis.network import Network, from_tree
+from isd.synthesis.positive_real import Certificate, certify
 
 __all__ = ["FORMS", "Synthesis", "SynthesisError", "NotPositiveReal", "FormNotApplicable",
            "synthesise", "round_trip_residual", "residual_limit"]
@@ -82,7 +82,7 @@ class Synthesis:
         realised (the repaired one in tolerance mode).
     bott_duffin_cycles : int
     repair : Repair or None
-        Tolerance mode: what moved from the given T (:mod:`isd.pr_distance`).
+        Tolerance mode: what moved from the given T (:mod:`isd.synthesis.pr_distance`).
     """
 
     network: Network
@@ -151,7 +151,7 @@ def synthesise(numerator, denominator, form: str = "auto",
     form : str
         A :data:`FORMS` key.
     tolerance : float, optional
-        Tolerance mode (:func:`isd.pr_distance.nearest_pr`): when T is not PR but a
+        Tolerance mode (:func:`isd.synthesis.pr_distance.nearest_pr`): when T is not PR but a
         PR function lies within this relative coefficient change, realise that one
         (``Synthesis.repair`` says what moved); near-common pole–zero factors within
         it are cancelled.  None (default): exact, T must be PR as given.
@@ -175,7 +175,7 @@ def synthesise(numerator, denominator, form: str = "auto",
         raise FormNotApplicable(f"unknown form '{form}'; known forms: {', '.join(FORMS)}")
     repair = None
     if tolerance is not None:
-        from ..pr_distance import nearest_pr
+        from isd.synthesis.pr_distance import nearest_pr
 
         repair, best = nearest_pr(numerator, denominator, tolerance)
         if repair is None:

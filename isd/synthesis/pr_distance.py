@@ -8,7 +8,7 @@ repairs and returns the one with the smallest relative coefficient change, if it
 is within the tolerance.
 
 "Nearest" here means the smallest *coefficient distance* among these candidates,
-each decided PR by the exact certificate (:func:`isd.positive_real.certify`):
+each decided PR by the exact certificate (:func:`isd.synthesis.positive_real.certify`):
 
 1. **root projection** — zeros and poles are computed at 60 digits; a zero and a
    pole closer than ``tol·|pole|`` are both moved to their midpoint (an exact
@@ -39,7 +39,7 @@ import mpmath
 import sympy as sp
 from mpmath import mp, mpf
 
-from .positive_real import Certificate, certify
+from isd.synthesis.positive_real import Certificate, certify
 
 __all__ = ["Repair", "nearest_pr", "coefficient_distance", "response_distance"]
 

@@ -1,7 +1,7 @@
 """Batched exact ride-comfort metrics of many designs of any seat netlist.
 
 The netlist is the model: a :class:`DesignSpace` parses it once, takes its
-roles from its ``*@`` declarations (:mod:`isd.roles`), lets any global
+roles from its ``*@`` declarations (:mod:`isd.seat.roles`), lets any global
 ``.param`` vary (:class:`Variable`), and evaluates N designs at once —
 element values vectorised (:mod:`circuits.parametric`), MNA stamped for all
 designs (:mod:`analog.batch`), reduced exactly (:mod:`analog.reduction`) and
@@ -33,10 +33,8 @@ from analog.reduction import Reducer
 from analog.stochastic import ShapingFilter
 from circuits import Netlist, Probe
 from circuits.parametric import Parametric
-
-from .errors import SpecError
-from .roles import Roles, roles_of
-
+from isd.errors import SpecError
+from isd.seat.roles import Roles, roles_of
 
 
 @dataclass(frozen=True)
@@ -87,7 +85,7 @@ class Variable:
 class Metrics:
     """Metrics of N designs: name → array (N,), plus which designs are valid.
 
-    The names are :meth:`isd.comfort_metrics.ComfortMetrics.named`'s (``rms.<probe>``,
+    The names are :meth:`isd.ride.comfort_metrics.ComfortMetrics.named`'s (``rms.<probe>``,
     ``wk.<probe>``, ``sws``, ``transmissibility``, ``seat_factor``); :meth:`comfort`
     gives the batch as the one comfort result object.
     """
@@ -96,10 +94,10 @@ class Metrics:
     valid: np.ndarray
     seat: str | None = None  # the declared transmissibility seat probe
 
-    def comfort(self) -> "ComfortMetrics":
-        """These metrics as a batched :class:`~isd.comfort_metrics.ComfortMetrics` (NaN
+    def comfort(self) -> "ComfortMetrics":  # noqa: F821  (imported in the body: lazily)
+        """These metrics as a batched :class:`~isd.ride.comfort_metrics.ComfortMetrics` (NaN
         where a metric was not computed: no declared SWS, transmissibility or Wk)."""
-        from .comfort_metrics import ComfortMetrics
+        from isd.ride.comfort_metrics import ComfortMetrics
         n = len(self.valid)
         nan = np.full(n, np.nan)
         v = {k: np.real(x) for k, x in self.values.items()}
@@ -130,7 +128,7 @@ class Metrics:
 
     def plot(self, ax=None):
         """Each metric against the design index (matplotlib, lazily)."""
-        from .plotting import plot_metrics
+        from isd.plotting import plot_metrics
         return plot_metrics(self, ax=ax)
 
 
@@ -143,7 +141,7 @@ class DesignSpace:
         The seat (or vehicle + seat) circuit, parsed once.
     drive : ShapingFilter
         White noise → the value of the input source (e.g. the road through a
-        quarter car, :func:`isd.models.base_filter`, or the road itself).
+        quarter car, :func:`isd.seat.models.base_filter`, or the road itself).
     variables : sequence of str
         Global ``.param`` names that vary between designs (may be empty).
     roles : Roles, optional
@@ -193,7 +191,7 @@ class DesignSpace:
         bss = self.reducer(batch)
         systems, finite = output_systems(bss, self._L, self._kinds, self._structural)
         if weighted:
-            from .comfort import append_filter
+            from isd.ride.comfort import append_filter
             rows = [self.probe_names.index(p) for p in weighted]
             systems = [(idx,) + append_filter(A, B, C, rows, "wk") for idx, A, B, C in systems]
             finite = np.concatenate([finite, finite[:, rows]], axis=1)

@@ -1,6 +1,6 @@
 """Run an optimisation specification: build, search, polish, check (numerics only).
 
-:func:`build` turns a :class:`isd.spec.Spec` into a :class:`isd.optimize.Problem`
+:func:`build` turns a :class:`isd.design.spec.Spec` into a :class:`isd.optimize.Problem`
 (netlists parsed once, roles from their declarations, the road drive one-way
 through a vehicle netlist or two-way in one netlist); :func:`run` searches,
 polishes and checks the optimum through the one-design netlist path.
@@ -13,14 +13,13 @@ import numpy as np
 
 from circuits import Netlist, parse_file
 from circuits.parametric import Parametric
-
-from . import optimize as op
-from .design import DesignSpace, Variable
-from .errors import CheckError, SpecError
-from .models import netlist_metrics, vehicle_filter
-from .road import Road
-from .roles import roles_of
-from .spec import Spec
+from isd.design import optimize as op
+from isd.design.space import DesignSpace, Variable
+from isd.design.spec import Spec
+from isd.errors import CheckError, SpecError
+from isd.ride.road import Road
+from isd.seat.models import netlist_metrics, vehicle_filter
+from isd.seat.roles import roles_of
 
 #: Largest relative difference allowed between the batched and the one-design path.
 NETLIST_CHECK_RTOL = 1e-9

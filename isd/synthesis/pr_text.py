@@ -1,6 +1,6 @@
 """Formatting of positive-real certificates, and the study's Formula 11.
 
-Split out of :mod:`isd.positive_real` (which re-exports :func:`formula11`): numbers in
+Split out of :mod:`isd.synthesis.positive_real` (which re-exports :func:`formula11`): numbers in
 certificates are printed in words when they are not finite ("∞", "none"), never as
 ``inf``/``nan``/``nan+nanj``.
 """

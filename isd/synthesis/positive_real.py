@@ -35,7 +35,7 @@ from typing import Sequence
 import numpy as np
 import sympy as sp
 
-from .pr_text import fmt_complex, fmt_num, formula11, json_value
+from isd.synthesis.pr_text import fmt_complex, fmt_num, formula11, json_value
 
 __all__ = ["Condition", "Certificate", "certify", "formula11", "coefficients"]
 
@@ -153,7 +153,7 @@ class Certificate:
 
     def plot(self, ax=None):
         """Re T(jω) [N·s/m] against ω [rad/s], its minimum marked (matplotlib, lazily)."""
-        from .plotting import plot_certificate
+        from isd.plotting import plot_certificate
         return plot_certificate(self, ax=ax)
 
     def to_text(self) -> str:

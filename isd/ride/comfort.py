@@ -32,9 +32,9 @@ import numpy as np
 from analog.statespace import StateSpace
 from analog.stochastic import variance_batch
 from analog.transient import recurrence
-
-from .comfort_metrics import ComfortMetrics
-from .weighting import Part, Weighting, weighting as iso_weighting
+from isd.ride.comfort_metrics import ComfortMetrics
+from isd.ride.weighting import Part, Weighting
+from isd.ride.weighting import weighting as iso_weighting
 
 Filter = str | Weighting | tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 OnUnstable = Literal["raise", "inf"]
@@ -84,7 +84,7 @@ def _filter_ss(filt: Filter, part: Part) -> tuple[np.ndarray, ...]:
 def weighted(a: np.ndarray, dt: float, weighting: Filter = "wk", part: Part = "total") -> np.ndarray:
     """Frequency-weighted signal: ``a`` (..., K) sampled every ``dt`` [s] through a filter.
 
-    The analogue filter (default ISO 2631-1 Wk, :mod:`isd.weighting`) is
+    The analogue filter (default ISO 2631-1 Wk, :mod:`isd.ride.weighting`) is
     discretised *exactly* for a first-order hold (the input joined linearly
     between samples): per-mode first-order recursions built from the matrix
     exponential of its state space (:func:`analog.transient.recurrence`).
@@ -102,7 +102,7 @@ def weighted(a: np.ndarray, dt: float, weighting: Filter = "wk", part: Part = "t
         Weighting name (``"wk"``, ``"wd"``, ...), a :class:`Weighting`, or any
         SISO state space.
     part : {"total", "band", "weighting"}
-        Part of a named ISO weighting (see :func:`isd.weighting.weighting`).
+        Part of a named ISO weighting (see :func:`isd.ride.weighting.weighting`).
 
     Returns
     -------

@@ -35,8 +35,7 @@ from typing import Mapping
 from circuits import Netlist, Probe, Source
 from circuits.annotations import Annotation, read_annotations
 from circuits.errors import Diagnostic, SourceLoc
-
-from .errors import RoleError
+from isd.errors import RoleError
 
 _NAME = re.compile(r"[a-z_][a-z0-9_]*\Z")
 KEYS = ("input", "probe", "sws", "transmissibility", "output", "network")

@@ -12,9 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from circuits import GROUND, Netlist
-
-from .errors import RoleError
-from .roles import Roles, roles_of
+from isd.errors import RoleError
+from isd.seat.roles import Roles, roles_of
 
 
 def declared_network_tf(net: Netlist, roles: Roles | None = None) -> tuple[np.ndarray, np.ndarray]:

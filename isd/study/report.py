@@ -7,8 +7,13 @@ from pathlib import Path
 import numpy as np
 
 from circuits.fileio import write_set
-
-from .study import PAPER_TABLE5, StudyResult, improvements, paper_recomputed, sweep_peaks
+from isd.study.pipeline import (
+    PAPER_TABLE5,
+    StudyResult,
+    improvements,
+    paper_recomputed,
+    sweep_peaks,
+)
 
 PARTS = ("head", "upper_trunk", "viscera", "pelvis", "seat")
 LABEL = {"head": "head", "upper_trunk": "upper trunk", "viscera": "viscera", "pelvis": "pelvis",

@@ -9,11 +9,12 @@ import argparse
 import sys
 from pathlib import Path
 from typing import Sequence
+
 from circuits.cliutil import add_out, add_version, unwritable
 
 
 def _epilog() -> str:
-    from .config import config_help
+    from isd.study.config import config_help
     return (config_help() + "\n\nexit codes: 0 ok; 2 bad configuration (the key is named) or "
             "--out not empty without --force;\n  3 a self-check failed or the optimum could not "
             "be realised; 4 --out cannot be written")
@@ -34,7 +35,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from dataclasses import replace
 
-    from .config import ConfigError, load_config
+    from isd.study.config import ConfigError, load_config
     try:
         config = load_config(args.config)
         if args.seed is not None:
@@ -56,10 +57,9 @@ def main(argv: Sequence[str] | None = None) -> int:
               "another --out", file=sys.stderr)
         return 2
     from circuits import NetlistError
-
-    from . import report
-    from .study import run
-    from .errors import CheckError, InputError, error_text
+    from isd.errors import CheckError, InputError, error_text
+    from isd.study import report
+    from isd.study.pipeline import run
     try:
         result = run(config)
     except (NetlistError, FileNotFoundError, InputError) as exc:
@@ -105,10 +105,10 @@ def _synthesise(result, out: Path) -> dict[str, str | bytes] | None:
     import json
     from fractions import Fraction
 
-    from .synth import Spec, default_km
-    from .synthesis import SynthesisError, synthesise
-    from .synthesis.outputs import build_outputs
-    from .synthesis.selfcheck import SelfCheckFailed
+    from isd.synthesis import SynthesisError, synthesise
+    from isd.synthesis.cli import Spec, default_km
+    from isd.synthesis.outputs import build_outputs
+    from isd.synthesis.selfcheck import SelfCheckFailed
 
     best = result.optimized
     target = out / "optimized"

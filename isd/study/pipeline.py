@@ -4,7 +4,7 @@ On the bundled default (the paper's parameters) it reads the models from
 ``netlists/`` (roles from their ``*@`` declarations), reproduces the study
 (Table 5, acceleration PSDs, the sinusoidal sweep, the k1 × b0 sensitivity
 map), optimises the seat's network values and b0 on the netlist itself
-(:mod:`isd.design`, :mod:`isd.optimize`), repeats the comparison with the seat
+(:mod:`isd.design.space`, :mod:`isd.optimize`), repeats the comparison with the seat
 loading the vehicle (two-way coupling), checks the optimum by three further
 methods, and writes a report.
 
@@ -26,15 +26,14 @@ from analog.statespace import state_space
 from analog.stochastic import augment, filter_variance, simulate, stationary
 from circuits import Probe
 from circuits.parametric import Parametric
-
-from . import optimize as op
-from .comfort import append_filter, stationary_variance, vdv, vdv_gaussian
-from .config import StudyConfig
-from .design import DesignSpace, Variable
-from .errors import CheckError
-from .models import COUPLED, SEATS, base_filter, load, netlist_metrics, seat_response
-from .road import Road
-from .roles import roles_of
+from isd.design import optimize as op
+from isd.design.space import DesignSpace, Variable
+from isd.errors import CheckError
+from isd.ride.comfort import append_filter, stationary_variance, vdv, vdv_gaussian
+from isd.ride.road import Road
+from isd.seat.models import COUPLED, SEATS, base_filter, load, netlist_metrics, seat_response
+from isd.seat.roles import roles_of
+from isd.study.config import StudyConfig
 
 #: Table 5 of the study as printed: RMS [m/s²] passive, ISD, improvement [%].
 PAPER_TABLE5 = {
@@ -48,8 +47,8 @@ SPEC = "optimize_seat.toml"
 
 
 def _variables() -> tuple[Variable, ...]:
-    from .models import NETLISTS
-    from .spec import load_spec
+    from isd.design.spec import load_spec
+    from isd.seat.models import NETLISTS
     return tuple(Variable(*v) for v in load_spec(NETLISTS / SPEC).variables)
 
 
@@ -61,7 +60,7 @@ CHECKS = {"batched_vs_netlist_rel": 1e-9, "integral_vs_exact_rel": 1e-3, "simula
 
 @dataclass(frozen=True)
 class StudyResult:
-    """Numbers of one study run (figures and files are written by isd.report)."""
+    """Numbers of one study run (figures and files are written by isd.study.report)."""
 
     config: StudyConfig
     road: Road
@@ -192,7 +191,7 @@ def _netlist_rel(r: op.Result, net, drive) -> float:
 
 def _transfer(net, roles) -> dict[str, list[float]]:
     """T(s) of the optimum's network (numerator, denominator, highest power first) [N·s/m]."""
-    from .networks_tf import declared_network_tf
+    from isd.seat.networks_tf import declared_network_tf
     num, den = declared_network_tf(net)
     return {"numerator": [float(x) for x in num], "denominator": [float(x) for x in den]}
 
@@ -211,7 +210,7 @@ def _psds(reduced, base, roles) -> dict[str, np.ndarray]:
 
 def _sweeps(nets, vehicle, roles) -> dict[str, np.ndarray]:
     """|a_part / a_base| for a harmonic base motion, and through the quarter car (Figs. 8–9)."""
-    from .transmissibility import transmissibility
+    from isd.seat.transmissibility import transmissibility
     f = np.logspace(np.log10(0.5), np.log10(20.0), 976)
     out = {"freq": f}
     parts = ("head", "viscera", "seat")
@@ -325,7 +324,3 @@ def sweep_peaks(sweep: dict[str, np.ndarray], low: float = 8.0,
                      "reduction": 100 * (1 - isd.max() / pas.max())}
     return out
 
-
-if __name__ == "__main__":
-    from .study_cli import main
-    raise SystemExit(main())

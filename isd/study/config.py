@@ -9,10 +9,10 @@ import json
 import os
 from dataclasses import dataclass, field, fields
 
-from circuits.cliutil import finite_number as _num, shown
-
-from .errors import InputError
-from .road import ISO_CLASSES, WHITE_NOISE
+from circuits.cliutil import finite_number as _num
+from circuits.cliutil import shown
+from isd.errors import InputError
+from isd.ride.road import ISO_CLASSES, WHITE_NOISE
 
 
 class ConfigError(InputError):

@@ -2,23 +2,22 @@
 
 The netlists are the source of truth: every model here is a `.net` file parsed
 by ``circuits``, its roles read from its ``*@`` declarations
-(:mod:`isd.roles`), and reduced exactly by ``analog``.  One-way coupling (the
+(:mod:`isd.seat.roles`), and reduced exactly by ``analog``.  One-way coupling (the
 study's): a vehicle netlist turns the road into the seat's base velocity
 (:func:`vehicle_filter`), which drives the seat netlist.  Two-way coupling: one
 netlist holds vehicle and seat, driven by the road directly.
 
 :func:`netlist_metrics` evaluates one design through the generalized-Schur
 state-space reduction and dense Lyapunov solves — a path independent of the
-batched design loop (:mod:`isd.design`), against which it is checked.
+batched design loop (:mod:`isd.design.space`), against which it is checked.
 
 Conventions: mobility analogy (node voltage = velocity [m/s], branch current =
-force [N]); road input from :class:`isd.road.Road` with its stated white-noise
+force [N]); road input from :class:`isd.ride.road.Road` with its stated white-noise
 convention; RMS values are exact stationary values.
 """
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -30,10 +29,9 @@ from analog.mna import assemble
 from analog.statespace import StateSpace, state_space
 from analog.stochastic import ShapingFilter, augment, cascade, relax, solve_lyapunov, stationary
 from circuits import Netlist, Probe, parse_file
-
-from .comfort import ComfortMetrics, append_filter, stationary_variance
-from .road import Road
-from .roles import Roles, roles_of
+from isd.ride.comfort import ComfortMetrics, append_filter, stationary_variance
+from isd.ride.road import Road
+from isd.seat.roles import Roles, roles_of
 
 #: The bundled netlists (package data of :mod:`netlists`).
 NETLISTS = netlists.directory()
@@ -81,7 +79,7 @@ def base_filter(road: Road, params: Mapping[str, float] | None = None) -> Shapin
 
 def netlist_metrics(netlist: Netlist | StateSpace, drive: ShapingFilter,
                     roles: Roles | None = None, weighted: Sequence[str] = ()) -> dict[str, float]:
-    """Metrics of one design (names as in :mod:`isd.design`), by the one-design path.
+    """Metrics of one design (names as in :mod:`isd.design.space`), by the one-design path.
 
     Accelerations from the derivative outputs of the exact state space, the
     working space from ``∫ (v(a) − v(b)) dt = C A⁻¹ ξ`` of the augmented system
@@ -138,7 +136,7 @@ def sws_system(ss: StateSpace, drive: ShapingFilter, roles: Roles):
 
 def seat_response(seat: Netlist | StateSpace, base: ShapingFilter,
                   roles: Roles | None = None) -> ComfortMetrics:
-    """The study's view of :func:`netlist_metrics` as :class:`isd.comfort.ComfortMetrics`:
+    """The study's view of :func:`netlist_metrics` as :class:`isd.ride.comfort.ComfortMetrics`:
     RMS per declared probe [m/s²], SWS [m], T [-], Wk RMS of the seat and base [m/s²] and
     SEAT [%] (the declared transmissibility pair)."""
     ss = seat if isinstance(seat, StateSpace) else state_space(assemble(seat))

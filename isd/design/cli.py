@@ -56,10 +56,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from circuits import NetlistError
     from circuits.fileio import write_set
-
-    from .errors import CheckError, InputError, error_text
-    from .runspec import run
-    from .spec import load_spec
+    from isd.design.runspec import run
+    from isd.design.spec import load_spec
+    from isd.errors import CheckError, InputError, error_text
     try:
         spec = load_spec(args.spec)
     except InputError as exc:

@@ -39,8 +39,8 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import SpecError
-from .road import ISO_CLASSES, WHITE_NOISE
+from isd.errors import SpecError
+from isd.ride.road import ISO_CLASSES, WHITE_NOISE
 
 TOP_KEYS = {"netlist", "reference", "input", "variables", "objective", "constraints",
             "optimizer", "roles", "params"}
@@ -71,7 +71,7 @@ class Spec:
     init : bool
         Seed one particle with the netlist's own values.
     roles : dict
-        Role overrides (see :meth:`isd.roles.Roles.override`).
+        Role overrides (see :meth:`isd.seat.roles.Roles.override`).
     params : dict
         ``.param`` overrides for every netlist of the spec.
     """
@@ -233,7 +233,7 @@ def _netlist(value, key: str, base: Path, required: bool = False) -> Path | None
     cand = p if p.is_absolute() else base / p
     if cand.is_file():
         return cand
-    from .models import NETLISTS
+    from isd.seat.models import NETLISTS
     if (NETLISTS / value).is_file():
         return NETLISTS / value
     raise SpecError(f"{key}: no file '{value}' (looked in {base} and the bundled netlists/)")

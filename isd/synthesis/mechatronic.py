@@ -30,13 +30,16 @@ import math
 from dataclasses import dataclass, field
 
 import netlists
-from circuits.analogy import (ElectricalElement, MechanicalNetwork, MechatronicInerter,
-                              VelocitySource)
+from circuits.analogy import (
+    ElectricalElement,
+    MechanicalNetwork,
+    MechatronicInerter,
+    VelocitySource,
+)
 from circuits.elements import GROUND
 from circuits.library import lib_param
-
-from .synthesis.netlists import AC_CARD, NOOPAC
-from .synthesis.network import Leaf, Network, Parallel, Series, Tree, element
+from isd.synthesis.netlists import AC_CARD, NOOPAC
+from isd.synthesis.network import Leaf, Network, Parallel, Series, Tree, element
 
 __all__ = ["PAPER_PARAMS", "paper_param", "km_study", "b0_study", "table2", "table3", "table4",
            "KM_STUDY", "B0_STUDY", "TABLE2", "TABLE3", "TABLE4", "ElectricalElement",
@@ -220,7 +223,7 @@ def formula13(c11: float, c22: float, c33: float, k11: float, b1: float):
 
 def table3_network() -> Network:
     """Table 3's element values on the Fig. 3 topology."""
-    from .synthesis.network import from_tree
+    from isd.synthesis.network import from_tree
 
     t = table3()
     tree = Parallel((Leaf("damper", t["c11"], "c11"),
@@ -298,7 +301,7 @@ def conditioning() -> dict:
         each coefficient, so the extremes are at interval corners), and the
         synthesised Fig. 3 values from Table 2.
     """
-    from .synthesis.catalogue import FIVE_ELEMENT
+    from isd.synthesis.catalogue import FIVE_ELEMENT
 
     t2, t3 = table2(), table3()
     (a2, _, a0), (b2, _, b0) = t2["numerator"], t2["denominator"]
@@ -312,7 +315,7 @@ def conditioning() -> dict:
     lo = (a0 - half_ulp(a0)) / (b0 + half_ulp(b0)) - (a2 + half_ulp(a2)) / (b2 - half_ulp(b2))
     hi = (a0 + half_ulp(a0)) / (b0 - half_ulp(b0)) - (a2 - half_ulp(a2)) / (b2 + half_ulp(b2))
     tree = FIVE_ELEMENT[0].build(t2["numerator"], t2["denominator"])
-    from .synthesis.network import from_tree
+    from isd.synthesis.network import from_tree
 
     values = from_tree(tree).values() if tree is not None else {}
     return {"c33_from_table2": c33, "kappa": kappa, "c33_range": (lo, hi),

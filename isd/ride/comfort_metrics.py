@@ -1,8 +1,8 @@
 """The comfort-metrics result: RMS per body part, weighted RMS, SWS, T and SEAT.
 
 One result object for every way the project computes comfort: the exact stationary
-response (:func:`isd.comfort.stationary_metrics`, :func:`isd.models.seat_response`) and
-sampled signals (:func:`isd.comfort.time_metrics`).  Accelerations in m/s², displacements
+response (:func:`isd.ride.comfort.stationary_metrics`, :func:`isd.seat.models.seat_response`) and
+sampled signals (:func:`isd.ride.comfort.time_metrics`).  Accelerations in m/s², displacements
 in m.
 """
 from __future__ import annotations
@@ -107,7 +107,7 @@ class ComfortMetrics:
 
     def plot(self, ax=None):
         """RMS accelerations per part [m/s²], plain and weighted (matplotlib, lazily)."""
-        from .plotting import plot_comfort
+        from isd.plotting import plot_comfort
         return plot_comfort(self, ax=ax)
 
     def to_markdown(self, *others: "ComfortMetrics", labels: Sequence[str] | None = None) -> str:

@@ -1,0 +1,2 @@
+"""Design: many designs of a netlist at once, the optimisers, the TOML specification and
+the network classes as design variables."""

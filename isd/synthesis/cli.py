@@ -1,0 +1,350 @@
+"""``python -m isd.synth T.json [-o OUTDIR] [--form NAME] [--tolerance REL] [--km KM] [--force]``
+
+Certify a mechanical admittance T(s) as positive real, synthesise it as a
+network of springs, dampers and inerters, map it onto the mechatronic inerter's
+external R/L/C network, and write netlists, a report and drawings.
+
+Input ``T.json``: one JSON object; numbers are read exactly as typed (decimal
+text → rational, so 0.1 is 1/10, not the nearest double)::
+
+    key           type                     unit     default / meaning
+    name          string [A-Za-z0-9_.-]+   -        the file's stem; names OUTDIR
+    numerator     list of numbers          N*s/m    required; T(s) numerator, highest
+                  (1 to 9 entries)                  power of s first (order <= 8)
+    denominator   list of numbers          -        required; highest power first
+    b0            number >= 0              kg       0; physical inerter in parallel
+    km            number > 0               H*N/m    the study's Km (.param km of
+                                                    netlists/lib/paper_params.lib)
+    units         string                   -        "N*s/m" (the only one accepted)
+
+  e.g. {"name": "study", "numerator": [1.28e7, 4.86e9, 4.66e8],
+        "denominator": [2.03e4, 7.15e6, 7.35e5], "b0": 87.93, "km": 4055}
+
+Forms (``--form``; default auto): auto, five-A1 … five-D4 and foster-y-*/foster-z-*
+(closed-form five-element networks of biquadratics), first-order, extraction
+(regular functions, any order), bott-duffin (any PR function that is not lossless),
+foster1, foster2, cauer1, cauer2 (lossless, damper–spring, damper–inerter); an
+unknown name lists them with their structures.
+
+Without ``--tolerance`` the certificate is exact: T must be PR as given.  With
+``--tolerance REL`` a T that is not PR (or has near-common pole–zero factors) is
+replaced by the nearest PR function found within relative coefficient change
+REL (``isd.synthesis.pr_distance``: root projection onto the jω axis and cancellation,
+or a damper ε added), and the terminal, ``report.md`` and ``synthesis.json`` say
+how far it moved (relative coefficient change, max |ΔT(jω)|/|T(jω)|).
+
+Output (``OUTDIR``, default ``synth_<name>/``): ``mechanical.net`` and
+``electrical.net`` (runnable test benches: unit velocity source across the
+network, resp. across b0 ∥ motor closed by the R/L/C network; ``i(Vseat)`` is
+the force), ``mechanical.cir``/``electrical.cir`` (ngspice 39 decks),
+``mechanical.lcapy``/``electrical.lcapy``, ``network.lib`` (``.subckt TNET p
+n``: T(s)), ``mechatronic.lib`` (``.subckt TMECH p n``: b0·s + T(s), the motor
+subcircuit inlined), ``synthesis.json``, ``report.md``, ``bode.png`` and
+``schematic.png``.  Existing files are never replaced without ``--force``;
+every file is written atomically.
+
+Exit codes: 0 ok; 2 malformed input (the JSON key and why; bad JSON as
+``path:line:col``) or existing outputs without ``--force``; 3 not positive real
+(the violated condition and witness), not realisable by the requested form, or a
+failed round-trip self-check (the check and its numbers); 4 outputs cannot be
+written (the file is named; the set is written all or nothing).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import re
+import sys
+from fractions import Fraction
+from typing import Sequence
+
+from circuits.cliutil import add_out, add_version, shown
+from circuits.cliutil import finite_number as _number
+from circuits.fileio import write_atomic
+from isd.errors import InputError
+
+__all__ = ["main", "load_spec", "default_km", "SpecError", "Spec"]
+
+_KEYS = ("name", "numerator", "denominator", "b0", "km", "units")
+_MAX_ORDER = 8
+_UNITS = ("N*s/m", "N·s/m", "Ns/m", "N s/m")
+_DBL_MAX = Fraction(sys.float_info.max)
+
+
+class SpecError(InputError):
+    """Malformed T.json; the message names the file, key and reason."""
+
+
+class Spec:
+    """Validated contents of T.json (plain attributes; built by :func:`load_spec`)."""
+
+    # numerator/denominator: tuples of Fraction (the decimal text exactly); b0, km: float
+    __slots__ = ("name", "numerator", "denominator", "b0", "km")
+
+    def __init__(self, name: str, numerator: tuple, denominator: tuple, b0: float, km: float):
+        self.name, self.numerator, self.denominator, self.b0, self.km = (
+            name, numerator, denominator, b0, km)
+
+
+
+
+def _exact_number(v: object) -> bool:
+    """A JSON number (int, or a decimal read as Fraction) that is finite within the
+    double range (the netlists and plots carry doubles)."""
+    if isinstance(v, Fraction):
+        return abs(v) <= _DBL_MAX
+    return _number(v)
+
+
+def default_km() -> float:
+    """Default motor constant Km [H·N/m]: the study's, ``.param km`` of
+    ``netlists/lib/paper_params.lib``."""
+    from isd.synthesis.mechatronic import km_study  # lazily: the library file is read on first use
+
+    return km_study()
+
+
+def load_spec(path: str, km_override: float | None = None) -> Spec:
+    """Read and validate T.json; :class:`SpecError` naming the key on any problem."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+    except OSError as exc:
+        raise SpecError(f"{path}: error: cannot read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise SpecError(f"{path}: error: not UTF-8 text") from None
+    try:
+        # numbers exactly as typed: "0.1" is 1/10, not the double nearest to it
+        data = json.loads(text, parse_constant=lambda c: math.nan, parse_float=Fraction)
+    except json.JSONDecodeError as exc:
+        raise SpecError(f"{path}:{exc.lineno}:{exc.colno}: error: invalid JSON: {exc.msg}") from None
+    except RecursionError:
+        raise SpecError(f"{path}: error: invalid JSON: nested too deeply") from None
+    except ValueError:  # json's only other refusal: an integer beyond Python's digit limit
+        raise SpecError(f"{path}: error: invalid JSON: a number has more than "
+                        f"{sys.get_int_max_str_digits()} digits") from None
+    if not isinstance(data, dict):
+        raise SpecError(f"{path}: error: the top level must be a JSON object "
+                        f"with keys {', '.join(_KEYS)}")
+
+    def bad(key: str, why: str) -> SpecError:
+        return SpecError(f"{path}: error: key '{key}': {why}")
+
+    unknown = [k for k in data if k not in _KEYS]
+    if unknown:
+        raise bad(unknown[0], f"unknown key (known: {', '.join(_KEYS)})")
+    stem = os.path.splitext(os.path.basename(path))[0]
+    name = data.get("name", stem)
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", name) or name in (".", ".."):
+        raise bad("name", "must be a non-empty string of letters, digits, '_', '.', '-'")
+    coeffs = {}
+    for key in ("numerator", "denominator"):
+        if key not in data:
+            raise bad(key, "missing (a list of coefficients, highest power first)")
+        v = data[key]
+        if not isinstance(v, list) or not v:
+            raise bad(key, "must be a non-empty list of numbers, highest power first")
+        if len(v) > _MAX_ORDER + 1:
+            raise bad(key, f"{len(v)} coefficients: order {len(v) - 1} exceeds {_MAX_ORDER}")
+        for i, c in enumerate(v):
+            if not _exact_number(c):
+                raise bad(key, f"element {i} ({shown(json.dumps(c))}) is not a finite number within "
+                          "the float range")
+        if all(c == 0 for c in v):
+            raise bad(key, "all coefficients are zero")
+        coeffs[key] = tuple(Fraction(c) for c in v)
+    b0 = data.get("b0", 0.0)
+    if not _exact_number(b0) or b0 < 0:
+        raise bad("b0", "must be a finite number >= 0 (physical inerter [kg])")
+    if "km" in data and not (_exact_number(data["km"]) and data["km"] > 0):
+        raise bad("km", "must be a finite number > 0 (motor constant Km [H*N/m])")
+    if km_override is not None:
+        if not (math.isfinite(km_override) and km_override > 0):
+            raise SpecError(f"--km: must be a finite number > 0, got {km_override!r}")
+        km = km_override
+    elif "km" in data:
+        km = float(data["km"])
+    else:
+        try:
+            km = default_km()
+        except (OSError, LookupError) as exc:
+            raise SpecError(f"{path}: error: key 'km' not given and its default is unavailable: "
+                            f"{exc}") from None
+    units = data.get("units", "N*s/m")
+    if units not in _UNITS:
+        raise bad("units", f"{json.dumps(units)}: T(s) must be an admittance in N*s/m")
+    spec = Spec(name, coeffs["numerator"], coeffs["denominator"], float(b0), float(km))
+    why = _b0_unrepresentable(spec)
+    if why:
+        raise bad("b0", why)
+    return spec
+
+
+def _b0_unrepresentable(spec: Spec) -> str | None:
+    """Why b0 cannot be represented next to T on the mechatronic bench, or None.
+
+    The bench's force is b0·jω + T(jω) in doubles; T is resolved in that sum only to
+    eps·b0·ω absolute.  We require T to be resolved to 1e-6 relative at every
+    frequency of the self-check band (0.01 Hz – 1 kHz), otherwise the electrical
+    network cannot be verified (or meaningfully simulated) at all."""
+    import numpy as np
+
+    from isd.synthesis.outputs import BODE_FREQS
+
+    if spec.b0 == 0:
+        return None
+    s = 2j * np.pi * BODE_FREQS
+    with np.errstate(all="ignore"):
+        t = np.abs(np.polyval([float(c) for c in spec.numerator], s)
+                   / np.polyval([float(c) for c in spec.denominator], s))
+        ratio = np.finfo(float).eps * spec.b0 * np.abs(s) / t
+    ratio = np.where(np.isfinite(ratio), ratio, np.inf)
+    k = int(np.argmax(ratio))
+    if ratio[k] > 1e-6:
+        return (f"{spec.b0:g} kg is too large next to T(s): at f = {BODE_FREQS[k]:.3g} Hz "
+                f"b0·ω = {spec.b0 * abs(s[k]):.3g} N*s/m against |T| = {t[k]:.3g} N*s/m, so "
+                "T would be lost in the double-precision rounding of b0·jω + T (needs "
+                "eps·b0·ω <= 1e-6·|T| over 0.01 Hz – 1 kHz)")
+    return None
+
+
+
+
+OUTPUTS = ("mechanical.net", "electrical.net", "mechanical.cir", "electrical.cir",
+           "mechanical.lcapy", "electrical.lcapy", "network.lib", "mechatronic.lib",
+           "synthesis.json", "report.md", "bode.png", "schematic.png")
+
+
+def _tolerance(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not 0 < v < 1:
+        raise argparse.ArgumentTypeError(f"must be in (0, 1), got {text}")
+    return v
+
+
+def _witness(cert) -> str | None:
+    from isd.synthesis.pr_text import fmt_complex, fmt_num
+
+    if cert.witness_omega is not None:
+        return (f"witness: ω = {fmt_num(cert.witness_omega)} rad/s, "
+                f"Re T(jω) = {fmt_num(cert.witness_value)} N*s/m")
+    if cert.witness_root is not None:
+        return f"witness: root s = {fmt_complex(cert.witness_root)}"
+    return None
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m isd.synth", description="\n\n".join(__doc__.split("\n\n")[1:-1]),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="Exit codes: 0 ok, 2 malformed input, 3 not positive-real / not realisable "
+               "by the form / failed self-check, 4 outputs cannot be written.")
+    p.add_argument("spec", metavar="T.json", help="the admittance T(s) (see the schema above)")
+    add_out(p, "--outdir", dest="outdir", help="output directory (default: synth_<name>/)")
+    add_version(p)
+    p.add_argument("--form", default="auto",
+                   help="realisation form (default auto; e.g. five-A1, bott-duffin, foster1, "
+                        "cauer1; an unknown name lists them all)")
+    p.add_argument("--tolerance", type=_tolerance, default=None, metavar="REL",
+                   help="accept the nearest PR function within relative coefficient change REL "
+                        "(0 < REL < 1; e.g. 1e-6) when T is not PR as given; default: exact")
+    p.add_argument("--km", type=float, default=None, help="motor constant Km [H*N/m] (overrides the T.json's km; "
+                        "default: the study's Km from netlists/lib/paper_params.lib)")
+    p.add_argument("--force", action="store_true", help="replace existing output files")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry point; returns the exit code."""
+    args = _parser().parse_args(argv)
+    try:
+        spec = load_spec(args.spec, args.km)
+    except SpecError as exc:
+        msg = str(exc)  # "path: error: why" → "error: path: why" (every message starts so)
+        print(msg if msg.startswith("error:") else
+              "error: " + (msg.replace(": error: ", ": ", 1) if ": error: " in msg else msg),
+              file=sys.stderr)
+        return 2
+    from isd.synthesis import FORMS, FormNotApplicable, NotPositiveReal, synthesise
+
+    if args.form not in FORMS:
+        print(f"error: --form: unknown form '{args.form}'; known forms:\n"
+              + "\n".join(f"  {k:14s} {v}" for k, v in FORMS.items()), file=sys.stderr)
+        return 2
+    try:
+        syn = synthesise(spec.numerator, spec.denominator, args.form, args.tolerance)
+    except NotPositiveReal as exc:
+        print(f"error: {args.spec}: T(s) is not positive real\n{exc.certificate.to_text()}",
+              file=sys.stderr)
+        if args.tolerance is not None:
+            print(f"error: {exc}", file=sys.stderr)
+        w = _witness(exc.certificate)
+        if w:
+            print(w, file=sys.stderr)
+        return 3
+    except FormNotApplicable as exc:
+        print(f"error: {args.spec}: {exc}", file=sys.stderr)
+        return 3
+    except (ValueError, ArithmeticError) as exc:  # the input was validated: numerical failure
+        print(f"error: {args.spec}: synthesis failed numerically: {exc}", file=sys.stderr)
+        return 3
+    outdir = args.outdir or f"synth_{spec.name}"
+    try:
+        os.makedirs(outdir, exist_ok=True)
+    except OSError as exc:
+        print(f"error: cannot create {outdir}: {exc.strerror or exc}", file=sys.stderr)
+        return 4
+    existing = [f for f in OUTPUTS if os.path.exists(os.path.join(outdir, f))]
+    if existing and not args.force:
+        print(f"error: {outdir}: would replace {', '.join(existing)} (use --force)", file=sys.stderr)
+        return 2
+    import shutil
+    import tempfile
+
+    from isd.synthesis.outputs import build_outputs
+    from isd.synthesis.selfcheck import SelfCheckFailed
+    try:
+        files, summary = build_outputs(spec, syn, outdir)
+    except SelfCheckFailed as exc:
+        print(f"error: {args.spec}: {exc}", file=sys.stderr)
+        return 3
+    except (ValueError, ArithmeticError) as exc:  # e.g. an element value beyond the float range
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        print(f"error: {args.spec}: the synthesised network cannot be written as circuits: "
+              f"{first}", file=sys.stderr)
+        return 3
+    except OSError as exc:
+        print(f"error: cannot build the outputs for {outdir}: {exc.strerror or exc}",
+              file=sys.stderr)
+        return 4
+    # all or nothing: every file is written into a private directory first and moved into
+    # place only when all are written (a failure leaves the directory as it was)
+    try:
+        private = tempfile.mkdtemp(prefix=".synth-", dir=outdir)
+    except OSError as exc:
+        print(f"error: cannot write to {outdir}: {exc.strerror or exc}", file=sys.stderr)
+        return 4
+    current = outdir
+    try:
+        for fname, data in files.items():
+            current = os.path.join(outdir, fname)
+            write_atomic(os.path.join(private, fname), data)
+        for fname in files:
+            current = os.path.join(outdir, fname)
+            os.replace(os.path.join(private, fname), current)
+    except OSError as exc:
+        print(f"error: cannot write {current}: {exc.strerror or exc}", file=sys.stderr)
+        return 4
+    finally:
+        shutil.rmtree(private, ignore_errors=True)
+    print(summary)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
