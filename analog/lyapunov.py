@@ -246,16 +246,39 @@ def _modal(M: np.ndarray):
     return lam, V, Vi, cond
 
 
-def variances(bss: BatchStateSpace, L: np.ndarray, kinds: Sequence[str]) -> np.ndarray:
+def variances(bss: BatchStateSpace, L: np.ndarray, kinds: Sequence[str],
+              cache: dict | None = None) -> np.ndarray:
     """Exact stationary variances (N, p) of outputs (see :func:`output_systems`).
 
     Units: the outputs' squared (e.g. [m²/s⁴] for an acceleration).  NaN for
     designs that could not be reduced, are not asymptotically stable, or whose
-    output has no finite stationary variance.
+    output has no finite stationary variance.  ``cache`` keeps per-structure decisions
+    between calls (see :func:`output_systems`).
     """
-    systems, finite = output_systems(bss, L, kinds)
-    var = np.full((bss.designs, np.shape(L)[0]), np.nan,
-                  dtype=complex if any(np.iscomplexobj(s[1]) for s in systems) else float)
+    systems, finite = output_systems(bss, L, kinds, cache)
+    return group_variances(systems, finite, bss)
+
+
+def group_variances(systems, finite: np.ndarray, bss: BatchStateSpace) -> np.ndarray:
+    """Stationary variances (N, p) of per-structure output systems.
+
+    Parameters
+    ----------
+    systems : list of (indices, A, B, C)
+        From :func:`output_systems` (possibly with filters appended to the outputs,
+        e.g. a comfort weighting): the filter states of ``bss`` come first.
+    finite : ndarray of bool (N, p)
+        Which variances exist (NaN elsewhere).
+    bss : BatchStateSpace
+        Gives the noise filter's order and PSD.
+
+    Returns
+    -------
+    ndarray (N, p)
+        Variances [unit² of each output]; complex under a complex step.
+    """
+    complex_step = any(np.iscomplexobj(s[1]) for s in systems)
+    var = np.full(np.shape(finite), np.nan, dtype=complex if complex_step else float)
     for idx, A, B, C in systems:
         var[idx] = cascade_variances(A, B, C, bss.filter_order, bss.psd)
     var[~finite] = np.nan

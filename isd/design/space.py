@@ -28,12 +28,13 @@ import numpy as np
 
 from analog.batch import BatchAssembler
 from analog.defaults import COMPLEX_STEP  # relative to each variable's value
-from analog.lyapunov import cascade_variances, output_systems, weighted_gradient
+from analog.lyapunov import cascade_variances, group_variances, output_systems, weighted_gradient
 from analog.reduction import Reducer
 from analog.stochastic import ShapingFilter
 from circuits import Netlist, Probe
 from circuits.parametric import Parametric
 from isd.errors import SpecError
+from isd.ride.comfort_metrics import derived
 from isd.seat.roles import Roles, roles_of
 
 
@@ -199,13 +200,8 @@ class DesignSpace:
 
     def variances(self, designs: Mapping[str, np.ndarray], weighted: Sequence[str] = ()) -> np.ndarray:
         """Variances (N, rows) of the output rows (see :meth:`systems`); NaN where invalid."""
-        systems, n, finite, bss = self.systems(designs, weighted)
-        complex_step = any(np.iscomplexobj(s[1]) for s in systems)
-        var = np.full(finite.shape, np.nan, dtype=complex if complex_step else float)
-        for idx, A, B, C in systems:
-            var[idx] = cascade_variances(A, B, C, bss.filter_order, bss.psd)
-        var[~finite] = np.nan
-        return var
+        systems, _, finite, bss = self.systems(designs, weighted)
+        return group_variances(systems, finite, bss)
 
     def metrics(self, designs: Mapping[str, np.ndarray], weighted: Sequence[str] = ()) -> Metrics:
         """Metrics of N designs (see the module docstring).
@@ -233,11 +229,7 @@ class DesignSpace:
             k += 1
         for j, p in enumerate(weighted):
             out[f"wk.{p}"] = root[:, k + j]
-        if self.roles.transmissibility:
-            seat, base = self.roles.transmissibility
-            out["transmissibility"] = out[f"rms.{seat}"] / out[f"rms.{base}"]
-            if seat in weighted and base in weighted:  # ISO 10326-1: weighted seat / weighted floor
-                out["seat_factor"] = 100 * out[f"wk.{seat}"] / out[f"wk.{base}"]
+        out.update(derived(out, self.roles.transmissibility))
         return out
 
     # ------------------------------------------------------------------ gradients

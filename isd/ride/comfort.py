@@ -32,7 +32,7 @@ import numpy as np
 from analog.statespace import StateSpace
 from analog.stochastic import variance_batch
 from analog.transient import recurrence
-from isd.ride.comfort_metrics import ComfortMetrics
+from isd.ride.comfort_metrics import ComfortMetrics, seat_percent, transmissibility_ratio
 from isd.ride.weighting import Part, Weighting
 from isd.ride.weighting import weighting as iso_weighting
 
@@ -135,7 +135,7 @@ def transmissibility(a_seat: np.ndarray, a_base: np.ndarray) -> np.ndarray:
     Formula 7 of the study (printed "× 100 %", but its Table 5 lists the plain
     ratio, as here); not ISO 10326-1 SEAT, see :func:`seat_factor`.
     """
-    return rms(a_seat) / rms(a_base)
+    return transmissibility_ratio(rms(a_seat), rms(a_base))
 
 
 def seat_factor(a_seat: np.ndarray, a_base: np.ndarray, dt: float, weighting: Filter = "wk",
@@ -147,7 +147,7 @@ def seat_factor(a_seat: np.ndarray, a_base: np.ndarray, dt: float, weighting: Fi
     """
     ws = _settled(weighted(a_seat, dt, weighting), dt, settle)
     wb = _settled(weighted(a_base, dt, weighting), dt, settle)
-    return 100.0 * rms(ws) / rms(wb)
+    return seat_percent(rms(ws), rms(wb))
 
 
 def relative_displacement(v_seat: np.ndarray, v_base: np.ndarray, dt: float) -> np.ndarray:
@@ -359,8 +359,8 @@ def stationary_metrics(A: np.ndarray, B: np.ndarray, C: np.ndarray, psd: float =
     sws_ = sd[..., -1] if relative_velocity is not None else np.full(A.shape[:-2], np.nan)
     unstable = ~np.all(np.isfinite(var), axis=-1)
     with np.errstate(invalid="ignore"):  # inf/inf of unstable designs: reported as inf
-        T = np.where(unstable, np.inf, plain[seat] / plain["base"])
-        seat_pct = np.where(unstable, np.inf, 100.0 * wtd[seat] / wtd["base"])
+        T = np.where(unstable, np.inf, transmissibility_ratio(plain[seat], plain["base"]))
+        seat_pct = np.where(unstable, np.inf, seat_percent(wtd[seat], wtd["base"]))
     wname = weighting if isinstance(weighting, str) else getattr(weighting, "name", "custom")
     return ComfortMetrics({k: _scalar(v) for k, v in plain.items()},
                           {k: _scalar(v) for k, v in wtd.items()}, _scalar(sws_), _scalar(T),
@@ -401,5 +401,5 @@ def time_metrics(parts: Mapping[str, np.ndarray], base: np.ndarray, dt: float, *
     s = (float(sws(_settled(np.asarray(relative_displacement, dtype=float), dt, settle)))
          if relative_displacement is not None else math.nan)
     wname = weighting if isinstance(weighting, str) else getattr(weighting, "name", "custom")
-    return ComfortMetrics(plain, wtd, s, plain[seat] / plain["base"],
-                          100.0 * wtd[seat] / wtd["base"], wname.lower(), "time", seat)
+    return ComfortMetrics(plain, wtd, s, transmissibility_ratio(plain[seat], plain["base"]),
+                          seat_percent(wtd[seat], wtd["base"]), wname.lower(), "time", seat)

@@ -1,9 +1,15 @@
-"""The comfort-metrics result: RMS per body part, weighted RMS, SWS, T and SEAT.
+"""The comfort-metrics result (RMS per body part, weighted RMS, SWS, T and SEAT) and the
+metrics derived from RMS values, each written once.
 
 One result object for every way the project computes comfort: the exact stationary
 response (:func:`isd.ride.comfort.stationary_metrics`, :func:`isd.seat.models.seat_response`) and
 sampled signals (:func:`isd.ride.comfort.time_metrics`).  Accelerations in m/s², displacements
 in m.
+
+The derived metrics — transmissibility :func:`transmissibility_ratio`, ISO 10326-1 SEAT
+:func:`seat_percent`, both on a named-metrics mapping by :func:`derived`, and the study's
+Formula 9 :func:`formula9` (a :func:`weighted_sum` of ratios to a reference) — are what the
+time-domain, stationary, one-design and batched paths all call, so they cannot disagree.
 """
 from __future__ import annotations
 
@@ -12,6 +18,63 @@ from types import MappingProxyType
 from typing import Mapping, Sequence
 
 import numpy as np
+
+#: Formula 9's metrics in the optimiser's names: seat RMS BA [m/s²], SWS [m], T [-].
+FORMULA9_METRICS = ("rms.seat", "sws", "transmissibility")
+#: Formula 9's default weights (w1, w2, w3): equal.
+FORMULA9_WEIGHTS = (1 / 3, 1 / 3, 1 / 3)
+
+
+def transmissibility_ratio(seat_rms, base_rms):
+    """The study's transmissibility ``T = RMS(a_seat)/RMS(a_base)`` [-] (unweighted RMS values
+    [m/s²]; floats or arrays, complex-step safe)."""
+    return seat_rms / base_rms
+
+
+def seat_percent(seat_weighted_rms, base_weighted_rms):
+    """ISO 10326-1 SEAT ``= 100 · RMS_W(seat)/RMS_W(base)`` [%] of frequency-weighted RMS
+    values [m/s²] (floats or arrays, complex-step safe)."""
+    return 100.0 * seat_weighted_rms / base_weighted_rms
+
+
+def derived(named: Mapping[str, object], pair: Sequence[str] | None,
+            weighting: str = "wk") -> dict[str, object]:
+    """``transmissibility`` and (when both weighted RMS are present) ``seat_factor`` of a
+    named-metrics mapping (``rms.<part>``, ``<weighting>.<part>``; see
+    :meth:`ComfortMetrics.named`) for the declared (seat, base) ``pair``; ``{}`` without one.
+    """
+    if not pair:
+        return {}
+    seat, base = pair
+    out = {"transmissibility": transmissibility_ratio(named[f"rms.{seat}"], named[f"rms.{base}"])}
+    ws, wb = f"{weighting}.{seat}", f"{weighting}.{base}"
+    if ws in named and wb in named:
+        out["seat_factor"] = seat_percent(named[ws], named[wb])
+    return out
+
+
+def weighted_sum(terms: Sequence[tuple[str, float]], metrics: Mapping[str, object],
+                 reference: Mapping[str, float] | None = None):
+    """``Σ w·m/m_ref`` over ``terms`` (metric, weight), or ``Σ w·m`` without a reference
+    (dimensionless with one; floats or arrays, complex-step safe)."""
+    J = 0.0
+    for name, w in terms:
+        J = J + w * (metrics[name] / reference[name] if reference is not None else metrics[name])
+    return J
+
+
+def formula9_terms(weights: Sequence[float] = FORMULA9_WEIGHTS) -> tuple[tuple[str, float], ...]:
+    """Formula 9's objective terms ``((rms.seat, w1), (sws, w2), (transmissibility, w3))``."""
+    if len(weights) != len(FORMULA9_METRICS):
+        raise ValueError(f"Formula 9 has {len(FORMULA9_METRICS)} weights, got {len(weights)}")
+    return tuple(zip(FORMULA9_METRICS, (float(w) for w in weights)))
+
+
+def formula9(metrics: Mapping[str, object], reference: Mapping[str, float],
+             weights: Sequence[float] = FORMULA9_WEIGHTS):
+    """The study's Formula 9 ``J = w1·BA/BAp + w2·SWS/SWSp + w3·T/Tp`` [-] against the
+    passive ``reference`` (named metrics)."""
+    return weighted_sum(formula9_terms(weights), metrics, reference)
 
 
 def _frozen(d: Mapping[str, object]) -> Mapping[str, object]:

@@ -30,6 +30,7 @@ from analog.statespace import StateSpace, state_space
 from analog.stochastic import ShapingFilter, augment, cascade, relax, solve_lyapunov, stationary
 from circuits import Netlist, Probe, parse_file
 from isd.ride.comfort import ComfortMetrics, append_filter, stationary_variance
+from isd.ride.comfort_metrics import derived
 from isd.ride.road import Road
 from isd.seat.roles import Roles, roles_of
 
@@ -109,11 +110,7 @@ def netlist_metrics(netlist: Netlist | StateSpace, drive: ShapingFilter,
         A3, B3, C3 = append_filter(acc.A, acc.B, acc.C, rows, "wk")
         wk = np.sqrt(stationary_variance(A3, B3, C3, drive.psd)[len(names):])
         out.update({f"wk.{p}": float(v) for p, v in zip(weighted, wk)})
-    if roles.transmissibility:
-        seat, base = roles.transmissibility
-        out["transmissibility"] = out[f"rms.{seat}"] / out[f"rms.{base}"]
-        if seat in weighted and base in weighted:
-            out["seat_factor"] = 100 * out[f"wk.{seat}"] / out[f"wk.{base}"]
+    out.update(derived(out, roles.transmissibility))
     return out
 
 
