@@ -23,6 +23,7 @@ _EXPORTS = {
     # many designs of a netlist, and their optimisation
     "DesignSpace": "design.space", "Variable": "design.space", "Metrics": "design.space",
     "Problem": "design.optimize", "Objective": "design.optimize", "Constraint": "design.optimize",
+    "OptimizationResult": "design.optimize",
     "Settings": "design.optimize", "pso": "design.optimize", "evolve": "design.optimize", "polish": "design.optimize",
     "load_spec": "design.spec", "run_spec": "design.runspec:run",
     # positive-real functions and their networks

@@ -197,7 +197,7 @@ def test_a_failed_self_check_exits_3_naming_it(tmp_path, capsys, monkeypatch):
     integral can reach (~2e-5, the tail above 200 Hz), the study refuses its result."""
     import isd.study.pipeline as study
 
-    monkeypatch.setitem(study.CHECKS, "integral_vs_exact_rel", 1e-9)
+    monkeypatch.setattr(study, "CHECKS", {**study.CHECKS, "integral_vs_exact_rel": 1e-9})
     cfg = tmp_path / "cfg.json"
     cfg.write_text(json.dumps(SMALL))
     assert main(["--out", str(tmp_path / "o"), "--config", str(cfg)]) == 3

@@ -30,9 +30,11 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from isd.defaults import FEASIBLE_RTOL, ITERATIONS, PARTICLES, PENALTY, POLISH_ITERATIONS
 from isd.design.space import DesignSpace, Variable
 from isd.errors import SpecError
 from isd.progress import Bar
+from isd.ride.comfort_metrics import weighted_sum
 
 
 @dataclass(frozen=True)
@@ -66,7 +68,7 @@ class Objective:
     terms: tuple[tuple[str, float], ...]
     constraints: tuple[Constraint, ...] = ()
     normalise: bool = True
-    penalty: float = 100.0
+    penalty: float = PENALTY
 
     def __post_init__(self):
         if not self.terms:
@@ -84,9 +86,7 @@ class Objective:
 
     def value(self, metrics: Mapping[str, np.ndarray], reference: Mapping[str, float]) -> np.ndarray:
         """J (N,) of metric arrays; NaN metrics give +inf (complex input is kept analytic)."""
-        J = 0.0
-        for name, w in self.terms:
-            J = J + w * (metrics[name] / reference[name] if self.normalise else metrics[name])
+        J = weighted_sum(self.terms, metrics, reference if self.normalise else None)
         for c in self.constraints:
             b = c.bound(reference)
             excess = metrics[c.metric] / b - 1.0
@@ -99,7 +99,7 @@ class Objective:
     def feasible(self, metrics: Mapping[str, np.ndarray], reference: Mapping[str, float]) -> np.ndarray:
         ok = np.ones(np.shape(next(iter(metrics.values()))), dtype=bool)
         for c in self.constraints:
-            ok &= metrics[c.metric] <= c.bound(reference) * (1 + 1e-12)
+            ok &= metrics[c.metric] <= c.bound(reference) * (1 + FEASIBLE_RTOL)
         return ok
 
     def margins(self, metrics: Mapping[str, float], reference: Mapping[str, float]) -> list[dict]:
@@ -110,7 +110,7 @@ class Objective:
             v = float(metrics[c.metric])
             out.append({"metric": c.metric, "value": v, "bound": b,
                         "limit": c.limit, "relative_to_reference": c.relative,
-                        "margin": (b - v) / b, "satisfied": bool(v <= b * (1 + 1e-12))})
+                        "margin": (b - v) / b, "satisfied": bool(v <= b * (1 + FEASIBLE_RTOL))})
         return out
 
 
@@ -234,8 +234,8 @@ def _dvalue_dx(v: Variable, value: float) -> float:
 class Settings:
     """Population size, iterations and PSO constants (Formula 8)."""
 
-    particles: int = 40
-    iterations: int = 200
+    particles: int = PARTICLES
+    iterations: int = ITERATIONS
     inertia: tuple[float, float] = (0.9, 0.4)
     d1: float = 1.5
     d2: float = 1.5
@@ -247,8 +247,9 @@ class Settings:
 
 
 @dataclass(frozen=True)
-class Result:
-    """Best design found and its exact metrics.
+class OptimizationResult:
+    """Best design found and its exact metrics (follows the result protocol of
+    :class:`analog.results.Result`: ``to_dict``, ``to_csv``, ``plot``).
 
     Attributes
     ----------
@@ -299,19 +300,19 @@ class Result:
 
 
 def _result(problem: Problem, x: np.ndarray, history, method: str, t0: float,
-            polish_info: dict | None = None) -> Result:
+            polish_info: dict | None = None) -> OptimizationResult:
     J, m = problem.evaluate(x[None, :])
     design = {k: float(v[0]) for k, v in problem.decode(x[None, :]).items()}
     row = m.row(0)
     feas = bool(problem.objective.feasible({k: np.array([v]) for k, v in row.items()},
                                            problem.reference)[0]) and bool(m.valid[0])
-    return Result(design, row, float(J[0]), feas, problem.objective.margins(row, problem.reference),
+    return OptimizationResult(design, row, float(J[0]), feas, problem.objective.margins(row, problem.reference),
                   np.asarray(history, dtype=float), problem.evaluations, method,
                   time.perf_counter() - t0, polish_info)
 
 
 def pso(problem: Problem, rng: np.random.Generator, settings: Settings = Settings(),
-        progress: bool | None = None, init: Sequence[Mapping[str, float]] = ()) -> Result:
+        progress: bool | None = None, init: Sequence[Mapping[str, float]] = ()) -> OptimizationResult:
     """The particle swarm of Formula 8; ``init`` seeds particles with known designs."""
     t0 = time.perf_counter()
     d, P = len(problem.variables), settings.particles
@@ -344,7 +345,7 @@ def pso(problem: Problem, rng: np.random.Generator, settings: Settings = Setting
 
 
 def evolve(problem: Problem, rng: np.random.Generator, settings: Settings = Settings(),
-           progress: bool | None = None, init: Sequence[Mapping[str, float]] = ()) -> Result:
+           progress: bool | None = None, init: Sequence[Mapping[str, float]] = ()) -> OptimizationResult:
     """``scipy.optimize.differential_evolution`` over the unit cube, vectorised."""
     from scipy.optimize import differential_evolution
 
@@ -370,7 +371,7 @@ def evolve(problem: Problem, rng: np.random.Generator, settings: Settings = Sett
     return _result(problem, np.clip(res.x, 0, 1), history, "differential_evolution", t0)
 
 
-def polish(problem: Problem, start: Result, maxiter: int = 200) -> Result:
+def polish(problem: Problem, start: OptimizationResult, maxiter: int = POLISH_ITERATIONS) -> OptimizationResult:
     """A local gradient method from a result, with exact gradients; kept only if it improves J.
 
     Without constraints: L-BFGS-B on J over the unit cube (log space for log
@@ -429,10 +430,10 @@ class _NoMove:
     nit: int = 0
 
 
-def _replace_time(r: Result, seconds: float, info: dict) -> Result:
+def _replace_time(r: OptimizationResult, seconds: float, info: dict) -> OptimizationResult:
     from dataclasses import replace
     return replace(r, seconds=seconds, polish=info)
 
 
-OPTIMIZERS: dict[str, Callable[..., Result]] = {"pso": pso, "de": evolve}
+OPTIMIZERS: dict[str, Callable[..., OptimizationResult]] = {"pso": pso, "de": evolve}
 

@@ -13,16 +13,14 @@ import numpy as np
 
 from circuits import Netlist, parse_file
 from circuits.parametric import Parametric
+from isd.design import check
 from isd.design import optimize as op
 from isd.design.space import DesignSpace, Variable
 from isd.design.spec import Spec
-from isd.errors import CheckError, SpecError
+from isd.errors import SpecError
 from isd.ride.road import Road
 from isd.seat.models import netlist_metrics, vehicle_filter
 from isd.seat.roles import roles_of
-
-#: Largest relative difference allowed between the batched and the one-design path.
-NETLIST_CHECK_RTOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -44,7 +42,7 @@ class Run:
     """An optimisation run: the result, its checks, and the built problem."""
 
     built: Built
-    result: op.Result
+    result: op.OptimizationResult
     checks: dict[str, float] = field(default_factory=dict)
 
 
@@ -90,7 +88,8 @@ def run(spec: Spec, seed: int | None = None, progress: bool | None = None) -> Ru
     ------
     CheckError
         When the optimum re-solved through its netlist (the one-design path)
-        differs from the batched evaluation by more than NETLIST_CHECK_RTOL.
+        differs from the batched evaluation by more than
+        :data:`isd.defaults.NETLIST_CHECK_RTOL`.
     """
     b = build(spec)
     rng = np.random.default_rng(spec.seed if seed is None else seed)
@@ -104,20 +103,15 @@ def run(spec: Spec, seed: int | None = None, progress: bool | None = None) -> Ru
     return Run(b, result, checks)
 
 
-def check_netlist(b: Built, result: op.Result) -> dict[str, float]:
-    """The optimum re-parsed with its values and solved by the one-design path."""
+def check_netlist(b: Built, result: op.OptimizationResult) -> dict[str, float]:
+    """The optimum re-parsed with its values and solved by the one-design path
+    (:mod:`isd.design.check`); enforced on the metrics the optimum was chosen by,
+    reported over every metric."""
     param = Parametric(b.netlist, list(b.problem.names))
     net = param.netlist_at(result.design)
     weighted = [m.split(".", 1)[1] for m in result.metrics if m.startswith("wk.")]
     ref = netlist_metrics(net, b.drive, b.roles, weighted)
-    rels = {k: (abs(result.metrics[k] - v) / abs(v) if v else abs(result.metrics[k]))
-            for k, v in ref.items() if k in result.metrics}
-    # enforced on what the optimum was chosen by; every other metric is reported
-    used = b.problem.objective.metrics
-    worst, where = max(((r, k) for k, r in rels.items() if k in used), default=(0.0, ""))
-    if not worst <= NETLIST_CHECK_RTOL:
-        raise CheckError(f"check 'batched vs netlist' failed: {where} differs by {worst:.3g} "
-                         f"(relative; allowed {NETLIST_CHECK_RTOL:g}) between the batched "
-                         "evaluation and the optimum re-solved through its netlist")
+    worst, where = check.batched_vs_netlist(result.metrics, ref, b.problem.objective.metrics)
+    check.require("batched vs netlist", worst, detail=f"{where} differs")
     return {"batched_vs_netlist_rel": worst,
-            "batched_vs_netlist_rel_all_metrics": max(rels.values(), default=0.0)}
+            "batched_vs_netlist_rel_all_metrics": check.batched_vs_netlist(result.metrics, ref)[0]}

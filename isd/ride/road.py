@@ -25,6 +25,7 @@ from typing import Literal
 import numpy as np
 
 from analog.stochastic import ShapingFilter
+from isd.defaults import ROAD_CLASS, SPEED_KMH
 
 #: Geometric class means Gd(n0) [m³] at n0 = 0.1 m⁻¹ (ISO 8608); bounds are ½× and 2×.
 ISO_CLASSES: dict[str, float] = {c: 16e-6 * 4 ** k for k, c in enumerate("ABCDEFGH")}
@@ -88,7 +89,7 @@ class Road:
             raise ValueError(f"band must be 0 < n1 < n2 [1/m], got {self.band!r}")
 
     @classmethod
-    def iso(cls, road_class: str = "C", speed_kmh: float = 36.0, **kw) -> "Road":
+    def iso(cls, road_class: str = ROAD_CLASS, speed_kmh: float = SPEED_KMH, **kw) -> "Road":
         """Class-mean road of ISO class ``road_class`` at ``speed_kmh`` [km/h]."""
         return cls(gd=class_bounds(road_class)[1], speed=speed_kmh / 3.6, **kw)
 

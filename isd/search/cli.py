@@ -15,8 +15,9 @@ import argparse
 import sys
 from typing import Sequence, TextIO
 
+from isd.defaults import NETLIST_CHECK_RTOL
 from isd.search.enumerate import MAX_ELEMENTS, count, expression, networks
-from isd.search.task import B0_RANGE, CHECK_RTOL, RANGES, SETTINGS
+from isd.search.task import B0_RANGE, RANGES, SETTINGS
 
 #: Options of the search, ignored by --count and --list.
 SEARCH_OPTIONS = ("out", "workers", "scheduler", "scenarios", "particles", "iterations", "seed",
@@ -190,7 +191,7 @@ def _search(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     for r in summary.check_failures[:5]:
         print(f"error: {r['network']} on {r['scenario']}: the one-design re-check differs by "
               f"{r['netlist_check_rel']:.3g} (relative; allowed "
-              f"{r.get('netlist_check_tol') or CHECK_RTOL:.3g})", file=err)
+              f"{r.get('netlist_check_tol') or NETLIST_CHECK_RTOL:.3g})", file=err)
     for r in summary.ill_conditioned[:5]:
         print(f"warning: {r['network']} on {r['scenario']}: an ill-conditioned optimum (an almost "
               f"undamped mode: its variances are uncertain at {r['netlist_check_tol']:.2g}); the "

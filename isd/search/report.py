@@ -240,9 +240,8 @@ def _regularity(rows: list[dict], best_by: dict[str, dict[int, dict]]) -> list[s
 
 
 def _pareto(directory: Path, by: dict[str, list[dict]]) -> list[str]:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from analog.plotting import pyplot
+    plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for name, group in by.items():

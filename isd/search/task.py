@@ -28,8 +28,16 @@ import time
 import warnings
 from functools import lru_cache
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any, Mapping
 
+from isd.defaults import (
+    NETLIST_CHECK_RTOL,
+    PARTICLES,
+    SEARCH_ITERATIONS,
+    SEARCH_POLISH_ITERATIONS,
+    TF_CHECK_RTOL,
+)
 from isd.search.enumerate import (
     element_names,
     element_values,
@@ -50,12 +58,8 @@ B0_RANGE = (0.0, 200.0)
 #: A seat inerter below this [kg] is removed (set to 0): the batched evaluator loses
 #: accuracy on nearly vanishing elements (a polish may stop a rounding error off the bound).
 B0_ZERO = 1e-6
-#: Largest relative difference allowed between the batched and the one-design metrics.
-CHECK_RTOL = 1e-9
-#: Default optimiser settings.
-SETTINGS = {"particles": 40, "iterations": 100, "polish": True}
-#: Iteration budget of the SLSQP polish.
-POLISH_ITERATIONS = 100
+#: Default optimiser settings (read-only).
+SETTINGS = MappingProxyType({"particles": PARTICLES, "iterations": SEARCH_ITERATIONS, "polish": True})
 #: Where the network block goes in a seat template.
 MARKER = "* TNET-BLOCK"
 _XT = re.compile(r"^(Xt\s+\S+\s+\S+\s+)tnet_\w+\s*$", re.I | re.M)
@@ -219,8 +223,10 @@ def _optimise(task: Mapping[str, Any], t0: float) -> dict[str, Any]:
     import numpy as np
 
     from circuits import parse_file
+    from isd.design import check
     from isd.design.optimize import Constraint, Objective, Problem, Settings, polish, pso
     from isd.design.space import DesignSpace, Variable
+    from isd.ride import comfort_metrics
     from isd.search.regularity import family_regularity
     from isd.search.symbolic import mcmillan_degree
     from isd.seat.models import netlist_metrics
@@ -246,7 +252,7 @@ def _optimise(task: Mapping[str, Any], t0: float) -> dict[str, Any]:
         result = pso(problem, np.random.default_rng(task["seed"]),
                      Settings(int(st["particles"]), int(st["iterations"])), progress=False)
         if st.get("polish", True):
-            result = polish(problem, result, maxiter=POLISH_ITERATIONS)
+            result = polish(problem, result, maxiter=SEARCH_POLISH_ITERATIONS)
         if 0.0 < result.design[B0] < B0_ZERO:
             result = _at(problem, result, {**result.design, B0: 0.0})
         # the stored metrics: the optimum alone, reduced by a plan built on itself (in the
@@ -263,16 +269,15 @@ def _optimise(task: Mapping[str, Any], t0: float) -> dict[str, Any]:
         final = parse_file(final_path)
         m = result.metrics
         rel = None  # no stationary response at the optimum (e.g. no damper at all): no re-check
-        tol = CHECK_RTOL
+        tol = NETLIST_CHECK_RTOL
         if math.isfinite(result.objective) and all(math.isfinite(v) for v in m.values()):
             again = [netlist_metrics(space.param.netlist_at(design), drive, roles),
                      netlist_metrics(final, drive, roles_of(final))]
-            rel = max(abs(a[k] - m[k]) / abs(m[k]) for a in again for k in ("rms.seat", "sws"))
+            rel = max(check.batched_vs_netlist(m, a, ("rms.seat", "sws"))[0] for a in again)
             tol = check_tolerance(final, drive, roles_of(final))
         cert, mismatch = exact_certificate(net, values, declared_network_tf(final))
     family = family_regularity(net)
-    formula9 = (m["rms.seat"] / ref["rms.seat"] + m["sws"] / ref["sws"]
-                + m["transmissibility"] / ref["transmissibility"]) / 3
+    formula9 = comfort_metrics.formula9(m, ref)
     row = {
         "network": expr, "elements": size(net), "scenario": sc["name"],
         "road_class": sc["road_class"], "speed_kmh": float(sc["speed_kmh"]),
@@ -316,11 +321,6 @@ def _at(problem, result, design: Mapping[str, float]):
                                constraints=problem.objective.margins(row, problem.reference))
 
 
-#: Largest relative difference between the stored subcircuit's T(s) (MNA, floats) and the
-#: expression's exact T(s) at the same values, over a few frequencies.
-TF_RTOL = 1e-9
-
-
 def exact_certificate(net, values: Mapping[str, float], tf_of_netlist):
     """The exact PR certificate of the network at its stored (binary floating-point) values.
 
@@ -349,7 +349,7 @@ def exact_certificate(net, values: Mapping[str, float], tf_of_netlist):
     exact = np.polyval([float(c) for c in num], s) / np.polyval([float(c) for c in den], s)
     stored = np.polyval(tf_of_netlist[0], s) / np.polyval(tf_of_netlist[1], s)
     rel = float(np.max(np.abs(stored / exact - 1)))
-    if not rel <= TF_RTOL:
+    if not rel <= TF_CHECK_RTOL:
         return cert, f"the stored subcircuit's T(s) differs from the network's by {rel:.2e}"
     return cert, None
 
@@ -414,7 +414,7 @@ def _finite(v: float) -> float | None:
 
 
 def check_tolerance(net, drive=None, roles=None) -> float:
-    """The re-check tolerance of an optimum: :data:`CHECK_RTOL`, or the conditioning of its
+    """The re-check tolerance of an optimum: :data:`NETLIST_CHECK_RTOL`, or the conditioning of its
     stationary variances when that is worse.
 
     Two estimates, each a property of the design, not of a solver's luck:
@@ -452,8 +452,8 @@ def check_tolerance(net, drive=None, roles=None) -> float:
     moving = mag > 1e-9 * mag.max(initial=0.0)
     zeta = (-lam.real[moving] / mag[moving]).min(initial=1.0)
     if not zeta > 0:
-        return CHECK_RTOL
-    tol = max(CHECK_RTOL, 64 * np.finfo(float).eps / zeta)
+        return NETLIST_CHECK_RTOL
+    tol = max(NETLIST_CHECK_RTOL, 64 * np.finfo(float).eps / zeta)
     for A, B, C in systems:
         P, X = solve_lyapunov(A, 0.5 * drive.psd * (B @ B.T), refine=2)
         var = (C @ P @ C.T)[0, 0]
@@ -477,8 +477,8 @@ def ill_conditioned(row: Mapping[str, Any]) -> bool:
 
 def recheck_passed(row: Mapping[str, Any]) -> bool:
     """True when the one-design re-check of a row's optimum agrees within its tolerance
-    (:func:`check_tolerance`; :data:`CHECK_RTOL` for rows stored without one), or the
+    (:func:`check_tolerance`; :data:`NETLIST_CHECK_RTOL` for rows stored without one), or the
     optimum has no stationary response to check."""
     rel = row["netlist_check_rel"]
-    tol = row.get("netlist_check_tol") or CHECK_RTOL
+    tol = row.get("netlist_check_tol") or NETLIST_CHECK_RTOL
     return rel is None or float(rel) <= float(tol)

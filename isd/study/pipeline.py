@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import numpy as np
 
@@ -26,10 +27,13 @@ from analog.statespace import state_space
 from analog.stochastic import augment, filter_variance, simulate, stationary
 from circuits import Probe
 from circuits.parametric import Parametric
+from isd.defaults import INTEGRAL_CHECK_RTOL, NETLIST_CHECK_RTOL, SIMULATION_CHECK_SIGMA
+from isd.design import check
 from isd.design import optimize as op
 from isd.design.space import DesignSpace, Variable
 from isd.errors import CheckError
 from isd.ride.comfort import append_filter, stationary_variance, vdv, vdv_gaussian
+from isd.ride.comfort_metrics import FORMULA9_METRICS, formula9_terms
 from isd.ride.road import Road
 from isd.seat.models import COUPLED, SEATS, base_filter, load, netlist_metrics, seat_response
 from isd.seat.roles import roles_of
@@ -54,8 +58,14 @@ def _variables() -> tuple[Variable, ...]:
 
 VARIABLES = _variables()
 NETWORK = tuple(v.name for v in VARIABLES)
-#: Tolerances of the self-checks (relative; the simulation in standard errors).
-CHECKS = {"batched_vs_netlist_rel": 1e-9, "integral_vs_exact_rel": 1e-3, "simulation_sigma": 4.0}
+#: The "batched equals netlist" checks (:mod:`isd.design.check`), one per optimisation.
+NETLIST_CHECKS = ("batched_vs_netlist_rel", "wk_optimum_batched_vs_netlist_rel",
+                  "paper_objective_batched_vs_netlist_rel", "tradeoff_batched_vs_netlist_rel",
+                  "two_way_batched_vs_netlist_rel")
+#: Tolerances of the self-checks (relative; the simulation in standard errors); read-only.
+CHECKS = MappingProxyType({**{name: NETLIST_CHECK_RTOL for name in NETLIST_CHECKS},
+                           "integral_vs_exact_rel": INTEGRAL_CHECK_RTOL,
+                           "simulation_sigma": SIMULATION_CHECK_SIGMA})
 
 
 @dataclass(frozen=True)
@@ -66,15 +76,15 @@ class StudyResult:
     road: Road
     metrics: dict[str, dict]  # passive / paper_isd / mechatronic / optimized / optimized_wk
     paper_design: dict[str, float]
-    optimized: op.Result
-    paper_objective: op.Result
+    optimized: op.OptimizationResult
+    paper_objective: op.OptimizationResult
     tradeoff: list[dict]
     psd: dict[str, np.ndarray]
     sweep: dict[str, np.ndarray]
     sensitivity: dict[str, np.ndarray]
     checks: dict[str, float]
     timings: dict[str, float] = field(default_factory=dict)
-    optimized_wk: op.Result | None = None
+    optimized_wk: op.OptimizationResult | None = None
     two_way: dict[str, dict] = field(default_factory=dict)
     transfer: dict[str, list[float]] = field(default_factory=dict)
 
@@ -117,8 +127,7 @@ def run(config: StudyConfig = StudyConfig(), progress: bool | None = None) -> St
     timings["pso"] = time.perf_counter() - t1
     best = op.polish(op.Problem(space, VARIABLES, seat_obj, ref), best)
     w = config.weights
-    paper_obj = op.Objective((("rms.seat", w[0]), ("sws", w[1]), ("transmissibility", w[2])),
-                             tuple(op.Constraint(m, 1.0) for m in ("rms.seat", "sws", "transmissibility")))
+    paper_obj = op.Objective(formula9_terms(w), tuple(op.Constraint(m, 1.0) for m in FORMULA9_METRICS))
     paper = op.pso(op.Problem(space, VARIABLES, paper_obj, ref), rng, settings, progress, [paper_design])
     wk_obj = op.Objective((("wk.seat", 1.0),), (op.Constraint("sws", 1.0),))
     best_wk = op.pso(op.Problem(space, VARIABLES, wk_obj, ref), rng, settings, progress,
@@ -128,12 +137,12 @@ def run(config: StudyConfig = StudyConfig(), progress: bool | None = None) -> St
         obj = op.Objective((("rms.seat", 1.0),), (op.Constraint("sws", alpha),))
         r = op.pso(op.Problem(space, VARIABLES, obj, ref), rng, settings, progress,
                    [paper_design, best.design])
-        check = netlist_metrics(load(SEATS["paper_isd"], {**config.params, **r.design}), base)
+        again = netlist_metrics(load(SEATS["paper_isd"], {**config.params, **r.design}), base)
         tradeoff.append({"alpha": alpha, "seat_rms": r.metrics["rms.seat"], "sws": r.metrics["sws"],
                          "sws_limit": alpha * ref["sws"],
                          "reduction": 1 - r.metrics["rms.seat"] / ref["rms.seat"],
                          "feasible": r.feasible, "design": r.design,
-                         "netlist_check_rel": abs(check["rms.seat"] - r.metrics["rms.seat"]) / check["rms.seat"]})
+                         "netlist_check_rel": check.batched_vs_netlist(r.metrics, again, obj.metrics)[0]})
     timings["optimisation"] = time.perf_counter() - t1
 
     # --- the optimum checked by the netlist path, a frequency integral, a simulation --
@@ -144,10 +153,13 @@ def run(config: StudyConfig = StudyConfig(), progress: bool | None = None) -> St
     wk_net = load(SEATS["paper_isd"], {**config.params, **best_wk.design})
     metrics["optimized_wk"] = seat_response(wk_net, base).to_dict()
     checks = _cross_checks(opt_ss, base, best, config, np.random.default_rng(config.seed + 1), roles)
-    checks["wk_optimum_batched_vs_netlist_rel"] = abs(
-        metrics["optimized_wk"]["wk_rms"]["seat"] - best_wk.metrics["wk.seat"]) / best_wk.metrics["wk.seat"]
-    checks["paper_objective_batched_vs_netlist_rel"] = _netlist_rel(
-        paper, load(SEATS["paper_isd"], {**config.params, **paper.design}), base)
+    checks["wk_optimum_batched_vs_netlist_rel"] = check.batched_vs_netlist(
+        best_wk.metrics, {"wk.seat": metrics["optimized_wk"]["wk_rms"]["seat"]})[0]
+    checks["paper_objective_batched_vs_netlist_rel"] = check.batched_vs_netlist(
+        paper.metrics, netlist_metrics(load(SEATS["paper_isd"], {**config.params, **paper.design}),
+                                       base))[0]
+    checks["tradeoff_batched_vs_netlist_rel"] = max(
+        (t["netlist_check_rel"] for t in tradeoff), default=0.0)
     timings["checks"] = time.perf_counter() - t1
 
     # --- figures' data: PSDs, sweeps, sensitivity map --------------------------------
@@ -171,22 +183,16 @@ def run(config: StudyConfig = StudyConfig(), progress: bool | None = None) -> St
 
 
 def enforce(checks: dict[str, float]) -> None:
-    """Raise :class:`CheckError` naming the first check beyond its tolerance."""
+    """Raise :class:`CheckError` naming the first check beyond its tolerance (:data:`CHECKS`;
+    the batched-vs-netlist ones through :func:`isd.design.check.require`)."""
     for name, tol in CHECKS.items():
         value = checks.get(name)
-        if value is not None and not value <= tol:
+        if value is None:
+            continue
+        if name in NETLIST_CHECKS:
+            check.require(name, value, tol)
+        elif not value <= tol:
             raise CheckError(f"self-check '{name}' failed: {value:.3g} > {tol:g}")
-    for name in ("wk_optimum_batched_vs_netlist_rel", "paper_objective_batched_vs_netlist_rel",
-                 "two_way_batched_vs_netlist_rel"):
-        value = checks.get(name)
-        if value is not None and not value <= CHECKS["batched_vs_netlist_rel"]:
-            raise CheckError(f"self-check '{name}' failed: {value:.3g} > "
-                             f"{CHECKS['batched_vs_netlist_rel']:g}")
-
-
-def _netlist_rel(r: op.Result, net, drive) -> float:
-    m = netlist_metrics(net, drive)
-    return max(abs(r.metrics[k] - v) / abs(v) for k, v in m.items() if k in r.metrics and v)
 
 
 def _transfer(net, roles) -> dict[str, list[float]]:
@@ -253,18 +259,18 @@ def _two_way(road, config, paper_design, one_way_best, settings, rng, progress) 
     out["optimized"]["feasible"] = best.feasible
     out["one_way_optimum"] = seat_response(
         Parametric(isd, list(NETWORK)).netlist_at(one_way_best), drive).to_dict()
-    out["check"] = {"two_way_batched_vs_netlist_rel": abs(
-        out["optimized"]["rms"]["seat"] - best.metrics["rms.seat"]) / out["optimized"]["rms"]["seat"]}
+    out["check"] = {"two_way_batched_vs_netlist_rel": check.batched_vs_netlist(
+        best.metrics, {"rms.seat": out["optimized"]["rms"]["seat"]})[0]}
     return out
 
 
-def _cross_checks(ss, base, best: op.Result, config: StudyConfig, rng: np.random.Generator,
+def _cross_checks(ss, base, best: op.OptimizationResult, config: StudyConfig, rng: np.random.Generator,
                   roles) -> dict:
     system = ss.system
     L = system.output_matrix([Probe.from_text(roles.probes["seat"])])
     exact = stationary(ss, roles.source, base, L, derivative=True)
     # (1) netlist path vs the batched evaluation of the optimiser
-    batched_vs_netlist = abs(exact.rms[0] - best.metrics["rms.seat"]) / exact.rms[0]
+    batched_vs_netlist = check.batched_vs_netlist(best.metrics, {"rms.seat": float(exact.rms[0])})[0]
     # (2) frequency integral ∫ PSD df on a graded grid up to 200 Hz
     f = np.concatenate([np.linspace(0, 2, 4001)[:-1], np.linspace(2, 20, 9001)[:-1],
                         np.linspace(20, 200, 9001)])

@@ -1,0 +1,44 @@
+"""Every default and tolerance of the ``isd`` layer, in one place (as :mod:`analog.defaults`).
+
+Values are immutable (numbers, strings, tuples); the modules import their names from
+here, so a value is written once.  Tolerances are relative and dimensionless; speeds in
+km/h.  Tests that change a default patch the module that reads it.
+"""
+from __future__ import annotations
+
+# --------------------------------------------------------------- self-checks
+#: Largest relative difference allowed between the batched evaluation of a design
+#: (:mod:`isd.design.space`) and the same design re-solved through its netlist
+#: (:func:`isd.seat.models.netlist_metrics`): both are exact, so only rounding remains.
+NETLIST_CHECK_RTOL = 1e-9
+#: Largest relative difference between a network's stored T(s) coefficients and the
+#: exact (symbolic) ones of its values.
+TF_CHECK_RTOL = 1e-9
+#: The study's frequency-integral check: ∫ PSD df up to 200 Hz misses the tail (~2e-5).
+INTEGRAL_CHECK_RTOL = 1e-3
+#: The study's time-simulation check, in standard errors of its batch means.
+SIMULATION_CHECK_SIGMA = 4.0
+
+# --------------------------------------------------------------- optimiser
+#: Particle-swarm size and iterations (the optimiser's, the study's and a spec's default).
+PARTICLES = 40
+ITERATIONS = 200
+#: Iteration budget of the gradient polish (SLSQP / L-BFGS-B).
+POLISH_ITERATIONS = 200
+#: Cost per unit of relative constraint excess.
+PENALTY = 100.0
+#: A constraint ``m ≤ bound`` holds up to this relative rounding of ``bound``.
+FEASIBLE_RTOL = 1e-12
+
+# --------------------------------------------------------------- network search
+#: The search's per-task swarm: fewer iterations (a polish follows each).
+SEARCH_ITERATIONS = 100
+#: The search's polish budget.
+SEARCH_POLISH_ITERATIONS = 100
+
+# --------------------------------------------------------------- road
+#: ISO 8608 road class and vehicle speed [km/h] when none is given.
+ROAD_CLASS = "C"
+SPEED_KMH = 36.0
+#: Speeds a road input accepts [km/h] (from walking pace to beyond any road vehicle).
+SPEED_RANGE_KMH = (0.1, 500.0)
