@@ -145,7 +145,7 @@ def _probes(system, analysis: str):
 
 def _run(spec, system, args, stem: str):
     """Run one analysis card; print its summary or write its CSV, or return its
-    :class:`~analog.rawfile.RawPlot` for ``--format raw``."""
+    :class:`~analog.rawfile.Plot` for ``--format raw``."""
     out = args.out
     if out and args.format == "raw":
         return _raw_plot(spec, system, args)
@@ -260,7 +260,7 @@ def _raw_plot(spec, system, args):
     if spec.kind == "sp":
         from .sp import sp
         res = sp(system.netlist, spec)
-        return rawfile.RawPlot("SP Analysis", (("frequency", "frequency", res.freqs.astype(complex)),
+        return rawfile.Plot.of("SP Analysis", (("frequency", "frequency", res.freqs.astype(complex)),
                                *((f"v({n})", "voltage", v) for n, v in res.vectors().items())))
     if spec.kind == "sens":
         from .sens import sens

@@ -21,3 +21,15 @@ class SingularCircuitError(AnalogError, ArithmeticError):
 
 class AnalysisError(AnalogError, ValueError):
     """An analysis was asked for something the circuit does not have."""
+
+
+class NgspiceError(AnalogError, RuntimeError):
+    """ngspice failed, reported an error, or wrote an unreadable rawfile."""
+
+
+class NgspiceNotFound(NgspiceError):
+    """No ngspice executable on ``PATH``."""
+
+
+class RawfileError(NgspiceError):
+    """A rawfile (ngspice's or ours) whose header is malformed or whose data is short."""

@@ -19,20 +19,14 @@ import re
 import shutil
 import subprocess
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
-import numpy as np
-
-from .errors import AnalogError
+from .errors import NgspiceError, NgspiceNotFound
+from .rawfile import Plot, read_raw
 
 __all__ = ["NgspiceError", "NgspiceNotFound", "NgspiceResult", "Plot", "find_ngspice",
            "read_raw", "run"]
 
-# ngspice "Plotname:" → short analysis kind
-PLOT_KINDS = {"ac analysis": "ac", "transient analysis": "tran", "operating point": "op",
-              "noise spectral density curves": "noise", "integrated noise": "noise_total",
-              "dc transfer characteristic": "dc", "pole-zero analysis": "pz",
-              "sensitivity analysis": "sens", "sp analysis": "sp"}
 # Lines that mean the run failed even when ngspice exits with status 0 (a
 # singular matrix is "rescued" by gmin stepping, which changes the circuit).
 _FAILURE = re.compile(r"^\s*error\b|singular matrix|circuit not parsed|simulation\(s\) aborted"
@@ -41,51 +35,6 @@ _ANALYSIS_TIME = re.compile(r"Total analysis time \(seconds\)\s*=\s*([0-9.eE+-]+
 _TAIL_LINES = 20
 # resource statistics ngspice prints after every run: not worth quoting
 _NOISE_LINE = re.compile(r"DRAM|pages =|program size|^Stack =|elapsed time")
-
-
-class NgspiceError(AnalogError, RuntimeError):
-    """ngspice failed, reported an error, or wrote an unreadable rawfile."""
-
-
-class NgspiceNotFound(NgspiceError):
-    """No ngspice executable on ``PATH``."""
-
-
-@dataclass(frozen=True, eq=False)
-class Plot:
-    """One plot (one analysis) of a rawfile.
-
-    Attributes
-    ----------
-    name : str
-        ngspice's plot name, e.g. ``"AC Analysis"``.
-    kind : str
-        ``ac``, ``tran``, ``op``, ``noise`` (spectral densities),
-        ``noise_total`` (integrated noise), ``dc`` or the lower-case name.
-    vectors : dict of str to ndarray
-        Vector name (lower case, as ngspice writes it) → values.  AC vectors
-        are complex; the scale (``frequency`` [Hz], ``time`` [s]) is real.
-    """
-
-    name: str
-    kind: str
-    vectors: dict[str, np.ndarray] = field(default_factory=dict)
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        """Vector by name; ``v1#branch`` and ``i(v1)`` are the same vector."""
-        try:
-            return self.vectors[_vector_key(name)]
-        except KeyError:
-            raise KeyError(f"no vector '{name}' in plot '{self.name}' "
-                           f"(available: {', '.join(self.vectors)})") from None
-
-    def __contains__(self, name: str) -> bool:
-        return _vector_key(name) in self.vectors
-
-
-def _vector_key(name: str) -> str:
-    key = name.lower()
-    return f"i({key[:-7]})" if key.endswith("#branch") else key
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,82 +74,6 @@ class NgspiceResult:
 def find_ngspice() -> str | None:
     """Absolute path of the ``ngspice`` executable on ``PATH``, or ``None``."""
     return shutil.which("ngspice")
-
-
-def read_raw(data: bytes) -> list[Plot]:
-    """Parse the content of an ngspice rawfile (binary, ASCII or a mix of plots).
-
-    Raises
-    ------
-    NgspiceError
-        If a header is malformed or the data is shorter than it announces.
-    """
-    plots: list[Plot] = []
-    pos = 0
-    while data[pos:].strip():
-        header: dict[str, str] = {}
-        names: list[str] = []
-        key = ""
-        while key not in ("binary", "values"):
-            line, pos = _line(data, pos)
-            key, _, value = line.partition(":")
-            key = key.strip().lower()
-            if key == "variables":
-                for _ in range(int(header.get("no. variables", 0))):
-                    line, pos = _line(data, pos)
-                    names.append(line.split()[1].lower())
-            elif key:
-                header[key] = value.strip()
-        try:
-            npts = int(header["no. points"])
-        except (KeyError, ValueError):
-            raise NgspiceError(f"rawfile plot without 'No. Points': {header}") from None
-        if len(names) != int(header.get("no. variables", -1)):
-            raise NgspiceError(f"rawfile plot without its variables: {header}")
-        is_complex = "complex" in header.get("flags", "").lower()
-        if key == "binary":
-            width = 2 if is_complex else 1
-            count = npts * len(names) * width
-            if pos + 8 * count > len(data):
-                raise NgspiceError(f"rawfile plot '{header.get('plotname')}' is truncated")
-            table = np.frombuffer(data, "<f8", count, pos).reshape(npts, len(names), width)
-            pos += 8 * count
-            table = table[..., 0] + 1j * table[..., 1] if is_complex else table[..., 0]
-        else:
-            table, pos = _ascii_values(data, pos, npts, len(names), is_complex)
-        vectors = {n: np.array(table[:, i]) for i, n in enumerate(names)}
-        if is_complex and names and names[0] in ("frequency", "time"):
-            # the scale is stored complex with a junk imaginary part (a pole-zero plot
-            # has no scale: its first vector is a pole)
-            vectors[names[0]] = vectors[names[0]].real.copy()
-        name = header.get("plotname", "")
-        plots.append(Plot(name, PLOT_KINDS.get(name.lower(), name.lower()), vectors))
-    return plots
-
-
-def _line(data: bytes, pos: int) -> tuple[str, int]:
-    """The header line starting at ``pos`` and the position after it."""
-    end = data.find(b"\n", pos)
-    if end < 0:
-        raise NgspiceError("truncated rawfile header")
-    return data[pos:end].decode("latin-1"), end + 1
-
-
-def _ascii_values(data: bytes, pos: int, npts: int, nvars: int,
-                  is_complex: bool) -> tuple[np.ndarray, int]:
-    """Read ``npts`` points of ``index v0 v1 ...`` (``re,im`` when complex)."""
-    nxt = data.find(b"\nTitle:", pos)
-    stop = len(data) if nxt < 0 else nxt + 1
-    words = data[pos:stop].split()
-    if len(words) < npts * (nvars + 1):
-        raise NgspiceError("ASCII rawfile plot is truncated")
-    rows = np.array(words[:npts * (nvars + 1)], dtype=object).reshape(npts, nvars + 1)[:, 1:]
-    if is_complex:
-        parts = [w.split(b",") for w in rows.ravel()]
-        table = np.array([complex(float(a), float(b)) for a, b in parts]).reshape(npts, nvars)
-    else:
-        table = rows.astype(float)
-    return table, stop
 
 
 def run(netlist_path_or_text: str | os.PathLike, *, cwd: str | os.PathLike | None = None,
