@@ -1,19 +1,27 @@
-"""Matplotlib figures for analysis results (the only module that imports matplotlib)."""
+"""Matplotlib figures for analysis results, and the one helper that gets pyplot (headless)
+and an axes for every plotting module of ``analog`` and ``isd``."""
 from __future__ import annotations
 
 import numpy as np
 
 
-def _pyplot():
+def pyplot():
+    """``matplotlib.pyplot``, imported on first use, with the headless Agg backend unless
+    one was chosen already."""
     import matplotlib
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
     return plt
 
 
+def axes(ax=None, size: tuple[float, float] = (7, 4)):
+    """``ax``, or the axes of a new figure of ``size`` [inch]."""
+    return ax if ax is not None else pyplot().subplots(figsize=size)[1]
+
+
 def plot_ac(result, probes, ax=None):
     """Magnitude [dB] and phase [deg] of ``probes`` against frequency [Hz]."""
-    plt = _pyplot()
+    plt = pyplot()
     if ax is None:
         fig, ax = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
     mag_ax, ph_ax = ax
@@ -32,9 +40,7 @@ def plot_ac(result, probes, ax=None):
 
 def plot_tran(result, names, ax=None):
     """Waveforms against time [s]."""
-    plt = _pyplot()
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(7, 4))
+    ax = axes(ax)
     for name in names:
         ax.plot(result.time, result.values[name], label=name)
     ax.set_xlabel("time [s]")
@@ -45,9 +51,7 @@ def plot_tran(result, names, ax=None):
 
 def plot_noise(result, ax=None):
     """onoise and inoise spectral densities [per √Hz] against frequency [Hz]."""
-    plt = _pyplot()
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(7, 4))
+    ax = axes(ax)
     ax.loglog(result.freqs, result.onoise, label="onoise [V/√Hz]")
     ax.loglog(result.freqs, result.inoise, label="inoise (input-referred)")
     ax.set_xlabel("frequency [Hz]")
@@ -58,9 +62,7 @@ def plot_noise(result, ax=None):
 
 def plot_op(result, ax=None):
     """Node voltages [V] of an operating point as bars."""
-    plt = _pyplot()
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(7, 4))
+    ax = axes(ax)
     nodes = list(result.system.nodes)
     ax.bar(nodes, [result.voltage(n) for n in nodes])
     ax.set_ylabel("node voltage [V]")
@@ -70,7 +72,7 @@ def plot_op(result, ax=None):
 
 def plot_pz(result, ax=None):
     """Poles (x) and zeros (o) in the s-plane [rad/s]."""
-    plt = _pyplot()
+    plt = pyplot()
     if ax is None:
         fig, ax = plt.subplots(figsize=(5, 5))
     ax.plot(result.poles.real, result.poles.imag, "x", label="poles")
@@ -86,9 +88,7 @@ def plot_pz(result, ax=None):
 
 def plot_sens(result, ax=None):
     """DC sensitivities as bars, or AC sensitivity magnitudes against frequency [Hz]."""
-    plt = _pyplot()
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(7, 4))
+    ax = axes(ax)
     if result.freqs is None:
         ax.bar(list(result.names), np.asarray(result.values, dtype=float))
         ax.set_ylabel(f"d {result.spec.output} / d parameter")
@@ -104,9 +104,7 @@ def plot_sens(result, ax=None):
 
 def plot_sp(result, ax=None):
     """|S_kj| [dB] against frequency [Hz]."""
-    plt = _pyplot()
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(7, 4))
+    ax = axes(ax)
     P = len(result.ports)
     for k in range(P):
         for j in range(P):
@@ -121,9 +119,7 @@ def plot_sp(result, ax=None):
 
 def plot_stationary(result, freqs=None, ax=None):
     """One-sided output PSDs [unit²/Hz] of a stationary response, log axes."""
-    plt = _pyplot()
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(7, 4))
+    ax = axes(ax)
     if freqs is None:
         lam = np.abs(np.linalg.eigvals(result.A))
         lam = lam[lam > 0]

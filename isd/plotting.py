@@ -3,14 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def _axes(ax, size=(7, 4)):
-    if ax is not None:
-        return ax
-    import matplotlib
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-    return plt.subplots(figsize=size)[1]
+from analog.plotting import axes as _axes
 
 
 def plot_comfort(metrics, ax=None):

@@ -288,9 +288,8 @@ def _save(fig, blobs: dict[str, bytes], stem: str) -> None:
 
 def figures(result: StudyResult, blobs: dict[str, bytes]) -> dict[str, str]:
     """Draw the figures into ``blobs`` (file name → bytes); returns their descriptions."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from analog.plotting import pyplot
+    plt = pyplot()
 
     files = {}
     psd = result.psd
