@@ -27,6 +27,9 @@ ITERATIONS = 200
 POLISH_ITERATIONS = 200
 #: Cost per unit of relative constraint excess.
 PENALTY = 100.0
+#: A variable at exactly 0 (an element removed: another structure) is differentiated this
+#: fraction of its range inside the range instead.
+ZERO_NUDGE = 1e-9
 #: A constraint ``m ≤ bound`` holds up to this relative rounding of ``bound``.
 FEASIBLE_RTOL = 1e-12
 

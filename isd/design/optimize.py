@@ -30,7 +30,14 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from isd.defaults import FEASIBLE_RTOL, ITERATIONS, PARTICLES, PENALTY, POLISH_ITERATIONS
+from isd.defaults import (
+    FEASIBLE_RTOL,
+    ITERATIONS,
+    PARTICLES,
+    PENALTY,
+    POLISH_ITERATIONS,
+    ZERO_NUDGE,
+)
 from isd.design.space import DesignSpace, Variable
 from isd.errors import SpecError
 from isd.progress import Bar
@@ -165,7 +172,7 @@ class Problem:
         design = {k: float(v[0]) for k, v in self.decode(x[None, :]).items()}
         for v in self.variables:  # a value of exactly 0 removes an element (another structure):
             if design[v.name] == 0.0:  # differentiate just inside the range instead
-                design[v.name] = 1e-9 * (v.high - v.low)
+                design[v.name] = ZERO_NUDGE * (v.high - v.low)
         space, obj, ref = self.space, self.objective, self.reference
 
         def weights_of(var):  # ∂J/∂var by complex steps through the (analytic) metric formulas
@@ -222,7 +229,7 @@ class Problem:
         design = {k: float(v[0]) for k, v in self.decode(np.clip(x, 0, 1)[None, :]).items()}
         for v in self.variables:  # a value of exactly 0 removes an element (another structure):
             if design[v.name] == 0.0:  # differentiate just inside the range instead
-                design[v.name] = 1e-9 * (v.high - v.low)
+                design[v.name] = ZERO_NUDGE * (v.high - v.low)
         return design
 
 

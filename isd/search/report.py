@@ -11,6 +11,7 @@ import io
 from pathlib import Path
 
 from circuits.fileio import write_atomic
+from isd.defaults import NETLIST_CHECK_RTOL
 from isd.search.store import Store
 
 #: The study's network c11 ∥ [k11 — (c33 ∥ (c22 — b1))] in the search's notation.
@@ -192,7 +193,7 @@ def _rechecks(rows: list[dict]) -> list[str]:
     ill = [r for r in bad if ill_conditioned(r)]
     lines = ["## Re-checks", "",
              f"Each optimum was evaluated again by the one-design netlist path: {len(checked)} "
-             f"re-checks, {len(checked) - len(bad)} within their tolerance (1e-9, or the "
+             f"re-checks, {len(checked) - len(bad)} within their tolerance ({NETLIST_CHECK_RTOL:g}, or the "
              f"conditioning of the variance when worse), largest difference {worst:.2g}."]
     if ill:
         lines += ["", "Ill-conditioned optima (an almost undamped mode: the variances are "
