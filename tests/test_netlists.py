@@ -185,12 +185,22 @@ def _msd(s):
     return {"v(mass)": t, "i(lk)": k * (1 - t) / s}  # spring force = k * relative displacement
 
 
+def _t_network(s):
+    # Table 3: c11 ∥ [k11 — (c33 ∥ (c22 — b1))], composed from its admittances (k/s, c, b·s)
+    c11, c22, c33, k11, b1 = 633.29, 45.09, 1.1, 16291.0, 439.0
+    branch = 1 / (s / k11 + 1 / (c33 + 1 / (1 / c22 + 1 / (b1 * s))))
+    t = c11 + branch
+    return {"v(base)": 1 / t, "i(lk11)": branch / t}  # a unit force into base
+
+
 CLOSED_FORMS = {
     "rc_lowpass.net": (_rc, {"r1": 1e3, "c1": 159.15e-9}),
     "rlc_bandpass.net": (_rlc, {"f0": 1e3, "q": 10, "l1": 0.1, "r1": 2 * np.pi * 10}),
     "gyrator_inductor.net": (_gyrator, {"rg": 1e3, "cg": 100e-9, "lsim": 0.1, "q": 10}),
     "transformer_match.net": (_transformer, {"rsrc": 50, "rload": 800, "n": 4}),
     "mass_spring_damper.net": (_msd, {"m": 80, "k": 40e3, "c": 700}),
+    "t_network.net": (_t_network, {"c11": 633.29, "c22": 45.09, "c33": 1.1, "k11": 16291,
+                                   "b1": 439}),
 }
 
 
