@@ -127,14 +127,42 @@ def find_ngspice() -> str | None:
     return shutil.which("ngspice")
 
 
-def read_raw(data: bytes) -> list[Plot]:
-    """Parse the content of an ngspice rawfile (binary, ASCII or a mix of plots).
+def read_raw(source: bytes | str | os.PathLike) -> list[Plot]:
+    """Parse an ngspice rawfile (binary, ASCII or a mix of plots).
+
+    Parameters
+    ----------
+    source : bytes or str or os.PathLike
+        The rawfile's content (bytes, bytearray, memoryview), or the path of the file.
+
+    Returns
+    -------
+    list of Plot
+        Every plot of the file, in its order.
 
     Raises
     ------
     NgspiceError
-        If a header is malformed or the data is shorter than it announces.
+        If a header is malformed or the data is shorter than it announces (naming the
+        path when one was given).
+    OSError
+        If the path cannot be read (``FileNotFoundError`` if it does not exist).
     """
+    if isinstance(source, (bytes, bytearray, memoryview)):
+        return _parse_raw(bytes(source))
+    if not isinstance(source, (str, os.PathLike)):
+        raise TypeError(f"read_raw takes the rawfile's bytes or its path, "
+                        f"not {type(source).__name__}")
+    with open(source, "rb") as fh:
+        data = fh.read()
+    try:
+        return _parse_raw(data)
+    except NgspiceError as exc:
+        raise NgspiceError(f"{os.fspath(source)}: {exc}") from None
+
+
+def _parse_raw(data: bytes) -> list[Plot]:
+    """The plots of the rawfile content ``data``."""
     plots: list[Plot] = []
     pos = 0
     while data[pos:].strip():
@@ -278,8 +306,7 @@ def run(netlist_path_or_text: str | os.PathLike, *, cwd: str | os.PathLike | Non
                                + _tail(err, out))
         plots = ()  # no rawfile: the netlist had no analysis card
         if os.path.exists(raw):
-            with open(raw, "rb") as fh:
-                plots = tuple(read_raw(fh.read()))
+            plots = tuple(read_raw(raw))
     m = _ANALYSIS_TIME.search(out)
     return NgspiceResult(plots, out, err, float(m.group(1)) if m else None)
 

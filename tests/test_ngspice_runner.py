@@ -215,3 +215,26 @@ def test_path_runs_in_its_directory(ngspice, tmp_path, monkeypatch):
         assert op["i(v1)"][0] == pytest.approx(-1e-3, rel=0, abs=tol["i(v1)"])
     with pytest.raises(FileNotFoundError):
         run(str(tmp_path / "missing.cir"), executable=ngspice)
+
+
+@pytest.mark.parametrize("as_path", [str, lambda p: p], ids=["str", "PathLike"])
+def test_read_raw_takes_a_path(tmp_path, as_path):
+    path = tmp_path / "synthetic.raw"
+    path.write_bytes(_binary_raw())
+    from_path, from_bytes = read_raw(as_path(path)), read_raw(_binary_raw())
+    assert [p.kind for p in from_path] == [p.kind for p in from_bytes] == ["ac", "tran"]
+    for a, b in zip(from_path, from_bytes):
+        assert a.vectors.keys() == b.vectors.keys()
+        assert all(np.array_equal(a[k], b[k]) for k in a.vectors)
+    assert np.array_equal(read_raw(bytearray(_binary_raw()))[0]["v(out)"], VOUT)
+
+
+def test_read_raw_path_errors_name_the_file(tmp_path):
+    path = tmp_path / "cut.raw"
+    path.write_bytes(_binary_raw()[:-8])
+    with pytest.raises(NgspiceError, match=r"cut\.raw: .*truncated"):
+        read_raw(path)
+    with pytest.raises(FileNotFoundError):
+        read_raw(tmp_path / "missing.raw")
+    with pytest.raises(TypeError, match="bytes or its path"):
+        read_raw(3)
