@@ -195,3 +195,63 @@ def test_own_plans_reduce_a_design_as_if_it_came_first(drive, template, tmp_path
     assert again == fresh
     assert again["rms.seat"] == pytest.approx(netlist_metrics(used.param.netlist_at(design), drive,
                                                               roles_of(net))["rms.seat"], rel=1e-12)
+
+
+def test_the_design_loop_evaluates_a_spring_loop_seat_as_the_docs_say(tmp_path):
+    """README and netlists/README.md: a spring in parallel with k1 (``tnet_ck_parallel``)
+    is evaluated by the design loop in the relaxed state, not refused.  The optimiser runs
+    on the bundled seat switched to that class, its optimum agrees with the one-design
+    netlist path (runspec's check), and equals the same seat with the two springs merged
+    into one (``tnet_damper`` with k1 + k2: no loop, nothing to relax)."""
+    from pathlib import Path
+
+    import netlists
+    from isd.design.networks import seat_text
+    from isd.design.runspec import NETLIST_CHECK_RTOL, run
+    from isd.design.spec import load_spec
+
+    root = Path(__file__).resolve().parents[1]
+    for doc in (root / "README.md", root / "netlists" / "README.md"):
+        text = " ".join(doc.read_text(encoding="utf-8").split())
+        assert "evaluate such a seat in the relaxed state" in text, doc
+        assert "refuses for now" not in text and "not evaluated, for now" not in text, doc
+    (tmp_path / "seat.net").write_text(seat_text("ck-parallel", absolute=True), encoding="utf-8")
+    lib = netlists.directory()
+    (tmp_path / "spec.toml").write_text(f'''netlist = "seat.net"
+reference = "{lib / 'seat_passive.net'}"
+[input]
+road_class = "C"
+speed_kmh = 36
+vehicle = "{lib / 'quarter_car.net'}"
+[variables]
+ck_parallel_c1 = {{ low = 0.1, high = 20000 }}
+ck_parallel_k1 = {{ low = 100, high = 1e+06 }}
+b0 = {{ low = 0, high = 200, scale = "linear" }}
+[objective]
+terms = {{ "rms.seat" = 1.0 }}
+[[constraints]]
+metric = "sws"
+max = 1.0
+[optimizer]
+particles = 8
+iterations = 5
+seed = 1
+''', encoding="utf-8")
+    done = run(load_spec(tmp_path / "spec.toml"))
+    assert done.checks["batched_vs_netlist_rel"] <= NETLIST_CHECK_RTOL
+    design = done.result.design
+    assert np.isfinite(done.result.metrics["rms.seat"]) and done.result.metrics["sws"] > 0
+    net = parse_file(tmp_path / "seat.net")
+    roles = roles_of(net)
+    drive = done.built.drive
+    ss = state_space(assemble(net))
+    probe = ss.system.output_matrix([Probe.from_text(roles.probes["seat"])])
+    assert stationary(ss, roles.source, drive, probe, derivative=True).conserved == 1
+    merged = seat_text("damper", absolute=True).replace(
+        "Xt base seat tnet_damper",
+        f"Xt base seat tnet_damper\n.param k1={net.param('k1') + design['ck_parallel_k1']!r}"
+        f" b0={design['b0']!r} damper_c1={design['ck_parallel_c1']!r}")
+    (tmp_path / "merged.net").write_text(merged, encoding="utf-8")
+    want = netlist_metrics(parse_file(tmp_path / "merged.net"), drive)
+    for name in ("rms.seat", "rms.head", "sws"):
+        assert done.result.metrics[name] == pytest.approx(want[name], rel=1e-9), name
