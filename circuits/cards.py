@@ -16,7 +16,7 @@ from . import elements as el
 from .errors import CircuitError, DiagnosticSink, SourceLoc
 from .expr import PI_WARNING, ExprError, evaluate, parse_expr, uses_constant
 from .lexer import Token
-from .units import ValueSyntaxError, parse_value
+from .units import FLOAT_RANGE, ValueOverflowError, ValueSyntaxError, parse_value
 
 
 class CardError(CircuitError, ValueError):
@@ -58,6 +58,9 @@ class Scope:
             self.fail(tok.loc, f"expected a {what}, got '{tok.text}'")
         try:
             v, warning = parse_value(tok.text)
+        except ValueOverflowError:
+            self.fail(tok.loc, f"'{tok.text}' for the {what} overflows the float range "
+                      f"({FLOAT_RANGE})")
         except ValueSyntaxError:
             if _IDENTIFIER.match(tok.text):
                 # a bare parameter name (`R1 1 2 rval`, `PULSE(0 vdd ...)`): ngspice 39

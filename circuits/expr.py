@@ -35,7 +35,7 @@ from dataclasses import dataclass
 from typing import Callable, Literal, Mapping, Union
 
 from .errors import CircuitError
-from .units import ValueSyntaxError, parse_value, scale_suffix
+from .units import FLOAT_RANGE, ValueSyntaxError, parse_value, scale_suffix
 
 FUNCTIONS: dict[str, tuple[Callable[..., float], int]] = {
     "sqrt": (math.sqrt, 1), "exp": (math.exp, 1), "ln": (math.log, 1), "log": (math.log, 1),
@@ -359,8 +359,8 @@ def _eval(node: Node, lookup: Callable[[str, int], float]) -> float:
         try:
             result = func(*args)
         except OverflowError:
-            raise ExprError(f"{node.func}({', '.join(map(repr, args))}) is too large "
-                            "(not a finite number)", node.offset) from None
+            raise ExprError(f"{node.func}({', '.join(map(repr, args))}) overflows "
+                            f"the float range ({FLOAT_RANGE})", node.offset) from None
         except ValueError:
             raise ExprError(f"{node.func}() is undefined for {', '.join(map(repr, args))}",
                             node.offset) from None
@@ -394,7 +394,7 @@ def _binop(node: BinOp, left: float, right: float) -> float:
     except ZeroDivisionError:
         raise ExprError("division by zero", node.offset) from None
     except OverflowError:
-        raise ExprError(f"{left!r} {node.op} {right!r} is too large (not a finite number)",
+        raise ExprError(f"{left!r} {node.op} {right!r} overflows the float range ({FLOAT_RANGE})",
                         node.offset) from None
     except ValueError:
         raise ExprError(f"{left!r} {node.op} {right!r} is undefined", node.offset) from None
@@ -402,8 +402,12 @@ def _binop(node: BinOp, left: float, right: float) -> float:
 
 
 def _finite(x: float, offset: int) -> float:
-    if isinstance(x, complex) or not math.isfinite(x):
-        raise ExprError("result is not a finite real number", offset)
+    if isinstance(x, complex):
+        raise ExprError("result is complex, not a real number", offset)
+    if math.isinf(x):
+        raise ExprError(f"result overflows the float range ({FLOAT_RANGE})", offset)
+    if math.isnan(x):
+        raise ExprError("result is not a number (NaN)", offset)
     return float(x)
 
 

@@ -256,6 +256,10 @@ def _lex_lines(lines: list[str], path: str, first_line: int, base: str, stack: l
                        "card: names would merge (every such byte reads the same); save the file "
                        "as UTF-8")
             continue
+        if "\0" in body:  # C-string names in ngspice end at a NUL: 'a<NUL>b' is not one name
+            sink.error(loc.at_col(body.index("\0") + 1), "a NUL byte (\\0) in a card: SPICE "
+                       "reads a name only up to it, so names would merge or split; remove it")
+            continue
         if body.lstrip().startswith("+"):
             start = body.index("+") + 1
             if not cards:

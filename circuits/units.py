@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import re
+import sys
 from decimal import MAX_EMAX, MIN_EMIN, Decimal, localcontext
 
 from .errors import CircuitError
@@ -25,6 +26,14 @@ _SUFFIX = re.compile(r"(meg|mil|[fpnumkgt])?([a-z]*)", re.IGNORECASE | re.ASCII)
 
 class ValueSyntaxError(CircuitError, ValueError):
     """Text is not a SPICE number."""
+
+
+class ValueOverflowError(ValueSyntaxError):
+    """Text is a SPICE number whose value lies beyond the float range (``1e400``)."""
+
+
+#: What an overflow message says the float range is.
+FLOAT_RANGE = f"|value| <= {sys.float_info.max:.4g}"
 
 
 def parse_value(text: str) -> tuple[float, str | None]:
@@ -48,7 +57,9 @@ def parse_value(text: str) -> tuple[float, str | None]:
     Raises
     ------
     ValueSyntaxError
-        If ``text`` does not start with a number or the result is not finite.
+        If ``text`` does not start with a number.
+    ValueOverflowError
+        If it is a number beyond the float range (a :class:`ValueSyntaxError`).
     """
     m = _NUMBER.match(text)
     if not m:
@@ -64,7 +75,7 @@ def parse_value(text: str) -> tuple[float, str | None]:
         warning = (f"'{text}' is read as milli ({m.group(0)}e-3) as in SPICE; "
                    f"write '{m.group(0)}meg' for mega")
     if not math.isfinite(value):
-        raise ValueSyntaxError(f"{text!r} is not a finite number")
+        raise ValueOverflowError(f"{text!r} overflows the float range ({FLOAT_RANGE})")
     return value, warning
 
 

@@ -129,13 +129,13 @@ def test_names_lists_parameters_but_not_constants_or_functions():
     ("1/0", 1, "division by zero"), ("2 * 3 / (1-1)", 6, "division by zero"),
     ("1/0.0", 1, "division by zero"), ("sqrt(-1)", 0, "sqrt"), ("2*sqrt(-4)", 2, "sqrt"),
     ("ln(0)", 0, "ln"), ("log10(-1)", 0, "log10"), ("(-8)^(1/3)", 4, "undefined"),
-    ("0^-1", 1, "undefined"), ("10^400", 2, "finite"), ("exp(1000)", 0, "exp"),
-    ("1e300*1e300", 5, "finite"), ("foo(1)", 0, "unknown function 'foo'"),
+    ("0^-1", 1, "undefined"), ("10^400", 2, "overflows the float range"), ("exp(1000)", 0, "exp"),
+    ("1e300*1e300", 5, "overflows the float range"), ("foo(1)", 0, "unknown function 'foo'"),
     ("1 + bar", 4, "undefined parameter 'bar'"), ("(1+2", 4, "expected ')'"),
     ("1+2)", 3, "unexpected ')'"), ("((1)", 4, "expected ')'"), ("1 +", 3, "end of expression"),
     ("", 0, "empty"), ("   ", 0, "empty"), ("1 $ 2", 2, "unexpected character '$'"),
     ("2 3", 2, "unexpected '3'"), ("*2", 0, "expected a number"), ("sqrt()", 5, "got ')'"),
-    ("1,2", 1, "unexpected ','"), ("1e999", 0, "finite"), ("max(1,)", 6, "got ')'"),
+    ("1,2", 1, "unexpected ','"), ("1e999", 0, "overflows the float range"), ("max(1,)", 6, "got ')'"),
     ("1 +* 2", 3, "got '*'"),
 ])
 def test_errors_carry_offsets(text, offset, message):

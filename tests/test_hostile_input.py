@@ -80,3 +80,30 @@ def test_a_redefined_subcircuit_keeps_the_first_definition_as_ngspice():
                        ".ends\nV1 in 0 dc 1\nX1 in 0 div\n.op\n.end\n")
     assert any("the first definition is used" in w.message for w in net.warnings)
     assert op(net)["i(V1)"] == pytest.approx(-1e-3, rel=1e-12)  # ngspice 39: -1.00000e-03
+
+
+def test_a_nul_byte_in_a_card_is_an_error_where_it_is(tmp_path):
+    """'a<NUL>b' would be a node of its own (ngspice's C strings end at the NUL): refused,
+    located at the byte; a NUL in a comment is harmless."""
+    path = tmp_path / "nul.cir"
+    path.write_bytes(b"t\n* a comment with \x00 is fine\nR1 a\x00b 0 1k\nV1 a 0 dc 1\n.op\n.end\n")
+    r = run("-m", "circuits", "check", str(path))
+    out = r.stdout + r.stderr
+    assert r.returncode == 2 and f"{path}:3:5: error: a NUL byte" in out, out
+    assert ":2:" not in out and "Traceback" not in out
+    with pytest.raises(NetlistError) as info:
+        parse_string("t\nV1 a 0 dc 1\nR1 a 0 1k\nR2 a\x00b 0 1k\n.op\n.end\n")
+    (d,) = info.value.diagnostics
+    assert (d.loc.line, d.loc.col) == (4, 5) and "NUL" in d.message
+
+
+@pytest.mark.parametrize("card,col", [
+    ("R2 a 0 1e400", 8), ("R2 a 0 -1e400", 8), ("R2 a 0 1e306k", 8), ("R2 a 0 {1e400}", 9),
+    ("R2 a 0 {1e308*10}", 14), ("R2 a 0 {exp(1000)}", 9), (".param x=1e400", 10),
+])
+def test_a_value_beyond_the_float_range_is_said_to_overflow(card, col):
+    with pytest.raises(NetlistError) as info:
+        parse_string(f"t\nV1 a 0 dc 1\nR1 a 0 1k\n{card}\n.op\n.end\n")
+    (d,) = info.value.diagnostics
+    assert (d.loc.line, d.loc.col) == (4, col), d
+    assert "overflows the float range" in d.message and "not a number" not in d.message, d

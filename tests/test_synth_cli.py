@@ -206,6 +206,18 @@ def test_deeply_nested_json_is_a_clean_error(tmp_path):
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.parametrize("constant", ["Infinity", "-Infinity", "NaN"])
+def test_json_constants_are_named_as_written(tmp_path, constant):
+    """Python's json reads Infinity and NaN; the message labels each as written (an
+    infinite coefficient was once labelled "(NaN)")."""
+    path = tmp_path / "t.json"
+    path.write_text('{"numerator": [1, %s, 1], "denominator": [1, 2, 1], "b0": 1}' % constant)
+    proc = subprocess.run([sys.executable, "-m", "isd.synth", str(path), "-o", str(tmp_path / "o")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert f"key 'numerator': element 1 ({constant}) is not a finite number" in proc.stderr
+
+
 @pytest.mark.parametrize("digits, words", [(400, "not a finite number within the float range"),
                                            (5000, "a number has more than")])
 def test_huge_integers_are_clean_errors(tmp_path, digits, words):

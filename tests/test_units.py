@@ -13,7 +13,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from rounding import EPS, NGSPICE_PRINT
 
-from circuits.units import ValueSyntaxError, format_value, is_number, parse_value
+from circuits.units import (
+    ValueOverflowError,
+    ValueSyntaxError,
+    format_value,
+    is_number,
+    parse_value,
+)
 
 VALUES = [
     # every suffix, lower case
@@ -156,3 +162,16 @@ def test_element_values_match_ngspice(ngspice, tmp_path):
     for k, (text, expected) in enumerate(_NGSPICE_RANGE):
         assert parse_value(text)[0] == pytest.approx(got[k], rel=tol, abs=1e-300), text
         assert expected == pytest.approx(got[k], rel=tol, abs=1e-300), text
+
+
+@pytest.mark.parametrize("text", ["1e400", "-1e400", "1e308k", "1e999999mil", "1e9999999999t"])
+def test_a_number_beyond_the_float_range_overflows(text):
+    with pytest.raises(ValueOverflowError, match="overflows the float range"):
+        parse_value(text)
+
+
+@pytest.mark.parametrize("text", ["inf", "nan", "zz", "1e-400x!"])
+def test_what_is_not_a_number_is_no_overflow(text):
+    with pytest.raises(ValueSyntaxError) as info:
+        parse_value(text)
+    assert not isinstance(info.value, ValueOverflowError)

@@ -117,7 +117,7 @@ def load_spec(path: str, km_override: float | None = None) -> Spec:
         raise SpecError(f"{path}: error: not UTF-8 text") from None
     try:
         # numbers exactly as typed: "0.1" is 1/10, not the double nearest to it
-        data = json.loads(text, parse_constant=lambda c: math.nan, parse_float=Fraction)
+        data = json.loads(text, parse_constant=float, parse_float=Fraction)  # Infinity, NaN
     except json.JSONDecodeError as exc:
         raise SpecError(f"{path}:{exc.lineno}:{exc.colno}: error: invalid JSON: {exc.msg}") from None
     except RecursionError:
