@@ -240,34 +240,48 @@ def _regularity(rows: list[dict], best_by: dict[str, dict[int, dict]]) -> list[s
 
 
 def _pareto(directory: Path, by: dict[str, list[dict]]) -> list[str]:
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    for name, group in by.items():
-        feas = [r for r in group if r["feasible"]]
-        if not feas:
-            continue
-        xs = [r["elements"] for r in feas]
-        ys = [100 * r["reduction"] for r in feas]
-        pts = ax.plot(xs, ys, ".", alpha=0.35, ms=4)
-        front = {}
-        for r in feas:
-            front[r["elements"]] = max(front.get(r["elements"], -1e9), 100 * r["reduction"])
-        ks = sorted(front)
-        ax.plot(ks, [front[k] for k in ks], "-o", color=pts[0].get_color(), label=f"best, {name}")
-    ax.set(xlabel="number of elements of the network", ylabel="seat RMS reduction vs passive [%]",
-           title="networks meeting the working-space limit")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
+    fig = pareto_figure(by)
     for ext, kw in (("png", {"dpi": 200}), ("svg", {})):
         buf = io.BytesIO()
         fig.savefig(buf, format=ext, **kw)
         write_atomic(directory / f"pareto.{ext}", buf.getvalue())
     plt.close(fig)
     return ["pareto.png", "pareto.svg"]
+
+
+def pareto_figure(by: dict[str, list[dict]]):
+    """Seat RMS reduction [%] of every feasible network against its element count, the best
+    per count joined, per scenario; the counts are ticked as the integers they are."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    counts: set[int] = set()
+    for name, group in by.items():
+        feas = [r for r in group if r["feasible"]]
+        if not feas:
+            continue
+        xs = [r["elements"] for r in feas]
+        ys = [100 * r["reduction"] for r in feas]
+        counts.update(int(x) for x in xs)
+        pts = ax.plot(xs, ys, ".", alpha=0.35, ms=4)
+        front = {}
+        for r in feas:
+            front[r["elements"]] = max(front.get(r["elements"], -1e9), 100 * r["reduction"])
+        ks = sorted(front)
+        ax.plot(ks, [front[k] for k in ks], "-o", color=pts[0].get_color(), label=f"best, {name}")
+    if counts:
+        ax.set_xticks(range(min(counts), max(counts) + 1))
+    ax.set(xlabel="number of elements of the network", ylabel="seat RMS reduction vs passive [%]",
+           title="networks meeting the working-space limit")
+    ax.grid(alpha=0.3)
+    if counts:
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
 
 
 def _mechatronic(row: dict) -> tuple[str, float]:

@@ -288,26 +288,62 @@ def _save(fig, blobs: dict[str, bytes], stem: str) -> None:
 
 def figures(result: StudyResult, blobs: dict[str, bytes]) -> dict[str, str]:
     """Draw the figures into ``blobs`` (file name → bytes); returns their descriptions."""
+    import matplotlib.pyplot as plt
+
+    road = scenario(result)
+    made = {"psd": (psd_figure, f"acceleration PSDs of seat and head (Fig. 7) on the {road}, "
+                                "with the optimized seat (also .svg)"),
+            "sweep": (sweep_figure, "sinusoidal sweep 0.5–20 Hz, head and viscera, base and road "
+                                    f"input (Figs. 8–9), with the seat optimized for the {road} "
+                                    "(also .svg)"),
+            "sensitivity": (sensitivity_figure, "head RMS over k1 × b0 (Figs. 10–11), the paper's "
+                                                "design marked, best b0 on the grid's edge marked "
+                                                "(also .svg)"),
+            "tradeoff": (tradeoff_figure, "seat RMS reduction against the SWS limit, the paper's "
+                                          "design as its point (also .svg)")}
+    files = {}
+    for stem, (draw, text) in made.items():
+        fig = draw(result)
+        _save(fig, blobs, stem)
+        plt.close(fig)
+        files[f"{stem}.png"] = text
+    return files
+
+
+def scenario(result: StudyResult) -> str:
+    """The road the study's designs are rated (and optimized) on, for titles:
+    ``ISO 8608 class C road at 36 km/h``."""
+    return (f"ISO 8608 class {result.config.road_class.upper()} road at "
+            f"{result.config.speed_kmh:g} km/h")
+
+
+def _pyplot():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    return plt
 
-    files = {}
+
+def psd_figure(result: StudyResult):
+    """Acceleration PSDs [(m/s²)²/Hz] of seat and head; the road in the title."""
     psd = result.psd
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    fig, axes = _pyplot().subplots(1, 2, figsize=(10, 4.3))
     for k, (ax, part) in enumerate(zip(axes, ("seat", "head"))):
         for key in ("passive", "paper_isd", "optimized"):
             ax.loglog(psd["freq"], psd[key][:, k], STYLES[key], label=NAMES[key])
         ax.set(xlabel="frequency [Hz]", ylabel=f"{part} acceleration PSD [(m/s²)²/Hz]", title=part)
         ax.grid(alpha=0.3, which="both")
         ax.legend()
+    fig.suptitle(f"acceleration PSDs, {scenario(result)}")
     fig.tight_layout()
-    _save(fig, blobs, "psd")
-    plt.close(fig)
-    files["psd.png"] = "acceleration PSDs of seat and head (Fig. 7), with the optimized seat (also .svg)"
+    return fig
 
+
+def sweep_figure(result: StudyResult):
+    """Harmonic gains of head and viscera (base and road input); the title names the road
+    the optimized seat was designed for (a gain itself does not depend on it)."""
     sw = result.sweep
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), sharex=True)
+    fig, axes = _pyplot().subplots(2, 2, figsize=(10, 7.8), sharex=True)
     for row, (prefix, src, den) in enumerate((("", "harmonic base motion", "a_base"),
                                               ("road.", "harmonic road motion", "a_road"))):
         for ax, part in zip(axes[row], ("head", "viscera")):
@@ -318,41 +354,51 @@ def figures(result: StudyResult, blobs: dict[str, bytes]) -> dict[str, str]:
             ax.legend(fontsize=8)
     for ax in axes[1]:
         ax.set_xlabel("frequency [Hz]")
+    fig.suptitle(f"sinusoidal sweep; seat optimized for the {scenario(result)}")
     fig.tight_layout()
-    _save(fig, blobs, "sweep")
-    plt.close(fig)
-    files["sweep.png"] = ("sinusoidal sweep 0.5–20 Hz, head and viscera, base and road input "
-                          "(Figs. 8–9), with the optimized seat (also .svg)")
+    return fig
 
+
+def sensitivity_figure(result: StudyResult):
+    """Head RMS over the k1 × b0 grid with the best b0 per k1.  A best b0 on the grid's
+    first or last column is marked apart: the optimum may lie beyond the grid there."""
     s = result.sensitivity
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    fig, ax = _pyplot().subplots(figsize=(6, 4.5))
     cs = ax.contourf(s["b0"], s["k1"] / 1e3, s["head_rms"], 30)
     fig.colorbar(cs, label="head RMS acceleration [m/s²]")
-    ax.plot(s["b0"][np.argmin(s["head_rms"], axis=1)], s["k1"] / 1e3, "w.", ms=3, label="best b0 per k1")
+    best = np.argmin(s["head_rms"], axis=1)
+    edge = (best == 0) | (best == len(s["b0"]) - 1)
+    k1 = np.asarray(s["k1"]) / 1e3
+    ax.plot(s["b0"][best[~edge]], k1[~edge], "w.", ms=3, label="best b0 per k1")
+    if edge.any():
+        ax.plot(s["b0"][best[edge]], k1[edge], "w>", ms=5, mfc="none",
+                label="best b0 on the grid's edge (optimum may lie beyond)")
     ax.plot([s["paper"][1]], [s["paper"][0] / 1e3], "r*", ms=12, label="paper's design")
     ax.set(xlabel="inertance b0 [kg]", ylabel="seat spring k1 [kN/m]", title="head RMS over k1 × b0")
-    ax.legend()
+    ax.legend(fontsize=8)
     fig.tight_layout()
-    _save(fig, blobs, "sensitivity")
-    plt.close(fig)
-    files["sensitivity.png"] = "head RMS over k1 × b0 (Figs. 10–11), the paper's design marked (also .svg)"
+    return fig
 
-    fig, ax = plt.subplots(figsize=(6, 4))
+
+def tradeoff_figure(result: StudyResult):
+    """Seat RMS reduction [%] of the optimum per SWS limit α, and the paper's design as the
+    one point it is: its own SWS (× passive) and its reduction."""
+    fig, ax = _pyplot().subplots(figsize=(6, 4))
     ok = [t for t in result.tradeoff if t["feasible"]]
     ax.plot([t["alpha"] for t in ok], [100 * t["reduction"] for t in ok], "o-", label="optimum")
     bad = [t["alpha"] for t in result.tradeoff if not t["feasible"]]
     if bad:
         ax.plot(bad, [0.0] * len(bad), "rx", label="no feasible design")
-    ax.axhline(100 * (1 - result.metrics["paper_isd"]["rms"]["seat"] / result.metrics["passive"]["rms"]["seat"]),
-               color="k", ls="--", label="paper's design")
-    ax.set(xlabel="SWS limit α (× passive SWS)", ylabel="seat RMS reduction [%]", title="trade-off")
+    paper, passive = result.metrics["paper_isd"], result.metrics["passive"]
+    alpha = paper["sws"] / passive["sws"]
+    ax.plot([alpha], [100 * (1 - paper["rms"]["seat"] / passive["rms"]["seat"])], "k*", ms=11,
+            ls="none", label=f"paper's design (SWS {alpha:.2f} × passive)")
+    ax.set(xlabel="SWS limit α (× passive SWS)", ylabel="seat RMS reduction [%]",
+           title=f"trade-off, {scenario(result)}")
     ax.grid(alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize=8)
     fig.tight_layout()
-    _save(fig, blobs, "tradeoff")
-    plt.close(fig)
-    files["tradeoff.png"] = "seat RMS reduction against the SWS limit (also .svg)"
-    return files
+    return fig
 
 
 def write(result: StudyResult, out: Path, extra_files: dict[str, str] | None = None,
