@@ -156,6 +156,3 @@ class PrintSpec:
     analysis: str
     outputs: tuple[Probe, ...]
     loc: SourceLoc = field(default=SourceLoc(), compare=False, repr=False)
-
-
-ANALYSIS_CARDS = (".ac", ".tran", ".noise", ".op", ".pz", ".sens", ".sp")

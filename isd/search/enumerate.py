@@ -34,9 +34,6 @@ import numpy as np
 
 #: The element kinds in canonical order: damper, spring, inerter.
 KINDS = ("c", "k", "b")
-KIND_NAMES = {"c": "damper", "k": "spring", "b": "inerter"}
-#: Units of each kind's parameter.
-KIND_UNITS = {"c": "N*s/m", "k": "N/m", "b": "kg"}
 #: Default element values: 1000 N·s/m, 10 000 N/m, 100 kg.
 DEFAULT_VALUES = {"c": 1000.0, "k": 10000.0, "b": 100.0}
 #: The largest element count the enumeration is offered for (63 k networks at 8).

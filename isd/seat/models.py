@@ -148,9 +148,3 @@ def seat_response(seat: Netlist | StateSpace, base: ShapingFilter,
     wk = {p: m[f"wk.{p}"] for p in pair}
     return ComfortMetrics(rms, wk, m["sws"], m["transmissibility"], m["seat_factor"], "wk",
                           "stationary", pair[0])
-
-
-def study_responses(road: Road, params: Mapping[str, float] | None = None) -> dict[str, ComfortMetrics]:
-    """Passive, ISD-network (Table 3) and mechatronic (Table 4) seats on the same road."""
-    base = base_filter(road, params)
-    return {key: seat_response(load(file, params), base) for key, file in SEATS.items()}

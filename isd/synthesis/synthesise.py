@@ -43,7 +43,6 @@ FORMS: dict[str, str] = {
 #: (the Foster-type forms compute in floats; the emitted network must pass the strict
 #: :func:`residual_limit` instead).
 ALTERNATIVE_LIMIT = 1e-9
-RESIDUAL_LIMIT = ALTERNATIVE_LIMIT  # the former name
 _EPS = 2.0 ** -52
 
 
@@ -133,10 +132,6 @@ def residual_limit(network: Network) -> float:
     two differ by at most N·eps relative (first order; 1 % added for the second-order
     terms).  Exact (Fraction) element values give residual 0."""
     return 1.01 * len(network) * _EPS
-
-
-def _exact_values(net: Network) -> bool:
-    return all(net.exact_value(e.name) is not None for e in net.elements)
 
 
 def synthesise(numerator, denominator, form: str = "auto",
