@@ -371,11 +371,11 @@ def sensitivity_figure(result: StudyResult):
     k1 = np.asarray(s["k1"]) / 1e3
     ax.plot(s["b0"][best[~edge]], k1[~edge], "w.", ms=3, label="best b0 per k1")
     if edge.any():
-        ax.plot(s["b0"][best[edge]], k1[edge], "w>", ms=5, mfc="none",
-                label="best b0 on the grid's edge (optimum may lie beyond)")
+        ax.plot(s["b0"][best[edge]], k1[edge], "o", color="orange", ms=5, mfc="none",
+                clip_on=False, zorder=3, label="best b0 on the grid's edge (may lie beyond)")
     ax.plot([s["paper"][1]], [s["paper"][0] / 1e3], "r*", ms=12, label="paper's design")
     ax.set(xlabel="inertance b0 [kg]", ylabel="seat spring k1 [kN/m]", title="head RMS over k1 × b0")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     return fig
 
