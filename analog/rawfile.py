@@ -178,18 +178,44 @@ def to_raw(title: str, plots: Sequence[Plot], date: str | None = None) -> bytes:
     return b"".join(parts)
 
 
-def read_raw(data: bytes | str | os.PathLike) -> list[Plot]:
+def read_raw(source: bytes | str | os.PathLike) -> list[Plot]:
     """Read an ngspice rawfile (binary, ASCII or a mix of plots): its bytes, or its path.
+
+    Parameters
+    ----------
+    source : bytes or str or os.PathLike
+        The rawfile's content (bytes, bytearray, memoryview), or the path of the file.
+
+    Returns
+    -------
+    list of Plot
+        Every plot of the file, in its order.
 
     Raises
     ------
     RawfileError
-        If a header is malformed or the data is shorter than it announces.
+        If a header is malformed or the data is shorter than it announces (naming the
+        path when one was given).
+    OSError
+        If the path cannot be read (``FileNotFoundError`` if it does not exist).
+    TypeError
+        ``source`` is neither bytes nor a path.
     """
-    if not isinstance(data, (bytes, bytearray, memoryview)):
-        with open(data, "rb") as fh:
-            data = fh.read()
-    data = bytes(data)
+    if isinstance(source, (bytes, bytearray, memoryview)):
+        return _parse(bytes(source))
+    if not isinstance(source, (str, os.PathLike)):
+        raise TypeError(f"read_raw takes the rawfile's bytes or its path, "
+                        f"not {type(source).__name__}")
+    with open(source, "rb") as fh:
+        data = fh.read()
+    try:
+        return _parse(data)
+    except RawfileError as exc:
+        raise RawfileError(f"{os.fspath(source)}: {exc}") from None
+
+
+def _parse(data: bytes) -> list[Plot]:
+    """The plots of the rawfile content ``data``."""
     plots: list[Plot] = []
     pos = 0
     while data[pos:].strip():
