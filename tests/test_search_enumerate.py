@@ -152,8 +152,9 @@ def test_subcircuit_text_and_parameter_defaults():
     net = parse_expression(FIG3)
     text = subckt(net)
     assert ".subckt TNET p n params: c1=1k k1=10k c2=1k c3=1k b1=100" in text  # circuits.analogy spelling
-    for card in ("Rc1 p n {1/c1}", "Lk1 p n1 {1/k1}", "Rc2 n1 n {1/c2}",
-                 "Rc3 n1 n2 {1/c3}", "Cb1 n2 n {b1}", ".ends TNET"):
+    # internal nodes are placed by isd.synthesis.network.from_tree, the one placement
+    for card in ("Rc1 p n {1/c1}", "Lk1 p i1 {1/k1}", "Rc2 i1 n {1/c2}",
+                 "Rc3 i1 i2 {1/c3}", "Cb1 i2 n {b1}", ".ends TNET"):
         assert card in text.splitlines()
     values = {"c": 633.29, "k1": 16291.0, "c2": 1.1, "c3": 45.09, "b1": 439.0}
     assert element_values(net, values)["c1"] == 633.29

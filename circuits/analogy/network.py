@@ -202,7 +202,8 @@ class MechanicalNetwork:
         return "\n".join(lines) + "\n"
 
     def subckt_text(self, name: str, ports: Sequence[str],
-                    defaults: Mapping[str, str] | None = None, comments: bool = True) -> str:
+                    defaults: Mapping[str, str] | None = None, comments: bool = True,
+                    width: int = 100) -> str:
         """The mobility network as a ``.subckt NAME ports params: ...`` block.
 
         Parameters
@@ -218,6 +219,8 @@ class MechanicalNetwork:
             to their values in SI units (the names are those of :meth:`params`).
         comments : bool
             Comment each card with its mechanical meaning.
+        width : int
+            The ``.subckt`` line is continued with ``+`` beyond this many characters.
 
         Returns
         -------
@@ -242,7 +245,7 @@ class MechanicalNetwork:
             raise MechanicalError(f"no parameter(s) {sorted(unknown)} to give defaults to")
         params = [f"{p}={defaults.get(p, spice.num(v))}" for p, v, _ in pcards]
         head = spice.wrap(f".subckt {name} {' '.join(pins)}"
-                          + (" params: " + " ".join(params) if params else ""))
+                          + (" params: " + " ".join(params) if params else ""), width)
         lines = ([two_port_text("motor")] if uses_motor else []) + [head, *cards, f".ends {name}"]
         return "\n".join(lines) + "\n"
 

@@ -39,7 +39,16 @@ import netlists
 from circuits.library import lib_params
 from isd.design.space import Variable
 from isd.synthesis.catalogue import FIVE_ELEMENT, first_order
-from isd.synthesis.network import UNITS, Kind, Leaf, Network, Tree, from_tree, tree_admittance
+from isd.synthesis.network import (
+    UNITS,
+    Kind,
+    Network,
+    Tree,
+    from_tree,
+    leaves,
+    tree_admittance,
+    with_values,
+)
 
 __all__ = ["TYPICAL", "RANGES", "Parameter", "NetworkClass", "classes", "network_class", "tnet",
            "library_text", "seat_text", "LIBRARY_FILE", "SEAT_FILE"]
@@ -145,11 +154,11 @@ class NetworkClass:
             A value is not positive and finite.
         """
         if values:
-            unknown = set(values) - {lf.name for lf in _leaves(self.tree)}
+            unknown = set(values) - {lf.name for lf in leaves(self.tree)}
             if unknown:
                 raise KeyError(f"{self.name} has no element '{sorted(unknown)[0]}' (elements: "
-                               f"{', '.join(lf.name for lf in _leaves(self.tree))})")
-        return from_tree(_with_values(self.tree, values or {}))
+                               f"{', '.join(lf.name for lf in leaves(self.tree))})")
+        return from_tree(with_values(self.tree, values or {}))
 
     def subckt(self, name: str = "TNET", values: Mapping[str, float] | None = None) -> str:
         """``.subckt NAME p n params: …`` with numeric defaults (:meth:`Network.subckt`)."""
@@ -222,9 +231,9 @@ def classes() -> dict[str, NetworkClass]:
     study_t = _study_admittance()
     for form, tree in _five_element_trees().items():
         realised = _realise(form, study_t)
-        out[form] = NetworkClass(form, _with_values(tree, realised or {}, TYPICAL), "five-element")
+        out[form] = NetworkClass(form, with_values(tree, realised or {}, TYPICAL), "five-element")
     for name, tree in _first_order_trees().items():
-        out[name] = NetworkClass(name, _with_values(tree, {}, TYPICAL), "first-order")
+        out[name] = NetworkClass(name, with_values(tree, {}, TYPICAL), "first-order")
     return out
 
 
@@ -301,24 +310,6 @@ def seat_text(name: str, path: str | os.PathLike | None = None, instance: str = 
 
 
 # --------------------------------------------------------------------------- trees
-def _leaves(t: Tree):
-    if isinstance(t, Leaf):
-        yield t
-    else:
-        for p in t.parts:
-            yield from _leaves(p)
-
-
-def _with_values(t: Tree, values: Mapping[str, float],
-                 typical: Mapping[str, float] | None = None) -> Tree:
-    """The tree with leaf values replaced by name (or by kind from ``typical``)."""
-    if isinstance(t, Leaf):
-        if t.name in values:
-            return Leaf(t.kind, float(values[t.name]), t.name)
-        return Leaf(t.kind, float(typical[t.kind]) if typical else t.value, t.name)
-    return type(t)(tuple(_with_values(p, values, typical) for p in t.parts))
-
-
 @lru_cache(maxsize=None)
 def _five_element_trees() -> dict[str, Tree]:
     """Each five-element form's tree, from its own closed form on :data:`_GRID`.
@@ -336,7 +327,7 @@ def _five_element_trees() -> dict[str, Tree]:
                 tree = form.build((a2, a1, a0), (1.0, b1, b0))
             except ZeroDivisionError:  # a residue exactly 0 (pole-zero cancellation) on the grid
                 continue
-            names = [lf.name for lf in _leaves(tree)] if tree is not None else []
+            names = [lf.name for lf in leaves(tree)] if tree is not None else []
             if len(names) != 5:  # not applicable, or a degenerate four-element case
                 continue
             if found is None:
@@ -374,7 +365,7 @@ def _study_admittance() -> tuple[tuple[float, ...], tuple[float, ...]]:
     """The study's T(s) coefficients: the five-A1 tree at Table 3's values."""
     p = lib_params(netlists.lib("paper_params.lib"))
     tree = _five_element_trees()["five-A1"]
-    num, den = tree_admittance(_with_values(tree, {lf.name: p[lf.name] for lf in _leaves(tree)}))
+    num, den = tree_admittance(with_values(tree, {lf.name: p[lf.name] for lf in leaves(tree)}))
     return tuple(float(c) for c in num.all_coeffs()), tuple(float(c) for c in den.all_coeffs())
 
 
@@ -384,8 +375,8 @@ def _realise(form: str, t: tuple[tuple[float, ...], tuple[float, ...]]) -> dict[
     tree = f.build(*t)
     if tree is None:
         return None
-    leaves = list(_leaves(tree))
-    return {lf.name: float(f"{lf.value:.6g}") for lf in leaves} if len(leaves) == 5 else None
+    found = list(leaves(tree))
+    return {lf.name: float(f"{lf.value:.6g}") for lf in found} if len(found) == 5 else None
 
 
 def _number(v: float) -> str:

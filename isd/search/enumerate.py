@@ -32,6 +32,9 @@ from typing import Iterator, Mapping, Union
 
 import numpy as np
 
+from isd.synthesis.network import Leaf, Parallel, Series, Tree, evaluate_tree, from_tree
+from isd.synthesis.network import Network as TreeNetwork
+
 #: The element kinds in canonical order: damper, spring, inerter.
 KINDS = ("c", "k", "b")
 KIND_NAMES = {"c": "damper", "k": "spring", "b": "inerter"}
@@ -263,8 +266,46 @@ def element_values(net: Network, values: Mapping[str, float] | None = None) -> d
     return {nm: float(values.get(nm, values.get(nm[0], DEFAULT_VALUES[nm[0]]))) for nm in names}
 
 
+def to_tree(net: Network, values: Mapping[str, float] | None = None) -> Tree:
+    """The network as the project's series–parallel tree (:mod:`isd.synthesis.network`):
+    the one conversion from the enumeration's canonical key.
+
+    Leaves are named as :func:`element_names` (``c1, k1, c2, …``) and valued as
+    :func:`element_values` [N·s/m, N/m, kg]; children keep the canonical order.
+
+    Raises
+    ------
+    ValueError
+        For a key of ``values`` that is neither an element of the network nor a kind.
+    """
+    vals = iter(element_values(net, values).items())
+
+    def rec(node: Network) -> Tree:
+        if is_leaf(node):
+            name, v = next(vals)
+            return Leaf(KIND_NAMES[node], v, name)
+        parts = tuple(rec(ch) for ch in node[1])
+        return Parallel(parts) if node[0] == PARALLEL else Series(parts)
+
+    return rec(net)
+
+
+def network(net: Network, values: Mapping[str, float] | None = None) -> TreeNetwork:
+    """The network between ports ``p`` and ``n`` (:func:`isd.synthesis.network.from_tree`:
+    internal nodes ``i1, i2, …``) at element values [N·s/m, N/m, kg] as for
+    :func:`element_values`.
+
+    Raises
+    ------
+    ValueError
+        For an unknown key, or a value that is not positive and finite.
+    """
+    return from_tree(to_tree(net, values))
+
+
 def admittance(net: Network, s, values: Mapping[str, float] | None = None):
-    """The admittance T(s) = F/v [N·s/m] by admittance arithmetic on the tree.
+    """The admittance T(s) = F/v [N·s/m] of the network's tree
+    (:func:`isd.synthesis.network.evaluate_tree`).
 
     Parameters
     ----------
@@ -278,31 +319,18 @@ def admittance(net: Network, s, values: Mapping[str, float] | None = None):
     -------
     complex or ndarray
     """
-    vals = element_values(net, values)
-    s = np.asarray(s, dtype=complex)
-    names = iter(vals.items())
-
-    def y(node: Network):
-        if is_leaf(node):
-            _, v = next(names)
-            return v + 0 * s if node == "c" else (v / s if node == "k" else v * s)
-        parts = [y(ch) for ch in node[1]]
-        if node[0] == PARALLEL:
-            return sum(parts)
-        return 1.0 / sum(1.0 / p for p in parts)
-
-    return y(net)
+    return evaluate_tree(to_tree(net, values), s)
 
 
 # --------------------------------------------------------------------------- SPICE
 def subckt(net: Network, name: str = "TNET", values: Mapping[str, float] | None = None,
            width: int = 100) -> str:
     """The network as a SPICE subcircuit ``name p n`` (force from p to n is
-    T(s)·(v(p) − v(n))).
+    T(s)·(v(p) − v(n))), written by :meth:`isd.synthesis.network.Network.subckt`.
 
     Every element is a subcircuit parameter (``c1``, ``k1``, ``b1``, ...) with a
     default value; dampers are ``R<c> {1/c}``, springs ``L<k> {1/k}``,
-    inerters ``C<b> {b}``; internal nodes are ``n1, n2, ...``.
+    inerters ``C<b> {b}``; internal nodes are ``i1, i2, ...``.
 
     Parameters
     ----------
@@ -320,44 +348,6 @@ def subckt(net: Network, name: str = "TNET", values: Mapping[str, float] | None 
     str
         The ``.subckt`` ... ``.ends`` text, newline-terminated.
     """
-    from circuits.analogy import Damper, Inerter, MechanicalNetwork, Spring
-
-    vals = element_values(net, values)
-    names = iter(vals)
-    kinds = {"c": Damper, "k": Spring, "b": Inerter}
-    elements = []
-    internal = 0
-
-    def place(node: Network, a: str, b: str) -> None:
-        nonlocal internal
-        if is_leaf(node):
-            nm = next(names)
-            elements.append(kinds[node](nm, a, b, vals[nm]))
-        elif node[0] == PARALLEL:
-            for ch in node[1]:
-                place(ch, a, b)
-        else:
-            nodes = [a]
-            for _ in node[1][:-1]:
-                internal += 1
-                nodes.append(f"n{internal}")
-            nodes.append(b)
-            for i, ch in enumerate(node[1]):
-                place(ch, nodes[i], nodes[i + 1])
-
-    place(net, "p", "n")
-    # the project's one mobility writer (circuits.analogy): R = {1/c}, L = {1/k}, C = {b}
-    body = MechanicalNetwork(tuple(elements)).subckt_text(name, ["p", "n"], comments=False)
-    lines = body.rstrip("\n").split("\n")
-    head, cards = lines[0], lines[1:]
-    words = head.split(" params:", 1)[1].split() if " params:" in head else []
-    out = [f"* {expression(net)}  (c [N*s/m], k [N/m], b [kg])"]
-    line = head.split(" params:", 1)[0] + " params:"
-    first = line
-    for w in words:
-        if len(line) + 1 + len(w) > width and line not in (first, "+"):
-            out.append(line)
-            line = "+"
-        line += " " + w
-    out.append(line)
-    return "\n".join(out + cards) + "\n"
+    return network(net, values).subckt(
+        name, notes=[f"{expression(net)}  (c [N*s/m], k [N/m], b [kg])"], comments=False,
+        width=width)

@@ -40,7 +40,8 @@ from sympy import ZZ, Expr
 from sympy.polys.matrices import DomainMatrix
 from sympy.polys.rings import PolyElement, PolyRing, ring
 
-from isd.search.enumerate import KINDS, PARALLEL, Network, element_names, is_leaf, kind_counts
+from isd.search.enumerate import KINDS, Network, element_names, kind_counts, to_tree
+from isd.synthesis.network import fold_admittance
 
 #: Seed of the random integer point at which generic ranks are evaluated.
 RANK_SEED = 20240531
@@ -70,23 +71,8 @@ def admittance_poly(net: Network) -> tuple[PolyElement, PolyElement]:
     """
     R = _ring(tuple(symbol_names(net)))
     gen = dict(zip((str(g) for g in R.symbols), R.gens))
-    s = gen["s"]
-    names = iter(element_names(net))
 
-    def y(node: Network) -> tuple[PolyElement, PolyElement]:
-        if is_leaf(node):
-            x = gen[next(names)]
-            return {"c": (x, R.one), "k": (x, s), "b": (x * s, R.one)}[node]
-        parts = [y(ch) for ch in node[1]]
-        if node[0] == PARALLEL:         # admittances add
-            num, den = parts[0]
-            for n2, d2 in parts[1:]:
-                num, den = num * d2 + n2 * den, den * d2
-        else:                           # impedances zn/zd = D/N add
-            zd, zn = parts[0]
-            for n2, d2 in parts[1:]:
-                zn, zd = zn * n2 + d2 * zd, zd * n2
-            num, den = zd, zn
+    def reduce(num: PolyElement, den: PolyElement) -> tuple[PolyElement, PolyElement]:
         # children share no element symbol, so a common factor of N and D is a
         # polynomial in s alone: divide out the gcd of their s-contents
         g = _s_content(num).gcd(_s_content(den))
@@ -95,7 +81,8 @@ def admittance_poly(net: Network) -> tuple[PolyElement, PolyElement]:
             num, den = num.exquo(g), den.exquo(g)
         return num, den
 
-    num, den = y(net)
+    # the one tree recursion (isd.synthesis.network), in the ring of s and the symbols
+    num, den = fold_admittance(to_tree(net), lambda lf: gen[lf.name], gen["s"], R.one, reduce)
     g = math.gcd(int(num.content()), int(den.content()))
     if g > 1:
         num, den = num.exquo_ground(g), den.exquo_ground(g)

@@ -56,7 +56,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
-from isd.synthesis.network import Leaf, Parallel, Series, Tree
+from isd.synthesis.network import Leaf, Parallel, Series, Tree, leaves
 
 __all__ = ["Form", "FIVE_ELEMENT", "five_element_forms", "first_order"]
 
@@ -201,13 +201,7 @@ def _checked(t: Tree) -> Tree | None:
     """``t`` if every element value is positive and finite, else None: the Foster-type
     forms run in floats, where a near-cancelling pole and zero give a residue of
     round-off size (even −0.0)."""
-    def values(x):
-        if isinstance(x, Leaf):
-            yield x.value
-        else:
-            for p in x.parts:
-                yield from values(p)
-    return t if _ok(*values(t)) else None
+    return t if _ok(*(lf.value for lf in leaves(t))) else None
 
 
 def _foster_y(kinds: str) -> Callable[[tuple, tuple], Tree | None]:

@@ -39,7 +39,16 @@ from circuits.analogy import (
 from circuits.elements import GROUND
 from circuits.library import lib_param
 from isd.synthesis.netlists import AC_CARD, NOOPAC
-from isd.synthesis.network import Leaf, Network, Parallel, Series, Tree, element
+from isd.synthesis.network import (
+    Leaf,
+    Network,
+    Parallel,
+    Series,
+    Tree,
+    element,
+    leaves,
+    with_values,
+)
 
 __all__ = ["PAPER_PARAMS", "paper_param", "km_study", "b0_study", "table2", "table3", "table4",
            "KM_STUDY", "B0_STUDY", "TABLE2", "TABLE3", "TABLE4", "ElectricalElement",
@@ -193,18 +202,12 @@ def to_mechanical(enet: ElectricalNetwork) -> Network:
         kind = _M_KIND[e.kind]
         v = e.value * km if kind == "inerter" else km / e.value
         elems.append(element(kind, _M_PREFIX[kind] + e.name, e.n1, e.n2, v))
-    return Network(tuple(elems), enet.p, enet.n, _retree(enet.tree, {e.name: e for e in elems}))
-
-
-def _retree(t: Tree | None, by_name: dict) -> Tree | None:
-    """The tree with each leaf (named by its mechanical name) given its new value."""
-    if t is None:
-        return None
-    if isinstance(t, Leaf):
-        m = by_name.get(t.name)
-        return None if m is None else Leaf(m.kind, m.value, m.name)
-    parts = tuple(_retree(p, by_name) for p in t.parts)
-    return None if any(p is None for p in parts) else type(t)(parts)
+    values = {e.name: e.value for e in elems}
+    tree = enet.tree
+    if tree is not None and not all(lf.name in values for lf in leaves(tree)):
+        tree = None  # the tree names elements this network does not have
+    return Network(tuple(elems), enet.p, enet.n,
+                   None if tree is None else with_values(tree, values))
 
 
 # --------------------------------------------------------------------------- the study

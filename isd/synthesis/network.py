@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from fractions import Fraction
 from types import MappingProxyType
-from typing import Iterable, Literal, Mapping, Union
+from typing import Any, Callable, Iterable, Literal, Mapping, Sequence, Union
 
 import numpy as np
 
@@ -25,7 +25,8 @@ from circuits.analogy import Damper, Inerter, MechanicalError, MechanicalNetwork
 from circuits.analogy.mechanics import normal_node
 
 __all__ = ["Kind", "UNITS", "ELEMENTS", "Element", "element", "Leaf", "Series", "Parallel",
-           "Tree", "Network", "from_tree", "tree_admittance"]
+           "Tree", "Network", "from_tree", "leaves", "with_values", "fold_admittance",
+           "tree_admittance", "evaluate_tree"]
 
 Kind = Literal["spring", "damper", "inerter"]
 #: SI unit of each element value.
@@ -89,12 +90,24 @@ def combine(parts: list[Tree], admittance: bool) -> Tree | None:
     return Parallel(tuple(parts)) if admittance else Series(tuple(parts))
 
 
-def _leaves(t: Tree) -> Iterable[Leaf]:
+def leaves(t: Tree) -> Iterable[Leaf]:
+    """The leaves of a tree in tree (left-to-right) order."""
     if isinstance(t, Leaf):
         yield t
     else:
         for p in t.parts:
-            yield from _leaves(p)
+            yield from leaves(p)
+
+
+def with_values(t: Tree, values: Mapping[str, float],
+                typical: Mapping[str, float] | None = None) -> Tree:
+    """The tree with leaf values replaced by leaf name [SI]; a leaf not named in
+    ``values`` takes ``typical[kind]`` when given, else keeps its value."""
+    if isinstance(t, Leaf):
+        if t.name in values:
+            return Leaf(t.kind, float(values[t.name]), t.name)
+        return Leaf(t.kind, float(typical[t.kind]) if typical else t.value, t.name)
+    return type(t)(tuple(with_values(p, values, typical) for p in t.parts))
 
 
 def simplify(t: Tree) -> Tree:
@@ -108,21 +121,37 @@ def simplify(t: Tree) -> Tree:
 
 
 # --------------------------------------------------------------------------- admittance
-def tree_admittance(t: Tree, exact: bool = True):
-    """Exact admittance (num, den) of a tree as sympy ``Poly`` in ``s`` over QQ
-    (element values taken as the exact binary rationals of their floats)."""
-    import sympy as sp
+def fold_admittance(t: Tree, value: Callable[[Leaf], Any], s: Any, one: Any,
+                    reduce: Callable[[Any, Any], tuple[Any, Any]] | None = None) -> tuple[Any, Any]:
+    """The admittance (num, den) of a series–parallel tree: the project's one recursion.
 
-    s = sp.Symbol("s")
+    A damper c has admittance c, a spring k/s, an inerter b·s [N·s/m]; parallel
+    admittances add, series impedances add.  The arithmetic is the caller's: exact
+    polynomials (:func:`tree_admittance`, :func:`isd.search.symbolic.admittance_poly`)
+    or complex arrays (:func:`evaluate_tree`).
 
+    Parameters
+    ----------
+    t : Tree
+    value : callable
+        Leaf → its value in the arithmetic (a number, a constant polynomial, a symbol).
+    s, one : object
+        The Laplace variable and the unit of the arithmetic.
+    reduce : callable, optional
+        (num, den) → (num, den) with a common factor divided out, applied at every
+        internal node.
+
+    Returns
+    -------
+    (num, den)
+        T(s) = num/den, not reduced unless ``reduce`` is given.
+    """
     def rec(x: Tree):
         if isinstance(x, Leaf):
-            v = sp.Rational(x.value)
-            if x.kind == "damper":
-                return sp.Poly(v, s, domain="QQ"), sp.Poly(1, s, domain="QQ")
+            v = value(x)
             if x.kind == "spring":
-                return sp.Poly(v, s, domain="QQ"), sp.Poly(s, s, domain="QQ")
-            return sp.Poly(v * s, s, domain="QQ"), sp.Poly(1, s, domain="QQ")
+                return v, s
+            return (v * s, one) if x.kind == "inerter" else (v, one)
         parts = [rec(p) for p in x.parts]
         n, d = parts[0]
         for n2, d2 in parts[1:]:
@@ -130,22 +159,28 @@ def tree_admittance(t: Tree, exact: bool = True):
                 n, d = n * d2 + n2 * d, d * d2
             else:  # 1/Y = 1/Y1 + 1/Y2  →  Y = n n2 / (d n2 + d2 n)
                 n, d = n * n2, d * n2 + d2 * n
-        return n, d
+        return reduce(n, d) if reduce is not None else (n, d)
 
     return rec(t)
 
 
-def _tree_eval(t: Tree, s: np.ndarray) -> np.ndarray:
-    if isinstance(t, Leaf):
-        v = float(t.value)  # an exact (Fraction) value is evaluated as its double
-        if t.kind == "damper":
-            return np.full_like(s, v)
-        return v / s if t.kind == "spring" else v * s
-    ys = [_tree_eval(p, s) for p in t.parts]
-    if isinstance(t, Parallel):
-        return np.sum(ys, axis=0)
+def tree_admittance(t: Tree):
+    """Exact admittance (num, den) of a tree as sympy ``Poly`` in ``s`` over QQ
+    (element values taken as the exact rationals of their floats or Fractions)."""
+    import sympy as sp
+
+    s = sp.Symbol("s")
+    return fold_admittance(t, lambda lf: sp.Poly(sp.Rational(lf.value), s, domain="QQ"),
+                           sp.Poly(s, s, domain="QQ"), sp.Poly(1, s, domain="QQ"))
+
+
+def evaluate_tree(t: Tree, s: np.ndarray | complex) -> np.ndarray:
+    """Numeric admittance T(s) [N·s/m] of a tree at complex frequencies ``s`` [1/s]
+    (an exact Fraction value is evaluated as its double)."""
+    s = np.asarray(s, dtype=complex)
+    num, den = fold_admittance(t, lambda lf: float(lf.value), s, 1.0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return 1.0 / np.sum([1.0 / y for y in ys], axis=0)
+        return np.broadcast_to(np.asarray(num / den, dtype=complex), s.shape).copy()
 
 
 # --------------------------------------------------------------------------- network
@@ -263,16 +298,30 @@ class Network:
         """Numeric admittance at complex frequencies ``s`` [1/s] (tree required)."""
         if self.tree is None:
             raise ValueError("numeric evaluation needs the series-parallel tree")
-        s = np.asarray(s, dtype=complex)
-        return _tree_eval(self.tree, np.atleast_1d(s)).reshape(s.shape)
+        return evaluate_tree(self.tree, s)
 
-    def subckt(self, name: str = "TNET") -> str:
+    def subckt(self, name: str = "TNET", notes: Sequence[str] | None = None,
+               comments: bool = True, width: int = 100) -> str:
         """``.subckt NAME p n`` in the mobility analogy (R = 1/c, L = 1/k, C = b),
         element values as ``params:`` with their mechanical names (written by
-        :meth:`circuits.analogy.MechanicalNetwork.subckt_text`)."""
+        :meth:`circuits.analogy.MechanicalNetwork.subckt_text`).
+
+        Parameters
+        ----------
+        name : str
+            The subcircuit name.
+        notes : sequence of str, optional
+            Comment lines above the block; by default one per element with its value.
+        comments : bool
+            Comment each card with its mechanical meaning.
+        width : int
+            The ``.subckt`` line is continued with ``+`` beyond this many characters.
+        """
         mech = self.to_mechanical().renamed({self.p: "p", self.n: "n"})
-        lines = [f"* {e.kind} {e.name} = {e.value:.6g} {UNITS[e.kind]}" for e in self.elements]
-        return "\n".join(lines) + "\n" + mech.subckt_text(name, ("p", "n"))
+        if notes is None:
+            notes = [f"{e.kind} {e.name} = {e.value:.6g} {UNITS[e.kind]}" for e in self.elements]
+        head = "".join(f"* {x}\n" for x in notes)
+        return head + mech.subckt_text(name, ("p", "n"), comments=comments, width=width)
 
     def describe(self) -> str:
         """The structure as text, e.g. ``c11 ∥ [k11 — (c33 ∥ (c22 — b1))]``."""
@@ -298,7 +347,7 @@ def from_tree(tree: Tree, p: str = "p", n: str = "n") -> Network:
     for an element value that is not positive and finite.
     """
     tree = simplify(tree)
-    taken = {lf.name for lf in _leaves(tree) if lf.name}
+    taken = {lf.name for lf in leaves(tree) if lf.name}
     counter = {"spring": 0, "damper": 0, "inerter": 0}
     nodes = [0]
     out: list[Element] = []
