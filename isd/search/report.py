@@ -277,10 +277,9 @@ def _mechatronic(row: dict) -> tuple[str, float]:
 
     from analog.immittance import admittance
     from circuits import parse_string
-    from isd.search.mechatronic import mechatronic_subckt
-    from isd.synthesis.mechatronic import km_study
+    from isd.search.mechatronic import row_subckt
 
-    text = mechatronic_subckt(row["subckt"], float(row["b0"]), km_study())
+    text = row_subckt(row)
     s = 2j * np.pi * np.logspace(-2, 3, 60)
 
     def y(body: str, sub: str) -> np.ndarray:
@@ -293,26 +292,12 @@ def _mechatronic(row: dict) -> tuple[str, float]:
 
 def _schematic(directory: Path, row: dict) -> list[str]:
     """``best_network.png``: the row's network with its optimum values (synthesis drawing)."""
-    import json
     import tempfile
 
-    from isd.search.enumerate import is_leaf, parse_expression
+    from isd.search.store import row_network
     from isd.synthesis.drawing import schematic_png
-    from isd.synthesis.network import Leaf, Parallel, Series, from_tree
 
-    values = json.loads(row["values"]) if row.get("values") else {}
-    kinds = {"c": "damper", "k": "spring", "b": "inerter"}
-    seen = {"c": 0, "k": 0, "b": 0}
-
-    def convert(t):
-        if is_leaf(t):
-            seen[t] += 1
-            name = f"{t}{seen[t]}"
-            return Leaf(kinds[t], float(values.get(name, values.get(f"t_{name}", 1.0))), name)
-        parts = tuple(convert(ch) for ch in t[1])
-        return Series(parts) if t[0] == "S" else Parallel(parts)
-
-    net = from_tree(convert(parse_expression(row["network"])))
+    net = row_network(row)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "best_network.png"
         schematic_png(str(path), net, f"{row['network']}  ({100 * row['reduction']:.2f} % below passive, "

@@ -200,3 +200,23 @@ class Store:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def row_network(row: Mapping[str, Any]):
+    """A stored row's network at its optimum values, as the project's tree network
+    (:func:`isd.search.enumerate.network`; internal nodes ``i1, i2, …``).
+
+    Values come from the ``values`` column by element name (``c1``, or the search
+    parameter ``t_c1``); an element without a stored value is 1 [SI].
+
+    Raises
+    ------
+    ValueError
+        The ``network`` column is not an expression, or a value is not positive and finite.
+    """
+    from isd.search.enumerate import element_names, network, parse_expression
+
+    net = parse_expression(row["network"])
+    stored = json.loads(row["values"]) if row.get("values") else {}
+    return network(net, {n: float(stored.get(n, stored.get(f"t_{n}", 1.0)))
+                         for n in element_names(net)})
