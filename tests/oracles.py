@@ -1,4 +1,5 @@
-"""Independent oracles for the tests: stationary variances by frequency integration.
+"""Independent oracles for the tests: stationary variances by frequency integration, and
+the nodal-analysis admittance of a mechanical network (independent of its tree).
 
 ``var = ∫₀^∞ |H(j2πf)|² S(f) df`` with ``H`` from direct MNA solves
 ``(G + sC) x = B`` at each frequency (pointwise accurate, no state-space
@@ -73,3 +74,33 @@ def richardson_gradient(cost, x: np.ndarray, h: float = 1e-3) -> np.ndarray:
         return (cost((x + e)[None, :])[0] - cost((x - e)[None, :])[0]) / (2 * step)
 
     return np.array([(4 * central(i, h / 2) - central(i, h)) / 3 for i in range(len(x))])
+
+
+def nodal_admittance(network):
+    """Exact admittance (num, den) of an ``isd.synthesis.network.Network`` by nodal analysis,
+    independent of its series–parallel tree: Y = s⁻¹·det(A)/det(A without the p row and
+    column), A = s·(nodal matrix) with node n as reference, entries polynomial: c·s, k, b·s²
+    (exact element values where the synthesis computed them)."""
+    import sympy as sp
+
+    s = sp.Symbol("s")
+    nodes = [x for x in network.nodes() if x != network.n]
+    idx = {x: i for i, x in enumerate(nodes)}
+    A = sp.zeros(len(nodes), len(nodes))
+    for e in network.elements:
+        x = network.exact.get(e.name)
+        v = sp.Rational(x if x is not None else e.value)
+        y = v * s if e.kind == "damper" else v if e.kind == "spring" else v * s ** 2
+        i, j = (idx.get(x) for x in e.nodes)
+        for a in (i, j):
+            if a is not None:
+                A[a, a] += y
+        if i is not None and j is not None:
+            A[i, j] -= y
+            A[j, i] -= y
+    ip = idx[network.p]
+    keep = [k for k in range(len(nodes)) if k != ip]
+    num = sp.Poly(A.det(method="berkowitz"), s, domain="QQ")
+    den = sp.Poly(A.extract(keep, keep).det(method="berkowitz") if keep else 1, s,
+                  domain="QQ") * sp.Poly(s, s, domain="QQ")
+    return num, den

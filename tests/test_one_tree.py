@@ -144,3 +144,17 @@ def test_search_tree_is_the_synthesis_tree():
             assert network(net) == from_tree(tree)
             assert subckt(net).split("\n", 1)[1] == from_tree(tree).subckt(
                 "TNET", notes=[], comments=False)
+
+
+def test_a_network_without_a_tree_has_no_second_admittance():
+    """The nodal-analysis admittance is an oracle of the tests (tests/oracles.py), not a
+    fallback of the package: a network without its tree says so."""
+    import pytest
+
+    from isd.synthesis.network import Network, element
+
+    net = Network((element("damper", "c1", "p", "n", 100.0),))
+    with pytest.raises(ValueError, match="series-parallel tree"):
+        net.admittance_poly()
+    with pytest.raises(ValueError, match="series-parallel tree"):
+        net.evaluate(1j)

@@ -14,6 +14,7 @@ import mpmath
 import numpy as np
 import pytest
 import sympy as sp
+from oracles import nodal_admittance
 
 from isd.synthesis import Leaf, Parallel, Series, from_tree, round_trip_residual, synthesise
 from isd.synthesis.cli import load_spec, main
@@ -338,7 +339,7 @@ def test_form_bott_duffin(tmp_path, capsys):
     r = synthesise(num, den, form="bott-duffin")
     assert r.bott_duffin_cycles == 1 and "Bott–Duffin" in r.realisation
     assert r.residual <= residual_limit(r.network)
-    nn, dd = r.network.nodal_admittance()     # independent of the tree
+    nn, dd = nodal_admittance(r.network)     # independent of the tree
     s = sp.Symbol("s")
     T = (s ** 2 + s + 1) / (s ** 2 + s + 4)
     w = 1j * np.logspace(-2, 2, 41)

@@ -12,6 +12,7 @@ import pytest
 import sympy as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from oracles import nodal_admittance
 from rounding import EPS, modal_rounding_bound, rational_rel_bound, tree_rounding_bound
 
 from circuits import parse_file
@@ -83,7 +84,7 @@ def test_table3_values_are_recovered_from_exact_coefficients():
 def test_tree_and_nodal_admittance_agree():
     r = synthesise(*STUDY)
     n1, d1 = r.network.admittance_poly()
-    n2, d2 = r.network.nodal_admittance()
+    n2, d2 = nodal_admittance(r.network)
     assert sp.expand(n1.as_expr() * d2.as_expr() - n2.as_expr() * d1.as_expr()) == 0
 
 
@@ -244,7 +245,7 @@ def test_random_networks_of_higher_order_round_trip(data):
     assert r.residual <= residual_limit(r.network)
     if all(r.network.exact_value(e.name) is not None for e in r.network.elements):
         assert r.residual == 0
-        for nn, dd in (r.network.admittance_poly(), r.network.nodal_admittance()):
+        for nn, dd in (r.network.admittance_poly(), nodal_admittance(r.network)):
             assert sp.cancel(nn.as_expr() / dd.as_expr() - n.as_expr() / d.as_expr()) == 0
     assert np.max(np.abs(r.network.evaluate(S) - net.evaluate(S)) / np.abs(net.evaluate(S))) <= 1e-9
 
@@ -274,7 +275,7 @@ def test_random_networks_are_synthesised_exactly():
             continue
         assert r.residual == 0 and all(r.network.exact_value(e.name) is not None
                                        for e in r.network.elements)
-        nn, dd = r.network.nodal_admittance()
+        nn, dd = nodal_admittance(r.network)
         assert sp.cancel(nn.as_expr() / dd.as_expr() - n.as_expr() / d.as_expr()) == 0
         exact += 1
     assert exact > 0

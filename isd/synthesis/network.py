@@ -8,9 +8,11 @@ capacitor C = b, so the network's mechanical admittance T(s) is the electrical
 admittance of the circuit.
 
 Networks made by the synthesis routines are series–parallel and keep their
-tree (:class:`Leaf`, :class:`Series`, :class:`Parallel`), which gives the exact
-admittance by composition; any network also has a nodal-analysis admittance
-(:meth:`Network.nodal_admittance`), used as an independent check.
+tree (:class:`Leaf`, :class:`Series`, :class:`Parallel`), which gives the
+admittance by composition: :func:`fold_admittance` is the project's one
+recursion (exact in :func:`tree_admittance`, numeric in :func:`evaluate_tree`;
+the search's symbolic admittances use it too).  The independent nodal-analysis
+check lives in the tests (``tests/oracles.py``).
 """
 from __future__ import annotations
 
@@ -256,43 +258,22 @@ class Network:
         return tuple(seen)
 
     def admittance_poly(self):
-        """Exact admittance as ``(num, den)`` sympy ``Poly`` in ``s`` over QQ."""
-        if self.tree is not None:
-            return tree_admittance(self.tree)
-        return self.nodal_admittance()
+        """Exact admittance as ``(num, den)`` sympy ``Poly`` in ``s`` over QQ (tree required).
+
+        Raises
+        ------
+        ValueError
+            The network has no series–parallel tree.
+        """
+        if self.tree is None:
+            raise ValueError("the exact admittance needs the series-parallel tree "
+                             "(build the network with from_tree)")
+        return tree_admittance(self.tree)
 
     def admittance(self):
         """T(s) [N·s/m] as a sympy expression in ``s`` (exact rationals)."""
         n, d = self.admittance_poly()
         return n.as_expr() / d.as_expr()
-
-    def nodal_admittance(self):
-        """Exact admittance by nodal analysis (independent of the tree):
-        Y = s⁻¹·det(A)/det(A without the p row and column), A = s·(nodal matrix)
-        with node n as reference, entries polynomial: c·s, k, b·s²."""
-        import sympy as sp
-
-        s = sp.Symbol("s")
-        nodes = [x for x in self.nodes() if x != self.n]
-        idx = {x: i for i, x in enumerate(nodes)}
-        A = sp.zeros(len(nodes), len(nodes))
-        for e in self.elements:
-            x = self.exact.get(e.name)
-            v = sp.Rational(x if x is not None else e.value)
-            y = v * s if e.kind == "damper" else v if e.kind == "spring" else v * s ** 2
-            i, j = (idx.get(x) for x in e.nodes)
-            for a in (i, j):
-                if a is not None:
-                    A[a, a] += y
-            if i is not None and j is not None:
-                A[i, j] -= y
-                A[j, i] -= y
-        ip = idx[self.p]
-        keep = [k for k in range(len(nodes)) if k != ip]
-        num = sp.Poly(A.det(method="berkowitz"), s, domain="QQ")
-        den = sp.Poly(A.extract(keep, keep).det(method="berkowitz") if keep else 1, s,
-                      domain="QQ") * sp.Poly(s, s, domain="QQ")
-        return num, den
 
     def evaluate(self, s: np.ndarray | complex) -> np.ndarray:
         """Numeric admittance at complex frequencies ``s`` [1/s] (tree required)."""
