@@ -206,8 +206,8 @@ def test_the_design_loop_evaluates_a_spring_loop_seat_as_the_docs_say(tmp_path):
     from pathlib import Path
 
     import netlists
-    from isd.design.networks import seat_text
     from isd.defaults import NETLIST_CHECK_RTOL
+    from isd.design.networks import seat_text
     from isd.design.runspec import run
     from isd.design.spec import load_spec
 

@@ -37,6 +37,8 @@ from isd.synthesis.network import Network as TreeNetwork
 
 #: The element kinds in canonical order: damper, spring, inerter.
 KINDS = ("c", "k", "b")
+#: The mechanical kind of each letter (the leaf kinds of :mod:`isd.synthesis.network`).
+KIND_NAMES = {"c": "damper", "k": "spring", "b": "inerter"}
 #: Default element values: 1000 N·s/m, 10 000 N/m, 100 kg.
 DEFAULT_VALUES = {"c": 1000.0, "k": 10000.0, "b": 100.0}
 #: The largest element count the enumeration is offered for (63 k networks at 8).
