@@ -9,11 +9,22 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
-from circuits.cliutil import add_out, add_version
+from circuits.cliutil import (
+    BAD_INPUT,
+    OK,
+    BadInput,
+    CannotWrite,
+    Failed,
+    add_out,
+    add_version,
+    check_out_dir,
+    run_command,
+)
 
 EPILOG = """\
 outputs (with --out DIR), for the outputs listed on the file's .print cards
@@ -54,13 +65,20 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="with --out: one CSV per analysis (default) or one ngspice "
                         "binary rawfile")
     args = parser.parse_args(argv)
+    from .errors import EXIT_CODES
+    return run_command(lambda: _main(args), EXIT_CODES)
 
+
+def _main(args) -> int:
     from circuits import NetlistError, parse_file
+    final_dir = args.out
+    if final_dir:
+        check_out_dir(final_dir)  # before parsing and computing, not after
     try:
         netlist = parse_file(args.file)
     except NetlistError as exc:
         print(exc, file=sys.stderr)
-        return 2
+        return BAD_INPUT
     for w in netlist.warnings:
         print(w.format(), file=sys.stderr)
     from circuits.graph import check, relaxed_directions
@@ -69,60 +87,49 @@ def main(argv: Sequence[str] | None = None) -> int:
     if errors:  # what check calls an error is refused, before any analysis runs
         for d in errors:
             print(d.format(), file=sys.stderr)
-        print(f"{args.file}: singular circuit: {errors[0].message}", file=sys.stderr)
-        return 3
+        raise Failed(f"{args.file}: singular circuit: {errors[0].message}")
     for w in relaxed_directions(diags):  # where the DC state is taken relaxed
         print(w.format(), file=sys.stderr)
     if not os.path.isfile(args.file):
-        print(f"{args.file}: no such file", file=sys.stderr)
-        return 2
+        raise BadInput(f"{args.file}: no such file")
     if not netlist.analyses:
-        print(f"{args.file}: no analysis card (.op, .ac, .tran, .noise, .pz, .sens or .sp) to run", file=sys.stderr)
-        return 2
+        raise BadInput(f"{args.file}: no analysis card (.op, .ac, .tran, .noise, .pz, .sens "
+                       "or .sp) to run")
     stem = os.path.splitext(os.path.basename(args.file))[0]
-    final_dir = args.out
     if final_dir:
         names = ([f"{stem}.raw"] if args.format == "raw" else
                  list(dict.fromkeys(f"{stem}.{spec.kind}.csv" for spec in netlist.analyses)))
         existing = [n for n in names if os.path.exists(os.path.join(final_dir, n))]
         if existing and not args.force:
-            print(f"error: {os.path.join(final_dir, existing[0])} exists (use --force to "
-                  "replace it)", file=sys.stderr)
-            return 2
-        try:
-            os.makedirs(final_dir, exist_ok=True)
-            import tempfile
-            # every output is written into a private directory first and moved into place
-            # only when all analyses have succeeded: all or nothing
-            args.out = tempfile.mkdtemp(prefix=".analog-", dir=final_dir)
-        except OSError as exc:
-            print(f"error: cannot write into '{final_dir}': {exc.strerror or exc}", file=sys.stderr)
-            return 4
+            raise BadInput(f"{os.path.join(final_dir, existing[0])} exists (use --force to "
+                           "replace it)")
     from .errors import SingularCircuitError
     from .mna import assemble
     system = assemble(netlist)
-    raw = args.out and args.format == "raw"
     try:
-        plots = [_run(spec, system, args, stem) for spec in netlist.analyses]
-        if raw:  # one file for every analysis, written once all have succeeded
-            from circuits.fileio import write_atomic
-
-            from .rawfile import to_raw
-            write_atomic(os.path.join(args.out, f"{stem}.raw"), to_raw(netlist.title, plots))
         if final_dir:
-            for name in sorted(os.listdir(args.out)):
-                os.replace(os.path.join(args.out, name), os.path.join(final_dir, name))
+            import tempfile
+            # every result is staged outside DIR and the set written by the one all-or-nothing
+            # writer once every analysis has succeeded: a failure or Ctrl-C leaves DIR as it was
+            with tempfile.TemporaryDirectory(prefix="analog-") as stage:
+                args.out = stage
+                plots = [_run(spec, system, args, stem) for spec in netlist.analyses]
+                if args.format == "raw":  # one file for every analysis
+                    from .rawfile import to_raw
+                    files = {f"{stem}.raw": to_raw(netlist.title, plots)}
+                else:
+                    files = {n: Path(stage, n).read_bytes()
+                             for n in sorted(os.listdir(stage))}
+            from circuits.fileio import write_set
+            problem = write_set(final_dir, files, force=True)
+            if problem:
+                raise CannotWrite(problem)
+        else:
+            for spec in netlist.analyses:
+                _run(spec, system, args, stem)
     except SingularCircuitError as exc:
-        print(f"{args.file}: {exc.reason}", file=sys.stderr)
-        return 3
-    except OSError as exc:
-        print(f"error: cannot write results: {exc}", file=sys.stderr)
-        return 4
-    finally:
-        if final_dir:
-            import shutil
-            shutil.rmtree(args.out, ignore_errors=True)
-    return 0
+        raise Failed(f"{args.file}: {exc.reason}") from None
+    return OK
 
 
 #: How the .ac summary shows each output modifier: (label format, unit suffix).

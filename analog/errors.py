@@ -21,3 +21,8 @@ class SingularCircuitError(AnalogError, ArithmeticError):
 
 class AnalysisError(AnalogError, ValueError):
     """An analysis was asked for something the circuit does not have."""
+
+
+#: Exit codes of the commands for this package's exceptions (``circuits.cliutil.run_command``):
+#: an analysis the circuit cannot answer is bad input, a singular circuit a numerical failure.
+EXIT_CODES = {AnalogError: 3, AnalysisError: 2, SingularCircuitError: 3}

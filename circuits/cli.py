@@ -11,7 +11,7 @@ import sys
 from typing import Sequence, TextIO
 
 from . import fileio
-from .cliutil import add_out, add_version
+from .cliutil import BAD_INPUT, OK, BadInput, add_out, add_version, run_command
 from .elements import KINDS
 from .errors import NetlistError
 from .immittance import MAX_ELEMENTS, MAX_SYMBOLIC_ELEMENTS
@@ -19,7 +19,6 @@ from .netlist import Netlist
 from .parser import SUPPORTED_CARDS, parse_file
 from .writer import analysis_card, to_lcapy, to_net, to_ngspice
 
-EXIT_OK, EXIT_BAD_INPUT = 0, 2
 #: Analyses ``check`` knows (the values of ``circuits.graph.ANALYSES``).
 CHECK_ANALYSES = ("op", "ac", "tran", "noise", "ngspice")
 FORMATS = ("net", "ngspice", "lcapy")
@@ -140,12 +139,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0)
     if args.command is None:
         parser.print_help(sys.stderr)
-        return EXIT_BAD_INPUT
+        return BAD_INPUT
     if args.command == "check":
-        return _check(args.file, args.analysis, sys.stdout, sys.stderr)
+        return run_command(lambda: _check(args.file, args.analysis, sys.stdout, sys.stderr))
     if args.command == "immittance":
-        return _immittance(args, sys.stdout, sys.stderr)
-    return _convert(args, sys.stdout, sys.stderr)
+        return run_command(lambda: _immittance(args, sys.stdout, sys.stderr))
+    return run_command(lambda: _convert(args, sys.stdout, sys.stderr))
 
 
 def _load(path: str, err: TextIO) -> Netlist | None:
@@ -162,7 +161,7 @@ def _load(path: str, err: TextIO) -> Netlist | None:
 def _check(path: str, analysis: str | None, out: TextIO, err: TextIO) -> int:
     netlist = _load(path, err)
     if netlist is None:
-        return EXIT_BAD_INPUT
+        return BAD_INPUT
     from . import graph  # here, not at the top: networkx is not needed to convert
 
     diags = graph.check(netlist, analysis)
@@ -183,7 +182,7 @@ def _check(path: str, analysis: str | None, out: TextIO, err: TextIO) -> int:
     warnings = len(findings) - errors
     print(f"{path}: {errors} error{'s' if errors != 1 else ''}, "
           f"{warnings} warning{'s' if warnings != 1 else ''}", file=err)
-    return EXIT_BAD_INPUT if errors else EXIT_OK
+    return BAD_INPUT if errors else OK
 
 
 def _open(args: argparse.Namespace, err: TextIO):
@@ -192,8 +191,7 @@ def _open(args: argparse.Namespace, err: TextIO):
     if args.output is not None:
         refusal = fileio.refusal(args.output, args.file, force=args.force)
         if refusal:
-            print(f"error: {refusal}", file=err)
-            return None
+            raise BadInput(refusal)
     netlist = _load(args.file, err)
     if netlist is not None:
         for w in netlist.warnings:
@@ -206,23 +204,19 @@ def _emit(args: argparse.Namespace, text: str, netlist, out: TextIO, err: TextIO
     includes)."""
     if args.output is None:
         out.write(text)
-        return EXIT_OK
-    problem = fileio.write_output(args.output, text, args.file, netlist.files)
-    if problem:
-        print(f"error: {problem[1]}", file=err)
-        return problem[0]
+        return OK
+    fileio.write_output(args.output, text, args.file, netlist.files)
     print(f"wrote {args.output}", file=err)
-    return EXIT_OK
+    return OK
 
 
 def _convert(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     if args.hier and args.fmt != "ngspice":
-        print("error: --hier applies to --to ngspice only (.net output always keeps the "
-              "hierarchy; lcapy output is flat)", file=err)
-        return EXIT_BAD_INPUT
+        raise BadInput("--hier applies to --to ngspice only (.net output always keeps the "
+                       "hierarchy; lcapy output is flat)")
     netlist = _open(args, err)
     if netlist is None:
-        return EXIT_BAD_INPUT
+        return BAD_INPUT
     if args.fmt == "net":
         text = to_net(netlist)
     elif args.fmt == "ngspice":
@@ -233,19 +227,14 @@ def _convert(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 
 def _immittance(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
-    from .errors import MissingExtra
     from .immittance import PortError, format_immittance, port_immittance
 
     netlist = _open(args, err)
     if netlist is None:
-        return EXIT_BAD_INPUT
+        return BAD_INPUT
     p, n = args.port
     try:
         result = port_immittance(netlist, p, n, symbolic=args.symbolic)
     except PortError as exc:
-        print(f"error: {args.file}: {exc}", file=err)
-        return EXIT_BAD_INPUT
-    except MissingExtra as exc:
-        print(f"error: {exc}", file=err)
-        return EXIT_BAD_INPUT
+        raise BadInput(f"{args.file}: {exc}") from None
     return _emit(args, format_immittance(result, netlist.title), netlist, out, err)

@@ -1,12 +1,117 @@
-"""What every command line of the project shares: ``--version`` and the output option.
+"""What every command line of the project shares: ``--version``, the output option, the
+output place check and the runner that turns exceptions into exit codes.
 
 One convention (see the README's "Command line"): results go to ``-o/--out``; the older
-spellings of each command (``--output``, ``--outdir``) stay as aliases.
+spellings of each command (``--output``, ``--outdir``) stay as aliases.  Exit codes:
+0 ok, 2 bad input, 3 a numerical failure or failed self-check, 4 an output cannot be
+written, 130 interrupted (Ctrl-C).  A command raises; :func:`run_command` prints one
+``error: ...`` and returns the code; the packages above pass their exception → code
+tables (this module imports neither ``analog`` nor ``isd``).
 """
 from __future__ import annotations
 
 import argparse
 import math
+import sys
+from typing import Callable, Mapping, TextIO
+
+from .errors import CircuitError
+
+OK, BAD_INPUT, FAILED, CANNOT_WRITE, INTERRUPTED = 0, 2, 3, 4, 130
+
+
+class CommandError(Exception):
+    """A command's own refusal: exit ``code`` with the message (``error:`` added once)."""
+
+    code = FAILED
+
+
+class BadInput(CommandError):
+    """Bad input or a refused output (an existing file without ``--force``): exit 2."""
+
+    code = BAD_INPUT
+
+
+class Failed(CommandError):
+    """A numerical failure or a failed self-check: exit 3."""
+
+    code = FAILED
+
+
+class CannotWrite(CommandError):
+    """An output cannot be written: exit 4."""
+
+    code = CANNOT_WRITE
+
+
+#: The codes of the exceptions every command shares; a package adds its own roots.
+#: The most specific class of an exception's MRO that has an entry decides.
+BASE_CODES: Mapping[type, int] = {OSError: CANNOT_WRITE, CircuitError: BAD_INPUT}
+
+
+def error_text(exc: BaseException) -> str:
+    """The message a command prints for ``exc``: one ``error:`` prefix, and located lines
+    (``path:line:col: error: msg``) without their repeated severity."""
+    import re
+    text = str(exc) or type(exc).__name__
+    if isinstance(exc, OSError) and not isinstance(exc, CommandError) and exc.strerror:
+        text = f"{exc.filename}: {exc.strerror}" if exc.filename else exc.strerror
+    text = re.sub(r"^(\S.*?:\d+:\d+): error: ", r"\1: ", text, flags=re.M)
+    if text.startswith("error: "):
+        return text
+    head, sep, rest = text.partition(": error: ")  # "path: error: why" → "error: path: why"
+    if sep and "\n" not in head:
+        text = f"{head}: {rest}"
+    return f"error: {text}"
+
+
+def exit_code(exc: BaseException, codes: Mapping[type, int]) -> int | None:
+    """The exit code of ``exc`` by the most specific class of its MRO in ``codes`` (or
+    in :data:`BASE_CODES`), or None for an exception no table names (a bug)."""
+    if isinstance(exc, CommandError):
+        return exc.code
+    table = {**BASE_CODES, **codes}
+    for cls in type(exc).__mro__:
+        if cls in table:
+            return table[cls]
+    return None
+
+
+def run_command(body: Callable[[], int | None], codes: Mapping[type, int] | None = None, *,
+                err: TextIO | None = None) -> int:
+    """Run a command's ``body`` under the convention; returns its exit code.
+
+    Parameters
+    ----------
+    body : callable
+        The command's work after its arguments are parsed; returns its exit code
+        (None is 0) or raises.
+    codes : mapping of exception class to exit code
+        The package's exception roots (e.g. ``{InputError: 2, CheckError: 3}``).
+    err : text stream, optional
+        Where the one ``error:`` line goes (default ``sys.stderr``).
+
+    Ctrl-C is exit 130 with ``error: interrupted`` and no traceback; a closed stdout
+    (``| head``) ends quietly; an exception no table names is a bug and propagates.
+    """
+    err = err or sys.stderr
+    try:
+        code = body()
+        sys.stdout.flush()
+        return OK if code is None else int(code)
+    except KeyboardInterrupt:
+        print("error: interrupted", file=err)
+        return INTERRUPTED
+    except BrokenPipeError:  # the reader of stdout went away: nothing to say, nowhere to say it
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return OK
+    except Exception as exc:
+        code = exit_code(exc, codes or {})
+        if code is None:
+            raise
+        print(error_text(exc), file=err)
+        return code
 
 DISTRIBUTION = "isd-circuits"
 
@@ -30,6 +135,36 @@ def add_out(parser: argparse.ArgumentParser, *aliases: str, dest: str = "out", *
     parser.add_argument("-o", "--out", *aliases, dest=dest, **kwargs)
 
 
+def check_out_dir(out) -> None:
+    """Refuse a directory output that cannot be created or written, before any work.
+
+    Raises
+    ------
+    CannotWrite
+        ``out`` is an existing file ("not a directory"), or its nearest existing
+        ancestor is a file or not writable.
+    """
+    from pathlib import Path
+    if Path(out).exists() and not Path(out).is_dir():
+        raise CannotWrite(f"--out '{out}' is not a directory (it is a file)")
+    problem = unwritable(out)
+    if problem:
+        raise CannotWrite(problem)
+
+
+def check_out_file(out, force: bool = False) -> None:
+    """Refuse a file output before any work: a directory or an unwritable place is
+    :class:`CannotWrite`, an existing file without ``force`` :class:`BadInput`."""
+    import os
+    if os.path.isdir(out):
+        raise CannotWrite(f"--out '{out}' is a directory; name a file")
+    if os.path.exists(out) and not force:
+        raise BadInput(f"'{out}' already exists (use --force to replace it)")
+    problem = unwritable(os.path.dirname(os.path.abspath(out)))
+    if problem:
+        raise CannotWrite(f"--out '{out}': {problem}")
+
+
 def unwritable(out) -> str | None:
     """Why the directory ``out`` cannot be created or written into — its nearest existing
     ancestor is a file or not writable — or None.  Checked before a long run, so that a bad
@@ -43,6 +178,13 @@ def unwritable(out) -> str | None:
         return f"cannot create the directory '{out}': '{probe}' is a file"
     if not os.access(probe, os.W_OK | os.X_OK):
         return f"cannot write into '{probe}'"
+    import tempfile
+    try:  # access() says yes to root everywhere; /proc, a read-only mount still refuse
+        fd, tmp = tempfile.mkstemp(prefix=".probe-", dir=probe)
+    except OSError as exc:
+        return f"cannot write into '{probe}': {exc.strerror or exc}"
+    os.close(fd)
+    os.unlink(tmp)
     return None
 
 

@@ -49,21 +49,27 @@ def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
         raise
 
 
-def write_output(output: str, text: str, source: str,
-                 includes: Iterable[str]) -> tuple[int, str] | None:
+def write_output(output: str, text: str, source: str, includes: Iterable[str]) -> None:
     """Write a converted netlist to ``output`` unless that would replace the input or a
-    file it includes; returns ``(exit code, message)`` — 2 for a refused target, 4 when
-    it cannot be written — or None on success."""
+    file it includes.
+
+    Raises
+    ------
+    circuits.cliutil.BadInput
+        The target is the input or a file it includes (exit 2).
+    circuits.cliutil.CannotWrite
+        The target is a directory or cannot be written (exit 4).
+    """
+    from .cliutil import BadInput, CannotWrite
     problem = refusal(output, source, includes, force=True)
     if problem:
-        return 2, problem
+        raise BadInput(problem)
     if os.path.isdir(output):
-        return 4, f"cannot write '{output}': it is a directory; name a file"
+        raise CannotWrite(f"cannot write '{output}': it is a directory; name a file")
     try:
         write_atomic(output, text)
     except OSError as exc:
-        return 4, f"cannot write '{output}': {exc.strerror or exc}"
-    return None
+        raise CannotWrite(f"cannot write '{output}': {exc.strerror or exc}") from None
 
 
 def _umask() -> int:
@@ -99,16 +105,14 @@ def write_set(folder: str | os.PathLike, files: dict[str, str | bytes], force: b
 
     Every target is checked first (an existing file needs ``force``; an input is
     never replaced); then each file is written to a temporary file beside its
-    target, and only when all of them are written are they renamed into place.
+    target, and only when all of them are written are they renamed into place (a
+    Ctrl-C during the renames takes effect after them).  On any failure, Ctrl-C
+    included, the temporary files and the directories this call created are removed.
     Returns the error message (naming the file), or None on success.
     """
     folder = os.fspath(folder)
     if os.path.exists(folder) and not os.path.isdir(folder):
-        return f"'{folder}' exists and is not a directory"
-    try:
-        os.makedirs(folder, exist_ok=True)
-    except OSError as exc:
-        return f"cannot create the directory '{folder}': {exc.strerror or exc}"
+        return f"'{folder}' is not a directory (it is a file)"
     targets = {name: os.path.join(folder, name) for name in files}
     for name, target in targets.items():
         for src in inputs:
@@ -117,9 +121,15 @@ def write_set(folder: str | os.PathLike, files: dict[str, str | bytes], force: b
         if os.path.exists(target) and not force:
             return f"'{target}' already exists (use --force to replace it)"
     temps: dict[str, str] = {}
+    created: list[str] = []
+    name = ""
     try:
+        try:
+            _makedirs(folder, created)
+        except OSError as exc:
+            return f"cannot create the directory '{folder}': {exc.strerror or exc}"
         for name, data in files.items():
-            os.makedirs(os.path.dirname(targets[name]), exist_ok=True)  # "sub/file" names
+            _makedirs(os.path.dirname(targets[name]), created)  # "sub/file" names
             fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=name.replace(os.sep, "_"),
                                        dir=os.path.dirname(targets[name]) or ".")
             temps[name] = tmp
@@ -128,13 +138,58 @@ def write_set(folder: str | os.PathLike, files: dict[str, str | bytes], force: b
                 fh.write(data.encode("utf-8") if isinstance(data, str) else data)
                 fh.flush()
                 os.fsync(fh.fileno())
-        for name, tmp in temps.items():
-            os.replace(tmp, targets[name])
-        temps.clear()
+        with _interrupt_deferred():
+            for name, tmp in temps.items():
+                os.replace(tmp, targets[name])
+            temps.clear()
+            created.clear()
     except OSError as exc:
-        return f"cannot write '{targets.get(name, folder)}': {exc.strerror or exc}"
+        where = targets.get(name, folder)
+        return f"cannot write '{where}': {exc.strerror or exc}"
     finally:
         for tmp in temps.values():
             if os.path.exists(tmp):
                 os.unlink(tmp)
+        for d in reversed(created):  # only the (now empty) directories made here
+            try:
+                os.rmdir(d)
+            except OSError:
+                pass
     return None
+
+
+def _makedirs(path: str, created: list[str]) -> None:
+    """``os.makedirs(path)``, appending each directory it creates (outermost first)."""
+    missing = []
+    probe = os.path.abspath(path)
+    while not os.path.isdir(probe) and probe != os.path.dirname(probe):
+        missing.append(probe)
+        probe = os.path.dirname(probe)
+    for d in reversed(missing):
+        os.mkdir(d)
+        created.append(d)
+
+
+class _interrupt_deferred:
+    """Hold a Ctrl-C until the block ends (main thread only: signals are delivered there),
+    so that a set of renames is not cut in half."""
+
+    def __enter__(self):
+        import signal
+        import threading
+        self._old = None
+        self._hit = False
+        if threading.current_thread() is threading.main_thread():
+            self._old = signal.signal(signal.SIGINT, self._note)
+        return self
+
+    def _note(self, *_):
+        self._hit = True
+
+    def __exit__(self, *exc):
+        import signal
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+        if self._hit and exc[0] is None:
+            raise KeyboardInterrupt
+        return False

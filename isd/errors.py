@@ -1,6 +1,8 @@
 """The exception root of the seat-suspension application (``isd``)."""
 from __future__ import annotations
 
+from circuits.cliutil import error_text  # noqa: F401  (the one message format)
+
 
 class IsdError(Exception):
     """The root of every exception the ``isd`` package raises on purpose."""
@@ -27,9 +29,11 @@ class CheckError(IsdError, ArithmeticError):
     Commands exit 3 on it."""
 
 
-def error_text(exc: BaseException) -> str:
-    """The message a command prints for ``exc``: one ``error:`` prefix, and located lines
-    (``path:line:col: error: msg``) without their repeated severity."""
-    import re
-    text = re.sub(r"^(\S.*?:\d+:\d+): error: ", r"\1: ", str(exc), flags=re.M)
-    return f"error: {text}"
+def _exit_codes() -> dict[type, int]:
+    from analog.errors import EXIT_CODES as ANALOG
+    return {**ANALOG, IsdError: 3, InputError: 2, CheckError: 3}
+
+
+#: Exit codes of the commands for the application's exceptions (and those of ``analog``
+#: below it), for ``circuits.cliutil.run_command``: bad input 2, a failed check 3.
+EXIT_CODES = _exit_codes()

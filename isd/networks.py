@@ -18,62 +18,88 @@ __all__ = ["main"]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m isd.networks [CLASS [--seat | --toml]] [--write | --check]``: list the
-    classes, print one class's ``TNET`` subcircuit, the generic seat switched to it or
-    its design variables as a study's ``[variables]`` table, or write or check
-    ``networks.lib``.  Exit codes: 0 ok (``--check``: up to date); 1 ``--check``: stale;
-    2 bad input (an unknown class) or an existing ``--out`` without ``--force``;
-    4 ``--out`` cannot be written."""
+    """``python -m isd.networks [CLASS [--seat [--absolute] | --toml]] [-o FILE]``, or
+    ``--write -o FILE``, or ``--check``: list the classes, print one class's ``TNET``
+    subcircuit, the generic seat switched to it or its design variables as a study's
+    ``[variables]`` table; write the generated ``networks.lib`` to FILE (only there: the
+    installed package data is never written unless FILE names it), or check the installed
+    one.  Exit codes: 0 ok (``--check``: up to date); 1 ``--check``: stale; 2 bad input (an
+    unknown class, options that conflict or would be ignored) or an existing ``--out``
+    without ``--force``; 4 ``--out`` cannot be written."""
     import argparse
-    import os
     import sys
 
-    import netlists
-    from circuits.cliutil import add_out, add_version
-    from circuits.fileio import write_atomic
+    from circuits.cliutil import add_out, add_version, run_command
 
     ap = argparse.ArgumentParser(prog="python -m isd.networks", description=main.__doc__)
     add_version(ap)
-    add_out(ap, metavar="FILE", help="write what would be printed to FILE (atomically)")
+    add_out(ap, metavar="FILE", help="write what would be printed (or, with --write, the "
+            "library) to FILE (atomically)")
     ap.add_argument("--force", action="store_true", help="replace an existing --out FILE")
     ap.add_argument("cls", nargs="?", help="a class: print its .subckt TNET")
     ap.add_argument("--seat", action="store_true", help=f"print {SEAT_FILE} with this class")
     ap.add_argument("--absolute", action="store_true",
                     help="with --seat: absolute .include paths (run from anywhere)")
     ap.add_argument("--toml", action="store_true", help="print its [variables] table")
-    ap.add_argument("--write", action="store_true", help=f"regenerate lib/{LIBRARY_FILE}")
-    ap.add_argument("--check", action="store_true", help=f"fail if lib/{LIBRARY_FILE} is stale")
+    ap.add_argument("--write", action="store_true",
+                    help=f"write the generated {LIBRARY_FILE} to -o FILE (required; e.g. "
+                    f"-o netlists/lib/{LIBRARY_FILE} in a source checkout)")
+    ap.add_argument("--check", action="store_true",
+                    help=f"fail (exit 1) if the installed lib/{LIBRARY_FILE} is stale")
     args = ap.parse_args(argv)
+    return run_command(lambda: _main(args, sys.stdout))
+
+
+def _conflict(args) -> str | None:
+    """Why these options cannot go together (one would be ignored), or None."""
+    given = [f"--{o}" for o in ("write", "check", "seat", "toml", "absolute") if getattr(args, o)]
+    if args.write and args.check:
+        return "choose one of --write and --check"
+    if (args.write or args.check) and args.cls:
+        return f"{given[0]} is about the whole library: a CLASS ({args.cls}) is not used"
+    if (args.write or args.check) and (args.seat or args.toml or args.absolute):
+        return f"{given[0]} does not combine with {given[1]}"
+    if args.check and args.out:
+        return "--check checks the installed library; -o is not used"
+    if args.write and not args.out:
+        return (f"--write needs -o FILE (e.g. -o netlists/lib/{LIBRARY_FILE} in a source "
+                "checkout): it never writes into the installed package by itself")
+    if args.seat and args.toml:
+        return "choose one of --seat and --toml"
+    if (args.seat or args.toml) and not args.cls:
+        return f"{'--seat' if args.seat else '--toml'} needs a CLASS"
+    if args.absolute and not args.seat:
+        return "--absolute applies to --seat only"
+    return None
+
+
+def _main(args, out) -> int:
+    import netlists
+    from circuits.cliutil import BadInput, check_out_file
+    from circuits.fileio import write_atomic
+
+    conflict = _conflict(args)
+    if conflict:
+        raise BadInput(conflict)
     if args.cls:
         try:
             network_class(args.cls)
         except KeyError as exc:
-            print(f"error: {exc.args[0]}", file=sys.stderr)
-            return 2
-    path = netlists.lib(LIBRARY_FILE)
-    if args.write:
-        write_atomic(path, library_text())
-        print(f"wrote {path}")
-        return 0
+            raise BadInput(exc.args[0]) from None
     if args.check:
+        path = netlists.lib(LIBRARY_FILE)
         stale = not path.is_file() or path.read_text(encoding="utf-8") != library_text()
-        print(f"{path}: {'stale (python -m isd.networks --write)' if stale else 'up to date'}")
+        fix = f"python -m isd.networks --write -o {path} --force"
+        print(f"{path}: {f'stale ({fix})' if stale else 'up to date'}", file=out)
         return int(stale)
-    text = _listing(args)
+    text = library_text() if args.write else _listing(args)
     if args.out is None:
-        print(text, end="")
+        print(text, end="", file=out)
         return 0
-    if os.path.isdir(args.out):
-        print(f"error: --out {args.out} is a directory; name a file", file=sys.stderr)
-        return 4
-    if os.path.exists(args.out) and not args.force:
-        print(f"error: {args.out} exists; use --force to replace it", file=sys.stderr)
-        return 2
-    try:
-        write_atomic(args.out, text)
-    except OSError as exc:
-        print(f"error: cannot write {args.out}: {exc.strerror or exc}", file=sys.stderr)
-        return 4
+    check_out_file(args.out, args.force)
+    write_atomic(args.out, text)  # an OSError is exit 4, naming the file
+    if args.write:
+        print(f"wrote {args.out}", file=out)
     return 0
 
 

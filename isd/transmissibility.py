@@ -8,18 +8,17 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-import numpy as np
-
-from analog.errors import SingularCircuitError
-from circuits import NetlistError
-from circuits.cliutil import add_out, add_version
-from circuits.fileio import write_set
-from isd.errors import RoleError
-from isd.seat.transmissibility import PARTS, curves, plot
+from circuits.cliutil import (
+    OK,
+    BadInput,
+    CannotWrite,
+    add_out,
+    add_version,
+    check_out_dir,
+    run_command,
+)
 
 __all__ = ["main"]
-
-EXIT_OK, EXIT_BAD_INPUT, EXIT_NUMERICAL, EXIT_CANNOT_WRITE = 0, 2, 3, 4
 
 #: Bounds of the sweep: a seat's transmissibility is a 0.1–100 Hz matter; a plot needs no
 #: more than this many points (10 million took 491 s and 7.6 GB).
@@ -48,34 +47,33 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = p.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
+    from isd.errors import EXIT_CODES
+    return run_command(lambda: _main(args), EXIT_CODES)
+
+
+def _main(args) -> int:
     if not (math.isfinite(args.fmin) and math.isfinite(args.fmax)
             and 0 < args.fmin < args.fmax <= MAX_FREQUENCY):
-        print(f"error: need 0 < --fmin < --fmax <= {MAX_FREQUENCY:g} Hz (finite), got "
-              f"--fmin {args.fmin:g} --fmax {args.fmax:g}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        raise BadInput(f"need 0 < --fmin < --fmax <= {MAX_FREQUENCY:g} Hz (finite), got "
+                       f"--fmin {args.fmin:g} --fmax {args.fmax:g}")
     if not 2 <= args.points <= MAX_POINTS:
-        print(f"error: need 2 <= --points <= {MAX_POINTS}, got {args.points}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        raise BadInput(f"need 2 <= --points <= {MAX_POINTS}, got {args.points}")
     out = Path(args.output)
+    check_out_dir(out)  # before the sweep, not after it
+    # here, not at the top: a Ctrl-C while numpy and the models load is a clean exit 130
+    import numpy as np
+
+    from circuits.fileio import write_set
+    from isd.seat.transmissibility import PARTS, curves, plot
     names = ["transmissibility.png"] + [f"transmissibility_{b}.png" for b in PARTS]
     existing = [n for n in names if (out / n).exists()]
     if existing and not args.force:
-        print(f"error: {out / existing[0]} already exists (use --force to replace)",
-              file=sys.stderr)
-        return EXIT_BAD_INPUT
+        raise BadInput(f"{out / existing[0]} already exists (use --force to replace)")
     freqs = np.geomspace(args.fmin, args.fmax, args.points)
-    try:
-        data = curves(freqs)
-    except (NetlistError, RoleError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except SingularCircuitError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_NUMERICAL
+    data = curves(freqs)  # a netlist or role error is exit 2, a singular circuit 3
     problem = write_set(out, plot(data, freqs), force=True)  # all or nothing, atomically
     if problem:
-        print(f"error: {problem}", file=sys.stderr)
-        return EXIT_CANNOT_WRITE
+        raise CannotWrite(problem)
     paths = [out / n for n in names]
     for label, per_body in data.items():
         peaks = ", ".join(f"{b} {v.max():.3f} at {freqs[v.argmax()]:.2f} Hz"
@@ -83,8 +81,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{label}: peak {peaks}")
     for path in paths:
         print(f"wrote {path}", file=sys.stderr)
-    return EXIT_OK
-
+    return OK
 
 
 if __name__ == "__main__":

@@ -231,7 +231,7 @@ def test_outputs_are_replaced_only_with_force_and_appear_all_or_nothing(tmp_path
                    ".ac lin 2 1 10\n.end\n")
     failed = run_cli(str(bad), "-o", str(tmp_path / "b"))
     assert failed.returncode == 3
-    assert list((tmp_path / "b").iterdir()) == []
+    assert not (tmp_path / "b").exists()  # not even an empty folder
 
 
 def test_every_command_has_version_and_out(tmp_path):

@@ -47,7 +47,7 @@ def _seat_file(tmp_path, name: str):
 # --------------------------------------------------------------------------- the classes
 def test_library_file_is_the_generators_output():
     text = netlists.lib(LIBRARY_FILE).read_text(encoding="utf-8")
-    assert text == library_text(), "stale: run  python -m isd.networks --write"
+    assert text == library_text(), "stale: run  python -m isd.networks --write -o netlists/lib/networks.lib --force"
 
 
 def test_every_catalogue_form_is_a_class_with_its_elements():

@@ -218,20 +218,21 @@ def test_huge_integers_are_clean_errors(tmp_path, digits, words):
 
 
 def test_a_failed_write_leaves_no_partial_set(tmp_path, monkeypatch, capsys):
-    """The twelve outputs appear together or not at all; the message names the file."""
-    import isd.synthesis.cli as synth_mod
-    real = synth_mod.write_atomic
+    """The twelve outputs appear together or not at all (not even the folder, which this
+    run would have created); the message names the file."""
+    import circuits.fileio as fileio
+    real = fileio.os.fsync
     calls = []
 
-    def failing(path, data):
-        calls.append(path)
+    def failing(fd):
+        calls.append(fd)
         if len(calls) == 5:
             raise OSError(28, "No space left on device")
-        real(path, data)
+        real(fd)
 
-    monkeypatch.setattr(synth_mod, "write_atomic", failing)
+    monkeypatch.setattr(fileio.os, "fsync", failing)
     out = tmp_path / "o"
     assert main([str(STUDY), "-o", str(out)]) == 4
     err = capsys.readouterr().err
     assert "No space left on device" in err and str(out) in err
-    assert [p.name for p in out.iterdir()] == []  # nothing half-written, no private dir left
+    assert len(calls) == 5 and not out.exists()  # nothing half-written, no empty folder

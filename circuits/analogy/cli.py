@@ -10,15 +10,13 @@ import sys
 from typing import Sequence, TextIO
 
 from .. import fileio
-from ..cliutil import add_out, add_version
+from ..cliutil import BAD_INPUT, OK, BadInput, add_out, add_version, run_command
 from ..errors import NetlistError
 from ..parser import parse_file
 from ..writer import analysis_card
 from . import text as tx
 from .mechanics import ANALOGY, MechanicalError
 from .reading import read_mechanical
-
-EXIT_OK, EXIT_BAD_INPUT = 0, 2
 
 
 def _epilog() -> str:
@@ -74,19 +72,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:   # --help (0) or a usage error (2)
         return int(exc.code or 0)
-    return run(args, sys.stdout, sys.stderr)
+    return run_command(lambda: run(args, sys.stdout, sys.stderr))
 
 
 def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
-    """Execute parsed arguments, writing to ``out``/``err``."""
+    """Execute parsed arguments, writing to ``out``/``err``; returns the exit code, or
+    raises :class:`circuits.cliutil.CommandError` for a refusal."""
     if args.dual and args.to:
-        print("error: choose one of --dual and --to mechanical", file=err)
-        return EXIT_BAD_INPUT
+        raise BadInput("choose one of --dual and --to mechanical")
     if args.output is not None:
         refusal = fileio.refusal(args.output, args.file, force=args.force)
         if refusal:
-            print(f"error: {refusal}", file=err)
-            return EXIT_BAD_INPUT
+            raise BadInput(refusal)
     try:
         netlist = parse_file(args.file)
         reading = read_mechanical(netlist)
@@ -94,7 +91,7 @@ def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         print(exc, file=err)
         n = len([d for d in exc.diagnostics if d.severity == "error"])
         print(f"{args.file}: {n} error{'s' if n != 1 else ''}", file=err)
-        return EXIT_BAD_INPUT
+        return BAD_INPUT
     for w in netlist.warnings + reading.warnings:
         print(w.format(), file=err)
     try:
@@ -108,17 +105,14 @@ def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             text = tx.report(reading)
     except MechanicalError as exc:
         print(f"{args.file}: error: {exc}", file=err)
-        return EXIT_BAD_INPUT
+        return BAD_INPUT
     if args.output is None:
         out.write(text)
-        return EXIT_OK
+        return OK
     # never over the netlist's own files (it and its includes)
-    problem = fileio.write_output(args.output, text, args.file, netlist.files)
-    if problem:
-        print(f"error: {problem[1]}", file=err)
-        return problem[0]
+    fileio.write_output(args.output, text, args.file, netlist.files)
     print(f"wrote {args.output}", file=err)
-    return EXIT_OK
+    return OK
 
 
 

@@ -42,7 +42,7 @@ exit codes: 0 ok (a feasible optimum); 2 bad input (the key or file:line:col is 
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from circuits.cliutil import add_out, add_version, unwritable
+    from circuits.cliutil import add_out, add_version, run_command
     parser = argparse.ArgumentParser(
         prog="python -m isd.optimize", formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Optimise the .param design variables of a seat netlist for ride comfort "
@@ -53,54 +53,41 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--force", action="store_true", help="replace existing output files")
     add_version(parser)
     args = parser.parse_args(argv)
+    from isd.errors import EXIT_CODES
+    return run_command(lambda: _main(args), EXIT_CODES)
 
-    from circuits import NetlistError
+
+def _main(args) -> int:
+    from circuits.cliutil import BadInput, CannotWrite, Failed, check_out_dir
     from circuits.fileio import write_set
     from isd.design.runspec import run
     from isd.design.spec import load_spec
-    from isd.errors import CheckError, InputError, error_text
-    try:
-        spec = load_spec(args.spec)
-    except InputError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    from isd.errors import CheckError
+    if args.out:
+        check_out_dir(args.out)  # before reading the spec and the search, not after them
+    spec = load_spec(args.spec)
     out = Path(args.out) if args.out else Path("out") / spec.path.stem
-    if out.exists() and not out.is_dir():
-        print(f"error: --out {out} is a file, not a directory", file=sys.stderr)
-        return 4
+    check_out_dir(out)
     existing = [n for n in ("optimum.json", "optimum.net") if (out / n).exists()]
     if existing and not args.force:
-        print(f"error: {out / existing[0]} already exists (use --force to replace it)", file=sys.stderr)
-        return 2
-    problem = unwritable(out)  # before the search, not after it
-    if problem:
-        print(f"error: {problem}", file=sys.stderr)
-        return 4
+        raise BadInput(f"{out / existing[0]} already exists (use --force to replace it)")
     try:
         r = run(spec, seed=args.seed)
-    except (InputError, NetlistError) as exc:
-        print(error_text(exc), file=sys.stderr)
-        return 2
-    except CheckError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 3
     except ArithmeticError as exc:
-        print(f"error: numerical failure: {exc}", file=sys.stderr)
-        return 3
+        if isinstance(exc, CheckError):  # names its check itself
+            raise
+        raise Failed(f"numerical failure: {exc}") from None
     for w in r.built.warnings:
         print(f"warning: {w}", file=sys.stderr)
+    print(_table(r))
+    if not r.result.feasible:  # all or nothing: an infeasible best is no optimum to write
+        raise Failed("no design meets the constraints; nothing is written (the best one found "
+                     "is above; try more particles/iterations or looser constraints)")
     files = {"optimum.json": json.dumps(summary(r), indent=2) + "\n", "optimum.net": optimum_net(r)}
     problem = write_set(out, files, force=args.force, inputs=[str(spec.path)])
     if problem:
-        print(f"error: {problem}", file=sys.stderr)
-        return 4
-    res = r.result
-    print(_table(r))
+        raise CannotWrite(problem)
     print(f"written: {out / 'optimum.json'}, {out / 'optimum.net'}")
-    if not res.feasible:
-        print("error: no design meets the constraints; the best one found is written but it is "
-              "not an optimum (try more particles/iterations or looser constraints)", file=sys.stderr)
-        return 3
     return 0
 
 

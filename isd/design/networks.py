@@ -234,7 +234,7 @@ def library_text() -> str:
     head = [
         "* Mechanical networks T(s) of springs, dampers and inerters: one subcircuit per class.",
         "* Generated from isd/networks.py (the classes of isd/synthesis/catalogue.py) by",
-        "*   python -m isd.networks --write",
+        "*   python -m isd.networks --write -o netlists/lib/networks.lib",
         "* Do not edit: tests/test_networks.py checks this file against the generator.",
         "* Mobility analogy: damper c -> R = 1/c, spring k -> L = 1/k, inerter b -> C = b;",
         "* units N*s/m, N/m, kg.  Use:  Xt a b tnet_<class>   (force from a to b is",

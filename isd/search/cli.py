@@ -15,6 +15,16 @@ import argparse
 import sys
 from typing import Sequence, TextIO
 
+from circuits.cliutil import (
+    CANNOT_WRITE,
+    FAILED,
+    INTERRUPTED,
+    OK,
+    BadInput,
+    CannotWrite,
+    Failed,
+    check_out_dir,
+)
 from isd.search.enumerate import MAX_ELEMENTS, count, expression, networks
 from isd.search.task import B0_RANGE, CHECK_RTOL, RANGES, SETTINGS
 
@@ -120,11 +130,18 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
          err: TextIO | None = None) -> int:
     """Run the command line; returns the exit code."""
+    from circuits.cliutil import run_command
+    from isd.errors import EXIT_CODES
+    from isd.search.store import StoreError
     out, err = out or sys.stdout, err or sys.stderr
     args = build_parser().parse_args(argv)
+    return run_command(lambda: _main(args, out, err), {**EXIT_CODES, StoreError: CANNOT_WRITE},
+                       err=err)
+
+
+def _main(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     if args.max_elements is None:
-        print("error: --max-elements N is required", file=err)
-        return 2
+        raise BadInput("--max-elements N is required")
     if args.count or args.list:
         given = [f"--{o.replace('_', '-')}" for o in SEARCH_OPTIONS if getattr(args, o) is not None]
         given += ["--force"] * args.force + ["--no-polish"] * args.no_polish
@@ -136,10 +153,10 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
             if args.list:
                 for net in networks(n):
                     print(f"{n}\t{expression(net)}", file=out)
-        return 0
+        return OK
     if args.out is None:
-        print("error: give --count, --list, or -o DIR to run the search", file=err)
-        return 2
+        raise BadInput("give --count, --list, or -o DIR to run the search")
+    check_out_dir(args.out)  # before the cluster starts, not after
     return _search(args, out, err)
 
 
@@ -158,15 +175,10 @@ def _search(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             seed=1 if args.seed is None else args.seed,
             workers=2 if args.workers is None else args.workers, scheduler=args.scheduler,
             force=args.force, limit=args.limit, err=err)
-    except InputError as exc:
-        print(f"error: {exc}", file=err)
-        return 2
-    except StoreError as exc:
-        print(f"error: {exc}", file=err)
-        return 4
+    except (InputError, StoreError):
+        raise
     except Exception as exc:  # no traceback on the command line
-        print(f"error: the search failed: {type(exc).__name__}: {exc}", file=err)
-        return 3
+        raise Failed(f"the search failed: {type(exc).__name__}: {exc}") from None
     print(f"results: {summary.path} ({summary.total} tasks: {summary.computed} computed now, "
           f"{summary.resumed} stored before, {len(summary.failures)} failed; "
           f"{summary.seconds:.1f} s)", file=out)
@@ -176,12 +188,10 @@ def _search(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         written = write_report(summary.path.parent, args.max_elements)
         print(f"report: {summary.path.parent / written[0]}", file=out)
     except OSError as exc:
-        print(f"error: cannot write the report: {exc.strerror or exc}", file=err)
-        return 4
+        raise CannotWrite(f"cannot write the report: {exc.strerror or exc}") from None
     except Exception as exc:  # the results are stored; say why the report is missing
-        print(f"error: the report failed ({type(exc).__name__}: {exc}); the results are in "
-              f"{summary.path}, and a rerun writes the report again", file=err)
-        return 3
+        raise Failed(f"the report failed ({type(exc).__name__}: {exc}); the results are in "
+                     f"{summary.path}, and a rerun writes the report again") from None
     for f in summary.failures[:5]:
         print(f"error: {f['network']} on {f['scenario']}: {f['error']}", file=err)
     if summary.failures:
@@ -201,12 +211,16 @@ def _search(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
               f"{summary.uncertified[0]['network']}: {summary.uncertified[0]['pr_reason']}",
               file=err)
     if summary.failures or summary.check_failures:
-        return 3
+        return FAILED
     if summary.interrupted:
-        print(f"stopped with {summary.total - summary.resumed - summary.computed} task(s) left: "
-              "rerun the same command to resume", file=err)
-        return 0 if args.limit is not None else 130
-    return 0
+        left = summary.total - summary.resumed - summary.computed
+        if args.limit is not None:  # stopped as asked
+            print(f"stopped with {left} task(s) left: rerun the same command to resume", file=err)
+            return OK
+        print(f"error: interrupted with {left} task(s) left (the stored results are kept: "
+              "rerun the same command to resume)", file=err)
+        return INTERRUPTED
+    return OK
 
 
 def report(path, max_elements: int) -> str:

@@ -10,7 +10,18 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from circuits.cliutil import add_out, add_version, unwritable
+from circuits.cliutil import (
+    BAD_INPUT,
+    OK,
+    BadInput,
+    CannotWrite,
+    Failed,
+    add_out,
+    add_version,
+    check_out_dir,
+    run_command,
+)
+from circuits.errors import CircuitError
 
 
 def _epilog() -> str:
@@ -32,55 +43,39 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--config", help="JSON or TOML settings (the keys are listed below)")
     parser.add_argument("--force", action="store_true", help="write into an existing, non-empty --out")
     args = parser.parse_args(argv)
+    from isd.errors import EXIT_CODES
+    return run_command(lambda: _main(args), {**EXIT_CODES, FileNotFoundError: BAD_INPUT})
 
+
+def _main(args) -> int:
     from dataclasses import replace
 
-    from isd.study.config import ConfigError, load_config
-    try:
-        config = load_config(args.config)
-        if args.seed is not None:
-            config = replace(config, seed=args.seed)
-    except ConfigError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    from isd.study.config import load_config
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        print(f"error: --out {out} is a file, not a directory; pick another --out",
-              file=sys.stderr)
-        return 4
-    blocked = unwritable(out)
-    if blocked:  # found before the run, not after minutes of computing
-        print(f"error: --out: {blocked}", file=sys.stderr)
-        return 4
+    check_out_dir(out)  # found before the run, not after minutes of computing
+    config = load_config(args.config)
+    if args.seed is not None:
+        config = replace(config, seed=args.seed)
     if out.exists() and any(out.iterdir()) and not args.force:
-        print(f"error: {out} exists and is not empty; use --force to write into it or pick "
-              "another --out", file=sys.stderr)
-        return 2
-    from circuits import NetlistError
-    from isd.errors import CheckError, InputError, error_text
+        raise BadInput(f"{out} exists and is not empty; use --force to write into it or pick "
+                       "another --out")
+    from isd.errors import IsdError
     from isd.study import report
     from isd.study.pipeline import run
     try:
         result = run(config)
-    except (NetlistError, FileNotFoundError, InputError) as exc:
-        print(error_text(exc), file=sys.stderr)
-        return 2
-    except CheckError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 3
     except (ValueError, ArithmeticError) as exc:
+        if isinstance(exc, (IsdError, CircuitError)):
+            raise
         # a numerical failure of the model itself (e.g. params that make the seat unstable)
-        print(f"error: the study cannot be computed with this configuration: {exc}",
-              file=sys.stderr)
-        return 3
+        raise Failed(f"the study cannot be computed with this configuration: {exc}") from None
     if not result.optimized.feasible:
-        print("error: the optimiser found no design meeting the constraints; nothing is reported "
-              "as an optimum (try more particles/iterations or a larger SWS limit)", file=sys.stderr)
-        return 3
+        raise Failed("the optimiser found no design meeting the constraints; nothing is "
+                     "reported as an optimum (try more particles/iterations or a larger SWS "
+                     "limit)")
     synthesised = _synthesise(result, out)
     if synthesised is None:
-        print("error: the optimized T(s) could not be synthesised (see above)", file=sys.stderr)
-        return 3
+        raise Failed("the optimized T(s) could not be synthesised (see above)")
     described = {"optimized/": "the optimized T(s) synthesised (as python -m isd.synth "
                                "optimized/T.json would): mechanical.net, electrical.net, .cir "
                                "decks, network.lib, mechatronic.lib, synthesis.json, report.md, "
@@ -88,14 +83,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:  # the report, figures and synthesised circuits: one set, all or nothing
         report.write(result, out, described, synthesised)
     except OSError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 4
+        raise CannotWrite(str(exc)) from None
     print(report.headline(result))
     print(f"\nseat RMS reduction of the optimized design: "
           f"{100 * (1 - result.optimized.metrics['rms.seat'] / result.metrics['passive']['rms']['seat']):.2f} % "
           f"(paper's design: {100 * (1 - result.metrics['paper_isd']['rms']['seat'] / result.metrics['passive']['rms']['seat']):.2f} %)")
     print(f"report: {out / 'report.md'}   ({result.timings['total']:.1f} s)")
-    return 0
+    return OK
 
 
 def _synthesise(result, out: Path) -> dict[str, str | bytes] | None:

@@ -60,9 +60,20 @@ import sys
 from fractions import Fraction
 from typing import Sequence
 
-from circuits.cliutil import add_out, add_version, shown
+from circuits.cliutil import (
+    FAILED,
+    OK,
+    BadInput,
+    CannotWrite,
+    Failed,
+    add_out,
+    add_version,
+    check_out_dir,
+    run_command,
+    shown,
+)
 from circuits.cliutil import finite_number as _number
-from circuits.fileio import write_atomic
+from circuits.fileio import write_set
 from isd.errors import InputError
 
 __all__ = ["main", "load_spec", "default_km", "SpecError", "Spec"]
@@ -262,20 +273,24 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point; returns the exit code."""
     args = _parser().parse_args(argv)
-    try:
-        spec = load_spec(args.spec, args.km)
-    except SpecError as exc:
-        msg = str(exc)  # "path: error: why" → "error: path: why" (every message starts so)
-        print(msg if msg.startswith("error:") else
-              "error: " + (msg.replace(": error: ", ": ", 1) if ": error: " in msg else msg),
-              file=sys.stderr)
-        return 2
+    from isd.errors import EXIT_CODES
+    return run_command(lambda: _main(args), EXIT_CODES)
+
+
+def _main(args) -> int:
+    if args.outdir:
+        check_out_dir(args.outdir)  # before any synthesis, not after it
+    spec = load_spec(args.spec, args.km)
     from isd.synthesis import FORMS, FormNotApplicable, NotPositiveReal, synthesise
 
     if args.form not in FORMS:
-        print(f"error: --form: unknown form '{args.form}'; known forms:\n"
-              + "\n".join(f"  {k:14s} {v}" for k, v in FORMS.items()), file=sys.stderr)
-        return 2
+        raise BadInput(f"--form: unknown form '{args.form}'; known forms:\n"
+                       + "\n".join(f"  {k:14s} {v}" for k, v in FORMS.items()))
+    outdir = args.outdir or f"synth_{spec.name}"
+    check_out_dir(outdir)
+    existing = [f for f in OUTPUTS if os.path.exists(os.path.join(outdir, f))]
+    if existing and not args.force:
+        raise BadInput(f"{outdir}: would replace {', '.join(existing)} (use --force)")
     try:
         syn = synthesise(spec.numerator, spec.denominator, args.form, args.tolerance)
     except NotPositiveReal as exc:
@@ -286,64 +301,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         w = _witness(exc.certificate)
         if w:
             print(w, file=sys.stderr)
-        return 3
+        return FAILED
     except FormNotApplicable as exc:
-        print(f"error: {args.spec}: {exc}", file=sys.stderr)
-        return 3
+        raise Failed(f"{args.spec}: {exc}") from None
     except (ValueError, ArithmeticError) as exc:  # the input was validated: numerical failure
-        print(f"error: {args.spec}: synthesis failed numerically: {exc}", file=sys.stderr)
-        return 3
-    outdir = args.outdir or f"synth_{spec.name}"
-    try:
-        os.makedirs(outdir, exist_ok=True)
-    except OSError as exc:
-        print(f"error: cannot create {outdir}: {exc.strerror or exc}", file=sys.stderr)
-        return 4
-    existing = [f for f in OUTPUTS if os.path.exists(os.path.join(outdir, f))]
-    if existing and not args.force:
-        print(f"error: {outdir}: would replace {', '.join(existing)} (use --force)", file=sys.stderr)
-        return 2
-    import shutil
-    import tempfile
+        raise Failed(f"{args.spec}: synthesis failed numerically: {exc}") from None
 
     from isd.synthesis.outputs import build_outputs
     from isd.synthesis.selfcheck import SelfCheckFailed
     try:
         files, summary = build_outputs(spec, syn, outdir)
     except SelfCheckFailed as exc:
-        print(f"error: {args.spec}: {exc}", file=sys.stderr)
-        return 3
+        raise Failed(f"{args.spec}: {exc}") from None
     except (ValueError, ArithmeticError) as exc:  # e.g. an element value beyond the float range
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        print(f"error: {args.spec}: the synthesised network cannot be written as circuits: "
-              f"{first}", file=sys.stderr)
-        return 3
+        raise Failed(f"{args.spec}: the synthesised network cannot be written as circuits: "
+                     f"{first}") from None
     except OSError as exc:
-        print(f"error: cannot build the outputs for {outdir}: {exc.strerror or exc}",
-              file=sys.stderr)
-        return 4
-    # all or nothing: every file is written into a private directory first and moved into
-    # place only when all are written (a failure leaves the directory as it was)
-    try:
-        private = tempfile.mkdtemp(prefix=".synth-", dir=outdir)
-    except OSError as exc:
-        print(f"error: cannot write to {outdir}: {exc.strerror or exc}", file=sys.stderr)
-        return 4
-    current = outdir
-    try:
-        for fname, data in files.items():
-            current = os.path.join(outdir, fname)
-            write_atomic(os.path.join(private, fname), data)
-        for fname in files:
-            current = os.path.join(outdir, fname)
-            os.replace(os.path.join(private, fname), current)
-    except OSError as exc:
-        print(f"error: cannot write {current}: {exc.strerror or exc}", file=sys.stderr)
-        return 4
-    finally:
-        shutil.rmtree(private, ignore_errors=True)
+        raise CannotWrite(f"cannot build the outputs for {outdir}: {exc.strerror or exc}") from None
+    # all or nothing (a failure or Ctrl-C leaves the directory as it was, or absent)
+    problem = write_set(outdir, files, force=True)
+    if problem:
+        raise CannotWrite(problem)
     print(summary)
-    return 0
+    return OK
 
 
 if __name__ == "__main__":
