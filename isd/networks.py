@@ -21,9 +21,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """``python -m isd.networks [CLASS [--seat [--absolute] | --toml]] [-o FILE]``, or
     ``--write -o FILE``, or ``--check``: list the classes, print one class's ``TNET``
     subcircuit, the generic seat switched to it or its design variables as a study's
-    ``[variables]`` table; write the generated ``networks.lib`` to FILE (only there: the
-    installed package data is never written unless FILE names it), or check the installed
-    one.  Exit codes: 0 ok (``--check``: up to date); 1 ``--check``: stale; 2 bad input (an
+    ``[variables]`` table; write the generated ``networks.lib`` to FILE (never into the
+    installed package unless FILE names it), or check the installed one.  Exit codes: 0 ok (``--check``: up to date); 1 ``--check``: stale; 2 bad input (an
     unknown class, options that conflict or would be ignored) or an existing ``--out``
     without ``--force``; 4 ``--out`` cannot be written."""
     import argparse
@@ -62,8 +61,7 @@ def _conflict(args) -> str | None:
     if args.check and args.out:
         return "--check checks the installed library; -o is not used"
     if args.write and not args.out:
-        return (f"--write needs -o FILE (e.g. -o netlists/lib/{LIBRARY_FILE} in a source "
-                "checkout): it never writes into the installed package by itself")
+        return f"--write needs -o FILE (e.g. -o netlists/lib/{LIBRARY_FILE} in a checkout)"
     if args.seat and args.toml:
         return "choose one of --seat and --toml"
     if (args.seat or args.toml) and not args.cls:
@@ -77,7 +75,6 @@ def _main(args, out) -> int:
     import netlists
     from circuits.cliutil import BadInput, check_out_file
     from circuits.fileio import write_atomic
-
     conflict = _conflict(args)
     if conflict:
         raise BadInput(conflict)

@@ -7,8 +7,11 @@ never a traceback.
 """
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -156,3 +159,139 @@ def test_study_output_in_an_unwritable_place_is_exit_4(tmp_path):
     assert r.returncode == 4 and r.stderr.startswith("error:") and str(blocker) in r.stderr
     _no_traceback(r)
     assert blocker.read_text() == "x\n"
+
+
+# ------------------------------------------------------------------------------ Ctrl-C
+def _chain(path: Path, letter_c: str, analysis: str, n: int = 20_000) -> None:
+    """A long RC ladder (a netlist that takes seconds to check or read as mechanics)."""
+    lines = ["ladder", "I1 0 n0 dc 0 ac 1"]
+    for i in range(n):
+        lines += [f"R{i} n{i} n{i + 1} 1k", f"C{i} n{i + 1} 0 {letter_c}"]
+    path.write_text("\n".join(lines + [analysis, ".end", ""]))
+
+
+def _long_inputs(tmp: Path) -> dict[str, list[str]]:
+    """Each command with an input it works on for several seconds."""
+    _chain(tmp / "big.net", "1u", ".op")
+    _chain(tmp / "mech.net", "1", ".ac dec 10 1 10")
+    (tmp / "tran.net").write_text("rc\nV1 in 0 sin(0 1 50)\nR1 in out 1k\nC1 out 0 1u\n"
+                                  ".tran 10u 10\n.end\n")  # a million steps
+    return {
+        "circuits": ["check", "big.net"], "circuits.analogy": ["mech.net"],
+        "analog": ["tran.net"], "isd.synth": [str(NETS / "study_T.json")],
+        "isd.transmissibility": ["--points", "100000"],
+        "isd.optimize": [str(NETS / "optimize_seat.toml")],
+        "isd.search": ["--max-elements", "2", "--workers", "0"], "isd.study": [],
+    }
+
+
+def _cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+#: isd.networks answers at once: there is no working phase to interrupt.
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc to see CPU time")
+@pytest.mark.parametrize("cmd", sorted(set(COMMANDS) - {"isd.networks"}))
+def test_ctrl_c_is_exit_130_one_line_and_nothing_written(cmd, tmp_path):
+    """Ctrl-C while the command works: exit 130, one 'error: interrupted' line, no
+    traceback, and no output (no partial file, no empty folder).  The search keeps the
+    results it stored (that is how it resumes) and says so."""
+    argv = _long_inputs(tmp_path)[cmd]
+    kind = COMMANDS[cmd][1]
+    out = tmp_path / ("out" if kind == "dir" else "out.txt")
+    if cmd == "circuits":  # check has no output option; the ladder is its only file
+        out = None
+    before = sorted(p.name for p in tmp_path.iterdir())
+    proc = subprocess.Popen([sys.executable, "-m", cmd, *argv, *(["-o", str(out)] if out else [])],
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    deadline = time.monotonic() + 300
+    # working: past the interpreter's start and the first imports (1.5 s of CPU time)
+    while proc.poll() is None and time.monotonic() < deadline and _cpu_seconds(proc.pid) < 1.5:
+        time.sleep(0.05)
+    assert proc.poll() is None, f"{cmd} ended before it could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 130, (proc.returncode, stderr[-1500:])
+    assert "Traceback" not in stderr + stdout, stderr[-2000:]
+    lines = [ln for ln in stderr.splitlines() if ln.startswith("error:")]
+    assert len(lines) == 1 and lines[0].startswith("error: interrupted"), stderr[-1500:]
+    if cmd == "isd.search":
+        assert "rerun the same command to resume" in lines[0]
+        return
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written anywhere
+
+
+# ------------------------------------------------------------- the output place, first
+#: Commands whose output is a directory, with how long each worked on it before (issue 21)
+DIR_COMMANDS = sorted(c for c, (_, kind) in COMMANDS.items() if kind == "dir")
+
+
+@pytest.mark.parametrize("cmd", DIR_COMMANDS)
+def test_an_unwritable_place_is_refused_before_any_work(cmd, tmp_path):
+    """-o where no directory can be made (/proc, read-only even to root): exit 4 at once
+    (seconds, not the minutes of the run), naming the place, nothing written."""
+    argv = COMMANDS[cmd][0]
+    if cmd == "isd.search":
+        argv = ["--max-elements", "2", "--workers", "0"]
+    t0 = time.monotonic()
+    r = _run(cmd, *argv, "-o", "/proc/nope", cwd=tmp_path)
+    seconds = time.monotonic() - t0
+    assert r.returncode == 4, (r.returncode, r.stderr[-1500:])
+    assert r.stderr.startswith("error:") and "/proc" in r.stderr
+    assert r.stderr.count("error:") == 1, r.stderr
+    _no_traceback(r)
+    assert list(tmp_path.iterdir()) == []
+    assert seconds < 30, f"{cmd} took {seconds:.1f} s to refuse the place"  # not after the run
+
+
+@pytest.mark.parametrize("cmd", DIR_COMMANDS)
+def test_a_file_given_as_the_output_directory_is_not_a_directory(cmd, tmp_path):
+    argv = COMMANDS[cmd][0]
+    out = tmp_path / "plain"
+    out.write_text("x\n")
+    r = _run(cmd, *argv, "-o", str(out), cwd=tmp_path)
+    assert r.returncode == 4, (r.returncode, r.stderr[-1500:])
+    assert "not a directory" in r.stderr and "File exists" not in r.stderr, r.stderr
+    assert r.stderr.startswith("error:") and str(out) in r.stderr
+    assert out.read_text() == "x\n"
+
+
+def test_analog_without_analyses_is_an_error_line(tmp_path):
+    (tmp_path / "empty.net").write_text("")
+    r = _run("analog", "empty.net", cwd=tmp_path)
+    assert r.returncode == 2 and "error: empty.net: no analysis card" in r.stderr, r.stderr
+    _no_traceback(r)
+
+
+# ------------------------------------------------------------------- isd.networks options
+@pytest.mark.parametrize("argv, words", [
+    (["five-B1", "--write", "-o", "x.lib"], "a CLASS (five-B1) is not used"),
+    (["--write"], "--write needs -o FILE"),
+    (["five-B1", "--toml", "--seat"], "choose one of --seat and --toml"),
+    (["--toml"], "--toml needs a CLASS"),
+    (["five-B1", "--absolute"], "--absolute applies to --seat only"),
+    (["--write", "--check", "-o", "x.lib"], "choose one of --write and --check"),
+    (["--check", "-o", "x.lib"], "-o is not used"),
+    (["five-B1", "--check"], "is not used"),
+])
+def test_networks_refuses_conflicting_or_ignored_options(argv, words, tmp_path):
+    import netlists
+    lib = netlists.lib("networks.lib")
+    stamp = (lib.stat().st_mtime_ns, lib.read_bytes())
+    r = _run("isd.networks", *argv, cwd=tmp_path)
+    assert r.returncode == 2 and r.stderr.startswith("error:") and words in r.stderr, r.stderr
+    _no_traceback(r)
+    assert (lib.stat().st_mtime_ns, lib.read_bytes()) == stamp  # the installed data untouched
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_networks_write_goes_to_the_named_file_only(tmp_path):
+    from isd.design.networks import library_text
+    r = _run("isd.networks", "--write", "-o", "mine.lib", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "mine.lib").read_text() == library_text()
+    again = _run("isd.networks", "--write", "-o", "mine.lib", cwd=tmp_path)
+    assert again.returncode == 2 and "--force" in again.stderr

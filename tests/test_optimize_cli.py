@@ -316,7 +316,7 @@ def test_out_is_a_regular_file_or_below_one(good, capsys):
     target.write_text("keep me\n")
     rc1, out1, err1 = in_process([work / "spec.toml", "-o", target], capsys)
     rc2, out2, err2 = in_process([work / "spec.toml", "-o", target / "sub"], capsys)
-    assert rc1 == 4 and f"--out {target} is a file, not a directory" in err1
+    assert rc1 == 4 and f"--out '{target}' is not a directory" in err1
     assert rc2 == 4 and f"cannot create the directory '{target / 'sub'}'" in err2
     assert "Traceback" not in out1 + err1 + out2 + err2
     assert target.read_text() == "keep me\n"
@@ -338,19 +338,16 @@ def test_unwritable_directory(good, tmp_path, capsys):
 
 
 # --------------------------------------------------------------------------- infeasible
-def test_infeasible_spec_exits_3_and_still_writes_the_best_design(nl, tmp_path, capsys):
-    """Documented: the best design found is written with feasible = false, and exit 3."""
+def test_infeasible_spec_exits_3_and_writes_nothing(nl, tmp_path, capsys):
+    """All or nothing: an infeasible best design is no optimum, so neither optimum.json nor
+    optimum.net (nor the folder) is written; the best one found is shown, and exit 3."""
     spec = tmp_path / "spec.toml"
     spec.write_text(spec_text(nl, sws_max="1e-6"))
     rc, out, err = in_process([spec, "-o", tmp_path / "out"], capsys)
-    assert rc == 3 and "no design meets the constraints" in err
+    assert rc == 3 and "no design meets the constraints" in err and "nothing is written" in err
     assert "Traceback" not in out + err
-    data = json.loads((tmp_path / "out" / "optimum.json").read_text())
-    assert data["feasible"] is False
-    (c,) = data["constraints"]
-    assert c["satisfied"] is False and c["margin"] < 0 and c["value"] > c["bound"]
-    assert c["bound"] == pytest.approx(1e-6 * data["reference_metrics"]["sws"], rel=1e-12)
-    assert "INFEASIBLE" in (tmp_path / "out" / "optimum.net").read_text()
+    assert "constraint sws <=" in out and "VIOLATED" in out  # the best one found, on stdout
+    assert not (tmp_path / "out").exists()
 
 
 # --------------------------------------------------------------------------- --version, --help

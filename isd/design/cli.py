@@ -36,8 +36,9 @@ outputs (DIR, default out/<spec stem>): optimum.json (variables, objective, ever
 constraint with its margin, feasible, checks) and optimum.net (the netlist with the optimum
 substituted; runs in ngspice 39).
 exit codes: 0 ok (a feasible optimum); 2 bad input (the key or file:line:col is named) or
-  outputs that exist without --force; 3 numerical failure (no feasible design, or a failed
-  self-check); 4 the outputs cannot be written
+  outputs that exist without --force; 3 numerical failure (no feasible design: the best one
+  found is printed and nothing is written; or a failed self-check); 4 the outputs cannot be
+  written; 130 interrupted
 """
 
 
