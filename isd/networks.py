@@ -73,7 +73,7 @@ def _conflict(args) -> str | None:
 
 def _main(args, out) -> int:
     import netlists
-    from circuits.cliutil import BadInput, check_out_file
+    from circuits.cliutil import OK, BadInput, check_out_file
     from circuits.fileio import write_atomic
     conflict = _conflict(args)
     if conflict:
@@ -92,12 +92,12 @@ def _main(args, out) -> int:
     text = library_text() if args.write else _listing(args)
     if args.out is None:
         print(text, end="", file=out)
-        return 0
+        return OK
     check_out_file(args.out, args.force)
     write_atomic(args.out, text)  # an OSError is exit 4, naming the file
     if args.write:
         print(f"wrote {args.out}", file=out)
-    return 0
+    return OK
 
 
 def _listing(args) -> str:

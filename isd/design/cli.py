@@ -59,7 +59,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(args) -> int:
-    from circuits.cliutil import BadInput, CannotWrite, Failed, check_out_dir
+    from circuits.cliutil import OK, BadInput, CannotWrite, Failed, check_out_dir
     from circuits.fileio import write_set
     from isd.design.runspec import run
     from isd.design.spec import load_spec
@@ -89,7 +89,7 @@ def _main(args) -> int:
     if problem:
         raise CannotWrite(problem)
     print(f"written: {out / 'optimum.json'}, {out / 'optimum.net'}")
-    return 0
+    return OK
 
 
 def summary(r) -> dict:

@@ -16,6 +16,7 @@ import sys
 from typing import Sequence, TextIO
 
 from circuits.cliutil import (
+    BAD_INPUT,
     CANNOT_WRITE,
     FAILED,
     INTERRUPTED,
@@ -67,7 +68,7 @@ exit codes: 0 ok, 2 bad input, 3 numerical failure, 4 cannot write, 130 interrup
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):                      # "error: ..." and exit 2
-        self.exit(2, f"error: {message}\n(see {self.prog} --help)\n")
+        self.exit(BAD_INPUT, f"error: {message}\n(see {self.prog} --help)\n")
 
 
 def _element_count(text: str) -> int:
