@@ -146,7 +146,7 @@ def check_out_dir(out) -> None:
     """
     from pathlib import Path
     if Path(out).exists() and not Path(out).is_dir():
-        raise CannotWrite(f"--out '{out}' is not a directory (it is a file)")
+        raise CannotWrite(f"--out {out} is a file, not a directory")
     problem = unwritable(out)
     if problem:
         raise CannotWrite(problem)
@@ -182,7 +182,7 @@ def unwritable(out) -> str | None:
     try:  # access() says yes to root everywhere; /proc, a read-only mount still refuse
         fd, tmp = tempfile.mkstemp(prefix=".probe-", dir=probe)
     except OSError as exc:
-        return f"cannot write into '{probe}': {exc.strerror or exc}"
+        return f"cannot create '{out}': '{probe}' takes no new files ({exc.strerror or exc})"
     os.close(fd)
     os.unlink(tmp)
     return None

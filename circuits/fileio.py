@@ -112,7 +112,7 @@ def write_set(folder: str | os.PathLike, files: dict[str, str | bytes], force: b
     """
     folder = os.fspath(folder)
     if os.path.exists(folder) and not os.path.isdir(folder):
-        return f"'{folder}' is not a directory (it is a file)"
+        return f"'{folder}' is a file, not a directory"
     targets = {name: os.path.join(folder, name) for name in files}
     for name, target in targets.items():
         for src in inputs:

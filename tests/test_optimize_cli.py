@@ -316,7 +316,7 @@ def test_out_is_a_regular_file_or_below_one(good, capsys):
     target.write_text("keep me\n")
     rc1, out1, err1 = in_process([work / "spec.toml", "-o", target], capsys)
     rc2, out2, err2 = in_process([work / "spec.toml", "-o", target / "sub"], capsys)
-    assert rc1 == 4 and f"--out '{target}' is not a directory" in err1
+    assert rc1 == 4 and f"--out {target} is a file, not a directory" in err1
     assert rc2 == 4 and f"cannot create the directory '{target / 'sub'}'" in err2
     assert "Traceback" not in out1 + err1 + out2 + err2
     assert target.read_text() == "keep me\n"
