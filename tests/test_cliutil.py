@@ -1,0 +1,65 @@
+"""The one command runner (``circuits.cliutil.run_command``) and the one set writer."""
+from __future__ import annotations
+
+import io
+
+import pytest
+
+from analog.errors import EXIT_CODES as ANALOG_CODES
+from analog.errors import AnalysisError, SingularCircuitError
+from circuits.cliutil import CannotWrite, exit_code, run_command
+from circuits.errors import MissingExtra, NetlistError
+from isd.errors import EXIT_CODES, CheckError, RoleError
+
+
+@pytest.mark.parametrize("exc, code", [
+    (SingularCircuitError("node n3 floats"), 3), (AnalysisError("no such probe"), 2),
+    (RoleError("no input"), 2), (CheckError("batched vs netlist 1e-3"), 3),
+    (MissingExtra("pip install isd-circuits[symbolic]"), 2), (NetlistError("a.net:1:1: x"), 2),
+    (OSError(28, "No space left on device"), 4), (CannotWrite("x"), 4),
+])
+def test_the_most_specific_table_entry_decides(exc, code):
+    assert exit_code(exc, EXIT_CODES) == code
+
+
+def test_circuits_needs_no_table_of_the_packages_above():
+    assert exit_code(SingularCircuitError("s"), {}) is None  # a table decides, not an import
+    assert exit_code(SingularCircuitError("s"), ANALOG_CODES) == 3
+
+
+@pytest.mark.parametrize("raised, code, line", [
+    (KeyboardInterrupt(), 130, "error: interrupted\n"),
+    (CheckError("x.net:3:4: error: off by 1e-3"), 3, "error: x.net:3:4: off by 1e-3\n"),
+    (OSError(13, "Permission denied", "out/a.csv"), 4, "error: out/a.csv: Permission denied\n"),
+])
+def test_one_error_line_and_the_code(raised, code, line):
+    def body():
+        raise raised
+    err = io.StringIO()
+    assert run_command(body, EXIT_CODES, err=err) == code
+    assert err.getvalue() == line
+
+
+def test_an_exception_no_table_names_is_a_bug_and_propagates():
+    def body():
+        raise TypeError("a bug")
+    with pytest.raises(TypeError):
+        run_command(body, EXIT_CODES, err=io.StringIO())
+
+
+def test_a_set_interrupted_while_written_leaves_nothing(tmp_path, monkeypatch):
+    """Ctrl-C while the second file is written: no file, no temporary, and not the folders
+    the call created."""
+    import circuits.fileio as fileio
+    real, calls = fileio.os.fsync, []
+
+    def interrupted(fd):
+        calls.append(fd)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        real(fd)
+
+    monkeypatch.setattr(fileio.os, "fsync", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        fileio.write_set(tmp_path / "new" / "out", {"a.txt": "a", "sub/b.txt": "b"})
+    assert list(tmp_path.iterdir()) == []
