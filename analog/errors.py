@@ -33,3 +33,8 @@ class NgspiceNotFound(NgspiceError):
 
 class RawfileError(NgspiceError):
     """A rawfile (ngspice's or ours) whose header is malformed or whose data is short."""
+
+
+#: Exit codes of the commands for this package's exceptions (``circuits.cliutil.run_command``):
+#: an analysis the circuit cannot answer is bad input, a singular circuit a numerical failure.
+EXIT_CODES = {AnalogError: 3, AnalysisError: 2, SingularCircuitError: 3}
