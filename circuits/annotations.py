@@ -3,21 +3,27 @@
 SPICE reads them as comments (ngspice ignores them), so an annotated netlist
 stays a valid deck; applications read them to find their roles *by
 declaration* — which source is the input, which probes are body parts — rather
-than by hard-coded names.  Only the file itself is read, not its includes.
+than by hard-coded names.  The lexer collects them from the lines of the top
+file (a ``.subckt`` body's included), never from its ``.include`` files: a
+library shared by many netlists declares no roles of the netlist including it.
+They are kept on :attr:`circuits.netlist.Netlist.annotations`, so a netlist
+parsed from a string has them too.
 
 Syntax: a line starting with ``*@`` (the ``*`` in column 1), then a key and
 whitespace-separated arguments; ``name=value`` arguments are kept as one word.
-Continuation lines ``*@+ ...`` extend the previous annotation.
+Continuation lines ``*@+ ...`` extend the previous annotation; one with no
+annotation before it is kept under the key :data:`ORPHAN` (the application that
+reads the annotations says it is an error, as SPICE sees only a comment).
 """
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
+from typing import Sequence
 
-from .errors import NetlistError, SourceLoc
+from .errors import SourceLoc
 
-#: Files larger than this are not scanned for annotations [bytes].
-MAX_BYTES = 64 * 1024 * 1024
+#: Key of a ``*@+`` line that continues no annotation.
+ORPHAN = "+"
 
 
 @dataclass(frozen=True)
@@ -27,7 +33,7 @@ class Annotation:
     Attributes
     ----------
     key : str
-        Lower-case key.
+        Lower-case key (:data:`ORPHAN` for a ``*@+`` line with nothing before it).
     args : tuple of str
         The arguments as written.
     loc : SourceLoc
@@ -41,47 +47,40 @@ class Annotation:
     loc: SourceLoc
     arg_locs: tuple[SourceLoc, ...]
 
+    def text(self) -> str:
+        """The annotation as one comment line (``*@ key args...``)."""
+        head = "*@+" if self.key == ORPHAN else f"*@ {self.key}"
+        return " ".join((head, *self.args))
 
-def read_annotations(path: str | os.PathLike) -> tuple[Annotation, ...]:
-    """All annotations of a netlist file, in order.
 
-    Raises
-    ------
-    NetlistError
-        If the file cannot be read (the message names it).
+def collect(lines: Sequence[str], path: str, first_line: int = 1) -> tuple[Annotation, ...]:
+    """The annotations of a file's physical lines, in order.
+
+    Parameters
+    ----------
+    lines : sequence of str
+        Physical lines (as the lexer splits them).
+    path : str
+        File name for the locations.
+    first_line : int
+        Number of ``lines[0]`` (1-based).
     """
-    path = os.fspath(path)
-    try:
-        if os.path.getsize(path) > MAX_BYTES:
-            raise NetlistError(f"{path}: larger than {MAX_BYTES} bytes; not read for annotations")
-        from .fileio import read_input
-        text = read_input(path, MAX_BYTES)
-    except OSError as exc:
-        raise NetlistError(f"{path}: cannot read: {exc.strerror}") from None
-    return parse_annotations(text, path)
-
-
-def parse_annotations(text: str, path: str = "<string>") -> tuple[Annotation, ...]:
-    """Annotations of netlist text (see :func:`read_annotations`)."""
     out: list[Annotation] = []
-    for lineno, line in enumerate(text.splitlines(), start=1):
+    for lineno, line in enumerate(lines, start=first_line):
         if not line.startswith("*@"):
             continue
         cont = line.startswith("*@+")
-        start = 3 if cont else 2
-        words, locs = _words(line, start, SourceLoc(path, lineno, 1, line))
-        if cont:
-            if not out:
-                raise NetlistError(f"{path}:{lineno}:1: error: '*@+' continues an annotation, "
-                                   "but no '*@' line comes before it")
+        loc = SourceLoc(path, lineno, 1, line)
+        words, locs = _words(line, 3 if cont else 2, loc)
+        if cont and out and out[-1].key != ORPHAN:
             if words:
                 last = out[-1]
                 out[-1] = Annotation(last.key, last.args + tuple(words), last.loc,
                                      last.arg_locs + tuple(locs))
-            continue
-        if not words:
-            continue
-        out.append(Annotation(words[0].lower(), tuple(words[1:]), locs[0], tuple(locs[1:])))
+        elif cont:
+            out.append(Annotation(ORPHAN, tuple(words), loc, tuple(locs)))
+        elif words:
+            out.append(Annotation(words[0].lower(), tuple(words[1:]), locs[0], tuple(locs[1:])))
     return tuple(out)
 
 

@@ -3,7 +3,8 @@
 Handles the SPICE line rules: the first line of the top file is the title;
 ``*`` comment lines; ``;`` and ``$ `` inline comments; ``+`` continuation lines;
 ``.include`` (relative to the including file, cycle-safe); ``.control … .endc``
-blocks (skipped with a warning); everything after ``.end`` is ignored.
+blocks (skipped with a warning); everything after ``.end`` is ignored.  The top
+file's ``*@`` annotation comments are collected (:mod:`circuits.annotations`).
 """
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import os
 import re
 from dataclasses import dataclass
 
+from .annotations import Annotation, collect
 from .errors import DiagnosticSink, SourceLoc
 from .units import is_number
 
@@ -54,6 +56,7 @@ class Source:
     title_loc: SourceLoc
     cards: tuple[Card, ...]
     files: tuple[str, ...]
+    annotations: tuple[Annotation, ...] = ()  # ``*@`` comments of the top file
 
 
 _COMMENT = re.compile(r";|(?:(?<=\s)|^)\$(?=\s|$)")
@@ -220,7 +223,8 @@ def lex_text(text: str, path: str, sink: DiagnosticSink) -> Source:
     stack = [os.path.realpath(path)] if path != "<string>" else []
     files: list[str] = [path] if path != "<string>" else []
     cards = _lex_lines(lines[1:], path, 2, base, stack, files, sink)
-    return Source(title, title_loc, tuple(cards), tuple(files))
+    # annotations: every line of the top file, its title line and .subckt bodies included
+    return Source(title, title_loc, tuple(cards), tuple(files), collect(lines, path))
 
 
 def _lex_lines(lines: list[str], path: str, first_line: int, base: str, stack: list[str],

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Iterator
 
+from .annotations import Annotation
 from .directives import AcSpec, NoiseSpec, OpSpec, PrintSpec, TranSpec
 from .elements import GROUND, Element
 from .errors import Diagnostic, SourceLoc
@@ -75,6 +76,11 @@ class Netlist:
         Non-fatal findings (``1M`` read as milli, skipped ``.control``...).
     files : tuple of str
         The file and the files it included.
+    path : str
+        The file (``"<string>"`` for text).
+    annotations : tuple of Annotation
+        The ``*@`` comments of the top file, in order, each with its location
+        (what an application reads its roles from; see :mod:`circuits.annotations`).
     """
 
     title: str
@@ -88,6 +94,7 @@ class Netlist:
     warnings: tuple[Diagnostic, ...] = field(default=(), compare=False)
     files: tuple[str, ...] = field(default=(), compare=False)
     path: str = field(default="<string>", compare=False)
+    annotations: tuple[Annotation, ...] = field(default=(), compare=False)
 
     @cached_property
     def _by_key(self) -> dict[str, Element]:

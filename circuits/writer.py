@@ -252,18 +252,23 @@ def to_net(netlist: Netlist) -> str:
     Returns
     -------
     str
-        Title line; ``.param`` cards with their expression text; the ``.subckt``
+        Title line; the ``*@`` annotations (one line each); ``.param`` cards
+        with their expression text; the ``.subckt``
         definitions the netlist instantiates (so no ``.include`` is needed);
         top-level elements (``{expr}`` values where the element has one, else
         exact numbers) and ``X`` instances in file order; analysis, ``.print``
         and ``.options`` cards; ``.end``.  ``parse_string`` of the result gives
-        equal elements, analyses, prints, options and parameter values.
+        equal elements, analyses, prints, options, parameter values and
+        annotations (keys and arguments; their lines are renumbered).
     """
+    # an annotation on the title line is written with the title
+    notes = "".join(a.text() + "\n" for a in netlist.annotations
+                    if (a.loc.path, a.loc.line) != (netlist.path, 1))
     lines = [f".param {p.name}={_rhs(p.expr)}" for p in netlist.params]
     for s in _used_subckts(netlist):
         lines += _subckt_lines(s, lambda c: card_text(c.tokens), _rhs, netlist.subckts)
     lines += _top_cards(netlist, exprs=True) + _directives(netlist, ngspice=False) + [".end"]
-    return netlist.title + "\n" + "\n".join(_wrap(x) for x in lines) + "\n"
+    return netlist.title + "\n" + notes + "\n".join(_wrap(x) for x in lines) + "\n"
 
 
 # --------------------------------------------------------------------------- ngspice

@@ -16,10 +16,9 @@ import pytest
 
 from analog.ngspice import run
 from circuits import Probe, parse_file, parse_string
-from circuits.annotations import parse_annotations
 from circuits.elements import VCVS, Capacitor, Source, VoltageSource
 from isd.errors import RoleError
-from isd.seat.roles import Roles, roles_from_text, roles_of
+from isd.seat.roles import roles_of
 
 NETLISTS = Path(__file__).resolve().parent.parent / "netlists"
 SEATS = ["seat_passive", "seat_isd_network", "seat_mechatronic", "vehicle_seat_isd",
@@ -85,16 +84,53 @@ def test_quarter_car_declares_its_input_and_output_only():
         roles.require("probes")
 
 
-def test_netlists_parsed_from_text_have_no_roles_unless_given_the_text():
-    text = (NETLISTS / "seat_passive.net").read_text()
-    net = parse_string(text, path=str(NETLISTS / "seat_passive.net"))
-    from_file = roles_of(net)
-    from_text = roles_from_text(text, net, path="in-memory.net")
-    assert (from_text.source, from_text.probes, from_text.sws) == (
-        from_file.source, from_file.probes, from_file.sws)
-    assert from_text.where["sws"].startswith("in-memory.net:")
+def test_a_netlist_parsed_from_text_has_its_roles_at_their_lines():
+    """The annotations are kept on the parsed Netlist: a netlist parsed from a string declares
+    the same roles as its file, located in the string (the old reader re-read the file and
+    gave a string none: "no 'input' role declared; add a line such as  *@ input Vbase")."""
+    path = NETLISTS / "seat_passive.net"
+    text = path.read_text()
+    from_file = roles_of(parse_file(path))
     unnamed = parse_string(text.replace(".include lib/", f".include {NETLISTS}/lib/"))
-    assert roles_of(unnamed) == Roles()  # "<string>": no file to read annotations from
+    from_text = roles_of(unnamed)
+    from_text.require("input", "probes", "sws", "transmissibility")
+    assert (from_text.source, from_text.probes, from_text.sws, from_text.transmissibility) == (
+        from_file.source, from_file.probes, from_file.sws, from_file.transmissibility)
+    lines = text.splitlines()
+    for role in ("input", "sws", "probe.seat"):
+        where = from_text.where[role]
+        assert where.startswith("<string>:")
+        _, line, col = where.split(":")
+        word = role.split(".")[-1]
+        assert lines[int(line) - 1][int(col) - 1:].startswith(word)
+        assert where.partition(":")[2] == from_file.where[role].partition(":")[2]
+    # a named text is located under its name
+    named = roles_of(parse_string(text, path=str(path).replace(".net", "-copy.net")))
+    assert named.where["sws"].startswith(str(path).replace(".net", "-copy.net") + ":")
+
+
+def test_annotations_are_those_of_the_top_file_wherever_they_stand(tmp_path):
+    """Lines inside a .subckt body count; an .include'd library's do not (it may be shared by
+    netlists with other roles); the writer keeps them, so a written netlist keeps its roles."""
+    (tmp_path / "lib.lib").write_text("* library\n*@ input Vlib\n.subckt spring a b\n"
+                                      "Lk a b 1m\n.ends\n")
+    (tmp_path / "deck.net").write_text(
+        "deck\n.include lib.lib\n.subckt damper a b\n*@ sws base seat\nRc a b 1m\n.ends\n"
+        "*@ input Vbase\n*@ probe seat=v(seat)\n*@+ base=v(base)\nVbase base 0 dc 0 ac 1\n"
+        "Xk base seat spring\nXc base seat damper\nCm seat 0 80\n.end\n")
+    net = parse_file(tmp_path / "deck.net")
+    assert [(a.key, a.args) for a in net.annotations] == [
+        ("sws", ("base", "seat")), ("input", ("Vbase",)),
+        ("probe", ("seat=v(seat)", "base=v(base)"))]
+    deck = str(tmp_path / "deck.net")
+    assert [str(a.loc) for a in net.annotations] == [f"{deck}:4:4", f"{deck}:7:4", f"{deck}:8:4"]
+    assert [str(loc) for loc in net.annotations[2].arg_locs] == [f"{deck}:8:10", f"{deck}:9:5"]
+    from circuits.writer import to_net
+    again = parse_string(to_net(net))
+    assert [(a.key, a.args) for a in again.annotations] == [(a.key, a.args) for a in net.annotations]
+    r, w = roles_of(net), roles_of(again)
+    assert (r.source, r.probes, r.sws) == (w.source, w.probes, w.sws) == (
+        "Vbase", {"seat": "v(seat)", "base": "v(base)"}, ("base", "seat"))
 
 
 @pytest.mark.ngspice
@@ -157,6 +193,14 @@ def test_unknown_annotation_key(tmp_path):
     assert msg.startswith(f"{_loc(path, lines, 3, 'inptu')}: error: unknown annotation '*@ inptu'")
 
 
+def test_a_continuation_with_nothing_to_continue(tmp_path):
+    # SPICE sees a comment, so the netlist parses; its roles are refused at the '*@+' line
+    path, lines = _deck(tmp_path, "*@+ seat=v(seat)\n*@ input Vbase")
+    assert parse_file(path).annotations[0].key == "+"
+    assert _error(path).startswith(f"{path}:2:1: error: '*@+' continues an annotation, but no "
+                                   "'*@' line comes before it")
+
+
 def test_probe_without_equals(tmp_path):
     path, lines = _deck(tmp_path, "*@ input Vbase\n*@ probe seat v(seat)")
     msg = _error(path)
@@ -208,8 +252,8 @@ def test_continuation_lines(tmp_path):
     path, lines = _deck(tmp_path, "*@ sws base\n*@+ seat")
     roles = roles_of(parse_file(path))
     assert roles.sws == ("base", "seat") and roles.where["sws"] == _loc(path, lines, 2, "sws")
-    notes = parse_annotations("*@ probe a=v(x)\n*@+   b=v(y)\n", "t.net")
-    assert [str(loc) for loc in notes[0].arg_locs] == ["t.net:1:10", "t.net:2:7"]
+    notes = parse_string("t\n*@ probe a=v(x)\n*@+   b=v(y)\nR1 a 0 1\n", "t.net").annotations
+    assert [str(loc) for loc in notes[0].arg_locs] == ["t.net:2:10", "t.net:3:7"]
 
 
 def test_transmissibility_naming_an_undeclared_probe(tmp_path):

@@ -77,6 +77,47 @@ def test_serial_run_stores_one_row_per_network(serial):
                for r in rows.values())
 
 
+def test_a_task_touches_no_file(serial, monkeypatch):
+    """Candidates are parsed from their text (their roles are on the parsed netlist): a task
+    creates no temporary file or folder and opens nothing for writing, and its row is the
+    stored one."""
+    import builtins
+    import os
+    import tempfile
+
+    from isd.search.task import _context, evaluate, inline, make_task, seat_template
+
+    texts = (seat_template(), inline(NETLISTS / "quarter_car.net"),
+             inline(NETLISTS / "seat_passive.net"))
+    task = make_task("c + b", SCENARIO.to_dict(), *texts, TINY, 7)
+    _context.cache_clear()
+
+    def refuse(*args, **kwargs):
+        raise AssertionError(f"a search task touched the file system: {args}")
+
+    for name in ("TemporaryDirectory", "NamedTemporaryFile", "mkstemp", "mkdtemp"):
+        monkeypatch.setattr(tempfile, name, refuse)
+    real_open, real_os_open = builtins.open, os.open
+
+    def read_only_open(file, mode="r", *args, **kwargs):
+        if any(c in mode for c in "wax+"):
+            refuse(file, mode)
+        return real_open(file, mode, *args, **kwargs)
+
+    def read_only_os_open(path, flags, *args, **kwargs):
+        if flags & (os.O_WRONLY | os.O_RDWR | os.O_CREAT):
+            refuse(path, flags)
+        return real_os_open(path, flags, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "open", read_only_open)
+    monkeypatch.setattr(os, "open", read_only_os_open)
+    out = evaluate(task)
+    monkeypatch.undo()
+    assert out["ok"], out
+    stored = serial[1][("c + b", "C36")]
+    assert _same({k: out["row"][k] for k in stored}, stored)
+
+
 def test_distributed_run_gives_identical_rows(serial, tmp_path):
     _, want = serial
     t0 = time.perf_counter()

@@ -122,27 +122,16 @@ def summary(r) -> dict:
 
 def optimum_net(r) -> str:
     """The netlist with the optimum substituted (self-contained; roles kept)."""
-    from circuits.annotations import read_annotations
     from circuits.parametric import Parametric
     from circuits.writer import to_net
 
     b, res = r.built, r.result
     net = Parametric(b.netlist, list(b.problem.names)).netlist_at(res.design)
-    text = to_net(net)
-    title, _, body = text.partition("\n")
-    notes = []
-    with open(b.netlist.path, encoding="utf-8", errors="replace") as fh:
-        lines = fh.read().splitlines()
-    for a in read_annotations(b.netlist.path):
-        notes.append(lines[a.loc.line - 1])
-        k = a.loc.line
-        while k < len(lines) and lines[k].startswith("*@+"):
-            notes.append(lines[k])
-            k += 1
+    title, _, body = to_net(net).partition("\n")  # the body starts with the annotations
     head = [title, f"* Optimum of {b.spec.path.name} ({res.method}; objective {res.objective:.6g}; "
                    f"{'feasible' if res.feasible else 'INFEASIBLE'}):",
             "* " + ", ".join(f"{k}={v:.6g}" for k, v in res.design.items())]
-    return "\n".join(head + notes + [body])
+    return "\n".join(head + [body])
 
 
 def _table(r) -> str:

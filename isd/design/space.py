@@ -147,16 +147,19 @@ class DesignSpace:
         Global ``.param`` names that vary between designs (may be empty).
     roles : Roles, optional
         By default the netlist's own declarations.
+    text : str, optional
+        The text a netlist parsed by ``parse_string`` came from (re-parsed for
+        one-design checks, see :class:`circuits.parametric.Parametric`).
     """
 
     def __init__(self, netlist: Netlist, drive: ShapingFilter, variables: Sequence[str] = (),
-                 roles: Roles | None = None):
+                 roles: Roles | None = None, text: str | None = None):
         self.netlist = netlist
         self.roles = roles_of(netlist) if roles is None else roles
         self.roles.validate(netlist)
         self.roles.require("input", "probes")
         self.drive = drive
-        self.param = Parametric(netlist, list(variables))
+        self.param = Parametric(netlist, list(variables), text=text)
         self.variables = self.param.variables
         self.assembler = BatchAssembler(netlist, self.param.varying)
         self.reducer = Reducer(self.roles.source, drive)

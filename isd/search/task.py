@@ -23,7 +23,6 @@ import hashlib
 import json
 import math
 import re
-import tempfile
 import time
 import warnings
 from functools import lru_cache
@@ -211,18 +210,18 @@ def _context(vehicle: str, passive: str, road_class: str, speed_kmh: float):
     from circuits import parse_string
     from isd.ride.road import Road
     from isd.seat.models import netlist_metrics, vehicle_filter
-    from isd.seat.roles import roles_from_text
+    from isd.seat.roles import roles_of
 
     car = parse_string(vehicle)
-    drive = vehicle_filter(Road.iso(road_class, speed_kmh), car, roles_from_text(vehicle, car))
+    drive = vehicle_filter(Road.iso(road_class, speed_kmh), car, roles_of(car))
     seat = parse_string(passive)
-    return drive, netlist_metrics(seat, drive, roles_from_text(passive, seat))
+    return drive, netlist_metrics(seat, drive, roles_of(seat))
 
 
 def _optimise(task: Mapping[str, Any], t0: float) -> dict[str, Any]:
     import numpy as np
 
-    from circuits import parse_file
+    from circuits import parse_string
     from isd.design import check
     from isd.design.optimize import Constraint, Objective, Problem, Settings, polish, pso
     from isd.design.space import DesignSpace, Variable
@@ -241,41 +240,37 @@ def _optimise(task: Mapping[str, Any], t0: float) -> dict[str, Any]:
     variables = [Variable(PREFIX + n, *RANGES[n[0]]) for n in names]
     variables.append(Variable(B0, *B0_RANGE, "linear"))
     objective = Objective((("rms.seat", 1.0),), (Constraint("sws", 1.0),))
-    with tempfile.TemporaryDirectory(prefix="isd-search-") as tmp:
-        design_path, final_path = Path(tmp) / "design.net", Path(tmp) / "optimum.net"
-        design_path.write_text(render(task["template"], subckt(net), 0.5 * sum(B0_RANGE),
-                                      element_values(net)), encoding="utf-8")
-        seat = parse_file(design_path)
-        roles = roles_of(seat)
-        space = DesignSpace(seat, drive, [v.name for v in variables], roles)
-        problem = Problem(space, variables, objective, ref)
-        result = pso(problem, np.random.default_rng(task["seed"]),
-                     Settings(int(st["particles"]), int(st["iterations"])), progress=False)
-        if st.get("polish", True):
-            result = polish(problem, result, maxiter=SEARCH_POLISH_ITERATIONS)
-        if 0.0 < result.design[B0] < B0_ZERO:
-            result = _at(problem, result, {**result.design, B0: 0.0})
-        # the stored metrics: the optimum alone, reduced by a plan built on itself (in the
-        # swarm it may have joined a plan whose pivots suit another design less well)
-        with space.own_plans():
-            result = _at(problem, result, result.design)
-        design = result.design
-        values = {n: design[PREFIX + n] for n in names}
-        tnet = subckt(net, values=values)
-        # one-design re-checks: the parametric re-parse, and the stored subcircuit itself
-        final_path.write_text(render(task["template"], tnet, design[B0],
-                                     title=f"ISD seat, searched network T(s) = {expr}"),
-                              encoding="utf-8")
-        final = parse_file(final_path)
-        m = result.metrics
-        rel = None  # no stationary response at the optimum (e.g. no damper at all): no re-check
-        tol = NETLIST_CHECK_RTOL
-        if math.isfinite(result.objective) and all(math.isfinite(v) for v in m.values()):
-            again = [netlist_metrics(space.param.netlist_at(design), drive, roles),
-                     netlist_metrics(final, drive, roles_of(final))]
-            rel = max(check.batched_vs_netlist(m, a, ("rms.seat", "sws"))[0] for a in again)
-            tol = check_tolerance(final, drive, roles_of(final))
-        cert, mismatch = exact_certificate(net, values, declared_network_tf(final))
+    # candidates are parsed from their text: nothing is written to disk
+    design_text = render(task["template"], subckt(net), 0.5 * sum(B0_RANGE), element_values(net))
+    seat = parse_string(design_text)
+    roles = roles_of(seat)
+    space = DesignSpace(seat, drive, [v.name for v in variables], roles, text=design_text)
+    problem = Problem(space, variables, objective, ref)
+    result = pso(problem, np.random.default_rng(task["seed"]),
+                 Settings(int(st["particles"]), int(st["iterations"])), progress=False)
+    if st.get("polish", True):
+        result = polish(problem, result, maxiter=SEARCH_POLISH_ITERATIONS)
+    if 0.0 < result.design[B0] < B0_ZERO:
+        result = _at(problem, result, {**result.design, B0: 0.0})
+    # the stored metrics: the optimum alone, reduced by a plan built on itself (in the
+    # swarm it may have joined a plan whose pivots suit another design less well)
+    with space.own_plans():
+        result = _at(problem, result, result.design)
+    design = result.design
+    values = {n: design[PREFIX + n] for n in names}
+    tnet = subckt(net, values=values)
+    # one-design re-checks: the parametric re-parse, and the stored subcircuit itself
+    final = parse_string(render(task["template"], tnet, design[B0],
+                                title=f"ISD seat, searched network T(s) = {expr}"))
+    m = result.metrics
+    rel = None  # no stationary response at the optimum (e.g. no damper at all): no re-check
+    tol = NETLIST_CHECK_RTOL
+    if math.isfinite(result.objective) and all(math.isfinite(v) for v in m.values()):
+        again = [netlist_metrics(space.param.netlist_at(design), drive, roles),
+                 netlist_metrics(final, drive, roles_of(final))]
+        rel = max(check.batched_vs_netlist(m, a, ("rms.seat", "sws"))[0] for a in again)
+        tol = check_tolerance(final, drive, roles_of(final))
+    cert, mismatch = exact_certificate(net, values, declared_network_tf(final))
     family = family_regularity(net)
     formula9 = comfort_metrics.formula9(m, ref)
     row = {

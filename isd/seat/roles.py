@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 from circuits import Netlist, Probe, Source
-from circuits.annotations import Annotation, read_annotations
+from circuits.annotations import ORPHAN, Annotation
 from circuits.errors import Diagnostic, SourceLoc
 from isd.errors import RoleError
 
@@ -172,16 +172,17 @@ _EXAMPLES = {"input": "*@ input Vbase", "probes": "*@ probe seat=v(seat) head=v(
 
 
 def roles_of(netlist: Netlist) -> Roles:
-    """The roles declared in a netlist file's ``*@`` annotations (validated)."""
-    if netlist.path == "<string>":
-        return Roles()
-    return _from_annotations(read_annotations(netlist.path), netlist)
+    """The roles declared in a netlist's ``*@`` annotations, validated against it.
 
+    The annotations are those the parser kept on the netlist (a netlist parsed
+    from a string has them too); nothing is read from disk.
 
-def roles_from_text(text: str, netlist: Netlist, path: str = "<string>") -> Roles:
-    """Roles from annotation text (for netlists parsed from strings)."""
-    from circuits.annotations import parse_annotations
-    return _from_annotations(parse_annotations(text, path), netlist)
+    Raises
+    ------
+    RoleError
+        Every malformed or inconsistent declaration, each at its ``path:line:col``.
+    """
+    return _from_annotations(netlist.annotations, netlist)
 
 
 def _from_annotations(notes: tuple[Annotation, ...], netlist: Netlist) -> Roles:
@@ -194,6 +195,9 @@ def _from_annotations(notes: tuple[Annotation, ...], netlist: Netlist) -> Roles:
         errors.append(Diagnostic(loc, message))
 
     for a in notes:
+        if a.key == ORPHAN:
+            err(a.loc, "'*@+' continues an annotation, but no '*@' line comes before it")
+            continue
         if a.key not in KEYS:
             err(a.loc, f"unknown annotation '*@ {a.key}' (known: {', '.join(KEYS)})")
             continue
