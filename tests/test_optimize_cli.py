@@ -229,13 +229,13 @@ def _bad_cases(nl: Path) -> dict[str, tuple[str, list[str]]]:
     toml_line = bad_toml.splitlines().index("particles = 10 10") + 1
     name, line, col = loc["syntax"]
     return {
-        "unknown_top_key": (spec_text(nl, top="bogus = 1\n"), ["bogus: unknown key", "known:"]),
+        "unknown_top_key": (spec_text(nl, top="bogus = 1\n"), ["key 'bogus': unknown key", "known:"]),
         "negative_speed": (mutate(base, "speed_kmh = 36", "speed_kmh = -5"),
-                           ["input.speed_kmh", "-5"]),
+                           ["key 'input.speed_kmh'", "got -5"]),
         "huge_speed": (mutate(base, "speed_kmh = 36", "speed_kmh = 1e300"),
                        ["input.speed_kmh", "1e+300"]),
         "400_digit_speed": (mutate(base, "speed_kmh = 36", f"speed_kmh = {big}"),
-                            ["input.speed_kmh", "too large"]),
+                            ["key 'input.speed_kmh': must be a finite number in [0.1, 500] km/h", "an integer of 400 digits"]),
         "low_above_high": (mutate(base, "low = 10, high = 2e4", "low = 3e4, high = 2e4"),
                            ["variables.c11", "low < high"]),
         "log_scale_low_zero": (mutate(base, "low = 10, high = 2e4 }",
@@ -247,9 +247,9 @@ def _bad_cases(nl: Path) -> dict[str, tuple[str, list[str]]]:
         "constraints_not_array": (
             mutate(spec_text(nl, top="constraints = 5\n"),
                    "[[constraints]]\nmetric = \"sws\"\nmax = 1.0\n", ""),
-            ["constraints: expected an array"]),
+            ["key 'constraints': must be an array"]),
         "missing_netlist": (spec_text(nl, netlist="missing.net"),
-                            ["netlist: no file", "missing.net"]),
+                            ["key 'netlist': no file", "missing.net"]),
         "invalid_toml": (bad_toml, ["invalid TOML", f"line {toml_line}"]),
         "netlist_syntax": (spec_text(nl, netlist=name), [f"{nl / name}:{line}:{col}:", "'{'"]),
         "netlist_without_input": (spec_text(nl, netlist="no_input.net"),

@@ -170,11 +170,46 @@ def test_optimum_is_synthesised_into_circuits(run_dir):
 
 
 def test_unknown_parameter_override_is_reported(tmp_path, capsys):
+    # named by its key in the configuration (it was located at the installed quarter_car.net:1:1)
     path = tmp_path / "cfg.json"
     path.write_text(json.dumps({**SMALL, "params": {"kk1": 12000}}))
     assert main(["--out", str(tmp_path / "o"), "--config", str(path)]) == 2
     err = capsys.readouterr().err
-    assert "override 'kk1'" in err and "Traceback" not in err
+    assert err.startswith(f"error: {path}: key 'params.kk1': not a .param of the study's netlists")
+    assert "k1, k11" in err and ".net:1:1" not in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("value, shown", [(1e308, "1e+308"), (-15000, "-15000"), (0, "0"),
+                                          (1.6e10, "16000000000.0"), (1e-3, "0.001")])
+def test_a_parameter_no_seat_has_is_refused_before_any_work(tmp_path, capsys, monkeypatch,
+                                                            value, shown):
+    """k1 = 1e308 ran 52 s to exit 3 ("output(s) [np.int64(0)]"), k1 = -15000 to exit 3 "not
+    asymptotically stable": a stiffness is > 0 and within a factor 1e6 of the bundled one."""
+    import isd.study.pipeline as study
+
+    def no_run(*args, **kwargs):
+        raise AssertionError("the study ran on a refused configuration")
+
+    monkeypatch.setattr(study, "run", no_run)
+    path = tmp_path / "cfg.json"
+    path.write_text(json.dumps({**SMALL, "params": {"k1": value}}))
+    assert main(["--out", str(tmp_path / "o"), "--config", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {path}: key 'params.k1': must be a number in [0.015, "
+                          "1.5e+10]") and err.rstrip().endswith(f"got {shown}"), err
+    assert not (tmp_path / "o").exists()
+
+
+def test_parameter_names_and_bounds_come_from_the_netlists():
+    from isd.seat.models import load
+    from isd.study.config import ConfigError, StudyConfig, study_parameters
+
+    bundled = study_parameters()
+    assert bundled["k1"] == load("seat_passive").param("k1") == 15000
+    assert {"k1", "km", "ms", "b0"} <= set(bundled)
+    StudyConfig(params={"K1": 15000 * 1e6, "ms": 1396e-6})  # the bounds are inclusive
+    with pytest.raises(ConfigError, match=r"key 'params.ms'"):
+        StudyConfig(params={"ms": 1396e-7})
 
 
 def test_parameter_override_changes_the_study(tmp_path):
@@ -216,8 +251,12 @@ def test_infeasible_tradeoff_points_are_marked_not_reported(tmp_path):
     assert one["feasible"] and one["sws"] <= one["sws_limit"] * (1 + 1e-12)
 
 
-def test_an_unstable_seat_is_a_numerical_failure_not_a_traceback(tmp_path, capsys):
-    """k1 < 0 (a negative seat spring) has no stationary response: exit 3, said in words."""
+def test_an_unstable_seat_is_a_numerical_failure_not_a_traceback(tmp_path, capsys, monkeypatch):
+    """k1 < 0 (a negative seat spring) has no stationary response: past the reader's check
+    (bypassed here; it refuses k1 < 0 with exit 2), exit 3, said in words."""
+    import isd.study.config as config
+
+    monkeypatch.setattr(config, "check_params", lambda keys, params: None)
     path = tmp_path / "unstable.json"
     path.write_text(json.dumps({"params": {"k1": -15000}, "particles": 4, "iterations": 2}))
     assert main(["--out", str(tmp_path / "o"), "--config", str(path)]) == 3

@@ -25,7 +25,8 @@ from typing import Literal
 import numpy as np
 
 from analog.stochastic import ShapingFilter
-from isd.defaults import ROAD_CLASS, SPEED_KMH
+from isd.defaults import ROAD_CLASS, SPEED_KMH, SPEED_RANGE_KMH
+from isd.validate import Keys
 
 #: Geometric class means Gd(n0) [m³] at n0 = 0.1 m⁻¹ (ISO 8608); bounds are ½× and 2×.
 ISO_CLASSES: dict[str, float] = {c: 16e-6 * 4 ** k for k, c in enumerate("ABCDEFGH")}
@@ -38,6 +39,25 @@ WHITE_NOISE = {
     "two-sided-unit": 2.0,   # S_w(f) = 1 for all f  (E[w w] = δ), one-sided 2
 }
 Form = Literal["standard", "paper"]
+
+
+def checked_class(keys: Keys, key: str, value: object) -> str:
+    """An ISO 8608 class letter from a configuration value (case and spaces ignored).
+
+    Raises
+    ------
+    InputError
+        ``keys.error`` naming ``key``, when the value is not a class A–H.
+    """
+    if isinstance(value, str) and value.strip().upper() in ISO_CLASSES:
+        return value.strip().upper()
+    keys.fail(key, f"an ISO 8608 road class, one of {', '.join(ISO_CLASSES)}", value)
+
+
+def checked_speed(keys: Keys, key: str, value: object) -> float:
+    """A vehicle speed [km/h] in :data:`isd.defaults.SPEED_RANGE_KMH` from a configuration
+    value (the one range of every reader)."""
+    return keys.number(key, value, *SPEED_RANGE_KMH, "km/h")
 
 
 def class_bounds(road_class: str) -> tuple[float, float, float]:

@@ -15,15 +15,14 @@ the key (``scenarios[1].speed_kmh``).
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from isd.errors import InputError
+from isd.ride.road import checked_class, checked_speed
+from isd.validate import Keys
 
-#: ISO 8608 classes the search accepts (those of :data:`isd.ride.road.ISO_CLASSES`).
-ROAD_CLASSES = "ABCDEFGH"
 #: The default scenarios: classes B, C, D at 36, 72, 108 km/h.
 DEFAULT_CLASSES = ("B", "C", "D")
 DEFAULT_SPEEDS = (36.0, 72.0, 108.0)
@@ -45,7 +44,7 @@ class Scenario:
     road_class : str
         ISO 8608 class ``A`` … ``H`` (class-mean roughness).
     speed_kmh : float
-        Vehicle speed [km/h], > 0.
+        Vehicle speed [km/h], in :data:`isd.defaults.SPEED_RANGE_KMH`.
     """
 
     name: str
@@ -62,35 +61,24 @@ def default_scenarios() -> list[Scenario]:
     return [Scenario(f"{c}{v:g}", c, v) for c in DEFAULT_CLASSES for v in DEFAULT_SPEEDS]
 
 
-def scenario_from(entry: Any, where: str) -> Scenario:
-    """A :class:`Scenario` from a mapping; ``where`` prefixes error messages.
+def scenario_from(entry: Any, key: str, keys: Keys = Keys(ScenarioError)) -> Scenario:
+    """A :class:`Scenario` from a mapping; ``key`` (``scenarios[1]``) prefixes its keys.
 
     Raises
     ------
     ScenarioError
-        Naming ``where.<key>`` for a missing, unknown or invalid key.
+        Naming ``key.<name>`` for a missing, unknown or invalid value.
     """
     if not isinstance(entry, dict):
-        raise ScenarioError(f"{where}: a scenario is a table with keys {', '.join(_KEYS)}, "
-                            f"got {type(entry).__name__}")
-    unknown = sorted(set(entry) - set(_KEYS))
-    if unknown:
-        raise ScenarioError(f"{where}.{unknown[0]}: unknown key (known: {', '.join(_KEYS)})")
-    for key in ("road_class", "speed_kmh"):
-        if key not in entry:
-            raise ScenarioError(f"{where}.{key}: missing")
-    road_class = entry["road_class"]
-    if not isinstance(road_class, str) or road_class.strip().upper() not in ROAD_CLASSES:
-        raise ScenarioError(f"{where}.road_class: an ISO 8608 class A-H, got {road_class!r}")
-    speed = entry["speed_kmh"]
-    if isinstance(speed, bool) or not isinstance(speed, (int, float)) \
-            or not (math.isfinite(speed) and speed > 0):
-        raise ScenarioError(f"{where}.speed_kmh: a speed > 0 km/h, got {speed!r}")
-    road_class, speed = road_class.strip().upper(), float(speed)
-    name = entry.get("name", f"{road_class}{speed:g}")
-    if not isinstance(name, str) or not name.strip():
-        raise ScenarioError(f"{where}.name: a non-empty string, got {name!r}")
-    return Scenario(name.strip(), road_class, speed)
+        keys.fail(key, f"a table with keys {', '.join(_KEYS)}", entry)
+    keys.known(entry, _KEYS, key + ".")
+    for name in ("road_class", "speed_kmh"):
+        if name not in entry:
+            keys.fail(f"{key}.{name}", "", why="missing")
+    road_class = checked_class(keys, f"{key}.road_class", entry["road_class"])
+    speed = checked_speed(keys, f"{key}.speed_kmh", entry["speed_kmh"])
+    name = keys.text(f"{key}.name", entry.get("name", f"{road_class}{speed:g}"))
+    return Scenario(name, road_class, speed)
 
 
 def load_scenarios(path: str | Path) -> list[Scenario]:
@@ -123,21 +111,19 @@ def load_scenarios(path: str | Path) -> list[Scenario]:
             raise ScenarioError(f"{path}: invalid TOML: {exc}") from None
     else:
         raise ScenarioError(f"{path}: a scenario file ends in .json or .toml")
+    keys = Keys(ScenarioError, str(path))
     if isinstance(data, dict):
-        extra = sorted(set(data) - {"scenarios"})
-        if extra:
-            raise ScenarioError(f"{path}: {extra[0]}: unknown key (the file holds 'scenarios')")
+        keys.known(data, ("scenarios",))
         if "scenarios" not in data:
-            raise ScenarioError(f"{path}: scenarios: missing (a list of tables with keys "
-                                f"{', '.join(_KEYS)})")
+            keys.fail("scenarios", "", why=f"missing (a list of tables with keys "
+                                           f"{', '.join(_KEYS)})")
         data = data["scenarios"]
     if not isinstance(data, list) or not data:
-        raise ScenarioError(f"{path}: scenarios: a non-empty list of tables with keys "
-                            f"{', '.join(_KEYS)}")
+        keys.fail("scenarios", f"a non-empty list of tables with keys {', '.join(_KEYS)}", data)
     out: list[Scenario] = []
     for i, entry in enumerate(data):
-        sc = scenario_from(entry, f"{path}: scenarios[{i}]")
+        sc = scenario_from(entry, f"scenarios[{i}]", keys)
         if any(o.name == sc.name for o in out):
-            raise ScenarioError(f"{path}: scenarios[{i}].name: {sc.name!r} is used twice")
+            keys.fail(f"scenarios[{i}].name", "", why=f"{sc.name!r} is used twice")
         out.append(sc)
     return out

@@ -8,11 +8,13 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import dataclass, field, fields
+from functools import lru_cache
 
 from circuits.cliutil import finite_number as _num
-from circuits.cliutil import shown
+from isd.defaults import SPEED_RANGE_KMH
 from isd.errors import InputError
-from isd.ride.road import ISO_CLASSES, WHITE_NOISE
+from isd.ride.road import WHITE_NOISE, checked_class, checked_speed
+from isd.validate import Keys
 
 
 class ConfigError(InputError):
@@ -46,40 +48,78 @@ class StudyConfig:
     params: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self):
-        _check(isinstance(self.road_class, str) and self.road_class.upper() in ISO_CLASSES, "road_class",
-               f"one of {', '.join(ISO_CLASSES)}", self.road_class)
-        _positive(self.speed_kmh, "speed_kmh", "km/h")
-        _check(self.speed_kmh <= MAX_SPEED_KMH, "speed_kmh",
-               f"a road vehicle's speed, <= {MAX_SPEED_KMH:g} km/h", self.speed_kmh)
-        _check(isinstance(self.road_form, str) and self.road_form in ("standard", "paper"), "road_form", "'standard' or 'paper'",
-               self.road_form)
-        _check(isinstance(self.white_noise, str) and self.white_noise in WHITE_NOISE, "white_noise", f"one of {', '.join(WHITE_NOISE)}",
-               self.white_noise)
-        _check(isinstance(self.seed, int) and self.seed >= 0, "seed", "an integer >= 0", self.seed)
-        _check(isinstance(self.particles, int) and 2 <= self.particles <= 10000, "particles",
-               "an integer in [2, 10000]", self.particles)
-        _check(isinstance(self.iterations, int) and 1 <= self.iterations <= 100000, "iterations",
-               "an integer in [1, 100000]", self.iterations)
-        _check(isinstance(self.weights, tuple) and len(self.weights) == 3 and all(_num(w) and w >= 0 for w in self.weights)
-               and sum(self.weights) > 0, "weights", "three numbers >= 0, not all zero",
-               self.weights)
-        _check(isinstance(self.alphas, tuple) and len(self.alphas) >= 1 and all(_num(a) and a > 0 for a in self.alphas), "alphas",
-               "a list of numbers > 0 (multiples of the passive SWS)", self.alphas)
-        _positive(self.sim_duration, "sim_duration", "s")
-        _positive(self.sim_dt, "sim_dt", "s")
-        _check(isinstance(self.params, dict), "params", "an object of parameter values", self.params)
-        _check(self.sim_dt < self.sim_duration / 100, "sim_dt", "< sim_duration/100 s", self.sim_dt)
-        _check(self.sim_duration / self.sim_dt <= MAX_SIM_STEPS, "sim_duration",
-               f"at most {MAX_SIM_STEPS:.0e} steps of sim_dt (the time cross-check holds every "
-               "state at every step)", self.sim_duration)
-        for k, v in self.params.items():
-            _check(isinstance(k, str) and _num(v), f"params.{k}", "a finite number (SI units)", v)
+        keys = Keys(ConfigError)  # load_config prefixes the file
+        checked_class(keys, "road_class", self.road_class)
+        checked_speed(keys, "speed_kmh", self.speed_kmh)
+        keys.choice("road_form", self.road_form, ("standard", "paper"))
+        keys.choice("white_noise", self.white_noise, WHITE_NOISE)
+        keys.integer("seed", self.seed, 0, 2 ** 63 - 1)
+        keys.integer("particles", self.particles, 2, 10000)
+        keys.integer("iterations", self.iterations, 1, 100000)
+        if not (isinstance(self.weights, tuple) and len(self.weights) == 3
+                and all(_num(w) and w >= 0 for w in self.weights) and sum(self.weights) > 0):
+            keys.fail("weights", "three numbers >= 0, not all zero", self.weights)
+        if not (isinstance(self.alphas, tuple) and len(self.alphas) >= 1
+                and all(_num(a) and a > 0 for a in self.alphas)):
+            keys.fail("alphas", "a list of numbers > 0 (multiples of the passive SWS)",
+                      self.alphas)
+        duration = keys.number("sim_duration", self.sim_duration, unit="s", above=0.0)
+        dt = keys.number("sim_dt", self.sim_dt, unit="s", above=0.0)
+        if not dt < duration / 100:
+            keys.fail("sim_dt", "< sim_duration/100 s", dt)
+        if duration / dt > MAX_SIM_STEPS:
+            keys.fail("sim_duration", f"at most {MAX_SIM_STEPS:.0e} steps of sim_dt (the time "
+                      "cross-check holds every state at every step)", duration)
+        if not isinstance(self.params, dict):
+            keys.fail("params", "a table of parameter values", self.params)
+        check_params(keys, self.params)
+
+
+def check_params(keys: Keys, params: dict) -> None:
+    """Refuse ``.param`` overrides the study's netlists cannot take, naming ``params.NAME``.
+
+    Rule: the name is a ``.param`` of every netlist of the study (the seats, the
+    coupled vehicle + seat netlists, the quarter car); the value is a finite
+    number; every bundled parameter is a positive physical constant (a stiffness,
+    damping, mass, inertance or the motor constant), so an override is > 0 and
+    within a factor :data:`PARAM_FACTOR` of the bundled value — beyond it the
+    model is not a seat any more and its numbers leave double precision (k1 =
+    1e308 overflows the state matrices).
+    """
+    if not params:
+        return
+    bundled = study_parameters()
+    for name, value in params.items():
+        key = f"params.{name}"
+        if not isinstance(name, str) or name.lower() not in bundled:
+            keys.fail(key, "", why="not a .param of the study's netlists (defined: "
+                      f"{', '.join(sorted(bundled))})")
+        v = keys.number(key, value, unit="(SI units)")
+        own = bundled[name.lower()]
+        if own > 0 and not own / PARAM_FACTOR <= v <= own * PARAM_FACTOR:
+            keys.fail(key, f"a number in [{own / PARAM_FACTOR:.6g}, {own * PARAM_FACTOR:.6g}] "
+                      f"(SI units: > 0 and within a factor {PARAM_FACTOR:g} of the bundled "
+                      f"{own:.6g})", value)
+
+
+@lru_cache(maxsize=1)
+def study_parameters() -> dict[str, float]:
+    """The ``.param`` names every netlist of the study defines, with their bundled values."""
+    from isd.seat.models import COUPLED, SEATS, VEHICLE, load
+
+    nets = [load(n) for n in (*SEATS.values(), *COUPLED.values(), VEHICLE)]
+    common = set.intersection(*({p.name for p in n.params} for n in nets))
+    return {p.name: p.value for p in nets[0].params if p.name in common}
+
+
+#: How far a parameter override may move from the bundled value (both ways).
+PARAM_FACTOR = 1e6
 
 
 #: What each key of a study configuration holds (shown by ``python -m isd.study --help``).
 KEYS = {
     "road_class": "ISO 8608 road class, one of A–H",
-    "speed_kmh": "vehicle speed [km/h], > 0 and <= 500",
+    "speed_kmh": f"vehicle speed [km/h], in [{SPEED_RANGE_KMH[0]:g}, {SPEED_RANGE_KMH[1]:g}]",
     "road_form": "'standard' (ISO 8608 constants) or 'paper' (the study's first-order road)",
     "white_noise": "convention of the road's white noise: " + ", ".join(WHITE_NOISE),
     "seed": "seed of the optimiser and the time simulation, an integer >= 0",
@@ -89,7 +129,8 @@ KEYS = {
     "alphas": "SWS limits of the trade-off curve, multiples of the passive seat's SWS",
     "sim_duration": "length of the time-domain cross-check [s]",
     "sim_dt": "its step [s], < sim_duration/100, at most 5e6 steps",
-    "params": "overrides of netlists/lib/paper_params.lib, e.g. {\"k1\": 15000} [SI units]",
+    "params": "overrides of netlists/lib/paper_params.lib, e.g. {\"k1\": 15000} [SI units], "
+              "each > 0 and within a factor 1e6 of its bundled value",
 }
 
 
@@ -107,18 +148,8 @@ def config_help() -> str:
     return "\n".join(lines)
 
 
-def _check(ok: bool, key: str, expected: str, got) -> None:
-    if not ok:
-        raise ConfigError(f"config key '{key}': expected {expected}, got {shown(repr(got), 60)}")
-
-
-def _positive(v, key: str, unit: str) -> None:
-    _check(_num(v) and v > 0, key, f"a number > 0 [{unit}]", v)
-
-
-#: Bounds that keep a run finite: the fastest road vehicles, and 5e6 steps of the time
-#: cross-check (~1 GB of states; the default is 1e6).
-MAX_SPEED_KMH = 500.0
+#: A bound that keeps a run finite: 5e6 steps of the time cross-check (~1 GB of states;
+#: the default is 1e6).
 MAX_SIM_STEPS = 5e6
 
 
@@ -147,17 +178,16 @@ def load_config(path: str | os.PathLike | None) -> StudyConfig:
         raise ConfigError(f"{path}: invalid {'TOML' if path.endswith('.toml') else 'JSON'}: {exc}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: the top level must be an object of settings")
-    known = {f.name for f in fields(StudyConfig)}
-    unknown = sorted(set(data) - known)
-    if unknown:
-        raise ConfigError(f"{path}: unknown config key '{unknown[0]}' (known: {', '.join(sorted(known))})")
+    keys = Keys(ConfigError, path)
+    keys.known(data, {f.name for f in fields(StudyConfig)})
     kw = dict(data)
     for key in ("weights", "alphas"):
         if key in kw:
-            _check(isinstance(kw[key], list), key, "a list of numbers", kw[key])
+            if not isinstance(kw[key], list):
+                keys.fail(key, "a list of numbers", kw[key])
             kw[key] = tuple(kw[key])
     if "params" in kw:
-        _check(isinstance(kw["params"], dict), "params", "an object of parameter values", kw["params"])
+        keys.table("params", kw["params"])
     try:
         return StudyConfig(**kw)
     except ConfigError as exc:
