@@ -121,7 +121,7 @@ def test_the_study_help_lists_every_configuration_key():
 # the exit code and the words the message must contain.
 BAD_INPUTS = [
     ("isd.synth", {"t.json": '{"numerator": [' + "9" * 400 + '], "denominator": [1]}'},
-     ["t.json"], 2, "not a finite number within the float range"),
+     ["t.json"], 2, "must be a finite number within the float range"),
     ("isd.synth", {"t.json": '{"numerator": [' + "9" * 5000 + '], "denominator": [1]}'},
      ["t.json"], 2, "digits"),
     ("isd.synth", {"t.json": "[" * 100_000 + "]" * 100_000}, ["t.json"], 2, "nested too deeply"),
@@ -129,8 +129,14 @@ BAD_INPUTS = [
      "speed_kmh"),
     ("isd.study", {"c.json": '{"speed_kmh": 1e300}'}, ["--config", "c.json"], 2, "speed_kmh"),
     ("isd.study", {"c.json": '{"sim_duration": 1e9}'}, ["--config", "c.json"], 2, "sim_duration"),
-    ("isd.study", {"c.json": '{"params": {"k1": -15000}}'}, ["--config", "c.json"], 3,
-     "not asymptotically stable"),
+    ("isd.study", {"c.json": '{"params": {"k1": -15000}}'}, ["--config", "c.json"], 2,
+     "key 'params.k1'"),
+    ("isd.study", {"c.json": '{"params": {"k1": 1e308}}'}, ["--config", "c.json"], 2,
+     "key 'params.k1'"),
+    ("isd.synth", {"t.json": '{"numerator": [1e400], "denominator": [1]}'}, ["t.json"], 2,
+     "key 'numerator[0]'"),
+    ("isd.synth", {"t.json": '{"numerator": [1e-99999, 1], "denominator": [1]}'}, ["t.json"], 2,
+     "key 'numerator[0]'"),
     ("isd.transmissibility", {}, ["--fmax", "inf"], 2, "--fmax"),
     ("isd.transmissibility", {}, ["--points", "10000000"], 2, "--points"),
 ]

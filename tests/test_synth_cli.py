@@ -124,7 +124,7 @@ GOOD = {"name": "t", "numerator": [1, 3, 1], "denominator": [1, 1, 1]}
 
 @pytest.mark.parametrize("patch, key", [
     ({"numerator": "1 2 3"}, "numerator"),
-    ({"numerator": [1, "a"]}, "numerator"),
+    ({"numerator": [1, "a"]}, "numerator[1]"),
     ({"numerator": []}, "numerator"),
     ({"numerator": [0, 0]}, "numerator"),
     ({"denominator": [1] * 10}, "denominator"),
@@ -143,25 +143,62 @@ def test_bad_keys_are_named(tmp_path, capsys, patch, key):
     assert f"key '{key}'" in err and "Traceback" not in err
 
 
+@pytest.mark.parametrize("coeff, why", [
+    ("1e400", "must be a finite number within the float range (|c| <= 1.8e308), got 1e400"),
+    ("-1e400", "must be a finite number within the float range (|c| <= 1.8e308), got -1e400"),
+    ("1" + "0" * 400, "must be a finite number within the float range"),
+    ("1e-99999", "1e-99999 underflows in double precision"),
+    ("1e-320", "1e-320 underflows in double precision"),
+    ("1e-60", "1e-60 is below 1e-40 × the largest coefficient (3)"),
+])
+def test_a_coefficient_doubles_cannot_carry_is_refused_before_any_work(tmp_path, capsys,
+                                                                        monkeypatch, coeff, why):
+    """1e400 was exit 1 ("Object of type Fraction is not JSON serializable", the message's
+    own json.dumps), 1e-99999 ran 41 s of exact arithmetic before exit 3: both exit 2 at
+    once, naming the coefficient (synthesis is never reached, no folder is made)."""
+    import isd.synthesis
+
+    def no_synthesis(*args, **kwargs):
+        raise AssertionError("synthesis started on a refused T.json")
+
+    monkeypatch.setattr(isd.synthesis, "synthesise", no_synthesis)
+    p = write(tmp_path, f'{{"name": "x", "numerator": [{coeff}, 3, 1], "denominator": [1, 1, 1]}}')
+    assert main([p, "-o", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {p}: key 'numerator[0]': ") and why in err, err
+    assert "Traceback" not in err and not (tmp_path / "o").exists()
+
+
+def test_the_coefficient_rule_admits_40_decades(tmp_path):
+    from isd.synthesis.tjson import load_tjson
+
+    # 1e-40 × the largest is the least nonzero coefficient; the smallest normal double is
+    # a coefficient when the others are as small
+    ok = load_tjson(write(tmp_path, '{"numerator": [3e-40, 3, 1], "denominator": [1, 1, 1]}'))
+    assert float(ok.numerator[0]) == 3e-40
+    tiny = load_tjson(write(tmp_path, '{"numerator": [2.3e-308, 1e-307], "denominator": [1, 1]}'))
+    assert tiny.numerator[0] > 0
+
+
 def test_km_defaults_to_the_library(tmp_path, capsys, monkeypatch):
     import netlists
     from circuits import parse_file
-    from isd.synthesis.cli import load_spec
+    from isd.synthesis.tjson import load_tjson
 
     lib = {p.name: p.value for p in parse_file(ROOT / "netlists" / "lib" / "paper_params.lib").params}
     p = write(tmp_path, json.dumps(GOOD))
-    assert load_spec(p).km == lib["km"]
-    assert load_spec(p, 123.0).km == 123.0
-    assert load_spec(write(tmp_path, json.dumps({**GOOD, "km": 77}), "k.json")).km == 77.0
+    assert load_tjson(p).km == lib["km"]
+    assert load_tjson(p, 123.0).km == 123.0
+    assert load_tjson(write(tmp_path, json.dumps({**GOOD, "km": 77}), "k.json")).km == 77.0
     with pytest.raises(SystemExit):
         main(["--help"])
     assert "netlists/lib/paper_params.lib" in " ".join(capsys.readouterr().out.split())
     monkeypatch.setattr(netlists, "lib", lambda name: tmp_path / "nowhere" / name)
     assert main([p, "-o", str(tmp_path / "o")]) == 2   # no library, no km: a clear message
     err = capsys.readouterr().err
-    assert "key 'km' not given" in err and "paper_params.lib not found" in err
+    assert "key 'km': not given" in err and "paper_params.lib not found" in err
     assert "Traceback" not in err
-    assert load_spec(p, 123.0).km == 123.0              # --km needs no library
+    assert load_tjson(p, 123.0).km == 123.0              # --km needs no library
 
 
 def test_missing_key_and_bad_json(tmp_path, capsys):
@@ -215,10 +252,11 @@ def test_json_constants_are_named_as_written(tmp_path, constant):
     proc = subprocess.run([sys.executable, "-m", "isd.synth", str(path), "-o", str(tmp_path / "o")],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
-    assert f"key 'numerator': element 1 ({constant}) is not a finite number" in proc.stderr
+    assert f"key 'numerator[1]': must be a finite number within the float range (|c| <= " \
+        f"1.8e308), got {constant}" in proc.stderr
 
 
-@pytest.mark.parametrize("digits, words", [(400, "not a finite number within the float range"),
+@pytest.mark.parametrize("digits, words", [(400, "must be a finite number within the float range"),
                                            (5000, "a number has more than")])
 def test_huge_integers_are_clean_errors(tmp_path, digits, words):
     path = tmp_path / "huge.json"

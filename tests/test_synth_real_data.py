@@ -17,10 +17,11 @@ import sympy as sp
 from oracles import nodal_admittance
 
 from isd.synthesis import Leaf, Parallel, Series, from_tree, round_trip_residual, synthesise
-from isd.synthesis.cli import load_spec, main
+from isd.synthesis.cli import main
 from isd.synthesis.positive_real import certify
 from isd.synthesis.pr_distance import nearest_pr
 from isd.synthesis.synthesise import residual_limit
+from isd.synthesis.tjson import load_tjson
 
 KINDS = ("spring", "damper", "inerter")
 
@@ -108,7 +109,7 @@ def _rates(tmp_path, rng, count, digits, roundings):
         assert certify(n, d).positive_real            # the construction's guarantee
         for key, (text, tol) in roundings.items():
             path = write_spec(tmp_path, list(map(text, n)), list(map(text, d)), f"n{i}")
-            spec = load_spec(str(path), 1.0)
+            spec = load_tjson(str(path), 1.0)
             rows[key][0] += refused_as_floats(path)
             if certify(spec.numerator, spec.denominator).positive_real:
                 continue
@@ -267,7 +268,7 @@ def test_tolerance_must_be_a_fraction(tmp_path, capsys):
 def test_json_numbers_are_read_exactly(tmp_path):
     p = tmp_path / "e.json"
     p.write_text('{"numerator": [0.1, 3], "denominator": [1, 0.3], "km": 1}')
-    spec = load_spec(str(p))
+    spec = load_tjson(str(p))
     assert spec.numerator == (Fraction(1, 10), Fraction(3)) and spec.denominator[1] == Fraction(3, 10)
     assert isinstance(spec.b0, float) and spec.km == 1.0
 

@@ -149,9 +149,9 @@ def _synthesised(directory: Path, row: dict) -> tuple[list[str], list[str]]:
     from isd.search.enumerate import parse_expression
     from isd.search.regularity import coefficients_at
     from isd.synthesis import SynthesisError, synthesise
-    from isd.synthesis.cli import Spec
     from isd.synthesis.mechatronic import km_study
     from isd.synthesis.outputs import build_outputs
+    from isd.synthesis.tjson import TSpec
 
     values = json.loads(row["values"])
     net = parse_expression(row["network"])
@@ -161,7 +161,7 @@ def _synthesised(directory: Path, row: dict) -> tuple[list[str], list[str]]:
         syn = synthesise(num, den)
     except SynthesisError as exc:
         return head + [f"`isd.synth` refuses the best network's T(s): {exc}", ""], []
-    spec = Spec("best_network", tuple(float(c) for c in num), tuple(float(c) for c in den),
+    spec = TSpec("best_network", tuple(float(c) for c in num), tuple(float(c) for c in den),
                 float(row["b0"]), km_study())
     files, _ = build_outputs(spec, syn, SYNTH_DIR)
     error = write_set(directory / SYNTH_DIR, files, force=True)

@@ -106,9 +106,9 @@ def _synthesise(result, out: Path) -> dict[str, str | bytes] | None:
     from fractions import Fraction
 
     from isd.synthesis import SynthesisError, synthesise
-    from isd.synthesis.cli import Spec, default_km
     from isd.synthesis.outputs import build_outputs
     from isd.synthesis.selfcheck import SelfCheckFailed
+    from isd.synthesis.tjson import TSpec, default_km
 
     best = result.optimized
     target = out / "optimized"
@@ -117,7 +117,7 @@ def _synthesise(result, out: Path) -> dict[str, str | bytes] | None:
     t_json = {"name": "optimized", "numerator": num, "denominator": den,
               "b0": best.design["b0"], "km": km, "units": "N*s/m"}
     # the coefficients exactly as T.json holds them (its decimal text), as isd.synth reads them
-    spec = Spec("optimized", tuple(Fraction(repr(float(c))) for c in num),
+    spec = TSpec("optimized", tuple(Fraction(repr(float(c))) for c in num),
                 tuple(Fraction(repr(float(c))) for c in den), float(best.design["b0"]), km)
     try:
         syn = synthesise(spec.numerator, spec.denominator, "auto", None)

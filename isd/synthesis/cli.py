@@ -52,164 +52,20 @@ written (the file is named; the set is written all or nothing).
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import os
-import re
 import sys
-from fractions import Fraction
 from typing import Sequence
 
-from circuits.cliutil import add_out, add_version, shown
-from circuits.cliutil import finite_number as _number
+from circuits.cliutil import add_out, add_version
 from circuits.fileio import write_atomic
-from isd.errors import InputError
+from isd.synthesis.tjson import TJsonError, load_tjson
 
-__all__ = ["main", "load_spec", "default_km", "SpecError", "Spec"]
+__all__ = ["main"]
 
-_KEYS = ("name", "numerator", "denominator", "b0", "km", "units")
-_MAX_ORDER = 8
-_UNITS = ("N*s/m", "N·s/m", "Ns/m", "N s/m")
-_DBL_MAX = Fraction(sys.float_info.max)
-
-
-class SpecError(InputError):
-    """Malformed T.json; the message names the file, key and reason."""
-
-
-class Spec:
-    """Validated contents of T.json (plain attributes; built by :func:`load_spec`)."""
-
-    # numerator/denominator: tuples of Fraction (the decimal text exactly); b0, km: float
-    __slots__ = ("name", "numerator", "denominator", "b0", "km")
-
-    def __init__(self, name: str, numerator: tuple, denominator: tuple, b0: float, km: float):
-        self.name, self.numerator, self.denominator, self.b0, self.km = (
-            name, numerator, denominator, b0, km)
-
-
-
-
-def _exact_number(v: object) -> bool:
-    """A JSON number (int, or a decimal read as Fraction) that is finite within the
-    double range (the netlists and plots carry doubles)."""
-    if isinstance(v, Fraction):
-        return abs(v) <= _DBL_MAX
-    return _number(v)
-
-
-def default_km() -> float:
-    """Default motor constant Km [H·N/m]: the study's, ``.param km`` of
-    ``netlists/lib/paper_params.lib``."""
-    from isd.synthesis.mechatronic import km_study  # lazily: the library file is read on first use
-
-    return km_study()
-
-
-def load_spec(path: str, km_override: float | None = None) -> Spec:
-    """Read and validate T.json; :class:`SpecError` naming the key on any problem."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
-    except OSError as exc:
-        raise SpecError(f"{path}: error: cannot read: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise SpecError(f"{path}: error: not UTF-8 text") from None
-    try:
-        # numbers exactly as typed: "0.1" is 1/10, not the double nearest to it
-        data = json.loads(text, parse_constant=float, parse_float=Fraction)  # Infinity, NaN
-    except json.JSONDecodeError as exc:
-        raise SpecError(f"{path}:{exc.lineno}:{exc.colno}: error: invalid JSON: {exc.msg}") from None
-    except RecursionError:
-        raise SpecError(f"{path}: error: invalid JSON: nested too deeply") from None
-    except ValueError:  # json's only other refusal: an integer beyond Python's digit limit
-        raise SpecError(f"{path}: error: invalid JSON: a number has more than "
-                        f"{sys.get_int_max_str_digits()} digits") from None
-    if not isinstance(data, dict):
-        raise SpecError(f"{path}: error: the top level must be a JSON object "
-                        f"with keys {', '.join(_KEYS)}")
-
-    def bad(key: str, why: str) -> SpecError:
-        return SpecError(f"{path}: error: key '{key}': {why}")
-
-    unknown = [k for k in data if k not in _KEYS]
-    if unknown:
-        raise bad(unknown[0], f"unknown key (known: {', '.join(_KEYS)})")
-    stem = os.path.splitext(os.path.basename(path))[0]
-    name = data.get("name", stem)
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", name) or name in (".", ".."):
-        raise bad("name", "must be a non-empty string of letters, digits, '_', '.', '-'")
-    coeffs = {}
-    for key in ("numerator", "denominator"):
-        if key not in data:
-            raise bad(key, "missing (a list of coefficients, highest power first)")
-        v = data[key]
-        if not isinstance(v, list) or not v:
-            raise bad(key, "must be a non-empty list of numbers, highest power first")
-        if len(v) > _MAX_ORDER + 1:
-            raise bad(key, f"{len(v)} coefficients: order {len(v) - 1} exceeds {_MAX_ORDER}")
-        for i, c in enumerate(v):
-            if not _exact_number(c):
-                raise bad(key, f"element {i} ({shown(json.dumps(c))}) is not a finite number within "
-                          "the float range")
-        if all(c == 0 for c in v):
-            raise bad(key, "all coefficients are zero")
-        coeffs[key] = tuple(Fraction(c) for c in v)
-    b0 = data.get("b0", 0.0)
-    if not _exact_number(b0) or b0 < 0:
-        raise bad("b0", "must be a finite number >= 0 (physical inerter [kg])")
-    if "km" in data and not (_exact_number(data["km"]) and data["km"] > 0):
-        raise bad("km", "must be a finite number > 0 (motor constant Km [H*N/m])")
-    if km_override is not None:
-        if not (math.isfinite(km_override) and km_override > 0):
-            raise SpecError(f"--km: must be a finite number > 0, got {km_override!r}")
-        km = km_override
-    elif "km" in data:
-        km = float(data["km"])
-    else:
-        try:
-            km = default_km()
-        except (OSError, LookupError) as exc:
-            raise SpecError(f"{path}: error: key 'km' not given and its default is unavailable: "
-                            f"{exc}") from None
-    units = data.get("units", "N*s/m")
-    if units not in _UNITS:
-        raise bad("units", f"{json.dumps(units)}: T(s) must be an admittance in N*s/m")
-    spec = Spec(name, coeffs["numerator"], coeffs["denominator"], float(b0), float(km))
-    why = _b0_unrepresentable(spec)
-    if why:
-        raise bad("b0", why)
-    return spec
-
-
-def _b0_unrepresentable(spec: Spec) -> str | None:
-    """Why b0 cannot be represented next to T on the mechatronic bench, or None.
-
-    The bench's force is b0·jω + T(jω) in doubles; T is resolved in that sum only to
-    eps·b0·ω absolute.  We require T to be resolved to 1e-6 relative at every
-    frequency of the self-check band (0.01 Hz – 1 kHz), otherwise the electrical
-    network cannot be verified (or meaningfully simulated) at all."""
-    import numpy as np
-
-    from isd.synthesis.outputs import BODE_FREQS
-
-    if spec.b0 == 0:
-        return None
-    s = 2j * np.pi * BODE_FREQS
-    with np.errstate(all="ignore"):
-        t = np.abs(np.polyval([float(c) for c in spec.numerator], s)
-                   / np.polyval([float(c) for c in spec.denominator], s))
-        ratio = np.finfo(float).eps * spec.b0 * np.abs(s) / t
-    ratio = np.where(np.isfinite(ratio), ratio, np.inf)
-    k = int(np.argmax(ratio))
-    if ratio[k] > 1e-6:
-        return (f"{spec.b0:g} kg is too large next to T(s): at f = {BODE_FREQS[k]:.3g} Hz "
-                f"b0·ω = {spec.b0 * abs(s[k]):.3g} N*s/m against |T| = {t[k]:.3g} N*s/m, so "
-                "T would be lost in the double-precision rounding of b0·jω + T (needs "
-                "eps·b0·ω <= 1e-6·|T| over 0.01 Hz – 1 kHz)")
-    return None
-
-
+# main() spells the reader by its former names (renamed to TSpec / load_tjson / TJsonError
+# in isd.synthesis.tjson); kept as private aliases until main() itself is reworked
+SpecError = TJsonError
+load_spec = load_tjson
 
 
 OUTPUTS = ("mechanical.net", "electrical.net", "mechanical.cir", "electrical.cir",
