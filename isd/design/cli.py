@@ -12,21 +12,23 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-EPILOG = """\
+from isd.defaults import ITERATIONS, PARTICLES, PENALTY, ROAD_CLASS, SPEED_KMH
+
+EPILOG = f"""\
 specification (TOML; SI units; paths relative to the file, else the bundled netlists/):
   netlist = "seat_isd_network.net"   the circuit whose .params are designed; its *@ annotations
                                      declare the roles (input source, probes, sws, transmissibility)
   reference = "seat_passive.net"     design the objective and relative constraints compare against
-  [input]   road_class = "C" (ISO 8608 A-H), speed_kmh = 36, road_form = "standard"|"paper",
+  [input]   road_class = "{ROAD_CLASS}" (ISO 8608 A-H), speed_kmh = {SPEED_KMH:g}, road_form = "standard"|"paper",
             white_noise = "one-sided-unit"|"two-sided-unit",
             vehicle = "quarter_car.net" (one-way: the road drives it, its *@ output drives the
             netlist's *@ input; omit it for a two-way netlist whose *@ input is the road)
-  [variables] NAME = { low = L, high = H, scale = "log"|"linear" }   any global .param
-  [objective] terms = { "rms.seat" = 1.0, ... }, normalise = true, penalty = 100
+  [variables] NAME = {{ low = L, high = H, scale = "log"|"linear" }}   any global .param
+  [objective] terms = {{ "rms.seat" = 1.0, ... }}, normalise = true, penalty = {PENALTY:g}
             metrics: rms.<probe> [m/s^2], wk.<probe> (ISO 2631-1 Wk) [m/s^2], sws [m],
             transmissibility, seat_factor [%]
   [[constraints]] metric = "sws", max = 1.0, relative = true   (metric <= max x reference)
-  [optimizer] method = "pso"|"de", particles = 40, iterations = 200, seed = 1,
+  [optimizer] method = "pso"|"de", particles = {PARTICLES}, iterations = {ITERATIONS}, seed = 1,
             polish = true (SLSQP with the constraints, L-BFGS-B without; exact gradients),
             init = true (one particle starts at the netlist's own values)
   [roles]   overrides of the netlist's declarations: input, probes, sws, transmissibility

@@ -38,6 +38,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from isd.defaults import ITERATIONS, PARTICLES, PENALTY, ROAD_CLASS, SPEED_KMH
 from isd.errors import SpecError
 from isd.ride.road import WHITE_NOISE, checked_class, checked_speed
 from isd.validate import Keys
@@ -82,11 +83,11 @@ class Spec:
     variables: tuple[tuple[str, float, float, str], ...]
     terms: tuple[tuple[str, float], ...]
     normalise: bool = True
-    penalty: float = 100.0
+    penalty: float = PENALTY
     constraints: tuple[tuple[str, float, bool], ...] = ()
     method: str = "pso"
-    particles: int = 40
-    iterations: int = 200
+    particles: int = PARTICLES
+    iterations: int = ITERATIONS
     seed: int = 1
     polish: bool = True
     init: bool = True
@@ -129,8 +130,8 @@ def _build(path: Path, data: dict) -> Spec:
     reference = _netlist(keys, data.get("reference"), "reference", base)
     inp = keys.table("input", data.get("input", {}))
     keys.known(inp, INPUT_KEYS, "input.")
-    road_class = checked_class(keys, "input.road_class", inp.get("road_class", "C"))
-    speed = checked_speed(keys, "input.speed_kmh", inp.get("speed_kmh", 36.0))
+    road_class = checked_class(keys, "input.road_class", inp.get("road_class", ROAD_CLASS))
+    speed = checked_speed(keys, "input.speed_kmh", inp.get("speed_kmh", SPEED_KMH))
     form = keys.choice("input.road_form", inp.get("road_form", "standard"), ("standard", "paper"))
     noise = keys.choice("input.white_noise", inp.get("white_noise", "one-sided-unit"), WHITE_NOISE)
     vehicle = _netlist(keys, inp.get("vehicle"), "input.vehicle", base)
@@ -161,7 +162,7 @@ def _build(path: Path, data: dict) -> Spec:
     if not terms or sum(w for _, w in terms) <= 0:
         keys.fail("objective.terms", "", why="give at least one metric with a weight > 0")
     normalise = keys.boolean("objective.normalise", obj.get("normalise", True))
-    penalty = keys.number("objective.penalty", obj.get("penalty", 100.0), 0.0, 1e12)
+    penalty = keys.number("objective.penalty", obj.get("penalty", PENALTY), 0.0, 1e12)
     cons = []
     cl = data.get("constraints", [])
     if not isinstance(cl, list):
@@ -176,8 +177,8 @@ def _build(path: Path, data: dict) -> Spec:
     opt = keys.table("optimizer", data.get("optimizer", {}))
     keys.known(opt, OPTIMIZER_KEYS, "optimizer.")
     method = keys.choice("optimizer.method", opt.get("method", "pso"), ("pso", "de"))
-    particles = keys.integer("optimizer.particles", opt.get("particles", 40), 2, 10_000)
-    iterations = keys.integer("optimizer.iterations", opt.get("iterations", 200), 1, 100_000)
+    particles = keys.integer("optimizer.particles", opt.get("particles", PARTICLES), 2, 10_000)
+    iterations = keys.integer("optimizer.iterations", opt.get("iterations", ITERATIONS), 1, 100_000)
     seed = keys.integer("optimizer.seed", opt.get("seed", 1), 0, 2 ** 63 - 1)
     polish = keys.boolean("optimizer.polish", opt.get("polish", True))
     init = keys.boolean("optimizer.init", opt.get("init", True))

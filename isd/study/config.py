@@ -11,7 +11,7 @@ from dataclasses import dataclass, field, fields
 from functools import lru_cache
 
 from circuits.cliutil import finite_number as _num
-from isd.defaults import SPEED_RANGE_KMH
+from isd.defaults import ITERATIONS, PARTICLES, ROAD_CLASS, SPEED_KMH, SPEED_RANGE_KMH
 from isd.errors import InputError
 from isd.ride.road import WHITE_NOISE, checked_class, checked_speed
 from isd.validate import Keys
@@ -34,13 +34,13 @@ class StudyConfig:
     params : overrides of netlists/lib/paper_params.lib (e.g. {"k1": 15000}).
     """
 
-    road_class: str = "C"
-    speed_kmh: float = 36.0
+    road_class: str = ROAD_CLASS
+    speed_kmh: float = SPEED_KMH
     road_form: str = "standard"
     white_noise: str = "one-sided-unit"
     seed: int = 1
-    particles: int = 40
-    iterations: int = 200
+    particles: int = PARTICLES
+    iterations: int = ITERATIONS
     weights: tuple[float, float, float] = (1 / 3, 1 / 3, 1 / 3)
     alphas: tuple[float, ...] = (0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.25, 1.5)
     sim_duration: float = 2000.0
