@@ -322,19 +322,16 @@ def test_out_is_a_regular_file_or_below_one(good, capsys):
     assert target.read_text() == "keep me\n"
 
 
-def test_unwritable_directory(good, tmp_path, capsys):
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc")
+def test_unwritable_directory(good, capsys):
+    """A directory nobody may write into, root included (chmod 0500 does not stop root):
+    procfs refuses new entries in /proc/self, and says so to access(2)."""
     work, _, _ = good
-    ro = tmp_path / "ro"
-    ro.mkdir()
-    ro.chmod(0o500)
-    try:
-        if os.access(ro, os.W_OK):
-            pytest.skip("running as root: chmod 0500 does not stop writing")
-        rc, out, err = in_process([work / "spec.toml", "-o", ro], capsys)
-        assert rc == 4 and "cannot write" in err and "Traceback" not in out + err
-        assert os.listdir(ro) == []
-    finally:
-        ro.chmod(0o700)
+    ro = Path("/proc/self")
+    assert not os.access(ro, os.W_OK)
+    rc, out, err = in_process([work / "spec.toml", "-o", ro / "out"], capsys)
+    assert rc == 4 and "cannot write" in err and "Traceback" not in out + err
+    assert not (ro / "out").exists()
 
 
 # --------------------------------------------------------------------------- infeasible
