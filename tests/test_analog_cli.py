@@ -234,6 +234,7 @@ def test_outputs_are_replaced_only_with_force_and_appear_all_or_nothing(tmp_path
     assert list((tmp_path / "b").iterdir()) == []
 
 
+@pytest.mark.slow
 def test_every_command_has_version_and_out(tmp_path):
     for module in ("circuits", "circuits.analogy", "analog", "isd.study", "isd.synth",
                    "isd.transmissibility", "isd.optimize", "isd.search"):

@@ -251,6 +251,7 @@ def integral_tolerance(A, B, C, q, cP, psd):
 PAIRS = [(name, f) for name, c in CASES.items() for f in c.filters]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name,fname", PAIRS, ids=[f"{n}-{f}" for n, f in PAIRS])
 def test_batched_variances_equal_the_one_design_path(name, fname):
     """Five random designs and one with a capacitor of exactly 0 (its own structure group):

@@ -167,6 +167,7 @@ def test_formula13_is_the_admittance_of_the_study_network():
     assert sp.cancel(Y - f13) == 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("form", cat.FIVE_ELEMENT, ids=lambda f: f.name)
 def test_each_form_inverts_its_own_admittance_exactly(form, monkeypatch):
     tree = parse_structure(form.structure)

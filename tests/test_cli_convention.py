@@ -43,6 +43,7 @@ def _no_traceback(r: subprocess.CompletedProcess) -> None:
     assert "Traceback" not in r.stderr and "Traceback" not in r.stdout, r.stderr[-2000:]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cmd", sorted(COMMANDS))
 def test_version_and_help(cmd):
     r = _run(cmd, "--version")
@@ -57,6 +58,7 @@ def test_version_and_help(cmd):
     assert "see above" not in top and "isd.study.config." not in top  # the schema itself, not a pointer
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cmd", sorted(COMMANDS))
 def test_a_bad_option_is_exit_2_with_an_error_prefix(cmd):
     r = _run(cmd, "--no-such-option")
@@ -70,6 +72,7 @@ WRITES = {"analog": "rc_lowpass.ac.csv", "isd.synth": "mechanical.net",
           "isd.study": "summary.json"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cmd", sorted(set(COMMANDS) - {"isd.search"}))
 def test_an_existing_output_is_refused_without_force(cmd, tmp_path):
     """Nothing is written over an existing output file without --force (exit 2 before any
@@ -89,6 +92,7 @@ def test_an_existing_output_is_refused_without_force(cmd, tmp_path):
     _no_traceback(r)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cmd", sorted(COMMANDS))
 def test_an_output_that_cannot_be_written_is_exit_4(cmd, tmp_path):
     """A directory output given a regular file, or a file output given a directory."""
@@ -136,6 +140,7 @@ BAD_INPUTS = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cmd, files, argv, code, words", BAD_INPUTS,
                          ids=[f"{c}-{i}" for i, (c, *_) in enumerate(BAD_INPUTS)])
 def test_bad_inputs_are_clean_errors(cmd, files, argv, code, words, tmp_path):

@@ -94,6 +94,7 @@ NETWORKS = {  # network: modes at s = 0 with the seat (k1 ∥ b0 ∥ network)
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("expr", list(NETWORKS))
 def test_batched_one_design_and_frequency_integral_agree(expr, drive, template, tmp_path):
     """Seat RMS acceleration and SWS: the batched evaluation (two designs in one call)

@@ -365,6 +365,7 @@ def exact_at(system: MnaSystem, spec: TranSpec, probes: list[Probe], times: np.n
 TRAN_FILES = [p for p in FILES if _spec(parse_file(p), TranSpec)]
 
 
+@pytest.mark.slow
 @pytest.mark.ngspice
 @pytest.mark.parametrize("path", TRAN_FILES, ids=_ids)
 def test_tran_exact(case, path):
@@ -406,6 +407,7 @@ def _fixed_step_error(system, spec, probes, method: str, div: int) -> float:
     return max(np.abs(fs[p][::div] - ex[p][::div]).max() / np.ptp(ex[p]) for p in probes)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["trap", "gear2", "trbdf2"])
 @pytest.mark.parametrize("path", TRAN_FILES, ids=_ids)
 def test_tran_fixed_step_order(path, method):

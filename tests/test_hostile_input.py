@@ -52,6 +52,7 @@ def test_many_errors_are_counted_not_all_printed(tmp_path):
     assert f"and {20000 - MAX_SHOWN} more error(s) not shown" in out and len(out) < 20000
 
 
+@pytest.mark.slow
 def test_a_megabyte_line_is_echoed_as_a_window(tmp_path):
     path = tmp_path / "long.cir"
     path.write_text("long\nR1 a 0 1k " + "x=1 " * 250000 + "zz\n.end\n")

@@ -127,6 +127,7 @@ def test_seat_network_port_and_units_are_reported(capsys):
     assert _rel(num, want_num) <= 1e-9 and _rel(den, want_den) <= 1e-9
 
 
+@pytest.mark.slow
 def test_runs_as_a_module(tmp_path):
     path = _write(tmp_path, TNET)
     proc = subprocess.run([sys.executable, "-m", "circuits", "immittance", path,

@@ -114,6 +114,7 @@ C1 out 0 100n
     assert 3.8 <= e1 / e2 <= 4.2
 
 
+@pytest.mark.slow
 @pytest.mark.ngspice
 def test_10000_element_transient_agrees_with_ngspice(ngspice):
     """5000 sections, sparse TR-BDF2 at the 1 µs step against ngspice at reltol 1e-6.

@@ -142,6 +142,7 @@ def test_switching_the_class_keeps_the_seat(tmp_path, drive):
         seat_text("five-B1", NETLISTS / "seat_passive.net")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", OPTIMISED)
 def test_short_optimisation_is_passive_and_reproducible(tmp_path, drive, reference, name):
     t0 = time.perf_counter()

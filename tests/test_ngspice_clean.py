@@ -42,6 +42,7 @@ def test_bundled_decks_run_clean(ngspice, path):
     run_clean(ngspice, path)
 
 
+@pytest.mark.slow
 @pytest.mark.ngspice
 @pytest.mark.parametrize("path", NETLISTS, ids=[p.name for p in NETLISTS])
 def test_converted_decks_run_clean(ngspice, path, tmp_path):
@@ -61,6 +62,7 @@ SPECS = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.ngspice
 @pytest.mark.parametrize("name", sorted(SPECS))
 def test_synthesised_decks_run_clean(ngspice, name, tmp_path):

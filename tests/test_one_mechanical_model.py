@@ -172,6 +172,7 @@ def _bench_name(node: str, p: str, n: str) -> str:
     return {p: "base", n: "seat"}.get(node, "m_" + node)
 
 
+@pytest.mark.slow
 def test_written_mechanical_net_reads_back_as_the_same_elements(synth_dir):
     out, net = synth_dir
     reading = read_mechanical(parse_file(out / "mechanical.net"))
@@ -185,6 +186,7 @@ def test_written_mechanical_net_reads_back_as_the_same_elements(synth_dir):
         assert back.nodes == tuple(_bench_name(x, net.p, net.n) for x in e.nodes)
 
 
+@pytest.mark.slow
 def test_written_network_lib_reads_back_as_the_same_elements(synth_dir):
     out, net = synth_dir
     deck = ("T\n" + (out / "network.lib").read_text()
@@ -197,6 +199,7 @@ def test_written_network_lib_reads_back_as_the_same_elements(synth_dir):
         assert back.nodes == tuple(ports.get(x, "xt." + x) for x in e.nodes)
 
 
+@pytest.mark.slow
 def test_written_electrical_net_reads_back_as_formula_14(synth_dir):
     out, net = synth_dir
     reading = read_mechanical(parse_file(out / "electrical.net"))

@@ -44,6 +44,7 @@ def test_every_candidate_is_a_positive_real_network(setup):
         assert certify(num, den).positive_real
 
 
+@pytest.mark.slow
 def test_seat_objective_beats_the_study_under_sws_limit(setup):
     base, net, space, ref, paper = setup
     prob = op.Problem(space, VARIABLES, SEAT, ref)

@@ -127,6 +127,7 @@ def good(nl):
 
 
 # --------------------------------------------------------------------------- a run
+@pytest.mark.slow
 def test_outputs_and_documented_keys(good):
     work, out, err = good
     assert sorted(os.listdir(work / "out")) == sorted(OUTPUTS)
@@ -146,6 +147,7 @@ def test_outputs_and_documented_keys(good):
     assert "Traceback" not in out + err and "written:" in out
 
 
+@pytest.mark.slow
 def test_metrics_equal_the_netlist_path_on_optimum_net(good, nl):
     """optimum.json's metrics (batched) ≡ netlist_metrics of optimum.net as parsed from disk,
     on the road rebuilt from optimum.json's own input block; both are exact stationary
@@ -169,6 +171,7 @@ def test_metrics_equal_the_netlist_path_on_optimum_net(good, nl):
         assert data["reference_metrics"][k] == pytest.approx(v, rel=1e-9), k
 
 
+@pytest.mark.slow
 @pytest.mark.ngspice
 def test_optimum_net_runs_in_ngspice_and_matches_our_ac(good, ngspice):
     """ngspice -b on optimum.net (errors in its output raise) ≡ analog.ac.ac of the same file,
@@ -188,6 +191,7 @@ def test_optimum_net_runs_in_ngspice_and_matches_our_ac(good, ngspice):
         assert np.max(np.abs(ours[text] - ref[text]) / np.abs(ref[text])) <= 1e-6, text
 
 
+@pytest.mark.slow
 def test_file_permissions_follow_the_umask(good, tmp_path, capsys):
     work, _, _ = good
     assert in_process([work / "spec.toml", "-o", tmp_path / "out077"], capsys, 0o077)[0] == 0
@@ -274,6 +278,7 @@ BAD = ["unknown_top_key", "negative_speed", "huge_speed", "400_digit_speed", "lo
        "missing_netlist", "invalid_toml", "netlist_syntax", "netlist_without_input"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", BAD)
 def test_bad_input_exits_2_naming_the_key(bad_runs, case):
     (rc, out, err), d, expected = bad_runs[case]
@@ -285,11 +290,13 @@ def test_bad_input_exits_2_naming_the_key(bad_runs, case):
     assert not (d / "out").exists()                # nothing written
 
 
+@pytest.mark.slow
 def test_every_bad_case_is_parametrized(bad_runs):
     assert sorted(BAD) == sorted(bad_runs)
 
 
 # --------------------------------------------------------------------------- refusals
+@pytest.mark.slow
 def test_existing_outputs_need_force(good, capsys):
     """Exit 4 and byte-identical files (same inodes) without --force; replaced with it (a
     different seed gives different content; os.replace gives new inodes)."""
@@ -310,6 +317,7 @@ def test_existing_outputs_need_force(good, capsys):
         before["optimum.json"][0])["variables"]
 
 
+@pytest.mark.slow
 def test_out_is_a_regular_file_or_below_one(good, capsys):
     work, _, _ = good
     target = work / "a_file"
@@ -322,6 +330,7 @@ def test_out_is_a_regular_file_or_below_one(good, capsys):
     assert target.read_text() == "keep me\n"
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc")
 def test_unwritable_directory(good, capsys):
     """A directory nobody may write into, root included (chmod 0500 does not stop root):

@@ -37,6 +37,7 @@ def min_p_over_x(num, den):
         return float(f((lo + hi) / 2))
 
 
+@pytest.mark.slow
 def test_formula11_margin_oracle_on_random_biquadratics():
     rng = np.random.default_rng(11)
     for _ in range(5):
@@ -110,6 +111,7 @@ def test_float_rounding_is_judged_exactly():
 coef = st.floats(min_value=1e-3, max_value=1e3)
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.tuples(coef, coef, coef), st.tuples(coef, coef, coef))
 def test_biquadratic_formula11_and_sampling_oracle(num, den):

@@ -57,6 +57,7 @@ def unknowns(system) -> list[Probe]:
     return [Probe("v", (n,)) for n in system.nodes] + [Probe("i", (b,)) for b in system.branches]
 
 
+@pytest.mark.slow
 def test_every_analysis_reads_back_bit_for_bit(raw):
     net = parse_string(DECK)
     plots = read_raw(raw.read_bytes())
@@ -156,6 +157,7 @@ L1 m out 1u
 """
 
 
+@pytest.mark.slow
 def test_pz_sens_and_sp_reach_csv_and_rawfile(tmp_path):
     from analog.pz import pz
     from analog.sens import sens

@@ -158,6 +158,7 @@ def test_check_and_the_solver_agree(name):
         assert singular == bool(relaxed_directions(diags)), diags
 
 
+@pytest.mark.slow
 def test_the_command_line_warns_and_runs(tmp_path):
     path = tmp_path / "springs.net"
     path.write_text(DECKS["springs"])
@@ -171,6 +172,7 @@ def test_the_command_line_warns_and_runs(tmp_path):
     assert r.returncode == 0 and "warning: loop of inductors" in r.stdout + r.stderr
 
 
+@pytest.mark.slow
 def test_a_floating_part_is_refused_by_check_and_by_the_solver_alike(tmp_path):
     """R2 touches nothing that reaches ground: G + sC is singular at every frequency, an
     error for check and for every analysis of python -m analog (no 0 V made up)."""

@@ -229,6 +229,7 @@ def test_mcmillan_degree():
     assert deficient == [0, 0, 0, 8]
 
 
+@pytest.mark.slow
 def test_symbolic_admittance_matches_lcapy():
     import lcapy  # a heavy import (~1.5 s)
 
@@ -284,6 +285,7 @@ def test_cli_count():
     assert out.splitlines() == [f"elements={n} networks={c}" for n, c in COUNTS.items()]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("bad", ["0", "-1", "9", "x", "2.5"])
 def test_cli_rejects_bad_element_counts(bad):
     proc = subprocess.run([sys.executable, "-m", "isd.search", "--max-elements", bad, "--count"],

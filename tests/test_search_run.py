@@ -53,6 +53,7 @@ def serial(tmp_path_factory):
     return out, _rows(out)
 
 
+@pytest.mark.slow
 def test_serial_run_stores_one_row_per_network(serial):
     _, rows = serial
     assert set(rows) == {(n, "C36") for n, _ in plan(2, [SCENARIO])}
@@ -77,6 +78,7 @@ def test_serial_run_stores_one_row_per_network(serial):
                for r in rows.values())
 
 
+@pytest.mark.slow
 def test_distributed_run_gives_identical_rows(serial, tmp_path):
     _, want = serial
     summary = run_search(2, tmp_path, [SCENARIO], workers=2, seed=7, progress=False, **TINY)
@@ -87,6 +89,7 @@ def test_distributed_run_gives_identical_rows(serial, tmp_path):
         assert _same(got[key], want[key]), key
 
 
+@pytest.mark.slow
 def test_existing_scheduler_gives_identical_rows(serial, tmp_path):
     """--scheduler ADDRESS: a cluster started elsewhere (here: by the test)."""
     import logging
@@ -105,6 +108,7 @@ def test_existing_scheduler_gives_identical_rows(serial, tmp_path):
     assert set(got) == set(want) and all(_same(got[k], want[k]) for k in want)
 
 
+@pytest.mark.slow
 def test_partial_run_resumes_only_the_missing_tasks(serial, tmp_path):
     _, want = serial
     first = run_search(2, tmp_path, [SCENARIO], workers=0, seed=7, limit=4, progress=False, **TINY)
@@ -131,6 +135,7 @@ def test_partial_run_resumes_only_the_missing_tasks(serial, tmp_path):
     assert rc == 2 and "seed" in err and "--force" in err
 
 
+@pytest.mark.slow
 def test_killed_search_resumes(serial, tmp_path):
     out = tmp_path / "run"
     args = [sys.executable, "-m", "isd.search", "--max-elements", "2", "-o", str(out),
@@ -161,6 +166,7 @@ def test_killed_search_resumes(serial, tmp_path):
     assert len(after) == 9 and all(after[k]["seconds"] == r["seconds"] for k, r in before.items())
 
 
+@pytest.mark.slow
 def test_stored_subcircuit_reproduces_the_optimum(serial, tmp_path):
     """The seat of netlists/seat_tnet.net with the row's subckt text and b0, built
     here by text substitution and evaluated by the one-design path."""
@@ -186,6 +192,7 @@ def test_stored_subcircuit_reproduces_the_optimum(serial, tmp_path):
     assert checked >= 5
 
 
+@pytest.mark.slow
 def test_every_stored_optimum_is_certified_positive_real(serial):
     _, rows = serial
     for row in rows.values():
@@ -270,6 +277,7 @@ def test_cli_conventions(tmp_path):
     assert proc.returncode == 0 and "--force" in proc.stdout and "resumed" in proc.stdout
 
 
+@pytest.mark.slow
 def test_cli_run_writes_the_report(tmp_path):
     """A tiny search through the command line: results, then report.md naming the best
     network per element count (read back from the database) and the front figure."""

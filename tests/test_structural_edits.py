@@ -136,6 +136,7 @@ def node(probe_text: str) -> str:
 
 
 # --------------------------------------------------------------------------- batched ≡ ngspice
+@pytest.mark.slow
 @pytest.mark.ngspice
 @pytest.mark.parametrize("edit", ("unedited",) + EDITS)
 def test_batched_metrics_equal_ngspice_quadrature(seats, drive, ngspice, edit):
@@ -279,6 +280,7 @@ EXPECT_IN_NET = {"cushion": ["Rcush base seat {1/ccush}", ".param ccush="],
                  "renamed": ["Xocc seat seat_human", "pelvis=v(xocc.pelvis)"]}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("edit", EDITS)
 def test_optimize_cli_on_the_edited_netlist(cli_runs, seats, drive, edit):
     """Exit 0; optimum.json is the edited model's: its metrics ≡ the one-design path on the
@@ -311,6 +313,7 @@ def test_optimize_cli_on_the_edited_netlist(cli_runs, seats, drive, edit):
         assert float(row.split()[1]) == pytest.approx(data["metrics"][k], rel=1e-5)
 
 
+@pytest.mark.slow
 def test_optimize_cli_stale_probes_exit_2_located(cli_runs, seats):
     rc, out, err, folder = cli_runs["stale"]
     assert rc == 2 and err.startswith("error: ")
@@ -321,6 +324,7 @@ def test_optimize_cli_stale_probes_exit_2_located(cli_runs, seats):
 
 
 # --------------------------------------------------------------------------- isd.study
+@pytest.mark.slow
 def test_study_on_an_edited_copy(seats, monkeypatch):
     """isd.study has no setting for its netlists (StudyConfig has no path keys; the seats are
     the bundled names of isd.seat.models.SEATS), so the edited cushion seat is substituted there.

@@ -23,6 +23,7 @@ def run_dir(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_the_optimized_circuits_are_what_isd_synth_makes_of_the_kept_T_json(run_dir, tmp_path):
     """The study synthesises through the library; the same T.json through the command line
     (a second route) gives byte-identical circuits."""
@@ -38,6 +39,7 @@ def test_the_optimized_circuits_are_what_isd_synth_makes_of_the_kept_T_json(run_
         assert (tmp_path / "again" / name).read_text() == (opt / name).read_text(), name
 
 
+@pytest.mark.slow
 def test_files_and_summary_schema(run_dir):
     for name in ("report.md", "summary.json", "psd.png", "sweep.png", "sensitivity.png", "tradeoff.png"):
         assert (run_dir / name).stat().st_size > 0
@@ -85,6 +87,7 @@ def _oracle(name, drive, params=None):
     return rms, float(np.sqrt(sws)), rel
 
 
+@pytest.mark.slow
 def test_summary_values_equal_an_independent_frequency_integral(run_dir):
     """summary.json's one-way metrics against ∫|H|²S df of direct MNA solves: the paper's ISD
     seat and the optimised design on vehicle_seat_isd.net (the quarter car driving the seat
@@ -125,6 +128,7 @@ def test_summary_values_equal_an_independent_frequency_integral(run_dir):
     assert seat_opt < checked["paper_isd"][0] < rms["seat"]
 
 
+@pytest.mark.slow
 def test_refuses_to_write_into_a_used_directory(run_dir, capsys):
     before = (run_dir / "summary.json").read_text()
     assert main(["--out", str(run_dir)]) == 2
@@ -157,6 +161,7 @@ def test_malformed_json_gives_line_and_column(tmp_path):
     assert "bad.json:2:" in proc.stderr and "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_optimum_is_synthesised_into_circuits(run_dir):
     opt = run_dir / "optimized"
     for name in ("mechanical.net", "electrical.net", "mechanical.cir", "network.lib", "mechatronic.lib",
@@ -177,6 +182,7 @@ def test_unknown_parameter_override_is_reported(tmp_path, capsys):
     assert "override 'kk1'" in err and "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_parameter_override_changes_the_study(tmp_path):
     from dataclasses import replace
 
@@ -206,6 +212,7 @@ def test_a_failed_self_check_exits_3_naming_it(tmp_path, capsys, monkeypatch):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_infeasible_tradeoff_points_are_marked_not_reported(tmp_path):
     from isd.study.config import StudyConfig
     from isd.study.pipeline import run

@@ -92,6 +92,7 @@ def test_batched_evaluation_equals_one_design_path(name, base):
             assert m[key][k] == pytest.approx(want, rel=rel, abs=0), (key, k)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", TWO_WAY)
 def test_two_way_models_equal_the_frequency_integral(name):
     """The road-driven vehicle + seat netlists, at their own values and two random designs:

@@ -125,6 +125,7 @@ def _ye(s, p=PARAMS):
                                                                    + 1 / (s * p["ce"]))))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["seat_isd_network.net", "seat_mechatronic.net",
                                   "vehicle_seat_isd.net"])
 def test_force_voltage_dual_gives_the_same_physics(name):
@@ -380,6 +381,7 @@ def test_transmissibility_curves_match_the_equations_of_motion():
             assert rel(curves[body], ref[body]) <= 1e-9, (label, body)
 
 
+@pytest.mark.slow
 def test_transmissibility_command_writes_pngs(tmp_path, capsys):
     out = tmp_path / "plots"
     assert tr_cli.main(["-o", str(out), "--points", "40"]) == 0

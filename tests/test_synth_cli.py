@@ -43,6 +43,7 @@ def T_bound(system, f, b0=0.0):
             + horner + 2 * EPS * (np.abs(T) + b0 * np.abs(s)))
 
 
+@pytest.mark.slow
 def test_outputs_and_json(outdir):
     from isd.synthesis.cli import OUTPUTS
 
@@ -63,6 +64,7 @@ def test_outputs_and_json(outdir):
     assert "c11 ∥" in (outdir / "report.md").read_text()
 
 
+@pytest.mark.slow
 def test_refuses_to_overwrite(outdir, capsys):
     assert main([str(STUDY), "-o", str(outdir)]) == 2  # bad input, as every command
     assert "--force" in capsys.readouterr().err
@@ -188,6 +190,7 @@ def test_not_pr_and_form_errors(tmp_path, capsys):
     assert not (tmp_path / "o").exists() or not os.listdir(tmp_path / "o")
 
 
+@pytest.mark.slow
 def test_subprocess_no_traceback(tmp_path):
     p = write(tmp_path, '{"numerator": [1, 2, 3], "denominator": [1, }')
     proc = subprocess.run([sys.executable, "-m", "isd.synth", p], capture_output=True, text=True,
@@ -197,6 +200,7 @@ def test_subprocess_no_traceback(tmp_path):
     assert proc.returncode == 0 and "Exit codes" in proc.stdout
 
 
+@pytest.mark.slow
 def test_deeply_nested_json_is_a_clean_error(tmp_path):
     path = tmp_path / "deep.json"
     path.write_text("[" * 100_000)
@@ -206,6 +210,7 @@ def test_deeply_nested_json_is_a_clean_error(tmp_path):
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("digits, words", [(400, "not a finite number within the float range"),
                                            (5000, "a number has more than")])
 def test_huge_integers_are_clean_errors(tmp_path, digits, words):
@@ -217,6 +222,7 @@ def test_huge_integers_are_clean_errors(tmp_path, digits, words):
     assert len(proc.stderr) < 400  # the number is shortened, not echoed
 
 
+@pytest.mark.slow
 def test_a_failed_write_leaves_no_partial_set(tmp_path, monkeypatch, capsys):
     """The twelve outputs appear together or not at all; the message names the file."""
     import isd.synthesis.cli as synth_mod

@@ -130,6 +130,7 @@ def _show(title, rows, count, roundings):
               f"(tolerance {roundings[key][1]:g})")
 
 
+@pytest.mark.slow
 def test_exactly_typed_network_data_is_never_refused(tmp_path, capsys):
     """Element values of 3 significant digits: the admittance's coefficients are finite
     decimals, typed exactly.  Read as doubles (the former reading) some are refused;
@@ -144,6 +145,7 @@ def test_exactly_typed_network_data_is_never_refused(tmp_path, capsys):
     assert after == 0 and before > 0
 
 
+@pytest.mark.slow
 def test_rounded_network_data_and_tolerance_mode(tmp_path, capsys):
     """Element values as doubles; the coefficients typed as doubles or rounded to 10 or
     6 significant digits.  Tolerance mode must refuse fewer than the exact test, and
@@ -179,6 +181,7 @@ def near_cancel_texts(delta: str, swap: bool = False):
 
 
 # --------------------------------------------------------------------------- item 3
+@pytest.mark.slow
 @pytest.mark.parametrize("delta", ["1e-9", "1e-6"])
 @pytest.mark.parametrize("swap", [False, True])
 def test_near_cancelling_factors_are_never_malformed_input(tmp_path, capsys, delta, swap):
@@ -221,6 +224,7 @@ FLOAT_BOUNDARY = {"name": "fb",     # b1 — (k1 ∥ c1 ∥ k2) in doubles: Re T
                   "km": 4055}
 
 
+@pytest.mark.slow
 def test_tolerance_mode_cli_reports_how_far_it_moved(tmp_path, capsys):
     rc, out = run(tmp_path, FLOAT_BOUNDARY, name="fb")
     err = capsys.readouterr().err
@@ -431,6 +435,7 @@ def test_an_admittance_whose_circuit_values_overflow_is_exit_3_without_traceback
     assert not any((tmp_path / "o").glob("*.net"))
 
 
+@pytest.mark.slow
 def test_foster_on_a_repeated_pole_is_refused_with_the_reason(tmp_path):
     """(s+1)²/(s²+3s+3) as foster1 expands 1/T with a double pole at s = −1: not a Foster
     function, refused (exit 3) with the reason, not a ZeroDivisionError."""

@@ -189,6 +189,7 @@ def _random_tree(draw, leaves):
 pos = st.floats(min_value=1e-2, max_value=1e2)
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.tuples(pos, pos, pos), st.tuples(pos, pos, pos))
 def test_random_biquadratics_synthesise_or_are_refused(num, den):

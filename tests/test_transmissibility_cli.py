@@ -18,6 +18,7 @@ def test_unbounded_or_invalid_sweeps_are_refused(tmp_path, capsys, args, words):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_an_unwritable_output_is_exit_4(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("not a directory")

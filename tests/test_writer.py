@@ -258,6 +258,7 @@ def netlists(draw):
                    prints=tuple(prints), options=options)
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(netlists())
 def test_round_trip_property(net):
@@ -406,6 +407,7 @@ def _rlc_oracle(freqs):
     return z1 * z2 / (z1 + z2)
 
 
+@pytest.mark.slow
 def test_lcapy_rlc_impedance_matches_closed_form(lcapy):
     net = parse_string(RLC)
     text = to_lcapy(net)
