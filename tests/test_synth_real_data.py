@@ -146,18 +146,23 @@ def test_exactly_typed_network_data_is_never_refused(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_rounded_network_data_and_tolerance_mode(tmp_path, capsys):
+@pytest.mark.parametrize("rounding", list(ROUNDINGS))
+def test_rounded_network_data_and_tolerance_mode(tmp_path, capsys, rounding):
     """Element values as doubles; the coefficients typed as doubles or rounded to 10 or
     6 significant digits.  Tolerance mode must refuse fewer than the exact test, and
-    every repair it makes is PR and within its tolerance (checked above)."""
+    every repair it makes is PR and within its tolerance (checked above).
+
+    One rounding per test: the same 60 networks (the seed draws only the trees), so the
+    three experiments, each mostly ``nearest_pr`` on the refused ones, run in parallel."""
     rng = np.random.default_rng(5)
     count = 60
-    rows = _rates(tmp_path, rng, count, None, ROUNDINGS)
+    chosen = {rounding: ROUNDINGS[rounding]}
+    rows = _rates(tmp_path, rng, count, None, chosen)
     with capsys.disabled():
-        _show("double-valued elements", rows, count, ROUNDINGS)
-    for key, (before, after, tol_refused) in rows.items():
-        assert after > 0, key            # rounding does break boundary cases
-        assert tol_refused < after, key  # and the tolerance mode recovers most
+        _show("double-valued elements", rows, count, chosen)
+    before, after, tol_refused = rows[rounding]
+    assert after > 0                  # rounding does break boundary cases
+    assert 2 * tol_refused < after    # and the tolerance mode recovers most of them
 
 
 # --------------------------------------------------------------------------- CLI helpers
@@ -337,6 +342,7 @@ def test_strict_residual_limit_is_n_eps():
 
 
 # --------------------------------------------------------------------------- item 5
+@pytest.mark.slow
 def test_form_bott_duffin(tmp_path, capsys):
     num, den = (1, 1, 1), (1, 1, 4)          # PR, not regular (study's test case)
     r = synthesise(num, den, form="bott-duffin")
@@ -421,6 +427,7 @@ def test_ngspice_runs_the_exact_near_cancelling_network(tmp_path, ngspice):
     assert np.max(np.abs(cancelled - T)) > 1e-5 * np.max(np.abs(T))
 
 
+@pytest.mark.slow
 def test_an_admittance_whose_circuit_values_overflow_is_exit_3_without_traceback(tmp_path):
     """T(s) ≈ 1e-308 N·s/m: the mechatronic mapping R = Km/c overflows; refused cleanly and
     nothing is written."""
