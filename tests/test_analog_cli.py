@@ -214,6 +214,7 @@ def test_ac_summary_prints_each_probe_in_its_unit(tmp_path):
     assert first["|v(out)|"] == pytest.approx(1 / math.sqrt(1 + 1e-4), rel=1e-5)
 
 
+@pytest.mark.slow
 def test_outputs_are_replaced_only_with_force_and_appear_all_or_nothing(tmp_path):
     deck = tmp_path / "d.cir"
     deck.write_text(GOOD)

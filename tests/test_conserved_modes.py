@@ -140,6 +140,7 @@ def test_parallel_springs_are_one_spring(drive, template, tmp_path):
         assert batched[key] == pytest.approx(b[key], rel=1e-9), key
 
 
+@pytest.mark.slow
 def test_the_structural_label_matches_the_modes_found(drive, template, tmp_path):
     """conserved_mode (a rule on the expression) names a network exactly when the
     one-design path finds an undriven mode at s = 0 (a rank test on the state matrix),

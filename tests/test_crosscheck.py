@@ -160,6 +160,7 @@ def test_golden_set_covers_the_brief():
 
 
 # --------------------------------------------------------------------------- AC
+@pytest.mark.slow
 @pytest.mark.ngspice
 @pytest.mark.parametrize("path", FILES, ids=_ids)
 def test_ac(case, path):

@@ -231,6 +231,7 @@ def test_values_never_crash(text):
     assert parse_value(format_value(value))[0] == value
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("text", [
     "t\nR1 a 0 {" + "(" * 5000 + "1" + ")" * 5000 + "}\n",
     "t\nR1 a 0 {" + "-" * 5000 + "1}\n",

@@ -16,6 +16,7 @@ def run(*args, timeout=120):
                           timeout=timeout)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("card", [".include /dev/zero", "I1 0 a pwl file=/dev/zero"])
 def test_endless_files_are_refused_by_size(tmp_path, card):
     path = tmp_path / "zero.cir"
@@ -42,6 +43,7 @@ def test_sizes_and_options_are_checked_where_they_are_written(card, where, what)
     assert d.loc.line == 4 and d.loc.col == where and what in d.message
 
 
+@pytest.mark.slow
 def test_many_errors_are_counted_not_all_printed(tmp_path):
     path = tmp_path / "many.cir"
     path.write_text("many\n" + "".join(f"R{i} a 0 zz\n" for i in range(20000)) + ".end\n")

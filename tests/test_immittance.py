@@ -163,6 +163,7 @@ def _condition_estimate(net) -> float:
     return EPS * total
 
 
+@pytest.mark.slow
 def test_every_catalogue_class_at_random_values():
     rng = np.random.default_rng(20240519)
     worst, worst_estimate = 0.0, 0.0

@@ -114,6 +114,7 @@ def test_numeric_coefficients_equal_analogs(tmp_path, capsys, text, p, n):
         assert _rel(num, want_num) <= 1e-9 and _rel(den, want_den) <= 1e-9, (which, num, den)
 
 
+@pytest.mark.slow
 def test_seat_network_port_and_units_are_reported(capsys):
     """The bundled seat netlist, base–seat: the source Vbase is zeroed (base grounded)."""
     path = str(ROOT / "netlists" / "seat_isd_network.net")

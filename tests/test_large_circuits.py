@@ -42,6 +42,7 @@ def cascade(sections: int, freqs: np.ndarray, nodes: list[int]) -> dict[int, np.
     return out
 
 
+@pytest.mark.slow
 def test_ac_of_a_10000_element_ladder_is_the_cascade():
     n = 5000
     net = parse_string(ladder(n, ".ac dec 20 1k 1meg"))
@@ -65,6 +66,7 @@ def test_sparse_and_dense_integrators_agree_to_rounding():
             assert np.abs(a[p] - b[p]).max() <= 1e-11 * np.ptp(b[p]), (method, p)
 
 
+@pytest.mark.slow
 def test_auto_switches_to_trbdf2_beyond_the_limit(monkeypatch):
     # sections of RC = 0.1 ms: h·max|λ| ≈ 4h/RC = 0.04 at the 1 µs step
     deck = ladder(40, ".tran 1u 2m", r=1e3, c=100e-9)

@@ -30,6 +30,7 @@ def _lcapy_node(name: str) -> str:
     return name.replace(".", "_")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(FILES))
 def test_lcapy_export_matches_our_ac(name):
     import lcapy  # a runtime dependency, imported here because its import takes ~1.5 s

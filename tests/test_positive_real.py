@@ -135,6 +135,7 @@ def test_biquadratic_formula11_and_sampling_oracle(num, den):
             assert c.regular_admittance is False
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.integers(-8, 8), min_size=3, max_size=5),
        st.lists(st.integers(-8, 8), min_size=3, max_size=5))

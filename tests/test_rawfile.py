@@ -128,6 +128,7 @@ def test_ngspice_writes_the_same_layout(raw, ngspice, tmp_path):
         assert set(mine.vectors) == set(theirs.vectors), kind
 
 
+@pytest.mark.slow
 def test_fast_csv_path_is_the_csv_module_byte_for_byte(tmp_path):
     rng = np.random.default_rng(3)
     cols = [np.arange(70001) * 1e-3, rng.standard_normal(70001), rng.standard_normal(70001) * 1e-300]

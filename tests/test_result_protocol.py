@@ -79,6 +79,7 @@ def _is_number(text: str) -> bool:
         return False
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", sorted(RESULTS))
 def test_plots_draw(kind):
     import matplotlib

@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from analog.ac import ac
 from analog.noise import noise
@@ -23,6 +24,7 @@ C1 out 0 1u
 """
 
 
+@pytest.mark.slow
 def test_analog_numerics_do_not_import_matplotlib():
     code = ("import sys, analog.ac, analog.transient, analog.noise, analog.stochastic, analog.op; "
             "print('matplotlib' in sys.modules)")

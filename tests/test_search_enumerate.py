@@ -214,6 +214,7 @@ def _direct_sympy(net):
     return y(net)
 
 
+@pytest.mark.slow
 def test_mcmillan_degree():
     s = sp.Symbol("s")
     for n in range(1, 5):
@@ -259,6 +260,7 @@ def test_renaming_classes_and_forms():
     assert sym.family_dimension(parse_expression("(c + k) ∥ (c + k)")) == 4
 
 
+@pytest.mark.slow
 def test_reparameterisation_equivalence():
     falling = [parse_expression(x) for x in ("c ∥ (c + k)", "c + (c ∥ k)")]
     rising = [parse_expression(x) for x in ("c ∥ (c + b)", "c + (c ∥ b)")]

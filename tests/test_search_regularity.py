@@ -24,6 +24,7 @@ def interior_dip(values):
     return (lo - values.min()) / span
 
 
+@pytest.mark.slow
 def test_first_order_families_are_regular():
     """Closed form: a bilinear T = (a s + b)/(c s + d) has Re T(jω) = (bd + ac ω²)/(d² + c² ω²),
     monotonic in ω², so its minimum is at ω = 0 or ∞: every family of McMillan degree ≤ 1

@@ -198,6 +198,7 @@ def test_parameter_override_changes_the_study(tmp_path):
                                                                      rel=1e-9)
 
 
+@pytest.mark.slow
 def test_a_failed_self_check_exits_3_naming_it(tmp_path, capsys, monkeypatch):
     """The checks are real: with the frequency-integral tolerance below what the 0–200 Hz
     integral can reach (~2e-5, the tail above 200 Hz), the study refuses its result."""

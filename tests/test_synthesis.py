@@ -222,6 +222,7 @@ def test_random_non_pr_biquadratics_are_refused(num, den):
         assert (np.polyval(bad, 1j * w) / np.polyval(den, 1j * w)).real < 0
 
 
+@pytest.mark.slow
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_random_networks_of_higher_order_round_trip(data):
