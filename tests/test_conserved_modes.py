@@ -94,6 +94,7 @@ NETWORKS = {  # network: modes at s = 0 with the seat (k1 ∥ b0 ∥ network)
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("expr", list(NETWORKS))
 def test_batched_one_design_and_frequency_integral_agree(expr, drive, template, tmp_path):
     """Seat RMS acceleration and SWS: the batched evaluation (two designs in one call)
@@ -139,6 +140,7 @@ def test_parallel_springs_are_one_spring(drive, template, tmp_path):
         assert batched[key] == pytest.approx(b[key], rel=1e-9), key
 
 
+@pytest.mark.slow
 def test_the_structural_label_matches_the_modes_found(drive, template, tmp_path):
     """conserved_mode (a rule on the expression) names a network exactly when the
     one-design path finds an undriven mode at s = 0 (a rank test on the state matrix),

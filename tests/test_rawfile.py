@@ -57,6 +57,7 @@ def unknowns(system) -> list[Probe]:
     return [Probe("v", (n,)) for n in system.nodes] + [Probe("i", (b,)) for b in system.branches]
 
 
+@pytest.mark.slow
 def test_every_analysis_reads_back_bit_for_bit(raw):
     net = parse_string(DECK)
     plots = read_raw(raw.read_bytes())
@@ -127,6 +128,7 @@ def test_ngspice_writes_the_same_layout(raw, ngspice, tmp_path):
         assert set(mine.vectors) == set(theirs.vectors), kind
 
 
+@pytest.mark.slow
 def test_fast_csv_path_is_the_csv_module_byte_for_byte(tmp_path):
     rng = np.random.default_rng(3)
     cols = [np.arange(70001) * 1e-3, rng.standard_normal(70001), rng.standard_normal(70001) * 1e-300]
@@ -156,6 +158,7 @@ L1 m out 1u
 """
 
 
+@pytest.mark.slow
 def test_pz_sens_and_sp_reach_csv_and_rawfile(tmp_path):
     from analog.pz import pz
     from analog.sens import sens

@@ -215,6 +215,7 @@ def _direct_sympy(net):
     return y(net)
 
 
+@pytest.mark.slow
 def test_mcmillan_degree():
     s = sp.Symbol("s")
     for n in range(1, 5):
@@ -230,6 +231,7 @@ def test_mcmillan_degree():
     assert deficient == [0, 0, 0, 8]
 
 
+@pytest.mark.slow
 def test_symbolic_admittance_matches_lcapy():
     import lcapy  # a heavy import (~1.5 s)
 
@@ -259,6 +261,7 @@ def test_renaming_classes_and_forms():
     assert sym.family_dimension(parse_expression("(c + k) ∥ (c + k)")) == 4
 
 
+@pytest.mark.slow
 def test_reparameterisation_equivalence():
     falling = [parse_expression(x) for x in ("c ∥ (c + k)", "c + (c ∥ k)")]
     rising = [parse_expression(x) for x in ("c ∥ (c + b)", "c + (c ∥ b)")]
@@ -285,6 +288,7 @@ def test_cli_count():
     assert out.splitlines() == [f"elements={n} networks={c}" for n, c in COUNTS.items()]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("bad", ["0", "-1", "9", "x", "2.5"])
 def test_cli_rejects_bad_element_counts(bad):
     proc = subprocess.run([sys.executable, "-m", "isd.search", "--max-elements", bad, "--count"],

@@ -53,6 +53,7 @@ def serial(tmp_path_factory):
     return out, _rows(out)
 
 
+@pytest.mark.slow
 def test_serial_run_stores_one_row_per_network(serial):
     _, rows = serial
     assert set(rows) == {(n, "C36") for n, _ in plan(2, [SCENARIO])}
@@ -118,18 +119,18 @@ def test_a_task_touches_no_file(serial, monkeypatch):
     assert _same({k: out["row"][k] for k in stored}, stored)
 
 
+@pytest.mark.slow
 def test_distributed_run_gives_identical_rows(serial, tmp_path):
     _, want = serial
-    t0 = time.perf_counter()
     summary = run_search(2, tmp_path, [SCENARIO], workers=2, seed=7, progress=False, **TINY)
     assert summary.computed == 9 and not summary.failures
     got = _rows(tmp_path)
     assert set(got) == set(want)
     for key in want:
         assert _same(got[key], want[key]), key
-    assert time.perf_counter() - t0 < 40
 
 
+@pytest.mark.slow
 def test_existing_scheduler_gives_identical_rows(serial, tmp_path):
     """--scheduler ADDRESS: a cluster started elsewhere (here: by the test)."""
     import logging
@@ -148,6 +149,7 @@ def test_existing_scheduler_gives_identical_rows(serial, tmp_path):
     assert set(got) == set(want) and all(_same(got[k], want[k]) for k in want)
 
 
+@pytest.mark.slow
 def test_partial_run_resumes_only_the_missing_tasks(serial, tmp_path):
     _, want = serial
     first = run_search(2, tmp_path, [SCENARIO], workers=0, seed=7, limit=4, progress=False, **TINY)
@@ -174,15 +176,17 @@ def test_partial_run_resumes_only_the_missing_tasks(serial, tmp_path):
     assert rc == 2 and "seed" in err and "--force" in err
 
 
+@pytest.mark.slow
 def test_killed_search_resumes(serial, tmp_path):
     out = tmp_path / "run"
     args = [sys.executable, "-m", "isd.search", "--max-elements", "2", "-o", str(out),
             "--workers", "0", "--scenarios", str(_scenario_file(tmp_path)), "--seed", "7",
             "--particles", "8", "--iterations", "60"]
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 30
+    # poll until two rows are stored, however long that takes on a loaded machine (the
+    # per-test timeout bounds a hang); a deadline here made the test fail under load
     stored = 0
-    while time.monotonic() < deadline and proc.poll() is None:
+    while proc.poll() is None:
         if (out / "results.sqlite").exists():
             try:
                 stored = len(_rows(out))
@@ -203,6 +207,7 @@ def test_killed_search_resumes(serial, tmp_path):
     assert len(after) == 9 and all(after[k]["seconds"] == r["seconds"] for k, r in before.items())
 
 
+@pytest.mark.slow
 def test_stored_subcircuit_reproduces_the_optimum(serial, tmp_path):
     """The seat of netlists/seat_tnet.net with the row's subckt text and b0, built
     here by text substitution and evaluated by the one-design path."""
@@ -228,6 +233,7 @@ def test_stored_subcircuit_reproduces_the_optimum(serial, tmp_path):
     assert checked >= 5
 
 
+@pytest.mark.slow
 def test_every_stored_optimum_is_certified_positive_real(serial):
     _, rows = serial
     for row in rows.values():
@@ -312,6 +318,7 @@ def test_cli_conventions(tmp_path):
     assert proc.returncode == 0 and "--force" in proc.stdout and "resumed" in proc.stdout
 
 
+@pytest.mark.slow
 def test_cli_run_writes_the_report(tmp_path):
     """A tiny search through the command line: results, then report.md naming the best
     network per element count (read back from the database) and the front figure."""

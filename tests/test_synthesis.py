@@ -190,6 +190,7 @@ def _random_tree(draw, leaves):
 pos = st.floats(min_value=1e-2, max_value=1e2)
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.tuples(pos, pos, pos), st.tuples(pos, pos, pos))
 def test_random_biquadratics_synthesise_or_are_refused(num, den):
@@ -222,6 +223,7 @@ def test_random_non_pr_biquadratics_are_refused(num, den):
         assert (np.polyval(bad, 1j * w) / np.polyval(den, 1j * w)).real < 0
 
 
+@pytest.mark.slow
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_random_networks_of_higher_order_round_trip(data):
