@@ -219,9 +219,9 @@ def test_ctrl_c_is_exit_130_one_line_and_nothing_written(cmd, tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", cmd, *argv, *(["-o", str(out)] if out else [])],
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
-    deadline = time.monotonic() + 300
-    # working: past the interpreter's start and the first imports (1.5 s of CPU time)
-    while proc.poll() is None and time.monotonic() < deadline and _cpu_seconds(proc.pid) < 1.5:
+    # working: past the interpreter's start and the first imports (1.5 s of CPU time);
+    # the per-test timeout bounds the wait
+    while proc.poll() is None and _cpu_seconds(proc.pid) < 1.5:
         time.sleep(0.05)
     assert proc.poll() is None, f"{cmd} ended before it could be interrupted"
     proc.send_signal(signal.SIGINT)
