@@ -4,17 +4,11 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from isd.design.networks import (
-    LIBRARY_FILE,
-    SEAT_FILE,
-    classes,
-    library_text,
-    network_class,
-    seat_text,
-    tnet,
-)
-
 __all__ = ["main"]
+
+#: The generated library (bundled lib/ of :mod:`netlists`); equal to
+#: ``isd.design.networks.LIBRARY_FILE`` (tested), named here so that --help loads no numerics.
+LIBRARY_FILE = "networks.lib"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -36,7 +30,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "library) to FILE (atomically)")
     ap.add_argument("--force", action="store_true", help="replace an existing --out FILE")
     ap.add_argument("cls", nargs="?", help="a class: print its .subckt TNET")
-    ap.add_argument("--seat", action="store_true", help=f"print {SEAT_FILE} with this class")
+    ap.add_argument("--seat", action="store_true", help="print the generic seat (the bundled seat_tnet.net) with this class")
     ap.add_argument("--absolute", action="store_true",
                     help="with --seat: absolute .include paths (run from anywhere)")
     ap.add_argument("--toml", action="store_true", help="print its [variables] table")
@@ -80,16 +74,16 @@ def _main(args, out) -> int:
         raise BadInput(conflict)
     if args.cls:
         try:
-            network_class(args.cls)
+            _lib().network_class(args.cls)
         except KeyError as exc:
             raise BadInput(exc.args[0]) from None
     if args.check:
         path = netlists.lib(LIBRARY_FILE)
-        stale = not path.is_file() or path.read_text(encoding="utf-8") != library_text()
+        stale = not path.is_file() or path.read_text(encoding="utf-8") != _lib().library_text()
         fix = f"python -m isd.networks --write -o {path} --force"
         print(f"{path}: {f'stale ({fix})' if stale else 'up to date'}", file=out)
         return int(stale)
-    text = library_text() if args.write else _listing(args)
+    text = _lib().library_text() if args.write else _listing(args)
     if args.out is None:
         print(text, end="", file=out)
         return OK
@@ -103,18 +97,24 @@ def _main(args, out) -> int:
 def _listing(args) -> str:
     """What ``python -m isd.networks`` prints for ``args`` (no --write / --check)."""
     if args.cls and args.seat:
-        return seat_text(args.cls, absolute=args.absolute)
+        return _lib().seat_text(args.cls, absolute=args.absolute)
     if args.cls and args.toml:
-        cls = network_class(args.cls)
+        cls = _lib().network_class(args.cls)
         lines = ["[variables]"]
         lines += [f"{v.name} = {{ low = {v.low:g}, high = {v.high:g} }}  # {q.kind} [{q.unit}]"
                   for v, q in zip(cls.variables(), cls.parameters)]
         lines.append('b0 = { low = 0, high = 200, scale = "linear" }  # inerter [kg]')
         return "\n".join(lines) + "\n"
     if args.cls:
-        return tnet(args.cls)[0]
-    return "".join(f"{cls.subckt_name:22s} {cls.structure}\n" for cls in classes().values())
+        return _lib().tnet(args.cls)[0]
+    return "".join(f"{cls.subckt_name:22s} {cls.structure}\n" for cls in _lib().classes().values())
 
+
+
+def _lib():
+    """:mod:`isd.design.networks`, imported when a command needs it (after the options)."""
+    from isd.design import networks
+    return networks
 
 if __name__ == "__main__":
     raise SystemExit(main())

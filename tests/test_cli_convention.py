@@ -216,9 +216,12 @@ def test_ctrl_c_is_exit_130_one_line_and_nothing_written(cmd, tmp_path):
     if cmd == "circuits":  # check has no output option; the ladder is its only file
         out = None
     before = sorted(p.name for p in tmp_path.iterdir())
+    # SIGINT as a terminal delivers it: a shell's background job (CI, '&') inherits it
+    # ignored, and Python keeps an inherited SIG_IGN, so restore the default in the child
     proc = subprocess.Popen([sys.executable, "-m", cmd, *argv, *(["-o", str(out)] if out else [])],
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     # working: past the interpreter's start and the first imports (1.5 s of CPU time);
     # the per-test timeout bounds the wait
     while proc.poll() is None and _cpu_seconds(proc.pid) < 1.5:

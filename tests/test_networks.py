@@ -170,3 +170,10 @@ def test_short_optimisation_is_passive_and_reproducible(tmp_path, drive, referen
           f"({100 * reduction:.1f} % below passive), sws/ref "
           f"{result.metrics['sws'] / reference['sws']:.3f}, {time.perf_counter() - t0:.2f} s")
     assert reduction > 0.05
+
+
+def test_the_command_names_the_library_file_the_generator_writes():
+    """``isd.networks`` spells the file name itself (so --help loads no numerics)."""
+    from isd import networks as command
+
+    assert command.LIBRARY_FILE == LIBRARY_FILE

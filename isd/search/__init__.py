@@ -1,25 +1,14 @@
 """Exhaustive search over spring–damper–inerter networks: enumeration of the
 reduced series–parallel one-ports (:mod:`.enumerate`) and their symbolic
 admittances and families (:mod:`.symbolic`)."""
-from isd.search.enumerate import (
-                        DEFAULT_VALUES,
-                        KINDS,
-                        MAX_ELEMENTS,
-                        admittance,
-                        combine,
-                        count,
-                        element_names,
-                        element_values,
-                        expression,
-                        is_leaf,
-                        kind_counts,
-                        leaves,
-                        networks,
-                        parse_expression,
-                        size,
-                        subckt,
-)
+from circuits.lazy import lazy_exports
 
-__all__ = ["DEFAULT_VALUES", "KINDS", "MAX_ELEMENTS", "admittance", "combine", "count",
-           "element_names", "element_values", "expression", "is_leaf", "kind_counts", "leaves",
-           "networks", "parse_expression", "size", "subckt"]
+# imported on first use: a command that only parses its options loads no numerics
+_EXPORTS = {
+    "DEFAULT_VALUES": "enumerate", "KINDS": "enumerate", "MAX_ELEMENTS": "enumerate", "admittance": "enumerate",
+    "combine": "enumerate", "count": "enumerate", "element_names": "enumerate", "element_values": "enumerate",
+    "expression": "enumerate", "is_leaf": "enumerate", "kind_counts": "enumerate", "leaves": "enumerate",
+    "networks": "enumerate", "parse_expression": "enumerate", "size": "enumerate", "subckt": "enumerate",
+}
+__all__ = sorted(_EXPORTS)
+lazy_exports(__name__, _EXPORTS)

@@ -7,19 +7,15 @@ round trip.  Closed forms for first-order and regular biquadratic functions
 Fig. 3), the general engine (:mod:`.general`: Foster preamble, extraction,
 Bott–Duffin) and Foster/Cauer forms (:mod:`.foster`).
 """
-from isd.synthesis.catalogue import FIVE_ELEMENT, Form
-from isd.synthesis.general import SynthesisFailure
-from isd.synthesis.network import UNITS, Element, Leaf, Network, Parallel, Series, from_tree
-from isd.synthesis.synthesise import (
-                         FORMS,
-                         FormNotApplicable,
-                         NotPositiveReal,
-                         Synthesis,
-                         SynthesisError,
-                         round_trip_residual,
-                         synthesise,
-)
+from circuits.lazy import lazy_exports
 
-__all__ = ["FIVE_ELEMENT", "Form", "SynthesisFailure", "UNITS", "Element", "Leaf", "Network",
-           "Parallel", "Series", "from_tree", "FORMS", "FormNotApplicable", "NotPositiveReal",
-           "Synthesis", "SynthesisError", "round_trip_residual", "synthesise"]
+# imported on first use: sympy and the engines load only when a synthesis is asked for
+_EXPORTS = {
+    "FIVE_ELEMENT": "catalogue", "Form": "catalogue", "SynthesisFailure": "general", "UNITS": "network",
+    "Element": "network", "Leaf": "network", "Network": "network", "Parallel": "network",
+    "Series": "network", "from_tree": "network", "FORMS": "synthesise", "FormNotApplicable": "synthesise",
+    "NotPositiveReal": "synthesise", "Synthesis": "synthesise", "SynthesisError": "synthesise", "round_trip_residual": "synthesise",
+    "synthesise": "synthesise",
+}
+__all__ = sorted(_EXPORTS)
+lazy_exports(__name__, _EXPORTS)
