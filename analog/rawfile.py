@@ -250,9 +250,11 @@ def _parse(data: bytes) -> list[Plot]:
             count = npts * len(names) * width
             if pos + 8 * count > len(data):
                 raise RawfileError(f"rawfile plot '{header.get('plotname')}' is truncated")
-            table = np.frombuffer(data, "<f8", count, pos).reshape(npts, len(names), width)
+            # (re, im) pairs read as complex directly: re + 1j*im would turn an infinite
+            # part into NaN (0·inf) and warn
+            kind = "<c16" if is_complex else "<f8"
+            table = np.frombuffer(data, kind, npts * len(names), pos).reshape(npts, len(names))
             pos += 8 * count
-            table = table[..., 0] + 1j * table[..., 1] if is_complex else table[..., 0]
         else:
             table, pos = _ascii_values(data, pos, npts, len(names), is_complex)
         vectors = {n: np.array(table[:, i]) for i, n in enumerate(names)}

@@ -185,3 +185,21 @@ def test_pz_sens_and_sp_reach_csv_and_rawfile(tmp_path):
     assert plots["sens"]["v(r1)"][0] == s["r1"]
     header = table("deck.sp.csv")[0]
     assert header[:3] == ["freq", "S_1_1.re", "S_1_1.im"] and "Z_2_2.im" in header
+
+
+def test_infinite_and_nan_parts_read_back_exactly():
+    """ngspice writes inf/NaN where a quantity is undefined (e.g. a noise total): each part
+    reads back as written, without a warning (re + 1j*im would make inf·0 = NaN)."""
+    import warnings
+
+    from analog.rawfile import Plot, read_raw
+    values = np.array([complex(np.inf, 0.0), complex(0.0, -np.inf), complex(np.nan, 1.0)])
+    from analog.rawfile import to_raw
+
+    plot = Plot("AC Analysis", "ac", {"frequency": np.array([1.0, 2.0, 3.0]) + 0j,
+                                      "v(x)": values})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        back = read_raw(to_raw("t", [plot]))[0].vectors["v(x)"]
+    assert np.array_equal(back.real, values.real, equal_nan=True)
+    assert np.array_equal(back.imag, values.imag, equal_nan=True)
