@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 from fractions import Fraction
+from functools import lru_cache
 from pathlib import Path
 
 import mpmath
@@ -58,28 +59,49 @@ FREQS = np.logspace(-2, 3, 26) * 1.000123  # [Hz], off integer-born poles and ze
 _KIND = {Spring: "spring", Damper: "damper", Inerter: "inerter"}
 
 
-def _realisations():
-    out = []
-    for bq, (num, den) in BIQUADRATICS.items():
+#: The (biquadratic, form) pairs that realise, declared so that collecting the tests
+#: synthesises nothing (the synthesis runs in the tests that need it, once per process);
+#: ``test_the_declared_realisations_are_exactly_those_that_apply`` keeps this list true.
+PAIRS = (
+    ("a", "foster-z-kb"), ("a", "cauer1"), ("a", "cauer2"), ("b", "five-C3"), ("b", "five-C4"),
+    ("b", "foster-y-kb"), ("b", "cauer1"), ("d", "five-B1"), ("d", "five-B2"), ("d", "five-C1"),
+    ("d", "five-C2"), ("d", "foster-y-bb"), ("d", "foster-z-bb"), ("d", "foster1"),
+    ("d", "foster2"), ("d", "cauer1"), ("d", "cauer2"), ("e", "five-D1"), ("e", "five-D2"),
+    ("e", "foster-y-kb"), ("e", "cauer2"), ("f", "five-B3"), ("f", "five-B4"), ("f", "cauer2"),
+    ("g", "five-A3"), ("g", "five-A4"), ("g", "five-D3"), ("g", "five-D4"), ("g", "foster-y-kk"),
+    ("g", "foster-z-kk"), ("g", "foster1"), ("g", "foster2"), ("g", "cauer1"), ("g", "cauer2"),
+    ("table2", "five-A1"), ("table2", "five-A2"), ("table2", "foster-y-kb"),
+    ("table2", "foster-z-kb"), ("table2", "cauer1"),
+)
+
+
+@lru_cache(maxsize=None)
+def realisation(bq: str, form: str):
+    """The synthesis of biquadratic ``bq`` by ``form`` (FormNotApplicable if it does not apply)."""
+    num, den = BIQUADRATICS[bq]
+    return synthesise([Fraction(x) for x in num], [Fraction(x) for x in den], form=form)
+
+
+@pytest.mark.slow
+def test_the_declared_realisations_are_exactly_those_that_apply():
+    applies = []
+    for bq in BIQUADRATICS:
         for form in FORMS:
             try:
-                out.append((bq, form, synthesise([Fraction(x) for x in num],
-                                                 [Fraction(x) for x in den], form=form)))
+                realisation(bq, form)
             except FormNotApplicable:
                 continue
-    return out
-
-
-REALISATIONS = _realisations()
+            applies.append((bq, form))
+    assert tuple(applies) == PAIRS
 
 
 def test_the_realisations_cover_every_family():
-    forms = {form for _, form, _ in REALISATIONS}
+    forms = {form for _, form in PAIRS}
     for family in ("five-A", "five-B", "five-C", "five-D", "foster-y", "foster-z", "foster1",
                    "foster2", "cauer"):
         assert any(f.startswith(family) for f in forms), family
     assert {f.name for f in FIVE_ELEMENT} <= forms          # all 22 catalogue forms
-    assert len(REALISATIONS) >= 39
+    assert len(PAIRS) >= 39
 
 
 # --------------------------------------------------------------------------- oracle 1
@@ -126,11 +148,9 @@ def _circuit_values(netlist) -> dict[str, Fraction]:
     return out
 
 
-@pytest.mark.parametrize("bq, form, syn", REALISATIONS,
-                         ids=[f"{b}-{f}" for b, f, _ in REALISATIONS])
-def test_mobility_netlist_of_the_mechanical_network_is_the_trees_exact_admittance(bq, form,
-                                                                                  syn):
-    net = syn.network
+@pytest.mark.parametrize("bq, form", PAIRS, ids=[f"{b}-{f}" for b, f in PAIRS])
+def test_mobility_netlist_of_the_mechanical_network_is_the_trees_exact_admittance(bq, form):
+    net = realisation(bq, form).network
     mech = net.to_mechanical()
     assert isinstance(mech, MechanicalNetwork)
     assert [(_KIND[type(e)], e.name, e.nodes, e.value) for e in mech.elements] == [
