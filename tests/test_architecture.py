@@ -110,3 +110,41 @@ def test_no_module_over_500_lines():
     long = {n: k for n, p in _modules().items()
             if (k := len(p.read_text(encoding="utf-8").splitlines())) > 500}
     assert long == {}
+
+
+def _rooms() -> dict[str, tuple[int, str]]:
+    """``isd`` module → (floor, room) from the table of ``docs/architecture.md``."""
+    import re
+
+    text = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    rooms = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 4 or not cells[0].isdigit():
+            continue
+        floor = int(cells[0])
+        package = re.search(r"isd(\.\w+)?", cells[1]).group(0)
+        for name in re.findall(r"`(\w+)`", cells[3]):
+            rooms[f"{package}.{name}"] = (floor, package)
+    return rooms
+
+
+def test_the_architecture_table_lists_every_isd_module():
+    listed = set(_rooms())
+    modules = {m for m, p in _modules().items() if m.startswith("isd.")
+               and p.name != "__init__.py" and m not in {"isd.study.__main__", "isd.search.__main__"}}
+    assert sorted(modules - listed) == [] and sorted(listed - modules) == []
+
+
+def test_imports_follow_the_floors_of_the_architecture_table(graph):
+    """A room imports only from rooms on lower floors, from its own room, or from the
+    top floor's base modules; the commands (shells) may import anything."""
+    rooms = _rooms()
+    wrong = []
+    for a, b in graph.edges:
+        if a not in rooms or b not in rooms or a in COMMANDS or b in COMMANDS:
+            continue
+        (fa, ra), (fb, rb) = rooms[a], rooms[b]
+        if ra != rb and not fb < fa and not (fb == 0 and rb == "isd"):
+            wrong.append((a, b))
+    assert wrong == []
