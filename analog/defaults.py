@@ -56,6 +56,15 @@ RESIDUAL_TOL = 1e-10
 #: Complex step, relative to the value: far below rounding, so the derivative is exact.
 COMPLEX_STEP = 1e-30
 
+# --------------------------------------------------------------- waveforms
+#: Where a PULSE jumps, a second grid point this fraction of ``tstep`` after the jump
+#: carries the value from the right: far above the grid's merge tolerance (1e-9 of a
+#: step), and the response of a time constant τ to the jump is then off by at most
+#: this fraction of ``tstep/τ`` of the jump.
+JUMP_GAP = 1e-7
+#: A change over JUMP_GAP larger than this fraction of |v2 − v1| is a jump.
+JUMP_SIZE = 1e-3
+
 # --------------------------------------------------------------- SPICE options
 #: ngspice's default relative tolerance (``.options reltol``).
 RELTOL = 1e-3

@@ -19,6 +19,8 @@ import numpy as np
 
 from circuits.elements import Exp, Pulse, Pwl, Sin, Source, TrNoise
 
+from .defaults import JUMP_GAP, JUMP_SIZE
+
 
 def source_values(src: Source, t: np.ndarray, tstep: float, tstop: float,
                   rng: np.random.Generator) -> np.ndarray:
@@ -62,24 +64,58 @@ def source_values(src: Source, t: np.ndarray, tstep: float, tstop: float,
     raise TypeError(f"unknown waveform {w!r}")  # pragma: no cover
 
 
+def pulse_times(w: Pulse, tstep: float, tstop: float) -> tuple[float, float, float, float, float]:
+    """``(tr, tf, pw, per, tend)`` [s] of a PULSE relative to its delay: ngspice 39's
+    defaults for omitted or zero fields (``tr = tf = tstep``, ``pw = per = tstop``) and
+    the end of the train, ``np·per`` for ``np > 0``, else ``inf``."""
+    per = w.per or tstop
+    return (w.tr or tstep, w.tf or tstep, w.pw or tstop, per,
+            w.np * per if w.np is not None and w.np > 0 else math.inf)
+
+
 def _pulse(w: Pulse, t: np.ndarray, tstep: float, tstop: float) -> np.ndarray:
-    tr = w.tr if w.tr else tstep
-    tf = w.tf if w.tf else tstep
-    pw = w.pw if w.pw is not None else tstop
-    per = w.per if w.per else tstop
+    tr, tf, pw, per, tend = pulse_times(w, tstep, tstop)
     tau = t - w.td
-    # ngspice 39 (vsrcload.c) wraps only once time − td exceeds PER, so t = td + PER is
-    # still the first period (the last sample of pulse(0 1) keeps v2)
-    wrapped = tau - per * np.floor(tau / per) if per > 0 else tau
-    phase = np.where(tau > 0, np.where(tau > per, wrapped, tau), -1.0)
-    v = np.full(t.shape, w.v1, dtype=float)
-    rising = (phase >= 0) & (phase < tr)
-    high = (phase >= tr) & (phase < tr + pw)
-    falling = (phase >= tr + pw) & (phase < tr + pw + tf)
-    v[rising] = w.v1 + (w.v2 - w.v1) * phase[rising] / tr
-    v[high] = w.v2
-    v[falling] = w.v2 + (w.v1 - w.v2) * (phase[falling] - tr - pw) / tf
-    return v
+    # the order of ngspice 39's tests (vsrcload.c) decides the value where negative
+    # fields make the intervals overlap; it wraps only once time − td exceeds PER, so
+    # t = td + PER is still the end of the first period (the value from the left)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tau = np.where(tau > per, tau - per * np.floor(tau / per), tau)
+        rise = w.v1 + (w.v2 - w.v1) * tau / tr
+        fall = w.v2 + (w.v1 - w.v2) * (tau - (tr + pw)) / tf
+    v = np.where((tau <= 0) | (tau >= tr + pw + tf), w.v1,
+                 np.where((tau >= tr) & (tau <= tr + pw), w.v2,
+                          np.where((tau > 0) & (tau < tr), rise, fall)))
+    return np.where(t - w.td > tend, w.v1, v)
+
+
+def _pulse_breakpoints(w: Pulse, tstep: float, tstop: float) -> np.ndarray:
+    """Corners of a PULSE in [0, tstop], and just after each jump a second point.
+
+    Fields that overlap (``tr + pw + tf > per``, negative ``tr``/``tf``/``pw``) or a
+    fractional ``np`` make the waveform jump.  The sample at a jump is ngspice's value
+    there (from the left in the first period, where ngspice has not wrapped yet, from
+    the right after), and a point ``JUMP_GAP·tstep`` to the other side carries the other
+    limit, so the linear hold between the two stands for the jump.
+    """
+    tr, tf, pw, per, tend = pulse_times(w, tstep, tstop)
+    if per <= 0:  # ngspice's wrap then leaves time − td <= 0: v1 throughout
+        return np.zeros(0)
+    first = max(math.floor(-w.td / per) - 1, 0)
+    last = math.floor((min(tstop - w.td, tend)) / per) + 1 if tstop > w.td else 0
+    starts = w.td + per * np.arange(first, max(last, first) + 1)
+    corners = (starts[:, None] + np.array([0.0, tr, tr + pw, tr + pw + tf])[None, :]).ravel()
+    b = np.concatenate([corners, [w.td + tend] if math.isfinite(tend) else []])
+    gap = JUMP_GAP * tstep
+    # a corner that rounding puts a hair past tstop still needs its other side
+    b = np.unique(b[(b >= -gap) & (b <= tstop + gap)])
+    before, at, after = (_pulse(w, b + d, tstep, tstop) for d in (-gap, 0.0, gap))
+    # a ramp moves by |v2 − v1|·gap/min(tr, tf) over the gap, less than a jump unless it
+    # is shorter than gap/JUMP_SIZE; then the extra sample is merely an exact extra point
+    size = JUMP_SIZE * abs(w.v2 - w.v1)
+    extra = [(b - gap)[(np.abs(at - before) > size) & (b - gap > 0) & (b - gap < tstop)],
+             (b + gap)[(np.abs(after - at) > size) & (b + gap > 0) & (b + gap < tstop)]]
+    return np.sort(np.concatenate([b[(b >= 0) & (b <= tstop)]] + extra))
 
 
 def trnoise(w: TrNoise, t: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -168,13 +204,7 @@ def breakpoints(src: Source, tstep: float, tstop: float) -> np.ndarray:
     if isinstance(w, TrNoise):
         return w.nt * np.arange(int(np.floor(tstop / w.nt)) + 1)
     if isinstance(w, Pulse):
-        tr = w.tr if w.tr else tstep
-        tf = w.tf if w.tf else tstep
-        pw = w.pw if w.pw is not None else tstop
-        per = w.per if w.per else tstop
-        corners = np.array([0.0, tr, tr + pw, tr + pw + tf])
-        periods = np.arange(int(np.floor(max(tstop - w.td, 0.0) / per)) + 1) if per > 0 else np.zeros(1)
-        return (w.td + (periods[:, None] * per + corners[None, :])).ravel()
+        return _pulse_breakpoints(w, tstep, tstop)
     return np.zeros(0)
 
 

@@ -78,10 +78,15 @@ class Sin:
 
 @dataclass(frozen=True)
 class Pulse:
-    """``PULSE(v1 v2 [td [tr [tf [pw [per]]]]])``.
+    """``PULSE(v1 v2 [td [tr [tf [pw [per [np]]]]]])``: levels [V or A], times [s] and
+    the number of pulses.
 
-    Omitted fields are ``None`` and take ngspice's defaults when a transient
-    runs: ``tr = tf = tstep``, ``pw = per = tstop``.
+    Omitted fields are ``None``.  As in ngspice 39, a field that is omitted *or zero*
+    takes its default when a transient runs: ``tr = tf = tstep``, ``pw = per = tstop``
+    (so ``pw = 0`` holds ``v2`` to the end of the run); ``td`` defaults to 0 and may be
+    negative.  ``np > 0`` ends the train after ``np`` periods (``v1`` from
+    ``td + np·per`` on); omitted, zero or negative, it repeats without end.  Other
+    negative fields are taken literally (ngspice 39 does not check them).
     """
 
     v1: float
@@ -91,9 +96,10 @@ class Pulse:
     tf: float | None = None
     pw: float | None = None
     per: float | None = None
+    np: float | None = None
 
     keyword: ClassVar[str] = "pulse"
-    fields: ClassVar[tuple[str, ...]] = ("v1", "v2", "td", "tr", "tf", "pw", "per")
+    fields: ClassVar[tuple[str, ...]] = ("v1", "v2", "td", "tr", "tf", "pw", "per", "np")
     required: ClassVar[int] = 2
 
 
