@@ -234,3 +234,73 @@ def test_a_current_that_jumps_at_a_corner_is_reported_from_the_left(ngspice):
         j = int(np.argmin(np.abs(ref["time"] - corner)))
         assert res["i(V1)"][k] == pytest.approx(want, rel=1e-12, abs=1e-18), corner
         assert ref["i(v1)"][j] == pytest.approx(want, rel=1e-9, abs=1e-15), corner
+
+
+# --------------------------------------------------------------------------- PULSE fields
+PULSE_ON_R = """PULSE source on a resistor: v(in) is the waveform at ngspice's own time points
+V1 in 0 PULSE({args})
+R1 in 0 1k
+.tran 0.1m 10m
+.print tran v(in)
+.end
+"""
+
+#: One deck per ngspice 39 rule (vsrcload.c): a zero or omitted tr/tf is tstep, a zero or
+#: omitted pw/per is tstop, td may be negative, np > 0 ends the train (np ≤ 0 does not),
+#: other negative fields are taken literally in ngspice's order of tests.
+PULSE_RULES = {
+    "pw_zero_is_tstop": "0 1 1m 1m 1m 0 4m",
+    "pw_omitted_is_tstop": "0 1 1m 1m 1m",
+    "tr_tf_zero_are_tstep": "0 1 1m 0 0 2m 4m",
+    "per_zero_is_tstop": "0 1 1m 1m 1m 1m 0",
+    "all_zero": "0 1 0 0 0 0 0 0",
+    "td_negative": "0 1 -2.5m 1m 1m 0.5m 2m",
+    "np_integer": "0 1 1m 1m 1m 1m 3m 2",
+    "np_fractional": "1 -2 0.3m 2m 0.5m 0 3m 2.5",
+    "np_zero_or_negative_repeat": "0 1 1m 1m 1m 1m 3m -2",
+    "tf_negative": "0 1 1m 1m -1m 2m 4m",
+    "pw_negative": "0 1 1m 1m 1m -1m 4m",
+    "per_negative": "0 1 1m 1m 1m 1m -4m",
+}
+
+
+@pytest.mark.ngspice
+@pytest.mark.parametrize("args", PULSE_RULES.values(), ids=PULSE_RULES.keys())
+def test_pulse_waveform_is_ngspices_at_its_time_points(ngspice, args):
+    """The value of the source itself: exact (a few ulps) at every point ngspice took."""
+    from analog.waveforms import source_values
+
+    deck = PULSE_ON_R.format(args=args)
+    ref = run(deck, executable=ngspice).tran
+    src = next(e for e in parse_string(deck).elements if e.name.lower() == "v1")
+    ours = source_values(src, ref["time"], 1e-4, 1e-2, np.random.default_rng(0))
+    # levels up to 2 V: a few ulps of them
+    assert np.abs(ours - ref["v(in)"]).max() <= 16 * np.finfo(float).eps
+
+
+PULSE_RC = """RC low-pass driven by a PULSE, ngspice at a tight tolerance and a 2 us step
+V1 in 0 PULSE({args})
+R1 in out 1k
+C1 out 0 1u
+.options reltol=1e-7 abstol=1e-15 vntol=1e-12
+.tran 0.1m 10m 0 2u
+.print tran v(out)
+.end
+"""
+
+
+@pytest.mark.ngspice
+@pytest.mark.parametrize("args", PULSE_RULES.values(), ids=PULSE_RULES.keys())
+def test_pulse_into_rc_agrees_with_ngspice(ngspice, args):
+    """The exact transient against ngspice interpolated linearly to our samples.  With
+    ngspice's step h ≤ 2 us and τ = 1 ms, interpolating costs ≤ h²/8·|v''| ≤ h²/(8 τ·min(tr,
+    tf)) of a unit jump (5e-7), and a jump, which ngspice takes over one step, h/τ (2e-3)
+    at the samples just after it, decaying as e^{−t/τ}: the bound is h/τ times the largest
+    jump, |v2 − v1| ≤ 3 V."""
+    deck = PULSE_RC.format(args=args)
+    ref = run(deck, executable=ngspice).tran
+    ours = tran(parse_string(deck))
+    h = np.diff(ref["time"]).max()
+    assert h <= 2e-6 * (1 + 1e-9)
+    want = np.interp(ours.time, ref["time"], ref["v(out)"])
+    assert np.abs(ours["v(out)"] - want).max() <= h / 1e-3 * 3
