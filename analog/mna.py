@@ -20,7 +20,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from circuits import GROUND, Netlist, Probe
-from circuits.elements import Source
+from circuits.elements import Pulse, Source
 
 from .defaults import SPARSE_THRESHOLD
 
@@ -168,8 +168,28 @@ class MnaSystem:
         return u
 
     def dc_vector(self) -> np.ndarray:
-        """Input values for the DC operating point (``DC`` or the waveform at t = 0)."""
-        return np.array([self.source(n).dc_value() for n in self.inputs], dtype=float)
+        """Input values for the DC operating point (``DC`` or the waveform at t = 0).
+
+        A PULSE without ``DC`` is evaluated at t = 0 as ngspice 39's ``.op`` does, with
+        its step and stop time (the defaults of zero fields) both 0: a negative ``td``
+        reaches into the train.
+        """
+        from .errors import AnalysisError
+        from .waveforms import source_values
+
+        u = np.empty(len(self.inputs))
+        for j, name in enumerate(self.inputs):
+            s = self.source(name)
+            if s.dc is None and isinstance(s.waveform, Pulse):
+                u[j] = source_values(s, np.zeros(1), 0.0, 0.0, np.random.default_rng(0))[0]
+                if not np.isfinite(u[j]):
+                    # ngspice 39 gets 0/0 here too and fails ("timestep too small")
+                    raise AnalysisError(f"{name}: the PULSE at t = 0 of the operating point "
+                                        "is in a ramp whose time is omitted or zero (0/0 "
+                                        "in ngspice too); give it, or a DC value")
+            else:
+                u[j] = s.dc_value()
+        return u
 
 
 def assemble(netlist: Netlist, sparse: bool | None = None, small_signal: bool = False) -> MnaSystem:

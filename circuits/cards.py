@@ -326,6 +326,10 @@ def _waveform(kw: Token, args: list[Token], scope: Scope):
         if values[1] <= 0:
             scope.fail(args[1].loc, "TRNOISE: the sample interval nt must be > 0 s")
         values = values[:4]
+    if cls is el.Pulse and len(values) > 3 and values[3] < 0:
+        # ngspice 39 sets a breakpoint at td + tr, behind its time, and aborts the run
+        scope.fail(args[3].loc, f"PULSE rise time tr must be >= 0 s, got {values[3]:g} "
+                   "(ngspice 39 aborts: 'breakpoint in the past'); 0 means tstep")
     return cls(*values)
 
 

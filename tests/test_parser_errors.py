@@ -77,6 +77,7 @@ CASES = [
     ("V1 a 0 AC 1 2 «3", r"unexpected '3' in source"),
     ("V1 a 0 «SIN(0)", r"SIN takes 2 to 6 values \(vo va freq td theta phase\), got 1"),
     ("V1 a 0 «PULSE(1 2 3 4 5 6 7 8 9)", r"PULSE takes 2 to 8 values \(v1 v2 td tr tf pw per np\), got 9"),
+    ("V1 a 0 PULSE(0 1 1m «-1m 1m 2m 4m)", r"PULSE rise time tr must be >= 0 s, got -0\.001 \(ngspice 39 aborts"),
     ("V1 a 0 SIN(0 1 «a)", r"'a' is not a number for the SIN freq; .*write \{a\}"),
     ("V1 a 0 PWL(0 0 1 1 «0.5 2)", r"PWL times must increase: 0\.5 s after 1 s"),
     ("V1 a 0 PWL(0 0 «0 1)", r"PWL times must increase"),

@@ -258,7 +258,7 @@ PULSE_RULES = {
     "np_integer": "0 1 1m 1m 1m 1m 3m 2",
     "np_fractional": "1 -2 0.3m 2m 0.5m 0 3m 2.5",
     "np_zero_or_negative_repeat": "0 1 1m 1m 1m 1m 3m -2",
-    "tf_negative": "0 1 1m 1m -1m 2m 4m",
+    "tf_negative": "0 1 1m 1m -1m 2m 4m",  # (a negative tr aborts ngspice: refused)
     "pw_negative": "0 1 1m 1m 1m -1m 4m",
     "per_negative": "0 1 1m 1m 1m 1m -4m",
 }
@@ -304,3 +304,30 @@ def test_pulse_into_rc_agrees_with_ngspice(ngspice, args):
     assert h <= 2e-6 * (1 + 1e-9)
     want = np.interp(ours.time, ref["time"], ref["v(out)"])
     assert np.abs(ours["v(out)"] - want).max() <= h / 1e-3 * 3
+
+
+PULSE_OP = """operating point of a PULSE without DC: its value at t = 0
+V1 a 0 PULSE({args})
+R1 a 0 1k
+.op
+.end
+"""
+
+
+@pytest.mark.ngspice
+@pytest.mark.parametrize("args, want", [("0 1 1m 1m 1m 1m 4m", 0.0), ("0 1 -1.5m 1m 1m 1m 4m", 1.0),
+                                        ("0 1 -5m 1m 1m 1m 4m", 1.0), ("0 1 -2.5m 1m 1m 0.5m 2m", 0.5)])
+def test_operating_point_of_a_pulse_with_negative_delay_agrees_with_ngspice(ngspice, args, want):
+    """ngspice's .op evaluates the train at t = 0; a negative td reaches into it (the last
+    deck wraps into its second period's rise: 0.5 V)."""
+    deck = PULSE_OP.format(args=args)
+    ref = run(deck, executable=ngspice).plot("op")["v(a)"][0]
+    assert op(parse_string(deck))["v(a)"] == ref == want
+
+
+def test_operating_point_inside_a_defaulted_ramp_is_refused():
+    """tr omitted is tstep, 0 at an .op: ngspice divides 0/0 and fails ("timestep too small")."""
+    from analog.errors import AnalysisError
+
+    with pytest.raises(AnalysisError, match="V1: the PULSE at t = 0 .* omitted or zero"):
+        op(parse_string(PULSE_OP.format(args="0 1 -0.05m")))

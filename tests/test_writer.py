@@ -176,7 +176,9 @@ def waveforms(draw):
         vals = draw(st.lists(finite, min_size=2, max_size=6))
         return el.Sin(*vals)
     if kind == "pulse":
-        vals = draw(st.lists(finite, min_size=2, max_size=7))
+        vals = draw(st.lists(finite, min_size=2, max_size=8))
+        if len(vals) > 3:  # a negative rise time is refused (ngspice aborts on it)
+            vals[3] = abs(vals[3])
         return el.Pulse(*vals)
     if kind == "trnoise":
         return el.TrNoise(draw(finite), draw(positive))
