@@ -33,7 +33,7 @@ outputs (with --out DIR), for the outputs listed on the file's .print cards
   DIR/<stem>.ac.csv     freq,<out>.re,<out>.im,...   [Hz, V or A]
   DIR/<stem>.tran.csv   time,<out>,...               [s, V or A]
   DIR/<stem>.noise.csv  freq,onoise,inoise           [Hz, V/sqrt(Hz), V/sqrt(Hz) or A/sqrt(Hz)]
-  DIR/<stem>.pz.csv     kind,re,im                   (poles and zeros) [rad/s]
+  DIR/<stem>.pz.csv     kind,re,im,multiplicity      (poles and zeros) [rad/s]
   DIR/<stem>.sens.csv   name,value (DC) or freq,<name>.re,<name>.im,... (AC)
   DIR/<stem>.sp.csv     freq,S_1_1.re,S_1_1.im,...,Y_k_j [S],Z_k_j [Ohm]
 numbers are written with 17 significant digits. An existing output file is replaced only

@@ -5,12 +5,14 @@ port (n1, n2) (``vol``) or a current into it (``cur``), with every independent s
 to zero (V shorted, I opened):
 
 * the **poles** are the natural frequencies of that circuit: the finite generalised
-  eigenvalues of ``(−G, C)``, from the state-space reduction
-  (:func:`analog.statespace.state_space`, which separates finite from infinite modes
-  relative to the circuit's own time scale);
+  eigenvalues of ``(−G, C)`` (how many are finite: a staircase rank decision,
+  :func:`_finite_count`);
 * the **zeros** are the finite roots of ``det [[G + sC, −b], [cᵀ, 0]] = 0`` (the
   Rosenbrock pencil of the descriptor system), with the same equilibration and
   finite/infinite rule.
+
+A root of multiplicity m is listed m times with one value and its multiplicity
+(:func:`_multiple`).
 
 Both are in rad/s (s-plane), as ngspice reports them.  For ``vol`` the port is driven
 by a voltage source: the deck's own source across it, else a 0 V source added for the

@@ -123,3 +123,117 @@ def test_pz_cards_are_checked_and_written():
         parse_string("t\nR1 a 0 1\n.pz a 0 a 0 volt pz\n.end\n")
     with pytest.raises(NetlistError, match=r"\.pz: no node 'zz'"):
         parse_string("t\nR1 a 0 1\n.pz a 0 zz 0 vol pz\n.end\n")
+
+
+def series_rl_chain(n: int, r: float, l: float) -> str:
+    """One loop of n (R, L) stages: the inductor currents are all one current, so the
+    only pole is −R/L and the n − 1 other inductors are an index-2 infinite mode."""
+    lines = ["series R-L chain", "V1 in 0 dc 0 ac 1"]
+    prev = "in"
+    for k in range(1, n + 1):
+        lines += [f"R{k} {prev} m{k} {r}", f"L{k} m{k} {'0' if k == n else f'n{k}'} {l}"]
+        prev = f"n{k}"
+    return "\n".join(lines + [f".pz in 0 m{n} 0 vol pz", ".end"]) + "\n"
+
+
+def buffered_stages(n: int, r: list[float], element: str, value: float) -> str:
+    """n sections (series R or L, then C or R to ground) isolated by unity VCVS buffers:
+    H is the product of the sections' first-order transfers."""
+    lines = ["buffered sections", "V1 in 0 dc 0 ac 1"]
+    prev = "in"
+    for k in range(1, n + 1):
+        if element == "C":
+            lines += [f"R{k} {prev} a{k} {r[k - 1]}", f"C{k} a{k} 0 {value}"]
+        else:  # series L, shunt R: pole −R/L
+            lines += [f"L{k} {prev} a{k} {value}", f"R{k} a{k} 0 {r[k - 1]}"]
+        if k < n:
+            lines.append(f"E{k} b{k} 0 a{k} 0 1")
+        prev = f"b{k}"
+    return "\n".join(lines + [f".pz in 0 a{n} 0 vol pz", ".end"]) + "\n"
+
+
+@pytest.mark.parametrize("n", range(1, 21))
+@pytest.mark.parametrize("r,l", [(1e3, 1e-3), (1e-3, 1e3), (1e-3, 1.0)])
+def test_series_rl_chain_has_one_pole_at_minus_r_over_l(n, r, l):
+    """H = sL / (R + sL) whatever n: the chain of n stages is one R = nR, L = nL.
+
+    Before the staircase count, (1e-3 Ω, 1 kH) gave a spurious second pole for every n ≥ 2
+    (−1.1e10 rad/s at n = 4), (1e-3 Ω, 1 H) for n ≥ 14."""
+    res = pz(parse_string(series_rl_chain(n, r, l)))
+    np.testing.assert_allclose(res.poles, [-r / l], rtol=1e-12)
+    assert len(res.zeros) == 1 and abs(res.zeros[0]) <= 1e-12 * r / l
+
+
+@pytest.mark.parametrize("n", range(1, 21))
+def test_buffered_rl_ladder_poles_are_minus_r_over_l_per_stage(n):
+    r = [1e3 * k for k in range(1, n + 1)]
+    """Poles −R_k/L exactly; the tolerance is each pole's condition number: the cascade
+    x_k' = a_k (x_{k−1} − x_k) with a_k = R_k/L, distinct and equally spaced, has badly
+    conditioned eigenvectors (κ ≈ 1e4 at n = 14), whatever method computes them."""
+    import scipy.linalg as sla
+    res = pz(parse_string(buffered_stages(n, r, "L", 1e-3)))
+    a = np.asarray(r) / 1e-3
+    cascade = np.diag(-a) + np.diag(a[1:], -1)
+    lam, yl, xr = sla.eig(cascade, left=True, right=True)
+    kappa = 1.0 / np.abs(np.sum(yl.conj() * xr, axis=0))  # unit-norm left/right vectors
+    order = np.argsort(lam.real)
+    tol = 64 * n * np.finfo(float).eps * kappa[order] * np.abs(cascade).sum(axis=1).max()
+    got = np.sort(res.poles.real)
+    # first-order bound (×4: at κ·eps ≈ 1e-9 the second-order terms show at n ≥ 15)
+    assert np.all(np.abs(got - np.sort(-a)) <= 4 * np.maximum(tol, 1e-12 * a.max())), (got, -a)
+    # their sum is the trace, well conditioned whatever κ
+    np.testing.assert_allclose(got.sum(), -a.sum(), rtol=1e-12)
+    assert not np.any(res.poles.imag) and len(res.zeros) == 0
+    assert list(res.pole_multiplicity) == [1] * n
+
+
+@pytest.mark.parametrize("element,r", [("L", 1e3), ("L", 1e5), ("C", 5e4)])
+def test_equal_sections_give_one_triple_pole(element, r):
+    """Three equal buffered sections at −20 rad/s: one root, multiplicity 3, exact.
+
+    Series L with shunt R was split by rounding (1.1e-8 to 7.8e-8 relative before)."""
+    value = r / 20 if element == "L" else 1 / (20 * r)
+    res = pz(parse_string(buffered_stages(3, [r] * 3, element, value)))
+    assert res.distinct("poles") == [(res.poles[0], 3)]
+    np.testing.assert_allclose(res.poles, [-20.0] * 3, rtol=1e-12)
+    assert list(res.pole_multiplicity) == [3, 3, 3]
+    d = res.to_dict()
+    assert d["pole_multiplicity"] == [3, 3, 3] and d["zero_multiplicity"] == []
+
+
+def test_csv_rows_carry_the_multiplicity(tmp_path):
+    import csv
+    res = pz(parse_string(buffered_stages(3, [1e3] * 3, "L", 50.0)))
+    res.to_csv(tmp_path / "pz.csv")
+    with open(tmp_path / "pz.csv", newline="") as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == ["kind", "re", "im", "multiplicity"]
+    assert [r[0] for r in rows[1:]] == ["pole"] * 3 and {r[3] for r in rows[1:]} == {"3"}
+    assert {float(r[1]) for r in rows[1:]} == {float(res.poles[0].real)}
+
+
+LIVE = {
+    "series_chain_4": series_rl_chain(4, 1e-3, 1e3),
+    "series_chain_7": series_rl_chain(7, 1e-3, 1.0),
+    "buffered_rl_5": buffered_stages(5, [1e3, 2e3, 3e3, 4e3, 5e3], "L", 1e-3),
+    "triple_rl": buffered_stages(3, [1e3] * 3, "L", 50.0),
+    "triple_rc": buffered_stages(3, [5e4] * 3, "C", 1e-6),
+}
+
+
+@pytest.mark.ngspice
+@pytest.mark.parametrize("name", sorted(LIVE))
+def test_ladders_and_repeated_roots_agree_with_ngspice(name, ngspice):
+    text = LIVE[name]
+    res = pz(parse_string(text))
+    plot = run(text, executable=ngspice).plot("pz")
+    theirs = {"pole": [], "zero": []}
+    for key, v in plot.vectors.items():
+        theirs["pole" if "pole" in key else "zero"].append(complex(v[0]))
+    for kind, ours in (("pole", res.poles), ("zero", res.zeros)):
+        want = np.asarray(theirs[kind], dtype=complex)
+        assert len(ours) == len(want), (kind, ours, want)
+        if len(want):
+            scale = np.abs(want).max()
+            # ngspice's Muller iteration on the determinant: ~1e-13 on these decks
+            np.testing.assert_allclose(as_set(ours), as_set(want), rtol=0, atol=1e-9 * scale)
