@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
 
 from circuits import CurrentSource, Netlist, PzSpec, VoltageSource
 
@@ -145,31 +146,42 @@ def _finite_roots(A: np.ndarray, E: np.ndarray, singular: str) -> tuple[np.ndarr
     r, c = _equilibrate(A, E)
     As, Es = r[:, None] * A * c[None, :], r[:, None] * E * c[None, :]
     gamma = _time_scale(As, Es)
-    alpha, beta = sla.eigvals(As, gamma * Es, homogeneous_eigvals=True)
+    Es = gamma * Es
+    w, vl, vr = sla.eig(As, Es, left=True, right=True, homogeneous_eigvals=True)
+    alpha, beta = w
     if np.any((np.abs(alpha) <= 1e-13 * np.abs(As).max(initial=0.0))
-              & (np.abs(beta) <= 1e-13 * gamma * np.abs(Es).max(initial=0.0))):
+              & (np.abs(beta) <= 1e-13 * np.abs(Es).max(initial=0.0))):
         raise SingularCircuitError(singular)
     # finite by both tests: QZ's |β| > FINITE_TOL·|α| (its exact β = 0 of structural
     # infinite modes) and the staircase's count (its rank decisions remove the split
     # Jordan blocks at infinity that pass the first test)
-    k = min(_finite_count(As, gamma * Es, singular),
+    k = min(_finite_count(As, Es, singular),
             int(np.count_nonzero(np.abs(beta) > FINITE_TOL * np.abs(alpha))))
     finite = np.argsort(-np.abs(beta) / np.maximum(np.abs(alpha), np.finfo(float).tiny))[:k]
     lam = alpha[finite] / beta[finite]
-    roots, mult = _multiple(lam, np.abs(lam).max(initial=0.0))
+    # first-order error of each computed eigenvalue (backward error eps on A and E):
+    # eps·‖y‖‖x‖(‖A‖ + |λ|‖E‖)/|yᴴEx|, unit-norm vectors; huge for a split Jordan block
+    y, x = vl[:, finite], vr[:, finite]
+    yEx = np.abs(np.sum(y.conj() * (Es @ x), axis=0))
+    norm_a, norm_e = np.linalg.norm(As, 2), np.linalg.norm(Es, 2)
+    with np.errstate(divide="ignore"):
+        err = np.finfo(float).eps * (norm_a + np.abs(lam) * norm_e) / yEx
+    roots, mult = _multiple(lam, err, np.abs(lam).max(initial=0.0))
     return gamma * roots, mult
 
 
-def _multiple(lam: np.ndarray, norm: float) -> tuple[np.ndarray, np.ndarray]:
+def _multiple(lam: np.ndarray, err: np.ndarray, norm: float) -> tuple[np.ndarray, np.ndarray]:
     """Group the eigenvalues a defective (Jordan) root was split into by rounding.
 
-    A root of multiplicity m whose Jordan chain couples with strength ≈ |λ| (cascaded
-    equal sections) is computed as m values on a circle of radius ≈ |λ|·(c·eps)^(1/m)
-    around it (backward error c·eps, c = 64·n); their mean is accurate to ≈ eps (the
-    trace of the invariant subspace is well conditioned).  Clusters are grown from the
-    closest pairs and kept while every member is within that radius of the mean; each
-    is then reported as its mean, repeated exactly m times.  Values below
-    ``c·eps·‖F‖`` are the origin (indistinguishable from 0 in double precision).
+    A root of multiplicity m is computed as m values on a circle of radius up to
+    ≈ |λ|·(c·eps)^(1/m) (c = 64·n) around it, each with a huge first-order error
+    ``err`` (its left and right eigenvectors are almost orthogonal through E); their
+    mean is accurate to ≈ eps (the trace of the invariant subspace is well
+    conditioned).  A cluster is one root when its radius is within both bounds
+    (:func:`fits`): rounding cannot tell its members apart, while distinct roots,
+    however close, are computed to better than their distance.  Clusters are found top
+    down (:func:`split`), and each is reported as its mean, repeated exactly m times.
+    Values below ``c·eps·norm`` are the origin (indistinguishable from 0).
 
     Returns
     -------
@@ -177,32 +189,47 @@ def _multiple(lam: np.ndarray, norm: float) -> tuple[np.ndarray, np.ndarray]:
     mult : int ndarray, the multiplicity of each entry of ``roots``
     """
     n = len(lam)
-    ceps = 64 * n * np.finfo(float).eps
+    ceps = 64 * max(n, 1) * np.finfo(float).eps
     lam = np.where(np.abs(lam) <= ceps * norm, 0.0, lam).astype(complex)
-    parent = list(range(n))
-    members = {k: [k] for k in range(n)}
 
-    def root(k):
-        while parent[k] != k:
-            k = parent[k]
-        return k
+    def fits(group: np.ndarray) -> bool:
+        # one root if the values are within the Jordan radius of their mean and within the
+        # first-order error of each of them (c·err): rounding cannot tell them apart,
+        # while distinct roots, however close, are computed to better than their distance
+        m, mu = len(group), lam[group].mean()
+        radius = np.abs(lam[group] - mu).max()
+        return bool(radius <= abs(mu) * ceps ** (1.0 / m)
+                    and radius <= 64 * n * err[group].min())
 
-    if n > 1:
-        i, j = np.triu_indices(n, 1)
-        size = np.maximum(np.abs(lam[i]), np.abs(lam[j]))
-        rel = np.abs(lam[i] - lam[j]) / np.where(size > 0, size, 1.0)
-        keep = rel <= 2 * ceps ** (1.0 / n) + (size == 0)
-        order = np.argsort(rel[keep], kind="stable")
-        for a, b in zip(i[keep][order], j[keep][order]):
-            ra, rb = root(int(a)), root(int(b))
-            if ra == rb:
+    def split(group: np.ndarray) -> list[np.ndarray]:
+        # top down: values a and b are linked for clusters of `cap` members when closer than
+        # 2·max(|a|,|b|)·ceps^(1/cap), i.e. for cap ≥ c_ab = log(ceps) / log(|a−b| / 2max);
+        # a piece (connected component) that fits its own size is kept, one that does not
+        # is split at the next cap that disconnects it (below its minimum spanning tree's
+        # largest c_ab).  A big Jordan circle is never grown from pairs: two neighbours on
+        # it are far from fitting as a double root.
+        out: list[np.ndarray] = []
+        todo = [(group, len(group))]
+        while todo:
+            piece, cap = todo.pop()
+            if len(piece) == 1 or fits(piece):
+                out.append(piece)
                 continue
-            group = members[ra] + members[rb]
-            mu = lam[group].mean()
-            if np.abs(lam[group] - mu).max() <= abs(mu) * ceps ** (1.0 / len(group)):
-                parent[rb] = ra
-                members[ra] = group
-                del members[rb]
+            z = lam[piece]
+            size = np.maximum(np.abs(z)[:, None], np.abs(z)[None, :])
+            ratio = np.abs(z[:, None] - z[None, :]) / (2 * np.where(size > 0, size, 1.0))
+            with np.errstate(divide="ignore"):
+                c = np.where(ratio < 1, np.log(ceps) / np.log(np.minimum(ratio, 1 - 1e-16)), np.inf)
+            c = np.maximum(c, 1.0)  # equal values: linked at any cap (a weight > 0 for the graph)
+            widest = minimum_spanning_tree(np.where(np.isfinite(c), c, 0.0)).max()
+            connected = connected_components(np.isfinite(c), directed=False)[0] == 1
+            cap = min(cap, len(piece), int(np.ceil(widest)) if connected else cap) - 1
+            link = c <= cap
+            _, label = connected_components(link, directed=False)
+            todo += [(piece[label == k], cap) for k in range(label.max() + 1)]
+        return out
+
+    members = {k: list(g) for k, g in enumerate(split(np.arange(n)))} if n else {}
     roots, mult = [], []
     for group in members.values():
         roots += [lam[group].mean()] * len(group)

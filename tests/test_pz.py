@@ -187,18 +187,37 @@ def test_buffered_rl_ladder_poles_are_minus_r_over_l_per_stage(n):
     assert list(res.pole_multiplicity) == [1] * n
 
 
+@pytest.mark.parametrize("n", [2, 3, 5, 12, 20])
 @pytest.mark.parametrize("element,r", [("L", 1e3), ("L", 1e5), ("C", 5e4)])
-def test_equal_sections_give_one_triple_pole(element, r):
-    """Three equal buffered sections at −20 rad/s: one root, multiplicity 3, exact.
+def test_equal_sections_give_one_multiple_pole(n, element, r):
+    """n equal buffered sections at −20 rad/s: one root, multiplicity n, exact.
 
-    Series L with shunt R was split by rounding (1.1e-8 to 7.8e-8 relative before)."""
+    Rounding splits it by ≈ eps^(1/n) (series L / shunt R at n = 3: 1.1e-8 to 7.8e-8
+    relative before; n = 20: a circle of radius 3 rad/s)."""
     value = r / 20 if element == "L" else 1 / (20 * r)
-    res = pz(parse_string(buffered_stages(3, [r] * 3, element, value)))
-    assert res.distinct("poles") == [(res.poles[0], 3)]
-    np.testing.assert_allclose(res.poles, [-20.0] * 3, rtol=1e-12)
-    assert list(res.pole_multiplicity) == [3, 3, 3]
+    res = pz(parse_string(buffered_stages(n, [r] * n, element, value)))
+    assert res.distinct("poles") == [(res.poles[0], n)]
+    np.testing.assert_allclose(res.poles, [-20.0] * n, rtol=1e-12)
+    assert list(res.pole_multiplicity) == [n] * n
     d = res.to_dict()
-    assert d["pole_multiplicity"] == [3, 3, 3] and d["zero_multiplicity"] == []
+    assert d["pole_multiplicity"] == [n] * n and d["zero_multiplicity"] == []
+
+
+def test_close_distinct_poles_stay_distinct():
+    """Poles 1e-6 apart (relative) are computed to κ·eps ≈ 2e-10 of it: two roots."""
+    r = [5e4, 5e4 * (1 + 1e-6)]
+    res = pz(parse_string(buffered_stages(2, r, "C", 1e-6)))
+    assert list(res.pole_multiplicity) == [1, 1]
+    np.testing.assert_allclose(np.sort(res.poles.real), np.sort([-20.0, -20.0 / (1 + 1e-6)]),
+                               rtol=1e-9)
+
+
+def test_zeros_at_the_origin_are_one_root_of_multiplicity_n():
+    """Shunt inductors to ground: H ∝ s⁴ at low frequency (four zeros at s = 0)."""
+    text = ("shunt R-L ladder\nV1 in 0 ac 1\nR1 in n1 1k\nL1 n1 0 1m\nR2 n1 n2 1k\nL2 n2 0 1m\n"
+            "R3 n2 n3 1k\nL3 n3 0 1m\nR4 n3 n4 1k\nL4 n4 0 1m\n.pz in 0 n4 0 vol pz\n.end\n")
+    res = pz(parse_string(text))
+    assert res.distinct("zeros") == [(0j, 4)] and len(res.poles) == 4
 
 
 def test_csv_rows_carry_the_multiplicity(tmp_path):
@@ -218,6 +237,19 @@ LIVE = {
     "buffered_rl_5": buffered_stages(5, [1e3, 2e3, 3e3, 4e3, 5e3], "L", 1e-3),
     "triple_rl": buffered_stages(3, [1e3] * 3, "L", 50.0),
     "triple_rc": buffered_stages(3, [5e4] * 3, "C", 1e-6),
+    "shunt_rl_4": """shunt R-L ladder
+V1 in 0 ac 1
+R1 in n1 1k
+L1 n1 0 1m
+R2 n1 n2 1k
+L2 n2 0 1m
+R3 n2 n3 1k
+L3 n3 0 1m
+R4 n3 n4 1k
+L4 n4 0 1m
+.pz in 0 n4 0 vol pz
+.end
+""",
 }
 
 
