@@ -200,9 +200,11 @@ def _run(spec, system, args, stem: str):
         else:
             print(f".pz  v({spec.out_p},{spec.out_n}) / {spec.input} at ({spec.in_p},{spec.in_n})"
                   f" [rad/s]")
-            for kind, values in (("pole", res.poles), ("zero", res.zeros)):
-                for k, z in enumerate(values, 1):
-                    print(f"  {kind}({k}) = {z.real: .9g}, {z.imag: .9g}")
+            for kind, values, mult in (("pole", res.poles, res.pole_multiplicity),
+                                       ("zero", res.zeros, res.zero_multiplicity)):
+                for k, (z, m) in enumerate(zip(values, mult), 1):
+                    tail = f"  (multiplicity {m})" if m > 1 else ""
+                    print(f"  {kind}({k}) = {z.real: .9g}, {z.imag: .9g}{tail}")
     elif spec.kind == "sp":
         from .sp import sp
         res = sp(system.netlist, spec)
