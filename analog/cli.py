@@ -33,7 +33,7 @@ outputs (with --out DIR), for the outputs listed on the file's .print cards
   DIR/<stem>.ac.csv     freq,<out>.re,<out>.im,...   [Hz, V or A]
   DIR/<stem>.tran.csv   time,<out>,...               [s, V or A]
   DIR/<stem>.noise.csv  freq,onoise,inoise           [Hz, V/sqrt(Hz), V/sqrt(Hz) or A/sqrt(Hz)]
-  DIR/<stem>.pz.csv     kind,re,im                   (poles and zeros) [rad/s]
+  DIR/<stem>.pz.csv     kind,re,im,multiplicity      (poles and zeros) [rad/s]
   DIR/<stem>.sens.csv   name,value (DC) or freq,<name>.re,<name>.im,... (AC)
   DIR/<stem>.sp.csv     freq,S_1_1.re,S_1_1.im,...,Y_k_j [S],Z_k_j [Ohm]
 numbers are written with 17 significant digits. An existing output file is replaced only
@@ -200,9 +200,11 @@ def _run(spec, system, args, stem: str):
         else:
             print(f".pz  v({spec.out_p},{spec.out_n}) / {spec.input} at ({spec.in_p},{spec.in_n})"
                   f" [rad/s]")
-            for kind, values in (("pole", res.poles), ("zero", res.zeros)):
-                for k, z in enumerate(values, 1):
-                    print(f"  {kind}({k}) = {z.real: .9g}, {z.imag: .9g}")
+            for kind, values, mult in (("pole", res.poles, res.pole_multiplicity),
+                                       ("zero", res.zeros, res.zero_multiplicity)):
+                for k, (z, m) in enumerate(zip(values, mult), 1):
+                    tail = f"  (multiplicity {m})" if m > 1 else ""
+                    print(f"  {kind}({k}) = {z.real: .9g}, {z.imag: .9g}{tail}")
     elif spec.kind == "sp":
         from .sp import sp
         res = sp(system.netlist, spec)
