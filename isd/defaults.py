@@ -32,6 +32,15 @@ PENALTY = 100.0
 ZERO_NUDGE = 1e-9
 #: A constraint ``m ≤ bound`` holds up to this relative rounding of ``bound``.
 FEASIBLE_RTOL = 1e-12
+#: The polish's stopping tolerance on J (SLSQP ``ftol``).
+POLISH_FTOL = 1e-12
+#: A variable this close to a bound, as a fraction of its (log or linear) range, is reported
+#: at that bound: √POLISH_FTOL, how far from an interior optimum a stop within POLISH_FTOL of
+#: its J may lie (J is quadratic there), so nearer than this the optimiser cannot tell.
+AT_BOUND_TOL = POLISH_FTOL ** 0.5
+#: How far a study relaxes a bound its optimum sits on, to show where the optimum goes
+#: (× or ÷ on a log scale; a linear range is widened by this many ranges, never below 0).
+RELAX_FACTOR = 1e3
 
 # --------------------------------------------------------------- network search
 #: The search's per-task swarm: fewer iterations (a polish follows each).

@@ -34,11 +34,12 @@ specification (TOML; SI units; paths relative to the file, else the bundled netl
   [roles]   overrides of the netlist's declarations: input, probes, sws, transmissibility
   [params]  .param overrides for every netlist of the spec
 
-outputs (DIR, default out/<spec stem>): optimum.json (variables, objective, every metric, each
+outputs (DIR, default out/<spec stem>): optimum.json (variables, at_bounds (the variables
+within sqrt(ftol) of a bound of their range: "low"/"high"), objective, every metric, each
 constraint with its margin, feasible, checks) and optimum.net (the netlist with the optimum
 substituted; runs in ngspice 39).
-exit codes: 0 ok (a feasible optimum); 2 bad input (the key or file:line:col is named) or
-  outputs that exist without --force; 3 numerical failure (no feasible design: the best one
+exit codes: 0 ok (a feasible optimum); 2 bad input (the key or file:line:col is named, e.g. a
+  negative low of a variable that sets an R, L or C value) or outputs that exist without --force; 3 numerical failure (no feasible design: the best one
   found is printed and nothing is written; or a failed self-check); 4 the outputs cannot be
   written; 130 interrupted
 """
@@ -135,6 +136,10 @@ def _table(r) -> str:
     for c in res.constraints:
         lines.append(f"constraint {c['metric']} <= {c['bound']:.6g}: "
                      f"{'ok' if c['satisfied'] else 'VIOLATED'} (margin {100 * c['margin']:.3g} %)")
+    if res.at_bounds:  # the box, not the physics, stopped the optimum there
+        lines.append("at bounds: " + ", ".join(
+            f"{n} = {res.design[n]:.6g} (variables.{n}.{side})" for n, side in res.at_bounds.items())
+            + "; the optimum may lie beyond them")
     lines.append(f"objective {res.objective:.6g} ({res.method}, {res.evaluations} evaluations, "
                  f"{res.seconds:.2f} s); batched vs netlist {r.checks['batched_vs_netlist_rel']:.2g}")
     return "\n".join(lines)

@@ -31,10 +31,12 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from isd.defaults import (
+    AT_BOUND_TOL,
     FEASIBLE_RTOL,
     ITERATIONS,
     PARTICLES,
     PENALTY,
+    POLISH_FTOL,
     POLISH_ITERATIONS,
     ZERO_NUDGE,
 )
@@ -158,6 +160,22 @@ class Problem:
     def encode(self, design: Mapping[str, float]) -> np.ndarray:
         return np.array([float(v.encode(design[v.name])) for v in self.variables])
 
+    def at_bounds(self, design: Mapping[str, float]) -> dict[str, str]:
+        """Variables of ``design`` at a bound of their range: name → ``"low"`` or ``"high"``.
+
+        Within :data:`isd.defaults.AT_BOUND_TOL` of the range (in the optimiser's unit-cube
+        coordinate: log or linear) the optimiser cannot tell a bound from an interior optimum,
+        so the optimum is reported as limited by the bound, not as found inside the range.
+        """
+        out = {}
+        for v in self.variables:
+            x = float(v.encode(design[v.name]))
+            if x <= AT_BOUND_TOL:
+                out[v.name] = "low"
+            elif x >= 1.0 - AT_BOUND_TOL:
+                out[v.name] = "high"
+        return out
+
     def evaluate(self, X: np.ndarray):
         """``(J (N,), metrics)`` of unit-cube positions."""
         m = self.space.metrics(self.decode(X), self.weighted)
@@ -273,6 +291,11 @@ class OptimizationResult:
     evaluations : int
     method : str
     seconds : float
+    polish : dict or None
+        What the gradient polish did.
+    at_bounds : dict
+        Variables at a bound of their range (:meth:`Problem.at_bounds`): name → ``"low"``
+        or ``"high"``; empty for an optimum inside the range.
     """
 
     design: dict[str, float]
@@ -285,9 +308,11 @@ class OptimizationResult:
     method: str = "pso"
     seconds: float = 0.0
     polish: dict | None = None
+    at_bounds: dict[str, str] = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        return {"method": self.method, "variables": dict(self.design), "objective": self.objective,
+        return {"method": self.method, "variables": dict(self.design),
+                "at_bounds": dict(self.at_bounds), "objective": self.objective,
                 "metrics": dict(self.metrics), "constraints": list(self.constraints),
                 "feasible": self.feasible, "evaluations": self.evaluations,
                 "seconds": self.seconds, "polish": self.polish}
@@ -315,7 +340,7 @@ def _result(problem: Problem, x: np.ndarray, history, method: str, t0: float,
                                            problem.reference)[0]) and bool(m.valid[0])
     return OptimizationResult(design, row, float(J[0]), feas, problem.objective.margins(row, problem.reference),
                   np.asarray(history, dtype=float), problem.evaluations, method,
-                  time.perf_counter() - t0, polish_info)
+                  time.perf_counter() - t0, polish_info, problem.at_bounds(design))
 
 
 def pso(problem: Problem, rng: np.random.Generator, settings: Settings = Settings(),
@@ -404,7 +429,7 @@ def polish(problem: Problem, start: OptimizationResult, maxiter: int = POLISH_IT
         cons = [{"type": "ineq", "fun": lambda x: -parts(x)[2], "jac": lambda x: -parts(x)[3]}]
         try:
             res = minimize(lambda x: parts(x)[0], x0, jac=lambda x: parts(x)[1], method="SLSQP",
-                           bounds=bounds, constraints=cons, options={"maxiter": maxiter, "ftol": 1e-12})
+                           bounds=bounds, constraints=cons, options={"maxiter": maxiter, "ftol": POLISH_FTOL})
         except ArithmeticError as exc:
             res = _NoMove(x0, f"stopped: {exc}")
     else:

@@ -12,15 +12,21 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from circuits import Netlist, parse_file
+from circuits import elements as el
 from circuits.parametric import Parametric
 from isd.design import check
 from isd.design import optimize as op
 from isd.design.space import DesignSpace, Variable
 from isd.design.spec import Spec
-from isd.errors import SpecError
+from isd.errors import CheckError, SpecError
 from isd.ride.road import Road
 from isd.seat.models import netlist_metrics, vehicle_filter
 from isd.seat.roles import roles_of
+from isd.validate import Keys
+
+#: Elements whose values must be >= 0 for the netlist to be passive (a spring, damper,
+#: inerter; in the electrical analogue R, L, C).
+PASSIVE = (el.Resistor, el.Inductor, el.Capacitor)
 
 
 @dataclass(frozen=True)
@@ -65,8 +71,17 @@ def build(spec: Spec) -> Built:
             raise SpecError(f"variables.{v.name}: not a global .param of {net.path} "
                             f"(defined: {', '.join(sorted(known)) or 'none'})")
     space = DesignSpace(net, drive, [v.name for v in variables], roles)
+    fed = {v.name: Parametric(net, [v.name]).varying for v in variables}
     warnings = [f"variables.{v.name}: changes no element of {net.path}; it cannot move the optimum"
-                for v in variables if not Parametric(net, [v.name]).varying]
+                for v in variables if not fed[v.name]]
+    keys = Keys(SpecError, str(spec.path))
+    for v in variables:
+        passive = [net.element(k).name for k in fed[v.name] if isinstance(net.element(k), PASSIVE)]
+        if passive and v.low < 0:
+            # a negative R, L or C is an active element: its optimum beats every passive
+            # design and no spring, damper or inerter realises it
+            keys.fail(f"variables.{v.name}.low", f">= 0: it sets {', '.join(passive[:4])} of "
+                      f"{net.path}, and an R, L or C value must be >= 0 (passive)", v.low)
     objective = op.Objective(spec.terms, tuple(op.Constraint(*c) for c in spec.constraints),
                              spec.normalise, spec.penalty)
     reference: dict[str, float] = {}
@@ -109,6 +124,11 @@ def check_netlist(b: Built, result: op.OptimizationResult) -> dict[str, float]:
     reported over every metric."""
     param = Parametric(b.netlist, list(b.problem.names))
     net = param.netlist_at(result.design)
+    negative = [f"{e.name} = {e.value:.6g}" for e in net.elements
+                if isinstance(e, PASSIVE) and not e.value >= 0]
+    if negative:  # an expression of the variables may go negative inside their ranges
+        raise CheckError(f"the optimum is not passive: {', '.join(negative[:4])} (an R, L or C "
+                         "value must be >= 0); narrow the variables' ranges")
     weighted = [m.split(".", 1)[1] for m in result.metrics if m.startswith("wk.")]
     ref = netlist_metrics(net, b.drive, b.roles, weighted)
     worst, where = check.batched_vs_netlist(result.metrics, ref, b.problem.objective.metrics)

@@ -13,8 +13,9 @@ seat_rms                  seat RMS acceleration [m/s²] at the optimum
 sws                       suspension working space (RMS) [m]
 transmissibility          rms(seat) / rms(base)
 feasible                  1 when SWS ≤ the passive seat's SWS
-status                    ``feasible``, ``infeasible``, or ``no-response`` (no design
-                          had a stationary response, e.g. no damper at all)
+status                    ``feasible``, ``infeasible``, or ``no-response`` (the optimum
+                          provably has no stationary response: a pole on or right of the
+                          jω axis that an output sees, e.g. no damper at all)
 conserved                 the network's conserved mode at s = 0 with the seat, or
                           NULL: ``spring-loop`` (an indeterminate preload) or
                           ``inerter-cutset`` (a trapped momentum); such networks are
@@ -52,6 +53,13 @@ iterations, polish
 seed                      the task's PSO seed
 seconds                   wall time of the task [s]
 warnings                  JSON list of the numerical warnings raised
+response                  NULL when the batched evaluator found the optimum's response;
+                          else the exact decision (:mod:`isd.search.response`): why it is
+                          infinite, or that it is finite and was evaluated by the
+                          one-design path (a mode within rounding of the jω axis)
+at_bounds                 JSON: the variables at a bound of their range
+                          (``{"t_k2": "low"}``, :meth:`isd.design.optimize.Problem.at_bounds`),
+                          NULL when the optimum lies inside the box
 ========================  ======================================================
 
 Non-finite values are NULL.  Table ``failures`` keeps the tasks that raised
@@ -81,7 +89,7 @@ COLUMNS: dict[str, str] = {
     "regular": "INTEGER", "family_regular": "INTEGER", "regular_witness": "TEXT",
     "mcmillan_degree": "INTEGER", "evaluations": "INTEGER", "particles": "INTEGER",
     "iterations": "INTEGER", "polish": "INTEGER", "seed": "INTEGER", "seconds": "REAL",
-    "warnings": "TEXT",
+    "warnings": "TEXT", "response": "TEXT", "at_bounds": "TEXT",
 }
 
 

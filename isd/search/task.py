@@ -265,7 +265,16 @@ def _optimise(task: Mapping[str, Any], t0: float) -> dict[str, Any]:
     m = result.metrics
     rel = None  # no stationary response at the optimum (e.g. no damper at all): no re-check
     tol = NETLIST_CHECK_RTOL
-    if math.isfinite(result.objective) and all(math.isfinite(v) for v in m.values()):
+    response = None
+    if not (math.isfinite(result.objective) and all(math.isfinite(v) for v in m.values())):
+        # the batched evaluator refuses modes within rounding of the jω axis: decide exactly
+        result, response = _exactly(problem, result, final, drive)
+        m = result.metrics
+        if response.finite:  # evaluated by the one-design path: re-check its two netlists
+            again = netlist_metrics(space.param.netlist_at(design), drive, roles)
+            rel = check.batched_vs_netlist(m, again, ("rms.seat", "sws"))[0]
+            tol = check_tolerance(final, drive, roles_of(final))
+    elif all(math.isfinite(v) for v in m.values()):
         again = [netlist_metrics(space.param.netlist_at(design), drive, roles),
                  netlist_metrics(final, drive, roles_of(final))]
         rel = max(check.batched_vs_netlist(m, a, ("rms.seat", "sws"))[0] for a in again)
@@ -278,7 +287,8 @@ def _optimise(task: Mapping[str, Any], t0: float) -> dict[str, Any]:
         "road_class": sc["road_class"], "speed_kmh": float(sc["speed_kmh"]),
         "objective": float(result.objective), "seat_rms": m["rms.seat"], "sws": m["sws"],
         "transmissibility": m["transmissibility"], "feasible": int(result.feasible),
-        "status": _status(result),
+        "status": _status(result), "response": None if response is None else response.reason,
+        "at_bounds": json.dumps(bounds) if (bounds := problem.at_bounds(design)) else None,
         "conserved": conserved_mode(net), "b0": design[B0], "subckt": tnet,
         "passive_seat_rms": ref["rms.seat"], "passive_sws": ref["sws"],
         "passive_transmissibility": ref["transmissibility"],
@@ -313,7 +323,47 @@ def _at(problem, result, design: Mapping[str, float]):
                                                problem.reference)[0]) and bool(m.valid[0])
     return dataclasses.replace(result, design=dict(design), metrics=row, objective=float(J[0]),
                                feasible=feasible,
-                               constraints=problem.objective.margins(row, problem.reference))
+                               constraints=problem.objective.margins(row, problem.reference),
+                               at_bounds=problem.at_bounds(design))
+
+
+def _exactly(problem, result, final, drive):
+    """``result`` at its design re-decided exactly (:func:`isd.search.response.decide`):
+    a provably finite response is evaluated by the one-design path (Bartels–Stewart,
+    refined), whatever the batched evaluator's rounding-level refusal said."""
+    import dataclasses
+
+    import numpy as np
+
+    from isd.search.response import decide
+    from isd.seat.models import netlist_metrics
+    from isd.seat.roles import roles_of
+
+    roles = roles_of(final)
+    outputs = [(name, *_nodes(probe), False) for name, probe in roles.probes.items()]
+    if roles.sws:
+        outputs.append(("sws", roles.sws[0], roles.sws[1], True))
+    decision = decide(final, roles.source, outputs)
+    if not decision.finite:
+        return result, decision
+    m = netlist_metrics(final, drive, roles)
+    if not all(math.isfinite(v) for v in m.values()):
+        return result, dataclasses.replace(decision, finite=None, reason=decision.reason
+                                           + "; yet the one-design path found no finite variance")
+    arrays = {k: np.array([v]) for k, v in m.items()}
+    J = float(problem.objective.value(arrays, problem.reference)[0])
+    feasible = bool(problem.objective.feasible(arrays, problem.reference)[0])
+    return dataclasses.replace(result, metrics=dict(m), objective=J, feasible=feasible,
+                               constraints=problem.objective.margins(m, problem.reference)), \
+        dataclasses.replace(decision, reason=decision.reason + "; evaluated by the one-design "
+                            "path (the batched evaluator refused a mode within rounding of the "
+                            "jω axis)")
+
+
+def _nodes(probe: str) -> tuple[str, str]:
+    """``v(a)`` / ``v(a,b)`` → (a, b) with b = ground for a node voltage."""
+    inner = probe.strip()[2:-1].split(",")
+    return inner[0].strip(), (inner[1].strip() if len(inner) > 1 else "0")
 
 
 def exact_certificate(net, values: Mapping[str, float], tf_of_netlist):
@@ -395,7 +445,8 @@ def conserved_mode(net) -> str | None:
 
 def _status(result) -> str:
     """``feasible``, ``infeasible`` (SWS above the passive seat's), or ``no-response``
-    (no design had a finite stationary response)."""
+    (the optimum has no finite stationary response: proven exactly, see the row's
+    ``response``)."""
     if result.feasible:
         return "feasible"
     if math.isfinite(result.objective):

@@ -37,7 +37,8 @@ import sympy as sp
 
 from isd.synthesis.pr_text import fmt_complex, fmt_num, formula11, json_value
 
-__all__ = ["Condition", "Certificate", "certify", "formula11", "coefficients"]
+__all__ = ["Condition", "Certificate", "certify", "formula11", "coefficients",
+           "strictly_hurwitz"]
 
 _S = sp.Symbol("s")
 _X = sp.Symbol("x")
@@ -220,7 +221,7 @@ def _even_part(a: sp.Poly, b: sp.Poly) -> sp.Poly:
     return ((a * _mirror(b) + _mirror(a) * b) * sp.Rational(1, 2)).set_domain("QQ")
 
 
-def _routh_ok(p: sp.Poly) -> bool:
+def strictly_hurwitz(p: sp.Poly) -> bool:
     """Exact Routh test: True iff p is strictly Hurwitz (all first-column entries
     non-zero with one sign)."""
     c = [Fraction(int(x.p), int(x.q)) for x in map(sp.Rational, p.all_coeffs())]
@@ -258,7 +259,7 @@ def _locate(p: sp.Poly, what: str) -> tuple[str | None, complex | None, list[flo
     """Root location of p: (failure text or None, offending root, ω ≥ 0 of the
     jω-axis roots, all axis roots simple)."""
     a, h = _axis_split(p)
-    if not _routh_ok(h):
+    if not strictly_hurwitz(h):
         r = _max_real_root(h)
         return f"{what} has a root in the right half-plane (s = {_fmt_c(r)})", r, [], True
     c = a.all_coeffs()[::-1]

@@ -1,0 +1,179 @@
+"""Whether a design has a finite stationary response, decided exactly.
+
+The batched evaluator refuses a design whose eigenvalues come within rounding of
+the jω axis (:data:`analog.defaults.ZERO_MODE_TOL`): a mode of damping ratio
+ζ ≈ 1e-10 (a spring–inerter tank beside a stiff spring, barely coupled to the
+damped human) is refused although its response is finite.  "No stationary response"
+must be a proof, so such a design is decided here on exact rationals:
+
+* the nodal polynomial matrix M(s) = s²·C + s·G + Γ of an R/L/C netlist driven by a
+  grounded voltage source (node voltages are velocities in the force–current
+  analogy; C holds the capacitances, G the conductances, Γ the reciprocal
+  inductances), its entries exact sums of the binary element values;
+* det M and, by Cramer's rule, every probe's numerator (and the working space's,
+  divided by s for its integral), each polynomial got exactly by evaluating the
+  determinant in rational arithmetic at integer points and interpolating;
+* per output the reduced denominator d/gcd(n, d) (exact gcd over Q): the response is
+  finite iff every reduced denominator is strictly Hurwitz (exact Routh array,
+  :func:`isd.synthesis.positive_real.strictly_hurwitz`): a pole on or right of the
+  jω axis that an output sees, and only that, makes the variance infinite.
+
+The road's shaping filter is stable and drives the source at every frequency, so
+it changes none of these decisions; a white-noise feedthrough is the batched
+evaluator's structural check (:func:`analog.lyapunov.output_systems`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Sequence
+
+from circuits import elements as el
+
+__all__ = ["Decision", "decide"]
+
+
+@dataclass(frozen=True)
+class Decision:
+    """The exact verdict on a design's stationary response.
+
+    Attributes
+    ----------
+    finite : bool or None
+        True: every output's reduced transfer is strictly stable; False: an output
+        sees a pole on or right of the jω axis; None: not decidable here (an element
+        other than R, L, C, or a source that is not one grounded voltage source).
+    reason : str
+        What was decided, in words (the output and the pole for an infinite one).
+    """
+
+    finite: bool | None
+    reason: str
+
+
+def decide(netlist, source: str, outputs: Sequence[tuple[str, str, str, bool]]) -> Decision:
+    """Decide exactly whether the outputs have finite stationary variances.
+
+    Parameters
+    ----------
+    netlist : Netlist
+        Flattened R/L/C circuit whose input is one grounded voltage source.
+    source : str
+        The input source's name (e.g. ``Vbase base 0``).
+    outputs : sequence of (name, node_a, node_b, integral)
+        v(a) − v(b) (``"0"`` is ground), or its time integral when ``integral`` (the
+        working space [m] from velocities [m/s]).  A rate (acceleration) adds a zero,
+        no pole: it is decided with its velocity.
+    """
+    import sympy as sp
+
+    from isd.synthesis.positive_real import strictly_hurwitz
+
+    src = netlist.element(source)
+    if not isinstance(src, el.VoltageSource) or el.GROUND not in src.nodes:
+        return Decision(None, f"the input {source} is not a grounded voltage source")
+    driven = src.nodes[0] if src.nodes[1] == el.GROUND else src.nodes[1]
+    sign = 1 if src.nodes[1] == el.GROUND else -1
+    nodes = [n for n in netlist.nodes if n != driven]
+    index = {n: i for i, n in enumerate(nodes)}
+    size = len(nodes)
+    # M[i][j] = [Γ, G, C] coefficients (ascending powers of s); column `size` is the driven node
+    M = [[[Fraction(0)] * 3 for _ in range(size + 1)] for _ in range(size)]
+    for e in netlist.elements:
+        if e is src:
+            continue
+        if isinstance(e, el.Resistor):
+            power, value = 1, 1 / Fraction(e.ac_resistance)
+        elif isinstance(e, el.Inductor):
+            power, value = 0, 1 / Fraction(e.value)
+        elif isinstance(e, el.Capacitor):
+            power, value = 2, Fraction(e.value)
+        else:
+            return Decision(None, f"{e.name} is not an R, L or C element")
+        a, b = (index.get(n, size if n == driven else None) for n in e.nodes)
+        for r, c, v in ((a, a, value), (b, b, value), (a, b, -value), (b, a, -value)):
+            if r is not None and r != size and c is not None:
+                M[r][c][power] += v
+    degree = 2 * size
+
+    def at(x: int, column: int | None) -> Fraction:
+        """det M(x), or with ``column`` replaced by the source's right-hand side."""
+        rows = []
+        for i in range(size):
+            row = [sum(c * x ** k for k, c in enumerate(M[i][j])) for j in range(size + 1)]
+            rhs = -sign * row[size]
+            row = row[:size]
+            if column is not None:
+                row[column] = rhs
+            rows.append(row)
+        return _det(rows)
+
+    s = sp.Symbol("s")
+    points = list(range(degree + 1))
+
+    def poly(column: int | None):
+        return sp.Poly(_interpolate(points, [at(x, column) for x in points]), s, domain="QQ")
+
+    den = poly(None)
+    if den.is_zero:
+        return Decision(None, "the circuit is singular (det M(s) ≡ 0)")
+    numerators = {driven: den, el.GROUND: sp.Poly(0, s, domain="QQ")}
+    for name, a, b, _ in outputs:
+        for n in (a, b):
+            if n not in numerators:
+                if n not in index:
+                    return Decision(None, f"output {name}: no node {n}")
+                numerators[n] = poly(index[n])
+    for name, a, b, integral in outputs:
+        num, d = numerators[a] - numerators[b], den
+        if integral:
+            d = den * sp.Poly(s, s, domain="QQ")
+        if num.is_zero:
+            continue
+        reduced = sp.quo(d, sp.gcd(num, d))
+        if not strictly_hurwitz(reduced):
+            axis = sp.gcd(reduced, sp.Poly(reduced.as_expr().subs(s, -s), s, domain="QQ"))
+            roots = [complex(r) for r in sp.Poly(axis, s).nroots()] if axis.degree() > 0 else []
+            where = ("poles on the jω axis at ω = "
+                     + ", ".join(f"{w:.6g}" for w in sorted({abs(r.imag) for r in roots}))
+                     + " rad/s" if roots else "a pole right of the jω axis")
+            return Decision(False, f"{name} sees {where}: no stationary response")
+    return Decision(True, "every output's transfer is strictly stable (exact Routh test)")
+
+
+def _det(rows: list[list[Fraction]]) -> Fraction:
+    """Exact determinant by Gaussian elimination over the rationals."""
+    a = [r[:] for r in rows]
+    n, det = len(a), Fraction(1)
+    for k in range(n):
+        p = next((i for i in range(k, n) if a[i][k] != 0), None)
+        if p is None:
+            return Fraction(0)
+        if p != k:
+            a[k], a[p] = a[p], a[k]
+            det = -det
+        det *= a[k][k]
+        for i in range(k + 1, n):
+            f = a[i][k] / a[k][k]
+            if f:
+                a[i] = [x - f * y for x, y in zip(a[i], a[k])]
+    return det
+
+
+def _interpolate(xs: list[int], ys: list[Fraction]) -> list[Fraction]:
+    """Coefficients (highest power first) of the polynomial through (xs, ys), exactly
+    (Newton's divided differences)."""
+    c = list(ys)
+    n = len(xs)
+    for j in range(1, n):
+        for i in range(n - 1, j - 1, -1):
+            c[i] = (c[i] - c[i - 1]) / (xs[i] - xs[i - j])
+    coeffs = [Fraction(0)] * n  # ascending
+    for i in range(n - 1, -1, -1):  # Horner on the Newton form
+        shifted = [Fraction(0)] + coeffs[:-1]
+        coeffs = [s_ - xs[i] * a for s_, a in zip(shifted, coeffs)]
+        coeffs[0] += c[i]
+    coeffs = coeffs[::-1]
+    while len(coeffs) > 1 and coeffs[0] == 0:
+        coeffs.pop(0)
+    return coeffs
