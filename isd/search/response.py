@@ -24,13 +24,15 @@ evaluator's structural check (:func:`analog.lyapunov.output_systems`).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Sequence
 
 from circuits import elements as el
+from isd.defaults import NETLIST_CHECK_RTOL
 
-__all__ = ["Decision", "decide"]
+__all__ = ["Decision", "check_tolerance", "decide", "reevaluate"]
 
 
 @dataclass(frozen=True)
@@ -139,6 +141,110 @@ def decide(netlist, source: str, outputs: Sequence[tuple[str, str, str, bool]]) 
                      + " rad/s" if roots else "a pole right of the jω axis")
             return Decision(False, f"{name} sees {where}: no stationary response")
     return Decision(True, "every output's transfer is strictly stable (exact Routh test)")
+
+
+def reevaluate(problem, result, final, drive):
+    """An optimum the batched evaluator refused, re-decided exactly (:func:`decide`).
+
+    A provably finite response is evaluated by the one-design path (Bartels–Stewart,
+    refined) whatever the batched evaluator's rounding-level refusal said, and the
+    result gets its metrics, objective and feasibility.
+
+    Parameters
+    ----------
+    problem : isd.design.optimize.Problem
+    result : isd.design.optimize.OptimizationResult
+        At the design to decide.
+    final : Netlist
+        The seat at that design (the stored subcircuit).
+    drive : ShapingFilter
+        The road through the vehicle.
+
+    Returns
+    -------
+    result, decision : OptimizationResult, Decision
+    """
+    import dataclasses
+
+    import numpy as np
+
+    from isd.seat.models import netlist_metrics
+    from isd.seat.roles import roles_of
+
+    roles = roles_of(final)
+    outputs = [(name, *_nodes(probe), False) for name, probe in roles.probes.items()]
+    if roles.sws:
+        outputs.append(("sws", roles.sws[0], roles.sws[1], True))
+    decision = decide(final, roles.source, outputs)
+    if not decision.finite:
+        return result, decision
+    m = netlist_metrics(final, drive, roles)
+    if not all(math.isfinite(v) for v in m.values()):
+        return result, dataclasses.replace(decision, finite=None, reason=decision.reason
+                                           + "; yet the one-design path found no finite variance")
+    arrays = {k: np.array([v]) for k, v in m.items()}
+    J = float(problem.objective.value(arrays, problem.reference)[0])
+    feasible = bool(problem.objective.feasible(arrays, problem.reference)[0])
+    return dataclasses.replace(result, metrics=dict(m), objective=J, feasible=feasible,
+                               constraints=problem.objective.margins(m, problem.reference)), \
+        dataclasses.replace(decision, reason=decision.reason + "; evaluated by the one-design "
+                            "path (the batched evaluator refused a mode within rounding of the "
+                            "jω axis)")
+
+
+def _nodes(probe: str) -> tuple[str, str]:
+    """``v(a)`` / ``v(a,b)`` → (a, b) with b = ground for a node voltage."""
+    inner = probe.strip()[2:-1].split(",")
+    return inner[0].strip(), (inner[1].strip() if len(inner) > 1 else "0")
+
+
+def check_tolerance(net, drive=None, roles=None) -> float:
+    """The re-check tolerance of an optimum: :data:`NETLIST_CHECK_RTOL`, or the conditioning of its
+    stationary variances when that is worse.
+
+    Two estimates, each a property of the design, not of a solver's luck:
+
+    * a mode of damping ratio ζ makes the variance ≈ 1/ζ-sensitive to rounding (its
+      resonance gain), so no solver promises better than ~64·eps/ζ (ζ = 3e-10 was seen
+      on a spring–inerter loop left almost undamped);
+    * the one-design path solves Lyapunov equations by Bartels–Stewart refined once in
+      extended precision (:func:`analog.stochastic.solve_lyapunov`); what a second
+      refinement step still moves (``c X cᵀ``) estimates the error left (4× that is
+      allowed).
+
+    ``drive`` (the road filter) and ``roles`` give the seat probe's and the working
+    space's augmented systems; without them only the first estimate is made.  Modes at
+    s = 0 (a spring loop's relaxed, undriven preload) carry no variance and are left out.
+    """
+    import numpy as np
+
+    from analog.mna import assemble
+    from analog.statespace import state_space
+    from analog.stochastic import augment, relax, solve_lyapunov
+    from circuits import Probe
+    from isd.seat.models import sws_system
+
+    ss = state_space(assemble(net))
+    systems = []
+    if drive is not None and roles is not None and ss.order:
+        rows = ss.system.output_matrix([Probe.from_text(roles.probes["seat"])])
+        systems.append(relax(*augment(ss, roles.source, drive, rows, derivative=True))[:3])
+        if roles.sws:
+            systems.append(sws_system(ss, drive, roles))
+    A = systems[0][0] if systems else ss.A
+    lam = np.linalg.eigvals(A) if A.size else np.zeros(0)
+    mag = np.abs(lam)
+    moving = mag > 1e-9 * mag.max(initial=0.0)
+    zeta = (-lam.real[moving] / mag[moving]).min(initial=1.0)
+    if not zeta > 0:
+        return NETLIST_CHECK_RTOL
+    tol = max(NETLIST_CHECK_RTOL, 64 * np.finfo(float).eps / zeta)
+    for A, B, C in systems:
+        P, X = solve_lyapunov(A, 0.5 * drive.psd * (B @ B.T), refine=2)
+        var = (C @ P @ C.T)[0, 0]
+        if var > 0:  # what a second refinement step still moves; δ in var is δ/2 in the RMS
+            tol = max(tol, 4 * 0.5 * abs((C @ X @ C.T)[0, 0]) / var)
+    return float(tol)
 
 
 def _det(rows: list[list[Fraction]]) -> Fraction:

@@ -218,15 +218,38 @@ def _context(vehicle: str, passive: str, road_class: str, speed_kmh: float):
     return drive, netlist_metrics(seat, drive, roles_of(seat))
 
 
+def problem_of(task: Mapping[str, Any]):
+    """The optimisation problem of a task (:class:`isd.design.optimize.Problem`): the seat
+    with the task's network, the scenario's drive, the passive seat as the reference."""
+    from circuits import parse_string
+    from isd.design.optimize import Constraint, Objective, Problem
+    from isd.design.space import DesignSpace, Variable
+    from isd.seat.roles import roles_of
+
+    sc = task["scenario"]
+    net = parse_expression(task["network"])
+    drive, ref = _context(task["vehicle"], task["passive"], sc["road_class"],
+                          float(sc["speed_kmh"]))
+    variables = [Variable(PREFIX + n, *RANGES[n[0]]) for n in element_names(net)]
+    variables.append(Variable(B0, *B0_RANGE, "linear"))
+    objective = Objective((("rms.seat", 1.0),), (Constraint("sws", 1.0),))
+    # candidates are parsed from their text: nothing is written to disk
+    design_text = render(task["template"], subckt(net), 0.5 * sum(B0_RANGE), element_values(net))
+    seat = parse_string(design_text)
+    space = DesignSpace(seat, drive, [v.name for v in variables], roles_of(seat),
+                        text=design_text)
+    return Problem(space, variables, objective, ref)
+
+
 def _optimise(task: Mapping[str, Any], t0: float) -> dict[str, Any]:
     import numpy as np
 
     from circuits import parse_string
     from isd.design import check
-    from isd.design.optimize import Constraint, Objective, Problem, Settings, polish, pso
-    from isd.design.space import DesignSpace, Variable
+    from isd.design.optimize import Settings, polish, pso
     from isd.ride import comfort_metrics
     from isd.search.regularity import family_regularity
+    from isd.search.response import check_tolerance, reevaluate
     from isd.search.symbolic import mcmillan_degree
     from isd.seat.models import netlist_metrics
     from isd.seat.networks_tf import declared_network_tf
@@ -235,17 +258,8 @@ def _optimise(task: Mapping[str, Any], t0: float) -> dict[str, Any]:
     sc, st = task["scenario"], task["settings"]
     net = parse_expression(task["network"])
     expr, names = expression(net), element_names(net)
-    drive, ref = _context(task["vehicle"], task["passive"], sc["road_class"],
-                          float(sc["speed_kmh"]))
-    variables = [Variable(PREFIX + n, *RANGES[n[0]]) for n in names]
-    variables.append(Variable(B0, *B0_RANGE, "linear"))
-    objective = Objective((("rms.seat", 1.0),), (Constraint("sws", 1.0),))
-    # candidates are parsed from their text: nothing is written to disk
-    design_text = render(task["template"], subckt(net), 0.5 * sum(B0_RANGE), element_values(net))
-    seat = parse_string(design_text)
-    roles = roles_of(seat)
-    space = DesignSpace(seat, drive, [v.name for v in variables], roles, text=design_text)
-    problem = Problem(space, variables, objective, ref)
+    problem = problem_of(task)
+    space, drive, ref, roles = problem.space, problem.space.drive, problem.reference, problem.space.roles
     result = pso(problem, np.random.default_rng(task["seed"]),
                  Settings(int(st["particles"]), int(st["iterations"])), progress=False)
     if st.get("polish", True):
@@ -268,7 +282,7 @@ def _optimise(task: Mapping[str, Any], t0: float) -> dict[str, Any]:
     response = None
     if not (math.isfinite(result.objective) and all(math.isfinite(v) for v in m.values())):
         # the batched evaluator refuses modes within rounding of the jω axis: decide exactly
-        result, response = _exactly(problem, result, final, drive)
+        result, response = reevaluate(problem, result, final, drive)
         m = result.metrics
         if response.finite:  # evaluated by the one-design path: re-check its two netlists
             again = netlist_metrics(space.param.netlist_at(design), drive, roles)
@@ -325,45 +339,6 @@ def _at(problem, result, design: Mapping[str, float]):
                                feasible=feasible,
                                constraints=problem.objective.margins(row, problem.reference),
                                at_bounds=problem.at_bounds(design))
-
-
-def _exactly(problem, result, final, drive):
-    """``result`` at its design re-decided exactly (:func:`isd.search.response.decide`):
-    a provably finite response is evaluated by the one-design path (Bartels–Stewart,
-    refined), whatever the batched evaluator's rounding-level refusal said."""
-    import dataclasses
-
-    import numpy as np
-
-    from isd.search.response import decide
-    from isd.seat.models import netlist_metrics
-    from isd.seat.roles import roles_of
-
-    roles = roles_of(final)
-    outputs = [(name, *_nodes(probe), False) for name, probe in roles.probes.items()]
-    if roles.sws:
-        outputs.append(("sws", roles.sws[0], roles.sws[1], True))
-    decision = decide(final, roles.source, outputs)
-    if not decision.finite:
-        return result, decision
-    m = netlist_metrics(final, drive, roles)
-    if not all(math.isfinite(v) for v in m.values()):
-        return result, dataclasses.replace(decision, finite=None, reason=decision.reason
-                                           + "; yet the one-design path found no finite variance")
-    arrays = {k: np.array([v]) for k, v in m.items()}
-    J = float(problem.objective.value(arrays, problem.reference)[0])
-    feasible = bool(problem.objective.feasible(arrays, problem.reference)[0])
-    return dataclasses.replace(result, metrics=dict(m), objective=J, feasible=feasible,
-                               constraints=problem.objective.margins(m, problem.reference)), \
-        dataclasses.replace(decision, reason=decision.reason + "; evaluated by the one-design "
-                            "path (the batched evaluator refused a mode within rounding of the "
-                            "jω axis)")
-
-
-def _nodes(probe: str) -> tuple[str, str]:
-    """``v(a)`` / ``v(a,b)`` → (a, b) with b = ground for a node voltage."""
-    inner = probe.strip()[2:-1].split(",")
-    return inner[0].strip(), (inner[1].strip() if len(inner) > 1 else "0")
 
 
 def exact_certificate(net, values: Mapping[str, float], tf_of_netlist):
@@ -459,62 +434,13 @@ def _finite(v: float) -> float | None:
     return float(v) if math.isfinite(v) else None
 
 
-def check_tolerance(net, drive=None, roles=None) -> float:
-    """The re-check tolerance of an optimum: :data:`NETLIST_CHECK_RTOL`, or the conditioning of its
-    stationary variances when that is worse.
-
-    Two estimates, each a property of the design, not of a solver's luck:
-
-    * a mode of damping ratio ζ makes the variance ≈ 1/ζ-sensitive to rounding (its
-      resonance gain), so no solver promises better than ~64·eps/ζ (ζ = 3e-10 was seen
-      on a spring–inerter loop left almost undamped);
-    * the one-design path solves Lyapunov equations by Bartels–Stewart refined once in
-      extended precision (:func:`analog.stochastic.solve_lyapunov`); what a second
-      refinement step still moves (``c X cᵀ``) estimates the error left (4× that is
-      allowed).
-
-    ``drive`` (the road filter) and ``roles`` give the seat probe's and the working
-    space's augmented systems; without them only the first estimate is made.  Modes at
-    s = 0 (a spring loop's relaxed, undriven preload) carry no variance and are left out.
-    """
-    import numpy as np
-
-    from analog.mna import assemble
-    from analog.statespace import state_space
-    from analog.stochastic import augment, relax, solve_lyapunov
-    from circuits import Probe
-    from isd.seat.models import sws_system
-
-    ss = state_space(assemble(net))
-    systems = []
-    if drive is not None and roles is not None and ss.order:
-        rows = ss.system.output_matrix([Probe.from_text(roles.probes["seat"])])
-        systems.append(relax(*augment(ss, roles.source, drive, rows, derivative=True))[:3])
-        if roles.sws:
-            systems.append(sws_system(ss, drive, roles))
-    A = systems[0][0] if systems else ss.A
-    lam = np.linalg.eigvals(A) if A.size else np.zeros(0)
-    mag = np.abs(lam)
-    moving = mag > 1e-9 * mag.max(initial=0.0)
-    zeta = (-lam.real[moving] / mag[moving]).min(initial=1.0)
-    if not zeta > 0:
-        return NETLIST_CHECK_RTOL
-    tol = max(NETLIST_CHECK_RTOL, 64 * np.finfo(float).eps / zeta)
-    for A, B, C in systems:
-        P, X = solve_lyapunov(A, 0.5 * drive.psd * (B @ B.T), refine=2)
-        var = (C @ P @ C.T)[0, 0]
-        if var > 0:  # what a second refinement step still moves; δ in var is δ/2 in the RMS
-            tol = max(tol, 4 * 0.5 * abs((C @ X @ C.T)[0, 0]) / var)
-    return float(tol)
-
-
 #: A re-check tolerance above this marks an ill-conditioned optimum (a mode of damping ratio
 #: below ~1.4e-8): its variances cannot be verified to the precision the search promises.
 ILL_CONDITIONED = 1e-6
 
 
 def ill_conditioned(row: Mapping[str, Any]) -> bool:
-    """True when the row's re-check tolerance (:func:`check_tolerance`) exceeds
+    """True when the row's re-check tolerance (:func:`isd.search.response.check_tolerance`) exceeds
     :data:`ILL_CONDITIONED`: an almost undamped mode makes its variances so sensitive to
     rounding that no evaluation is trustworthy beyond that level."""
     tol = row.get("netlist_check_tol")
@@ -523,7 +449,7 @@ def ill_conditioned(row: Mapping[str, Any]) -> bool:
 
 def recheck_passed(row: Mapping[str, Any]) -> bool:
     """True when the one-design re-check of a row's optimum agrees within its tolerance
-    (:func:`check_tolerance`; :data:`NETLIST_CHECK_RTOL` for rows stored without one), or the
+    (:func:`isd.search.response.check_tolerance`; :data:`NETLIST_CHECK_RTOL` for rows stored without one), or the
     optimum has no stationary response to check."""
     rel = row["netlist_check_rel"]
     tol = row.get("netlist_check_tol") or NETLIST_CHECK_RTOL

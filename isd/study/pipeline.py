@@ -87,6 +87,7 @@ class StudyResult:
     optimized_wk: op.OptimizationResult | None = None
     two_way: dict[str, dict] = field(default_factory=dict)
     transfer: dict[str, list[float]] = field(default_factory=dict)
+    relaxed: dict | None = None  # the optimum with its bounds relaxed (relax_bounds)
 
 
 def run(config: StudyConfig = StudyConfig(), progress: bool | None = None) -> StudyResult:
@@ -126,6 +127,10 @@ def run(config: StudyConfig = StudyConfig(), progress: bool | None = None) -> St
     best = op.pso(op.Problem(space, VARIABLES, seat_obj, ref), rng, settings, progress, [paper_design])
     timings["pso"] = time.perf_counter() - t1
     best = op.polish(op.Problem(space, VARIABLES, seat_obj, ref), best)
+    # an optimum on the box's edge is the box's, not the seat's: one more run shows where
+    # it goes with those bounds relaxed (its own seed: the later runs are unchanged)
+    relaxed = relax_bounds(space, best, seat_obj, ref, settings,
+                           np.random.default_rng(config.seed + 2), progress)
     w = config.weights
     paper_obj = op.Objective(formula9_terms(w), tuple(op.Constraint(m, 1.0) for m in FORMULA9_METRICS))
     paper = op.pso(op.Problem(space, VARIABLES, paper_obj, ref), rng, settings, progress, [paper_design])
@@ -177,9 +182,52 @@ def run(config: StudyConfig = StudyConfig(), progress: bool | None = None) -> St
     timings["total"] = time.perf_counter() - t0
     result = StudyResult(config, road, metrics, paper_design, best, paper, tradeoff, psd, sweep,
                          sensitivity, checks, timings, best_wk, two_way,
-                         _transfer(opt_net, roles))
+                         _transfer(opt_net, roles), relaxed)
     enforce(checks)
     return result
+
+
+def relax_bounds(space, best: op.OptimizationResult, objective, ref, settings, rng,
+                 progress=None) -> dict | None:
+    """Re-optimise with the bounds ``best`` sits on relaxed, or None if it sits on none.
+
+    A log-scale bound moves by :data:`isd.defaults.RELAX_FACTOR` (÷ a low, × a high); a
+    linear one by one range width, never below 0 when the range starts at or above 0 (an
+    element value cannot be negative: that bound is physical and stays, with that reason).
+
+    Returns
+    -------
+    dict or None
+        ``at_bounds`` (name → side), ``bounds`` (name → [low, high] of the relaxed run),
+        ``reasons`` (name → why a bound was kept), ``result`` (OptimizationResult).
+    """
+    from isd.defaults import RELAX_FACTOR
+
+    if not best.at_bounds:
+        return None
+    relaxed, bounds, reasons = [], {}, {}
+    for v in VARIABLES:
+        side, low, high = best.at_bounds.get(v.name), v.low, v.high
+        if side == "low" and v.scale == "log":
+            low = v.low / RELAX_FACTOR
+        elif side == "high" and v.scale == "log":
+            high = v.high * RELAX_FACTOR
+        elif side == "low":
+            low = v.low - (v.high - v.low) if v.low < 0 else max(0.0, v.low - (v.high - v.low))
+            if low == v.low:
+                reasons[v.name] = "an element value cannot be negative (passivity)"
+        elif side == "high":
+            high = v.high + (v.high - v.low)
+        if side:
+            bounds[v.name] = [low, high]
+        relaxed.append(Variable(v.name, low, high, v.scale))
+    if len(reasons) == len(best.at_bounds):
+        return {"at_bounds": dict(best.at_bounds), "bounds": bounds, "reasons": reasons,
+                "result": None}
+    problem = op.Problem(space, relaxed, objective, ref)
+    result = op.polish(problem, op.pso(problem, rng, settings, progress, [best.design]))
+    return {"at_bounds": dict(best.at_bounds), "bounds": bounds, "reasons": reasons,
+            "result": result}
 
 
 def enforce(checks: dict[str, float]) -> None:

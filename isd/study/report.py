@@ -9,6 +9,8 @@ import numpy as np
 from circuits.fileio import write_set
 from isd.study.pipeline import (
     PAPER_TABLE5,
+    SPEC,
+    VARIABLES,
     StudyResult,
     improvements,
     paper_recomputed,
@@ -58,7 +60,15 @@ def summary(result: StudyResult) -> dict:
                      "b0": best.design["b0"], "elements": best.design,
                      "network": "c11 || [k11 -- (c33 || (c22 -- b1))]",
                      "feasible": best.feasible, "constraints": best.constraints,
-                     "polish": best.polish}
+                     "polish": best.polish, "at_bounds": dict(best.at_bounds)}
+    if result.relaxed is not None:
+        rx = result.relaxed
+        r = rx["result"]
+        opt["design"]["bounds_relaxed"] = {
+            "bounds": rx["bounds"], "kept": rx["reasons"],
+            **({} if r is None else {"elements": r.design, "rms.seat": r.metrics["rms.seat"],
+                                     "sws": r.metrics["sws"], "feasible": r.feasible,
+                                     "at_bounds": dict(r.at_bounds)})}
     out = {"passive": block("passive"), "paper_isd": block("paper_isd"), "mechatronic": block("mechatronic"),
            "optimized": opt, "conventions": conventions(result), "checks": result.checks,
            "timings_s": result.timings}
@@ -82,6 +92,38 @@ def _block(d: dict) -> dict:
     return {"rms": {p: d["rms"][p] for p in ("seat", "pelvis", "upper_trunk", "viscera", "head", "base")},
             "sws": d["sws"], "transmissibility": d["transmissibility"],
             "wk_rms": d["wk_rms"], "seat_factor_percent": d["seat_factor_percent"]}
+
+
+def _bound_lines(result: StudyResult, units: dict[str, str]) -> list[str]:
+    """What the optimum's bounds did: which variables sit on which bound, and the optimum
+    with those bounds relaxed (or why a bound stays)."""
+    best, rx = result.optimized, result.relaxed
+    if not best.at_bounds:
+        return ["", "Every variable of the optimum lies inside its range (none within "
+                "√ftol of a bound)."]
+    spec = {v.name: v for v in VARIABLES}
+    on = ", ".join(f"{n} = {best.design[n]:.6g} {units.get(n, '')} at its "
+                   f"{'lower' if side == 'low' else 'upper'} bound "
+                   f"({spec[n].low if side == 'low' else spec[n].high:g})"
+                   for n, side in best.at_bounds.items())
+    lines = ["", f"**The optimum sits on its box:** {on} (the ranges of netlists/{SPEC}). "
+             "The seat RMS above is the best within these ranges, not an interior optimum."]
+    seat_p = result.metrics["passive"]["rms"]["seat"]
+    for n, why in rx["reasons"].items():
+        lines.append(f"The bound of {n} stays: {why}.")
+    r = rx["result"]
+    if r is not None:
+        moved = ", ".join(f"{n} ∈ [{lo:.3g}, {hi:.3g}]" for n, (lo, hi) in rx["bounds"].items()
+                          if n not in rx["reasons"])
+        still = ", ".join(f"{n} ({side})" for n, side in r.at_bounds.items()) or "none"
+        lines.append(
+            f"Relaxed ({moved}; one more swarm and polish): seat RMS {r.metrics['rms.seat']:.4f} m/s² "
+            f"(reduction {100 * (1 - r.metrics['rms.seat'] / seat_p):.2f} % against "
+            f"{100 * (1 - best.metrics['rms.seat'] / seat_p):.2f} % in the box), SWS "
+            f"{1e3 * r.metrics['sws']:.3f} mm, feasible: {r.feasible}; "
+            + ", ".join(f"{n} = {r.design[n]:.4g}" for n in rx["bounds"])
+            + f"; still at a bound: {still}.")
+    return lines
 
 
 def headline(result: StudyResult) -> str:
@@ -150,6 +192,7 @@ def markdown(result: StudyResult, files: dict[str, str]) -> str:
     units = {"c11": "N·s/m", "c22": "N·s/m", "c33": "N·s/m", "k11": "N/m", "b1": "kg", "b0": "kg"}
     for n, v in best.design.items():
         lines.append(f"| {n} | {v:.6g} | {units[n]} |")
+    lines += _bound_lines(result, units)
     num = ", ".join(f"{x:.6g}" for x in result.transfer["numerator"])
     den = ", ".join(f"{x:.6g}" for x in result.transfer["denominator"])
     po = result.paper_objective
