@@ -17,6 +17,8 @@ import numpy as np
 import pytest
 
 from analog.immittance import admittance
+from analog.mna import assemble
+from analog.ngspice import run as ngspice_run
 from circuits import parse_file, parse_string
 from isd.ride.road import Road
 from isd.search.cli import main
@@ -350,3 +352,143 @@ def test_cli_run_writes_the_report(tmp_path):
     s = 2j * np.pi * np.logspace(-2, 3, 30)
     np.testing.assert_allclose(np.polyval(got[0], s) / np.polyval(got[1], s),
                                np.polyval(want[0], s) / np.polyval(want[1], s), rtol=1e-9)
+
+
+# --------------------------------------------------------------------------- classification
+#: Designs the batched evaluator refuses (a mode of damping ratio ~1e-9, within its rounding
+#: of the jω axis) although their response is finite: (network, scenario, values).
+LIGHTLY_DAMPED = [
+    ("k ∥ (k + b)", "C72", {"k1": 82791.5939467035, "k2": 131.7549546034203,
+                            "b1": 203.8363063480381, "b0": 190.6404970782366}),
+    ("(k ∥ b) + (k ∥ b)", "C72", {"k1": 148.68513594702554, "b1": 800.3508413195473,
+                                  "k2": 932.1157604677056, "b2": 970.261163495534,
+                                  "b0": 99.90876441407444}),
+]
+
+
+def _task(network, scenario="C72", settings=TINY, seed=7):
+    from isd.search.scenarios import default_scenarios
+    from isd.search.task import inline, make_task, seat_template
+
+    sc = next(s for s in default_scenarios() if s.name == scenario)
+    return make_task(network, sc.to_dict(), seat_template(), inline(NETLISTS / "quarter_car.net"),
+                     inline(NETLISTS / "seat_passive.net"), settings, seed)
+
+
+def _seat_at(task, values):
+    from isd.search.enumerate import parse_expression, subckt
+    from isd.search.task import render
+
+    net = parse_expression(task["network"])
+    return render(task["template"], subckt(net, values={k: v for k, v in values.items()
+                                                        if k != "b0"}), values["b0"])
+
+
+def _ngspice_rms(text: str, drive) -> tuple[float, float]:
+    """Seat RMS acceleration [m/s²] and RMS working space [m] by a frequency integral of
+    ngspice 39's AC transfer base → seat: ∫ |H|²·|F|²·psd df over f ≥ 0, F the road's drive.
+
+    Each pole of damping ratio < 0.01 (from the system's eigenvalues: only where the samples go)
+    gets Simpson grids nested geometrically around it (its half-width g: ±50g in 4000 steps,
+    then decades of 4000 steps out to ≥ 5e4·g), the rest 4000 points per decade; one ``.ac
+    lin`` per piece, each integrated alone.  Halving every step moves the integrals by
+    < 1e-8 on the designs below."""
+    from scipy.integrate import simpson
+
+    from analog.statespace import state_space
+
+    lam = np.linalg.eigvals(state_space(assemble(parse_string(text))).A)
+    light = [(float(abs(z.imag)) / (2 * np.pi), float(-z.real) / (2 * np.pi)) for z in lam
+             if z.imag > 0 and -z.real < 1e-2 * abs(z)]
+    cards = []
+
+    def lin(a, b, n=4001):  # one plot each: integrated on its own, its ends shared
+        cards.append(f".ac lin {n} {a:.17g} {b:.17g}")
+
+    f_lo, f_hi, edges = 1e-4, 1e4, []
+    for fr, g in light:
+        lin(fr - 50 * g, fr + 50 * g)
+        d, reach = 50 * g, min(0.5 * fr, max(0.01 * fr, 5e4 * g))  # ≥ 3 decades of tail
+        while d < reach:
+            e = min(10 * d, reach)
+            lin(fr + d, fr + e)
+            lin(fr - e, fr - d)
+            d = e
+        edges.append((fr - d, fr + d))
+    cuts = [f_lo] + [x for e in sorted(edges) for x in e] + [f_hi]
+    for a, b in zip(cuts[0::2], cuts[1::2]):  # geometric pieces: 4000 points per decade
+        pieces = max(1, int(np.ceil(20 * np.log10(b / a))))
+        ends = a * (b / a) ** (np.arange(pieces + 1) / pieces)
+        ends[-1] = b
+        for lo, hi in zip(ends[:-1], ends[1:]):
+            lin(lo, hi, 201)
+    # no operating point: a loop of springs (inductors) has none, and the circuit is linear
+    body = re.sub(r"^\.ac .*$", "\n".join([".options noopac"] + cards), text, count=1,
+                  flags=re.M)
+    body = re.sub(r"^\.print .*$", "", body, flags=re.M)
+    res = ngspice_run(body)
+    assert len(res.plots) == len(cards)
+    total = np.zeros(2)
+    for p in res.plots:
+        f, h = p["frequency"].real, p["v(seat)"]
+        w = 2 * np.pi * f
+        road = np.abs(drive.transfer(f)) ** 2 * drive.psd
+        acc, sws = np.abs(1j * w * h) ** 2 * road, np.abs((1 - h) / (1j * w)) ** 2 * road
+        total += [simpson(acc, x=f), simpson(sws, x=f)]
+    return float(np.sqrt(total[0])), float(np.sqrt(total[1]))
+
+
+def test_exact_decision_on_closed_forms():
+    from isd.search.response import decide
+
+    lc = "t\nVbase base 0 ac 1\nL1 base a 1\nC1 a 0 1\n"
+    out = [("a", "a", "0", False)]
+    # an undamped L–C the input drives: a pole at ω = 1/√(LC) = 1 rad/s, infinite
+    verdict = decide(parse_string(lc + ".end\n"), "Vbase", out)
+    assert verdict.finite is False and "ω = 1 rad/s" in verdict.reason
+    assert decide(parse_string(lc + "R1 a 0 1e6\n.end\n"), "Vbase", out).finite is True
+    # a tank between two nodes the input always moves alike: undamped but never reached
+    bridge = ("t\nVbase base 0 ac 1\nR1 base a 1\nR2 base b 1\nC1 a 0 1\nC2 b 0 1\n"
+              "L3 a m 1\nC3 m b 1\n.end\n")
+    assert decide(parse_string(bridge), "Vbase", out + [("m", "m", "0", False)]).finite is True
+    # the integral of a velocity with a DC gain drifts: a pole at s = 0
+    rc = parse_string("t\nVbase base 0 ac 1\nR1 base a 1\nC1 a 0 1\n.end\n")
+    assert decide(rc, "Vbase", [("x", "a", "0", True)]).finite is False
+    assert decide(rc, "Vbase", [("x", "base", "a", True)]).finite is True
+
+
+@pytest.mark.ngspice
+@pytest.mark.parametrize("network, scenario, values", LIGHTLY_DAMPED)
+def test_lightly_damped_designs_are_evaluated_not_refused(ngspice, network, scenario, values):
+    from isd.search.response import check_tolerance, reevaluate
+    from isd.search.task import B0, PREFIX, problem_of
+
+    task = _task(network, scenario)
+    problem = problem_of(task)
+    design = {**{PREFIX + k: v for k, v in values.items() if k != "b0"}, B0: values["b0"]}
+    result = op_result_at(problem, design)
+    assert not np.isfinite(result.objective)        # the batched evaluator refuses it
+    text = _seat_at(task, values)
+    final = parse_string(text)
+    result, decision = reevaluate(problem, result, final, problem.space.drive)
+    assert decision.finite is True and "one-design" in decision.reason
+    seat, sws = _ngspice_rms(text, problem.space.drive)
+    tol = check_tolerance(final, problem.space.drive, problem.space.roles)
+    assert result.metrics["rms.seat"] == pytest.approx(seat, rel=tol)
+    assert result.metrics["sws"] == pytest.approx(sws, rel=tol)
+    assert np.isfinite(result.objective)
+
+
+def op_result_at(problem, design):
+    from isd.design.optimize import result_at
+    return result_at(problem, design)
+
+
+@pytest.mark.slow
+def test_a_lightly_damped_optimum_is_stored_with_its_numbers():
+    from isd.search.task import evaluate
+
+    row = evaluate(_task("k ∥ (k + b)", "B36"))["row"]
+    assert row["status"] in ("feasible", "infeasible") and row["seat_rms"] > 0
+    assert row["response"] and "one-design" in row["response"]   # the refused path ran
+    assert row["netlist_check_tol"] > 1e-6                       # ill-conditioned, with numbers

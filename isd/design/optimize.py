@@ -343,6 +343,11 @@ def _result(problem: Problem, x: np.ndarray, history, method: str, t0: float,
                   time.perf_counter() - t0, polish_info, problem.at_bounds(design))
 
 
+def result_at(problem: Problem, design: Mapping[str, float], method: str = "given") -> OptimizationResult:
+    """One design evaluated as a result (its metrics, objective, feasibility, bounds)."""
+    return _result(problem, problem.encode(design), [], method, time.perf_counter())
+
+
 def pso(problem: Problem, rng: np.random.Generator, settings: Settings = Settings(),
         progress: bool | None = None, init: Sequence[Mapping[str, float]] = ()) -> OptimizationResult:
     """The particle swarm of Formula 8; ``init`` seeds particles with known designs."""

@@ -32,7 +32,7 @@ from typing import Sequence
 from circuits import elements as el
 from isd.defaults import NETLIST_CHECK_RTOL
 
-__all__ = ["Decision", "check_tolerance", "decide", "reevaluate"]
+__all__ = ["Decision", "check_tolerance", "decide", "reevaluate", "transfers"]
 
 
 @dataclass(frozen=True)
@@ -71,61 +71,11 @@ def decide(netlist, source: str, outputs: Sequence[tuple[str, str, str, bool]]) 
 
     from isd.synthesis.positive_real import strictly_hurwitz
 
-    src = netlist.element(source)
-    if not isinstance(src, el.VoltageSource) or el.GROUND not in src.nodes:
-        return Decision(None, f"the input {source} is not a grounded voltage source")
-    driven = src.nodes[0] if src.nodes[1] == el.GROUND else src.nodes[1]
-    sign = 1 if src.nodes[1] == el.GROUND else -1
-    nodes = [n for n in netlist.nodes if n != driven]
-    index = {n: i for i, n in enumerate(nodes)}
-    size = len(nodes)
-    # M[i][j] = [Γ, G, C] coefficients (ascending powers of s); column `size` is the driven node
-    M = [[[Fraction(0)] * 3 for _ in range(size + 1)] for _ in range(size)]
-    for e in netlist.elements:
-        if e is src:
-            continue
-        if isinstance(e, el.Resistor):
-            power, value = 1, 1 / Fraction(e.ac_resistance)
-        elif isinstance(e, el.Inductor):
-            power, value = 0, 1 / Fraction(e.value)
-        elif isinstance(e, el.Capacitor):
-            power, value = 2, Fraction(e.value)
-        else:
-            return Decision(None, f"{e.name} is not an R, L or C element")
-        a, b = (index.get(n, size if n == driven else None) for n in e.nodes)
-        for r, c, v in ((a, a, value), (b, b, value), (a, b, -value), (b, a, -value)):
-            if r is not None and r != size and c is not None:
-                M[r][c][power] += v
-    degree = 2 * size
-
-    def at(x: int, column: int | None) -> Fraction:
-        """det M(x), or with ``column`` replaced by the source's right-hand side."""
-        rows = []
-        for i in range(size):
-            row = [sum(c * x ** k for k, c in enumerate(M[i][j])) for j in range(size + 1)]
-            rhs = -sign * row[size]
-            row = row[:size]
-            if column is not None:
-                row[column] = rhs
-            rows.append(row)
-        return _det(rows)
-
-    s = sp.Symbol("s")
-    points = list(range(degree + 1))
-
-    def poly(column: int | None):
-        return sp.Poly(_interpolate(points, [at(x, column) for x in points]), s, domain="QQ")
-
-    den = poly(None)
-    if den.is_zero:
-        return Decision(None, "the circuit is singular (det M(s) ≡ 0)")
-    numerators = {driven: den, el.GROUND: sp.Poly(0, s, domain="QQ")}
-    for name, a, b, _ in outputs:
-        for n in (a, b):
-            if n not in numerators:
-                if n not in index:
-                    return Decision(None, f"output {name}: no node {n}")
-                numerators[n] = poly(index[n])
+    got = transfers(netlist, source, [n for _, a, b, _ in outputs for n in (a, b)])
+    if isinstance(got, str):
+        return Decision(None, got)
+    den, numerators = got
+    s = den.gen
     for name, a, b, integral in outputs:
         num, d = numerators[a] - numerators[b], den
         if integral:
@@ -245,6 +195,79 @@ def check_tolerance(net, drive=None, roles=None) -> float:
         if var > 0:  # what a second refinement step still moves; δ in var is δ/2 in the RMS
             tol = max(tol, 4 * 0.5 * abs((C @ X @ C.T)[0, 0]) / var)
     return float(tol)
+
+
+def transfers(netlist, source: str, nodes_out: Sequence[str]):
+    """Exact transfers source → node velocities: ``(det M, {node: numerator})``, sympy
+    polynomials over Q in ``s`` with v(node)/v(source) = numerator / det M; or a string
+    saying why the netlist is not one this decides (see the module docstring).
+
+    Parameters
+    ----------
+    netlist : Netlist
+        R, L, C elements and the input, a grounded voltage source.
+    source : str
+        The input's name.
+    nodes_out : sequence of str
+        Nodes whose numerators are wanted (the driven node and ground included).
+    """
+    import sympy as sp
+
+    src = netlist.element(source)
+    if not isinstance(src, el.VoltageSource) or el.GROUND not in src.nodes:
+        return f"the input {source} is not a grounded voltage source"
+    driven = src.nodes[0] if src.nodes[1] == el.GROUND else src.nodes[1]
+    sign = 1 if src.nodes[1] == el.GROUND else -1
+    nodes = [n for n in netlist.nodes if n != driven]
+    index = {n: i for i, n in enumerate(nodes)}
+    size = len(nodes)
+    # M[i][j] = [Γ, G, C] coefficients (ascending powers of s); column `size` is the driven node
+    M = [[[Fraction(0)] * 3 for _ in range(size + 1)] for _ in range(size)]
+    for e in netlist.elements:
+        if e is src:
+            continue
+        if isinstance(e, el.Resistor):
+            power, value = 1, 1 / Fraction(e.ac_resistance)
+        elif isinstance(e, el.Inductor):
+            power, value = 0, 1 / Fraction(e.value)
+        elif isinstance(e, el.Capacitor):
+            power, value = 2, Fraction(e.value)
+        else:
+            return f"{e.name} is not an R, L or C element"
+        a, b = (index.get(n, size if n == driven else None) for n in e.nodes)
+        for r, c, v in ((a, a, value), (b, b, value), (a, b, -value), (b, a, -value)):
+            if r is not None and r != size and c is not None:
+                M[r][c][power] += v
+    degree = 2 * size
+
+    def at(x: int, column: int | None) -> Fraction:
+        """det M(x), or with ``column`` replaced by the source's right-hand side."""
+        rows = []
+        for i in range(size):
+            row = [sum(c * x ** k for k, c in enumerate(M[i][j])) for j in range(size + 1)]
+            rhs = -sign * row[size]
+            row = row[:size]
+            if column is not None:
+                row[column] = rhs
+            rows.append(row)
+        return _det(rows)
+
+    s = sp.Symbol("s")
+    points = list(range(degree + 1))
+
+    def poly(column: int | None):
+        return sp.Poly(_interpolate(points, [at(x, column) for x in points]), s, domain="QQ")
+
+    den = poly(None)
+    if den.is_zero:
+        return "the circuit is singular (det M(s) ≡ 0)"
+    numerators = {driven: den, el.GROUND: sp.Poly(0, s, domain="QQ")}
+    for n in nodes_out:
+        if n not in numerators:
+            if n not in index:
+                return f"no node {n}"
+            numerators[n] = poly(index[n])
+    return den, numerators
 
 
 def _det(rows: list[list[Fraction]]) -> Fraction:

@@ -327,18 +327,12 @@ def _at(problem, result, design: Mapping[str, float]):
     """``result`` moved to another design, with its metrics, objective and feasibility."""
     import dataclasses
 
-    import numpy as np
+    from isd.design.optimize import result_at
 
-    x = problem.encode(design)[None, :]
-    J, m = problem.evaluate(x)
-    design = {k: float(v[0]) for k, v in problem.decode(x).items()}  # as evaluated
-    row = m.row(0)
-    feasible = bool(problem.objective.feasible({k: np.array([v]) for k, v in row.items()},
-                                               problem.reference)[0]) and bool(m.valid[0])
-    return dataclasses.replace(result, design=dict(design), metrics=row, objective=float(J[0]),
-                               feasible=feasible,
-                               constraints=problem.objective.margins(row, problem.reference),
-                               at_bounds=problem.at_bounds(design))
+    r = result_at(problem, design)
+    return dataclasses.replace(result, design=r.design, metrics=r.metrics, objective=r.objective,
+                               feasible=r.feasible, constraints=r.constraints,
+                               at_bounds=r.at_bounds)
 
 
 def exact_certificate(net, values: Mapping[str, float], tf_of_netlist):
