@@ -37,7 +37,7 @@ ENV = dict(os.environ, PYTHONPATH=os.pathsep.join(
     OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")  # runs share the cores
 OUTPUTS = ("optimum.json", "optimum.net")
 JSON_KEYS = {"spec", "netlist", "reference", "input", "method", "variables", "objective",
-             "metrics", "constraints", "feasible", "evaluations", "seconds", "polish",
+             "metrics", "constraints", "feasible", "evaluations", "seconds", "polish", "at_bounds",
              "reference_metrics", "checks", "units", "conventions"}
 
 
@@ -246,6 +246,9 @@ def _bad_cases(nl: Path) -> dict[str, tuple[str, list[str]]]:
                                       "low = 0, high = 2e4, scale = \"log\" }"),
                                ["variables.c11.low", "log scale"]),
         "not_a_param": (mutate(base, "c11 = {", "zz9 = {"), ["zz9", "not a global .param"]),
+        # a negative damper is an active element: it would beat every passive design
+        "negative_element_low": (mutate(base, "low = 10, high = 2e4 }", "low = -100, high = 2e4 }"),
+                                 ["key 'variables.c11.low': must be >= 0", "Rc11", "got -100"]),
         "unknown_metric": (mutate(base, '"rms.seat" = 1.0', '"rms.knee" = 1.0'),
                            ["objective", "unknown metric 'rms.knee'"]),
         "constraints_not_array": (
@@ -274,7 +277,7 @@ def bad_runs(nl):
 
 
 BAD = ["unknown_top_key", "negative_speed", "huge_speed", "400_digit_speed", "low_above_high",
-       "log_scale_low_zero", "not_a_param", "unknown_metric", "constraints_not_array",
+       "log_scale_low_zero", "not_a_param", "negative_element_low", "unknown_metric", "constraints_not_array",
        "missing_netlist", "invalid_toml", "netlist_syntax", "netlist_without_input"]
 
 
@@ -391,3 +394,46 @@ def test_failed_netlist_check_exits_3(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err
     assert "check 'batched vs netlist' failed" in err and "Traceback" not in err
     assert not (tmp_path / "out" / "optimum.json").exists()
+
+
+# --------------------------------------------------------------------------- honest optima
+def test_an_optimum_on_its_bound_says_so(nl, tmp_path, capsys):
+    """c11 limited to [5000, 2e4] N·s/m: the seat wants less damping, so the optimum sits on
+    the lower bound, and optimum.json and the table say so (the optimiser's claim checked
+    by the one-design path: J grows into the range, 1 % above the bound)."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text(mutate(spec_text(nl), "low = 10, high = 2e4 }", "low = 5000, high = 2e4 }"))
+    rc, out, err = in_process([spec, "-o", tmp_path / "out"], capsys)
+    assert rc == 0, err
+    data = json.loads((tmp_path / "out" / "optimum.json").read_text())
+    assert data["at_bounds"] == {"c11": "low"} and data["variables"]["c11"] == pytest.approx(5000)
+    assert "at bounds: c11 = 5000 (variables.c11.low)" in out
+    built = load_spec(spec)
+    road = Road.iso("C", 36)
+    drive = vehicle_filter(road, parse_file(built.vehicle))
+    ref = netlist_metrics(parse_file(built.reference), drive)["rms.seat"]
+
+    def seat(c11):
+        net = parse_file(built.netlist, params={**data["variables"], "c11": c11})
+        return netlist_metrics(net, drive)["rms.seat"] / ref
+
+    assert seat(5000.0) < seat(5050.0)
+    assert data["objective"] == pytest.approx(seat(data["variables"]["c11"]), rel=1e-9)
+
+
+def test_a_non_passive_optimum_exits_3(tmp_path, capsys):
+    """A variable of positive range that an expression turns into a negative damper
+    (Rc11 = −1/c11) passes the range check, but the optimum is not passive: exit 3."""
+    net = (NETLISTS / "seat_isd_network.net").read_text()
+    (tmp_path / "neg.net").write_text(mutate(net, "Rc11 base seat {1/c11}", "Rc11 base seat {-1/c11}"))
+    for lib in ("lib",):
+        shutil.copytree(NETLISTS / lib, tmp_path / lib)
+    spec = tmp_path / "s.toml"
+    spec.write_text(f'netlist = "{tmp_path / "neg.net"}"\nreference = "seat_passive.net"\n'
+                    '[input]\nvehicle = "quarter_car.net"\n[variables]\nc11 = { low = 10, high = 2e4 }\n'
+                    '[objective]\nterms = { "rms.seat" = 1.0 }\n'
+                    '[optimizer]\nparticles = 4\niterations = 2\npolish = false\n')
+    rc = main([str(spec), "-o", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert rc == 3 and "not passive" in err and "Rc11 = -" in err, err
+    assert not (tmp_path / "out").exists()

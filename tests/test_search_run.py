@@ -492,3 +492,28 @@ def test_a_lightly_damped_optimum_is_stored_with_its_numbers():
     assert row["status"] in ("feasible", "infeasible") and row["seat_rms"] > 0
     assert row["response"] and "one-design" in row["response"]   # the refused path ran
     assert row["netlist_check_tol"] > 1e-6                       # ill-conditioned, with numbers
+
+
+@pytest.mark.slow
+def test_rows_name_the_variables_at_their_bounds(serial):
+    """The at_bounds column lists exactly the stored values that equal an end of their range
+    (a log range for the elements, linear for b0), to √ftol of the range."""
+    from isd.search.task import B0_RANGE, RANGES
+
+    _, rows = serial
+    seen = 0
+    for row in rows.values():
+        want = {}
+        for name, value in json.loads(row["values"]).items():
+            if name == "b0":
+                low, high = B0_RANGE
+                x = (value - low) / (high - low)
+            else:
+                low, high = RANGES[name[0]]
+                x = np.log(value / low) / np.log(high / low)
+            if x <= 1e-6 or x >= 1 - 1e-6:
+                want["t_" + name] = "low" if x <= 1e-6 else "high"
+        got = json.loads(row["at_bounds"]) if row["at_bounds"] else {}
+        assert got == want, (row["network"], row["values"])
+        seen += bool(got)
+    assert seen  # the tiny swarm leaves some optimum on its box

@@ -279,3 +279,38 @@ def test_out_naming_a_file_says_so(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "is a file, not a directory" in err and "--force" not in err
     assert target.read_text() == "mine"
+
+
+@pytest.mark.slow
+def test_an_optimum_on_its_bounds_is_reported_with_the_bounds_relaxed(run_dir):
+    """summary.json names the variables the optimum sits on (each equal to that bound of
+    netlists/optimize_seat.toml); the report says so and gives the relaxed run, whose
+    seat RMS (checked by ∫|H|²S df of direct MNA solves) is no worse than the boxed one's:
+    it started from the boxed optimum in a larger box."""
+    from isd.ride.road import Road
+    from isd.study.pipeline import VARIABLES
+
+    s = json.loads((run_dir / "summary.json").read_text())
+    d = s["optimized"]["design"]
+    box = {v.name: v for v in VARIABLES}
+    report = (run_dir / "report.md").read_text()
+    for name, side in d["at_bounds"].items():
+        bound = box[name].low if side == "low" else box[name].high
+        assert d["elements"][name] == pytest.approx(bound, rel=1e-5, abs=1e-9), name
+    if not d["at_bounds"]:
+        assert "inside its range" in report and "bounds_relaxed" not in d
+        return
+    assert "The optimum sits on its box" in report
+    relaxed = d["bounds_relaxed"]
+    assert set(relaxed["bounds"]) == set(d["at_bounds"])
+    for name, (low, high) in relaxed["bounds"].items():
+        assert low <= box[name].low and high >= box[name].high
+        assert (low, high) != (box[name].low, box[name].high) or name in relaxed["kept"]
+    if "elements" in relaxed:
+        assert "Relaxed (" in report
+        rms, sws, rel = _oracle("vehicle_seat_isd", Road.iso("C", 36.0).velocity_filter(),
+                                relaxed["elements"])
+        assert relaxed["rms.seat"] == pytest.approx(rms["seat"], rel=rel, abs=0)
+        assert relaxed["sws"] == pytest.approx(sws, rel=rel, abs=0)
+        if relaxed["feasible"]:
+            assert relaxed["rms.seat"] <= s["optimized"]["rms"]["seat"] * (1 + 1e-12)

@@ -123,6 +123,13 @@ def _bound_lines(result: StudyResult, units: dict[str, str]) -> list[str]:
             f"{1e3 * r.metrics['sws']:.3f} mm, feasible: {r.feasible}; "
             + ", ".join(f"{n} = {r.design[n]:.4g}" for n in rx["bounds"])
             + f"; still at a bound: {still}.")
+        limit = [f"{n} → {'0' if side == 'low' else '∞'}" for n, side in r.at_bounds.items()
+                 if best.at_bounds.get(n) == side and n not in rx["reasons"]]
+        if limit:  # it follows the bound a factor RELAX_FACTOR out: a limit, not a value
+            lines.append(f"So the optimum is the limit {', '.join(limit)}: the network degenerates "
+                         "(those elements vanish), and the boxed optimum is within "
+                         f"{100 * abs(r.metrics['rms.seat'] - best.metrics['rms.seat']) / seat_p:.2g} "
+                         "points of seat RMS reduction of it.")
     return lines
 
 
