@@ -13,9 +13,10 @@ seat_rms                  seat RMS acceleration [m/s²] at the optimum
 sws                       suspension working space (RMS) [m]
 transmissibility          rms(seat) / rms(base)
 feasible                  1 when SWS ≤ the passive seat's SWS
-status                    ``feasible``, ``infeasible``, or ``no-response`` (the optimum
+status                    ``feasible``, ``infeasible``, ``no-response`` (the optimum
                           provably has no stationary response: a pole on or right of the
-                          jω axis that an output sees, e.g. no damper at all)
+                          jω axis that an output sees, e.g. no damper at all), or
+                          ``undecided`` (refused, and not decidable exactly: see response)
 conserved                 the network's conserved mode at s = 0 with the seat, or
                           NULL: ``spring-loop`` (an indeterminate preload) or
                           ``inerter-cutset`` (a trapped momentum); such networks are

@@ -301,7 +301,7 @@ def _optimise(task: Mapping[str, Any], t0: float) -> dict[str, Any]:
         "road_class": sc["road_class"], "speed_kmh": float(sc["speed_kmh"]),
         "objective": float(result.objective), "seat_rms": m["rms.seat"], "sws": m["sws"],
         "transmissibility": m["transmissibility"], "feasible": int(result.feasible),
-        "status": _status(result), "response": None if response is None else response.reason,
+        "status": _status(result, response), "response": None if response is None else response.reason,
         "at_bounds": json.dumps(bounds) if (bounds := problem.at_bounds(design)) else None,
         "conserved": conserved_mode(net), "b0": design[B0], "subckt": tnet,
         "passive_seat_rms": ref["rms.seat"], "passive_sws": ref["sws"],
@@ -412,15 +412,15 @@ def conserved_mode(net) -> str | None:
     return walk(net)
 
 
-def _status(result) -> str:
-    """``feasible``, ``infeasible`` (SWS above the passive seat's), or ``no-response``
-    (the optimum has no finite stationary response: proven exactly, see the row's
-    ``response``)."""
+def _status(result, response=None) -> str:
+    """``feasible``, ``infeasible`` (SWS above the passive seat's), ``no-response`` (the
+    optimum has no finite stationary response: proven exactly, see the row's ``response``)
+    or ``undecided`` (refused by the evaluators, and not decidable exactly)."""
     if result.feasible:
         return "feasible"
     if math.isfinite(result.objective):
         return "infeasible"
-    return "no-response"
+    return "no-response" if response is None or response.finite is False else "undecided"
 
 
 def _finite(v: float) -> float | None:
