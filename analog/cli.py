@@ -55,11 +55,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     add_out(parser, metavar="DIR", help="write CSV results (or, with --format raw, a rawfile) "
             "into DIR")
     add_version(parser)
-    parser.add_argument("--method", choices=("auto", "exact", "trap", "gear2", "trbdf2"),
+    parser.add_argument("--method", choices=("auto", "exact", "adaptive", "trap", "gear2", "trbdf2"),
                         default="auto",
-                        help="transient integration: exact discretisation, or a second-order "
-                        "fixed-step integrator on the sparse circuit (default auto: exact up "
-                        "to 400 unknowns per independent block, trbdf2 beyond)")
+                        help="transient integration: exact discretisation, TR-BDF2 under "
+                        "local-error control (adaptive), or a second-order fixed-step "
+                        "integrator on the sparse circuit (default auto: exact up to 400 "
+                        "unknowns per independent block, adaptive beyond)")
     parser.add_argument("--force", action="store_true", help="replace existing output files")
     parser.add_argument("--format", choices=("csv", "raw"), default="csv",
                         help="with --out: one CSV per analysis (default) or one ngspice "
@@ -281,7 +282,7 @@ def _raw_plot(spec, system, args):
 def _note_method(args, res) -> None:
     """Say so when ``auto`` integrated instead of solving exactly."""
     if args.method == "auto" and res.method != "exact":
-        from .transient import TRAN_EXACT_LIMIT
+        from .defaults import TRAN_EXACT_LIMIT, TRAN_LTE_FRACTION
         print(f"note: .tran: a block of more than {TRAN_EXACT_LIMIT} unknowns is beyond the "
-              f"exact solver's dense reduction: integrated by {res.method} (second order, "
-              "L-stable, step min(tstep, tmax)); lower tmax for more accuracy", file=sys.stderr)
+              f"exact solver's dense reduction: integrated by {res.method} TR-BDF2 (local "
+              f"error per step ≤ {TRAN_LTE_FRACTION:g}·reltol of each waveform's range)", file=sys.stderr)

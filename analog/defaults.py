@@ -59,6 +59,12 @@ COMPLEX_STEP = 1e-30
 # --------------------------------------------------------------- SPICE options
 #: ngspice's default relative tolerance (``.options reltol``).
 RELTOL = 1e-3
+#: ngspice's default absolute tolerances of currents [A] and voltages [V] (``abstol``, ``vntol``):
+#: the floors of the transient's local-error test.
+TRAN_ABSTOL, TRAN_VNTOL = 1e-12, 1e-6
+#: The adaptive transient allows each step a local error of TRAN_LTE_FRACTION·reltol of each
+#: unknown's range so far (ngspice allows trtol = 7 times reltol of the value).
+TRAN_LTE_FRACTION = 0.03
 
 # --------------------------------------------------------------- sizes (paths and memory)
 #: Above this many unknowns the matrices are assembled as scipy.sparse CSR.

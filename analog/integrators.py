@@ -109,3 +109,100 @@ def fixed_step(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u: np.ndarray,
         x_prev, x = x, np.asarray(x_new).real
         y[k] = L @ x
     return y
+
+
+#: TR-BDF2's local error (computed minus exact) is ERR_CONST·h³·x''' + O(h⁴), γ = 2 − √2.
+ERR_CONST = (3 * GAMMA ** 2 - 4 * GAMMA + 2) / (12 * (2 - GAMMA))
+#: Deepest halving of a grid interval (a step of 2⁻³⁰ of it is accepted as it is).
+MAX_LEVEL = 30
+
+
+def adaptive_trbdf2(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndarray,
+                    source: Callable[[int, float], np.ndarray], rtol: float,
+                    atol: np.ndarray) -> tuple[np.ndarray, int]:
+    """TR-BDF2 under local-truncation-error control; outputs ``L x`` (K, p) at ``t`` (K,).
+
+    Each grid interval ``[t[k], t[k+1]]`` (output times and source breakpoints are grid
+    points) is crossed in steps ``h = (t[k+1] − t[k])/2ʲ``: a step is rejected and
+    the level ``j`` raised while its estimated error exceeds, in some unknown ``i``,
+    ``rtol·span_i + atol[i]`` (``span_i``: the range of ``x_i`` so far, so the error
+    is a fraction of how far each waveform moves); ``j`` drops by one where the
+    error would still pass at twice the step and the position allows it.  The step
+    sizes are therefore few, and each keeps its factorisation for the whole run.
+
+    The error estimate needs no history (so source corners need no restart): the
+    derivatives ``C x' = B u − G x`` at the step's three points give ``h³ C x'''``
+    and one more solve with the step's matrix turns it into the error of ``x``,
+    damped (as Hosea and Shampine's TR-BDF2 estimate) for modes far beyond ``1/h``.
+
+    Parameters
+    ----------
+    source : callable
+        ``source(k, f)`` → the inputs (m,) at ``t[k] + f·(t[k+1] − t[k])``.
+    rtol : float
+        Local error allowed per step as a fraction of each unknown's range so far.
+    atol : ndarray (n,)
+        Absolute floor per unknown [V or A].
+
+    Returns
+    -------
+    y : ndarray (K, p)
+    steps : int
+        Accepted steps.
+    """
+    G, C, B = system.G, system.C, system.B
+    factor = _factorizer(system)
+    lus: dict[float, Callable] = {}
+    c1, c2 = 1.0 / (GAMMA * (2.0 - GAMMA)), (1.0 - GAMMA) ** 2 / (GAMMA * (2.0 - GAMMA))
+    K = len(t)
+    y = np.empty((K, L.shape[0]))
+    x = np.asarray(x0, dtype=float)
+    lo, hi = x.copy(), x.copy()
+    y[0] = L @ x
+    steps, level, h_prev, F0 = 0, 0, None, None
+    for k in range(K - 1):
+        H = float(t[k + 1] - t[k])
+        if h_prev is not None:
+            # keep the step size that worked across grid intervals of another length
+            level = max(0, math.ceil(math.log2(H / h_prev) - 1e-9))
+        pos = 0
+        if F0 is None:
+            Cx, F0 = C @ x, B @ source(0, 0.0) - G @ x
+        while pos < 1 << level:
+            h = H / (1 << level)
+            key = float(f"{h:.12g}")
+            if key not in lus:
+                lus[key] = factor(C * (1.0 / (_D * h)) + G)
+            lu = lus[key]
+            s = 1.0 / (_D * h)
+            bg = B @ source(k, (pos + GAMMA) / (1 << level))
+            u1 = source(k, (pos + 1) / (1 << level))
+            b1 = B @ u1
+            # trapezoid to t + γh, then BDF2 through x, x_γ, x⁺, both with C/(D·h) + G;
+            # C x' = B u − G x at the new points follows from the stage equations
+            # (no products with G): F_γ = C (x_γ − x)/(D·h) − F0, F⁺ = C x⁺/(D·h) − rhs
+            xg = np.asarray(lu(Cx * s + F0 + bg)).real
+            Cxg = C @ xg
+            hist = (c1 * Cxg - c2 * Cx) * s
+            x1 = np.asarray(lu(b1 + hist)).real
+            Cx1 = C @ x1
+            Fg, F1 = (Cxg - Cx) * s - F0, Cx1 * s - hist
+            est = (2.0 * h * ERR_CONST) * ((F1 - Fg) / (1.0 - GAMMA) - (Fg - F0) / GAMMA)
+            err = np.asarray(lu(est * s)).real
+            ratio = float(np.max(np.abs(err) / (rtol * (hi - lo) + atol)))
+            if ratio > 1.0 and level < MAX_LEVEL:
+                # the error goes as h³: halve as often as that says, at least once
+                up = min(max(1, math.ceil(math.log2(ratio) / 3.0 + 0.1)), MAX_LEVEL - level)
+                level, pos = level + up, pos << up
+                continue
+            x, Cx, F0 = x1, Cx1, F1
+            np.minimum(lo, x, out=lo)
+            np.maximum(hi, x, out=hi)
+            steps += 1
+            pos += 1
+            h_prev = h
+            # twice the step multiplies the error by 8: grow only with a margin of 2 on that
+            if ratio < 1.0 / 16.0 and level > 0 and pos % 2 == 0:
+                level, pos = level - 1, pos // 2
+        y[k + 1] = L @ x
+    return y, steps

@@ -9,7 +9,11 @@ discretisation comes from one matrix exponential of an augmented matrix (Van
 Loan); the recurrence runs per mode as first-order filters when the modal basis
 is well conditioned, and as a direct matrix recurrence otherwise.
 
-``method="trap"`` / ``"gear2"`` are fixed-step trapezoidal and BDF2 integrators
+``method="adaptive"`` integrates the descriptor system by TR-BDF2 with local
+truncation error control (:func:`analog.integrators.adaptive_trbdf2`): what
+``auto`` runs beyond the exact solver's dense limit.
+
+``method="trap"`` / ``"gear2"`` / ``"trbdf2"`` are fixed-step trapezoidal and BDF2 integrators
 on the descriptor system itself, as SPICE uses (for cross-checks and teaching).
 
 Initial state: the DC operating point of the sources at t = 0 (as ngspice
@@ -28,14 +32,22 @@ import scipy.linalg as sla
 from circuits import Netlist, Probe, TranSpec
 from circuits.elements import Capacitor, Inductor, TrNoise
 
-from .defaults import MODAL_COND_LIMIT, SCAN_BLOCK, TRAN_EXACT_LIMIT
+from .defaults import (
+    MODAL_COND_LIMIT,
+    RELTOL,
+    SCAN_BLOCK,
+    TRAN_ABSTOL,
+    TRAN_EXACT_LIMIT,
+    TRAN_LTE_FRACTION,
+    TRAN_VNTOL,
+)
 from .mna import MnaSystem, assemble
 from .op import solve_dc
 from .results import _probe, write_csv_atomic
 from .statespace import StateSpace, state_space
 from .waveforms import ExpTerms, breakpoints, exponential_terms, linear_part
 
-Method = Literal["auto", "exact", "trap", "gear2", "trbdf2"]
+Method = Literal["auto", "exact", "adaptive", "trap", "gear2", "trbdf2"]
 Hold = Literal["foh", "zoh"]
 
 
@@ -185,11 +197,11 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         Time step, stop time [s], ... (default: the netlist's ``.tran`` card).
     probes : sequence of Probe or str, optional
         Outputs (default: ``.print tran`` outputs, else all node voltages).
-    method : {"auto", "exact", "trap", "gear2", "trbdf2"}
-        Exact discretisation of the linear system, or a fixed-step integrator on the
-        descriptor system (:mod:`analog.integrators`).  ``auto`` (default) is
-        ``exact`` while every independent block has at most
-        :data:`TRAN_EXACT_LIMIT` unknowns and ``trbdf2`` (sparse LU) beyond;
+    method : {"auto", "exact", "adaptive", "trap", "gear2", "trbdf2"}
+        Exact discretisation of the linear system, TR-BDF2 under local-error control,
+        or a fixed-step integrator on the descriptor system (:mod:`analog.integrators`).
+        ``auto`` (default) is ``exact`` while every independent block has at most
+        :data:`TRAN_EXACT_LIMIT` unknowns and ``adaptive`` (sparse LU) beyond;
         ``result.method`` says which ran.
     hold : {"foh", "zoh"}
         How inputs vary between internal samples (``exact`` only).
@@ -209,18 +221,21 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
     t, out_idx = time_grid(spec, breaks)
     u_lin, terms = input_parts(system, t, spec, rng)
     u = u_lin if terms is None else u_lin + terms.values(u_lin.shape[1])
-    if method not in ("auto", "exact", "trap", "gear2", "trbdf2"):
-        raise ValueError(f"unknown method {method!r} (known: auto, exact, trap, gear2, trbdf2)")
+    if method not in ("auto", "exact", "adaptive", "trap", "gear2", "trbdf2"):
+        raise ValueError(f"unknown method {method!r} "
+                         "(known: auto, exact, adaptive, trap, gear2, trbdf2)")
     if method == "auto":
         from .blocks import split
         largest = max((len(b.rows) for b in split(system)), default=0)
-        method = "exact" if largest <= TRAN_EXACT_LIMIT else "trbdf2"
+        method = "exact" if largest <= TRAN_EXACT_LIMIT else "adaptive"
     x0 = initial_state(system, u[0], spec.uic)
     if method == "exact":
         # a zero-order hold samples every waveform; the first-order hold is exact for
         # piecewise-linear parts and takes SIN/EXP parts in closed form
         y = _exact(system, L, x0, u, t, hold) if hold == "zoh" or terms is None else \
             _exact(system, L, x0, u_lin, t, hold, terms)
+    elif method == "adaptive":
+        y = _adaptive(system, L, x0, u_lin, terms, t)
     else:
         from .integrators import GAMMA, fixed_step
         u_mid = None
@@ -280,6 +295,30 @@ def _exact(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u: np.ndarray, t: n
             ybT += Dk @ derivs[order][block.inputs]
         yT[rows] += ybT
     return yT.T
+
+
+def _adaptive(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u_lin: np.ndarray,
+              terms: ExpTerms | None, t: np.ndarray) -> np.ndarray:
+    """Outputs at ``t`` by TR-BDF2 under local-error control (:func:`adaptive_trbdf2`),
+    to the tolerances of :mod:`analog.defaults` (``reltol`` tightened by the deck's)."""
+    from .integrators import adaptive_trbdf2
+
+    H = np.diff(t)
+
+    def source(k: int, f: float) -> np.ndarray:
+        # the grid's linear part, plus SIN/EXP parts in closed form
+        u = u_lin[k] + f * (u_lin[k + 1] - u_lin[k]) if f else u_lin[k].copy()
+        if terms is not None:
+            for q, j in enumerate(terms.inputs):
+                u[j] += (terms.amp[q, k] * np.exp(terms.sigma[q] * f * H[k])).real
+        return u
+
+    opt = system.netlist.option
+    reltol = min(float(opt("reltol", RELTOL) or RELTOL), RELTOL)
+    atol = np.full(system.size, float(opt("abstol", TRAN_ABSTOL) or TRAN_ABSTOL))
+    atol[:len(system.nodes)] = float(opt("vntol", TRAN_VNTOL) or TRAN_VNTOL)
+    y, _ = adaptive_trbdf2(system, L, x0, t, source, TRAN_LTE_FRACTION * reltol, atol)
+    return y
 
 
 def _phi(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -67,7 +67,7 @@ def test_sparse_and_dense_integrators_agree_to_rounding():
 
 
 @pytest.mark.slow
-def test_auto_switches_to_trbdf2_beyond_the_limit(monkeypatch):
+def test_auto_switches_to_adaptive_beyond_the_limit(monkeypatch):
     # sections of RC = 0.1 ms: h·max|λ| ≈ 4h/RC = 0.04 at the 1 µs step
     deck = ladder(40, ".tran 1u 2m", r=1e3, c=100e-9)
     probes = ["v(n1)", "v(n3)", "v(n8)"]
@@ -75,13 +75,19 @@ def test_auto_switches_to_trbdf2_beyond_the_limit(monkeypatch):
     assert exact.method == "exact"
     monkeypatch.setattr(transient, "TRAN_EXACT_LIMIT", 20)
     auto = tran(parse_string(deck), probes=probes)
-    assert auto.method == "trbdf2"
+    assert auto.method == "adaptive"
+    # the fixed-step TR-BDF2 is second order: halving h divides its error by 4
+    fixed = tran(parse_string(deck), probes=probes, method="trbdf2")
     spec = parse_string(deck).analyses[0]
-    half = tran(parse_string(deck), dataclasses.replace(spec, tstep=0.5e-6), probes=probes)
+    half = tran(parse_string(deck), dataclasses.replace(spec, tstep=0.5e-6), probes=probes,
+                method="trbdf2")
     for p in probes:
         span = np.ptp(exact[p])
         assert span > 0.01, p
-        err = np.abs(auto[p] - exact[p]).max() / span
+        # local error ≤ 0.03·reltol of the range per step; a decaying ladder does not
+        # accumulate it
+        assert np.abs(auto[p] - exact[p]).max() / span <= 1e-4, p
+        err = np.abs(fixed[p] - exact[p]).max() / span
         err2 = np.abs(half[p][::2] - exact[p]).max() / span
         assert err <= 1e-4 and 3.5 <= err / err2 <= 4.5, (p, err, err2)
 
@@ -119,7 +125,8 @@ C1 out 0 100n
 @pytest.mark.slow
 @pytest.mark.ngspice
 def test_10000_element_transient_agrees_with_ngspice(ngspice):
-    """5000 sections, sparse TR-BDF2 at the 1 µs step against ngspice at reltol 1e-6.
+    """5000 sections, the default (adaptive sparse TR-BDF2, held to the deck's reltol 1e-6)
+    against ngspice at the same tolerances.
 
     Ours is compared at ngspice's own time points through linear interpolation of our
     1 µs grid: its error is ≤ h²·max|v''|/8, ~1e-5 of the range for the 20 µs edges.
@@ -129,7 +136,7 @@ def test_10000_element_transient_agrees_with_ngspice(ngspice):
                      f".tran 1u 600u\n.print tran v(n{n // 10}) v(n{n // 50})")
     ref = run(deck, executable=ngspice, timeout=300).tran
     ours = tran(parse_string(deck))
-    assert ours.method == "trbdf2"
+    assert ours.method == "adaptive"
     for p in (f"v(n{n // 10})", f"v(n{n // 50})"):
         want = ref[p]
         got = np.interp(ref["time"], ours.time, ours[p])
