@@ -168,6 +168,9 @@ def adaptive_trbdf2(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndar
         pos = 0
         if F0 is None:
             Cx, F0 = C @ x, B @ source(0, 0.0) - G @ x
+            # rows without C are constraints (C x' = 0 there): a uic state that violates
+            # them jumps in the first step, which is no truncation error to halve for
+            F0[np.asarray(abs(C).sum(axis=1)).ravel() == 0] = 0.0
         while pos < 1 << level:
             h = H / (1 << level)
             key = float(f"{h:.12g}")

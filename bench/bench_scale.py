@@ -10,7 +10,10 @@ For ``ngspice -b deck`` and ``python -m analog deck --out DIR`` it prints the me
 time of ``REPEAT`` runs (1 for the largest decks), the ratio ours / ngspice and the peak
 resident memory of our process.  ``python -m analog`` chooses its paths itself: sparse LU
 per frequency for these AC sweeps, sparse TR-BDF2 for transients beyond 400 unknowns per
-independent block.  Run:  ``python bench/bench_scale.py [--max 100000]``
+independent block.  Then a 20×20 RLC power grid with decaps (``tests/grids.py``, ≈ 2 300 unknowns, the
+adaptive transient's case) against ngspice at its defaults and at the tight tolerances the
+tests hold it to (``reltol=1e-6``, ``tmax`` 0.5 ps).
+Run:  ``python bench/bench_scale.py [--max 100000]``
 """
 from __future__ import annotations
 
@@ -26,6 +29,9 @@ from pathlib import Path
 from _common import environment
 
 from analog.ngspice import find_ngspice
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from grids import rlc_grid  # noqa: E402
 
 REPEAT = 3
 
@@ -72,8 +78,21 @@ def main() -> int:
                 path.write_text(ladder(n, cards))
                 t_ng, _ = run([ng, "-b", str(path)], tmp, repeat)
                 t_us, rss = run([sys.executable, "-m", "analog", str(path), "--out",
-                                 str(Path(tmp) / "out")], tmp, repeat)
+                                 str(Path(tmp) / "out"), "--force"], tmp, repeat)
                 print(f"{elements:9d} {kind:>8s} {t_ng:12.3f} {t_us:9.3f} {t_us / t_ng:8.2f} {rss:21.0f}")
+        deck, _ = rlc_grid(20)
+        tight, _ = rlc_grid(20, ".options reltol=1e-6 abstol=1e-12 vntol=1e-9", tmax="0.5p")
+        paths = {}
+        for name, text in (("grid", deck), ("grid_tight", tight)):
+            paths[name] = Path(tmp) / f"{name}.cir"
+            paths[name].write_text(text)
+        t_ng, _ = run([ng, "-b", str(paths["grid"])], tmp, REPEAT)
+        t_tight, _ = run([ng, "-b", str(paths["grid_tight"])], tmp, REPEAT)
+        t_us, rss = run([sys.executable, "-m", "analog", str(paths["grid"]), "--out",
+                         str(Path(tmp) / "grid_out"), "--force"], tmp, REPEAT)
+        print(f"20x20 RLC grid, .tran 10p 4n: ngspice {t_ng:.3f} s, ngspice tight {t_tight:.3f} s, "
+              f"ours {t_us:.3f} s ({t_us / t_ng:.2f} x ngspice, {t_us / t_tight:.2f} x tight), "
+              f"peak RSS so far {rss:.0f} MB")
     return 0
 
 
