@@ -60,9 +60,11 @@ def main() -> int:
         runs = {
             "ngspice -b": [ng, "-b", str(path)],
             "ngspice -b -r raw": [ng, "-b", "-r", str(Path(tmp) / "ng.raw"), str(path)],
-            "analog --out (csv)": [py, "-m", "analog", str(path), "--out", str(Path(tmp) / "csv")],
+            # --force: every repeat writes over the previous one's outputs
+            "analog --out (csv)": [py, "-m", "analog", str(path), "--out", str(Path(tmp) / "csv"),
+                                   "--force"],
             "analog --format raw": [py, "-m", "analog", str(path), "--out", str(Path(tmp) / "raw"),
-                                    "--format", "raw"],
+                                    "--format", "raw", "--force"],
             "import floor": [py, "-c", "import numpy, scipy.linalg, scipy.sparse, networkx"],
         }
         times = {name: wall(cmd, tmp) for name, cmd in runs.items()}
