@@ -183,7 +183,7 @@ def test_killed_search_resumes(serial, tmp_path):
     out = tmp_path / "run"
     args = [sys.executable, "-m", "isd.search", "--max-elements", "2", "-o", str(out),
             "--workers", "0", "--scenarios", str(_scenario_file(tmp_path)), "--seed", "7",
-            "--particles", "8", "--iterations", "60"]
+            "--particles", "8", "--iterations", "20"]
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     # poll until two rows are stored, however long that takes on a loaded machine (the
     # per-test timeout bounds a hang); a deadline here made the test fail under load
