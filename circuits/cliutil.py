@@ -65,6 +65,19 @@ def error_text(exc: BaseException) -> str:
     return f"error: {text}"
 
 
+def interrupted(exc: BaseException) -> bool:
+    """Whether a Ctrl-C caused ``exc``: an extension module's initialisation (pybind11,
+    e.g. scipy's HiGHS) turns a KeyboardInterrupt raised inside it into an ImportError
+    whose cause or context is that interrupt."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
 def exit_code(exc: BaseException, codes: Mapping[type, int]) -> int | None:
     """The exit code of ``exc`` by the most specific class of its MRO in ``codes`` (or
     in :data:`BASE_CODES`), or None for an exception no table names (a bug)."""
@@ -109,6 +122,9 @@ def run_command(body: Callable[[], int | None], codes: Mapping[type, int] | None
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return OK
     except Exception as exc:
+        if interrupted(exc):
+            print("error: interrupted", file=err)
+            return INTERRUPTED
         code = exit_code(exc, codes or {})
         if code is None:
             import os

@@ -70,3 +70,16 @@ def test_a_set_interrupted_while_written_leaves_nothing(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         fileio.write_set(tmp_path / "new" / "out", {"a.txt": "a", "sub/b.txt": "b"})
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_import_broken_by_ctrl_c_is_an_interrupt():
+    """pybind11 turns a Ctrl-C during a module's initialisation into ImportError from it:
+    still exit 130, one line."""
+    def body():
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise ImportError("initialization failed") from exc
+    err = io.StringIO()
+    assert run_command(body, EXIT_CODES, err=err) == 130
+    assert err.getvalue() == "error: interrupted\n"

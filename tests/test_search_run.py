@@ -517,3 +517,19 @@ def test_rows_name_the_variables_at_their_bounds(serial):
         assert got == want, (row["network"], row["values"])
         seen += bool(got)
     assert seen  # the tiny swarm leaves some optimum on its box
+
+
+def test_a_task_interrupted_inside_an_import_stops_the_run(monkeypatch):
+    """A Ctrl-C that an extension module's import turned into ImportError is not a failed
+    task (it once failed all 81 tasks of a search with 'type already registered')."""
+    from isd.search import task as task_module
+
+    def interrupted_import(task, t0):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise ImportError("initialization failed") from exc
+
+    monkeypatch.setattr(task_module, "_optimise", interrupted_import)
+    with pytest.raises(KeyboardInterrupt):
+        task_module.evaluate({"network": "c", "scenario": {"name": "C36"}})

@@ -199,6 +199,10 @@ def evaluate(task: Mapping[str, Any]) -> dict[str, Any]:
                                              for w in caught}))
         return {"ok": True, "row": row}
     except Exception as exc:  # reported per task, never a traceback
+        from circuits.cliutil import interrupted
+
+        if interrupted(exc):  # Ctrl-C inside an import: the run stops, the task is not failed
+            raise KeyboardInterrupt from exc
         return {"ok": False, "network": task.get("network"),
                 "scenario": (task.get("scenario") or {}).get("name"),
                 "error": f"{type(exc).__name__}: {exc}", "seconds": time.perf_counter() - t0}
