@@ -97,10 +97,9 @@ def test_series_rlc_matches_its_transfer_function(r):
     assert len(res.zeros) == 1 and abs(res.zeros[0]) <= 1e-9 * abs(want).max()
 
 
-@pytest.mark.ngspice
-@pytest.mark.parametrize("name", sorted(DECKS))
-def test_poles_and_zeros_agree_with_ngspice(name, ngspice):
-    text = DECKS[name]
+def _agrees_with_ngspice(text: str, ngspice: str) -> None:
+    """Our poles and zeros equal ngspice's, counted with multiplicity, to 1e-9 of the
+    largest (ngspice's Muller iteration on the determinant: ~1e-13 on these decks)."""
     res = pz(parse_string(text))
     plot = run(text, executable=ngspice).plot("pz")
     theirs = {"pole": [], "zero": []}
@@ -112,6 +111,12 @@ def test_poles_and_zeros_agree_with_ngspice(name, ngspice):
         if len(want):
             scale = np.abs(want).max()
             np.testing.assert_allclose(as_set(ours), as_set(want), rtol=0, atol=1e-9 * scale)
+
+
+@pytest.mark.ngspice
+@pytest.mark.parametrize("name", sorted(DECKS))
+def test_poles_and_zeros_agree_with_ngspice(name, ngspice):
+    _agrees_with_ngspice(DECKS[name], ngspice)
 
 
 def test_pz_cards_are_checked_and_written():
@@ -256,16 +261,4 @@ L4 n4 0 1m
 @pytest.mark.ngspice
 @pytest.mark.parametrize("name", sorted(LIVE))
 def test_ladders_and_repeated_roots_agree_with_ngspice(name, ngspice):
-    text = LIVE[name]
-    res = pz(parse_string(text))
-    plot = run(text, executable=ngspice).plot("pz")
-    theirs = {"pole": [], "zero": []}
-    for key, v in plot.vectors.items():
-        theirs["pole" if "pole" in key else "zero"].append(complex(v[0]))
-    for kind, ours in (("pole", res.poles), ("zero", res.zeros)):
-        want = np.asarray(theirs[kind], dtype=complex)
-        assert len(ours) == len(want), (kind, ours, want)
-        if len(want):
-            scale = np.abs(want).max()
-            # ngspice's Muller iteration on the determinant: ~1e-13 on these decks
-            np.testing.assert_allclose(as_set(ours), as_set(want), rtol=0, atol=1e-9 * scale)
+    _agrees_with_ngspice(LIVE[name], ngspice)
