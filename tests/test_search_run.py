@@ -455,6 +455,12 @@ def test_exact_decision_on_closed_forms():
     rc = parse_string("t\nVbase base 0 ac 1\nR1 base a 1\nC1 a 0 1\n.end\n")
     assert decide(rc, "Vbase", [("x", "a", "0", True)]).finite is False
     assert decide(rc, "Vbase", [("x", "base", "a", True)]).finite is True
+    # any linear element is decided (the MNA pencil): the L–C tank behind a unity
+    # follower (E) is still undamped
+    follower = ("t\nVbase base 0 ac 1\nE1 d 0 base 0 1\nL1 d a 1\nC1 a 0 1\n")
+    verdict = decide(parse_string(follower + ".end\n"), "Vbase", out)
+    assert verdict.finite is False and "ω = 1 rad/s" in verdict.reason
+    assert decide(parse_string(follower + "R1 a 0 1e6\n.end\n"), "Vbase", out).finite is True
 
 
 @pytest.mark.ngspice

@@ -6,10 +6,9 @@ the jω axis (:data:`analog.defaults.ZERO_MODE_TOL`): a mode of damping ratio
 damped human) is refused although its response is finite.  "No stationary response"
 must be a proof, so such a design is decided here on exact rationals:
 
-* the nodal polynomial matrix M(s) = s²·C + s·G + Γ of an R/L/C netlist driven by a
-  grounded voltage source (node voltages are velocities in the force–current
-  analogy; C holds the capacitances, G the conductances, Γ the reciprocal
-  inductances), its entries exact sums of the binary element values;
+* the netlist's own MNA pencil M(s) = G + s·C (:func:`analog.mna.assemble`, each
+  element stamping itself; the stamped doubles taken as exact rationals), so any
+  linear element is decided, not only R, L and C;
 * det M and, by Cramer's rule, every probe's numerator (and the working space's,
   divided by s for its integral), each polynomial got exactly by evaluating the
   determinant in rational arithmetic at integer points and interpolating;
@@ -29,6 +28,8 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Sequence
 
+import numpy as np
+
 from circuits import elements as el
 from isd.defaults import NETLIST_CHECK_RTOL
 
@@ -43,8 +44,8 @@ class Decision:
     ----------
     finite : bool or None
         True: every output's reduced transfer is strictly stable; False: an output
-        sees a pole on or right of the jω axis; None: not decidable here (an element
-        other than R, L, C, or a source that is not one grounded voltage source).
+        sees a pole on or right of the jω axis; None: not decidable here (no such
+        input source or node, or a pencil singular at every s).
     reason : str
         What was decided, in words (the output and the pole for an infinite one).
     """
@@ -59,7 +60,7 @@ def decide(netlist, source: str, outputs: Sequence[tuple[str, str, str, bool]]) 
     Parameters
     ----------
     netlist : Netlist
-        Flattened R/L/C circuit whose input is one grounded voltage source.
+        A flattened linear circuit.
     source : str
         The input source's name (e.g. ``Vbase base 0``).
     outputs : sequence of (name, node_a, node_b, integral)
@@ -199,69 +200,54 @@ def check_tolerance(net, drive=None, roles=None) -> float:
 
 def transfers(netlist, source: str, nodes_out: Sequence[str]):
     """Exact transfers source → node velocities: ``(det M, {node: numerator})``, sympy
-    polynomials over Q in ``s`` with v(node)/v(source) = numerator / det M; or a string
-    saying why the netlist is not one this decides (see the module docstring).
+    polynomials over Q in ``s`` with v(node)/u(source) = numerator / det M; or a string
+    saying why the netlist is not one this decides.
+
+    M(s) = G + s·C is the netlist's own MNA pencil (:func:`analog.mna.assemble`: every
+    element stamps itself), its stamped doubles taken as exact rationals, so the verdict
+    is about the very system the batched evaluator refused.
 
     Parameters
     ----------
     netlist : Netlist
-        R, L, C elements and the input, a grounded voltage source.
+        Any linear netlist; the input is the independent source ``source``.
     source : str
         The input's name.
     nodes_out : sequence of str
-        Nodes whose numerators are wanted (the driven node and ground included).
+        Nodes whose numerators are wanted (ground included).
     """
     import sympy as sp
 
-    src = netlist.element(source)
-    if not isinstance(src, el.VoltageSource) or el.GROUND not in src.nodes:
-        return f"the input {source} is not a grounded voltage source"
-    driven = src.nodes[0] if src.nodes[1] == el.GROUND else src.nodes[1]
-    sign = 1 if src.nodes[1] == el.GROUND else -1
-    nodes = [n for n in netlist.nodes if n != driven]
-    index = {n: i for i, n in enumerate(nodes)}
-    size = len(nodes)
-    # M[i][j] = [Γ, G, C] coefficients (ascending powers of s); column `size` is the driven node
-    M = [[[Fraction(0)] * 3 for _ in range(size + 1)] for _ in range(size)]
-    for e in netlist.elements:
-        if e is src:
-            continue
-        if isinstance(e, el.Resistor):
-            power, value = 1, 1 / Fraction(e.ac_resistance)
-        elif isinstance(e, el.Inductor):
-            power, value = 0, 1 / Fraction(e.value)
-        elif isinstance(e, el.Capacitor):
-            power, value = 2, Fraction(e.value)
-        else:
-            return f"{e.name} is not an R, L or C element"
-        a, b = (index.get(n, size if n == driven else None) for n in e.nodes)
-        for r, c, v in ((a, a, value), (b, b, value), (a, b, -value), (b, a, -value)):
-            if r is not None and r != size and c is not None:
-                M[r][c][power] += v
-    degree = 2 * size
+    from analog.mna import assemble
 
-    def at(x: int, column: int | None) -> Fraction:
-        """det M(x), or with ``column`` replaced by the source's right-hand side."""
-        rows = []
-        for i in range(size):
-            row = [sum(c * x ** k for k, c in enumerate(M[i][j])) for j in range(size + 1)]
-            rhs = -sign * row[size]
-            row = row[:size]
-            if column is not None:
-                row[column] = rhs
-            rows.append(row)
+    system = assemble(netlist, sparse=False, small_signal=True)
+    if source.lower() not in (x.lower() for x in system.inputs):
+        return f"the input {source} is not an independent source of the netlist"
+    column = [x.lower() for x in system.inputs].index(source.lower())
+    G = [[Fraction(float(x)) for x in row] for row in np.asarray(system.G)]
+    C = [[Fraction(float(x)) for x in row] for row in np.asarray(system.C)]
+    rhs = [Fraction(float(x)) for x in system.B[:, column]]
+    size = len(rhs)
+    index = {n: i for i, n in enumerate(system.nodes)}
+
+    def at(x: int, replaced: int | None) -> Fraction:
+        """det M(x), or with column ``replaced`` replaced by the input column (Cramer)."""
+        rows = [[g + x * c for g, c in zip(G[i], C[i])] for i in range(size)]
+        if replaced is not None:
+            for i in range(size):
+                rows[i][replaced] = rhs[i]
         return _det(rows)
 
     s = sp.Symbol("s")
-    points = list(range(degree + 1))
+    points = list(range(size + 1))  # deg det(G + sC) <= rank C <= size
 
-    def poly(column: int | None):
-        return sp.Poly(_interpolate(points, [at(x, column) for x in points]), s, domain="QQ")
+    def poly(replaced: int | None):
+        return sp.Poly(_interpolate(points, [at(x, replaced) for x in points]), s, domain="QQ")
 
     den = poly(None)
     if den.is_zero:
         return "the circuit is singular (det M(s) ≡ 0)"
-    numerators = {driven: den, el.GROUND: sp.Poly(0, s, domain="QQ")}
+    numerators = {el.GROUND: sp.Poly(0, s, domain="QQ")}
     for n in nodes_out:
         if n not in numerators:
             if n not in index:
