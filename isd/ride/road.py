@@ -20,13 +20,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from analog.stochastic import ShapingFilter
 from isd.defaults import ROAD_CLASS, SPEED_KMH, SPEED_RANGE_KMH
 from isd.validate import Keys
+
+if TYPE_CHECKING:  # pragma: no cover  (scipy loads only when a filter is built)
+    from analog.stochastic import ShapingFilter
 
 #: Geometric class means Gd(n0) [m³] at n0 = 0.1 m⁻¹ (ISO 8608); bounds are ½× and 2×.
 ISO_CLASSES: dict[str, float] = {c: 16e-6 * 4 ** k for k, c in enumerate("ABCDEFGH")}
@@ -160,12 +162,16 @@ class Road:
 
         State z_r; output ż_r = −a·z_r + b·w (it contains the white noise itself).
         """
+        from analog.stochastic import ShapingFilter
+
         a, b = self.coefficients
         return ShapingFilter(np.array([[-a]]), np.array([[b]]), np.array([[-a]]), np.array([[b]]),
                              self.psd_w)
 
     def displacement_filter(self) -> ShapingFilter:
         """White noise → road displacement z_r [m]."""
+        from analog.stochastic import ShapingFilter
+
         a, b = self.coefficients
         return ShapingFilter(np.array([[-a]]), np.array([[b]]), np.array([[1.0]]),
                              np.array([[0.0]]), self.psd_w)
