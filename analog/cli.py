@@ -36,6 +36,8 @@ outputs (with --out DIR), for the outputs listed on the file's .print cards
   DIR/<stem>.pz.csv     kind,re,im,multiplicity      (poles and zeros) [rad/s]
   DIR/<stem>.sens.csv   name,value (DC) or freq,<name>.re,<name>.im,... (AC)
   DIR/<stem>.sp.csv     freq,S_1_1.re,S_1_1.im,...,Y_k_j [S],Z_k_j [Ohm]
+  DIR/<stem>.dc.csv     v-sweep|i-sweep|res-sweep|temp-sweep|param-sweep,<out>,...
+  DIR/<stem>.tf.csv     name,value   (transfer function, input and output impedance [Ohm])
 numbers are written with 17 significant digits. An existing output file is replaced only
 with --force; the outputs appear together, once every analysis has succeeded.
 with --format raw: DIR/<stem>.raw, ngspice's binary rawfile holding every analysis in
@@ -48,7 +50,7 @@ exit codes: 0 ok, 2 bad netlist, 3 singular circuit, 4 cannot write outputs.
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m analog", description="Run the analysis cards (.op .ac .tran .noise .pz .sens .sp) "
+        prog="python -m analog", description="Run the analysis cards (.op .dc .tf .ac .tran .noise .pz .sens .sp) "
         "of a SPICE netlist with the exact linear solver.", epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("file", help="netlist (.net or .cir)")
@@ -94,8 +96,8 @@ def _main(args) -> int:
     if not os.path.isfile(args.file):
         raise BadInput(f"{args.file}: no such file")
     if not netlist.analyses:
-        raise BadInput(f"{args.file}: no analysis card (.op, .ac, .tran, .noise, .pz, .sens "
-                       "or .sp) to run")
+        raise BadInput(f"{args.file}: no analysis card (.op, .dc, .tf, .ac, .tran, .noise, .pz, "
+                       ".sens or .sp) to run")
     stem = os.path.splitext(os.path.basename(args.file))[0]
     if final_dir:
         names = ([f"{stem}.raw"] if args.format == "raw" else
@@ -157,6 +159,9 @@ def _run(spec, system, args, stem: str):
     out = args.out
     if out and args.format == "raw":
         return _raw_plot(spec, system, args)
+    if spec.kind in ("dc", "tf"):
+        from .dc_cli import run_dc_tf
+        return run_dc_tf(spec, system, out, stem, _probes(system, "dc"))
     if spec.kind == "op":
         from .op import op
         res = op(system)
@@ -246,6 +251,9 @@ def _run(spec, system, args, stem: str):
 def _raw_plot(spec, system, args):
     """Every MNA unknown of one analysis, as a rawfile plot."""
     from . import rawfile
+    if spec.kind in ("dc", "tf"):
+        from .dc_cli import raw_dc_tf
+        return raw_dc_tf(spec, system)
     if spec.kind == "op":
         from .op import op
         return rawfile.op_plot(system, op(system).x)

@@ -21,6 +21,7 @@ import scipy.sparse as sp
 
 from circuits import GROUND, Netlist, Probe
 from circuits.elements import Pulse, Source
+from circuits.temperature import DEFAULT_CELSIUS, circuit_temperature
 
 from .defaults import SPARSE_THRESHOLD
 
@@ -29,8 +30,10 @@ class MnaStamper:
     """Collects stamps as COO triplets (local to one :func:`assemble` call)."""
 
     def __init__(self, nodes: Sequence[str], branches: Sequence[str], sources: Sequence[str],
-                 small_signal: bool = False):
+                 small_signal: bool = False, temp: float = DEFAULT_CELSIUS,
+                 tnom: float = DEFAULT_CELSIUS):
         self.small_signal = small_signal
+        self.temp, self.tnom = temp, tnom  # [°C]: the elements' tc1/tc2 and thermal noise
         self.node_index = {n: i for i, n in enumerate(nodes)}
         offset = len(nodes)
         self.branch_index = {b.lower(): offset + i for i, b in enumerate(branches)}
@@ -85,6 +88,8 @@ class MnaSystem:
     small_signal : bool
         Whether G holds the small-signal values (a resistor's ``ac=``) of the AC and
         noise analyses; see :func:`small_signal_system`.
+    temp, tnom : float
+        The circuit temperature and the nominal one [°C] it was stamped at.
     """
 
     G: np.ndarray | sp.csr_matrix
@@ -96,6 +101,8 @@ class MnaSystem:
     noise_sources: tuple[tuple[int | None, int | None, float, str], ...]
     netlist: Netlist = field(repr=False)
     small_signal: bool = False
+    temp: float = DEFAULT_CELSIUS
+    tnom: float = DEFAULT_CELSIUS
 
     @property
     def size(self) -> int:
@@ -192,7 +199,8 @@ class MnaSystem:
         return u
 
 
-def assemble(netlist: Netlist, sparse: bool | None = None, small_signal: bool = False) -> MnaSystem:
+def assemble(netlist: Netlist, sparse: bool | None = None, small_signal: bool = False,
+             temp: float | None = None) -> MnaSystem:
     """Assemble the MNA descriptor system of a netlist.
 
     Parameters
@@ -205,11 +213,16 @@ def assemble(netlist: Netlist, sparse: bool | None = None, small_signal: bool = 
     small_signal : bool
         Stamp the small-signal matrices of the AC and noise analyses (a resistor's
         ``ac=`` value) instead of the DC/transient ones.
+    temp : float, optional
+        Circuit temperature [°C]; by default the netlist's (``.temp``, ``.options temp=``,
+        else 27 °C; :func:`circuits.temperature.circuit_temperature`).
     """
     nodes = netlist.nodes
     branches = tuple(e.name for e in netlist.elements if e.n_branches)
     sources = tuple(e.name for e in netlist.elements if isinstance(e, Source))
-    st = MnaStamper(nodes, branches, sources, small_signal)
+    own_temp, tnom = circuit_temperature(netlist)
+    temp = own_temp if temp is None else temp
+    st = MnaStamper(nodes, branches, sources, small_signal, temp, tnom)
     for e in netlist.elements:
         e.stamp(st)
     n, m = len(nodes) + len(branches), len(sources)
@@ -228,7 +241,7 @@ def assemble(netlist: Netlist, sparse: bool | None = None, small_signal: bool = 
     for r, c, v in st.b:
         B[r, c] += v
     return MnaSystem(build(st.g), build(st.c), B, tuple(nodes), branches, sources,
-                     tuple(st.noise), netlist, small_signal)
+                     tuple(st.noise), netlist, small_signal, temp, tnom)
 
 
 def small_signal_system(system: MnaSystem) -> MnaSystem:
@@ -237,4 +250,4 @@ def small_signal_system(system: MnaSystem) -> MnaSystem:
     if system.small_signal or not any(getattr(e, "ac", None) is not None
                                       for e in system.netlist.elements):
         return system
-    return assemble(system.netlist, sparse=system.is_sparse, small_signal=True)
+    return assemble(system.netlist, sparse=system.is_sparse, small_signal=True, temp=system.temp)

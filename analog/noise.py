@@ -1,7 +1,8 @@
 """Small-signal noise analysis (``.noise``): resistor thermal noise, as ngspice.
 
 Each resistor contributes a current noise of one-sided PSD ``4kT/R`` [A²/Hz]
-at T = 300.15 K (ngspice's default 27 °C).  The output noise PSD is
+at the circuit temperature T (``.temp``/``.options temp=``, plus the resistor's ``dtemp``;
+ngspice's default 27 °C = 300.15 K), R its DC resistance at that temperature.  The output noise PSD is
 ``Σ_k |Z_k(jω)|²·4kT/R_k`` where ``Z_k`` is the transfer impedance from the
 k-th noise current to the output voltage, obtained for all k at once from one
 adjoint solve per frequency.  Results are spectral densities as ngspice prints

@@ -32,7 +32,7 @@ __all__ = ["Plot", "PLOT_KINDS", "read_raw", "to_raw", "ac_plot", "noise_plot", 
 PLOT_KINDS = {"ac analysis": "ac", "transient analysis": "tran", "operating point": "op",
               "noise spectral density curves": "noise", "integrated noise": "noise_total",
               "dc transfer characteristic": "dc", "pole-zero analysis": "pz",
-              "sensitivity analysis": "sens", "sp analysis": "sp"}
+              "sensitivity analysis": "sens", "sp analysis": "sp", "transfer function": "tf"}
 
 
 @dataclass(frozen=True, eq=False)

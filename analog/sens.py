@@ -109,7 +109,8 @@ def _stamp_derivative(system: MnaSystem, e: el.Element, small_signal: bool
     parameter)."""
     h = COMPLEX_STEP * max(abs(e.value), 1e-300)
     # only the element's own stamp moves: a coupling keeps its mutual inductance (as ngspice)
-    st = MnaStamper(system.nodes, system.branches, system.inputs, small_signal)
+    st = MnaStamper(system.nodes, system.branches, system.inputs, small_signal, system.temp,
+                    system.tnom)
     dataclasses.replace(e, value=e.value + 1j * h).stamp(st)
     entries = [(r, c, np.imag(v) / h, 0.0) for r, c, v in st.g]
     entries += [(r, c, 0.0, np.imag(v) / h) for r, c, v in st.c]

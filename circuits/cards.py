@@ -156,7 +156,7 @@ def build_element(tokens: list[Token], name: str, nodes_of: Callable[[list[Token
             nodes = nodes_of(tokens[1:3])
             value, expr = scope.value(tokens[3], f"{cls.__name__.lower()} value")
             extra = key_values(tokens[4:], scope, tokens[0].text)
-            allowed = {"ic"} if letter in "lc" else set(el.Resistor.options)
+            allowed = set(cls.options)  # instance parameters of each kind
             for key, (_, _, tok) in extra.items():
                 if key not in allowed:
                     scope.fail(tok.loc, f"unsupported parameter '{key}' for {tokens[0].text}"

@@ -23,7 +23,7 @@ MAX_POINTS = 10_000_000
 #: Options that must be numbers (ngspice reads them as such).
 NUMERIC_OPTIONS = ("seed", "reltol", "abstol", "vntol", "gmin", "temp", "tnom", "itl1", "itl2",
                    "itl4", "trtol", "chgtol", "pivtol", "pivrel")
-PRINT_ANALYSES = ("ac", "tran", "noise", "op", "dc", "pz", "sens", "sp")
+PRINT_ANALYSES = ("ac", "tran", "noise", "op", "dc", "pz", "sens", "sp", "tf")
 _PROBE_HEADS = {f"{q}{m}": (q, m) for q in "vi" for m in ("", "m", "p", "r", "i", "db")}
 
 
@@ -214,7 +214,7 @@ def _print(tokens: list[Token], scope: Scope) -> PrintSpec | None:
                    f"got '{tokens[1].text}'")
     outputs: list[Probe] = []
     i = 2
-    if kind in ("pz", "sens", "sp"):
+    if kind in ("pz", "sens", "sp", "tf"):
         # every pole, zero, sensitivity or port parameter is printed and written anyway
         if not (len(tokens) == 3 and tokens[2].lower == "all"):
             scope.sink.warning(tokens[2].loc, f"{tokens[0].text} {kind}: the {kind} analysis "

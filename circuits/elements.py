@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from typing import ClassVar, Protocol
 
 from .errors import SourceLoc
+from .temperature import KELVIN, stamper_temperatures, tc_factor
 
 GROUND = "0"
 
@@ -40,6 +41,9 @@ class Stamper(Protocol):
     #: True while stamping the small-signal (AC, noise) matrices, where an element may
     #: differ from its DC stamp (a resistor's ``ac=``); False for DC and transient.
     small_signal: bool
+    #: TEMP and TNOM [°C] (:mod:`circuits.temperature`; absent: 27 °C each).
+    temp: float
+    tnom: float
 
     def add_g(self, row: int | None, col: int | None, value: float) -> None:
         """Add ``value`` to the conductance/incidence matrix ``G``."""
@@ -209,11 +213,10 @@ class TwoTerminal(Element):
 class Resistor(TwoTerminal):
     """``R<name> n1 n2 value [ac=R] [m=M] [tc1=T1] [tc2=T2] [dtemp=dT] [noisy=0|1]`` [Ω].
 
-    As ngspice 39: the resistance at the instance temperature is
-    ``value·(1 + tc1·ΔT + tc2·ΔT²)/m`` with ``ΔT = dtemp`` [K] (the circuit runs at its
-    nominal temperature); ``ac=`` is the resistance of the small-signal (AC, noise)
-    analyses, scaled the same way, while DC and transient use ``value``; the thermal
-    noise is that of the DC resistance at ``T + dtemp``, none with ``noisy=0``.
+    As ngspice 39: the resistance at TEMP is ``value·(1 + tc1·ΔT + tc2·ΔT²)/m``, ``ΔT =
+    TEMP + dtemp − TNOM`` [K] (:mod:`circuits.temperature`); ``ac=`` is that of the AC and
+    noise analyses, scaled the same way (DC and transient use ``value``); the thermal
+    noise is that of the DC resistance at ``TEMP + dtemp``, none with ``noisy=0``.
     """
 
     ac: float | None = None
@@ -227,45 +230,53 @@ class Resistor(TwoTerminal):
     unit: ClassVar[str] = "Ohm"
     description: ClassVar[str] = ("resistor  R<name> n1 n2 value[Ohm] [ac=Ohm] [m=] [tc1=1/K] "
                                   "[tc2=1/K^2] [dtemp=K] [noisy=0|1]")
-    #: instance parameters accepted on the card
     options: ClassVar[tuple[str, ...]] = ("ac", "m", "tc1", "tc2", "dtemp", "noisy")
 
-    def _factor(self) -> float:
-        return (1.0 + self.tc1 * self.dtemp + self.tc2 * self.dtemp ** 2) / self.m
+    def _factor(self, delta: float = 0.0) -> float:
+        return tc_factor(self.tc1, self.tc2, delta + self.dtemp) / self.m
 
     @property
     def resistance(self) -> float:
-        """DC (and transient) resistance [Ω] at the instance temperature."""
+        """DC (and transient) resistance [Ω] at TEMP = TNOM (plus ``dtemp``)."""
         return self.value * self._factor()
 
     @property
     def ac_resistance(self) -> float:
-        """Small-signal resistance [Ω]: ``ac=`` if given, else :attr:`resistance`."""
+        """Small-signal resistance [Ω] at TEMP = TNOM: ``ac=`` if given, else :attr:`resistance`."""
         return self.resistance if self.ac is None else self.ac * self._factor()
 
     def stamp(self, s: Stamper) -> None:
         a, b = s.node(self.nodes[0]), s.node(self.nodes[1])
-        g_dc = 1.0 / self.resistance
-        g = 1.0 / self.ac_resistance if getattr(s, "small_signal", False) else g_dc
+        temp, delta = stamper_temperatures(s)
+        factor = self._factor(delta)
+        g_dc = 1.0 / (self.value * factor)
+        small = getattr(s, "small_signal", False) and self.ac is not None
+        g = 1.0 / (self.ac * factor) if small else g_dc
         s.add_g(a, a, g)
         s.add_g(b, b, g)
         s.add_g(a, b, -g)
         s.add_g(b, a, -g)
         if self.noisy:
-            s.add_noise(a, b, 4.0 * BOLTZMANN * (NOISE_TEMPERATURE + self.dtemp) * g_dc, self.name)
+            s.add_noise(a, b, 4.0 * BOLTZMANN * (temp + KELVIN + self.dtemp) * g_dc, self.name)
 
 
 @dataclass(frozen=True)
 class Capacitor(TwoTerminal):
+    """``C<name> n1 n2 value [ic=V] [tc1=] [tc2=] [dtemp=]`` [F], scaled as a resistor."""
+
     ic: float | None = None
+    tc1: float = 0.0
+    tc2: float = 0.0
+    dtemp: float = 0.0
 
     letter: ClassVar[str] = "c"
     unit: ClassVar[str] = "F"
-    description: ClassVar[str] = "capacitor C<name> n1 n2 value[F] [ic=V]"
+    description: ClassVar[str] = "capacitor C<name> n1 n2 value[F] [ic=V] [tc1=1/K] [tc2=1/K^2] [dtemp=K]"
+    options: ClassVar[tuple[str, ...]] = ("ic", "tc1", "tc2", "dtemp")
 
     def stamp(self, s: Stamper) -> None:
         a, b = s.node(self.nodes[0]), s.node(self.nodes[1])
-        c = self.value
+        c = self.value * tc_factor(self.tc1, self.tc2, stamper_temperatures(s)[1] + self.dtemp)
         s.add_c(a, a, c)
         s.add_c(b, b, c)
         s.add_c(a, b, -c)
@@ -274,17 +285,24 @@ class Capacitor(TwoTerminal):
 
 @dataclass(frozen=True)
 class Inductor(TwoTerminal):
+    """``L<name> n1 n2 value [ic=A] [tc1=] [tc2=] [dtemp=]`` [H], scaled as a resistor."""
+
     ic: float | None = None
+    tc1: float = 0.0
+    tc2: float = 0.0
+    dtemp: float = 0.0
 
     letter: ClassVar[str] = "l"
     unit: ClassVar[str] = "H"
     n_branches: ClassVar[int] = 1
-    description: ClassVar[str] = "inductor  L<name> n1 n2 value[H] [ic=A]"
+    description: ClassVar[str] = "inductor  L<name> n1 n2 value[H] [ic=A] [tc1=1/K] [tc2=1/K^2] [dtemp=K]"
+    options: ClassVar[tuple[str, ...]] = ("ic", "tc1", "tc2", "dtemp")
 
     def stamp(self, s: Stamper) -> None:
         a, b, k = s.node(self.nodes[0]), s.node(self.nodes[1]), s.branch(self.name)
         _incidence(s, a, b, k)
-        s.add_c(k, k, -self.value)  # v_a - v_b - L di/dt = 0
+        ind = self.value * tc_factor(self.tc1, self.tc2, stamper_temperatures(s)[1] + self.dtemp)
+        s.add_c(k, k, -ind)  # v_a - v_b - L di/dt = 0
 
 
 @dataclass(frozen=True)
@@ -472,7 +490,6 @@ def _incidence(s: Stamper, a: int | None, b: int | None, k: int) -> None:
 
 
 BOLTZMANN = 1.380649e-23  # J/K (exact, SI 2019)
-NOISE_TEMPERATURE = 300.15  # K, ngspice's default circuit temperature (27 °C)
 
 #: The element library as data: SPICE letter → class.  The parser, the writers and
 #: ``--help`` all read this table.

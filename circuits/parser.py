@@ -15,6 +15,7 @@ from .cards import CardError, Scope, build_element
 from .consistency import check_outputs, cross_check
 from .directives import PrintSpec
 from .dotcards import build_directive, print_output_tokens
+from .dotcards_dc import build_dc_card, resolve_sweeps
 from .errors import DiagnosticSink, SourceLoc
 from .expr import ExprError
 from .lexer import Card, Source, Token, card_text, lex_file, lex_text, strip_comment
@@ -22,7 +23,7 @@ from .netlist import Instance, Netlist, Param, SubcktDef
 from .params import ParamDef, ParamTable, param_defs
 
 SUPPORTED_CARDS = (".param", ".subckt", ".ends", ".include", ".ac", ".tran", ".noise", ".op",
-                   ".pz", ".sens", ".sp", ".print", ".plot", ".options", ".title", ".end",
+                   ".pz", ".sens", ".sp", ".dc", ".tf", ".temp", ".print", ".plot", ".options", ".title", ".end",
                    ".global",
                    ".save/.probe (accepted; outputs come from .print)",
                    ".meas (accepted, not evaluated)", ".control/.endc (skipped)")
@@ -32,6 +33,7 @@ UNSUPPORTED_LETTERS = {
     "w": "current switch", "t": "transmission line", "o": "lossy line", "u": "RC line",
     "y": "transmission line", "p": "coupled line", "n": "OSDI device",
 }
+_DC_CARDS = (".dc", ".tf", ".temp")  # circuits.dotcards_dc
 MAX_DEPTH = 50  # subcircuit nesting levels
 MAX_INSTANCES = 100_000  # guards against exponentially expanding hierarchies
 
@@ -220,11 +222,12 @@ class _Builder:
     def _dot(self, card: Card, path: str, scope: Scope) -> None:
         head = card.head
         if head in (".ac", ".tran", ".noise", ".op", ".pz", ".sens", ".sp", ".print", ".plot",
-                    ".options", ".option", ".opt"):
+                    ".options", ".option", ".opt") + _DC_CARDS:
             if path:
                 self.sink.error(card.loc, f"{head} inside a .subckt is not supported")
                 return
-            spec = build_directive(list(card.tokens), scope)
+            build = build_dc_card if head in _DC_CARDS else build_directive
+            spec = build(list(card.tokens), scope)
             if spec is not None:
                 self.directives.append((head, spec))
                 if isinstance(spec, PrintSpec):
@@ -392,9 +395,13 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
         b.card(card, "", lambda n: n, lambda n: n, table, ())
     elements = cross_check(b.elements, sink, b.tokens)
     analyses = tuple(s for h, s in b.directives
-                     if h in (".ac", ".tran", ".noise", ".op", ".pz", ".sens", ".sp"))
+                     if h in (".ac", ".tran", ".noise", ".op", ".pz", ".sens", ".sp", ".dc", ".tf"))
+    analyses = resolve_sweeps(analyses, elements, set(table.values), sink)
     prints = tuple(s for h, s in b.directives if h in (".print", ".plot"))
-    options = tuple(kv for h, s in b.directives if h.startswith(".opt") for kv in s)
+    # .temp after every .options temp=: it wins wherever it stands (ngspice 39, live)
+    options = tuple(kv for h, s in b.directives if h.startswith(".opt") or h == ".temp"
+                    for kv in s if h != ".temp") + tuple(
+                        kv for h, s in b.directives if h == ".temp" for kv in s)
     prints = check_outputs(elements, analyses, prints, sink, b.output_locs)
     if not elements and not sink.errors and not subckts:
         sink.warning(source.title_loc, "the netlist has no elements")

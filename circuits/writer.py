@@ -118,9 +118,9 @@ def _spice_card(e: el.Element, exprs: bool) -> str:
         return f"{e.name} {nodes} {e.control} {value}"
     ic = getattr(e, "ic", None)
     extra = f" ic={number_text(ic)}" if ic is not None else ""
-    if isinstance(e, el.Resistor):  # instance parameters that differ from their defaults
+    if isinstance(e, (el.Resistor, el.Capacitor, el.Inductor)):  # those not at their defaults
         defaults = {f.name: f.default for f in dc_fields(e)}
-        for key in el.Resistor.options:
+        for key in (k for k in type(e).options if k != "ic"):
             v = getattr(e, key)
             if v != defaults[key]:
                 extra += f" {key}={int(v) if isinstance(v, bool) else number_text(v)}"
@@ -153,6 +153,8 @@ def analysis_card(spec: AcSpec | TranSpec | NoiseSpec | OpSpec) -> str:
         return f".sens {spec.output.text}{tail}"
     if isinstance(spec, PzSpec):
         return f".pz {spec.in_p} {spec.in_n} {spec.out_p} {spec.out_n} {spec.input} {spec.which}"
+    if spec.kind in ("dc", "tf"):  # circuits.dotcards_dc
+        return spec.card()
     raise TypeError(f"not an analysis spec: {spec!r}")
 
 
@@ -168,8 +170,9 @@ def _directives(netlist: Netlist, ngspice: bool) -> list[str]:
     lines = [analysis_card(a) for a in netlist.analyses]
     prints, saved = [], {}
     for p in netlist.prints:
-        if ngspice and p.analysis in ("op", "dc"):
-            continue  # no .dc sweep here; ngspice prints the operating point by itself
+        if ngspice and (p.analysis == "op" or p.analysis == "dc" and not any(
+                a.kind == "dc" for a in netlist.analyses)):
+            continue  # ngspice prints the operating point by itself
         if ngspice and p.analysis == "noise":
             if ".print noise all" not in prints:
                 prints.append(".print noise all")  # the only form ngspice 39 -b accepts

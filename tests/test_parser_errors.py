@@ -58,7 +58,7 @@ CASES = [
     ("G1 a 0 b«", r"too few fields: expected G1 n\+ n- nc\+ nc- gain"),
     ("R1 a b 1 «tc=1", r"unsupported parameter 'tc' for R1"),
     ("R1 a b 1 «ic=1", r"unsupported parameter 'ic' for R1"),
-    ("L1 a b 1 «foo=2", r"unsupported parameter 'foo' for L1 \(supported: ic\)"),
+    ("L1 a b 1 «foo=2", r"unsupported parameter 'foo' for L1 \(supported: dtemp, ic, tc1, tc2\)"),
     ("C1 a b 1 «ic", r"expected key=value in C1, got 'ic'"),
     ("R1 a «( 1", r"expected a node name, got '\('"),
     ("E1 a 0 b 0 2 «3", r"only the linear form 'E1 n\+ n- nc\+ nc- gain'"),

@@ -1,0 +1,43 @@
+"""What ``python -m analog`` does with ``.dc`` and ``.tf`` cards: the summary, the CSV or
+the rawfile plot (kept apart from :mod:`analog.cli`, which dispatches here)."""
+from __future__ import annotations
+
+import os
+
+
+def run_dc_tf(spec, system, out: str | None, stem: str, probes) -> None:
+    """Print the summary of a ``.dc`` or ``.tf`` card, or write ``<stem>.dc.csv`` /
+    ``<stem>.tf.csv`` into ``out``."""
+    if spec.kind == "tf":
+        from .tf import tf
+        res = tf(system, spec)
+        if out:
+            res.to_csv(os.path.join(out, f"{stem}.tf.csv"))
+        else:
+            print(f".tf  {spec.output.text} from {spec.source}")
+            for line in res.lines():
+                print(f"  {line}")
+        return
+    from .dc import dc
+    res = dc(system, spec)
+    if out:
+        res.to_csv(os.path.join(out, f"{stem}.dc.csv"), probes)
+        return
+    inner = spec.sweeps[0]
+    tail = (f" x {spec.sweeps[1].name} {res.outer[0]:g} .. {res.outer[-1]:g}"
+            if res.outer is not None else "")
+    print(f".dc  {inner.name} {res.sweep[0]:g} .. {res.sweep[-1]:g}{tail} "
+          f"({len(res.sweep)} points, {res.scale})")
+    for p in probes:
+        v = res[p]
+        print(f"  {p.text:<20s} min {v.min(): .6g}  max {v.max(): .6g}  first {v[0]: .6g}  "
+              f"last {v[-1]: .6g}")
+
+
+def raw_dc_tf(spec, system):
+    """The rawfile plot of a ``.dc`` or ``.tf`` card (as ngspice 39 writes it)."""
+    if spec.kind == "tf":
+        from .tf import tf, tf_plot
+        return tf_plot(tf(system, spec))
+    from .dc import dc, dc_plot
+    return dc_plot(dc(system, spec))
