@@ -206,6 +206,9 @@ def test_cli_writes_dc_and_tf_csv(tmp_path, capsys):
     assert head[0] == "v-sweep,v(b),i(vs),i(v1)" and len(head) == 46
     rows = (tmp_path / "o" / "d.tf.csv").read_text().splitlines()
     assert rows[1].startswith("transfer_function,") and rows[3].startswith("output_impedance_at_v(b),")
+    assert main([str(path), "--out", str(tmp_path / "r"), "--format", "raw"]) == 0
+    plots = read_raw(tmp_path / "r" / "d.raw")
+    assert [p.kind for p in plots] == ["dc", "tf"] and plots[1].name == "Transfer Function"
     assert main([str(path)]) == 0
     out = capsys.readouterr().out
     assert "(45 points, v-sweep)" in out and "i1#input_impedance = " in out
