@@ -46,7 +46,8 @@ def cross_check(elements: list[el.Element], sink: DiagnosticSink,
                 sink.error(at(e, 2), f"{e.name}: couples '{e.inductors[0]}' with itself")
                 continue
             e = dataclasses.replace(e, inductors=(inds[0].name, inds[1].name),
-                                    inductances=(inds[0].value, inds[1].value))
+                                    inductances=(inds[0].value, inds[1].value),
+                                    tcs=tuple((i.tc1, i.tc2, i.dtemp) for i in inds))
         out.append(e)
     return out
 

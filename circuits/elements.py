@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from typing import ClassVar, Protocol
 
 from .errors import SourceLoc
-from .temperature import KELVIN, stamper_temperatures, tc_factor
+from .temperature import KELVIN, stamper_temperatures, tc_factor, tc_product
 
 GROUND = "0"
 
@@ -307,19 +307,20 @@ class Inductor(TwoTerminal):
 
 @dataclass(frozen=True)
 class Mutual(Element):
-    """``K<name> L1 L2 k``: coupling coefficient 0 < k ≤ 1, M = k·√(L1·L2)."""
+    """``K<name> L1 L2 k``: 0 < k ≤ 1, M = k·√(L1·L2) at TEMP (each L's ``tcs`` tc1, tc2, dtemp)."""
 
     inductors: tuple[str, str] = ("", "")
     value: float = 0.0
     inductances: tuple[float, float] = (0.0, 0.0)
     expr: str | None = field(default=None, compare=False)
+    tcs: tuple[tuple[float, float, float], ...] = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
     letter: ClassVar[str] = "k"
     unit: ClassVar[str] = ""
     description: ClassVar[str] = "coupling  K<name> L1 L2 k (0 < k <= 1)"
 
     def stamp(self, s: Stamper) -> None:
-        m = self.value * (self.inductances[0] * self.inductances[1]) ** 0.5
+        m = self.value * tc_product(self.inductances, self.tcs, stamper_temperatures(s)[1]) ** 0.5
         k1, k2 = s.branch(self.inductors[0]), s.branch(self.inductors[1])
         s.add_c(k1, k2, -m)
         s.add_c(k2, k1, -m)
@@ -487,7 +488,6 @@ def _incidence(s: Stamper, a: int | None, b: int | None, k: int) -> None:
     s.add_g(b, k, -1.0)
     s.add_g(k, a, 1.0)
     s.add_g(k, b, -1.0)
-
 
 BOLTZMANN = 1.380649e-23  # J/K (exact, SI 2019)
 

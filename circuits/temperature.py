@@ -19,6 +19,16 @@ def tc_factor(tc1: float, tc2: float, delta: float) -> float:
     return 1.0 + tc1 * delta + tc2 * delta * delta
 
 
+def tc_product(values, tcs, delta: float):
+    """``∏ value·(1 + tc1·(ΔT + dtemp) + tc2·(ΔT + dtemp)²)`` over ``values`` and their
+    ``(tc1, tc2, dtemp)`` in ``tcs``: e.g. L1·L2 of a coupling at ``ΔT`` [K] above TNOM
+    (ngspice 39 couples the inductances at TEMP, checked live).  Arrays broadcast."""
+    out = 1.0
+    for v, (tc1, tc2, dtemp) in zip(values, tcs):
+        out = out * v * tc_factor(tc1, tc2, delta + dtemp)
+    return out
+
+
 def circuit_temperature(netlist) -> tuple[float, float]:
     """``(TEMP, TNOM)`` [°C] of a netlist: its ``.temp`` card, else ``.options temp=``; its
     ``.options tnom=``; 27 °C each by default (the parser orders ``.temp`` after every
