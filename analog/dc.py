@@ -5,7 +5,10 @@ nominal value: ``tc1``/``tc2``/``m`` still apply, as ngspice 39 does, checked li
 circuit temperature ``TEMP`` [°C] or a global ``.param`` (the netlist re-evaluated at each
 value).  A source sweep changes only the right-hand side: the circuit is solved once for
 the other sources and once per swept source, and every point is the exact superposition.
-A resistor, ``TEMP`` or ``.param`` value is a new circuit, assembled and solved for it.
+A resistor, ``TEMP`` or ``.param`` value changes a few stamps: one factorisation of the
+nominal circuit and a low-rank (Woodbury, for one resistor Sherman–Morrison) update per
+value (:mod:`analog.dc_update`); a ``.param`` that reaches more than element values
+re-parses the netlist at each value.
 
 The points of ``start stop incr`` are ngspice's (dctrcurv.c): the value is *accumulated*,
 ``v += incr``, and counts while it is at most :data:`~circuits.dotcards_dc.END_TOLERANCE`
@@ -67,6 +70,10 @@ class DcResult:
         (``param-sweep`` for a ``.param``).
     system : MnaSystem
         The circuit at its own values (the rows of ``x``).
+    fresh : tuple of int
+        The values of a resistor, ``TEMP`` or ``.param`` sweep (indices into their distinct
+        values, in sweep order) solved by a fresh factorisation rather than the low-rank
+        update of the nominal one: ill-conditioned for it (:mod:`analog.dc_update`).
     """
 
     sweep: np.ndarray
@@ -74,6 +81,7 @@ class DcResult:
     x: np.ndarray
     scale: str
     system: MnaSystem = field(repr=False)
+    fresh: tuple[int, ...] = ()
 
     def __getitem__(self, probe: Probe | str) -> np.ndarray:
         """``v(a)``, ``v(a,b)`` or ``i(X)`` at every point (real float64 [V or A])."""
@@ -154,26 +162,38 @@ def dc(circuit: Netlist | MnaSystem, spec: DcSpec | None = None, *,
     others = [k for k, s in enumerate(spec.sweeps) if s.kind not in ("v", "i")]
     x = np.empty((len(sweep), system.size))
     configs = np.column_stack([columns[k] for k in others]) if others else np.zeros((len(sweep), 0))
-    for key in dict.fromkeys(map(tuple, configs.tolist())):
+    keys = list(dict.fromkeys(map(tuple, configs.tolist())))
+    names = [spec.sweeps[k].name for k in sources]
+    changes = None
+    if others:
+        from .dc_update import DcUpdate, point_changes
+        changes = point_changes(system, [spec.sweeps[k] for k in others], keys, text)
+    if changes is not None:
+        # one factorisation, a low-rank update per point (analog.dc_update)
+        update = DcUpdate(system, changes[0], _columns(system, names))
+    for n, key in enumerate(keys):
         at = np.flatnonzero((configs == np.array(key)).all(axis=1)) if others else \
             np.arange(len(sweep))
-        sysk = _system_at(system, {spec.sweeps[k]: v for k, v in zip(others, key)}, text)
-        x[at] = _superpose(sysk, [spec.sweeps[k].name for k in sources],
-                           [columns[k][at] for k in sources])
-    return DcResult(sweep, outer, x, inner.scale, system)
+        if changes is not None:
+            X = update.solve(*changes[1][n])
+        else:
+            sysk = _system_at(system, {spec.sweeps[k]: v for k, v in zip(others, key)}, text)
+            rhs = _columns(sysk, names)
+            X = np.column_stack([solve_dc(sysk, rhs[:, j].copy(), "dc")
+                                 for j in range(rhs.shape[1])])
+        x[at] = X[:, 0] + sum((columns[k][at][:, None] * X[:, 1 + i][None, :]
+                               for i, k in enumerate(sources)), np.zeros((len(at), 1)))
+    fresh = tuple(update.fresh) if changes is not None else tuple(range(len(keys) * bool(others)))
+    return DcResult(sweep, outer, x, inner.scale, system, fresh)
 
 
-def _superpose(system: MnaSystem, names: list[str], values: list[np.ndarray]) -> np.ndarray:
-    """Solutions (P, n) with the sources ``names`` at ``values`` (each (P,)) and every other
-    source at its DC value: one solve for the rest, one per swept source."""
+def _columns(system: MnaSystem, names: list[str]) -> np.ndarray:
+    """Right-hand sides (n, 1 + len(names)): every source at its DC value but those of
+    ``names`` (zero), then a unit one of each of ``names``: a point is their superposition."""
     u = system.dc_vector()
     index = [[s.lower() for s in system.inputs].index(n) for n in names]
     u[index] = 0.0
-    x = np.broadcast_to(solve_dc(system, system.B @ u, "dc"),
-                        (len(values[0]) if values else 1, system.size)).copy()
-    for j, v in zip(index, values):
-        x += v[:, None] * solve_dc(system, system.B[:, j], "dc")[None, :]
-    return x
+    return np.column_stack([system.B @ u] + [system.B[:, j] for j in index])
 
 
 def _system_at(system: MnaSystem, values: dict[DcSweep, float], text: str | None) -> MnaSystem:

@@ -30,6 +30,13 @@ STRUCTURE_TOL = 1e-9
 COND_LIMIT = 1e12
 #: A design joins a reduction plan built on another design only below this condition number.
 JOIN_COND = 1e6
+#: A ``.dc`` sweep point solved by a low-rank update of the nominal factorisation
+#: (:mod:`analog.dc_update`) loses 1/ρ of its digits, ρ = σ_min(S)/(1 + ‖M Y_J‖): below
+#: this ρ (rounding amplified past eps/ρ ≈ 2e-10) the point gets a fresh factorisation.
+DC_UPDATE_MIN_RHO = 1e-6
+#: More changed rows and columns than this and each point is a fresh factorisation (the
+#: update's s × s SVD per point then costs more than a sparse LU).
+DC_UPDATE_MAX_RANK = 64
 #: A DC right-hand side with |ℓᵀ b| below RELAX_TOL × ‖b‖ (‖ℓ‖ = 1) does not drive
 #: the null direction (the relaxed operating point).
 RELAX_TOL = 1e-9
