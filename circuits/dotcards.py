@@ -214,7 +214,10 @@ def _print(tokens: list[Token], scope: Scope) -> PrintSpec | None:
                    f"got '{tokens[1].text}'")
     outputs: list[Probe] = []
     i = 2
-    if kind in ("pz", "sens", "sp", "tf"):
+    if kind == "tf":
+        _tf_print_warnings(tokens, scope.sink)
+        return PrintSpec(kind, (), loc=tokens[0].loc)
+    if kind in ("pz", "sens", "sp"):
         # every pole, zero, sensitivity or port parameter is printed and written anyway
         if not (len(tokens) == 3 and tokens[2].lower == "all"):
             scope.sink.warning(tokens[2].loc, f"{tokens[0].text} {kind}: the {kind} analysis "
@@ -238,11 +241,42 @@ def _print(tokens: list[Token], scope: Scope) -> PrintSpec | None:
     return PrintSpec(kind, tuple(outputs), loc=tokens[0].loc)
 
 
+#: How the names of ``.tf``'s three results begin or end (ngspice 39's tfanal.c).
+TF_RESULT_NAMES = ("transfer_function", "#input_impedance", "output_impedance_at_",
+                   "#output_impedance")
+
+
+def _tf_print_warnings(tokens: list[Token], sink) -> None:
+    """``.print tf OUT…``, as ngspice 39 (checked live): it prints its three results
+    whatever the card says, a table of them for ``all``, and ignores an output that is not
+    one of them ("can't parse 'b': ignored" for ``v(b)``).  Here ``.tf`` always prints and
+    writes all three; ``all`` and the results' own names pass silently, anything else is
+    ignored with a located warning."""
+    i = 2
+    while i < len(tokens):
+        start, text = tokens[i], tokens[i].lower
+        i += 1
+        if i < len(tokens) and tokens[i].text == "(":  # v(a,b), output_impedance_at_v(b)
+            while i < len(tokens) and tokens[i].text != ")":
+                text += tokens[i].lower
+                i += 1
+            text += ")" if i < len(tokens) else ""
+            i += 1
+        if text == "all" or any(text.startswith(n) or n in text for n in TF_RESULT_NAMES):
+            continue
+        sink.warning(start.loc, f".print tf {text}: not a result of .tf (transfer_function, "
+                     "<src>#input_impedance, output_impedance_at_v(...) or "
+                     "<vx>#output_impedance); ignored, as ngspice 39 does: .tf prints and "
+                     "writes all three (write .print tf all)")
+
+
 def print_output_tokens(tokens: list[Token], scope: Scope) -> list[Token]:
     """The first token of each output of a well-formed ``.print`` card, in order
     (for messages that point at one output)."""
     out: list[Token] = []
     i = 2
+    if len(tokens) > 1 and tokens[1].lower in ("pz", "sens", "sp", "tf"):
+        return out  # their outputs are not probes (see _print)
     while i < len(tokens):
         out.append(tokens[i])
         if tokens[i].lower == "all":  # stands for onoise and inoise (see _print)
