@@ -103,9 +103,13 @@ def vector_type(name: str) -> str:
 
 
 def unknown_vectors(system: MnaSystem, x: np.ndarray) -> list[tuple[str, str, np.ndarray]]:
-    """``v(node)`` and ``i(branch)`` vectors of MNA solutions ``x`` (points, unknowns)."""
+    """``v(node)`` and ``i(branch)`` vectors of MNA solutions ``x`` (points, unknowns), the
+    branches in ngspice 39's order (:mod:`analog.raw_order`)."""
+    from .raw_order import ngspice_branch_order
+
     out = [(f"v({n.lower()})", "voltage", x[:, system.node_row(n)]) for n in system.nodes]
-    out += [(f"i({b.lower()})", "current", x[:, system.branch_row(b)]) for b in system.branches]
+    out += [(f"i({b.lower()})", "current", x[:, system.branch_row(b)])
+            for b in ngspice_branch_order(system.netlist, system.branches)]
     return out
 
 

@@ -46,8 +46,8 @@ def test_nested_source_sweep_matches_ngspice(ngspice):
         np.testing.assert_allclose(res[p], ref[p], rtol=RTOL, atol=1e-18)
     # our rawfile plot reads back with ngspice's names and types
     plot = read_raw(to_raw("t", [dc_plot(res)]))[0]
-    # (ngspice lists its V sources' branches in reverse order: the set is what matches)
-    assert plot.name == "DC transfer characteristic" and set(plot.vectors) == set(ref.vectors)
+    # in ngspice's order too (its V sources' branches in reverse: analog.raw_order)
+    assert plot.name == "DC transfer characteristic" and list(plot.vectors) == list(ref.vectors)
     assert plot.types["v(v-sweep)"] == "voltage"
 
 
