@@ -120,8 +120,8 @@ class BatchAssembler:
                 mat[r, c] += v
 
     def _stamper(self) -> _BatchStamper:
-        t = self.template
-        return _BatchStamper(t.nodes, t.branches, t.inputs)
+        t = self.template  # at the netlist's TEMP/TNOM: every design follows tc1/tc2
+        return _BatchStamper(t.nodes, t.branches, t.inputs, temp=t.temp, tnom=t.tnom)
 
     def __call__(self, elements: Sequence[Element] | None = None, designs: int | None = None
                  ) -> BatchSystem:
