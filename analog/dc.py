@@ -72,8 +72,8 @@ class DcResult:
         The circuit at its own values (the rows of ``x``).
     fresh : tuple of int
         The values of a resistor, ``TEMP`` or ``.param`` sweep (indices into their distinct
-        values, in sweep order) solved by a fresh factorisation rather than the low-rank
-        update of the nominal one: ill-conditioned for it (:mod:`analog.dc_update`).
+        values, in sweep order) ill-conditioned for the low-rank update of the nominal
+        factorisation, and so solved by a fresh one (:mod:`analog.dc_update`).
     """
 
     sweep: np.ndarray
@@ -183,8 +183,8 @@ def dc(circuit: Netlist | MnaSystem, spec: DcSpec | None = None, *,
                                  for j in range(rhs.shape[1])])
         x[at] = X[:, 0] + sum((columns[k][at][:, None] * X[:, 1 + i][None, :]
                                for i, k in enumerate(sources)), np.zeros((len(at), 1)))
-    fresh = tuple(update.fresh) if changes is not None else tuple(range(len(keys) * bool(others)))
-    return DcResult(sweep, outer, x, inner.scale, system, fresh)
+    return DcResult(sweep, outer, x, inner.scale, system,
+                    tuple(update.fresh) if changes is not None else ())
 
 
 def _columns(system: MnaSystem, names: list[str]) -> np.ndarray:

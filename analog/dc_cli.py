@@ -28,6 +28,9 @@ def run_dc_tf(spec, system, out: str | None, stem: str, probes) -> None:
             if res.outer is not None else "")
     print(f".dc  {inner.name} {res.sweep[0]:g} .. {res.sweep[-1]:g}{tail} "
           f"({len(res.sweep)} points, {res.scale})")
+    if res.fresh:
+        print(f"  note: {len(res.fresh)} sweep value(s) ill-conditioned for the low-rank update "
+              "(|1 + Δg·uᵀG⁻¹u| small against its terms) were solved by a fresh factorisation")
     for p in probes:
         v = res[p]
         print(f"  {p.text:<20s} min {v.min(): .6g}  max {v.max(): .6g}  first {v[0]: .6g}  "

@@ -69,8 +69,9 @@ class DcUpdate:
     Attributes
     ----------
     fresh : list of int
-        The calls (in order, from 0) that got a fresh factorisation: ill-conditioned for
-        the update, or every call when ``G₀`` is singular or too many rows change.
+        The calls (in order, from 0) ill-conditioned for the update, which got a fresh
+        factorisation (every call does, unlisted, when ``G₀`` is singular or more than
+        :data:`~analog.defaults.DC_UPDATE_MAX_RANK` rows change).
     """
 
     def __init__(self, system: MnaSystem, nominal: Sequence[Element], rhs: np.ndarray):
@@ -130,7 +131,7 @@ class DcUpdate:
             # the Frobenius norm bounds ‖M Y_J‖₂ from above: never accepts more
             if sv[-1] >= DC_UPDATE_MIN_RHO * (1.0 + np.linalg.norm(MY)):
                 return self.Z - self.Y @ np.linalg.solve(S, M @ self.Z[self.J])
-        self.fresh.append(call)
+            self.fresh.append(call)
         return self._fresh(triplets)
 
     def _fresh(self, triplets) -> np.ndarray:

@@ -42,10 +42,19 @@ R3 b 0 1k
 """
 
 
-def test_param_sweep_is_an_update_without_reparsing():
-    """Two resistors follow rv (a rank-two update); v(b) = 2·(2rv‖1k)/(rv + 2rv‖1k)."""
-    res = dc(parse_string(PARAM), text=PARAM)
-    assert res.fresh == ()  # a re-parse would be a fresh solve at every value
+def test_param_sweep_is_an_update_without_reparsing(monkeypatch):
+    """Two resistors follow rv (a rank-two update); v(b) = 2·(2rv‖1k)/(rv + 2rv‖1k).  The
+    netlist is parsed once more (Parametric's check), not once per value."""
+    import circuits
+    import circuits.parametric as parametric
+
+    net = parse_string(PARAM)
+    calls = []
+    for module in (circuits, parametric):  # the re-parse path, and Parametric's check
+        monkeypatch.setattr(module, "parse_string",
+                            lambda *a, **k: calls.append(1) or parse_string(*a, **k))
+    res = dc(net, text=PARAM)
+    assert len(calls) == 1 and len(res.sweep) == 5 and res.fresh == ()
     rv = res.sweep
     par = 2 * rv * 1e3 / (2 * rv + 1e3)
     np.testing.assert_allclose(res["v(b)"], 2 * par / (rv + par), rtol=1e-13)
@@ -69,7 +78,7 @@ def test_sparse_resistor_and_temp_sweeps_match_ngspice(ngspice, monkeypatch, car
     monkeypatch.setattr(dc_update, "DC_UPDATE_MAX_RANK", rank)
     ref = ng.run(deck).plot("dc")
     res = dc(parse_string(deck))
-    assert res.system.is_sparse and (len(res.fresh) == 0) == (rank > 0)
+    assert res.system.is_sparse and res.fresh == ()  # a ladder is well conditioned
     for p in ("v(n1)", "v(n7)", "v(n52)", "v(n499)", "i(v1)"):
         # a ladder of 500 stages: κ(G) ≈ 1e4, the values agree to rounding of that
         np.testing.assert_allclose(res[p], ref[p], rtol=1e-11, atol=1e-300)
