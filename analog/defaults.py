@@ -34,8 +34,9 @@ JOIN_COND = 1e6
 #: (:mod:`analog.dc_update`) loses 1/ρ of its digits, ρ = σ_min(S)/(1 + ‖M Y_J‖): below
 #: this ρ (rounding amplified past eps/ρ ≈ 2e-10) the point gets a fresh factorisation.
 DC_UPDATE_MIN_RHO = 1e-6
-#: More changed rows and columns than this and each point is a fresh factorisation (the
-#: update's s × s SVD per point then costs more than a sparse LU).
+#: More changed rows and columns than this and each point is a fresh factorisation.  On
+#: 4 001 unknowns, 101 TEMP points, one BLAS thread: 16 rows 0.15 s against 1.35 s fresh,
+#: 64 rows 0.26 s / 1.17 s, 128 rows 0.81 s / 1.17 s (the s × s SVD per point grows as s³).
 DC_UPDATE_MAX_RANK = 64
 #: A DC right-hand side with |ℓᵀ b| below RELAX_TOL × ‖b‖ (‖ℓ‖ = 1) does not drive
 #: the null direction (the relaxed operating point).
