@@ -162,6 +162,11 @@ class DcUpdate:
         return sp.coo_matrix((v, (r, c)), shape=(n, n))
 
 
+#: Element letters whose value enters only ``C`` (a capacitance, an inductance, a
+#: coupling): at DC their incidence stamps in ``G`` do not change with it.
+DYNAMIC_ONLY = ("c", "l", "k")
+
+
 def point_changes(system: MnaSystem, sweeps: Sequence, keys: Sequence[tuple],
                   text: str | None):
     """What changes at each point of the non-source ``sweeps`` (resistor, ``TEMP``,
@@ -186,9 +191,8 @@ def point_changes(system: MnaSystem, sweeps: Sequence, keys: Sequence[tuple],
             values = np.array(sorted({key[k] for key in keys}))
             try:
                 par = Parametric(netlist, [s.name], text=text)
-                # a K's stamp is dynamic only: it does not enter G
                 arrays = {e.key: e for e in par.elements({s.name: values})
-                          if e.key in par.varying and e.letter != "k"}
+                          if e.key in par.varying and e.letter not in DYNAMIC_ONLY}
             except NetlistError:
                 return None
             if any(not np.all(np.isfinite(np.asarray(e.value, dtype=float)))
@@ -200,8 +204,8 @@ def point_changes(system: MnaSystem, sweeps: Sequence, keys: Sequence[tuple],
         if s.kind == "r":
             changing.add(s.name)
         elif s.kind == "temp":
-            changing |= {e.key for e in netlist.elements
-                         if getattr(e, "tc1", 0.0) or getattr(e, "tc2", 0.0)}
+            changing |= {e.key for e in netlist.elements if e.letter not in DYNAMIC_ONLY
+                         and (getattr(e, "tc1", 0.0) or getattr(e, "tc2", 0.0))}
         elif s.kind == "param":
             changing |= set(per_param[k][1])
     nominal = [e for e in netlist.elements if e.name.lower() in changing] \

@@ -65,12 +65,14 @@ def _ladder(nodes: int, card: str) -> str:
     for k in range(1, nodes):
         tc = f" tc1={1e-3 * (k % 7)} tc2={1e-6 * (k % 3)}" if k % 50 == 1 else ""
         lines += [f"R{k} n{k - 1} n{k} 100{tc}", f"RG{k} n{k} 0 10k"]
+    # an L and a C with tc1: at DC a short and an open at every temperature
+    lines += ["L1 n7 n7x 1m tc1=0.05", "RL n7x 0 1k", "C1 n3 0 1u tc1=0.01"]
     return "\n".join(lines + ["I1 0 n7 1m", ".options tnom=20", card, ".end", ""])
 
 
 @pytest.mark.ngspice
 @pytest.mark.parametrize("card,rank", [
-    (".dc R3 50 250 50 TEMP 0 100 50", 64),   # sparse (500 unknowns): Woodbury, 3 + 10 rows
+    (".dc R3 50 250 50 TEMP 0 100 50", 64),   # sparse (503 unknowns): Woodbury on 22 rows
     (".dc TEMP -20 100 30 I1 0 2m 1m", 0),    # every value a fresh factorisation
 ])
 def test_sparse_resistor_and_temp_sweeps_match_ngspice(ngspice, monkeypatch, card, rank):
@@ -79,7 +81,7 @@ def test_sparse_resistor_and_temp_sweeps_match_ngspice(ngspice, monkeypatch, car
     ref = ng.run(deck).plot("dc")
     res = dc(parse_string(deck))
     assert res.system.is_sparse and res.fresh == ()  # a ladder is well conditioned
-    for p in ("v(n1)", "v(n7)", "v(n52)", "v(n499)", "i(v1)"):
+    for p in ("v(n1)", "v(n7)", "v(n7x)", "v(n52)", "v(n499)", "i(v1)", "i(l1)"):
         # a ladder of 500 stages: κ(G) ≈ 1e4, the values agree to rounding of that
         np.testing.assert_allclose(res[p], ref[p], rtol=1e-11, atol=1e-300)
 
