@@ -100,6 +100,8 @@ def _main(args) -> int:
     if final_dir:
         names = ([f"{stem}.raw"] if args.format == "raw" else
                  list(dict.fromkeys(f"{stem}.{spec.kind}.csv" for spec in netlist.analyses)))
+        names += [f"{stem}.{k}.csv" for k, c in (("meas", netlist.measures),
+                                                  ("four", netlist.fours)) if c]
         existing = [n for n in names if os.path.exists(os.path.join(final_dir, n))]
         if existing and not args.force:
             raise BadInput(f"{os.path.join(final_dir, existing[0])} exists (use --force to "
@@ -107,6 +109,7 @@ def _main(args) -> int:
     from .errors import SingularCircuitError
     from .mna import assemble
     system = assemble(netlist)
+    args.meas_rows, args.four_rows = [], []  # filled by each analysis: .meas, .four
     try:
         if final_dir:
             import tempfile
@@ -121,6 +124,7 @@ def _main(args) -> int:
                 else:
                     files = {n: Path(stage, n).read_bytes()
                              for n in sorted(os.listdir(stage))}
+                files.update(_measure_files(netlist, args, stem))
             from circuits.fileio import write_set
             problem = write_set(final_dir, files, force=True)
             if problem:
@@ -151,6 +155,41 @@ def _probes(system, analysis: str):
     return default_probes(system, analysis)
 
 
+def _measure_files(netlist, args, stem: str) -> dict[str, bytes]:
+    """``<stem>.meas.csv`` and ``<stem>.four.csv`` when the netlist has those cards."""
+    from .measure import meas_csv
+    files = {}
+    if netlist.measures:
+        files[f"{stem}.meas.csv"] = meas_csv(args.meas_rows)
+    if netlist.fours:
+        from .fourier import four_csv
+        files[f"{stem}.four.csv"] = four_csv(args.four_rows)
+    return files
+
+
+def _measure(kind: str, system, scale, vector, args) -> None:
+    """The .meas cards of one analysis (and .four after a transient), printed as ngspice."""
+    netlist = system.netlist
+    if netlist.measures:
+        from .measure import run_measures
+        run_measures(netlist, kind, scale, vector, args.meas_rows)
+    if kind == "tran" and netlist.fours:
+        from .fourier import run_fours
+        run_fours(netlist, scale, vector, args.four_rows)
+
+
+def _tran_vector(res):
+    """Probe → transient samples (the probes asked of tran, by their base vector)."""
+    from circuits import Probe
+
+    from .results import apply_modifier
+    return lambda p: apply_modifier(res[Probe(p.quantity, p.args)], p.modifier)
+
+
+def _noise_vector(res):
+    return lambda p: res.onoise if p.args[0] == "onoise" else res.inoise
+
+
 def _run(spec, system, args, stem: str):
     """Run one analysis card; print its summary or write its CSV, or return its
     :class:`~analog.rawfile.Plot` for ``--format raw``."""
@@ -173,6 +212,7 @@ def _run(spec, system, args, stem: str):
         from .ac import ac
         res = ac(system, spec)
         probes = _probes(system, "ac")
+        _measure("ac", system, res.freqs, res.__getitem__, args)
         if out:
             res.to_csv(os.path.join(out, f"{stem}.ac.csv"), probes)
         else:
@@ -183,9 +223,16 @@ def _run(spec, system, args, stem: str):
                 print(f"  {label}  max {values[k]:.6g}{unit} at {res.freqs[k]:.6g} Hz, "
                       f"first {values[0]:.6g}{unit}, last {values[-1]:.6g}{unit}")
     elif spec.kind == "tran":
+        from .measure import measure_probes
         from .transient import tran
-        res = tran(system, spec, method=args.method)
+        probes = _probes(system, "tran")
+        extra = [p for p in measure_probes(system.netlist, "tran") if p not in probes]
+        res = tran(system, spec, probes=probes + extra, method=args.method)
         _note_method(args, res)
+        _measure("tran", system, res.time, _tran_vector(res), args)
+        if extra:  # the vectors only the measurements read are not outputs
+            res = type(res)(res.time, {p.text: res[p] for p in probes}, res.inputs, res.system,
+                            res.method)
         if out:
             res.to_csv(os.path.join(out, f"{stem}.tran.csv"))
         else:
@@ -235,6 +282,7 @@ def _run(spec, system, args, stem: str):
     elif spec.kind == "noise":
         from .noise import noise
         res = noise(system, spec)
+        _measure("noise", system, res.freqs, _noise_vector(res), args)
         if out:
             res.to_csv(os.path.join(out, f"{stem}.noise.csv"))
         else:
@@ -252,15 +300,19 @@ def _raw_plot(spec, system, args):
     if spec.kind == "ac":
         from .ac import ac
         res = ac(system, spec)
+        _measure("ac", system, res.freqs, res.__getitem__, args)
         return rawfile.ac_plot(system, res.freqs, res.x)
     if spec.kind == "tran":
         from circuits import Probe
 
+        from .measure import measure_probes
         from .transient import tran
         unknowns = ([Probe("v", (n,)) for n in system.nodes]
                     + [Probe("i", (b,)) for b in system.branches])
-        res = tran(system, spec, probes=unknowns, method=args.method)
+        extra = [p for p in measure_probes(system.netlist, "tran") if p not in unknowns]
+        res = tran(system, spec, probes=unknowns + extra, method=args.method)
         _note_method(args, res)
+        _measure("tran", system, res.time, _tran_vector(res), args)
         x = np.column_stack([res[p] for p in unknowns]) if unknowns else np.zeros((len(res.time), 0))
         return rawfile.tran_plot(system, res.time, x)
     if spec.kind == "pz":
@@ -278,6 +330,7 @@ def _raw_plot(spec, system, args):
         return rawfile.sens_plot(res.names, res.values, res.freqs)
     from .noise import noise
     res = noise(system, spec)
+    _measure("noise", system, res.freqs, _noise_vector(res), args)
     return rawfile.noise_plot(res.freqs, res.onoise, res.inoise)
 
 

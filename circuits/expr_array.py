@@ -53,7 +53,9 @@ def _array_functions() -> dict[str, Callable[..., Any]]:
 
 
 def evaluate_array(node: Node,
-                   env: Mapping[str, ArrayLike] | Callable[[str, int], ArrayLike]) -> np.ndarray:
+                   env: Mapping[str, ArrayLike] | Callable[[str, int], ArrayLike],
+                   functions: Mapping[str, tuple[Callable[..., Any], int]] | None = None
+                   ) -> np.ndarray:
     """Evaluate an expression tree for many designs at once.
 
     The same operations in the same order as :func:`evaluate`, on numpy arrays
@@ -71,6 +73,9 @@ def evaluate_array(node: Node,
     env : mapping or callable
         Parameter values by lower-case name, or ``lookup(name, offset)``; each
         value is a float or an array (one entry per design).
+    functions : mapping, optional
+        Further functions, name → (numpy callable, arity): the vector functions of
+        output expressions (:func:`circuits.outexpr.vector_functions`).
 
     Returns
     -------
@@ -88,7 +93,7 @@ def evaluate_array(node: Node,
 
     lookup = env if callable(env) else _mapping_lookup(env)
     with np.errstate(all="ignore"):  # invalid designs become NaN, silently
-        out = np.asarray(_eval_array(node, lookup))
+        out = np.asarray(_eval_array(node, lookup, functions or {}))
         return out if np.iscomplexobj(out) else out.astype(float)
 
 
@@ -108,7 +113,8 @@ def _clean(result: Any, *inputs: Any) -> Any:
     return np.where(bad, np.nan, result) if bad.any() else result
 
 
-def _eval_array(node: Node, lookup: Callable[[str, int], Any]) -> Any:
+def _eval_array(node: Node, lookup: Callable[[str, int], Any],
+                extra: Mapping[str, tuple[Callable[..., Any], int]]) -> Any:
     import numpy as np
 
     if isinstance(node, Num):
@@ -118,7 +124,14 @@ def _eval_array(node: Node, lookup: Callable[[str, int], Any]) -> Any:
             return np.asarray(CONSTANTS[node.name])
         return _clean(lookup(node.name, node.offset))
     if isinstance(node, Neg):
-        return -_eval_array(node.operand, lookup)
+        return -_eval_array(node.operand, lookup, extra)
+    if isinstance(node, Call) and node.func in extra:
+        fn, arity = extra[node.func]
+        if len(node.args) != arity:
+            raise ExprError(f"{node.func}() takes {arity} argument(s), got {len(node.args)}",
+                            node.offset)
+        args = [_eval_array(a, lookup, extra) for a in node.args]
+        return _clean(fn(*args), *args)
     if isinstance(node, Call):
         if node.func not in FUNCTIONS:
             known = ", ".join(sorted(FUNCTIONS))
@@ -127,7 +140,7 @@ def _eval_array(node: Node, lookup: Callable[[str, int], Any]) -> Any:
         if len(node.args) != arity:
             raise ExprError(f"{node.func}() takes {arity} argument(s), got {len(node.args)}",
                             node.offset)
-        args = [_eval_array(a, lookup) for a in node.args]
+        args = [_eval_array(a, lookup, extra) for a in node.args]
         if node.func == "ternary_fcn":  # a NaN in the branch not taken does not matter
             return _clean(_array_functions()[node.func](*args), args[0])
         return _clean(_array_functions()[node.func](*args), *args)
@@ -135,9 +148,9 @@ def _eval_array(node: Node, lookup: Callable[[str, int], Any]) -> Any:
     while isinstance(node, BinOp):
         spine.append(node)
         node = node.left
-    acc = _eval_array(node, lookup)
+    acc = _eval_array(node, lookup, extra)
     for op in reversed(spine):
-        right = _eval_array(op.right, lookup)
+        right = _eval_array(op.right, lookup, extra)
         if op.op == "+":
             result = acc + right
         elif op.op == "-":

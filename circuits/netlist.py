@@ -81,6 +81,10 @@ class Netlist:
     annotations : tuple of Annotation
         The ``*@`` comments of the top file, in order, each with its location
         (what an application reads its roles from; see :mod:`circuits.annotations`).
+    measures : tuple of MeasSpec
+        The ``.meas`` cards, in order (:mod:`circuits.dotcards_meas`).
+    fours : tuple of FourSpec
+        The ``.four`` cards, in order.
     """
 
     title: str
@@ -95,6 +99,8 @@ class Netlist:
     files: tuple[str, ...] = field(default=(), compare=False)
     path: str = field(default="<string>", compare=False)
     annotations: tuple[Annotation, ...] = field(default=(), compare=False)
+    measures: tuple = ()
+    fours: tuple = ()
 
     @cached_property
     def _by_key(self) -> dict[str, Element]:

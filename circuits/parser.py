@@ -25,7 +25,7 @@ SUPPORTED_CARDS = (".param", ".subckt", ".ends", ".include", ".ac", ".tran", ".n
                    ".pz", ".sens", ".sp", ".print", ".plot", ".options", ".title", ".end",
                    ".global",
                    ".save/.probe (accepted; outputs come from .print)",
-                   ".meas (accepted, not evaluated)", ".control/.endc (skipped)")
+                   ".meas/.measure", ".four", ".control/.endc (skipped)")
 UNSUPPORTED_LETTERS = {
     "d": "diode", "q": "bipolar transistor", "m": "MOSFET", "j": "JFET", "z": "MESFET",
     "b": "behavioural source", "a": "XSPICE code model", "s": "voltage switch",
@@ -243,9 +243,15 @@ class _Builder:
         elif head == ".global":
             if path:
                 self.sink.error(card.loc, ".global inside a .subckt is not supported")
-        elif head in (".meas", ".measure"):
-            self.sink.warning(card.loc, f"{card.tokens[0].text} is accepted but not evaluated: "
-                              "compute the measurement from the .print/.plot outputs")
+        elif head in (".meas", ".measure", ".four", ".fourier"):
+            if path:
+                self.sink.error(card.loc, f"{head} inside a .subckt is not supported")
+                return
+            from .dotcards_meas import build_measure_card
+            spec = build_measure_card(list(card.tokens), scope,
+                                      frozenset(self.global_table.defs))
+            if spec is not None:
+                self.directives.append((".meas" if head.startswith(".meas") else ".four", spec))
         elif head == ".endc":
             self.sink.error(card.loc, ".endc without .control")
         elif head == ".model":
@@ -406,4 +412,6 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     return Netlist(title=title, elements=tuple(elements), instances=tuple(b.instances),
                    subckts=tuple(subckts.values()), params=params, analyses=analyses,
                    prints=prints, options=options, warnings=tuple(sink.warnings),
+                   measures=tuple(s for h, s in b.directives if h == ".meas"),
+                   fours=tuple(s for h, s in b.directives if h == ".four"),
                    files=source.files, path=path, annotations=source.annotations)
