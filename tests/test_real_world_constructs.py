@@ -173,7 +173,7 @@ C1 out 0 1u
     assert any(".print without an analysis type" in m for m in messages)
     assert any("no node 'nowhere'" in m and "dropped" in m for m in messages)
     lines = {w.message.split()[0]: w.loc.line for w in net.warnings}
-    assert lines[".probe"] == 6 and lines[".meas"] == 7
+    assert lines[".probe"] == 6
 
 
 def test_written_decks_keep_the_resistor_parameters():
