@@ -53,7 +53,9 @@ def test_four_as_ngspice_and_closed_form(ngspice, tmp_path, capsys):
         # the RC output: two integrations within reltol 1e-6, printed to 6 digits
         np.testing.assert_allclose(our_rows[big, 1], rows[big, 1], rtol=1e-4)
         turn = (our_rows[big, 2] - rows[big, 2] + 180.0) % 360.0 - 180.0  # ±180° are one
-        np.testing.assert_allclose(turn, 0.0, atol=2e-3)
+        # both print 5 significant digits of a negative phase (1e-4 relative), plus the
+        # integrations' 1e-3 degree
+        assert np.all(np.abs(turn) <= 1e-4 * np.abs(rows[big, 2]) + 1e-3), turn
         if name != "v(in)":  # a sine's THD is the grids' interpolation noise (< 2e-4 %)
             assert our_thd == pytest.approx(thd, rel=1e-4)
         else:
