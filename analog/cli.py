@@ -213,6 +213,8 @@ def _run(spec, system, args, stem: str):
         res = ac(system, spec)
         probes = _probes(system, "ac")
         _measure("ac", system, res.freqs, res.__getitem__, args)
+        from .outputs import add_expressions
+        add_expressions(res.values, probes, res.__getitem__, system.netlist)
         if out:
             res.to_csv(os.path.join(out, f"{stem}.ac.csv"), probes)
         else:
@@ -224,13 +226,16 @@ def _run(spec, system, args, stem: str):
                       f"first {values[0]:.6g}{unit}, last {values[-1]:.6g}{unit}")
     elif spec.kind == "tran":
         from .measure import measure_probes
+        from .outputs import add_expressions, expand
         from .transient import tran
         probes = _probes(system, "tran")
-        extra = [p for p in measure_probes(system.netlist, "tran") if p not in probes]
-        res = tran(system, spec, probes=probes + extra, method=args.method)
+        base = expand(probes)
+        extra = [p for p in measure_probes(system.netlist, "tran") if p not in base]
+        res = tran(system, spec, probes=base + extra, method=args.method)
         _note_method(args, res)
         _measure("tran", system, res.time, _tran_vector(res), args)
-        if extra:  # the vectors only the measurements read are not outputs
+        add_expressions(res.values, probes, _tran_vector(res), system.netlist)
+        if extra or base != probes:  # only the .print outputs are shown and written
             res = type(res)(res.time, {p.text: res[p] for p in probes}, res.inputs, res.system,
                             res.method)
         if out:
@@ -299,9 +304,11 @@ def _raw_plot(spec, system, args):
         return rawfile.op_plot(system, op(system).x)
     if spec.kind == "ac":
         from .ac import ac
+        from .outputs import add_expressions, with_vectors
         res = ac(system, spec)
         _measure("ac", system, res.freqs, res.__getitem__, args)
-        return rawfile.ac_plot(system, res.freqs, res.x)
+        exprs = add_expressions({}, _probes(system, "ac"), res.__getitem__, system.netlist)
+        return with_vectors(rawfile.ac_plot(system, res.freqs, res.x), exprs)
     if spec.kind == "tran":
         from circuits import Probe
 
@@ -309,12 +316,17 @@ def _raw_plot(spec, system, args):
         from .transient import tran
         unknowns = ([Probe("v", (n,)) for n in system.nodes]
                     + [Probe("i", (b,)) for b in system.branches])
-        extra = [p for p in measure_probes(system.netlist, "tran") if p not in unknowns]
-        res = tran(system, spec, probes=unknowns + extra, method=args.method)
+        from .outputs import add_expressions, expand, with_vectors
+        prints = _probes(system, "tran")
+        extra = [p for p in measure_probes(system.netlist, "tran") + expand(prints)
+                 if p not in unknowns]
+        res = tran(system, spec, probes=unknowns + list(dict.fromkeys(extra)),
+                   method=args.method)
         _note_method(args, res)
         _measure("tran", system, res.time, _tran_vector(res), args)
+        exprs = add_expressions({}, prints, _tran_vector(res), system.netlist)
         x = np.column_stack([res[p] for p in unknowns]) if unknowns else np.zeros((len(res.time), 0))
-        return rawfile.tran_plot(system, res.time, x)
+        return with_vectors(rawfile.tran_plot(system, res.time, x), exprs)
     if spec.kind == "pz":
         from .pz import pz
         res = pz(system.netlist, spec)

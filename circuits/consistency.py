@@ -74,6 +74,17 @@ def check_outputs(elements: list[el.Element], analyses, prints: tuple[PrintSpec,
                     sink.warning(loc, f".print: {probe.text}: no node '{missing[0]}' in the "
                                  "netlist; the output is dropped (as ngspice)")
                     kept.pop()
+            elif probe.quantity == "expr":
+                from .outexpr import parse_output_expr
+                for _, q in parse_output_expr(probe.args[1]).vectors:
+                    bad = ([n for n in q.args if n != el.GROUND and n not in nodes]
+                           if q.quantity == "v" else [] if q.quantity == "noise" or
+                           isinstance(by_key.get(q.args[0]), _BRANCH_KINDS) else [q.args[0]])
+                    if bad:
+                        sink.error(loc, f".print: {probe.args[1]}: no "
+                                   f"{'node' if q.quantity == 'v' else 'branch current'} "
+                                   f"'{bad[0]}' in the netlist")
+                        break
             elif probe.quantity == "i":
                 e = by_key.get(probe.args[0])
                 if not isinstance(e, _BRANCH_KINDS):

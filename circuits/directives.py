@@ -126,7 +126,7 @@ class Probe:
     ``text`` is the canonical lower-case spelling used for CSV headers.
     """
 
-    quantity: Literal["v", "i", "noise"]
+    quantity: Literal["v", "i", "noise", "expr"]  # expr: args = (column name, expression)
     args: tuple[str, ...]
     modifier: str = ""
 
@@ -144,7 +144,7 @@ class Probe:
 
     @property
     def text(self) -> str:
-        if self.quantity == "noise":
+        if self.quantity in ("noise", "expr"):
             return self.args[0]
         return f"{self.quantity}{self.modifier}({','.join(self.args)})"
 

@@ -230,6 +230,11 @@ def _print(tokens: list[Token], scope: Scope) -> PrintSpec | None:
                         if Probe("noise", (n,)) not in outputs]
             i += 1
             continue
+        expr = _expression(tokens, i, scope, kind)
+        if expr is not None:
+            outputs.append(expr[0])
+            i = expr[1]
+            continue
         start = tokens[i]
         probe, i = parse_probe(tokens, i, scope)
         if probe.modifier and kind not in ("ac",):
@@ -251,8 +256,28 @@ def print_output_tokens(tokens: list[Token], scope: Scope) -> list[Token]:
         elif tokens[i].lower in ("onoise", "inoise"):
             i += 1
         else:
-            i = parse_probe(tokens, i, scope)[1]
+            from .outexpr import expression_output
+            found = expression_output(tokens, i)
+            i = found[2] if found else parse_probe(tokens, i, scope)[1]
     return out
+
+
+def _expression(tokens: list[Token], i: int, scope: Scope, kind: str):
+    """An expression output (``{…}``, ``par('…')``, ``v(a)-v(b)``) → (Probe, next index)."""
+    from .expr import ExprError
+    from .outexpr import expression_output, parse_output_expr
+    found = expression_output(tokens, i)
+    if found is None:
+        return None
+    column, text, end = found
+    if kind not in ("tran", "ac", "dc"):
+        scope.fail(tokens[i].loc, f".print {kind} '{text}': expression outputs are for "
+                   ".print tran, ac and dc (print the plain outputs here)")
+    try:
+        parse_output_expr(text, frozenset())
+    except ExprError as exc:
+        scope.fail(tokens[i].loc, f"in the .print output '{text}': {exc}")
+    return Probe("expr", (column, text)), end
 
 
 def _options(tokens: list[Token], scope: Scope) -> tuple[tuple[str, object], ...]:

@@ -119,3 +119,53 @@ def vector_functions():
     import numpy as np
     return {"db": (lambda x: 20.0 * np.log10(np.abs(x)), 1), "mag": (np.abs, 1),
             "ph": (np.angle, 1), "real": (np.real, 1), "imag": (np.imag, 1)}
+
+
+def expression_output(tokens, i: int):
+    """An expression output of ``.print`` starting at token ``i``: ``(column, text, end)``
+    or None when the output there is a plain vector.
+
+    ``par('…')`` is named ``par`` here (ngspice numbers those ``pa_00``, ``pa_01``... in
+    the order of the deck: :func:`name_par_outputs`); ``{…}`` (which ngspice 39 refuses
+    in .print) and an unbraced ``v(a)-v(b)`` (ngspice's vector expression) are named by
+    their text.
+    """
+    t = tokens[i]
+    if t.kind == "expr":
+        return t.text.strip().lower(), t.text, i + 1
+    if (t.lower == "par" and i + 3 < len(tokens) + 1 and i + 2 < len(tokens)
+            and tokens[i + 1].text == "(" and tokens[i + 2].kind == "expr"):
+        end = i + 4 if i + 3 < len(tokens) and tokens[i + 3].text == ")" else i + 3
+        return "par", tokens[i + 2].text, end
+    j = i + 1  # a bare expression: tokens touching each other, beyond one vector
+    while j < len(tokens) and _touching(tokens[j - 1], tokens[j]):
+        j += 1
+    text = "".join(tok.text for tok in tokens[i:j])
+    # an expression has an operator and balanced parentheses; anything else (v(a, b),
+    # an unclosed v(a, q(a)) is left to the plain-output parser and its messages
+    balanced = text.count("(") == text.count(")")
+    if j == i + 1 or _VECTOR.fullmatch(text) or not balanced or not re.search(r"[-+*/^]", text):
+        return None
+    return text.lower(), text, j
+
+
+def _touching(a, b) -> bool:
+    return (a.loc.line == b.loc.line and a.loc.path == b.loc.path
+            and b.loc.col == a.loc.col + len(a.text) and b.kind != "expr")
+
+
+def name_par_outputs(prints):
+    """``par('…')`` columns renamed ``pa_00``, ``pa_01``... in deck order, as ngspice 39
+    names the B sources it makes of them (checked live)."""
+    import dataclasses
+    k = 0
+    out = []
+    for spec in prints:
+        outputs = []
+        for p in spec.outputs:
+            if p.quantity == "expr" and p.args[0] == "par":
+                p = Probe("expr", (f"pa_{k:02d}", p.args[1]))
+                k += 1
+            outputs.append(p)
+        out.append(dataclasses.replace(spec, outputs=tuple(outputs)))
+    return tuple(out)

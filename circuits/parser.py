@@ -402,6 +402,9 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     prints = tuple(s for h, s in b.directives if h in (".print", ".plot"))
     options = tuple(kv for h, s in b.directives if h.startswith(".opt") for kv in s)
     prints = check_outputs(elements, analyses, prints, sink, b.output_locs)
+    if any(p.quantity == "expr" for s in prints for p in s.outputs):
+        from .outexpr import name_par_outputs
+        prints = name_par_outputs(prints)
     if not elements and not sink.errors and not subckts:
         sink.warning(source.title_loc, "the netlist has no elements")
     # a subcircuit's definition is re-evaluated for each instance: say each thing once
