@@ -200,7 +200,8 @@ def _run(spec, system, args, stem: str):
         return _raw_plot(spec, system, args)
     if spec.kind in ("dc", "tf"):
         from .dc_cli import run_dc_tf
-        return run_dc_tf(spec, system, out, stem, _probes(system, "dc"))
+        return run_dc_tf(spec, system, out, stem, _probes(system, "dc"),
+                         lambda res: _measure("dc", system, res.sweep, res.__getitem__, args))
     if spec.kind == "op":
         from .op import op
         res = op(system)
@@ -306,7 +307,8 @@ def _raw_plot(spec, system, args):
     from . import rawfile
     if spec.kind in ("dc", "tf"):
         from .dc_cli import raw_dc_tf
-        return raw_dc_tf(spec, system)
+        return raw_dc_tf(spec, system,
+                         lambda res: _measure("dc", system, res.sweep, res.__getitem__, args))
     if spec.kind == "op":
         from .op import op
         return rawfile.op_plot(system, op(system).x)

@@ -78,6 +78,10 @@ class DcResult:
     def __getitem__(self, probe: Probe | str) -> np.ndarray:
         """``v(a)``, ``v(a,b)`` or ``i(X)`` at every point (real float64 [V or A])."""
         p = _probe(probe)
+        if p.quantity == "expr":  # a .print expression output (analog.outputs)
+            from .outputs import evaluate
+            return evaluate(p, self.__getitem__,
+                            {q.name: q.value for q in self.system.netlist.params})
         if p.modifier:
             raise KeyError(f"{p.text}: a DC sweep is real, no magnitude/phase modifiers")
         return self.x @ self.system.output_matrix([p])[0]

@@ -5,9 +5,10 @@ from __future__ import annotations
 import os
 
 
-def run_dc_tf(spec, system, out: str | None, stem: str, probes) -> None:
+def run_dc_tf(spec, system, out: str | None, stem: str, probes, after=None) -> None:
     """Print the summary of a ``.dc`` or ``.tf`` card, or write ``<stem>.dc.csv`` /
-    ``<stem>.tf.csv`` into ``out``."""
+    ``<stem>.tf.csv`` into ``out``; ``after(result)`` then sees a ``.dc`` result (the
+    ``.meas dc`` cards)."""
     if spec.kind == "tf":
         from .tf import tf
         res = tf(system, spec)
@@ -20,6 +21,8 @@ def run_dc_tf(spec, system, out: str | None, stem: str, probes) -> None:
         return
     from .dc import dc
     res = dc(system, spec)
+    if after is not None:
+        after(res)
     if out:
         res.to_csv(os.path.join(out, f"{stem}.dc.csv"), probes)
         return
@@ -34,10 +37,14 @@ def run_dc_tf(spec, system, out: str | None, stem: str, probes) -> None:
               f"last {v[-1]: .6g}")
 
 
-def raw_dc_tf(spec, system):
-    """The rawfile plot of a ``.dc`` or ``.tf`` card (as ngspice 39 writes it)."""
+def raw_dc_tf(spec, system, after=None):
+    """The rawfile plot of a ``.dc`` or ``.tf`` card (as ngspice 39 writes it);
+    ``after(result)`` sees a ``.dc`` result."""
     if spec.kind == "tf":
         from .tf import tf, tf_plot
         return tf_plot(tf(system, spec))
     from .dc import dc, dc_plot
-    return dc_plot(dc(system, spec))
+    res = dc(system, spec)
+    if after is not None:
+        after(res)
+    return dc_plot(res)

@@ -188,8 +188,9 @@ def _average(x, y, lo, hi, kind) -> tuple[float, float]:
     idx = np.nonzero(keep)[0]
     if idx.size == 0:
         raise MeasFailure("TRIG", "out of interval")
+    # what ngspice prints as to=: the sample it stopped at (dc: it reads every sample)
     past = np.nonzero(~keep & (np.arange(len(x)) > idx[-1]))[0]
-    after = float(x[past[0]] if past.size else x[idx[-1]])  # what ngspice prints as to=
+    after = float(x[-1] if kind == "dc" or not past.size else x[past[0]])
     if idx.size == 1:
         return float(y[idx[0]]), after
     xs, ys = x[idx], y[idx]

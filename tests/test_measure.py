@@ -121,6 +121,35 @@ C1 out 0 1u
         assert ours[name][0] == pytest.approx(theirs[name][0], rel=2e-6, abs=1e-12), name
 
 
+@pytest.mark.ngspice
+def test_dc_measures_as_ngspice(ngspice, tmp_path, capsys):
+    """.meas dc on a divider: the same sweep values as ngspice (its accumulated steps, so
+    1.5 lies just past TO=1.5), hence the same lines to the printed digit."""
+    deck = tmp_path / "d.cir"
+    deck.write_text("""dc meas
+V1 in 0 DC 1
+R1 in out 1k
+R2 out 0 3k
+.dc V1 -2 2 0.1
+.meas dc q FIND v(out) AT=1.55
+.meas dc w WHEN v(out)=0.6
+.meas dc mx MAX v(out) FROM=-1 TO=1.5
+.meas dc av AVG v(out) FROM=-1.05 TO=1.55
+.meas dc ig INTEG v(out) FROM=-1.05 TO=1.55
+.meas dc e FIND par('v(in)*v(out)') AT=0.5
+.meas dc pp PP v(out)
+.meas dc td TRIG v(in) VAL=-1 RISE=1 TARG v(out) VAL=1 RISE=1
+.end
+""")
+    ref = subprocess.run([ngspice, "-b", str(deck)], capture_output=True, text=True,
+                         timeout=60).stdout
+    assert main([str(deck)]) == 0
+    ours = capsys.readouterr().out
+    theirs = [ln for ln in ref.splitlines() if _LINE.match(ln)]
+    assert len(theirs) == 8
+    assert theirs == [ln for ln in ours.splitlines() if _LINE.match(ln)]
+
+
 def test_noise_measure_closed_form(capsys):
     """ngspice 39 refuses `.meas noise` ("unrecognized analysis type"); here it is
     evaluated: the RC's output noise at f is sqrt(4kTR)/|1 + j2πfRC|."""

@@ -77,3 +77,17 @@ def test_print_expression_refusals(card, message):
         parse_string(f"t\nV1 a 0 1\nR1 a 0 1\n{card}\n.tran 1 2\n.end\n")
     assert message in str(exc.value) and "<string>:5:" not in str(exc.value)
     assert "<string>:4:" in str(exc.value)
+
+
+@pytest.mark.ngspice
+def test_print_dc_expressions_as_ngspice(ngspice, tmp_path):
+    text = ("d\nV1 in 0 DC 1\nR1 in out 1k\nR2 out 0 3k\n.dc V1 -2 2 0.5\n"
+            ".print dc v(out)+1.5 par('v(in)-v(out)')\n.end\n")
+    deck = tmp_path / "d.cir"
+    deck.write_text(text)
+    ref = run(text).plot("dc")
+    assert main([str(deck), "--out", str(tmp_path / "o")]) == 0
+    head, dcv = _csv(tmp_path / "o" / "d.dc.csv")
+    assert head == ["v-sweep", "v(out)+1.5", "pa_00"]
+    np.testing.assert_allclose(dcv[:, 2], ref.vectors["v(pa_00)"], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(dcv[:, 1], ref.vectors["v(out)"] + 1.5, rtol=1e-12)
