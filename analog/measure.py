@@ -295,19 +295,34 @@ def _when(cond: MeasCond, kind: str, x: np.ndarray, resolve: Resolve, clause: st
             elif above and v <= v2:
                 above, crosses, falls = False, crosses + 1, falls + 1
                 pending = rise != LAST
-            at = px + (py2 - py) * (xv - px) / (v - py - v2 + py2) if v - py - v2 + py2 else xv
+            at = px + _divide((py2 - py) * (xv - px), v - py - v2 + py2)
             if crosses == cross or rises == rise or falls == fall:
-                return float(at)
+                return _crossing(at, clause)
             if pending:
                 if default:
-                    return float(at)
+                    return _crossing(at, clause)
                 if LAST in (cross, rise, fall):
                     found = float(at)
         first += 1
         px, py, py2 = xv, v, v2
     if found is None:
         raise MeasFailure(clause, "out of interval")
-    return found
+    return _crossing(found, clause)
+
+
+def _divide(num: float, den: float) -> float:
+    """C's division: 0/0 is NaN, x/0 infinite (ngspice then reports the NaN as a failure)."""
+    if den:
+        return num / den
+    return math.nan if num == 0 or math.isnan(num) else math.copysign(math.inf, num)
+
+
+def _crossing(at: float, clause: str) -> float:
+    """A crossing between two equal samples (0/0, e.g. WHEN v(a)=v(b) while both are 0)
+    is NaN in ngspice 39, which reports it "out of interval" (checked live)."""
+    if math.isnan(at):
+        raise MeasFailure(clause, "out of interval")
+    return float(at)
 
 
 def measure_probes(netlist, kind: str) -> list:

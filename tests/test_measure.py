@@ -12,6 +12,7 @@ from circuits import NetlistError, parse_string
 # programs, which both step on the corners) into an RC low-pass (tau = 1 ms).
 DECK = """meas deck
 V1 in 0 PWL(0 0 1m 0 2m 1 4m 1 5m 0 7m 0 8m 1 10m 1 11m 0)
+V2 ref 0 0.5
 R1 in out 1k
 C1 out 0 1u
 .tran 2u 14m 0 2u
@@ -22,6 +23,8 @@ C1 out 0 1u
 .meas tran ttd TRIG v(in) VAL=0.5 TD=5m RISE=1 TARG v(out) VAL=0.5 RISE=2
 .meas tran yfind FIND v(out) WHEN v(in)=0.25 FALL=2
 .meas tran ywhen WHEN v(out)=0.4 FALL=1
+.meas tran yw2 WHEN v(out)=v(ref) RISE=2
+.meas tran yeq WHEN v(out)=v(in)
 .meas tran yat FIND v(out) AT=2.5m
 .meas tran ypar FIND par('v(in)*2+1') AT=1.5m
 .meas tran ymax MAX v(out) FROM=1.1m TO=6.9m
@@ -62,12 +65,12 @@ def test_tran_measures_as_ngspice(ngspice, tmp_path, capsys):
     cap = capsys.readouterr()
     ours = _parse(cap.out)
     assert set(theirs) == set(ours) == {
-        "tdelay", "tlast", "tat", "ttd", "yfind", "ywhen", "yat", "ypar", "ymax",
+        "tdelay", "tlast", "tat", "ttd", "yfind", "ywhen", "yw2", "yat", "ypar", "ymax",
         "ymin", "ymaxat", "ypp", "yrms", "yint", "yavg", "yp"}
     # crossings of v(out): linear interpolation between samples h apart errs by at most
     # h²/8·max|v''| = h²/8/tau² [V], i.e. that over the slope in time; v(in) is exact
     dv = H ** 2 / 8 / 1e-3 ** 2
-    for name in ("tdelay", "tlast", "tat", "ttd", "ywhen"):
+    for name in ("tdelay", "tlast", "tat", "ttd", "ywhen", "yw2"):
         slope = 200.0  # |dv/dt| >= 200 V/s at each crossing measured here
         assert ours[name][0] == pytest.approx(theirs[name][0], abs=10 * dv / slope), name
     for name in ("yfind", "yat", "ypar"):
@@ -88,6 +91,8 @@ def test_tran_measures_as_ngspice(ngspice, tmp_path, capsys):
     # failures: ngspice's messages, the run goes on
     assert "function 'deriv' currently not supported" in cap.err
     assert "Error: measure  yfail  find(AT) : out of interval" in cap.err
+    # v(out) = v(in) while both are 0: ngspice 39 interpolates 0/0 and fails it
+    assert "Error: measure  yeq  when(WHEN) : out of interval" in cap.err
     assert "Measurements for Transient Analysis" in cap.out
 
 
