@@ -38,6 +38,10 @@ outputs (with --out DIR), for the outputs listed on the file's .print cards
   DIR/<stem>.sp.csv     freq,S_1_1.re,S_1_1.im,...,Y_k_j [S],Z_k_j [Ohm]
   DIR/<stem>.dc.csv     v-sweep|i-sweep|res-sweep|temp-sweep|param-sweep,<out>,...
   DIR/<stem>.tf.csv     name,value   (transfer function, input and output impedance [Ohm])
+  DIR/<stem>.meas.csv   analysis,name,value,reason   (.meas; a failed one: no value)
+  DIR/<stem>.four.csv   output,harmonic,freq,magnitude,phase_deg,norm_magnitude,
+                        norm_phase_deg,thd_percent   (.four) [Hz, V or A, degrees, %]
+.meas and .four results are also printed as ngspice prints them.
 numbers are written with 17 significant digits. An existing output file is replaced only
 with --force; the outputs appear together, once every analysis has succeeded.
 with --format raw: DIR/<stem>.raw, ngspice's binary rawfile holding every analysis in
