@@ -20,7 +20,7 @@ from .parser import SUPPORTED_CARDS, parse_file
 from .writer import analysis_card, to_lcapy, to_net, to_ngspice
 
 #: Analyses ``check`` knows (the values of ``circuits.graph.ANALYSES``).
-CHECK_ANALYSES = ("op", "ac", "tran", "noise", "ngspice")
+CHECK_ANALYSES = ("op", "ac", "tran", "noise", "ngspice", "dc", "tf")
 FORMATS = ("net", "ngspice", "lcapy")
 
 _EPILOG = """\

@@ -42,7 +42,7 @@ from .errors import Diagnostic, Severity, SourceLoc
 from .netlist import Netlist
 
 AnalysisName = Literal["op", "ac", "tran", "noise", "ngspice"]
-ANALYSES = ("op", "ac", "tran", "noise", "ngspice")
+ANALYSES = ("op", "ac", "tran", "noise", "ngspice", "dc", "tf")
 
 VOLTAGE_DEFINED = frozenset("veh")   # branch voltage set by the element
 CURRENT_DEFINED = frozenset("igf")   # branch current set by the element
@@ -168,7 +168,8 @@ def _dc_labels(netlist: Netlist, analysis) -> list[str]:
     labels = []
     for s in specs:
         kind = s if isinstance(s, str) else s.kind
-        if kind == "op" or (isinstance(s, TranSpec) and not s.uic):
+        # .dc and .tf solve the DC circuit as .op does
+        if kind in ("op", "dc", "tf") or (isinstance(s, TranSpec) and not s.uic):
             labels.append(f".{kind}")
     return list(dict.fromkeys(labels))
 

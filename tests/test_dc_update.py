@@ -72,7 +72,7 @@ def _ladder(nodes: int, card: str) -> str:
 
 @pytest.mark.ngspice
 @pytest.mark.parametrize("card,rank", [
-    (".dc R3 50 250 50 TEMP 0 100 50", 64),   # sparse (503 unknowns): Woodbury on 22 rows
+    (".dc R1 50 250 50 TEMP 0 100 50", 64),  # sparse (503 unknowns), R1 has tc1: 20 rows
     (".dc TEMP -20 100 30 I1 0 2m 1m", 0),    # every value a fresh factorisation
 ])
 def test_sparse_resistor_and_temp_sweeps_match_ngspice(ngspice, monkeypatch, card, rank):
@@ -225,3 +225,20 @@ def test_batch_parametric_and_reduction_honour_the_circuit_temperature():
     one = stationary(state_space(hot), "Vb", filt, L).variance[0]
     # both exact (Lyapunov on well-conditioned 6-state systems): rounding only
     assert var == pytest.approx(one, rel=1e-9)
+
+
+def test_sweep_and_tf_of_a_capacitor_island_take_the_relaxed_state():
+    """c–d is reached only through capacitors: G is singular, every TEMP value is a fresh
+    relaxed solve (zero island charge: C1·v(b,c) = C2·v(d), v(c) = v(d)), and .tf too —
+    both used to stop with "unknown analysis 'dc'" from the topology check."""
+    from analog.tf import tf
+
+    deck = ("island\nV1 a 0 1\nR1 a b 1k tc1=0.01\nR3 b 0 1k\nC1 b c 1u\nR2 c d 1k tc1=0.02\n"
+            "C2 d 0 1u\n.dc TEMP 0 100 50\n.end\n")
+    res = dc(parse_string(deck))
+    r1 = 1e3 * (1 + 0.01 * (res.sweep - 27))
+    vb = 1e3 / (r1 + 1e3)
+    np.testing.assert_allclose(res["v(b)"], vb, rtol=1e-13)
+    np.testing.assert_allclose(res["v(c)"], vb / 2, rtol=1e-12)  # equal capacitors
+    out = tf(parse_string(deck.replace(".dc TEMP 0 100 50", ".tf v(b) V1")))
+    assert out.transfer == pytest.approx(0.5, rel=1e-13)

@@ -152,8 +152,8 @@ def test_good_rc_has_no_diagnostics(analysis):
 
 
 def test_unknown_analysis_is_rejected():
-    with pytest.raises(ValueError, match="op, ac, tran, noise, ngspice"):
-        check(parse_string(RC), "dc")
+    with pytest.raises(ValueError, match="op, ac, tran, noise, ngspice, dc, tf"):
+        check(parse_string(RC), "sweep")
 
 
 # --------------------------------------------------------------------------- ground, parts
