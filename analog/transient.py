@@ -144,10 +144,15 @@ def input_parts(system: MnaSystem, t: np.ndarray, spec: TranSpec,
 
 
 def initial_state(system: MnaSystem, u0: np.ndarray, uic: bool) -> np.ndarray:
-    """MNA vector at t = 0: DC operating point, or zero with ``ic=`` values (uic)."""
+    """MNA vector at t = 0: DC operating point (``.ic`` nodes held), or, with ``uic``, the
+    ``.ic`` node voltages with the elements' ``ic=`` values (:mod:`analog.initial`)."""
+    from .initial import held_op, uic_vector
+
     if not uic:
+        if system.netlist.ic:
+            return held_op(system, system.B @ u0)
         return solve_dc(system, system.B @ u0, "tran")
-    x = np.zeros(system.size)
+    x = uic_vector(system)
     rows, vals = [], []
     for e in system.netlist.elements:
         if isinstance(e, Inductor) and e.ic is not None:
@@ -163,7 +168,7 @@ def initial_state(system: MnaSystem, u0: np.ndarray, uic: bool) -> np.ndarray:
             vals.append(e.ic)
     if rows:
         R = np.array(rows)
-        x += np.linalg.lstsq(R, np.array(vals), rcond=None)[0]
+        x += np.linalg.lstsq(R, np.array(vals) - R @ x, rcond=None)[0]
     return x
 
 

@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import os
 import re
-from dataclasses import dataclass
-from typing import Callable
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
 
 from . import elements as el
+from . import funcs, multiplier
 from .errors import CircuitError, DiagnosticSink, SourceLoc
-from .expr import PI_WARNING, ExprError, evaluate, parse_expr, uses_constant
+from .expr import PI_WARNING, ExprError, evaluate, parse_expr, render_expr, uses_constant
 from .lexer import Token
 from .units import FLOAT_RANGE, ValueOverflowError, ValueSyntaxError, parse_value
 
@@ -42,18 +43,25 @@ class Scope:
 
     lookup: Callable[[str, int], float]
     sink: DiagnosticSink
+    funcs: Mapping = field(default_factory=dict)  # .func definitions (circuits.funcs)
 
     def value(self, tok: Token, what: str = "value") -> tuple[float, str | None]:
-        """A number or ``{expr}`` token → (value, expression text or None)."""
+        """A number or ``{expr}`` token → (value, expression text or None).
+
+        The text of an expression that calls a ``.func`` is its expansion."""
         if tok.kind == "expr":
+            text = tok.text
             try:
                 tree = parse_expr(tok.text)
+                if self.funcs and funcs.uses(tree, self.funcs):
+                    tree = funcs.expand(tree, self.funcs)
+                    text = render_expr(tree, "ngspice")
                 value = evaluate(tree, self.lookup)
             except ExprError as exc:
                 self.fail(expr_loc(tok, exc.offset), f"in {what}: {exc}")
             if uses_constant(tree, "pi"):
                 self.sink.warning(tok.loc, PI_WARNING)
-            return value, tok.text
+            return value, text
         if tok.kind != "word":
             self.fail(tok.loc, f"expected a {what}, got '{tok.text}'")
         try:
@@ -144,8 +152,24 @@ def _ungroup_nodes(tokens: list[Token], count: int) -> list[Token]:
 
 def build_element(tokens: list[Token], name: str, nodes_of: Callable[[list[Token]], tuple[str, ...]],
                   scope: Scope, loc: SourceLoc, path: str, rename: Callable[[str], str],
-                  base_dir: str) -> el.Element | None:
-    """Build one R L C V I E F G H K element; ``rename`` maps local element names."""
+                  base_dir: str, mult: float | None = None) -> el.Element | None:
+    """Build one R L C V I E F G H K element; ``rename`` maps local element names.
+
+    ``mult`` is the multiplier of the enclosing top-level ``X`` instance (``None`` at
+    top level), which replaces the card's own ``m=`` (:mod:`circuits.multiplier`).
+    """
+    try:
+        tokens, m = multiplier.take(tokens, scope, mult)
+    except CardError:
+        return None
+    return multiplier.apply(_build_element(tokens, name, nodes_of, scope, loc, path, rename,
+                                           base_dir), m)
+
+
+def _build_element(tokens: list[Token], name: str,
+                   nodes_of: Callable[[list[Token]], tuple[str, ...]], scope: Scope,
+                   loc: SourceLoc, path: str, rename: Callable[[str], str],
+                   base_dir: str) -> el.Element | None:
     letter = tokens[0].lower[0]
     cls = el.KINDS[letter]
     common = dict(name=name, loc=loc, scope=path)

@@ -81,6 +81,8 @@ class Netlist:
     annotations : tuple of Annotation
         The ``*@`` comments of the top file, in order, each with its location
         (what an application reads its roles from; see :mod:`circuits.annotations`).
+    ic, nodeset : tuple of (str, float)
+        ``.ic`` and ``.nodeset`` node voltages [V] (:mod:`circuits.initial`).
     """
 
     title: str
@@ -95,6 +97,8 @@ class Netlist:
     files: tuple[str, ...] = field(default=(), compare=False)
     path: str = field(default="<string>", compare=False)
     annotations: tuple[Annotation, ...] = field(default=(), compare=False)
+    ic: tuple[tuple[str, float], ...] = ()
+    nodeset: tuple[tuple[str, float], ...] = ()
 
     @cached_property
     def _by_key(self) -> dict[str, Element]:

@@ -27,6 +27,7 @@ from .expr import (
     parse_expr,
     uses_constant,
 )
+from .funcs import expand
 from .lexer import Card, Token
 from .units import ValueSyntaxError, parse_value, scale_suffix
 
@@ -89,6 +90,7 @@ class ParamTable:
         self.values: dict[str, float] = dict(fixed or {})
         self.failed: set[str] = set()
         self._parsed: dict[str, float | Node | None] = {}
+        self.funcs: dict = {}  # .func definitions (circuits.funcs), set by the parser
 
     def lookup(self, name: str, offset: int = 0) -> float:
         """Value of ``name`` (lower case); :class:`ExprError` if undefined or broken."""
@@ -125,6 +127,8 @@ class ParamTable:
                 return value
         try:
             tree = parse_expr(d.text)
+            if self.funcs:
+                tree = expand(tree, self.funcs)
         except ExprError as exc:
             self.sink.error(d.loc_at(exc.offset), f"parameter '{name}': {exc}")
             return None

@@ -11,19 +11,22 @@ import os
 from typing import Callable, Mapping
 
 from . import elements as el
-from .cards import CardError, Scope, build_element
+from . import multiplier
+from .cards import CardError, Scope, build_element, expr_loc
 from .consistency import check_outputs, cross_check
 from .directives import PrintSpec
 from .dotcards import build_directive, print_output_tokens
 from .errors import DiagnosticSink, SourceLoc
 from .expr import ExprError
+from .funcs import func_defs
+from .initial import check_initial, node_values
 from .lexer import Card, Source, Token, card_text, lex_file, lex_text, strip_comment
 from .netlist import Instance, Netlist, Param, SubcktDef
 from .params import ParamDef, ParamTable, param_defs
 
 SUPPORTED_CARDS = (".param", ".subckt", ".ends", ".include", ".ac", ".tran", ".noise", ".op",
                    ".pz", ".sens", ".sp", ".print", ".plot", ".options", ".title", ".end",
-                   ".global",
+                   ".global", ".ic", ".nodeset", ".func", ".csparam", ".lib",
                    ".save/.probe (accepted; outputs come from .print)",
                    ".meas (accepted, not evaluated)", ".control/.endc (skipped)")
 UNSUPPORTED_LETTERS = {
@@ -153,7 +156,12 @@ def _define(head: Card, body: list[Card], subckts: dict[str, SubcktDef], sink: D
         if ports[-1] in ports[:-1]:
             sink.error(t.loc, f".subckt {name}: port '{t.text}' is listed twice")
     if el.GROUND in ports:
-        sink.error(head.loc, f".subckt {name}: ground cannot be a port")
+        # ngspice 39 (checked live): 'gnd' and '0' are the global ground everywhere, a
+        # port so named too, and the node an instance connects there is left unconnected
+        t = port_toks[ports.index(el.GROUND)]
+        sink.warning(t.loc, f".subckt {name}: port '{t.text}' is ground inside the "
+                     "subcircuit (as ngspice 39); the node an instance connects to it is not "
+                     "connected to the subcircuit - rename the port to pass a node in")
     defaults: list[tuple[str, Card]] = []
     text: list[tuple[str, str]] = []
     for pname, d in _default_defs(head, sink).items():
@@ -182,6 +190,8 @@ class _Builder:
         self.output_locs: dict[int, list[SourceLoc]] = {}  # id(PrintSpec) -> each output's
         self.tokens: dict[str, list[Token]] = {}  # element key -> its card (F H K)
         self.global_table: ParamTable | None = None
+        self.mult: float | None = None  # m= of the top-level X being expanded
+        self.initial: dict[str, dict] = {".ic": {}, ".nodeset": {}}  # node -> (V, loc)
 
     def card(self, card: Card, path: str, nodes: Callable[[str], str],
              rename: Callable[[str], str], table: ParamTable, stack: tuple[str, ...]) -> None:
@@ -192,7 +202,7 @@ class _Builder:
                             f"of the line, got '{card_text(toks[:1])}'")
             return
         letter = head[0]
-        scope = Scope(table.lookup, self.sink)
+        scope = Scope(table.lookup, self.sink, table.funcs)
         if head.startswith("."):
             self._dot(card, path, scope)
             return
@@ -211,7 +221,7 @@ class _Builder:
         name = rename(toks[0].text)
         e = build_element(toks, name, map_nodes, scope, card.loc, path, rename,
                           os.path.dirname(card.loc.path) if card.loc.path != "<string>"
-                          else self.base_dir)
+                          else self.base_dir, self.mult)
         if e is not None:
             self.elements.append(e)
             if letter in "fhk":
@@ -230,8 +240,21 @@ class _Builder:
                 if isinstance(spec, PrintSpec):
                     self.output_locs[id(spec)] = [
                         t.loc for t in print_output_tokens(list(card.tokens), scope)]
-        elif head == ".param":
-            return  # handled with the scope's parameter table
+        elif head in (".param", ".func", ".csparam"):
+            if path and head != ".param":
+                self.sink.error(card.loc, f"{head} inside a .subckt is not supported: move it "
+                                "to the top level of the file")
+            return  # handled with the scope's parameter table (_build)
+        elif head in (".ic", ".nodeset"):
+            if path:
+                self.sink.error(card.loc, f"{head} inside a .subckt is not supported: "
+                                "write it at top level with the instance's node names")
+                return
+            try:
+                self.initial[head].update({n: (v, loc) for n, v, loc in
+                                           node_values(list(card.tokens), scope)})
+            except CardError:
+                return
         elif head == ".save":
             # ngspice's choice of vectors to keep: outputs here are the .print cards, and
             # ngspice decks written by convert carry their own '.save all'
@@ -267,7 +290,7 @@ class _Builder:
 
     def _instance(self, toks: list[Token], path: str, nodes: Callable[[str], str],
                   parent: ParamTable, stack: tuple[str, ...]) -> None:
-        scope = Scope(parent.lookup, self.sink)
+        scope = Scope(parent.lookup, self.sink, parent.funcs)
         rest = [t for t in toks[1:] if t.lower != "params:"]
         k = next((i for i in range(len(rest) - 1) if rest[i + 1].text == "="), len(rest))
         if k < 1:
@@ -310,6 +333,7 @@ class _Builder:
             return
         # parameters: declared defaults, overridden by the instance, evaluated in the parent
         given: dict[str, float] = {}
+        inst_m, m_tok = 1.0, None
         given_text: list[tuple[str, str]] = []
         declared = {n for n, _ in sub.default_text}
         try:
@@ -318,6 +342,11 @@ class _Builder:
                 if j + 2 >= len(rest) + 0 or rest[j + 1].text != "=":
                     scope.fail(rest[j].loc, f"expected name=value, got '{rest[j].text}'")
                 pname = rest[j].lower
+                if pname == "m" and "m" not in declared:  # the multiplier (circuits.multiplier)
+                    inst_m = multiplier.value_of(rest[j + 2], scope, local)
+                    m_tok = rest[j]
+                    j += 3
+                    continue
                 if pname not in declared:
                     scope.fail(rest[j].loc, f"subcircuit '{sub.name}' has no parameter '{pname}'"
                                f" (declared: {', '.join(sorted(declared)) or 'none'})")
@@ -335,6 +364,7 @@ class _Builder:
              if n not in given}, self.global_table.lookup, self.sink, given)
         body_params = [c for c in sub.body if c.head == ".param"]
         table = ParamTable(param_defs(body_params, self.sink), defaults_table.lookup, self.sink)
+        defaults_table.funcs = table.funcs = parent.funcs
         try:
             params = tuple((n, defaults_table.lookup(n)) for n, _ in sub.default_text)
         except ExprError as exc:
@@ -353,8 +383,17 @@ class _Builder:
 
         self.instances.append(Instance(inst_path, sub.name, tuple(actual), params, path, local,
                                        tuple(given_text), toks[0].loc))
-        for card in sub.body:
-            self.card(card, inst_path, sub_nodes, sub_rename, table, stack + (sub_name,))
+        outer = self.mult
+        if outer is not None and m_tok is not None and inst_m != outer:
+            self.sink.warning(m_tok.loc, f"m={inst_m:g} on {local} inside a subcircuit is "
+                              f"replaced by the instance's multiplier m={outer:g}, as "
+                              "ngspice 39 does; put m= on the top-level X card")
+        self.mult = inst_m if outer is None else outer
+        try:
+            for card in sub.body:
+                self.card(card, inst_path, sub_nodes, sub_rename, table, stack + (sub_name,))
+        finally:
+            self.mult = outer
 
 
 def _build(source: Source, path: str, sink: DiagnosticSink,
@@ -380,7 +419,14 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
         else:
             fixed[key] = float(value)
     table = ParamTable(defs, None, sink, fixed)
+    table.funcs = func_defs([c for c in top if c.head == ".func"], sink, expr_loc)
     table.resolve_all()
+    # .csparam: ngspice 39 evaluates it (an undefined name is fatal) for its control
+    # language only; a netlist expression cannot read it (checked live)
+    cs = ParamTable(param_defs([c for c in top if c.head == ".csparam"], sink,
+                               what=".csparam"), table.lookup, sink)
+    cs.funcs = table.funcs
+    cs.resolve_all()
     base = os.path.dirname(os.path.abspath(path)) if path != "<string>" else os.getcwd()
     b = _Builder(subckts, sink, base)
     b.global_table = table
@@ -396,6 +442,7 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     prints = tuple(s for h, s in b.directives if h in (".print", ".plot"))
     options = tuple(kv for h, s in b.directives if h.startswith(".opt") for kv in s)
     prints = check_outputs(elements, analyses, prints, sink, b.output_locs)
+    initial = check_initial(b.initial, elements, sink)
     if not elements and not sink.errors and not subckts:
         sink.warning(source.title_loc, "the netlist has no elements")
     # a subcircuit's definition is re-evaluated for each instance: say each thing once
@@ -406,4 +453,5 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     return Netlist(title=title, elements=tuple(elements), instances=tuple(b.instances),
                    subckts=tuple(subckts.values()), params=params, analyses=analyses,
                    prints=prints, options=options, warnings=tuple(sink.warnings),
-                   files=source.files, path=path, annotations=source.annotations)
+                   files=source.files, path=path, annotations=source.annotations,
+                   ic=initial[".ic"], nodeset=initial[".nodeset"])

@@ -40,7 +40,7 @@ CASES = [
     ("«T1 a 0 b 0 z0=50", r"'T1' \(transmission line\)"),
     ("«.foo bar", r"unsupported card '\.foo' \(supported: \.param, .*\.ac"),
     ("«.model dmod D", r"\.model .*not supported"),
-    ("«.ic v(a)=1", r"unsupported card '\.ic'"),
+    (".ic v(«a)=1", r"\.ic v\(a\): no node .a. in the circuit"),
     ("«.endc", r"\.endc without \.control"),
     ("«{1} a b", r"expected an element name or a dot card .* got '\{1\}'"),
     # values
@@ -147,7 +147,6 @@ CASES = [
     (".options a«=", r"option 'a=' needs a value"),
     # subcircuits
     ("«.ends", r"\.ends without \.subckt"),
-    ("«.subckt s a 0\nR1 a 0 1\n.ends", r"\.subckt s: ground cannot be a port"),
     (".subckt s a «a\nR1 a 0 1\n.ends", r"port 'a' is listed twice"),
     ("«.subckt s a b\nR1 a b 1", r"\.subckt 's' is not closed by \.ends"),
     ("«.subckt\n.ends", r"\.subckt needs a name"),

@@ -1,0 +1,53 @@
+"""The state a transient starts from when the netlist has ``.ic`` cards.
+
+Without ``uic`` ngspice 39 computes the transient's operating point with each ``.ic``
+node held: in the node's KCL row the entries of node voltages are cleared and the row
+reads ``v = ic`` (``1e10·v + branch currents = 1e10·ic`` when a branch current — a
+voltage source's or an inductor's — enters the row, which it cannot clear); the right
+side of that row is replaced, so a current source into the node no longer counts.
+This module does the same, on the same matrix.  With ``uic`` there is no operating
+point: the ``.ic`` node voltages (other nodes 0 V) are the initial vector, and a
+capacitor's or inductor's own ``ic=`` overrides what they imply for it.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import scipy.sparse as sp
+
+from .mna import MnaSystem
+
+#: ngspice's conductance [S] holding an ``.ic`` node whose row has a branch current
+IC_CONDUCTANCE = 1e10
+
+
+def held_op(system: MnaSystem, rhs: np.ndarray) -> np.ndarray:
+    """DC solution with the netlist's ``.ic`` nodes held at their values [V]."""
+    from .op import solve_dc
+
+    n_nodes = len(system.nodes)
+    G = system.G.tolil(copy=True) if system.is_sparse else np.array(system.G, dtype=float)
+    rhs = np.array(rhs, dtype=float)
+    for node, value in system.netlist.ic:
+        r = system.node_row(node)
+        if sp.issparse(G):
+            row = G.getrow(r).toarray().ravel()
+        else:
+            row = G[r].copy()
+        has_branch = bool(np.any(row[n_nodes:] != 0.0))
+        row[:n_nodes] = 0.0
+        row[r] = IC_CONDUCTANCE if has_branch else 1.0
+        G[r, :] = row
+        rhs[r] = row[r] * value
+    if sp.issparse(G):
+        G = G.tocsr()
+    return solve_dc(replace(system, G=G), rhs, "tran")
+
+
+def uic_vector(system: MnaSystem) -> np.ndarray:
+    """Initial vector of a ``uic`` run before element ``ic=``: the ``.ic`` node voltages."""
+    x = np.zeros(system.size)
+    for node, value in system.netlist.ic:
+        x[system.node_row(node)] = value
+    return x
