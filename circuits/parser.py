@@ -21,6 +21,7 @@ from .expr import ExprError
 from .funcs import func_defs
 from .initial import check_initial, node_values
 from .lexer import Card, Source, Token, card_text, lex_file, lex_text, strip_comment
+from .libsections import expand_libs
 from .netlist import Instance, Netlist, Param, SubcktDef
 from .params import ParamDef, ParamTable, param_defs
 
@@ -398,7 +399,8 @@ class _Builder:
 
 def _build(source: Source, path: str, sink: DiagnosticSink,
            overrides: Mapping[str, float] | None = None) -> Netlist:
-    top, subckts = _split(source.cards, sink)
+    cards, lib_files = expand_libs(source.cards, sink)
+    top, subckts = _split(tuple(cards), sink)
     title = source.title
     for card in top:
         if card.head == ".title":  # the rest of the line, spelled as written
@@ -453,5 +455,5 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     return Netlist(title=title, elements=tuple(elements), instances=tuple(b.instances),
                    subckts=tuple(subckts.values()), params=params, analyses=analyses,
                    prints=prints, options=options, warnings=tuple(sink.warnings),
-                   files=source.files, path=path, annotations=source.annotations,
+                   files=source.files + tuple(lib_files), path=path, annotations=source.annotations,
                    ic=initial[".ic"], nodeset=initial[".nodeset"])
