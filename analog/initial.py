@@ -29,6 +29,7 @@ def held_op(system: MnaSystem, rhs: np.ndarray) -> np.ndarray:
     n_nodes = len(system.nodes)
     G = system.G.tolil(copy=True) if system.is_sparse else np.array(system.G, dtype=float)
     rhs = np.array(rhs, dtype=float)
+    held_by_branch = False
     for node, value in system.netlist.ic:
         r = system.node_row(node)
         if sp.issparse(G):
@@ -40,9 +41,19 @@ def held_op(system: MnaSystem, rhs: np.ndarray) -> np.ndarray:
         row[r] = IC_CONDUCTANCE if has_branch else 1.0
         G[r, :] = row
         rhs[r] = row[r] * value
+        held_by_branch |= has_branch
     if sp.issparse(G):
         G = G.tocsr()
-    return solve_dc(replace(system, G=G), rhs, "tran")
+    x = solve_dc(replace(system, G=G), rhs, "tran")
+    if held_by_branch:
+        # a source's current then absorbs 1e10·(ic − v) (ngspice prints −5e9 A at t = 0 for
+        # a 1 V source on a node with .ic 0.5); it is no state, and left in the vector it
+        # would leak into the states through rounding: the transient recomputes it
+        n_nodes = len(system.nodes)
+        for k, name in enumerate(system.branches):
+            if name[:1].lower() in "veh":
+                x[n_nodes + k] = 0.0
+    return x
 
 
 def uic_vector(system: MnaSystem) -> np.ndarray:
