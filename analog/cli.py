@@ -215,9 +215,11 @@ def _run(spec, system, args, stem: str):
             print(f".sp  {len(res.ports)} ports ({', '.join(res.ports)}), {len(res.freqs)} points "
                   f"{res.freqs[0]:g} .. {res.freqs[-1]:g} Hz")
             for name, v in res.vectors().items():
-                if name.startswith("S"):
+                if name.startswith("S_"):
                     db = 20 * np.log10(np.maximum(np.abs(v), 1e-300))
                     print(f"  {name:<8s} |S| dB  min {db.min():.6g}  max {db.max():.6g}")
+                elif name in ("NF", "NFmin"):  # the noise flag (analog.spnoise)
+                    print(f"  {name:<8s} dB     min {v.min():.6g}  max {v.max():.6g}")
     elif spec.kind == "sens":
         from .sens import sens
         res = sens(system.netlist, spec)

@@ -40,15 +40,20 @@ class SpResult:
     Y: np.ndarray
     Z: np.ndarray
     system: MnaSystem = field(repr=False)
+    CY: np.ndarray | None = None
+    noise: dict[str, np.ndarray] = field(default_factory=dict)
 
     def vectors(self) -> dict[str, np.ndarray]:
-        """``{"S_1_1": ..., "Y_1_2": ..., "Z_2_1": ...}`` as ngspice names them."""
+        """``{"S_1_1": ..., "Y_1_2": ..., "Z_2_1": ...}`` as ngspice names them; with the
+        noise flag also ``CY_k_j`` [A²/Hz] and, for two ports, ``NF``, ``Sopt``, ``NFmin``
+        [dB] and ``Rn`` [Ω] (:mod:`analog.spnoise`)."""
         out = {}
-        for name, M in (("S", self.S), ("Y", self.Y), ("Z", self.Z)):
+        mats = (("S", self.S), ("Y", self.Y), ("Z", self.Z))
+        for name, M in mats + ((("CY", self.CY),) if self.CY is not None else ()):
             for k in range(len(self.ports)):
                 for j in range(len(self.ports)):
                     out[f"{name}_{k + 1}_{j + 1}"] = M[:, k, j]
-        return out
+        return {**out, **self.noise}
 
     def to_dict(self) -> dict:
         """``{"freq", "ports", "z0", "S_1_1": [[re, im], ...], ...}`` (Y [S], Z [Ω])."""
@@ -108,4 +113,10 @@ def sp(circuit: Netlist, spec: SpSpec | None = None) -> SpResult:
         Z[regular] = np.linalg.inv(Y[regular])
     f = 1.0 / (2.0 * np.sqrt(z0))
     S = f[None, :, None] * S / f[None, None, :]
-    return SpResult(freqs, tuple(e.name for e in ports), z0, S, Y, Z, system)
+    cy, extra = None, {}
+    if spec.noise:
+        from .spnoise import correlation, two_port
+        cy = correlation(system, freqs, rows)
+        if len(ports) == 2:
+            extra = two_port(cy, Y, 1.0 / z0[0])
+    return SpResult(freqs, tuple(e.name for e in ports), z0, S, Y, Z, system, cy, extra)

@@ -103,13 +103,15 @@ class SensSpec:
 
 @dataclass(frozen=True)
 class SpSpec:
-    """``.sp dec|oct|lin N fstart fstop``: S-, Y- and Z-parameters of the ports (voltage
-    sources with ``portnum``) over a frequency sweep (ngspice 39)."""
+    """``.sp dec|oct|lin N fstart fstop [1]``: S-, Y- and Z-parameters of the ports (voltage
+    sources with ``portnum``) over a frequency sweep (ngspice 39); with the flag 1, also
+    their noise parameters (``noise``)."""
 
     sweep: Sweep
     points: int
     fstart: float
     fstop: float
+    noise: bool = False
     loc: SourceLoc = field(default=SourceLoc(), compare=False, repr=False)
 
     kind = "sp"

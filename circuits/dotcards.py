@@ -47,10 +47,17 @@ def build_directive(tokens: list[Token], scope: Scope):
             return _sens(tokens, scope)
         if head == ".sp":
             kind, pts, f1, f2 = _sweep(tokens, 1, scope, ".sp")
-            if len(tokens) > 5:
-                scope.fail(tokens[5].loc, f"unexpected '{tokens[5].text}' after the .sp sweep "
-                           "(the noise option of .sp is not supported)")
-            return SpSpec(kind, pts, f1, f2, loc=tokens[0].loc)
+            noise = False
+            if len(tokens) > 5:  # ngspice 39's donoise flag (analog.spnoise)
+                flag = scope.value(tokens[5], ".sp noise flag")[0]
+                if flag not in (0.0, 1.0):
+                    scope.fail(tokens[5].loc, f".sp noise flag must be 0 or 1, got {flag:g} "
+                               "(write .sp dec|oct|lin N fstart fstop [1])")
+                noise = flag == 1.0
+            if len(tokens) > 6:
+                scope.fail(tokens[6].loc, f"unexpected '{tokens[6].text}' after the .sp noise "
+                           "flag (write .sp dec|oct|lin N fstart fstop [1])")
+            return SpSpec(kind, pts, f1, f2, noise, loc=tokens[0].loc)
         if head in (".print", ".plot"):  # .plot: a line-printer plot in ngspice, same outputs
             return _print(tokens, scope)
         if head in (".options", ".option", ".opt"):

@@ -37,6 +37,9 @@ CASES = [
     ("C2 b 0 1u m=«{-1}", r"C2: the multiplier m must be > 0, got -1"),
     ("E1 c 0 a 0 2 «m=2", r"E1: ngspice 39 takes no m= on a VCVS \(E\) card"),
     (".subckt s p\nR1 p 0 1\n.ends\nX1 a s m=«-2", r"X1: the multiplier m must be > 0"),
+    # the .sp noise flag
+    (".sp lin 2 1 2 «2", r"\.sp noise flag must be 0 or 1, got 2 \(write \.sp dec\|oct\|lin N"),
+    (".sp lin 2 1 2 1 «x", r"unexpected 'x' after the \.sp noise flag"),
     # .lib without a file (text input: nothing on disk)
     (".lib «nofile.lib tt", r"cannot read library file 'nofile\.lib'"),
     (".lib nofile.lib tt «extra", r"\.lib takes a file and a section name"),

@@ -357,3 +357,55 @@ def test_lib_errors_as_ngspice_refuses(ngspice, libdir):
         d = info.value.diagnostics[0]
         assert re.search(pattern, d.message), (card, d.message)
         assert (d.loc.line, d.loc.col) == (line, col), (card, d.format())
+
+
+# ----------------------------------------------------------------------------- .sp noise
+SP_NOISE = """noisy two-port between 50 and 75 ohm ports
+V1 in 0 dc 0 ac 1 portnum 1 z0 50
+V2 out 0 dc 0 ac 1 portnum 2 z0 75
+R1 in m 20
+L1 m n 100n
+C1 n 0 40p
+R2 n 0 1k
+L2 n out 100n
+R3 out 0 5k
+.sp lin 7 1meg 200meg 1
+.end
+"""
+SP3_NOISE = """three ports on a resistive star: CY only
+V1 a 0 dc 0 ac 1 portnum 1 z0 50
+V2 b 0 dc 0 ac 1 portnum 2 z0 75
+V3 c 0 dc 0 ac 1 portnum 3 z0 25
+R1 a s 20
+R2 b s 30
+R3 c s 10
+C1 s 0 1n
+R4 s 0 200
+.sp dec 3 1meg 1g 1
+.end
+"""
+#: ngspice 39's CONSTboltz [J/K] (CODATA 2014); the noise sources here use the exact SI
+#: value, so ngspice's CY is this much smaller, exactly
+NGSPICE_BOLTZMANN = 1.38064852e-23
+
+
+@pytest.mark.ngspice
+@pytest.mark.parametrize("deck", [SP_NOISE, SP3_NOISE], ids=["two_port", "three_ports"])
+def test_sp_noise_flag_writes_ngspice_39_noise_vectors(ngspice, deck):
+    from analog.sp import sp
+    from circuits.elements import BOLTZMANN
+
+    res = sp(parse_string(deck))
+    ref = run(deck).plot("sp").vectors
+    ours = res.vectors()
+    noise = [n for n in ours if n.startswith("CY_") or n in ("NF", "Sopt", "NFmin", "Rn")]
+    assert {f"v({n.lower()})" for n in noise} == {n for n in ref if n.startswith(
+        ("v(cy_", "v(nf", "v(sopt", "v(rn"))}
+    assert len(noise) == (4 + 4 if "two-port" in deck else 9)
+    for name in noise:
+        want = ref[f"v({name.lower()})"]
+        if name.startswith("CY_"):
+            want = want * (BOLTZMANN / NGSPICE_BOLTZMANN)
+        # sums of a few products of well-conditioned solves: rounding, ×1e3 for the
+        # cancellations in Ycor and Gu
+        assert ours[name] == pytest.approx(want, rel=1e-11, abs=1e-36), name
