@@ -47,6 +47,7 @@ class Instance:
     local_name: str = ""
     param_text: tuple[tuple[str, str], ...] = field(default=(), compare=False)
     loc: SourceLoc = field(default=SourceLoc(), compare=False, repr=False)
+    m: float = 1.0  # the card's m= multiplier (circuits.multiplier)
 
     def param(self, name: str) -> float:
         return dict(self.params)[name.lower()]

@@ -25,9 +25,10 @@ from .expr import (
     Node,
     evaluate,
     parse_expr,
+    render_expr,
     uses_constant,
 )
-from .funcs import expand
+from .funcs import expand, uses
 from .lexer import Card, Token
 from .units import ValueSyntaxError, parse_value, scale_suffix
 
@@ -91,6 +92,7 @@ class ParamTable:
         self.failed: set[str] = set()
         self._parsed: dict[str, float | Node | None] = {}
         self.funcs: dict = {}  # .func definitions (circuits.funcs), set by the parser
+        self.expanded: dict[str, str] = {}  # name -> its text with .func calls expanded
 
     def lookup(self, name: str, offset: int = 0) -> float:
         """Value of ``name`` (lower case); :class:`ExprError` if undefined or broken."""
@@ -127,8 +129,9 @@ class ParamTable:
                 return value
         try:
             tree = parse_expr(d.text)
-            if self.funcs:
+            if self.funcs and uses(tree, self.funcs):
                 tree = expand(tree, self.funcs)
+                self.expanded[name] = render_expr(tree, "ngspice")
         except ExprError as exc:
             self.sink.error(d.loc_at(exc.offset), f"parameter '{name}': {exc}")
             return None

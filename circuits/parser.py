@@ -242,7 +242,7 @@ class _Builder:
                     self.output_locs[id(spec)] = [
                         t.loc for t in print_output_tokens(list(card.tokens), scope)]
         elif head in (".param", ".func", ".csparam"):
-            if path and head != ".param":
+            if path and head == ".csparam":
                 self.sink.error(card.loc, f"{head} inside a .subckt is not supported: move it "
                                 "to the top level of the file")
             return  # handled with the scope's parameter table (_build)
@@ -366,6 +366,9 @@ class _Builder:
         body_params = [c for c in sub.body if c.head == ".param"]
         table = ParamTable(param_defs(body_params, self.sink), defaults_table.lookup, self.sink)
         defaults_table.funcs = table.funcs = parent.funcs
+        local_funcs = [c for c in sub.body if c.head == ".func"]
+        if local_funcs:  # a .func of the body is local to it and shadows outer ones
+            table.funcs = {**parent.funcs, **func_defs(local_funcs, self.sink, expr_loc)}
         try:
             params = tuple((n, defaults_table.lookup(n)) for n, _ in sub.default_text)
         except ExprError as exc:
@@ -383,7 +386,7 @@ class _Builder:
             return f"{n[0].lower()}.{inst_path}.{n.lower()}"
 
         self.instances.append(Instance(inst_path, sub.name, tuple(actual), params, path, local,
-                                       tuple(given_text), toks[0].loc))
+                                       tuple(given_text), toks[0].loc, inst_m))
         outer = self.mult
         if outer is not None and m_tok is not None and inst_m != outer:
             self.sink.warning(m_tok.loc, f"m={inst_m:g} on {local} inside a subcircuit is "
@@ -450,7 +453,8 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     # a subcircuit's definition is re-evaluated for each instance: say each thing once
     sink.items[:] = dict.fromkeys(sink.items)
     sink.raise_if_errors()
-    params = tuple(Param(n, table.values[n], repr(fixed[n]) if n in fixed else d.text, d.loc)
+    params = tuple(Param(n, table.values[n], repr(fixed[n]) if n in fixed
+                         else table.expanded.get(n, d.text), d.loc)
                    for n, d in table.defs.items())
     return Netlist(title=title, elements=tuple(elements), instances=tuple(b.instances),
                    subckts=tuple(subckts.values()), params=params, analyses=analyses,

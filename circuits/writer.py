@@ -146,7 +146,8 @@ def analysis_card(spec: AcSpec | TranSpec | NoiseSpec | OpSpec) -> str:
     if isinstance(spec, OpSpec):
         return ".op"
     if isinstance(spec, SpSpec):
-        return f".sp {spec.sweep} {spec.points} {number_text(spec.fstart)} {number_text(spec.fstop)}"
+        return (f".sp {spec.sweep} {spec.points} {number_text(spec.fstart)} "
+                f"{number_text(spec.fstop)}" + (" 1" if spec.noise else ""))
     if isinstance(spec, SensSpec):
         tail = (f" ac {spec.sweep} {spec.points} {number_text(spec.fstart)} "
                 f"{number_text(spec.fstop)}" if spec.sweep else "")
@@ -186,6 +187,9 @@ def _directives(netlist: Netlist, ngspice: bool) -> list[str]:
         opts = [k if v is True else f"{k}={number_text(v) if isinstance(v, float) else v}"
                 for k, v in netlist.options]
         lines.append(".options " + " ".join(opts))
+    for card, values in ((".ic", netlist.ic), (".nodeset", netlist.nodeset)):
+        if values:
+            lines.append(card + " " + " ".join(f"v({n})={number_text(v)}" for n, v in values))
     return lines
 
 
@@ -233,6 +237,7 @@ def _top_cards(netlist: Netlist, exprs: bool) -> list[str]:
         if isinstance(item, Instance):
             params = ([(k, _rhs(t)) for k, t in item.param_text] if exprs
                       else [(k, number_text(v)) for k, v in item.params])
+            params += [("m", number_text(item.m))] if item.m != 1.0 else []
             cards.append(f"{item.local_name or item.name} {' '.join(item.nodes)} {item.subckt}"
                          + "".join(f" {k}={v}" for k, v in params))
         else:

@@ -236,6 +236,13 @@ R1 1 2 {r1}
 R2 2 0 {sq(2)*1k}
 R3 2 3 {r2}
 R4 3 0 {par(r1, sq(3)*100)}
+X1 3 4 sub
+R5 4 0 {sq(30)}
+.subckt sub a b
+.func sq(x) = {x*x*x}
+.func g(y) {sq(y)+1k}
+R1 a b {g(10)}
+.ends
 .op
 .end
 """
@@ -246,6 +253,9 @@ def test_func_nested_in_param_and_element_values(ngspice):
     net = parse_string(FUNC)
     assert net.param("r1") == 5000.0 and net.param("r2") == 1000.0
     assert "par(" not in net.element("R4").expr  # the expansion, readable by any consumer
+    assert "par(" not in dict((p.name, p.expr) for p in net.params)["r2"]
+    # a body's .func is local to it (sq is a cube there) and shadows the file's
+    assert net.element("R.X1.R1").value == 2000.0 and net.element("R5").value == 900.0
     _op_agrees(FUNC)
 
 
