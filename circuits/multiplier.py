@@ -30,6 +30,11 @@ def take(tokens: list[Token], scope, inherited: float | None) -> tuple[list[Toke
     ``inherited`` is the multiplier of the enclosing top-level instance (``None`` at top
     level); inside a subcircuit it replaces the card's own ``m=``, as ngspice 39 does.
     """
+    for t in tokens:  # the common card has no key=value at all: nothing to strip
+        if t.text == "=":
+            break
+    else:
+        return tokens, (1.0 if inherited is None else inherited)
     letter = tokens[0].lower[0]
     out: list[Token] = [tokens[0]]
     m, m_tok = 1.0, None
