@@ -118,5 +118,5 @@ def sp(circuit: Netlist, spec: SpSpec | None = None) -> SpResult:
         from .spnoise import correlation, two_port
         cy = correlation(system, freqs, rows)
         if len(ports) == 2:
-            extra = two_port(cy, Y, 1.0 / z0[0])
+            extra = two_port(cy, Y, 1.0 / z0[0], circuit)
     return SpResult(freqs, tuple(e.name for e in ports), z0, S, Y, Z, system, cy, extra)

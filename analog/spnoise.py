@@ -24,7 +24,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from circuits.elements import BOLTZMANN, NOISE_TEMPERATURE
+from circuits.elements import BOLTZMANN
+from circuits.temperature import KELVIN, circuit_temperature
 
 from .ac import solve_ac
 from .mna import MnaSystem
@@ -50,10 +51,11 @@ def correlation(system: MnaSystem, freqs: np.ndarray, rows: list[int]) -> np.nda
     return cy
 
 
-def two_port(cy: np.ndarray, Y: np.ndarray, y0: float) -> dict[str, np.ndarray]:
+def two_port(cy: np.ndarray, Y: np.ndarray, y0: float, netlist) -> dict[str, np.ndarray]:
     """``NF``, ``Sopt``, ``NFmin`` [dB] and ``Rn`` [Ω] of a two-port, as ngspice 39 computes
     them (see the module text: two of its formulas differ from Maas's)."""
-    c = cy / (4.0 * BOLTZMANN * NOISE_TEMPERATURE)  # the same 4kT as the sources'
+    # normalised by 4kT at the circuit's TEMP, as ngspice (CKTtemp), not the resistors' dtemp
+    c = cy / (4.0 * BOLTZMANN * (circuit_temperature(netlist)[0] + KELVIN))
     with np.errstate(divide="ignore", invalid="ignore"):  # a noiseless port: NaN, as ngspice
         rn = c[:, 1, 1].real / np.abs(Y[:, 1, 0]) ** 2
         ycor = Y[:, 0, 0] - c[:, 0, 1] / c[:, 1, 1] * c[:, 1, 0]

@@ -82,6 +82,10 @@ class Netlist:
     annotations : tuple of Annotation
         The ``*@`` comments of the top file, in order, each with its location
         (what an application reads its roles from; see :mod:`circuits.annotations`).
+    measures : tuple of MeasSpec
+        The ``.meas`` cards, in order (:mod:`circuits.dotcards_meas`).
+    fours : tuple of FourSpec
+        The ``.four`` cards, in order.
     ic, nodeset : tuple of (str, float)
         ``.ic`` and ``.nodeset`` node voltages [V] (:mod:`circuits.initial`).
     """
@@ -98,6 +102,8 @@ class Netlist:
     files: tuple[str, ...] = field(default=(), compare=False)
     path: str = field(default="<string>", compare=False)
     annotations: tuple[Annotation, ...] = field(default=(), compare=False)
+    measures: tuple = ()
+    fours: tuple = ()
     ic: tuple[tuple[str, float], ...] = ()
     nodeset: tuple[tuple[str, float], ...] = ()
 

@@ -16,6 +16,7 @@ from .cards import CardError, Scope, build_element, expr_loc
 from .consistency import check_outputs, cross_check
 from .directives import PrintSpec
 from .dotcards import build_directive, print_output_tokens
+from .dotcards_dc import build_dc_card, resolve_sweeps
 from .errors import DiagnosticSink, SourceLoc
 from .expr import ExprError
 from .funcs import func_defs
@@ -26,16 +27,17 @@ from .netlist import Instance, Netlist, Param, SubcktDef
 from .params import ParamDef, ParamTable, param_defs
 
 SUPPORTED_CARDS = (".param", ".subckt", ".ends", ".include", ".ac", ".tran", ".noise", ".op",
-                   ".pz", ".sens", ".sp", ".print", ".plot", ".options", ".title", ".end",
+                   ".pz", ".sens", ".sp", ".dc", ".tf", ".temp", ".print", ".plot", ".options", ".title", ".end",
                    ".global", ".ic", ".nodeset", ".func", ".csparam", ".lib",
                    ".save/.probe (accepted; outputs come from .print)",
-                   ".meas (accepted, not evaluated)", ".control/.endc (skipped)")
+                   ".meas/.measure", ".four", ".control/.endc (skipped)")
 UNSUPPORTED_LETTERS = {
     "d": "diode", "q": "bipolar transistor", "m": "MOSFET", "j": "JFET", "z": "MESFET",
     "b": "behavioural source", "a": "XSPICE code model", "s": "voltage switch",
     "w": "current switch", "t": "transmission line", "o": "lossy line", "u": "RC line",
     "y": "transmission line", "p": "coupled line", "n": "OSDI device",
 }
+_DC_CARDS = (".dc", ".tf", ".temp")  # circuits.dotcards_dc
 MAX_DEPTH = 50  # subcircuit nesting levels
 MAX_INSTANCES = 100_000  # guards against exponentially expanding hierarchies
 
@@ -231,11 +233,12 @@ class _Builder:
     def _dot(self, card: Card, path: str, scope: Scope) -> None:
         head = card.head
         if head in (".ac", ".tran", ".noise", ".op", ".pz", ".sens", ".sp", ".print", ".plot",
-                    ".options", ".option", ".opt"):
+                    ".options", ".option", ".opt") + _DC_CARDS:
             if path:
                 self.sink.error(card.loc, f"{head} inside a .subckt is not supported")
                 return
-            spec = build_directive(list(card.tokens), scope)
+            build = build_dc_card if head in _DC_CARDS else build_directive
+            spec = build(list(card.tokens), scope)
             if spec is not None:
                 self.directives.append((head, spec))
                 if isinstance(spec, PrintSpec):
@@ -267,9 +270,15 @@ class _Builder:
         elif head == ".global":
             if path:
                 self.sink.error(card.loc, ".global inside a .subckt is not supported")
-        elif head in (".meas", ".measure"):
-            self.sink.warning(card.loc, f"{card.tokens[0].text} is accepted but not evaluated: "
-                              "compute the measurement from the .print/.plot outputs")
+        elif head in (".meas", ".measure", ".four", ".fourier"):
+            if path:
+                self.sink.error(card.loc, f"{head} inside a .subckt is not supported")
+                return
+            from .dotcards_meas import build_measure_card
+            spec = build_measure_card(list(card.tokens), scope,
+                                      frozenset(self.global_table.defs))
+            if spec is not None:
+                self.directives.append((".meas" if head.startswith(".meas") else ".four", spec))
         elif head == ".endc":
             self.sink.error(card.loc, ".endc without .control")
         elif head == ".model":
@@ -443,11 +452,18 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
         b.card(card, "", lambda n: n, lambda n: n, table, ())
     elements = cross_check(b.elements, sink, b.tokens)
     analyses = tuple(s for h, s in b.directives
-                     if h in (".ac", ".tran", ".noise", ".op", ".pz", ".sens", ".sp"))
+                     if h in (".ac", ".tran", ".noise", ".op", ".pz", ".sens", ".sp", ".dc", ".tf"))
+    analyses = resolve_sweeps(analyses, elements, set(table.values), sink)
     prints = tuple(s for h, s in b.directives if h in (".print", ".plot"))
-    options = tuple(kv for h, s in b.directives if h.startswith(".opt") for kv in s)
+    # .temp after every .options temp=: it wins wherever it stands (ngspice 39, live)
+    options = tuple(kv for h, s in b.directives if h.startswith(".opt") or h == ".temp"
+                    for kv in s if h != ".temp") + tuple(
+                        kv for h, s in b.directives if h == ".temp" for kv in s)
     prints = check_outputs(elements, analyses, prints, sink, b.output_locs)
     initial = check_initial(b.initial, elements, sink)
+    if any(p.quantity == "expr" for s in prints for p in s.outputs):
+        from .outexpr import name_par_outputs
+        prints = name_par_outputs(prints)
     if not elements and not sink.errors and not subckts:
         sink.warning(source.title_loc, "the netlist has no elements")
     # a subcircuit's definition is re-evaluated for each instance: say each thing once
@@ -459,5 +475,7 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     return Netlist(title=title, elements=tuple(elements), instances=tuple(b.instances),
                    subckts=tuple(subckts.values()), params=params, analyses=analyses,
                    prints=prints, options=options, warnings=tuple(sink.warnings),
+                   measures=tuple(s for h, s in b.directives if h == ".meas"),
+                   fours=tuple(s for h, s in b.directives if h == ".four"),
                    files=source.files + tuple(lib_files), path=path, annotations=source.annotations,
                    ic=initial[".ic"], nodeset=initial[".nodeset"])
