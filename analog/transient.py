@@ -249,6 +249,8 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
             if terms is not None:
                 u_mid += terms.at_fraction(np.diff(t), GAMMA, u_lin.shape[1])
         y = fixed_step(system, L, x0, u, t, method, u_mid)
+    if system.netlist.ic and not spec.uic:
+        y[0] = L @ x0  # ngspice writes the held operating point itself at t = 0 (analog.initial)
     keep = out_idx[t[out_idx] >= spec.tstart - 1e-12 * spec.tstop]
     values = {p.text: y[keep, k] for k, p in enumerate(plist)}
     return TranResult(t[keep], values, u[keep], system, method)

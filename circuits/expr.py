@@ -260,8 +260,10 @@ class _Parser:
             if self.peek()[1] == "(":
                 self.take()
                 self.deeper(off)
-                args = [self.expr()]
-                while self.peek()[1] == ",":
+                # f(): a .func without arguments (ngspice 39 takes them, checked live)
+                empty = self.peek()[1] == ")" and text.lower() not in FUNCTIONS
+                args = [] if empty else [self.expr()]
+                while args and self.peek()[1] == ",":
                     self.take()
                     args.append(self.expr())
                 self.expect(")")

@@ -207,7 +207,7 @@ class _Builder:
         letter = head[0]
         scope = Scope(table.lookup, self.sink, table.funcs)
         if head.startswith("."):
-            self._dot(card, path, scope)
+            self._dot(card, path, scope, nodes)
             return
         if letter == "x":
             self._instance(toks, path, nodes, table, stack)
@@ -230,7 +230,8 @@ class _Builder:
             if letter in "fhk":
                 self.tokens.setdefault(e.key, toks)
 
-    def _dot(self, card: Card, path: str, scope: Scope) -> None:
+    def _dot(self, card: Card, path: str, scope: Scope,
+             nodes: Callable[[str], str] = lambda n: n) -> None:
         head = card.head
         if head in (".ac", ".tran", ".noise", ".op", ".pz", ".sens", ".sp", ".print", ".plot",
                     ".options", ".option", ".opt") + _DC_CARDS:
@@ -250,13 +251,10 @@ class _Builder:
                                 "to the top level of the file")
             return  # handled with the scope's parameter table (_build)
         elif head in (".ic", ".nodeset"):
-            if path:
-                self.sink.error(card.loc, f"{head} inside a .subckt is not supported: "
-                                "write it at top level with the instance's node names")
-                return
-            try:
-                self.initial[head].update({n: (v, loc) for n, v, loc in
-                                           node_values(list(card.tokens), scope)})
+            try:  # in a .subckt: per instance, its local names mapped (ngspice 39, live)
+                self.initial[head].update({nodes(n): (v, loc) for n, v, loc in
+                                           node_values(list(card.tokens), scope)
+                                           if nodes(n) != el.GROUND})
             except CardError:
                 return
         elif head == ".save":

@@ -18,7 +18,7 @@ CASES = [
     (".ic v(b)={1«/0}", r"in \.ic value of v\(b\) \[V\]: division by zero"),
     (".nodeset v(«q)=1", r"\.nodeset v\(q\): no node 'q'"),
     (".nodeset «v(b)", r"expected v\(node\)=value in \.nodeset, got 'v\(b\)'"),
-    (".subckt s p\n«.ic v(p)=1\n.ends\nX1 a s", r"\.ic inside a \.subckt is not supported"),
+    (".subckt s p\n.ic v(«q)=1\nR1 p 0 1\n.ends\nX1 a s", r"\.ic v\(x1\.q\): no node 'x1\.q'"),
     # .func
     (".func «f(x) = {g(x)}\n.func g(y) = {f(y)}", r"recursive \.func: f -> g -> f"),
     (".func «sqrt(x) = {x}", r"'sqrt' is a built-in function; choose another name"),

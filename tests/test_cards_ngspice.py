@@ -204,6 +204,37 @@ def test_ic_on_a_node_driven_by_a_source_follows_ngspice_penalty(ngspice):
             assert r[k] == pytest.approx(np.interp(r.time, ref["time"], ref[k]), rel=1e-12)
 
 
+IC_SUB = """.ic inside a subcircuit: per instance, local node names
+V1 1 0 1
+X1 1 2 sub
+X2 1 3 sub
+.subckt sub a b
+R1 a n 1k
+C1 n 0 1u
+R2 n b 1k
+.ic v(n)=0.7 v(b)=0.1
+.ends
+R3 2 0 1k
+R4 3 0 2k
+C4 3 0 2u
+.tran 10u 1m 0 1u
+.options reltol=1e-7 abstol=1e-14 vntol=1e-10
+.print tran v(x1.n) v(2) v(x2.n) v(3)
+.end
+"""
+
+
+@pytest.mark.ngspice
+def test_ic_inside_a_subcircuit_holds_each_instance_node(ngspice):
+    net = parse_string(IC_SUB)
+    assert dict(net.ic) == {"x1.n": 0.7, "2": 0.1, "x2.n": 0.7, "3": 0.1}
+    ng = run(IC_SUB).tran.vectors
+    r = analog.tran(net, TranSpec(10e-6, 1e-3), method="exact")
+    for k in ("v(x1.n)", "v(2)", "v(x2.n)", "v(3)"):
+        ref = np.interp(r.time, ng["time"], ng[k])
+        assert np.abs(r[k] - ref).max() < 5e-6 * np.ptp(ng[k]), k  # as in the .ic test
+
+
 # ----------------------------------------------------------------------------- .nodeset
 NODESET = """nodeset changes nothing in a linear circuit
 V1 1 0 dc 1
@@ -230,6 +261,7 @@ FUNC = """user functions
 .func hyp(a, b) {sqrt(sq(a) + sq(b))}
 .func twice(x) 2*x
 .func par(r1, r2) = {r1*r2/(r1+r2)}
+.func k0() {7}
 .param r1={hyp(3, 4)*1k} r2={par(2k, twice(1k))}
 V1 1 0 {twice(0.5)}
 R1 1 2 {r1}
@@ -237,7 +269,7 @@ R2 2 0 {sq(2)*1k}
 R3 2 3 {r2}
 R4 3 0 {par(r1, sq(3)*100)}
 X1 3 4 sub
-R5 4 0 {sq(30)}
+R5 4 0 {sq(30)+k0()}
 .subckt sub a b
 .func sq(x) = {x*x*x}
 .func g(y) {sq(y)+1k}
@@ -255,7 +287,7 @@ def test_func_nested_in_param_and_element_values(ngspice):
     assert "par(" not in net.element("R4").expr  # the expansion, readable by any consumer
     assert "par(" not in dict((p.name, p.expr) for p in net.params)["r2"]
     # a body's .func is local to it (sq is a cube there) and shadows the file's
-    assert net.element("R.X1.R1").value == 2000.0 and net.element("R5").value == 900.0
+    assert net.element("R.X1.R1").value == 2000.0 and net.element("R5").value == 907.0
     _op_agrees(FUNC)
 
 
