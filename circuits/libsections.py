@@ -2,10 +2,11 @@
 
 A library file holds sections ``.lib NAME`` … ``.endl [NAME]``; ``.lib FILE SECTION``
 stands for the cards of section ``SECTION`` of ``FILE``, which may themselves hold
-``.lib`` references (and ``.include`` cards).  ``FILE`` is found relative to the
-directory of the file the card is in (an absolute name as it is): ngspice 39 resolved
-``.lib 'other.lib' s`` inside ``sub/models.lib`` to ``sub/other.lib`` with the working
-directory elsewhere (checked live).  Section names are case-insensitive.
+``.lib`` references (and ``.include`` cards).  A relative ``FILE`` is looked for in the
+working directory first, then in the directory of the file the card is in, as ngspice
+39's ``inp_pathresolve_at`` does (checked live: ``.lib 'other.lib' s`` inside
+``sub/models.lib`` reads ``./other.lib`` when there is one, else ``sub/other.lib``).
+Section names are case-insensitive.
 
 Refused as ngspice 39 refuses them ("unimplemented control card"): a section definition
 ``.lib NAME`` outside a file read by ``.lib FILE SECTION`` (in the netlist itself, or in a
@@ -86,13 +87,17 @@ class _Reader:
 
     @staticmethod
     def resolve(card: Card, name: str) -> str | None:
-        """The file a ``.lib`` card names: relative to the directory of the card's file."""
+        """The file a ``.lib`` card names, found as ngspice 39's ``inp_pathresolve_at``
+        does: a relative name in the working directory first, then in the directory of
+        the card's file."""
         if not name or "\0" in name:
             return None
-        if card.loc.path == "<string>" or os.path.isabs(name):
-            base = os.getcwd()
-        else:
-            base = os.path.dirname(os.path.abspath(card.loc.path))
+        if os.path.isabs(name):
+            return os.path.realpath(name)
+        here = os.path.join(os.getcwd(), name)
+        if os.path.isfile(here) or card.loc.path == "<string>":
+            return os.path.realpath(here)
+        base = os.path.dirname(os.path.abspath(card.loc.path))
         return os.path.realpath(os.path.join(base, name))
 
     def reference(self, card: Card, out: list[Card], stack: list[tuple[str, str]]) -> None:

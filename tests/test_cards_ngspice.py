@@ -357,8 +357,11 @@ def libdir(tmp_path):
 
 
 @pytest.mark.ngspice
-@pytest.mark.parametrize("sec", ["tt", "ff"])
+@pytest.mark.parametrize("sec", ["tt", "ff", "tt-cwd"])
 def test_lib_section_nested_and_relative_to_its_file(ngspice, libdir, sec, monkeypatch):
+    if sec == "tt-cwd":  # ngspice 39 looks in the working directory first: 1 mA in V9
+        (libdir / "elsewhere" / "other.lib").write_text(OTHER.replace("3k", "1k"))
+        sec = "tt"
     main = libdir / "main.cir"
     main.write_text(MAIN.format(sec=sec))
     if sec == "ff":  # the ff section has no R9: give n9 its load here
@@ -372,6 +375,8 @@ def test_lib_section_nested_and_relative_to_its_file(ngspice, libdir, sec, monke
     for name, value in ref.items():
         assert ours[name] == pytest.approx(value[0], rel=OP_RTOL, abs=1e-15), name
     assert ref["v(2)"][0] == pytest.approx({"tt": 0.5, "ff": 2 / 3}[sec], rel=1e-12)
+    cwd_copy = (libdir / "elsewhere" / "other.lib").exists()
+    assert ref["i(v9)"][0] == pytest.approx(-1e-3 if cwd_copy else -1 / 3e3, rel=1e-12)
 
 
 @pytest.mark.ngspice
