@@ -149,6 +149,15 @@ def build_element(tokens: list[Token], name: str, nodes_of: Callable[[list[Token
     letter = tokens[0].lower[0]
     cls = el.KINDS[letter]
     common = dict(name=name, loc=loc, scope=path)
+    if letter in "efgh":
+        from . import controlled
+        outputs = _ungroup_nodes(tokens, 2)
+        if controlled.is_linear_form(outputs):  # VALUE={...} or POLY(n)
+            try:
+                return controlled.build(outputs, name, nodes_of, scope, loc, path, rename,
+                                        expr_loc)
+            except CardError:
+                return None
     tokens = _ungroup_nodes(tokens, _NODE_COUNT.get(letter, 0))
     try:
         if letter in "rlc":

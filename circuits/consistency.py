@@ -33,6 +33,12 @@ def cross_check(elements: list[el.Element], sink: DiagnosticSink,
                 what = "does not exist" if ctrl is None else f"is a {type(ctrl).__name__}"
                 sink.error(at(e, 3), f"{e.name}: controlling element '{e.control}' {what}; "
                            "it must be a voltage source (V) through which the current flows")
+        for c in getattr(e, "terms", ()):  # VALUE/POLY sources (circuits.controlled)
+            ctrl = by_key.get(c.args[0].lower()) if c.quantity == "i" else None
+            if c.quantity == "i" and (ctrl is None or ctrl.n_branches != 1):
+                what = "does not exist" if ctrl is None else f"is a {type(ctrl).__name__}"
+                sink.error(c.loc, f"{e.name}: i({c.args[0]}) reads a branch current, but "
+                           f"'{c.args[0]}' {what}; name a V, E, H or L element")
         if isinstance(e, el.Mutual):
             inds = [by_key.get(n.lower()) for n in e.inductors]
             bad = [n for n, i in zip(e.inductors, inds) if not isinstance(i, el.Inductor)]

@@ -112,6 +112,8 @@ def _spice_card(e: el.Element, exprs: bool) -> str:
     if isinstance(e, el.Mutual):
         return f"{e.name} {e.inductors[0]} {e.inductors[1]} {value}"
     nodes = " ".join(e.nodes)
+    if hasattr(e, "card_text"):  # VALUE/POLY sources (circuits.controlled)
+        return e.card_text(number_text)
     if isinstance(e, el.Source):
         return f"{e.name} {nodes}{_source_spec(e)}"
     if isinstance(e, (el.CCCS, el.CCVS)):

@@ -1,0 +1,111 @@
+"""E/G ``VALUE={expr}`` and ``POLY(n)`` on E, F, G, H: linear forms against ngspice 39
+live (op, ac and tran from one run), and the refusals of nonlinear forms."""
+import numpy as np
+import pytest
+
+from analog.ac import ac
+from analog.ngspice import run
+from analog.op import op
+from analog.transient import tran
+from circuits import parse_string
+from circuits.errors import NetlistError
+from circuits.writer import to_net
+
+# every spelling ngspice 39 takes (checked live): VALUE=, value = , vol= on E, cur= on G;
+# controls v(a), v(a,b), i(V) and i(E) (ngspice measures an E's current too);
+# corners of the PULSE on multiples of tstep, so both sides are exact at the samples
+DECK = """linear controlled sources
+.param k=2 off=1
+V1 a 0 DC 2 AC 1 PULSE(0 2 1u 1u 1u 2u 10u)
+V2 b 0 DC 3 AC 0.5 90
+R1 a 0 1k
+R2 b 0 1k
+E1 o1 0 VALUE={k*v(a) - v(a,b) + off}
+E2 o2 0 value = {3*v(b)/2 + 0.5 - (v(a) - 2*v(b))*4}
+E3 o3 0 vol='v(a)*4 + k*k'
+G1 0 o4 cur={2m*v(a)+1m}
+G2 0 o5 VALUE={i(V2)*3 + i(E1)}
+E4 o6 0 POLY(2) a 0 b 0 0.5 2 3
+F1 0 o7 POLY(2) V1 V2 1m 2 3
+H1 o8 0 POLY(1) V1 1 1k
+G3 0 o9 POLY(2) (a,0) (b,a) 0 1m -2m 0 0
+E5 o10 0 VALUE={v(o1)/4}
+R4 o4 0 1k
+R5 o5 0 1k
+R7 o7 0 1k
+R9 o9 0 1k
+R1o o1 0 1k
+Rf o10 f 1k
+Cf f 0 1n
+.op
+.ac dec 5 1k 1meg
+.tran 0.5u 8u
+.save all
+.end
+"""
+OUTS = [f"v(o{k})" for k in range(1, 11)]
+
+
+@pytest.mark.ngspice
+def test_value_and_poly_agree_with_ngspice(ngspice):
+    net = parse_string(DECK)
+    ref = run(DECK, executable=ngspice)
+    x = op(net)
+    for o in OUTS:  # a direct solve of a well-conditioned 20-unknown system
+        assert x[o] == pytest.approx(ref.op[o][0], rel=1e-12, abs=1e-15), o
+    pac = ref.plot("ac")
+    r = ac(net, pac.vectors["frequency"].real, probes=OUTS + ["v(f)"])
+    for o in OUTS + ["v(f)"]:
+        assert np.allclose(r[o], pac.vectors[o], rtol=1e-9, atol=1e-15), o
+    pt = ref.plot("tran")
+    rt = tran(net)
+    for o in OUTS[:-1]:  # algebraic outputs: piecewise linear, exact on both sides
+        ours = np.interp(pt.vectors["time"], rt.time, rt[o])
+        assert np.allclose(ours, pt.vectors[o], rtol=0, atol=1e-9), o
+
+
+def test_decomposition_is_exact_and_written_back():
+    net = parse_string(DECK)
+    e2 = net.element("E2")
+    assert e2.dc == 0.5
+    assert {c.text: c.gain for c in e2.terms} == {"v(b)": 1.5 + 8.0, "v(a)": -4.0}
+    back = parse_string(to_net(net))
+    assert op(back)["v(o2)"] == op(net)["v(o2)"]
+    assert back.element("F1").terms == net.element("F1").terms
+
+
+@pytest.mark.parametrize("card, at, words", [
+    # `at`: the text the caret points to (the operator or call of the nonlinear term)
+    ("E9 x 0 VALUE={v(a)*v(b)}", "*v(b)", "a product of two controls is not linear"),
+    ("E9 x 0 VALUE={1 + sin(v(a))}", "sin", "sin() of a control is not linear"),
+    ("E9 x 0 VALUE={2/v(a)}", "/", "dividing by a control is not linear"),
+    ("E9 x 0 VALUE={v(a)**2}", "**", "a power of a control is not linear"),
+    ("G9 x 0 cur={time*1m}", "time", "'time' makes the source a function of time"),
+    ("E9 x 0 VALUE={v(a) > 1}", ">", "'>' of a control is not linear"),
+    ("E9 x 0 POLY(1) a 0 0 1 0.5", "0.5", "POLY coefficient p2 = 0.5 is of order >= 2"),
+    ("F9 x 0 POLY(2) V1 V1 0 1 1 0 0 3", "3", "POLY coefficient p5 = 3 is of order >= 2"),
+])
+def test_nonlinear_forms_are_refused_where_they_are(card, at, words):
+    text = f"t\nV1 a 0 1\nR1 a 0 1\nR2 x 0 1\n{card}\n.end\n"
+    with pytest.raises(NetlistError) as err:
+        parse_string(text, "deck.cir")
+    msg = str(err.value)
+    col = card.rindex(at) + 1
+    assert f"deck.cir:5:{col}:" in msg and words in msg, msg
+    assert "nonlinear behavioural sources are a separate issue" in msg
+
+
+@pytest.mark.parametrize("card, words", [
+    ("E9 x 0 VALUE={i(R1)}", "i(r1) reads a branch current, but 'r1' is a Resistor"),
+    ("E9 x 0 VALUE={i(Vnone)}", "'vnone' does not exist"),
+    ("E9 x 0 VALUE={k*v(a)}", "undefined parameter 'k'"),
+    ("E9 x 0 VALUE=", "VALUE needs an expression"),
+    ("E9 x 0 POLY(0) a 0 1", "POLY(n) needs a positive integer n"),
+    ("E9 x 0 POLY(2) a 0 1", "POLY(2) needs 2 node pairs"),
+    ("E9 x 0 POLY(2) a 0 1 2", "POLY(2) needs its coefficients p0 p1 ..."),
+])
+def test_malformed_forms_are_located(card, words):
+    text = f"t\nV1 a 0 1\nR1 a 0 1\nR2 x 0 1\n{card}\n.end\n"
+    with pytest.raises(NetlistError) as err:
+        parse_string(text, "deck.cir")
+    assert "deck.cir:5:" in str(err.value) and words in str(err.value), str(err.value)
