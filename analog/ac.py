@@ -75,6 +75,12 @@ def ac(circuit: Netlist | MnaSystem, freqs: np.ndarray | AcSpec | None = None,
     if method not in ("auto", "modal", "direct"):
         raise ValueError(f"unknown AC method {method!r} (known: auto, modal, direct)")
     y, used = None, "direct"
+    from .tline import lines
+    if lines(system):  # a T line is not rational in s: no state-space form (analog.tline)
+        if method == "modal":
+            raise ValueError("the modal AC method needs a rational circuit; a T line "
+                             "(transmission line) is not: use method='direct'")
+        method = "direct"
     if method == "auto" and not _modal_pays(system, len(freqs)):
         method = "direct"
     if method in ("auto", "modal"):
@@ -182,6 +188,8 @@ def solve_ac(system: MnaSystem, freqs: np.ndarray, rhs: np.ndarray) -> np.ndarra
     w = 2.0 * np.pi * np.asarray(freqs, dtype=float)
     if system.is_sparse or system.size > SPARSE_SOLVE_ABOVE:
         return _solve_sparse(system, w, rhs)
+    from .tline import add_ac, lines
+    lines_ = lines(system)
     G, C = system.dense()
     vector = rhs.ndim == 1
     R = rhs[:, None] if vector else rhs
@@ -189,6 +197,8 @@ def solve_ac(system: MnaSystem, freqs: np.ndarray, rhs: np.ndarray) -> np.ndarra
     for start in range(0, len(w), AC_CHUNK):
         ws = w[start:start + AC_CHUNK]
         M = G[None, :, :] + 1j * ws[:, None, None] * C[None, :, :]
+        if lines_:
+            add_ac(system, ws, M)
         try:
             out[start:start + len(ws)] = np.linalg.solve(M, np.broadcast_to(R, (len(ws),) + R.shape))
         except np.linalg.LinAlgError:
@@ -208,10 +218,13 @@ def _first_singular(M: np.ndarray) -> int:
 
 def _solve_sparse(system: MnaSystem, w: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     import scipy.sparse as sp
+
+    from .tline import ac_sparse, lines
     G, C = sp.csr_matrix(system.G, dtype=complex), sp.csr_matrix(system.C, dtype=complex)
     out = np.empty((len(w),) + rhs.shape, dtype=complex)
+    lines_ = lines(system)
     for k, wk in enumerate(w):
-        M = (G + 1j * wk * C).tocsc()
+        M = (G + 1j * wk * C + (ac_sparse(system, wk) if lines_ else 0)).tocsc()
         try:
             lu = spla.splu(M)
         except RuntimeError:

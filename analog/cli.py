@@ -285,6 +285,9 @@ def _note_method(args, res) -> None:
     """Say so when ``auto`` integrated instead of solving exactly."""
     if args.method == "auto" and res.method != "exact":
         from .defaults import TRAN_EXACT_LIMIT, TRAN_LTE_FRACTION
-        print(f"note: .tran: a block of more than {TRAN_EXACT_LIMIT} unknowns is beyond the "
-              f"exact solver's dense reduction: integrated by {res.method} TR-BDF2 (local "
+        from .tline import lines
+        why = ("a T line's delay has no exact matrix-exponential form" if lines(res.system)
+               else f"a block of more than {TRAN_EXACT_LIMIT} unknowns is beyond the "
+               "exact solver's dense reduction")
+        print(f"note: .tran: {why}: integrated by {res.method} TR-BDF2 (local "
               f"error per step ≤ {TRAN_LTE_FRACTION:g}·reltol of each waveform's range)", file=sys.stderr)

@@ -123,7 +123,8 @@ MAX_LEVEL = 30
 
 def adaptive_trbdf2(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndarray,
                     source: Callable[[int, float], np.ndarray], rtol: float,
-                    atol: np.ndarray) -> tuple[np.ndarray, int]:
+                    atol: np.ndarray, accepted: Callable[[float, np.ndarray], None] | None = None
+                    ) -> tuple[np.ndarray, int]:
     """TR-BDF2 under local-truncation-error control; outputs ``L x`` (K, p) at ``t`` (K,).
 
     Each grid interval ``[t[k], t[k+1]]`` (output times and source breakpoints are grid
@@ -147,6 +148,9 @@ def adaptive_trbdf2(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndar
         Local error allowed per step as a fraction of each unknown's range so far.
     atol : ndarray (n,)
         Absolute floor per unknown [V or A].
+    accepted : callable, optional
+        ``accepted(time, x)`` after each accepted step: the history a delayed input of
+        ``source`` reads (the method of characteristics of :mod:`analog.tline`).
 
     Returns
     -------
@@ -208,6 +212,8 @@ def adaptive_trbdf2(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndar
             steps += 1
             pos += 1
             h_prev = h
+            if accepted is not None:
+                accepted(float(t[k]) + pos * h, x)
             # twice the step multiplies the error by 8: grow only with a margin of 2 on that
             if ratio < 1.0 / 16.0 and level > 0 and pos % 2 == 0:
                 level, pos = level - 1, pos // 2

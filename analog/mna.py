@@ -207,7 +207,9 @@ def assemble(netlist: Netlist, sparse: bool | None = None, small_signal: bool = 
         ``ac=`` value) instead of the DC/transient ones.
     """
     nodes = netlist.nodes
-    branches = tuple(e.name for e in netlist.elements if e.n_branches)
+    # one branch current per V, E, H and L; a T line has two (circuits.tline)
+    branches = tuple(b for e in netlist.elements if e.n_branches
+                     for b in ((e.name,) if e.n_branches == 1 else e.branch_names))
     sources = tuple(e.name for e in netlist.elements if isinstance(e, Source))
     st = MnaStamper(nodes, branches, sources, small_signal)
     for e in netlist.elements:

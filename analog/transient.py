@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal, Sequence
 
 import numpy as np
@@ -218,7 +218,17 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
     L = system.output_matrix(plist)
     breaks = np.concatenate([breakpoints(system.source(n), spec.tstep, spec.tstop)
                              for n in system.inputs] + [np.zeros(0)])
-    t, out_idx = time_grid(spec, breaks)
+    from .tline import lines
+    with_lines = bool(lines(system))
+    if with_lines:
+        method = _line_method(method)
+        from .tline import delayed_breaks, shortest_delay
+        breaks = delayed_breaks(system, breaks, spec.tstop)
+        # no step longer than the shortest delay: the delayed time is then in the past
+        td = shortest_delay(system)
+        t, out_idx = time_grid(replace(spec, tmax=min(spec.tmax or td, td)), breaks)
+    else:
+        t, out_idx = time_grid(spec, breaks)
     u_lin, terms = input_parts(system, t, spec, rng)
     u = u_lin if terms is None else u_lin + terms.values(u_lin.shape[1])
     if method not in ("auto", "exact", "adaptive", "trap", "gear2", "trbdf2"):
@@ -235,7 +245,7 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         y = _exact(system, L, x0, u, t, hold) if hold == "zoh" or terms is None else \
             _exact(system, L, x0, u_lin, t, hold, terms)
     elif method == "adaptive":
-        y = _adaptive(system, L, x0, u_lin, terms, t)
+        y = _adaptive(system, L, x0, u_lin, terms, t, spec.uic if with_lines else None)
     else:
         from .integrators import GAMMA, fixed_step
         u_mid = None
@@ -297,10 +307,24 @@ def _exact(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u: np.ndarray, t: n
     return yT.T
 
 
+def _line_method(method: str) -> str:
+    """T lines hold a delay, which only the stepping path can (analog.tline)."""
+    if method not in ("auto", "adaptive"):
+        from .errors import AnalysisError
+        raise AnalysisError(f"transient method '{method}' cannot hold the delay of a T line "
+                            "(transmission line): use --method adaptive (the default "
+                            "'auto' chooses it)")
+    return "adaptive"
+
+
 def _adaptive(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u_lin: np.ndarray,
-              terms: ExpTerms | None, t: np.ndarray) -> np.ndarray:
+              terms: ExpTerms | None, t: np.ndarray, lines_uic: bool | None = None
+              ) -> np.ndarray:
     """Outputs at ``t`` by TR-BDF2 under local-error control (:func:`adaptive_trbdf2`),
-    to the tolerances of :mod:`analog.defaults` (``reltol`` tightened by the deck's)."""
+    to the tolerances of :mod:`analog.defaults` (``reltol`` tightened by the deck's).
+
+    ``lines_uic`` is None without T lines, else the run's ``uic``: the lines then enter
+    by the method of characteristics (:func:`analog.tline.characteristics`)."""
     from .integrators import adaptive_trbdf2
 
     H = np.diff(t)
@@ -317,7 +341,12 @@ def _adaptive(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u_lin: np.ndarra
     reltol = min(float(opt("reltol", RELTOL) or RELTOL), RELTOL)
     atol = np.full(system.size, float(opt("abstol", TRAN_ABSTOL) or TRAN_ABSTOL))
     atol[:len(system.nodes)] = float(opt("vntol", TRAN_VNTOL) or TRAN_VNTOL)
-    y, _ = adaptive_trbdf2(system, L, x0, t, source, TRAN_LTE_FRACTION * reltol, atol)
+    accepted = None
+    if lines_uic is not None:
+        from .tline import characteristics
+        system, source, accepted = characteristics(system, source, t, x0, lines_uic)
+    y, _ = adaptive_trbdf2(system, L, x0, t, source, TRAN_LTE_FRACTION * reltol, atol,
+                           accepted)
     return y
 
 

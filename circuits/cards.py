@@ -119,7 +119,7 @@ def key_values(tokens: list[Token], scope: Scope, what: str) -> dict[str, tuple[
 
 # --------------------------------------------------------------------------- elements
 #: Node fields of each element letter that may be grouped in parentheses.
-_NODE_COUNT = {"r": 2, "l": 2, "c": 2, "e": 4, "g": 4, "f": 2, "h": 2}
+_NODE_COUNT = {"r": 2, "l": 2, "c": 2, "e": 4, "g": 4, "f": 2, "h": 2, "t": 4}
 
 
 def _ungroup_nodes(tokens: list[Token], count: int) -> list[Token]:
@@ -145,9 +145,9 @@ def _ungroup_nodes(tokens: list[Token], count: int) -> list[Token]:
 def build_element(tokens: list[Token], name: str, nodes_of: Callable[[list[Token]], tuple[str, ...]],
                   scope: Scope, loc: SourceLoc, path: str, rename: Callable[[str], str],
                   base_dir: str) -> el.Element | None:
-    """Build one R L C V I E F G H K element; ``rename`` maps local element names."""
+    """Build one R L C V I E F G H K T element; ``rename`` maps local element names."""
     letter = tokens[0].lower[0]
-    cls = el.KINDS[letter]
+    cls = el.KINDS.get(letter)
     common = dict(name=name, loc=loc, scope=path)
     if letter in "efgh":
         from . import controlled
@@ -160,6 +160,9 @@ def build_element(tokens: list[Token], name: str, nodes_of: Callable[[list[Token
                 return None
     tokens = _ungroup_nodes(tokens, _NODE_COUNT.get(letter, 0))
     try:
+        if letter == "t":
+            from . import tline
+            return tline.build(tokens, name, nodes_of, scope, loc, path)
         if letter in "rlc":
             _need(tokens, 4, scope, "n1 n2 value")
             nodes = nodes_of(tokens[1:3])

@@ -29,7 +29,7 @@ SUPPORTED_CARDS = (".param", ".subckt", ".ends", ".include", ".ac", ".tran", ".n
 UNSUPPORTED_LETTERS = {
     "d": "diode", "q": "bipolar transistor", "m": "MOSFET", "j": "JFET", "z": "MESFET",
     "b": "behavioural source", "a": "XSPICE code model", "s": "voltage switch",
-    "w": "current switch", "t": "transmission line", "o": "lossy line", "u": "RC line",
+    "w": "current switch", "o": "lossy line", "u": "RC line",
     "y": "transmission line", "p": "coupled line", "n": "OSDI device",
 }
 MAX_DEPTH = 50  # subcircuit nesting levels
@@ -199,10 +199,10 @@ class _Builder:
         if letter == "x":
             self._instance(toks, path, nodes, table, stack)
             return
-        if letter in UNSUPPORTED_LETTERS or letter not in el.KINDS:
+        if letter in UNSUPPORTED_LETTERS or (letter not in el.KINDS and letter != "t"):
             kind = UNSUPPORTED_LETTERS.get(letter, "unknown element")
             self.sink.error(card.loc, f"unsupported element '{toks[0].text}' ({kind}); this "
-                            "linear simulator supports R L C V I E F G H K and X")
+                            "linear simulator supports R L C V I E F G H K T and X")
             return
 
         def map_nodes(ts: list[Token]) -> tuple[str, ...]:

@@ -112,7 +112,7 @@ def _spice_card(e: el.Element, exprs: bool) -> str:
     if isinstance(e, el.Mutual):
         return f"{e.name} {e.inductors[0]} {e.inductors[1]} {value}"
     nodes = " ".join(e.nodes)
-    if hasattr(e, "card_text"):  # VALUE/POLY sources (circuits.controlled)
+    if hasattr(e, "card_text"):  # VALUE/POLY sources, T lines (circuits.controlled, .tline)
         return e.card_text(number_text)
     if isinstance(e, el.Source):
         return f"{e.name} {nodes}{_source_spec(e)}"

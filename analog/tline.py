@@ -1,0 +1,212 @@
+"""Lossless transmission lines (:class:`circuits.tline.TransmissionLine`) in each analysis.
+
+The line's own stamp is its DC form (a lossless wire: ``v1 = v2``, ``i1 = −i2``), so the
+operating point and ``.sens`` at DC need nothing here.  Two analyses replace its two
+branch rows:
+
+* **AC** — the exact chain matrix at every frequency, ``θ = ω·TD``::
+
+      v1 − cos θ · v2 + j Z0 sin θ · i2 = 0
+      i1 − j sin θ / Z0 · v2 + cos θ · i2 = 0
+
+  (``i1``, ``i2`` flow into ``n1`` and ``n3``), which at θ = 0 is the DC form;
+  :func:`add_ac` adds the difference to ``G + jωC``.
+* **Transient** — the method of characteristics (Branin): each port is ``Z0`` in series
+  with the wave that left the other port ``TD`` earlier,
+  ``v1(t) − Z0 i1(t) = v2(t − TD) + Z0 i2(t − TD)`` and the same with the ports
+  swapped.  The delayed waves are interpolated linearly in the accepted history, which
+  is exact for piecewise-linear waves when their corners are time points: so every
+  source corner delayed by each multiple of ``TD`` is a breakpoint, and no step is
+  longer than ``TD`` (the delayed time is then always in the past).  The stepping is
+  TR-BDF2 under local-error control (:func:`analog.integrators.adaptive_trbdf2`).
+
+The line is not rational in ``s``: ``.pz`` refuses it (as ngspice 39: "Transmission lines
+not supported").
+"""
+from __future__ import annotations
+
+import bisect
+import math
+import weakref
+from dataclasses import dataclass, replace
+from typing import Callable
+
+import numpy as np
+
+from circuits.tline import TransmissionLine
+
+from .mna import MnaSystem
+
+#: Most delayed breakpoints set (source corners × multiples of TD); beyond it the grid
+#: keeps the source corners only, and the interpolation is no longer exact at corners.
+MAX_DELAYED_BREAKS = 200_000
+
+_CACHE: "weakref.WeakKeyDictionary[MnaSystem, tuple]" = weakref.WeakKeyDictionary()
+
+
+@dataclass(frozen=True)
+class LineRows:
+    """Where one line sits in the unknown vector (``None``: ground)."""
+
+    line: TransmissionLine
+    n1: int | None
+    n2: int | None
+    n3: int | None
+    n4: int | None
+    k1: int
+    k2: int
+
+    def wave(self, x: np.ndarray, port: int) -> float:
+        """The wave ``v + Z0·i`` leaving the line's interior at ``port`` (1 or 2) [V]."""
+        p, n, k = (self.n1, self.n2, self.k1) if port == 1 else (self.n3, self.n4, self.k2)
+        v = (x[p] if p is not None else 0.0) - (x[n] if n is not None else 0.0)
+        return v + self.line.z0 * x[k]
+
+
+def lines(system: MnaSystem) -> tuple[LineRows, ...]:
+    """The T lines of a system (cached per system)."""
+    if system not in _CACHE:
+        out = []
+        for e in system.netlist.elements:
+            if isinstance(e, TransmissionLine):
+                n1, n2, n3, n4 = (system.node_row(n) for n in e.nodes)
+                k1, k2 = (system.branch_row(b) for b in e.branch_names)
+                out.append(LineRows(e, n1, n2, n3, n4, k1, k2))
+        _CACHE[system] = tuple(out)
+    return _CACHE[system]
+
+
+def _ac_entries(rows: LineRows, w: np.ndarray) -> list[tuple[int, int | None, np.ndarray]]:
+    """(row, col, values over ``w``) to add to the DC stamp for the chain matrix."""
+    th = w * rows.line.td
+    c, s, z0 = np.cos(th), np.sin(th), rows.line.z0
+    one_c = 2.0 * np.sin(th / 2) ** 2  # 1 − cos θ without cancellation at small θ
+    return [(rows.k1, rows.n3, one_c), (rows.k1, rows.n4, -one_c),
+            (rows.k1, rows.k2, 1j * z0 * s), (rows.k2, rows.k2, c - 1.0 + 0j),
+            (rows.k2, rows.n3, -1j * s / z0), (rows.k2, rows.n4, 1j * s / z0)]
+
+
+def add_ac(system: MnaSystem, w: np.ndarray, M: np.ndarray) -> None:
+    """Add the lines' chain-matrix rows to dense ``M`` (F, n, n) at ``w`` [rad/s]."""
+    for rows in lines(system):
+        for r, col, vals in _ac_entries(rows, w):
+            if col is not None:
+                M[:, r, col] += vals
+
+
+def ac_sparse(system: MnaSystem, w: float):
+    """The lines' chain-matrix rows at one ``w`` [rad/s] as a sparse matrix to add."""
+    import scipy.sparse as sp
+
+    r, c, v = [], [], []
+    for rows in lines(system):
+        for row, col, vals in _ac_entries(rows, np.array([w])):
+            if col is not None:
+                r.append(row)
+                c.append(col)
+                v.append(vals[0])
+    return sp.csr_matrix((v, (r, c)), shape=(system.size, system.size), dtype=complex)
+
+
+# --------------------------------------------------------------------------- transient
+def delayed_breaks(system: MnaSystem, breaks: np.ndarray, tstop: float) -> np.ndarray:
+    """Source corners (and t = 0) delayed by every multiple of each line's TD up to tstop."""
+    base = np.unique(np.concatenate([[0.0], np.asarray(breaks, dtype=float)]))
+    base = base[(base >= 0) & (base <= tstop)]
+    out = [breaks]
+    total = 0
+    for td in sorted({r.line.td for r in lines(system)}):
+        k = np.arange(1, math.floor(tstop / td) + 1)
+        total += len(k) * len(base)
+        if total > MAX_DELAYED_BREAKS:
+            break
+        shifted = (base[:, None] + td * k[None, :]).ravel()
+        out.append(shifted[shifted < tstop])
+    return np.concatenate(out)
+
+
+def shortest_delay(system: MnaSystem) -> float:
+    return min(r.line.td for r in lines(system))
+
+
+class _History:
+    """Accepted waves of every line: times [s] and ``v + Z0 i`` at both ports [V]."""
+
+    def __init__(self, rows: tuple[LineRows, ...], w0: np.ndarray):
+        self.rows = rows
+        self.t: list[float] = [0.0]
+        self.w: list[np.ndarray] = [w0]  # (lines, 2)
+
+    def accept(self, t: float, x: np.ndarray) -> None:
+        if t <= self.t[-1]:
+            return
+        self.t.append(t)
+        self.w.append(np.array([[r.wave(x, 1), r.wave(x, 2)] for r in self.rows]))
+
+    def at(self, tau: np.ndarray) -> np.ndarray:
+        """Waves (lines, 2) at the times ``tau`` (lines,): linear between accepted points,
+        the initial wave before t = 0."""
+        out = np.empty((len(self.rows), 2))
+        for q, tq in enumerate(tau):
+            j = bisect.bisect_right(self.t, tq)
+            if j == 0:
+                out[q] = self.w[0][q]
+            elif j == len(self.t):
+                out[q] = self.w[-1][q]  # not reached while steps are <= TD
+            else:
+                t0, t1 = self.t[j - 1], self.t[j]
+                f = (tq - t0) / (t1 - t0)
+                out[q] = (1.0 - f) * self.w[j - 1][q] + f * self.w[j][q]
+        return out
+
+
+def characteristics(system: MnaSystem, source: Callable[[int, float], np.ndarray],
+                    t: np.ndarray, x0: np.ndarray, uic: bool
+                    ) -> tuple[MnaSystem, Callable[[int, float], np.ndarray], Callable]:
+    """The system, inputs and acceptance hook of the method of characteristics.
+
+    Returns the system with each line's rows in transient form (``v1 − Z0 i1 = E1``) and
+    two more input columns per line (``E1``, ``E2``), a ``source(k, f)`` that appends the
+    delayed waves to the circuit's inputs, and ``accepted(t, x)`` to record each step.
+    With ``uic`` the waves before t = 0 come from the lines' ``IC=`` (as ngspice 39:
+    ``E1 = v2 + Z0·i2`` of the IC), else from the operating point ``x0``.
+    """
+    import scipy.sparse as sp
+
+    rows = lines(system)
+    n, m = system.size, system.B.shape[1]
+    r, c, v = [], [], []
+    for q in rows:
+        z0 = q.line.z0
+        # row k1 from v1 − v2 = 0 to v1 − Z0 i1; row k2 from i1 + i2 = 0 to v2 − Z0 i2
+        for row, col, val in ((q.k1, q.n3, 1.0), (q.k1, q.n4, -1.0), (q.k1, q.k1, -z0),
+                              (q.k2, q.k1, -1.0), (q.k2, q.k2, -1.0 - z0),
+                              (q.k2, q.n3, 1.0), (q.k2, q.n4, -1.0)):
+            if col is not None:
+                r.append(row)
+                c.append(col)
+                v.append(val)
+    dG = sp.csr_matrix((v, (r, c)), shape=(n, n))
+    G = (system.G + dG).tocsr() if system.is_sparse else system.G + dG.toarray()
+    B = np.zeros((n, m + 2 * len(rows)))
+    B[:, :m] = system.B
+    for j, q in enumerate(rows):
+        B[q.k1, m + 2 * j] = 1.0
+        B[q.k2, m + 2 * j + 1] = 1.0
+    names = tuple(f"{q.line.name}#e{p}" for q in rows for p in (1, 2))
+    stepped = replace(system, G=G, B=B, inputs=system.inputs + names)
+    if uic:
+        w0 = np.array([[q.line.ic[0] + q.line.z0 * q.line.ic[1],
+                        q.line.ic[2] + q.line.z0 * q.line.ic[3]] for q in rows])
+    else:
+        w0 = np.array([[q.wave(x0, 1), q.wave(x0, 2)] for q in rows])
+    hist = _History(rows, w0)
+    td = np.array([q.line.td for q in rows])
+
+    def delayed(k: int, f: float) -> np.ndarray:
+        tau = t[k] + f * (t[k + 1] - t[k]) if f else t[k]
+        w = hist.at(tau - td)
+        # port 1 sees the wave that left port 2, and port 2 the one from port 1
+        return np.concatenate([source(k, f), w[:, ::-1].ravel()])
+
+    return stepped, delayed, hist.accept
