@@ -98,6 +98,9 @@ def noise(circuit: Netlist | MnaSystem, spec: NoiseSpec | None = None) -> NoiseR
 
 def _adjoint(system: MnaSystem, freqs: np.ndarray, l: np.ndarray) -> np.ndarray:
     """Rows of ``(G + jωC)⁻¹`` selected by ``l``: solve the transposed system."""
+    from .tline import lines, solve_adjoint
+    if lines(system):
+        return solve_adjoint(system, freqs, l)
     from dataclasses import replace
     transposed = replace(system, G=system.G.T.copy() if not system.is_sparse else system.G.T.tocsr(),
                          C=system.C.T.copy() if not system.is_sparse else system.C.T.tocsr())

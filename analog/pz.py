@@ -261,6 +261,8 @@ def pz(circuit: Netlist, spec: PzSpec | None = None) -> PzResult:
         if not specs:
             raise ValueError("no .pz card in the netlist and no PzSpec given")
         spec = specs[0]
+    from .tline import refuse_pz
+    refuse_pz(circuit)
     system, source = _port_system(circuit, spec)
     G, C = system.dense()
     none = (np.zeros(0, dtype=complex), np.zeros(0, dtype=int))

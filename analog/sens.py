@@ -95,7 +95,7 @@ def _parameters(netlist: Netlist, ac: bool) -> list[tuple[str, el.Element]]:
             out.append((e.name.lower(), e))
         elif isinstance(e, (el.VCVS, el.VCCS, el.CCCS, el.CCVS)):
             out.append((f"{e.name.lower()}_gain", e))
-        elif isinstance(e, el.Source):
+        elif isinstance(e, el.Source) and not hasattr(e, "terms"):  # not VALUE/POLY sources
             out.append((e.name.lower(), e))
             if ac:  # and its AC magnitude, as ngspice's <name>_acmag
                 out.append((f"{e.name.lower()}_acmag", e))
@@ -155,10 +155,14 @@ def sens(circuit: Netlist, spec: SensSpec | None = None) -> SensResult:
     freqs = sweep_frequencies(spec.sweep, spec.points, spec.fstart, spec.fstop, "ac",
                               reltol_of(circuit))
     u = system.ac_vector()
+    from .tline import add_ac, lines
+    lines_ = lines(system)
     values = np.empty((len(freqs), len(params)), dtype=complex)
     for f_i, f in enumerate(freqs):
         w = 2 * np.pi * f
         M = G + 1j * w * C
+        if lines_:  # T lines: their chain matrix at this frequency (analog.tline)
+            add_ac(system, np.array([w]), M[None])
         try:
             x = np.linalg.solve(M, system.B @ u)
             lam = np.linalg.solve(M.T, c.astype(complex))

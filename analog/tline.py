@@ -108,6 +108,38 @@ def ac_sparse(system: MnaSystem, w: float):
     return sp.csr_matrix((v, (r, c)), shape=(system.size, system.size), dtype=complex)
 
 
+def solve_adjoint(system: MnaSystem, freqs: np.ndarray, l: np.ndarray) -> np.ndarray:
+    """Rows of ``M(ω)⁻¹`` selected by ``l`` (F, n), ``M = G + jωC`` with the lines' chain
+    matrices: the noise analysis's adjoint (its transposed system cannot carry them)."""
+    w = 2.0 * np.pi * np.asarray(freqs, dtype=float)
+    out = np.empty((len(w), system.size), dtype=complex)
+    if system.is_sparse:
+        import scipy.sparse.linalg as spla
+        for k, wk in enumerate(w):
+            M = system.G + 1j * wk * system.C + ac_sparse(system, wk)
+            out[k] = spla.splu(M.T.tocsc()).solve(l.astype(complex))
+        return out
+    G, C = system.dense()
+    for a in range(0, len(w), 64):
+        ws = w[a:a + 64]
+        M = G[None, :, :] + 1j * ws[:, None, None] * C[None, :, :]
+        add_ac(system, ws, M)
+        rhs = np.broadcast_to(l.astype(complex)[:, None], (len(ws), system.size, 1))
+        out[a:a + len(ws)] = np.linalg.solve(np.swapaxes(M, 1, 2), rhs)[..., 0]
+    return out
+
+
+def refuse_pz(circuit) -> None:
+    """``.pz`` of a circuit with a T line: refused, as ngspice 39 refuses it."""
+    for e in circuit.elements:
+        if isinstance(e, TransmissionLine):
+            from .errors import AnalysisError
+            raise AnalysisError(f"{e.loc.path}:{e.loc.line}:{e.loc.col}: .pz: {e.name} is a "
+                                "transmission line, whose transfer functions are not rational "
+                                "in s (no finite set of poles and zeros; ngspice 39 also "
+                                "refuses: 'Transmission lines not supported'); use .ac")
+
+
 # --------------------------------------------------------------------------- transient
 def delayed_breaks(system: MnaSystem, breaks: np.ndarray, tstop: float) -> np.ndarray:
     """Source corners (and t = 0) delayed by every multiple of each line's TD up to tstop."""
