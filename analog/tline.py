@@ -161,6 +161,42 @@ def shortest_delay(system: MnaSystem) -> float:
     return min(r.line.td for r in lines(system))
 
 
+#: Most halvings of the grid to bring the history's interpolation error within tolerance.
+MAX_REFINE = 6
+
+
+def step_lines(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndarray,
+               source: Callable[[int, float], np.ndarray], rtol: float, atol: np.ndarray,
+               uic: bool, breaks: np.ndarray) -> np.ndarray:
+    """Outputs ``L x`` at ``t`` of a circuit with T lines, by adaptive TR-BDF2 with the
+    method of characteristics.
+
+    TR-BDF2's error control sees the circuit, not the history: the linear interpolation
+    of a delayed wave errs by ``h²/8·|w''|`` between time points.  That is estimated
+    from the accepted waves (second differences, except across breakpoints, where a
+    corner is exact); while it exceeds ``rtol`` of the wave's range (plus ``atol``),
+    every grid interval is split in two and the run repeated.
+    """
+    from .integrators import adaptive_trbdf2
+
+    marks = np.unique(np.append(np.asarray(breaks, dtype=float), 0.0))  # t = 0: a corner
+    for level in range(MAX_REFINE + 1):
+        split = 1 << level
+        if split == 1:
+            tt, src = t, source
+        else:
+            f = np.arange(split) / split
+            tt = np.append((t[:-1, None] + f[None, :] * np.diff(t)[:, None]).ravel(), t[-1])
+
+            def src(k: int, frac: float, _s=split) -> np.ndarray:
+                return source(k // _s, ((k % _s) + frac) / _s)
+        stepped, delayed, hist = characteristics(system, src, tt, x0, uic)
+        y, _ = adaptive_trbdf2(stepped, L, x0, tt, delayed, rtol, atol, hist.accept)
+        if level == MAX_REFINE or hist.interpolation_ratio(tt, marks, rtol, atol) <= 1.0:
+            return y[::split]
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
 class _History:
     """Accepted waves of every line: times [s] and ``v + Z0 i`` at both ports [V]."""
 
@@ -168,6 +204,36 @@ class _History:
         self.rows = rows
         self.t: list[float] = [0.0]
         self.w: list[np.ndarray] = [w0]  # (lines, 2)
+
+    def interpolation_ratio(self, grid: np.ndarray, marks: np.ndarray, rtol: float,
+                            atol: np.ndarray) -> float:
+        """Largest estimated interpolation error over its tolerance (≤ 1: within).
+
+        Estimated on the ``grid`` points only: the steps error control took inside a
+        grid interval are shorter (the estimate is then an upper bound), and their
+        clusters at a jump have no smooth curvature to measure.
+        """
+        T = np.asarray(self.t)
+        j = np.clip(np.searchsorted(grid, T), 1, len(grid) - 1)
+        d = np.minimum(np.abs(grid[j] - T), np.abs(grid[j - 1] - T))
+        on = d <= 1e-9 * (grid[-1] - grid[0]) / len(grid)
+        T = T[on]
+        if len(T) < 3:
+            return 0.0
+        W = np.asarray(self.w)[on].reshape(len(T), -1)
+        h = np.diff(T)
+        slope = np.diff(W, axis=0) / h[:, None]
+        curv = 2.0 * np.abs(np.diff(slope, axis=0)) / (h[:-1, None] + h[1:, None])  # |w''|
+        # a stencil holding a breakpoint straddles a corner (exact) or a jump (none to
+        # resolve): only the curvature of smooth stretches is an interpolation error
+        tol_t = 1e-9 * np.maximum(h[:-1], h[1:])
+        lo = np.searchsorted(marks, T[:-2] - tol_t, side="left")
+        hi = np.searchsorted(marks, T[2:] + tol_t, side="right")
+        near = hi > lo
+        hmax = np.maximum(h[:-1], h[1:])[:, None]
+        err = np.where(near[:, None], 0.0, curv * hmax ** 2 / 8.0)
+        scale = rtol * np.ptp(W, axis=0)[None, :] + float(np.min(atol))
+        return float(np.max(err / scale))
 
     def accept(self, t: float, x: np.ndarray) -> None:
         if t <= self.t[-1]:
@@ -194,12 +260,13 @@ class _History:
 
 def characteristics(system: MnaSystem, source: Callable[[int, float], np.ndarray],
                     t: np.ndarray, x0: np.ndarray, uic: bool
-                    ) -> tuple[MnaSystem, Callable[[int, float], np.ndarray], Callable]:
+                    ) -> tuple[MnaSystem, Callable[[int, float], np.ndarray], "_History"]:
     """The system, inputs and acceptance hook of the method of characteristics.
 
     Returns the system with each line's rows in transient form (``v1 − Z0 i1 = E1``) and
     two more input columns per line (``E1``, ``E2``), a ``source(k, f)`` that appends the
-    delayed waves to the circuit's inputs, and ``accepted(t, x)`` to record each step.
+    delayed waves to the circuit's inputs, and the history (``accept(t, x)`` records
+    each step).
     With ``uic`` the waves before t = 0 come from the lines' ``IC=`` (as ngspice 39:
     ``E1 = v2 + Z0·i2`` of the IC), else from the operating point ``x0``.
     """
@@ -241,4 +308,4 @@ def characteristics(system: MnaSystem, source: Callable[[int, float], np.ndarray
         # port 1 sees the wave that left port 2, and port 2 the one from port 1
         return np.concatenate([source(k, f), w[:, ::-1].ravel()])
 
-    return stepped, delayed, hist.accept
+    return stepped, delayed, hist

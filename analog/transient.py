@@ -245,7 +245,8 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         y = _exact(system, L, x0, u, t, hold) if hold == "zoh" or terms is None else \
             _exact(system, L, x0, u_lin, t, hold, terms)
     elif method == "adaptive":
-        y = _adaptive(system, L, x0, u_lin, terms, t, spec.uic if with_lines else None)
+        y = _adaptive(system, L, x0, u_lin, terms, t,
+                      (spec.uic, breaks) if with_lines else None)
     else:
         from .integrators import GAMMA, fixed_step
         u_mid = None
@@ -318,13 +319,13 @@ def _line_method(method: str) -> str:
 
 
 def _adaptive(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u_lin: np.ndarray,
-              terms: ExpTerms | None, t: np.ndarray, lines_uic: bool | None = None
+              terms: ExpTerms | None, t: np.ndarray, lines_: tuple | None = None
               ) -> np.ndarray:
     """Outputs at ``t`` by TR-BDF2 under local-error control (:func:`adaptive_trbdf2`),
     to the tolerances of :mod:`analog.defaults` (``reltol`` tightened by the deck's).
 
-    ``lines_uic`` is None without T lines, else the run's ``uic``: the lines then enter
-    by the method of characteristics (:func:`analog.tline.characteristics`)."""
+    ``lines_`` is None without T lines, else the run's ``(uic, breakpoints)``: the lines
+    then enter by the method of characteristics (:func:`analog.tline.step_lines`)."""
     from .integrators import adaptive_trbdf2
 
     H = np.diff(t)
@@ -341,12 +342,10 @@ def _adaptive(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u_lin: np.ndarra
     reltol = min(float(opt("reltol", RELTOL) or RELTOL), RELTOL)
     atol = np.full(system.size, float(opt("abstol", TRAN_ABSTOL) or TRAN_ABSTOL))
     atol[:len(system.nodes)] = float(opt("vntol", TRAN_VNTOL) or TRAN_VNTOL)
-    accepted = None
-    if lines_uic is not None:
-        from .tline import characteristics
-        system, source, accepted = characteristics(system, source, t, x0, lines_uic)
-    y, _ = adaptive_trbdf2(system, L, x0, t, source, TRAN_LTE_FRACTION * reltol, atol,
-                           accepted)
+    if lines_ is not None:
+        from .tline import step_lines
+        return step_lines(system, L, x0, t, source, TRAN_LTE_FRACTION * reltol, atol, *lines_)
+    y, _ = adaptive_trbdf2(system, L, x0, t, source, TRAN_LTE_FRACTION * reltol, atol)
     return y
 
 

@@ -66,7 +66,8 @@ class TransmissionLine(el.Element):
 
 def build(tokens, name: str, nodes_of, scope, loc, path: str) -> TransmissionLine:
     """Build a ``T`` card (``scope``: the card builder's Scope; errors abort the card)."""
-    if len(tokens) < 5 or any(t.kind != "word" for t in tokens[1:5]):
+    if (len(tokens) < 5 or any(t.kind != "word" for t in tokens[1:5])
+            or (len(tokens) > 5 and tokens[5].text == "=")):
         scope.fail(tokens[min(len(tokens) - 1, 4)].loc,
                    f"too few fields: expected {tokens[0].text} n1 n2 n3 n4 Z0=Ohm TD=s")
     nodes = nodes_of(tokens[1:5])

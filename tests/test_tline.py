@@ -1,0 +1,213 @@
+"""The lossless transmission line ``T``: exact in AC and at DC, delay-exact in transient,
+against ngspice 39 live and the lattice (bounce) diagram; and what it refuses."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from analog.ac import ac
+from analog.errors import AnalysisError
+from analog.ngspice import run
+from analog.noise import noise
+from analog.op import op
+from analog.pz import pz
+from analog.sens import sens
+from analog.transient import tran
+from circuits import parse_string
+from circuits.errors import NetlistError
+from circuits.writer import to_net
+
+# T1 matched (50 into 50 Ω), T2 mismatched at both ends (25 Ω source, 200 Ω load); PULSE
+# corners on multiples of tstep and of both delays, so the waves are piecewise linear
+# with corners on the output grid
+PULSE = """T lines driven by a pulse
+V1 in 0 DC 0 PULSE(0 1 1n 0.5n 0.5n 3n 40n)
+Rs in a 50
+T1 a 0 b 0 Z0=50 TD=2n
+RL b 0 50
+Rs2 in c 25
+T2 c 0 d 0 Z0=50 TD=1.5n
+RL2 d 0 200
+.tran 0.05n 20n
+.save all
+.end
+"""
+
+
+def _lattice(t, vin, rs, z0, rl, td, passes=40):
+    """Port voltages of a line between a source resistance and a load: the bounce sum."""
+    gs, gl = (rs - z0) / (rs + z0), (rl - z0) / (rl + z0)
+    a = lambda s: vin(s) * z0 / (rs + z0)  # noqa: E731 - the incident wave
+    near = a(t) + (1 + gs) * sum(gl ** k * gs ** (k - 1) * a(t - 2 * k * td)
+                                 for k in range(1, passes))
+    far = (1 + gl) * sum((gl * gs) ** k * a(t - (2 * k + 1) * td) for k in range(passes))
+    return near, far
+
+
+def _vin(t):
+    return np.interp(t, [0, 1e-9, 1.5e-9, 4.5e-9, 5e-9, 1.0], [0, 0, 1, 1, 0, 0])
+
+
+@pytest.mark.ngspice
+def test_pulse_on_matched_and_mismatched_lines(ngspice):
+    net = parse_string(PULSE)
+    r = tran(net)
+    assert r.method == "adaptive"
+    # against the bounce diagram: every corner is a time point, so exact to rounding
+    for names, rs, rl, td in ((("v(a)", "v(b)"), 50, 50, 2e-9), (("v(c)", "v(d)"), 25, 200,
+                                                                   1.5e-9)):
+        for name, exact in zip(names, _lattice(r.time, _vin, rs, 50, rl, td)):
+            assert np.max(np.abs(r[name] - exact)) < 1e-12, name
+    ref = run(PULSE, executable=ngspice).plot("tran")
+    tt = ref.vectors["time"].real
+    for name in ("v(a)", "v(b)"):  # matched: nothing reflects, ngspice is exact too
+        assert np.max(np.abs(np.interp(tt, r.time, r[name]) - ref.vectors[name].real)) < 1e-12
+    # mismatched: ngspice reads the delayed wave by a quadratic through three of its time
+    # points (traload.c), which across a corner of slope change Δs errs by up to
+    # 0.1925·Δs·h (the largest error of that interpolant of a kink); reflections add
+    # the error up by at most 1/(1 − |Γs·ΓL|)
+    h = np.max(np.diff(tt))
+    for name in ("v(c)", "v(d)"):
+        ds = np.max(np.abs(np.diff(np.diff(r[name]) / np.diff(r.time))))
+        tol = 0.1925 * ds * h / (1 - abs(-1 / 3 * 0.6))
+        err = np.max(np.abs(np.interp(tt, r.time, r[name]) - ref.vectors[name].real))
+        assert err < tol, (name, err, tol)
+
+
+SINE = """a mismatched line driven by a sine
+V1 in 0 DC 0 SIN(0 1 100meg)
+Rs2 in c 25
+T2 c 0 d 0 Z0=50 TD=1.5n
+RL2 d 0 200
+.tran 0.01n 8n
+.save all
+.end
+"""
+
+
+@pytest.mark.ngspice
+def test_sine_on_a_mismatched_line_within_its_interpolation_error(ngspice):
+    net = parse_string(SINE)
+    r = tran(net)
+    # the reference: ngspice with its step held to 5 ps and reltol 1e-7
+    deck = SINE.replace(".tran 0.01n 8n", ".tran 0.01n 8n 0 5p\n.options reltol=1e-7")
+    ref = run(deck, executable=ngspice).plot("tran")
+    tt = ref.vectors["time"].real
+    w, h_out = 2 * np.pi * 100e6, 0.01e-9
+    for name in ("v(c)", "v(d)"):
+        ours = np.interp(tt, r.time, r[name])
+        peak = np.max(np.abs(r[name]))
+        # reading our output linearly between its samples: (hω)²/8 of the peak; the
+        # history's own linear interpolation is held within 0.03·reltol of the waves'
+        # range per read (analog.tline.step_lines), summed over the reflections
+        tol = (h_out * w) ** 2 / 8 * peak + 0.03e-3 * 2 * peak / (1 - 0.2)
+        err = np.max(np.abs(ours - ref.vectors[name].real))
+        assert err < tol, (name, err, tol)
+
+
+UIC = """a charged line released (IC, uic)
+R1 a 0 50
+T1 a 0 b 0 Z0=50 TD=1n IC=1,0,1,0
+R2 b 0 150
+.tran 0.05n 6n uic
+.save all
+.end
+"""
+
+
+@pytest.mark.ngspice
+def test_initial_conditions_with_uic(ngspice):
+    net = parse_string(UIC)
+    r = tran(net)
+    ref = run(UIC, executable=ngspice).plot("tran")
+    tt = ref.vectors["time"].real
+    # the released line jumps at t = 0 and at each multiple of TD (ngspice in one tiny
+    # step, here within one output step): compare the plateaus between, which are exact
+    away = np.abs(tt - 1e-9 * np.round(tt / 1e-9)) > 0.06e-9
+    for name in ("v(a)", "v(b)"):
+        err = np.abs(np.interp(tt, r.time, r[name]) - ref.vectors[name].real)
+        assert np.max(err[away]) < 1e-12, name
+    assert r["v(a)"][r.time > 5e-9] == pytest.approx(0.0, abs=1e-12)
+
+
+AC = """T lines in AC, op and noise
+V1 in 0 DC 1 AC 1
+Rs in a 25
+T1 a 0 b 0 Z0=50 TD=2n
+RL b 0 200
+CL b 0 1p
+Rs2 in c 75
+T2 c e d 0 Z0=75 F=100meg NL=0.5
+Re e 0 10
+T3 d 0 f 0 ZO=30 TD=0.7n
+RL2 f 0 1k
+.op
+.ac lin 301 1meg 2g
+.noise v(f) V1 lin 21 1meg 2g
+.save all
+.end
+"""
+AC_OUTS = ["v(a)", "v(b)", "v(c)", "v(d)", "v(e)", "v(f)"]
+
+
+@pytest.mark.ngspice
+def test_ac_over_several_wavelengths_op_and_noise(ngspice):
+    net = parse_string(AC)
+    res = run(AC, executable=ngspice)
+    x = op(net)  # DC: each line a lossless wire between its ports
+    for name in AC_OUTS:
+        assert x[name] == pytest.approx(res.op[name][0], rel=1e-11, abs=1e-15), name
+    pac = res.plot("ac")
+    # 2 GHz is 4 wavelengths of T1 (TD = 2 ns): the chain matrix is exact at each point
+    r = ac(net, pac.vectors["frequency"].real, probes=AC_OUTS)
+    for name in AC_OUTS:
+        assert np.allclose(r[name], pac.vectors[name], rtol=1e-9, atol=1e-15), name
+    pn = res.plot("noise")
+    n = noise(net)
+    # ngspice's Boltzmann constant (1.38064852e-23) differs by 3.5e-7 from the exact
+    # SI value used here: 1.7e-7 in the noise voltage
+    np.testing.assert_allclose(n.onoise, pn.vectors["onoise_spectrum"].real, rtol=3e-7)
+
+
+@pytest.mark.ngspice
+def test_dc_sensitivity_through_a_line(ngspice):
+    deck = AC.replace(".ac lin 301 1meg 2g\n.noise v(f) V1 lin 21 1meg 2g\n", ".sens v(f)\n")
+    ref = run(deck, executable=ngspice).plots[-1]
+    s = sens(parse_string(deck))
+    for name in s.names:  # ngspice perturbs by 1e-6 relative: its values to ~1e-6
+        assert s[name] == pytest.approx(ref.vectors[f"v({name})"].real[0], rel=2e-5,
+                                        abs=1e-12), name
+
+
+def test_defaults_and_written_back():
+    net = parse_string("t\nV1 a 0 1\nR1 b 0 1\nT1 a 0 b 0 Z0=50\nT2 a 0 b 0 Z0=75 F=1g NL=1"
+                       "\nT3 a 0 b 0 z0=10 TD=3n F=1 NL=1\n.end\n")
+    assert [net.element(n).td for n in ("T1", "T2", "T3")] == [0.25e-9, 1e-9, 3e-9]
+    back = parse_string(to_net(net))
+    assert back.elements == net.elements
+
+
+@pytest.mark.parametrize("card, words", [
+    ("T9 a 0 b 0 TD=1n", "Z0 must be given"),
+    ("T9 a 0 b 0 Z0=0 TD=1n", "Z0 must be > 0 Ohm"),
+    ("T9 a 0 b 0 Z0=50 TD=0", "TD must be > 0 s"),
+    ("T9 a 0 b 0 Z0=50 LEN=1", "unknown parameter 'LEN' of T9"),
+    ("T9 a 0 b Z0=50", "expected T9 n1 n2 n3 n4 Z0=Ohm TD=s"),
+    ("T9 a 0 b 0 Z0=50 TD=1n IC=1,2,3,4,5", "IC takes up to 4 values"),
+])
+def test_malformed_lines_are_located(card, words):
+    with pytest.raises(NetlistError) as err:
+        parse_string(f"t\nV1 a 0 1\nR1 b 0 1\n{card}\n.end\n", "deck.cir")
+    assert "deck.cir:4:" in str(err.value) and words in str(err.value), str(err.value)
+
+
+def test_pz_and_exact_transient_refuse_a_line():
+    net = parse_string(PULSE.replace(".end", ".pz in 0 d 0 vol pz\n.end"), "deck.cir")
+    with pytest.raises(AnalysisError, match=r"deck.cir:4:1: .pz: T1 is a transmission line, "
+                       "whose transfer functions are not rational in s"):
+        pz(net)
+    with pytest.raises(AnalysisError, match="transient method 'exact' cannot hold the delay "
+                       "of a T line"):
+        tran(net, method="exact")
+    spec = dataclasses.replace(net.analyses[0], tstep=0.1e-9)
+    assert tran(net, spec).method == "adaptive"
