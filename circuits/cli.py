@@ -166,7 +166,8 @@ def _check(path: str, analysis: str | None, out: TextIO, err: TextIO) -> int:
 
     diags = graph.check(netlist, analysis)
     info = graph.summary(netlist)
-    kinds = ", ".join(f"{letter.upper()} ({KINDS[letter].__name__}) {n}"
+    names = {e.letter: type(e).__name__ for e in reversed(netlist.elements)}
+    kinds = ", ".join(f"{letter.upper()} ({names.get(letter, KINDS.get(letter))}) {n}"
                       for letter, n in info["elements"].items())
     print(f"title:      {netlist.title}", file=out)
     print(f"nodes:      {info['nodes']} (+ ground)", file=out)

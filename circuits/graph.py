@@ -88,9 +88,17 @@ def to_graph(netlist: Netlist) -> nx.MultiGraph:
             continue
         a, b = e.nodes[:2]
         g.add_edge(a, b, key=e.name, element=e, kind=e.letter, role="branch")
-        if e.letter in ("e", "g"):
+        terms = getattr(e, "terms", None)  # VALUE/POLY sources (circuits.controlled)
+        if terms is not None:
+            for j, c in enumerate(t for t in terms if t.quantity == "v"):
+                g.add_edge(c.args[0], c.args[1] if len(c.args) > 1 else GROUND,
+                           key=f"{e.name}:ctrl{j}", element=e, kind=e.letter, role="control")
+        elif e.letter in ("e", "g"):
             c, d = e.nodes[2:4]
             g.add_edge(c, d, key=f"{e.name}:ctrl", element=e, kind=e.letter, role="control")
+        elif e.letter == "t":  # a T line's second port (circuits.tline)
+            g.add_edge(*e.nodes[2:4], key=f"{e.name}:port2", element=e, kind="t",
+                       role="branch")
     g.graph["couplings"] = tuple(couplings)
     return g
 

@@ -9,7 +9,7 @@ from analog.op import op
 from analog.transient import tran
 from circuits import parse_string
 from circuits.errors import NetlistError
-from circuits.writer import to_net
+from circuits.writer import to_net, to_ngspice
 
 # every spelling ngspice 39 takes (checked live): VALUE=, value = , vol= on E, cur= on G;
 # controls v(a), v(a,b), i(V) and i(E) (ngspice measures an E's current too);
@@ -57,6 +57,9 @@ def test_value_and_poly_agree_with_ngspice(ngspice):
     r = ac(net, pac.vectors["frequency"].real, probes=OUTS + ["v(f)"])
     for o in OUTS + ["v(f)"]:
         assert np.allclose(r[o], pac.vectors[o], rtol=1e-9, atol=1e-15), o
+    back = run(to_ngspice(net), executable=ngspice).op  # as written back, for ngspice
+    for o in OUTS:
+        assert back[o][0] == pytest.approx(ref.op[o][0], rel=1e-12, abs=1e-15), o
     pt = ref.plot("tran")
     rt = tran(net)
     for o in OUTS[:-1]:  # algebraic outputs: piecewise linear, exact on both sides

@@ -37,7 +37,7 @@ CASES = [
     ("«B1 a 0 V={1}", r"'B1' \(behavioural source\)"),
     ("«A1 a b mod", r"'A1' \(XSPICE code model\)"),
     ("«S1 a b c d sw", r"'S1' \(voltage switch\)"),
-    ("«T1 a 0 b 0 z0=50", r"'T1' \(transmission line\)"),
+    ("«Y1 a 0 b 0 z0=50", r"'Y1' \(transmission line\)"),
     ("«.foo bar", r"unsupported card '\.foo' \(supported: \.param, .*\.ac"),
     ("«.model dmod D", r"\.model .*not supported"),
     ("«.ic v(a)=1", r"unsupported card '\.ic'"),

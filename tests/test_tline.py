@@ -15,7 +15,7 @@ from analog.sens import sens
 from analog.transient import tran
 from circuits import parse_string
 from circuits.errors import NetlistError
-from circuits.writer import to_net
+from circuits.writer import to_net, to_ngspice
 
 # T1 matched (50 into 50 Ω), T2 mismatched at both ends (25 Ω source, 200 Ω load); PULSE
 # corners on multiples of tstep and of both delays, so the waves are piecewise linear
@@ -162,6 +162,8 @@ def test_ac_over_several_wavelengths_op_and_noise(ngspice):
     r = ac(net, pac.vectors["frequency"].real, probes=AC_OUTS)
     for name in AC_OUTS:
         assert np.allclose(r[name], pac.vectors[name], rtol=1e-9, atol=1e-15), name
+    back = run(to_ngspice(net), executable=ngspice).plot("ac")  # F/NL written as TD
+    assert np.allclose(back.vectors["v(f)"], pac.vectors["v(f)"], rtol=1e-12)
     pn = res.plot("noise")
     n = noise(net)
     # ngspice's Boltzmann constant (1.38064852e-23) differs by 3.5e-7 from the exact
