@@ -145,6 +145,11 @@ def state_space(system: MnaSystem) -> StateSpace:
     SingularCircuitError
         When the pencil ``G + sC`` is singular for every s (no unique response).
     """
+    from .tline import has_lines
+    if has_lines(system.netlist):
+        from .errors import AnalysisError
+        raise AnalysisError("a T line (transmission line) has no state-space form: its "
+                            "transfer functions are not rational in s; use .ac or .tran")
     G, C = system.dense()
     n, m = G.shape[0], system.B.shape[1]
     if n and structurally_singular(G, C):

@@ -63,8 +63,22 @@ class LineRows:
         return v + self.line.z0 * x[k]
 
 
+_HAS: dict[int, bool] = {}
+
+
+def has_lines(netlist) -> bool:
+    """Whether a netlist holds a T line (one scan per netlist, however often asked)."""
+    key = id(netlist)
+    if key not in _HAS:
+        _HAS[key] = any(type(e) is TransmissionLine for e in netlist.elements)
+        weakref.finalize(netlist, _HAS.pop, key, None)
+    return _HAS[key]
+
+
 def lines(system: MnaSystem) -> tuple[LineRows, ...]:
     """The T lines of a system (cached per system)."""
+    if not has_lines(system.netlist):
+        return ()
     if system not in _CACHE:
         out = []
         for e in system.netlist.elements:
@@ -157,8 +171,18 @@ def delayed_breaks(system: MnaSystem, breaks: np.ndarray, tstop: float) -> np.nd
     return np.concatenate(out)
 
 
-def shortest_delay(system: MnaSystem) -> float:
-    return min(r.line.td for r in lines(system))
+def line_grid(system: MnaSystem, spec, method: str, breaks: np.ndarray):
+    """``(method, spec, breakpoints)`` of a transient with T lines: the stepping method
+    (only it can hold a delay), the step limited to the shortest TD (the delayed time is
+    then always in the past) and the delayed corners (:func:`delayed_breaks`)."""
+    if method not in ("auto", "adaptive"):
+        from .errors import AnalysisError
+        raise AnalysisError(f"transient method '{method}' cannot hold the delay of a T line "
+                            "(transmission line): use --method adaptive (the default "
+                            "'auto' chooses it)")
+    td = min(r.line.td for r in lines(system))
+    return ("adaptive", replace(spec, tmax=min(spec.tmax or td, td)),
+            delayed_breaks(system, breaks, spec.tstop))
 
 
 #: Most halvings of the grid to bring the history's interpolation error within tolerance.

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Literal, Sequence
 
 import numpy as np
@@ -218,17 +218,12 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
     L = system.output_matrix(plist)
     breaks = np.concatenate([breakpoints(system.source(n), spec.tstep, spec.tstop)
                              for n in system.inputs] + [np.zeros(0)])
-    from .tline import lines
-    with_lines = bool(lines(system))
-    if with_lines:
-        method = _line_method(method)
-        from .tline import delayed_breaks, shortest_delay
-        breaks = delayed_breaks(system, breaks, spec.tstop)
-        # no step longer than the shortest delay: the delayed time is then in the past
-        td = shortest_delay(system)
-        t, out_idx = time_grid(replace(spec, tmax=min(spec.tmax or td, td)), breaks)
-    else:
-        t, out_idx = time_grid(spec, breaks)
+    from .tline import has_lines
+    with_lines = has_lines(system.netlist)
+    if with_lines:  # T lines: the method of characteristics on its own grid (analog.tline)
+        from .tline import line_grid
+        method, spec_grid, breaks = line_grid(system, spec, method, breaks)
+    t, out_idx = time_grid(spec_grid if with_lines else spec, breaks)
     u_lin, terms = input_parts(system, t, spec, rng)
     u = u_lin if terms is None else u_lin + terms.values(u_lin.shape[1])
     if method not in ("auto", "exact", "adaptive", "trap", "gear2", "trbdf2"):
@@ -306,16 +301,6 @@ def _exact(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u: np.ndarray, t: n
             ybT += Dk @ derivs[order][block.inputs]
         yT[rows] += ybT
     return yT.T
-
-
-def _line_method(method: str) -> str:
-    """T lines hold a delay, which only the stepping path can (analog.tline)."""
-    if method not in ("auto", "adaptive"):
-        from .errors import AnalysisError
-        raise AnalysisError(f"transient method '{method}' cannot hold the delay of a T line "
-                            "(transmission line): use --method adaptive (the default "
-                            "'auto' chooses it)")
-    return "adaptive"
 
 
 def _adaptive(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u_lin: np.ndarray,

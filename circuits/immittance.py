@@ -150,6 +150,14 @@ def port_immittance(netlist: Netlist, p: str, n: str = "0",
         infinite), or lcapy cannot solve the circuit.
     """
     p, n = _node(p), _node(n)
+    for e in netlist.elements:  # forms lcapy's rational solution cannot hold
+        where = f"{e.loc.path}:{e.loc.line}:{e.loc.col}"
+        if e.letter == "t":
+            raise PortError(f"{where}: {e.name} is a transmission line, whose immittance is "
+                            "not rational in s; compute it numerically (.ac in python -m analog)")
+        if hasattr(e, "terms"):
+            raise PortError(f"{where}: {e.name} is a VALUE/POLY source, which is not written "
+                            "for lcapy; write one E/F/G/H per control with its gain")
     known = ("0",) + netlist.nodes
     for x in (p, n):
         if x not in known:

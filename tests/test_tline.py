@@ -213,3 +213,16 @@ def test_pz_and_exact_transient_refuse_a_line():
         tran(net, method="exact")
     spec = dataclasses.replace(net.analyses[0], tstep=0.1e-9)
     assert tran(net, spec).method == "adaptive"
+
+
+def test_rational_only_paths_refuse_a_line():
+    from analog.statespace import state_space
+    from circuits.immittance import PortError, port_immittance
+
+    net = parse_string(PULSE, "deck.cir")
+    with pytest.raises(PortError, match="deck.cir:4:1: T1 is a transmission line, whose "
+                       "immittance is not rational in s"):
+        port_immittance(net, "in")
+    with pytest.raises(AnalysisError, match="a T line .* has no state-space form"):
+        from analog.mna import assemble
+        state_space(assemble(net))
