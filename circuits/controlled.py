@@ -258,7 +258,15 @@ def is_linear_form(tokens: list[Token]) -> bool:
     if len(tokens) <= 3:
         return False
     word = tokens[3].lower
-    return word == "poly" or word in KEYWORDS.get(tokens[0].lower[0], ())
+    return word in ("poly", *REFUSED) or word in KEYWORDS.get(tokens[0].lower[0], ())
+
+
+#: E/G forms ngspice 39 takes (or refuses) that are not linear sources here
+REFUSED = {
+    "table": f"TABLE is a piecewise-linear lookup, nonlinear in its control; {NONLINEAR}",
+    "laplace": ("LAPLACE is not taken by ngspice 39 (a fatal error there); write the "
+                "transfer function as an R, L, C network"),
+}
 
 
 def build(tokens: list[Token], name: str, nodes_of, scope, loc: SourceLoc, path: str,
@@ -274,6 +282,8 @@ def build(tokens: list[Token], name: str, nodes_of, scope, loc: SourceLoc, path:
     kw = tokens[3]
     common = dict(name=name, loc=loc, scope=path, card=letter,
                   form=" ".join(t.text for t in tokens[3:]))
+    if kw.lower in REFUSED:
+        scope.fail(kw.loc, f"{tokens[0].text}: {REFUSED[kw.lower]}")
     if kw.lower == "poly":
         offset, terms = _poly(tokens, nodes_of, scope, rename)
     else:

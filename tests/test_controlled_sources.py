@@ -11,7 +11,8 @@ from circuits import parse_string
 from circuits.errors import NetlistError
 from circuits.writer import to_net, to_ngspice
 
-# every spelling ngspice 39 takes (checked live): VALUE=, value = , vol= on E, cur= on G;
+# every spelling ngspice 39 takes (checked live): VALUE=, value = , VALUE {…}, vol= on E,
+# cur= on G;
 # controls v(a), v(a,b), i(V) and i(E) (ngspice measures an E's current too);
 # corners of the PULSE on multiples of tstep, so both sides are exact at the samples
 DECK = """linear controlled sources
@@ -29,7 +30,7 @@ E4 o6 0 POLY(2) a 0 b 0 0.5 2 3
 F1 0 o7 POLY(2) V1 V2 1m 2 3
 H1 o8 0 POLY(1) V1 1 1k
 G3 0 o9 POLY(2) (a,0) (b,a) 0 1m -2m 0 0
-E5 o10 0 VALUE={v(o1)/4}
+E5 o10 0 VALUE {v(o1)/4}
 R4 o4 0 1k
 R5 o5 0 1k
 R7 o7 0 1k
@@ -87,6 +88,7 @@ def test_decomposition_is_exact_and_written_back():
     ("E9 x 0 VALUE={v(a) > 1}", ">", "'>' of a control is not linear"),
     ("E9 x 0 POLY(1) a 0 0 1 0.5", "0.5", "POLY coefficient p2 = 0.5 is of order >= 2"),
     ("F9 x 0 POLY(2) V1 V1 0 1 1 0 0 3", "3", "POLY coefficient p5 = 3 is of order >= 2"),
+    ("E9 x 0 TABLE {v(a)} = (0,0) (1,1)", "TABLE", "TABLE is a piecewise-linear lookup"),
 ])
 def test_nonlinear_forms_are_refused_where_they_are(card, at, words):
     text = f"t\nV1 a 0 1\nR1 a 0 1\nR2 x 0 1\n{card}\n.end\n"
@@ -103,6 +105,8 @@ def test_nonlinear_forms_are_refused_where_they_are(card, at, words):
     ("E9 x 0 VALUE={i(Vnone)}", "'vnone' does not exist"),
     ("E9 x 0 VALUE={k*v(a)}", "undefined parameter 'k'"),
     ("E9 x 0 VALUE=", "VALUE needs an expression"),
+    ("E9 x 0 LAPLACE {v(a)} = {1/(1+s)}", "LAPLACE is not taken by ngspice 39"),
+    ("E9 x 0 VALUE={2*v(a)} 3", "unexpected '3' after the VALUE expression"),
     ("E9 x 0 POLY(0) a 0 1", "POLY(n) needs a positive integer n"),
     ("E9 x 0 POLY(2) a 0 1", "POLY(2) needs 2 node pairs"),
     ("E9 x 0 POLY(2) a 0 1 2", "POLY(2) needs its coefficients p0 p1 ..."),
@@ -120,3 +124,28 @@ def test_lcapy_immittance_refuses_a_value_source():
     with pytest.raises(PortError, match=r"deck.cir:7:1: E1 is a VALUE/POLY source, which is "
                        "not written for lcapy"):
         port_immittance(parse_string(DECK, "deck.cir"), "o1")
+
+
+SUB = """VALUE inside a subcircuit: its parameters, nodes and i() names are the instance's
+.subckt amp in out k=2
+Vs in x 0
+Rx x 0 1k
+E1 out 0 VALUE={k*v(in) + 1k*i(Vs) - v(x, 0)}
+G1 0 out POLY(1) (in, x) 0 1m
+.ends
+V1 a 0 DC 1
+X1 a o amp k=3
+X2 a p amp
+R2 o 0 1k
+R3 p 0 1k
+.op
+.end
+"""
+
+
+@pytest.mark.ngspice
+def test_value_inside_a_subcircuit(ngspice):
+    ref = run(SUB, executable=ngspice).op
+    x = op(parse_string(SUB))
+    for o in ("v(o)", "v(p)"):
+        assert x[o] == pytest.approx(ref[o][0], rel=1e-12), o
