@@ -226,3 +226,35 @@ def test_rational_only_paths_refuse_a_line():
     with pytest.raises(AnalysisError, match="a T line .* has no state-space form"):
         from analog.mna import assemble
         state_space(assemble(net))
+
+
+# (up to 1.95 GHz: at 2 GHz T1 is two wavelengths long and its Y-parameters are infinite,
+# which ngspice 39 gives as NaN)
+SP = """a line between two ports: 50 Ohm matched, and 75 Ohm between 50 Ohm ports
+V1 a 0 dc 0 ac 1 portnum 1 z0 50
+V2 b 0 dc 0 ac 1 portnum 2 z0 50
+T1 a 0 b 0 Z0=50 TD=1n
+V3 c 0 dc 0 ac 1 portnum 3 z0 50
+V4 d 0 dc 0 ac 1 portnum 4 z0 50
+T2 c 0 d 0 Z0=75 TD=0.3n
+.sp lin 41 1meg 1.95g
+.end
+"""
+
+
+@pytest.mark.ngspice
+def test_s_parameters_of_lines(ngspice):
+    from analog.sp import sp
+
+    res = sp(parse_string(SP))
+    w = 2 * np.pi * res.freqs
+    # matched: the wave passes with its delay only, nothing reflects
+    np.testing.assert_allclose(res.S[:, 1, 0], np.exp(-1j * w * 1e-9), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(res.S[:, 0, 0], 0, atol=1e-12)
+    plot = run(SP, executable=ngspice).plot("sp")
+    for n, v in res.vectors().items():
+        want = plot[f"v({n.lower()})"]
+        # relative to the largest entry of its matrix (|S| <= 1 here: a lossless network),
+        # since a matched port's S11 is zero to rounding on both sides
+        scale = 1.0 if n.startswith("S") else np.abs(want).max()
+        assert np.abs(v - want).max() <= 1e-9 * scale, n
