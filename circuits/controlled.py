@@ -209,7 +209,7 @@ def _linear(node: Node, text: str, lookup: Lookup) -> Linear:
     assert isinstance(node, BinOp)
     # a long a+b+c chain leans left: walk its spine in a loop, not by recursion
     spine = []
-    while isinstance(node, BinOp) and node.op in "+-" and _has_control(node):
+    while isinstance(node, BinOp) and node.op in "+-":  # (no control test here: O(n²))
         spine.append(node)
         node = node.left
     if isinstance(node, BinOp) and _has_control(node):
