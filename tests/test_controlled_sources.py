@@ -41,6 +41,7 @@ Cf f 0 1n
 .op
 .ac dec 5 1k 1meg
 .tran 0.5u 8u
+.dc V2 0 3 1.5
 .save all
 .end
 """
@@ -58,6 +59,10 @@ def test_value_and_poly_agree_with_ngspice(ngspice):
     r = ac(net, pac.vectors["frequency"].real, probes=OUTS + ["v(f)"])
     for o in OUTS + ["v(f)"]:
         assert np.allclose(r[o], pac.vectors[o], rtol=1e-9, atol=1e-15), o
+    from analog.dc import dc
+    pdc, rdc = ref.plot("dc"), dc(net)
+    for o in OUTS:
+        assert np.allclose(rdc[o], pdc.vectors[o].real, rtol=1e-12, atol=1e-14), o
     back = run(to_ngspice(net), executable=ngspice).op  # as written back, for ngspice
     for o in OUTS:
         assert back[o][0] == pytest.approx(ref.op[o][0], rel=1e-12, abs=1e-15), o

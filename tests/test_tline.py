@@ -144,6 +144,7 @@ RL2 f 0 1k
 .op
 .ac lin 301 1meg 2g
 .noise v(f) V1 lin 21 1meg 2g
+.dc V1 0 2 1
 .save all
 .end
 """
@@ -151,12 +152,16 @@ AC_OUTS = ["v(a)", "v(b)", "v(c)", "v(d)", "v(e)", "v(f)"]
 
 
 @pytest.mark.ngspice
-def test_ac_over_several_wavelengths_op_and_noise(ngspice):
+def test_ac_over_several_wavelengths_op_dc_and_noise(ngspice):
     net = parse_string(AC)
     res = run(AC, executable=ngspice)
     x = op(net)  # DC: each line a lossless wire between its ports
     for name in AC_OUTS:
         assert x[name] == pytest.approx(res.op[name][0], rel=1e-11, abs=1e-15), name
+    from analog.dc import dc
+    pdc, rdc = res.plot("dc"), dc(net)
+    for name in AC_OUTS:  # ngspice's DC rows carry (1 − gmin)·Z0: 1e-12 relative
+        assert np.allclose(rdc[name], pdc.vectors[name].real, rtol=1e-11, atol=1e-15), name
     pac = res.plot("ac")
     # 2 GHz is 4 wavelengths of T1 (TD = 2 ns): the chain matrix is exact at each point
     r = ac(net, pac.vectors["frequency"].real, probes=AC_OUTS)
