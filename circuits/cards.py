@@ -198,14 +198,16 @@ def build_element(tokens: list[Token], name: str, nodes_of: Callable[[list[Token
             _need(tokens, 6, scope, "n+ n- nc+ nc- gain")
             if len(tokens) > 6:
                 scope.fail(tokens[6].loc, f"unexpected '{tokens[6].text}': only the linear form "
-                           f"'{tokens[0].text} n+ n- nc+ nc- gain' is supported")
+                           f"'{tokens[0].text} n+ n- nc+ nc- gain' is supported (or "
+                           "VALUE={linear expression}, POLY(n))")
             value, expr = scope.value(tokens[5], "gain")
             return cls(**common, nodes=nodes_of(tokens[1:5]), value=value, expr=expr)
         if letter in "fh":
             _need(tokens, 5, scope, "n+ n- Vcontrol gain")
             if len(tokens) > 5:
                 scope.fail(tokens[5].loc, f"unexpected '{tokens[5].text}': only the linear form "
-                           f"'{tokens[0].text} n+ n- Vcontrol gain' is supported")
+                           f"'{tokens[0].text} n+ n- Vcontrol gain' is supported (or "
+                           "POLY(n) Vcontrols... p0 p1..pn)")
             value, expr = scope.value(tokens[4], "gain")
             control = rename(scope.name(tokens[3], "the controlling voltage source"))
             return cls(**common, nodes=nodes_of(tokens[1:3]), control=control,

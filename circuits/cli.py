@@ -82,7 +82,10 @@ Examples:
 
 
 def _epilog() -> str:
-    elements = "\n".join(f"  {cls.description}" for cls in KINDS.values())
+    from .controlled import LinearCurrent, LinearVoltage
+    from .tline import TransmissionLine
+    more = (LinearVoltage, LinearCurrent, TransmissionLine)  # forms beyond one class a letter
+    elements = "\n".join(f"  {cls.description}" for cls in (*KINDS.values(), *more))
     return _EPILOG.replace("@ELEMENTS@", elements).replace("@CARDS@", ", ".join(SUPPORTED_CARDS))
 
 
