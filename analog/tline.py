@@ -187,6 +187,8 @@ def line_grid(system: MnaSystem, spec, method: str, breaks: np.ndarray):
 
 #: Most halvings of the grid to bring the history's interpolation error within tolerance.
 MAX_REFINE = 6
+#: Least reduction of the estimated error per halving that keeps halving (h² gives 4).
+REFINE_GAIN = 3.0
 
 
 def step_lines(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndarray,
@@ -199,11 +201,15 @@ def step_lines(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndarray,
     of a delayed wave errs by ``h²/8·|w''|`` between time points.  That is estimated
     from the accepted waves (second differences, except across breakpoints, where a
     corner is exact); while it exceeds ``rtol`` of the wave's range (plus ``atol``),
-    every grid interval is split in two and the run repeated.
+    every grid interval is split in two and the run repeated — as long as each halving
+    divides the estimate by :data:`REFINE_GAIN` at least (a smooth wave's error falls
+    4×; one that falls less is a kink or jump between breakpoints, e.g. a ``uic`` start,
+    which halving everything does not resolve: the run then stands).
     """
     from .integrators import adaptive_trbdf2
 
     marks = np.unique(np.append(np.asarray(breaks, dtype=float), 0.0))  # t = 0: a corner
+    last = math.inf
     for level in range(MAX_REFINE + 1):
         split = 1 << level
         if split == 1:
@@ -216,8 +222,12 @@ def step_lines(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndarray,
                 return source(k // _s, ((k % _s) + frac) / _s)
         stepped, delayed, hist = characteristics(system, src, tt, x0, uic)
         y, _ = adaptive_trbdf2(stepped, L, x0, tt, delayed, rtol, atol, hist.accept)
-        if level == MAX_REFINE or hist.interpolation_ratio(tt, marks, rtol, atol) <= 1.0:
+        ratio = hist.interpolation_ratio(marks, rtol, atol)
+        # a smooth wave's error falls 4× per halving; much less means what is left is a
+        # jump or a kink between breakpoints, which halving the whole grid does not buy
+        if level == MAX_REFINE or ratio <= 1.0 or ratio > last / REFINE_GAIN:
             return y[::split]
+        last = ratio
     raise AssertionError("unreachable")  # pragma: no cover
 
 
@@ -229,22 +239,12 @@ class _History:
         self.t: list[float] = [0.0]
         self.w: list[np.ndarray] = [w0]  # (lines, 2)
 
-    def interpolation_ratio(self, grid: np.ndarray, marks: np.ndarray, rtol: float,
-                            atol: np.ndarray) -> float:
-        """Largest estimated interpolation error over its tolerance (≤ 1: within).
-
-        Estimated on the ``grid`` points only: the steps error control took inside a
-        grid interval are shorter (the estimate is then an upper bound), and their
-        clusters at a jump have no smooth curvature to measure.
-        """
+    def interpolation_ratio(self, marks: np.ndarray, rtol: float, atol: np.ndarray) -> float:
+        """Largest estimated interpolation error over its tolerance (≤ 1: within)."""
         T = np.asarray(self.t)
-        j = np.clip(np.searchsorted(grid, T), 1, len(grid) - 1)
-        d = np.minimum(np.abs(grid[j] - T), np.abs(grid[j - 1] - T))
-        on = d <= 1e-9 * (grid[-1] - grid[0]) / len(grid)
-        T = T[on]
         if len(T) < 3:
             return 0.0
-        W = np.asarray(self.w)[on].reshape(len(T), -1)
+        W = np.asarray(self.w).reshape(len(T), -1)
         h = np.diff(T)
         slope = np.diff(W, axis=0) / h[:, None]
         curv = 2.0 * np.abs(np.diff(slope, axis=0)) / (h[:-1, None] + h[1:, None])  # |w''|
