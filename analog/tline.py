@@ -37,6 +37,8 @@ from circuits.tline import TransmissionLine
 
 from .mna import MnaSystem
 
+#: Most time steps a line's delay may force (tstop/TD): beyond, the run is refused.
+MAX_LINE_STEPS = 2e6
 #: Most delayed breakpoints set (source corners × multiples of TD); beyond it the grid
 #: keeps the source corners only, and the interpolation is no longer exact at corners.
 MAX_DELAYED_BREAKS = 200_000
@@ -162,10 +164,11 @@ def delayed_breaks(system: MnaSystem, breaks: np.ndarray, tstop: float) -> np.nd
     out = [breaks]
     total = 0
     for td in sorted({r.line.td for r in lines(system)}):
-        k = np.arange(1, math.floor(tstop / td) + 1)
-        total += len(k) * len(base)
+        count = math.floor(tstop / td)
+        total += count * len(base)
         if total > MAX_DELAYED_BREAKS:
             break
+        k = np.arange(1, count + 1)
         shifted = (base[:, None] + td * k[None, :]).ravel()
         out.append(shifted[shifted < tstop])
     return np.concatenate(out)
@@ -180,7 +183,17 @@ def line_grid(system: MnaSystem, spec, method: str, breaks: np.ndarray):
         raise AnalysisError(f"transient method '{method}' cannot hold the delay of a T line "
                             "(transmission line): use --method adaptive (the default "
                             "'auto' chooses it)")
-    td = min(r.line.td for r in lines(system))
+    shortest = min(lines(system), key=lambda r: r.line.td).line
+    td = shortest.td
+    if spec.tstop / td > MAX_LINE_STEPS:
+        from .errors import AnalysisError
+        loc = shortest.loc
+        raise AnalysisError(f"{loc.path}:{loc.line}:{loc.col}: {shortest.name}: TD = {td:g} s "
+                            f"is {spec.tstop / td:.3g} times shorter than the run "
+                            f"(tstop = {spec.tstop:g} s), and no step may be longer than TD: "
+                            f"more than {MAX_LINE_STEPS:.0e} steps; shorten the .tran or "
+                            "model the line as a wire (a 0 V source) if its delay does not "
+                            "matter")
     return ("adaptive", replace(spec, tmax=min(spec.tmax or td, td)),
             delayed_breaks(system, breaks, spec.tstop))
 

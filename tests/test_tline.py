@@ -218,6 +218,11 @@ def test_pz_and_exact_transient_refuse_a_line():
         tran(net, method="exact")
     spec = dataclasses.replace(net.analyses[0], tstep=0.1e-9)
     assert tran(net, spec).method == "adaptive"
+    # bounded time and memory: a delay far shorter than the run is refused, not stepped
+    long = dataclasses.replace(spec, tstop=1e-2)
+    with pytest.raises(AnalysisError, match=r"deck.cir:7:1: T2: TD = 1.5e-09 s is 6.67e\+06 "
+                       "times shorter than the run"):
+        tran(net, long)
 
 
 def test_rational_only_paths_refuse_a_line():
