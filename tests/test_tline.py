@@ -268,3 +268,17 @@ def test_s_parameters_of_lines(ngspice):
         # since a matched port's S11 is zero to rounding on both sides
         scale = 1.0 if n.startswith("S") else np.abs(want).max()
         assert np.abs(v - want).max() <= 1e-9 * scale, n
+
+
+def test_ac_sensitivity_through_lines_matches_central_differences():
+    """ngspice 39's AC .sens drifts beyond the sweep's first frequency (analog.sens), so
+    the derivatives are checked against central differences of the AC solution here:
+    error O(h²) with h = 1e-4 relative, i.e. ~1e-8 of the derivative."""
+    deck = AC.replace(".ac lin 301 1meg 2g", ".sens v(f) ac lin 7 1meg 1.5g")
+    s = sens(parse_string(deck))
+    for card, val in (("Rs2 in c 75", 75.0), ("Re e 0 10", 10.0), ("RL2 f 0 1k", 1e3)):
+        name, h = card.split()[0].lower(), val * 1e-4
+        ys = [ac(parse_string(deck.replace(card, f"{card.rsplit(' ', 1)[0]} {val + d!r}")),
+                 s.freqs, probes=["v(f)"])["v(f)"] for d in (h, -h)]
+        fd = (ys[0] - ys[1]) / (2 * h)
+        assert np.max(np.abs(s[name] - fd)) <= 1e-6 * np.max(np.abs(fd)), name
