@@ -154,3 +154,9 @@ def test_value_inside_a_subcircuit(ngspice):
     x = op(parse_string(SUB))
     for o in ("v(o)", "v(p)"):
         assert x[o] == pytest.approx(ref[o][0], rel=1e-12), o
+
+
+@pytest.mark.parametrize("card", [".tf v(o1) E1", ".noise v(o1) E1 dec 1 1 10"])
+def test_a_value_source_is_no_analysis_input(card):
+    with pytest.raises(NetlistError, match=r"input must be an? (independent )?V or I source"):
+        parse_string(DECK.replace(".end", card + "\n.end"))
