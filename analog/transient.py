@@ -223,7 +223,12 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
     L = system.output_matrix(plist)
     breaks = np.concatenate([breakpoints(system.source(n), spec.tstep, spec.tstop)
                              for n in system.inputs] + [np.zeros(0)])
-    t, out_idx = time_grid(spec, breaks)
+    from .tline import has_lines
+    with_lines = has_lines(system.netlist)
+    if with_lines:  # T lines: the method of characteristics on its own grid (analog.tline)
+        from .tline import line_grid
+        method, spec_grid, breaks = line_grid(system, spec, method, breaks)
+    t, out_idx = time_grid(spec_grid if with_lines else spec, breaks)
     u_lin, terms = input_parts(system, t, spec, rng)
     u = u_lin if terms is None else u_lin + terms.values(u_lin.shape[1])
     if method not in ("auto", "exact", "adaptive", "trap", "gear2", "trbdf2"):
@@ -240,7 +245,8 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         y = _exact(system, L, x0, u, t, hold) if hold == "zoh" or terms is None else \
             _exact(system, L, x0, u_lin, t, hold, terms)
     elif method == "adaptive":
-        y = _adaptive(system, L, x0, u_lin, terms, t)
+        y = _adaptive(system, L, x0, u_lin, terms, t,
+                      (spec.uic, breaks) if with_lines else None)
     else:
         from .integrators import GAMMA, fixed_step
         u_mid = None
@@ -305,9 +311,13 @@ def _exact(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u: np.ndarray, t: n
 
 
 def _adaptive(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u_lin: np.ndarray,
-              terms: ExpTerms | None, t: np.ndarray) -> np.ndarray:
+              terms: ExpTerms | None, t: np.ndarray, lines_: tuple | None = None
+              ) -> np.ndarray:
     """Outputs at ``t`` by TR-BDF2 under local-error control (:func:`adaptive_trbdf2`),
-    to the tolerances of :mod:`analog.defaults` (``reltol`` tightened by the deck's)."""
+    to the tolerances of :mod:`analog.defaults` (``reltol`` tightened by the deck's).
+
+    ``lines_`` is None without T lines, else the run's ``(uic, breakpoints)``: the lines
+    then enter by the method of characteristics (:func:`analog.tline.step_lines`)."""
     from .integrators import adaptive_trbdf2
 
     H = np.diff(t)
@@ -324,6 +334,9 @@ def _adaptive(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u_lin: np.ndarra
     reltol = min(float(opt("reltol", RELTOL) or RELTOL), RELTOL)
     atol = np.full(system.size, float(opt("abstol", TRAN_ABSTOL) or TRAN_ABSTOL))
     atol[:len(system.nodes)] = float(opt("vntol", TRAN_VNTOL) or TRAN_VNTOL)
+    if lines_ is not None:
+        from .tline import step_lines
+        return step_lines(system, L, x0, t, source, TRAN_LTE_FRACTION * reltol, atol, *lines_)
     y, _ = adaptive_trbdf2(system, L, x0, t, source, TRAN_LTE_FRACTION * reltol, atol)
     return y
 
