@@ -17,7 +17,7 @@ from circuits import NetlistError, parse_string
 def test_ac_dec_is_stretched_to_end_at_fstop():
     """.ac dec 10 1 35: ⌊10·log10 35⌋ = 15 steps of ratio 35^(1/15), the last exactly 35 Hz."""
     f = sweep_frequencies("dec", 10, 1.0, 35.0, "ac")
-    assert len(f) == 16 and f[-1] == 35.0
+    assert len(f) == 16 and f[-1] == pytest.approx(35.0, rel=16 * 2.3e-16)  # 15 products
     np.testing.assert_allclose(f[1:] / f[:-1], 35.0 ** (1 / 15), rtol=1e-14)
 
 
@@ -91,3 +91,28 @@ def test_reltol_option_moves_the_end_as_in_ngspice(ngspice, tmp_path):
     want = ngspice_frequencies(ngspice, tmp_path, deck)
     assert len(want) == 12 and len(ac(parse_string(deck)).freqs) == 12
     assert math.isclose(ac(parse_string(deck.replace("reltol=1e-6", "reltol=1e-3"))).freqs[-1], 8.0)
+
+
+@pytest.mark.ngspice
+def test_frequencies_bit_identical_to_ngspice_rawfile(ngspice):
+    """The same recurrence as ngspice's frequency loop (f *= ratio, f += step): every
+    frequency of its rawfile to the bit, the accumulated rounding included (ngspice's
+    "1 kHz" of dec 10 1 1k is not 1000.0), and `.ac lin 2` one point as in ngspice 39."""
+    from analog.mna import assemble
+    from analog.ngspice import run
+    sweeps = [("ac", "dec 10 1 1k"), ("ac", "dec 100 1 1meg"), ("ac", "dec 13 7.5 3.3meg"),
+              ("ac", "oct 10 1 3"), ("ac", "lin 11 1 2"), ("ac", "lin 2 1 10"),
+              ("noise", "dec 20 10m 1k"), ("noise", "oct 4 1 10"), ("noise", "lin 10 0.1 1")]
+    theirs = []
+    for analysis, sweep in sweeps:  # one run each: ngspice runs two .ac cards in reverse
+        card = f".ac {sweep}" if analysis == "ac" else f".noise v(b) V1 {sweep}"
+        deck = f"s\nV1 a 0 dc 0 ac 1\nR1 a b 1k\nR2 b 0 1k\n{card}\n.end\n"
+        plot = run(deck).plots[0]
+        system = assemble(parse_string(deck))
+        spec = system.netlist.analyses[0]
+        got = ac(system, spec).freqs if analysis == "ac" else noise(system, spec).freqs
+        want = np.real(np.asarray(plot.vectors["frequency"]))
+        assert got.tobytes() == want.tobytes(), sweep
+        theirs.append(plot)
+    assert 1000.0 < theirs[0].vectors["frequency"][-1].real < 1000.0 * (1 + 1e-14)
+    assert len(theirs[5].vectors["frequency"]) == 1
