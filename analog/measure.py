@@ -7,7 +7,15 @@ from the second); AVG is the trapezoidal mean over the samples inside FROM..TO (
 interpolation at the ends); MIN/MAX take the samples inside FROM..TO (the later one of
 equal values); RMS and INTEG interpolate the ends and integrate by Simpson's 3/8,
 Simpson's 1/3 or the trapezoid rule by the widths of successive steps; in AC a plain
-vector is read by its real part and ``vp`` in radians. DERIV fails as in ngspice 39.
+vector is read by its real part and ``vp`` in radians.
+
+DERIV (AT= or WHEN): ngspice 39 computes none of its forms ("function 'deriv' currently
+not supported", checked live), so it is computed here the way ngspice computes its own
+``deriv()`` vector function (``cmath4.c``, ``dpolydegree`` 2): at each sample the slope of
+the parabola through it and its two neighbours (the first and last samples: the end
+parabolas), then read at AT (or the WHEN crossing) by linear interpolation, as FIND reads
+a vector. On a step h the error is at most ``(1/6 + 1/8)·h²·max|y‴|``; the card warns
+that ngspice 39 does not compute it.
 """
 from __future__ import annotations
 
@@ -63,9 +71,6 @@ class Measurement:
 
     def error(self) -> str:
         """ngspice's error line for a failed measurement."""
-        if self.spec.func == "deriv":
-            return (f"Error: measure  {self.spec.name} failed:\n"
-                    f"\tfunction 'deriv' currently not supported")
         return f"Error: measure  {self.spec.name}  {self.spec.func}({self.clause}) : {self.reason}"
 
 
@@ -113,9 +118,6 @@ def measure_all(specs, kind: str, scale: np.ndarray, resolve: Resolve,
 
 def _one(spec: MeasSpec, kind: str, x: np.ndarray, resolve: Resolve) -> Measurement:
     try:
-        if spec.func == "deriv":
-            # ngspice 39: "function 'deriv' currently not supported" (the run goes on)
-            raise MeasFailure("DERIV", "function 'deriv' currently not supported")
         if spec.func == "trig":
             trig = _at_or_when(spec.trig, kind, x, resolve, "TRIG")
             targ = _at_or_when(spec.targ, kind, x, resolve, "TARG")
@@ -123,8 +125,10 @@ def _one(spec: MeasSpec, kind: str, x: np.ndarray, resolve: Resolve) -> Measurem
         if spec.func == "when":
             return Measurement(spec, _when(spec.when, kind, x, resolve, "WHEN"))
         y = _values(resolve, spec.expr, "FIND" if spec.func == "find" else "TRIG")
-        if spec.func == "find":
+        if spec.func in ("find", "deriv"):
             at = spec.at if spec.when is None else _when(spec.when, kind, x, resolve, "AT")
+            if spec.func == "deriv":
+                y = derivative(x, y)
             return Measurement(spec, _find_at(x, y, at, kind))
         lo, hi = _window(spec, kind)
         if spec.func in ("rms", "integ"):
@@ -242,6 +246,34 @@ def _integral(x, y, lo, hi, rms) -> tuple[float, float, float]:
     if rms:
         return math.sqrt(total / (stop - start)), float(start), float(stop)
     return float(total), float(start), float(stop)
+
+
+def derivative(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """dy/dx at every sample [unit of y per unit of x], as ngspice's ``deriv()``: the
+    slope at ``x[i]`` of the parabola through samples ``i-1, i, i+1`` (at the ends,
+    through the first or last three); two samples: their slope.
+
+    Raises
+    ------
+    MeasFailure
+        Fewer than two samples, or two samples at the same ``x`` (no slope).
+    """
+    n = len(x)
+    if n < 2:
+        raise MeasFailure("DERIV", "fewer than two samples")
+    if n == 2:
+        return np.full(2, (y[1] - y[0]) / (x[1] - x[0]) if x[1] != x[0] else math.nan)
+    # the parabola of samples j-1, j, j+1 (j = 1 … n-2), its slope at each of the three
+    j = np.clip(np.arange(n), 1, n - 2)
+    x0, x1, x2 = x[j - 1], x[j], x[j + 1]
+    y0, y1, y2 = y[j - 1], y[j], y[j + 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = (y0 * (2 * x - x1 - x2) / ((x0 - x1) * (x0 - x2))
+               + y1 * (2 * x - x0 - x2) / ((x1 - x0) * (x1 - x2))
+               + y2 * (2 * x - x0 - x1) / ((x2 - x0) * (x2 - x1)))
+    if not np.all(np.isfinite(out)):
+        raise MeasFailure("DERIV", "two samples at the same scale value (no slope)")
+    return out
 
 
 def _find_at(x, y, at, kind) -> float:
@@ -369,9 +401,15 @@ def resolver(kind: str, vector: Callable, params: Mapping[str, float]) -> Resolv
 def run_measures(netlist, kind: str, scale: np.ndarray, vector: Callable,
                  rows: list, out=None, err=None) -> list[Measurement]:
     """Evaluate, print (as ngspice: a heading, the result lines; errors to ``err``) and
-    add ``(analysis, name, value, reason)`` rows for the CSV; nothing without measures."""
+    add ``(analysis, name, value, reason)`` rows for the CSV.
+
+    ngspice 39 prints the heading whenever it measures and the deck has any ``.meas``
+    card, measured or not by this analysis (checked live: ``.op`` + ``.ac`` with a
+    ``.meas ac`` prints it after the ``.op``, with no line), so every tran, ac, dc and
+    noise analysis prints it here once the netlist has a ``.meas``; nothing without one.
+    """
     import sys
-    if not any(m.analysis == kind for m in netlist.measures):
+    if not netlist.measures:
         return []
     out = out or sys.stdout
     err = err or sys.stderr

@@ -22,7 +22,7 @@ SWEEPS = ("dec", "oct", "lin")
 MAX_POINTS = 10_000_000
 #: Options that must be numbers (ngspice reads them as such).
 NUMERIC_OPTIONS = ("seed", "reltol", "abstol", "vntol", "gmin", "temp", "tnom", "itl1", "itl2",
-                   "itl4", "trtol", "chgtol", "pivtol", "pivrel")
+                   "itl4", "trtol", "chgtol", "pivtol", "pivrel", "nfreqs", "fourgridsize")
 PRINT_ANALYSES = ("ac", "tran", "noise", "op", "dc", "pz", "sens", "sp", "tf")
 _PROBE_HEADS = {f"{q}{m}": (q, m) for q in "vi" for m in ("", "m", "p", "r", "i", "db")}
 

@@ -7,7 +7,7 @@ The forms of the ngspice 39 manual (chapter ".meas(ure)")::
     .meas ... NAME FIND out WHEN out2=v|out3 [TD=t] [RISE=...]   |   FIND out AT=x
     .meas ... NAME WHEN out=v|out2 [TD=t] [RISE=...]
     .meas ... NAME AVG|MIN|MAX|MIN_AT|MAX_AT|PP|RMS|INTEG out [TD=t] [FROM=x] [TO=x]
-    .meas ... NAME DERIV out AT=x | WHEN ...     (ngspice 39: "currently not supported")
+    .meas ... NAME DERIV out AT=x | WHEN ...     (ngspice 39 does not compute it: a warning)
     .meas ... NAME PARAM='expression of earlier measures and .params'
 
 An ``out`` is an output expression (:mod:`circuits.outexpr`): a vector, ``par('…')``,
@@ -28,6 +28,8 @@ from .outexpr import parse_output_expr
 MEAS_ANALYSES = ("tran", "ac", "dc", "noise")
 FUNCTIONS = ("trig", "delay", "targ", "find", "when", "avg", "min", "max", "min_at", "max_at",
              "pp", "rms", "integ", "integral", "deriv", "derivative", "param", "expr")
+#: In the ngspice 39 manual, but ngspice 39 computes them for no analysis (checked live).
+REFUSED = ("err", "err1", "err2", "err3")
 #: RISE/FALL/CROSS=LAST.
 LAST = -2
 _COUNTS = ("rise", "fall", "cross")
@@ -142,6 +144,12 @@ def _meas(tokens: list[Token], scope: Scope, params: frozenset[str]) -> MeasSpec
     head = items[3]
     eq = _split_eq(head)
     func = (eq[0] if eq else head.text).lower()
+    if func in REFUSED:
+        scope.fail(head.loc, f"{card} {name} {head.text}: ERR, ERR1, ERR2 and ERR3 are refused: "
+                   "the ngspice 39 manual lists them but ngspice 39 does not compute them "
+                   f"(\"function '{func}' currently not supported\"), so no reference defines "
+                   "their numbers; measure the error as the RMS or INTEG of a difference, e.g. "
+                   f"{card} tran {name} RMS par('v(a)-v(b)')")
     if func not in FUNCTIONS:
         scope.fail(head.loc, f"{card}: unknown measurement '{head.text}' (one of "
                    "TRIG, FIND, WHEN, AVG, MIN, MAX, MIN_AT, MAX_AT, PP, RMS, INTEG, "
@@ -168,6 +176,11 @@ def _meas(tokens: list[Token], scope: Scope, params: frozenset[str]) -> MeasSpec
         func = "integ"
     if func == "derivative":
         func = "deriv"
+    if func == "deriv":
+        scope.sink.warning(head.loc, f"{card} {name} {head.text}: ngspice 39 does not compute "
+                           "DERIV (\"function 'deriv' currently not supported\"); computed "
+                           "here as ngspice's deriv() vector (the parabola through three "
+                           "neighbouring samples) read at AT or the WHEN crossing")
     if not rest:
         scope.fail(head.loc, f"{card} {name} {head.text}: the output to measure is missing")
     expr = _check_expr(rest[0].text, rest[0], scope, params, False)

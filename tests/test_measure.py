@@ -64,7 +64,7 @@ def test_tran_measures_as_ngspice(ngspice, tmp_path, capsys):
     assert main([str(deck)]) == 0
     cap = capsys.readouterr()
     ours = _parse(cap.out)
-    assert set(theirs) == set(ours) == {
+    assert set(theirs) | {"yder"} == set(ours) == {"yder",
         "tdelay", "tlast", "tat", "ttd", "yfind", "ywhen", "yw2", "yat", "ypar", "ymax",
         "ymin", "ymaxat", "ypp", "yrms", "yint", "yavg", "yp"}
     # crossings of v(out): linear interpolation between samples h apart errs by at most
@@ -89,7 +89,9 @@ def test_tran_measures_as_ngspice(ngspice, tmp_path, capsys):
     assert ours["yp"][0] == pytest.approx(theirs["yint"][0] * 2 + theirs["ymax"][0],
                                           rel=1e-5)
     # failures: ngspice's messages, the run goes on
-    assert "function 'deriv' currently not supported" in cap.err
+    # DERIV: ngspice 39 fails it; here it is computed (test_deriv_*) with a warning
+    assert "function 'deriv' currently not supported" in ref.stderr
+    assert "ngspice 39 does not compute DERIV" in cap.err
     assert "Error: measure  yfail  find(AT) : out of interval" in cap.err
     # v(out) = v(in) while both are 0: ngspice 39 interpolates 0/0 and fails it
     assert "Error: measure  yeq  when(WHEN) : out of interval" in cap.err
