@@ -196,3 +196,31 @@ def test_four_options_as_ngspice(ngspice, tmp_path, capsys, options, harmonics, 
 def test_four_options_must_be_numbers():
     with pytest.raises(NetlistError, match=r"<string>:3:17: .*option nfreqs needs a number"):
         parse_string("t\nV1 a 0 1\n.options nfreqs=many\n.four 1k v(a)\n.tran 1 2\n.end\n")
+
+
+@pytest.mark.ngspice
+def test_ac_windows_see_the_edge_samples_ngspice_sees(ngspice, tmp_path, capsys):
+    """ngspice's "1 kHz" of dec 10 is 1000.0000000000036: TO=1k excludes it from AVG, MIN
+    and PP (with 1000.0 exactly, AVG, MIN and PP all differed). Same grid, same lines."""
+    deck = tmp_path / "w.cir"
+    deck.write_text("""ac window
+V1 in 0 AC 1
+R1 in out 1k
+C1 out 0 1u
+.ac dec 10 1 100k
+.meas ac g0 FIND v(out) AT=10
+.meas ac av AVG vm(out) FROM=10 TO=1k
+.meas ac av2 AVG vr(out) FROM=100 TO=10k
+.meas ac mn MIN vm(out) FROM=10 TO=1k
+.meas ac mx MAX_AT vi(out) FROM=1k TO=10k
+.meas ac ig INTEG vm(out) FROM=100 TO=1k
+.meas ac pp PP vm(out) FROM=10 TO=1k
+.end
+""")  # g0 first: ngspice 39 saves only the plain vectors its .meas cards name
+    ref = subprocess.run([ngspice, "-b", str(deck)], capture_output=True, text=True,
+                         timeout=60).stdout
+    assert main([str(deck)]) == 0
+    ours = capsys.readouterr().out
+    pick = re.compile(r"^\w+ +=  .*$", re.MULTILINE)
+    assert len(pick.findall(ref)) == 7
+    assert pick.findall(ours) == pick.findall(ref)
