@@ -132,6 +132,10 @@ def run_fours(netlist, time: np.ndarray, vector, rows: list, out=None) -> list[F
     params = {p.name: p.value for p in netlist.params}
     resolve = resolver("tran", vector, params)
     nfreqs, grid = four_options(netlist)
+    degree = netlist.option("polydegree")
+    if isinstance(degree, float) and degree != 1:  # ngspice: another interpolation (0: none)
+        print(f"warning: .four: .options polydegree={degree:g} is not supported; the last "
+              "period is interpolated linearly (polydegree 1)", file=sys.stderr)
     if nfreqs * grid > MAX_WORK:
         print(f"Error: .four: .options nfreqs={nfreqs} × fourgridsize={grid} is above "
               f"{MAX_WORK:.0e} (lower them)", file=sys.stderr)

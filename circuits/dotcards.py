@@ -22,7 +22,8 @@ SWEEPS = ("dec", "oct", "lin")
 MAX_POINTS = 10_000_000
 #: Options that must be numbers (ngspice reads them as such).
 NUMERIC_OPTIONS = ("seed", "reltol", "abstol", "vntol", "gmin", "temp", "tnom", "itl1", "itl2",
-                   "itl4", "trtol", "chgtol", "pivtol", "pivrel", "nfreqs", "fourgridsize")
+                   "itl4", "trtol", "chgtol", "pivtol", "pivrel", "nfreqs", "fourgridsize",
+                   "polydegree")
 PRINT_ANALYSES = ("ac", "tran", "noise", "op", "dc", "pz", "sens", "sp", "tf")
 _PROBE_HEADS = {f"{q}{m}": (q, m) for q in "vi" for m in ("", "m", "p", "r", "i", "db")}
 

@@ -224,3 +224,13 @@ C1 out 0 1u
     pick = re.compile(r"^\w+ +=  .*$", re.MULTILINE)
     assert len(pick.findall(ref)) == 7
     assert pick.findall(ours) == pick.findall(ref)
+
+
+def test_four_polydegree_other_than_one_is_named(tmp_path, capsys):
+    deck = tmp_path / "p.cir"
+    deck.write_text(FOUR.format("polydegree=2"))
+    assert main([str(deck)]) == 0
+    cap = capsys.readouterr()
+    assert ("warning: .four: .options polydegree=2 is not supported; the last period is "
+            "interpolated linearly (polydegree 1)") in cap.err
+    assert "Interpolation Degree: 1" in cap.out
