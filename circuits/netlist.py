@@ -47,6 +47,7 @@ class Instance:
     local_name: str = ""
     param_text: tuple[tuple[str, str], ...] = field(default=(), compare=False)
     loc: SourceLoc = field(default=SourceLoc(), compare=False, repr=False)
+    m: float = 1.0  # the card's m= multiplier (circuits.multiplier)
 
     def param(self, name: str) -> float:
         return dict(self.params)[name.lower()]
@@ -85,6 +86,8 @@ class Netlist:
         The ``.meas`` cards, in order (:mod:`circuits.dotcards_meas`).
     fours : tuple of FourSpec
         The ``.four`` cards, in order.
+    ic, nodeset : tuple of (str, float)
+        ``.ic`` and ``.nodeset`` node voltages [V] (:mod:`circuits.initial`).
     """
 
     title: str
@@ -101,6 +104,8 @@ class Netlist:
     annotations: tuple[Annotation, ...] = field(default=(), compare=False)
     measures: tuple = ()
     fours: tuple = ()
+    ic: tuple[tuple[str, float], ...] = ()
+    nodeset: tuple[tuple[str, float], ...] = ()
 
     @cached_property
     def _by_key(self) -> dict[str, Element]:

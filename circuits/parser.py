@@ -11,20 +11,24 @@ import os
 from typing import Callable, Mapping
 
 from . import elements as el
-from .cards import CardError, Scope, build_element
+from . import multiplier
+from .cards import CardError, Scope, build_element, expr_loc
 from .consistency import check_outputs, cross_check
 from .directives import PrintSpec
 from .dotcards import build_directive, print_output_tokens
 from .dotcards_dc import build_dc_card, resolve_sweeps
 from .errors import DiagnosticSink, SourceLoc
 from .expr import ExprError
+from .funcs import func_defs
+from .initial import check_initial, node_values
 from .lexer import Card, Source, Token, card_text, lex_file, lex_text, strip_comment
+from .libsections import expand_libs
 from .netlist import Instance, Netlist, Param, SubcktDef
 from .params import ParamDef, ParamTable, param_defs
 
 SUPPORTED_CARDS = (".param", ".subckt", ".ends", ".include", ".ac", ".tran", ".noise", ".op",
                    ".pz", ".sens", ".sp", ".dc", ".tf", ".temp", ".print", ".plot", ".options", ".title", ".end",
-                   ".global",
+                   ".global", ".ic", ".nodeset", ".func", ".csparam", ".lib",
                    ".save/.probe (accepted; outputs come from .print)",
                    ".meas/.measure", ".four", ".control/.endc (skipped)")
 UNSUPPORTED_LETTERS = {
@@ -155,7 +159,12 @@ def _define(head: Card, body: list[Card], subckts: dict[str, SubcktDef], sink: D
         if ports[-1] in ports[:-1]:
             sink.error(t.loc, f".subckt {name}: port '{t.text}' is listed twice")
     if el.GROUND in ports:
-        sink.error(head.loc, f".subckt {name}: ground cannot be a port")
+        # ngspice 39 (checked live): 'gnd' and '0' are the global ground everywhere, a
+        # port so named too, and the node an instance connects there is left unconnected
+        t = port_toks[ports.index(el.GROUND)]
+        sink.warning(t.loc, f".subckt {name}: port '{t.text}' is ground inside the "
+                     "subcircuit (as ngspice 39); the node an instance connects to it is not "
+                     "connected to the subcircuit - rename the port to pass a node in")
     defaults: list[tuple[str, Card]] = []
     text: list[tuple[str, str]] = []
     for pname, d in _default_defs(head, sink).items():
@@ -184,6 +193,8 @@ class _Builder:
         self.output_locs: dict[int, list[SourceLoc]] = {}  # id(PrintSpec) -> each output's
         self.tokens: dict[str, list[Token]] = {}  # element key -> its card (F H K)
         self.global_table: ParamTable | None = None
+        self.mult: float | None = None  # m= of the top-level X being expanded
+        self.initial: dict[str, dict] = {".ic": {}, ".nodeset": {}}  # node -> (V, loc)
 
     def card(self, card: Card, path: str, nodes: Callable[[str], str],
              rename: Callable[[str], str], table: ParamTable, stack: tuple[str, ...]) -> None:
@@ -194,9 +205,9 @@ class _Builder:
                             f"of the line, got '{card_text(toks[:1])}'")
             return
         letter = head[0]
-        scope = Scope(table.lookup, self.sink)
+        scope = Scope(table.lookup, self.sink, table.funcs)
         if head.startswith("."):
-            self._dot(card, path, scope)
+            self._dot(card, path, scope, nodes)
             return
         if letter == "x":
             self._instance(toks, path, nodes, table, stack)
@@ -213,13 +224,14 @@ class _Builder:
         name = rename(toks[0].text)
         e = build_element(toks, name, map_nodes, scope, card.loc, path, rename,
                           os.path.dirname(card.loc.path) if card.loc.path != "<string>"
-                          else self.base_dir)
+                          else self.base_dir, self.mult)
         if e is not None:
             self.elements.append(e)
             if letter in "fhk":
                 self.tokens.setdefault(e.key, toks)
 
-    def _dot(self, card: Card, path: str, scope: Scope) -> None:
+    def _dot(self, card: Card, path: str, scope: Scope,
+             nodes: Callable[[str], str] = lambda n: n) -> None:
         head = card.head
         if head in (".ac", ".tran", ".noise", ".op", ".pz", ".sens", ".sp", ".print", ".plot",
                     ".options", ".option", ".opt") + _DC_CARDS:
@@ -233,8 +245,18 @@ class _Builder:
                 if isinstance(spec, PrintSpec):
                     self.output_locs[id(spec)] = [
                         t.loc for t in print_output_tokens(list(card.tokens), scope)]
-        elif head == ".param":
-            return  # handled with the scope's parameter table
+        elif head in (".param", ".func", ".csparam"):
+            if path and head == ".csparam":
+                self.sink.error(card.loc, f"{head} inside a .subckt is not supported: move it "
+                                "to the top level of the file")
+            return  # handled with the scope's parameter table (_build)
+        elif head in (".ic", ".nodeset"):
+            try:  # in a .subckt: per instance, its local names mapped (ngspice 39, live)
+                self.initial[head].update({nodes(n): (v, loc) for n, v, loc in
+                                           node_values(list(card.tokens), scope)
+                                           if nodes(n) != el.GROUND})
+            except CardError:
+                return
         elif head == ".save":
             # ngspice's choice of vectors to keep: outputs here are the .print cards, and
             # ngspice decks written by convert carry their own '.save all'
@@ -276,7 +298,7 @@ class _Builder:
 
     def _instance(self, toks: list[Token], path: str, nodes: Callable[[str], str],
                   parent: ParamTable, stack: tuple[str, ...]) -> None:
-        scope = Scope(parent.lookup, self.sink)
+        scope = Scope(parent.lookup, self.sink, parent.funcs)
         rest = [t for t in toks[1:] if t.lower != "params:"]
         k = next((i for i in range(len(rest) - 1) if rest[i + 1].text == "="), len(rest))
         if k < 1:
@@ -319,6 +341,7 @@ class _Builder:
             return
         # parameters: declared defaults, overridden by the instance, evaluated in the parent
         given: dict[str, float] = {}
+        inst_m, m_tok = 1.0, None
         given_text: list[tuple[str, str]] = []
         declared = {n for n, _ in sub.default_text}
         try:
@@ -327,6 +350,11 @@ class _Builder:
                 if j + 2 >= len(rest) + 0 or rest[j + 1].text != "=":
                     scope.fail(rest[j].loc, f"expected name=value, got '{rest[j].text}'")
                 pname = rest[j].lower
+                if pname == "m" and "m" not in declared:  # the multiplier (circuits.multiplier)
+                    inst_m = multiplier.value_of(rest[j + 2], scope, local)
+                    m_tok = rest[j]
+                    j += 3
+                    continue
                 if pname not in declared:
                     scope.fail(rest[j].loc, f"subcircuit '{sub.name}' has no parameter '{pname}'"
                                f" (declared: {', '.join(sorted(declared)) or 'none'})")
@@ -344,6 +372,10 @@ class _Builder:
              if n not in given}, self.global_table.lookup, self.sink, given)
         body_params = [c for c in sub.body if c.head == ".param"]
         table = ParamTable(param_defs(body_params, self.sink), defaults_table.lookup, self.sink)
+        defaults_table.funcs = table.funcs = parent.funcs
+        local_funcs = [c for c in sub.body if c.head == ".func"]
+        if local_funcs:  # a .func of the body is local to it and shadows outer ones
+            table.funcs = {**parent.funcs, **func_defs(local_funcs, self.sink, expr_loc)}
         try:
             params = tuple((n, defaults_table.lookup(n)) for n, _ in sub.default_text)
         except ExprError as exc:
@@ -361,14 +393,24 @@ class _Builder:
             return f"{n[0].lower()}.{inst_path}.{n.lower()}"
 
         self.instances.append(Instance(inst_path, sub.name, tuple(actual), params, path, local,
-                                       tuple(given_text), toks[0].loc))
-        for card in sub.body:
-            self.card(card, inst_path, sub_nodes, sub_rename, table, stack + (sub_name,))
+                                       tuple(given_text), toks[0].loc, inst_m))
+        outer = self.mult
+        if outer is not None and m_tok is not None and inst_m != outer:
+            self.sink.warning(m_tok.loc, f"m={inst_m:g} on {local} inside a subcircuit is "
+                              f"replaced by the instance's multiplier m={outer:g}, as "
+                              "ngspice 39 does; put m= on the top-level X card")
+        self.mult = inst_m if outer is None else outer
+        try:
+            for card in sub.body:
+                self.card(card, inst_path, sub_nodes, sub_rename, table, stack + (sub_name,))
+        finally:
+            self.mult = outer
 
 
 def _build(source: Source, path: str, sink: DiagnosticSink,
            overrides: Mapping[str, float] | None = None) -> Netlist:
-    top, subckts = _split(source.cards, sink)
+    cards, lib_files = expand_libs(source.cards, sink)
+    top, subckts = _split(tuple(cards), sink)
     title = source.title
     for card in top:
         if card.head == ".title":  # the rest of the line, spelled as written
@@ -389,7 +431,14 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
         else:
             fixed[key] = float(value)
     table = ParamTable(defs, None, sink, fixed)
+    table.funcs = func_defs([c for c in top if c.head == ".func"], sink, expr_loc)
     table.resolve_all()
+    # .csparam: ngspice 39 evaluates it (an undefined name is fatal) for its control
+    # language only; a netlist expression cannot read it (checked live)
+    cs = ParamTable(param_defs([c for c in top if c.head == ".csparam"], sink,
+                               what=".csparam"), table.lookup, sink)
+    cs.funcs = table.funcs
+    cs.resolve_all()
     base = os.path.dirname(os.path.abspath(path)) if path != "<string>" else os.getcwd()
     b = _Builder(subckts, sink, base)
     b.global_table = table
@@ -409,6 +458,7 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
                     for kv in s if h != ".temp") + tuple(
                         kv for h, s in b.directives if h == ".temp" for kv in s)
     prints = check_outputs(elements, analyses, prints, sink, b.output_locs)
+    initial = check_initial(b.initial, elements, sink)
     if any(p.quantity == "expr" for s in prints for p in s.outputs):
         from .outexpr import name_par_outputs
         prints = name_par_outputs(prints)
@@ -417,11 +467,13 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     # a subcircuit's definition is re-evaluated for each instance: say each thing once
     sink.items[:] = dict.fromkeys(sink.items)
     sink.raise_if_errors()
-    params = tuple(Param(n, table.values[n], repr(fixed[n]) if n in fixed else d.text, d.loc)
+    params = tuple(Param(n, table.values[n], repr(fixed[n]) if n in fixed
+                         else table.expanded.get(n, d.text), d.loc)
                    for n, d in table.defs.items())
     return Netlist(title=title, elements=tuple(elements), instances=tuple(b.instances),
                    subckts=tuple(subckts.values()), params=params, analyses=analyses,
                    prints=prints, options=options, warnings=tuple(sink.warnings),
                    measures=tuple(s for h, s in b.directives if h == ".meas"),
                    fours=tuple(s for h, s in b.directives if h == ".four"),
-                   files=source.files, path=path, annotations=source.annotations)
+                   files=source.files + tuple(lib_files), path=path, annotations=source.annotations,
+                   ic=initial[".ic"], nodeset=initial[".nodeset"])
