@@ -277,9 +277,11 @@ def _run(spec, system, args, stem: str):
             print(f".sp  {len(res.ports)} ports ({', '.join(res.ports)}), {len(res.freqs)} points "
                   f"{res.freqs[0]:g} .. {res.freqs[-1]:g} Hz")
             for name, v in res.vectors().items():
-                if name.startswith("S"):
+                if name.startswith("S_"):
                     db = 20 * np.log10(np.maximum(np.abs(v), 1e-300))
                     print(f"  {name:<8s} |S| dB  min {db.min():.6g}  max {db.max():.6g}")
+                elif name in ("NF", "NFmin"):  # the noise flag (analog.spnoise)
+                    print(f"  {name:<8s} dB     min {v.min():.6g}  max {v.max():.6g}")
     elif spec.kind == "sens":
         from .sens import sens
         res = sens(system.netlist, spec)
@@ -364,6 +366,9 @@ def _note_method(args, res) -> None:
     """Say so when ``auto`` integrated instead of solving exactly."""
     if args.method == "auto" and res.method != "exact":
         from .defaults import TRAN_EXACT_LIMIT, TRAN_LTE_FRACTION
-        print(f"note: .tran: a block of more than {TRAN_EXACT_LIMIT} unknowns is beyond the "
-              f"exact solver's dense reduction: integrated by {res.method} TR-BDF2 (local "
+        from .tline import lines
+        why = ("a T line's delay has no exact matrix-exponential form" if lines(res.system)
+               else f"a block of more than {TRAN_EXACT_LIMIT} unknowns is beyond the "
+               "exact solver's dense reduction")
+        print(f"note: .tran: {why}: integrated by {res.method} TR-BDF2 (local "
               f"error per step ≤ {TRAN_LTE_FRACTION:g}·reltol of each waveform's range)", file=sys.stderr)

@@ -218,7 +218,9 @@ def assemble(netlist: Netlist, sparse: bool | None = None, small_signal: bool = 
         else 27 °C; :func:`circuits.temperature.circuit_temperature`).
     """
     nodes = netlist.nodes
-    branches = tuple(e.name for e in netlist.elements if e.n_branches)
+    # one branch current per V, E, H and L; a T line has two (circuits.tline)
+    branches = tuple(b for e in netlist.elements if e.n_branches
+                     for b in ((e.name,) if e.n_branches == 1 else e.branch_names))
     sources = tuple(e.name for e in netlist.elements if isinstance(e, Source))
     own_temp, tnom = circuit_temperature(netlist)
     temp = own_temp if temp is None else temp

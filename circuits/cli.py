@@ -82,7 +82,10 @@ Examples:
 
 
 def _epilog() -> str:
-    elements = "\n".join(f"  {cls.description}" for cls in KINDS.values())
+    from .controlled import LinearCurrent, LinearVoltage
+    from .tline import TransmissionLine
+    more = (LinearVoltage, LinearCurrent, TransmissionLine)  # forms beyond one class a letter
+    elements = "\n".join(f"  {cls.description}" for cls in (*KINDS.values(), *more))
     return _EPILOG.replace("@ELEMENTS@", elements).replace("@CARDS@", ", ".join(SUPPORTED_CARDS))
 
 
@@ -166,7 +169,8 @@ def _check(path: str, analysis: str | None, out: TextIO, err: TextIO) -> int:
 
     diags = graph.check(netlist, analysis)
     info = graph.summary(netlist)
-    kinds = ", ".join(f"{letter.upper()} ({KINDS[letter].__name__}) {n}"
+    names = {e.letter: type(e).__name__ for e in reversed(netlist.elements)}
+    kinds = ", ".join(f"{letter.upper()} ({names.get(letter, KINDS.get(letter))}) {n}"
                       for letter, n in info["elements"].items())
     print(f"title:      {netlist.title}", file=out)
     print(f"nodes:      {info['nodes']} (+ ground)", file=out)
