@@ -27,13 +27,17 @@ import numpy as np
 
 from circuits.dotcards_meas import LAST, MeasCond, MeasSpec
 
+from .errors import AnalysisError
+
 #: The heading ngspice prints before the measurements of each analysis.
 HEADINGS = {"tran": "Transient", "ac": "AC", "dc": "DC", "noise": "Noise"}
 Resolve = Callable[[str], np.ndarray]
 
 
-class MeasFailure(Exception):
-    """A measurement that cannot be made; ``clause`` as ngspice names it (TRIG, AT...)."""
+class MeasFailure(AnalysisError):
+    """A measurement that cannot be made; ``clause`` as ngspice names it (TRIG, AT...).
+
+    Caught per measurement: the run goes on and prints the failure, as ngspice does."""
 
     def __init__(self, clause: str, reason: str):
         super().__init__(reason)
