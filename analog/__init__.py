@@ -9,6 +9,11 @@ The user functions are exported here and imported on first use (so
 """
 from circuits.lazy import lazy_exports
 
+from .quiet_scipy import install as _install_quiet_scipy
+
+# scipy's first import then skips numpy's test and f2py packages (0.3 s of every run)
+_install_quiet_scipy()
+
 _EXPORTS = {
     # analyses
     "ac": "ac", "tran": "transient", "noise": "noise", "op": "op", "pz": "pz", "sens": "sens",

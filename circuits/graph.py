@@ -31,15 +31,15 @@ columns that sum to zero), so they hold for any non-degenerate element values.
 from __future__ import annotations
 
 import os
-from typing import Iterable, Literal
-
-import networkx as nx
-from networkx.utils import UnionFind
+from typing import TYPE_CHECKING, Iterable, Literal, NamedTuple
 
 from .directives import Analysis, TranSpec
 from .elements import GROUND, Element, Mutual
 from .errors import Diagnostic, Severity, SourceLoc
 from .netlist import Netlist
+
+if TYPE_CHECKING:  # networkx is imported by to_graph and summary only (0.15 s)
+    import networkx as nx
 
 AnalysisName = Literal["op", "ac", "tran", "noise", "ngspice"]
 ANALYSES = ("op", "ac", "tran", "noise", "ngspice")
@@ -78,6 +78,8 @@ def to_graph(netlist: Netlist) -> nx.MultiGraph:
         draw no current).  K couplings have no nodes; they are listed in
         ``G.graph["couplings"]`` (a tuple of :class:`~circuits.elements.Mutual`).
     """
+    import networkx as nx
+
     g = nx.MultiGraph(title=netlist.title)
     g.add_node(GROUND, ground=True)
     g.add_nodes_from(netlist.nodes, ground=False)
@@ -105,6 +107,8 @@ def summary(netlist: Netlist) -> dict:
         elements per SPICE letter (sorted); ``components``: connected parts of
         the graph of branches, the one holding ground included.
     """
+    import networkx as nx
+
     g = to_graph(netlist)
     kinds: dict[str, int] = {}
     for e in netlist.elements:
@@ -180,18 +184,108 @@ def relaxed_directions(diagnostics: Iterable[Diagnostic]) -> list[Diagnostic]:
             and d.message.endswith((RELAXED_LOOP, RELAXED_CUTSET))]
 
 
-def _branches(g: nx.MultiGraph, drop: Iterable[str] = ()) -> nx.MultiGraph:
+def _branches(g: "nx.MultiGraph", drop: Iterable[str] = ()) -> "nx.MultiGraph":
     """View of the branch edges, all nodes kept, without the kinds in ``drop``."""
+    import networkx as nx
+
     drop = frozenset(drop)
     return nx.subgraph_view(g, filter_edge=lambda u, v, k: g.edges[u, v, k]["role"] == "branch"
                             and g.edges[u, v, k]["kind"] not in drop)
+
+
+class _Edge(NamedTuple):
+    """One edge of the circuit graph (as :func:`to_graph` has it), for :func:`check`."""
+
+    u: str
+    v: str
+    key: str
+    element: Element
+    kind: str
+    role: str  # "branch" | "control"
+
+
+class _Graph:
+    """The circuit graph as plain edge lists: :func:`check` walks it in linear time
+    (networkx's views cost 0.27 s at 10 000 elements, this 20 ms), and the default
+    path then never imports networkx."""
+
+    def __init__(self, netlist: Netlist):
+        self.nodes = [GROUND] + [n for n in netlist.nodes if n != GROUND]
+        self.edges: list[_Edge] = []
+        for e in netlist.elements:
+            if isinstance(e, Mutual):
+                continue
+            a, b = e.nodes[:2]
+            self.edges.append(_Edge(a, b, e.name, e, e.letter, "branch"))
+            if e.letter in ("e", "g"):
+                c, d = e.nodes[2:4]
+                self.edges.append(_Edge(c, d, f"{e.name}:ctrl", e, e.letter, "control"))
+        self.incident: dict[str, list[_Edge]] = {n: [] for n in self.nodes}
+        for ed in self.edges:
+            self.incident.setdefault(ed.u, []).append(ed)
+            if ed.v != ed.u:
+                self.incident.setdefault(ed.v, []).append(ed)
+
+    def degree(self, n: str, drop: frozenset = frozenset(), branches: bool = False) -> int:
+        """Edge ends at ``n`` (a self-loop counts twice, as in networkx)."""
+        return sum(2 if ed.u == ed.v else 1 for ed in self.incident.get(n, ())
+                   if not (branches and (ed.role != "branch" or ed.kind in drop)))
+
+    def components(self, drop: frozenset = frozenset()) -> list[set[str]]:
+        """Connected parts of the branch edges without the kinds in ``drop``, every node kept."""
+        uf = _UnionFind()
+        for ed in self.edges:
+            if ed.role == "branch" and ed.kind not in drop:
+                uf.union(ed.u, ed.v)
+        parts: dict[str, set[str]] = {}
+        for n in self.incident:
+            parts.setdefault(uf.find(n), set()).add(n)
+        return list(parts.values())
+
+    def around(self, part: set[str]) -> list[_Edge]:
+        """Every edge with an end in ``part``, each once."""
+        seen: dict[int, _Edge] = {}
+        for n in part:
+            for ed in self.incident.get(n, ()):
+                seen.setdefault(id(ed), ed)
+        return list(seen.values())
+
+
+class _UnionFind:
+    """Disjoint sets of node names (path halving, union by size)."""
+
+    def __init__(self):
+        self.parent: dict[str, str] = {}
+        self.size: dict[str, int] = {}
+
+    def find(self, x: str) -> str:
+        parent = self.parent
+        if x not in parent:
+            parent[x], self.size[x] = x, 1
+            return x
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    def union(self, a: str, b: str) -> bool:
+        """Join the sets of ``a`` and ``b``; False if they were one already."""
+        ra, rb = self.find(a), self.find(b)
+        if ra == rb:
+            return False
+        if self.size[ra] < self.size[rb]:
+            ra, rb = rb, ra
+        self.parent[rb] = ra
+        self.size[ra] += self.size[rb]
+        return True
 
 
 class _Context:
     """State of one :func:`check` call: the graph, element order, the findings."""
 
     def __init__(self, netlist: Netlist):
-        self.netlist, self.g = netlist, to_graph(netlist)
+        self.netlist, self.g = netlist, _Graph(netlist)
+        self.by_key = {ed.key: ed for ed in self.g.edges}
         self.order = {e.name: i for i, e in enumerate(netlist.elements)}
         self.out: list[tuple[int, Diagnostic]] = []   # (file position, diagnostic)
         self.floating: set[str] = set()
@@ -235,30 +329,29 @@ class _Context:
         return f"node {names} has" if len(ns) == 1 else f"nodes {names} have"
 
     def elements_of(self, edges: Iterable[Edge]) -> list[Element]:
-        return [self.g.edges[u, v, k]["element"] for u, v, k in edges]
+        return [self.by_key[k].element for _, _, k in edges]
 
     # -- checks
     def check_connectivity(self) -> None:
         """No ground at all, or parts with no path to ground."""
-        br = _branches(self.g)
         if not self.netlist.elements:
             return   # the parser already warns about an empty netlist
-        if br.degree(GROUND) == 0:
+        if self.g.degree(GROUND, branches=True) == 0:
             self.emit(None, "no element is connected to ground (node 0): every node "
                       "voltage is undetermined")
-            self.floating = set(self.g) - {GROUND}
+            self.floating = set(self.g.incident) - {GROUND}
             return
-        for part in sorted(nx.connected_components(br), key=lambda c: sorted(c)):
+        for part in sorted(self.g.components(), key=lambda c: sorted(c)):
             if GROUND in part:
                 continue
             self.floating |= part
-            edges = self.g.edges(part, data=True)
-            first, names = self.refs(d["element"] for _, _, d in edges if d["role"] == "branch")
+            edges = self.g.around(part)
+            first, names = self.refs(ed.element for ed in edges if ed.role == "branch")
             if first is not None:
                 self.emit(first, f"{self.nodes_phrase(part)} no connection to ground: the part "
                           f"made of {names} floats")
             else:   # only controlling pins, which draw no current: an empty KCL row
-                first, names = self.refs(d["element"] for _, _, d in edges)
+                first, names = self.refs(ed.element for ed in edges)
                 self.emit(first, f"{self.nodes_phrase(part)} no connection to ground: only "
                           f"the controlling pins of {names} touch it")
 
@@ -268,9 +361,9 @@ class _Context:
                   for c in e.controls()}
 
         def edges(kinds: Iterable[str], unsensed: bool) -> list[Edge]:
-            es = [(u, v, k) for u, v, k, d in self.g.edges(keys=True, data=True)
-                  if d["role"] == "branch" and d["kind"] in kinds
-                  and not (unsensed and k.lower() in sensed)]
+            es = [(ed.u, ed.v, ed.key) for ed in self.g.edges
+                  if ed.role == "branch" and ed.kind in kinds
+                  and not (unsensed and ed.key.lower() in sensed)]
             return sorted(es, key=lambda e: self.order[e[2]])
 
         found: set[frozenset[str]] = set()
@@ -316,16 +409,15 @@ class _Context:
         if labels:
             passes.append((f" (needed by {_join(labels)})", CURRENT_DEFINED | {"c"}))
         for dc, drop in passes:
-            rest = _branches(self.g, drop)
-            for island in sorted(nx.connected_components(rest), key=lambda c: sorted(c)):
+            for island in sorted(self.g.components(frozenset(drop)), key=lambda c: sorted(c)):
                 if GROUND in island or island & self.floating:
                     continue
                 if any(island <= r for r in reported):
                     continue
-                cut = [(u, v, k) for u, v, k, d in self.g.edges(island, keys=True, data=True)
-                       if (u in island) != (v in island)]
-                branch = [e for e in cut if self.g.edges[e]["role"] == "branch"]
-                controlled = any(self.g.edges[e]["kind"] in "gf" for e in branch)
+                cut = [(ed.u, ed.v, ed.key) for ed in self.g.around(island)
+                       if (ed.u in island) != (ed.v in island)]
+                branch = [e for e in cut if self.by_key[e[2]].role == "branch"]
+                controlled = any(self.by_key[e[2]].kind in "gf" for e in branch)
                 sensed = len(branch) < len(cut)
                 if controlled and sensed:
                     continue   # KCL rows and node columns both stay independent
@@ -349,17 +441,17 @@ class _Context:
 
     def check_pins(self) -> None:
         """Warnings: nodes with a single pin, elements shorted onto one node."""
-        for n in self.g:
+        for n in self.g.incident:
             if n != GROUND and self.g.degree(n) == 1:
-                (_, _, d), = self.g.edges(n, data=True)
-                pin = " control" if d["role"] == "control" else ""
-                self.emit(d["element"], f"node '{n}' has only one connection "
-                          f"({self.ref(d['element'])}{pin} pin)", "warning")
-        for u, v, d in self.g.edges(data=True):
-            if u == v:
-                pins = "controlling pins" if d["role"] == "control" else "pins"
-                self.emit(d["element"], f"{self.ref(d['element'])} has both {pins} on "
-                          f"node '{u}'", "warning")
+                d, = self.g.incident[n]
+                pin = " control" if d.role == "control" else ""
+                self.emit(d.element, f"node '{n}' has only one connection "
+                          f"({self.ref(d.element)}{pin} pin)", "warning")
+        for d in self.g.edges:
+            if d.u == d.v:
+                pins = "controlling pins" if d.role == "control" else "pins"
+                self.emit(d.element, f"{self.ref(d.element)} has both {pins} on "
+                          f"node '{d.u}'", "warning")
 
 
 def _cycles(seed: list[Edge], edges: list[Edge]) -> list[list[Edge]]:
@@ -368,17 +460,34 @@ def _cycles(seed: list[Edge], edges: list[Edge]) -> list[list[Edge]]:
     Union-find tracks connectivity; a spanning forest gives each cycle's path.
     Parallel edges and self-loops are cycles too.
     """
-    uf, forest = UnionFind(), nx.Graph()
+    uf, forest = _UnionFind(), {}
     cycles = []
     for i, (u, v, k) in enumerate(seed + edges):
-        if uf[u] != uf[v]:
-            uf.union(u, v)
-            forest.add_edge(u, v, key=k)
+        if uf.union(u, v):
+            forest.setdefault(u, {})[v] = k
+            forest.setdefault(v, {})[u] = k
         elif i >= len(seed):
-            path = nx.shortest_path(forest, u, v) if u != v else [u]
-            cycles.append([(a, b, forest.edges[a, b]["key"]) for a, b in zip(path, path[1:])]
+            path = _tree_path(forest, u, v) if u != v else [u]
+            cycles.append([(a, b, forest[a][b]) for a, b in zip(path, path[1:])]
                           + [(u, v, k)])
     return cycles
+
+
+def _tree_path(forest: dict[str, dict[str, str]], u: str, v: str) -> list[str]:
+    """The nodes of the one path from ``u`` to ``v`` in a forest (breadth-first)."""
+    back, frontier = {u: u}, [u]
+    while v not in back and frontier:
+        nxt = []
+        for a in frontier:
+            for b in forest[a]:
+                if b not in back:
+                    back[b] = a
+                    nxt.append(b)
+        frontier = nxt
+    path = [v]
+    while path[-1] != u:
+        path.append(back[path[-1]])
+    return path[::-1]
 
 
 def _join(labels: list[str]) -> str:
