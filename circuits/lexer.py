@@ -11,6 +11,8 @@ from __future__ import annotations
 import os
 import re
 from dataclasses import dataclass
+from functools import cached_property
+from typing import NamedTuple
 
 from .annotations import Annotation, collect
 from .errors import DiagnosticSink, SourceLoc
@@ -20,13 +22,23 @@ PUNCT = "(),="
 MAX_INCLUDE_DEPTH = 50
 
 
-@dataclass(frozen=True)
-class Token:
-    """A word, ``{expr}``/``'expr'`` (kind ``expr``), ``"string"`` or punctuation."""
+class Token(NamedTuple):
+    """A word, ``{expr}``/``'expr'`` (kind ``expr``), ``"string"`` or punctuation.
+
+    ``Token(text, kind, loc)``.  An immutable tuple rather than a frozen dataclass, and
+    its :attr:`loc` made on first use from the line's location and the column: a
+    netlist has ~4 tokens a card and building two dataclasses for each was half of
+    the parser's time; locations are needed only for messages.
+    """
 
     text: str
     kind: str  # "word" | "expr" | "string" | "punct"
-    loc: SourceLoc
+    where: SourceLoc  # the token's location, or (col > 0) its line's
+    col: int = 0  # 1-based column on the line ``where`` (0: ``where`` is the location)
+
+    @property
+    def loc(self) -> SourceLoc:
+        return self.where.at_col(self.col) if self.col else self.where
 
     @property
     def lower(self) -> str:
@@ -43,9 +55,9 @@ class Card:
     def loc(self) -> SourceLoc:
         return self.tokens[0].loc
 
-    @property
+    @cached_property
     def head(self) -> str:
-        return self.tokens[0].lower
+        return self.tokens[0].text.lower()
 
 
 @dataclass(frozen=True)
@@ -63,7 +75,9 @@ _COMMENT = re.compile(r";|(?:(?<=\s)|^)\$(?=\s|$)")
 
 
 _PLAIN = re.compile(r"[^;$'\"{}]*\Z")  # nothing that can start a comment, brace or quote
-_WORD_OR_PUNCT = re.compile(r"[^\s(),=]+|[(),=]")
+_WORD_OR_PUNCT = re.compile(r"([^\s(),=]+)|[(),=]")
+_KIND = {1: "word", None: "punct"}  # by the match's lastindex
+_new_token = tuple.__new__  # Token's fields as a tuple, without NamedTuple's __new__ wrapper
 
 
 def strip_comment(line: str) -> str:
@@ -92,18 +106,17 @@ def tokenize_line(line: str, loc: SourceLoc, sink: DiagnosticSink,
     """Split one physical line (comment already stripped) into tokens."""
     if _PLAIN.match(line, start):
         # no braces or quotes: words and punctuation only (the common line, C-speed)
-        path, number, text = loc.path, loc.line, loc.text
-        return [Token(m.group(), "punct" if m.group() in PUNCT else "word",
-                      SourceLoc(path, number, m.start() + 1, text))
+        line_loc = loc if loc.col == 1 else loc.at_col(1)
+        return [_new_token(Token, (m[0], _KIND[m.lastindex], line_loc, m.start() + 1))
                 for m in _WORD_OR_PUNCT.finditer(line, start)]
     tokens: list[Token] = []
     i, n = start, len(line)
+    line_loc = loc if loc.col == 1 else loc.at_col(1)
     while i < n:
         ch = line[i]
         if ch.isspace():
             i += 1
             continue
-        here = loc.at_col(i + 1)
         if ch == "{":
             depth, j = 0, i
             while j < n:
@@ -115,28 +128,28 @@ def tokenize_line(line: str, loc: SourceLoc, sink: DiagnosticSink,
                         break
                 j += 1
             if j >= n:
-                sink.error(here, "unbalanced '{': expression is not closed on this line")
+                sink.error(line_loc.at_col(i + 1), "unbalanced '{': expression is not closed on this line")
                 return tokens
-            tokens.append(Token(line[i + 1:j].strip(), "expr", here))
+            tokens.append(Token(line[i + 1:j].strip(), "expr", line_loc, i + 1))
             i = j + 1
         elif ch in "'\"":
             j = line.find(ch, i + 1)
             if j < 0:
-                sink.error(here, f"unterminated {ch}quote{ch}")
+                sink.error(line_loc.at_col(i + 1), f"unterminated {ch}quote{ch}")
                 return tokens
-            tokens.append(Token(line[i + 1:j], "expr" if ch == "'" else "string", here))
+            tokens.append(Token(line[i + 1:j], "expr" if ch == "'" else "string", line_loc, i + 1))
             i = j + 1
         elif ch in PUNCT:
-            tokens.append(Token(ch, "punct", here))
+            tokens.append(Token(ch, "punct", line_loc, i + 1))
             i += 1
         elif ch == "}":
-            sink.error(here, "unbalanced '}'")
+            sink.error(line_loc.at_col(i + 1), "unbalanced '}'")
             i += 1
         else:
             j = i
             while j < n and not line[j].isspace() and line[j] not in PUNCT + "{}'\"":
                 j += 1
-            tokens.append(Token(line[i:j], "word", here))
+            tokens.append(Token(line[i:j], "word", line_loc, i + 1))
             i = j
     return tokens
 

@@ -7,7 +7,9 @@ cross-references → raise every error at once, or return the netlist.
 """
 from __future__ import annotations
 
+import gc
 import os
+from contextlib import contextmanager
 from typing import Callable, Mapping
 
 from . import elements as el
@@ -52,9 +54,10 @@ def parse_file(path: str | os.PathLike, params: Mapping[str, float] | None = Non
     NetlistError
         With every error of the file (``path:line:col: message``).
     """
-    sink = DiagnosticSink()
-    source = lex_file(os.fspath(path), sink)
-    return _build(source, os.fspath(path), sink, params)
+    with _no_gc():
+        sink = DiagnosticSink()
+        source = lex_file(os.fspath(path), sink)
+        return _build(source, os.fspath(path), sink, params)
 
 
 def parse_string(text: str, path: str = "<string>",
@@ -77,8 +80,23 @@ def parse_string(text: str, path: str = "<string>",
     NetlistError
         With every error of the text (``path:line:col: message``).
     """
-    sink = DiagnosticSink()
-    return _build(lex_text(text, path, sink), path, sink, params)
+    with _no_gc():
+        sink = DiagnosticSink()
+        return _build(lex_text(text, path, sink), path, sink, params)
+
+
+@contextmanager
+def _no_gc():
+    """Parse with the cyclic garbage collector paused: a netlist is millions of small
+    objects that all stay alive, and every full collection walked them again (100 000
+    cards took 5.4 s with it, 3.4 s without); the parser makes no reference cycles."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
 
 
 def node_name(tok: Token, sink: DiagnosticSink) -> str:
@@ -182,6 +200,8 @@ class _Builder:
         self.output_locs: dict[int, list[SourceLoc]] = {}  # id(PrintSpec) -> each output's
         self.tokens: dict[str, list[Token]] = {}  # element key -> its card (F H K)
         self.global_table: ParamTable | None = None
+        self.scopes: dict[int, Scope] = {}  # id(ParamTable) -> its Scope
+        self.dirs: dict[str, str] = {}  # a card's file -> the directory of its PWL files
 
     def card(self, card: Card, path: str, nodes: Callable[[str], str],
              rename: Callable[[str], str], table: ParamTable, stack: tuple[str, ...]) -> None:
@@ -192,7 +212,9 @@ class _Builder:
                             f"of the line, got '{card_text(toks[:1])}'")
             return
         letter = head[0]
-        scope = Scope(table.lookup, self.sink)
+        scope = self.scopes.get(id(table))
+        if scope is None or scope.lookup != table.lookup:  # one Scope per parameter table
+            scope = self.scopes[id(table)] = Scope(table.lookup, self.sink)
         if head.startswith("."):
             self._dot(card, path, scope)
             return
@@ -209,9 +231,12 @@ class _Builder:
             return tuple(nodes(node_name(t, self.sink)) for t in ts)
 
         name = rename(toks[0].text)
-        e = build_element(toks, name, map_nodes, scope, card.loc, path, rename,
-                          os.path.dirname(card.loc.path) if card.loc.path != "<string>"
-                          else self.base_dir)
+        loc = card.loc
+        base = self.dirs.get(loc.path)
+        if base is None:  # PWL file= names are relative to the card's own file
+            base = self.dirs[loc.path] = (os.path.dirname(loc.path) if loc.path != "<string>"
+                                          else self.base_dir)
+        e = build_element(toks, name, map_nodes, scope, loc, path, rename, base)
         if e is not None:
             self.elements.append(e)
             if letter in "fhk":
