@@ -4,7 +4,6 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
-import scipy.sparse.linalg as spla
 
 from circuits import AcSpec, Netlist, Probe
 
@@ -98,6 +97,7 @@ def _modal_pays(system: MnaSystem, n_freqs: int) -> bool:
     if n <= MODAL_ALWAYS_BELOW:
         return True
     import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
     G, C = (system.G, system.C) if system.is_sparse else (sp.csr_matrix(system.G),
                                                          sp.csr_matrix(system.C))
     try:
@@ -208,7 +208,16 @@ def _first_singular(M: np.ndarray) -> int:
 
 def _solve_sparse(system: MnaSystem, w: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    from .banded import plan, solve_pencil
     G, C = sp.csr_matrix(system.G, dtype=complex), sp.csr_matrix(system.C, dtype=complex)
+    band = plan(abs(G) + abs(C))
+    if band is not None:  # narrow after RCM: banded LU, no symbolic analysis per point
+        out, bad = solve_pencil(band, G, C, w, rhs)
+        if bad < 0:
+            return out
+        raise explain(system, (G + 1j * w[bad] * C).tocsc(), "ac")
     out = np.empty((len(w),) + rhs.shape, dtype=complex)
     for k, wk in enumerate(w):
         M = (G + 1j * wk * C).tocsc()

@@ -103,3 +103,9 @@ SCAN_BLOCK = 4_000_000
 CSV_CHUNK = 65536
 #: Reduction plans a batch Reducer keeps across calls.
 MAX_PLANS = 16
+#: Sparse solves use LAPACK's banded LU after reverse Cuthill–McKee while the band
+#: (sub- plus super-diagonals) is at most this wide: its cost n·kl·(kl + ku) then stays
+#: below SuperLU's per-factorisation ordering and symbolic analysis (a 5 002-unknown
+#: ladder, band 2: 0.2 ms a frequency against 3.5 ms; a 20×20 grid's band, ≈ 90, is
+#: left to SuperLU).
+BAND_MAX_WIDTH = 64

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse.linalg as spla
 
 from circuits import Netlist
 
@@ -48,6 +47,7 @@ def solve_dc(system: MnaSystem, rhs: np.ndarray, analysis: str = "op") -> np.nda
         return np.zeros(0)
     if system.is_sparse:
         try:
+            import scipy.sparse.linalg as spla
             return spla.splu(system.G.tocsc()).solve(rhs)
         except RuntimeError:
             if system.size > RELAX_DENSE_LIMIT:
