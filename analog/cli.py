@@ -80,6 +80,8 @@ def _main(args) -> int:
     except NetlistError as exc:
         print(exc, file=sys.stderr)
         return BAD_INPUT
+    import gc
+    gc.freeze()  # the netlist lives to the end: later collections need not walk it again
     for w in netlist.warnings:
         print(w.format(), file=sys.stderr)
     from circuits.graph import check, relaxed_directions

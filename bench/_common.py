@@ -10,6 +10,9 @@ from typing import Callable
 
 ROOT = Path(__file__).resolve().parents[1]
 NETLISTS = ROOT / "netlists"
+#: The environment of the timed processes: as a user's, whose installed package has its
+#: bytecode (PYTHONDONTWRITEBYTECODE would recompile every module at each start, ≈ 0.2 s).
+USER_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
 
 
 def median_time(fn: Callable[[], object], repeat: int = 7) -> float:

@@ -7,9 +7,12 @@ fresh process, medians of ``REPEAT`` runs in the same session:
 * ``ngspice -b deck`` (table to stdout, discarded) and ``ngspice -b -r deck.raw deck``;
 * ``python -m analog deck --out DIR`` (CSV of the printed outputs) and ``--format raw``
   (every node voltage and branch current in ngspice's binary rawfile);
-* the import floor: ``python -c "import numpy, scipy.linalg, scipy.sparse, networkx"``.
+* the import floor: ``python -c "import numpy, scipy.linalg, scipy.sparse"``;
+* a small deck, ``netlists/rc_lowpass.net`` (.ac and .tran), ``python -m analog`` against
+  ``ngspice -b`` (target: ≤ 0.5 s whole process).
 
-Prints each median and the ratio ours / ngspice (target ≤ 0.2).  Run:
+Prints each median and the ratio ours / ngspice: the CSV run against ``ngspice -b``, the
+rawfile run against ``ngspice -b -r`` (target ≤ 0.2).  Run:
 ``python bench/bench_process.py``
 """
 from __future__ import annotations
@@ -22,7 +25,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from _common import NETLISTS, environment
+from _common import NETLISTS, USER_ENV, environment
 
 from analog.ngspice import find_ngspice
 
@@ -41,7 +44,8 @@ def wall(cmd: list[str], cwd: str) -> float:
     """Median wall time [s] of ``cmd`` as a fresh process (one warm-up run first)."""
     def once() -> float:
         t0 = time.perf_counter()
-        subprocess.run(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+        subprocess.run(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True,
+                       env=USER_ENV)
         return time.perf_counter() - t0
     once()
     return statistics.median(once() for _ in range(REPEAT))
@@ -65,15 +69,24 @@ def main() -> int:
                                    "--force"],
             "analog --format raw": [py, "-m", "analog", str(path), "--out", str(Path(tmp) / "raw"),
                                     "--format", "raw", "--force"],
-            "import floor": [py, "-c", "import numpy, scipy.linalg, scipy.sparse, networkx"],
+            "import floor": [py, "-c", "import numpy, scipy.linalg, scipy.sparse"],
+            "rc_lowpass ngspice -b": [ng, "-b", str(NETLISTS / "rc_lowpass.net")],
+            "rc_lowpass analog": [py, "-m", "analog", str(NETLISTS / "rc_lowpass.net"), "--out",
+                                  str(Path(tmp) / "rc"), "--force"],
         }
         times = {name: wall(cmd, tmp) for name, cmd in runs.items()}
-    base = times["ngspice -b"]
-    print("paper transient, 100 s at 1 ms, TRNOISE road (whole process, medians of "
-          f"{REPEAT}):")
+    against = {"analog --out (csv)": "ngspice -b", "analog --format raw": "ngspice -b -r raw",
+               "rc_lowpass analog": "rc_lowpass ngspice -b"}
+    print("paper transient, 100 s at 1 ms, TRNOISE road, and rc_lowpass (whole process, "
+          f"medians of {REPEAT}):")
     for name, t in times.items():
-        print(f"  {name:<22s} {t:7.3f} s   ours/ngspice {t / base:5.2f}")
-    print(f"  target: analog <= 0.2 x ngspice -b ({0.2 * base:.3f} s)")
+        ratio = f"ours/{against[name]} {t / times[against[name]]:5.2f}" if name in against else ""
+        print(f"  {name:<22s} {t:7.3f} s   {ratio}")
+    raw = times["analog --format raw"] / times["ngspice -b -r raw"]
+    print(f"  target: analog --format raw <= 0.2 x ngspice -b -r: {raw:.2f} "
+          f"({raw / 0.2:.2f} x target)")
+    print(f"  target: rc_lowpass <= 0.5 s: {times['rc_lowpass analog']:.3f} s "
+          f"({times['rc_lowpass analog'] / 0.5:.2f} x target)")
     return 0
 
 

@@ -13,7 +13,11 @@ per frequency for these AC sweeps, adaptive sparse TR-BDF2 for transients beyond
 independent block.  Then a 20×20 RLC power grid with decaps (``tests/grids.py``, ≈ 2 300 unknowns, the
 adaptive transient's case) against ngspice at its defaults and at the tight tolerances the
 tests hold it to (``reltol=1e-6``, ``tmax`` 0.5 ps).
-Run:  ``python bench/bench_scale.py [--max 100000]``
+Then the targets of issue 18 item 5, each as a ratio: the parser's time per card at 10 000
+and 100 000 cards (in process, ≤ 10 µs), and, at 10 000 elements, the computation after
+parsing (check, assembly, AC, CSV; in process) against ngspice's whole run (≤ 1).
+``--max 1000000`` adds the million-element AC and transient (peak RSS < 8 GB).
+Run:  ``python bench/bench_scale.py [--max 100000] [--repeat 5]``
 """
 from __future__ import annotations
 
@@ -26,14 +30,17 @@ import tempfile
 import time
 from pathlib import Path
 
-from _common import environment
+from _common import USER_ENV, environment, median_time
 
 from analog.ngspice import find_ngspice
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from grids import rlc_grid  # noqa: E402
 
-REPEAT = 3
+REPEAT = 5
+#: targets of issue 18 item 5: ours/ngspice of the whole process, by (elements, analysis)
+TARGETS = {(10_000, "ac"): 3.0, (10_000, "tran"): 0.5, (100_000, "ac"): 1.5,
+           (100_000, "tran"): 0.5}
 
 
 def ladder(sections: int, cards: list[str]) -> str:
@@ -49,7 +56,8 @@ def run(cmd: list[str], cwd: str, repeat: int) -> tuple[float, float]:
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        subprocess.run(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+        subprocess.run(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True,
+                       env=USER_ENV)
         times.append(time.perf_counter() - t0)
     rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     return statistics.median(times), rss
@@ -58,6 +66,8 @@ def run(cmd: list[str], cwd: str, repeat: int) -> tuple[float, float]:
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--max", type=int, default=100_000, help="largest element count")
+    ap.add_argument("--repeat", type=int, default=REPEAT, help="runs per median (up to 10 000 "
+                    "elements; 1 beyond)")
     args = ap.parse_args()
     ng = find_ngspice()
     if ng is None:
@@ -65,21 +75,28 @@ def main() -> int:
         return 1
     print(environment())
     print(f"{'elements':>9s} {'analysis':>8s} {'ngspice [s]':>12s} {'ours [s]':>9s} {'ours/ng':>8s} "
-          f"{'peak RSS so far [MB]':>21s}")
+          f"{'target':>7s} {'peak RSS so far [MB]':>21s}")
+    ng_ac10k = None
     with tempfile.TemporaryDirectory() as tmp:
-        for elements in (1_000, 10_000, 100_000):
+        for elements in (1_000, 10_000, 100_000, 1_000_000):
             if elements > args.max:
                 break
             n = elements // 2
-            repeat = 1 if elements >= 100_000 else REPEAT
+            repeat = 1 if elements >= 100_000 else args.repeat
             for kind, cards in (("ac", [".ac dec 100 1k 1meg", f".print ac v(n{n}) v(n{n // 2})"]),
                                 ("tran", [".tran 1u 1m", f".print tran v(n{n}) v(n{n // 2})"])):
                 path = Path(tmp) / f"{kind}{elements}.cir"
                 path.write_text(ladder(n, cards))
-                t_ng, _ = run([ng, "-b", str(path)], tmp, repeat)
+                t_ng, _ = run([ng, "-b", str(path)], tmp, repeat) if elements < 1_000_000 \
+                    else (float("nan"), 0)
                 t_us, rss = run([sys.executable, "-m", "analog", str(path), "--out",
                                  str(Path(tmp) / "out"), "--force"], tmp, repeat)
-                print(f"{elements:9d} {kind:>8s} {t_ng:12.3f} {t_us:9.3f} {t_us / t_ng:8.2f} {rss:21.0f}")
+                if (elements, kind) == (10_000, "ac"):
+                    ng_ac10k = t_ng
+                target = TARGETS.get((elements, kind))
+                shown = f"{target:7.2f}" if target else f"{'':7s}"
+                print(f"{elements:9d} {kind:>8s} {t_ng:12.3f} {t_us:9.3f} {t_us / t_ng:8.2f} "
+                      f"{shown} {rss:21.0f}")
         deck, _ = rlc_grid(20)
         tight, _ = rlc_grid(20, ".options reltol=1e-6 abstol=1e-12 vntol=1e-9", tmax="0.5p")
         paths = {}
@@ -93,7 +110,41 @@ def main() -> int:
         print(f"20x20 RLC grid, .tran 10p 4n: ngspice {t_ng:.3f} s, ngspice tight {t_tight:.3f} s, "
               f"ours {t_us:.3f} s ({t_us / t_ng:.2f} x ngspice, {t_us / t_tight:.2f} x tight), "
               f"peak RSS so far {rss:.0f} MB")
+        in_process(tmp, args, ng_ac10k)
     return 0
+
+
+def in_process(tmp: str, args, ng_ac10k: float | None) -> None:
+    """The parser per card, and the 10 000-element AC after parsing against ngspice."""
+    import gc
+
+    from analog.ac import ac
+    from analog.mna import assemble
+    from analog.transient import default_probes
+    from circuits import parse_file
+    from circuits.graph import check
+
+    print("in process (medians):")
+    for elements in (10_000, 100_000):
+        if elements > args.max:
+            break
+        path = Path(tmp) / f"ac{elements}.cir"
+        repeat = args.repeat if elements <= 10_000 else 1
+        t = median_time(lambda: parse_file(path), repeat)
+        print(f"  parser, {elements} cards: {t / elements * 1e6:6.1f} us/card "
+              f"({t:.3f} s; target <= 10 us/card: {t / elements / 10e-6:.2f} x target)")
+    if ng_ac10k and args.max >= 10_000:
+        net = parse_file(Path(tmp) / "ac10000.cir")
+        gc.freeze()  # as the command: the parsed netlist is not walked by later collections
+
+        def after_parse() -> None:
+            check(net)
+            system = assemble(net)
+            res = ac(system, net.analyses[0])
+            res.to_csv(Path(tmp) / "after.csv", default_probes(system, "ac"))
+        t = median_time(after_parse, args.repeat)
+        print(f"  10 000-element AC after parsing: {t:.3f} s = {t / ng_ac10k:.2f} x ngspice's "
+              f"whole run (target <= 1)")
 
 
 if __name__ == "__main__":
