@@ -31,12 +31,15 @@ columns that sum to zero), so they hold for any non-degenerate element values.
 from __future__ import annotations
 
 import os
-from typing import TYPE_CHECKING, Iterable, Literal, NamedTuple
+from typing import TYPE_CHECKING, Iterable, Literal
 
 from .directives import Analysis, TranSpec
 from .elements import GROUND, Element, Mutual
 from .errors import Diagnostic, Severity, SourceLoc
 from .netlist import Netlist
+from .topology import Graph as _Graph
+from .topology import UnionFind as _UnionFind
+from .topology import tree_path as _tree_path
 
 if TYPE_CHECKING:  # networkx is imported by to_graph and summary only (0.15 s)
     import networkx as nx
@@ -191,93 +194,6 @@ def _branches(g: "nx.MultiGraph", drop: Iterable[str] = ()) -> "nx.MultiGraph":
     drop = frozenset(drop)
     return nx.subgraph_view(g, filter_edge=lambda u, v, k: g.edges[u, v, k]["role"] == "branch"
                             and g.edges[u, v, k]["kind"] not in drop)
-
-
-class _Edge(NamedTuple):
-    """One edge of the circuit graph (as :func:`to_graph` has it), for :func:`check`."""
-
-    u: str
-    v: str
-    key: str
-    element: Element
-    kind: str
-    role: str  # "branch" | "control"
-
-
-class _Graph:
-    """The circuit graph as plain edge lists: :func:`check` walks it in linear time
-    (networkx's views cost 0.27 s at 10 000 elements, this 20 ms), and the default
-    path then never imports networkx."""
-
-    def __init__(self, netlist: Netlist):
-        self.nodes = [GROUND] + [n for n in netlist.nodes if n != GROUND]
-        self.edges: list[_Edge] = []
-        for e in netlist.elements:
-            if isinstance(e, Mutual):
-                continue
-            a, b = e.nodes[:2]
-            self.edges.append(_Edge(a, b, e.name, e, e.letter, "branch"))
-            if e.letter in ("e", "g"):
-                c, d = e.nodes[2:4]
-                self.edges.append(_Edge(c, d, f"{e.name}:ctrl", e, e.letter, "control"))
-        self.incident: dict[str, list[_Edge]] = {n: [] for n in self.nodes}
-        for ed in self.edges:
-            self.incident.setdefault(ed.u, []).append(ed)
-            if ed.v != ed.u:
-                self.incident.setdefault(ed.v, []).append(ed)
-
-    def degree(self, n: str, drop: frozenset = frozenset(), branches: bool = False) -> int:
-        """Edge ends at ``n`` (a self-loop counts twice, as in networkx)."""
-        return sum(2 if ed.u == ed.v else 1 for ed in self.incident.get(n, ())
-                   if not (branches and (ed.role != "branch" or ed.kind in drop)))
-
-    def components(self, drop: frozenset = frozenset()) -> list[set[str]]:
-        """Connected parts of the branch edges without the kinds in ``drop``, every node kept."""
-        uf = _UnionFind()
-        for ed in self.edges:
-            if ed.role == "branch" and ed.kind not in drop:
-                uf.union(ed.u, ed.v)
-        parts: dict[str, set[str]] = {}
-        for n in self.incident:
-            parts.setdefault(uf.find(n), set()).add(n)
-        return list(parts.values())
-
-    def around(self, part: set[str]) -> list[_Edge]:
-        """Every edge with an end in ``part``, each once."""
-        seen: dict[int, _Edge] = {}
-        for n in part:
-            for ed in self.incident.get(n, ()):
-                seen.setdefault(id(ed), ed)
-        return list(seen.values())
-
-
-class _UnionFind:
-    """Disjoint sets of node names (path halving, union by size)."""
-
-    def __init__(self):
-        self.parent: dict[str, str] = {}
-        self.size: dict[str, int] = {}
-
-    def find(self, x: str) -> str:
-        parent = self.parent
-        if x not in parent:
-            parent[x], self.size[x] = x, 1
-            return x
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
-    def union(self, a: str, b: str) -> bool:
-        """Join the sets of ``a`` and ``b``; False if they were one already."""
-        ra, rb = self.find(a), self.find(b)
-        if ra == rb:
-            return False
-        if self.size[ra] < self.size[rb]:
-            ra, rb = rb, ra
-        self.parent[rb] = ra
-        self.size[ra] += self.size[rb]
-        return True
 
 
 class _Context:
@@ -471,23 +387,6 @@ def _cycles(seed: list[Edge], edges: list[Edge]) -> list[list[Edge]]:
             cycles.append([(a, b, forest[a][b]) for a, b in zip(path, path[1:])]
                           + [(u, v, k)])
     return cycles
-
-
-def _tree_path(forest: dict[str, dict[str, str]], u: str, v: str) -> list[str]:
-    """The nodes of the one path from ``u`` to ``v`` in a forest (breadth-first)."""
-    back, frontier = {u: u}, [u]
-    while v not in back and frontier:
-        nxt = []
-        for a in frontier:
-            for b in forest[a]:
-                if b not in back:
-                    back[b] = a
-                    nxt.append(b)
-        frontier = nxt
-    path = [v]
-    while path[-1] != u:
-        path.append(back[path[-1]])
-    return path[::-1]
 
 
 def _join(labels: list[str]) -> str:

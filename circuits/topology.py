@@ -1,0 +1,132 @@
+"""The circuit graph as plain edge lists, for :func:`circuits.graph.check`.
+
+networkx's graph views made the topology check 0.27 s at 10 000 elements and its import
+0.15 s of every run; these lists, a breadth-first search and a union–find do the same
+walks in linear time with no import.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from .elements import GROUND, Element, Mutual
+from .netlist import Netlist
+
+
+class Edge(NamedTuple):
+    """One edge of the circuit graph (as :func:`circuits.graph.to_graph` has it)."""
+
+    u: str
+    v: str
+    key: str
+    element: Element
+    kind: str
+    role: str  # "branch" | "control"
+
+
+class Graph:
+    """The circuit graph as plain edge lists: ``check`` walks it in linear time
+    (networkx's views cost 0.27 s at 10 000 elements, this 20 ms), and the default
+    path then never imports networkx."""
+
+    def __init__(self, netlist: Netlist):
+        self.nodes = [GROUND] + [n for n in netlist.nodes if n != GROUND]
+        new = tuple.__new__  # an Edge without NamedTuple's Python-level __new__
+        self.edges: list[Edge] = []
+        add = self.edges.append
+        for e in netlist.elements:
+            if isinstance(e, Mutual):  # couplings have no nodes
+                continue
+            letter = e.letter
+            nodes = e.nodes
+            add(new(Edge, (nodes[0], nodes[1], e.name, e, letter, "branch")))
+            if letter == "e" or letter == "g":
+                add(new(Edge, (nodes[2], nodes[3], f"{e.name}:ctrl", e, letter, "control")))
+        incident: dict[str, list[Edge]] = {n: [] for n in self.nodes}
+        for ed in self.edges:
+            u, v = ed[0], ed[1]
+            (incident.get(u) or incident.setdefault(u, [])).append(ed)
+            if v != u:
+                (incident.get(v) or incident.setdefault(v, [])).append(ed)
+        self.incident = incident
+
+    def degree(self, n: str, drop: frozenset = frozenset(), branches: bool = False) -> int:
+        """Edge ends at ``n`` (a self-loop counts twice, as in networkx)."""
+        return sum(2 if ed.u == ed.v else 1 for ed in self.incident.get(n, ())
+                   if not (branches and (ed.role != "branch" or ed.kind in drop)))
+
+    def components(self, drop: frozenset = frozenset()) -> list[set[str]]:
+        """Connected parts of the branch edges without the kinds in ``drop``, every node kept
+        (breadth-first over the incidence lists)."""
+        incident, seen, parts = self.incident, set(), []
+        for start in incident:
+            if start in seen:
+                continue
+            part, frontier = {start}, [start]
+            while frontier:
+                nxt = []
+                for n in frontier:
+                    for ed in incident[n]:
+                        if ed[5] != "branch" or ed[4] in drop:
+                            continue
+                        m = ed[1] if ed[0] == n else ed[0]
+                        if m not in part:
+                            part.add(m)
+                            nxt.append(m)
+                frontier = nxt
+            seen |= part
+            parts.append(part)
+        return parts
+
+    def around(self, part: set[str]) -> list[Edge]:
+        """Every edge with an end in ``part``, each once."""
+        seen: dict[int, Edge] = {}
+        for n in part:
+            for ed in self.incident.get(n, ()):
+                seen.setdefault(id(ed), ed)
+        return list(seen.values())
+
+
+class UnionFind:
+    """Disjoint sets of node names (path halving, union by size)."""
+
+    def __init__(self):
+        self.parent: dict[str, str] = {}
+        self.size: dict[str, int] = {}
+
+    def find(self, x: str) -> str:
+        parent = self.parent
+        if x not in parent:
+            parent[x], self.size[x] = x, 1
+            return x
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    def union(self, a: str, b: str) -> bool:
+        """Join the sets of ``a`` and ``b``; False if they were one already."""
+        ra, rb = self.find(a), self.find(b)
+        if ra == rb:
+            return False
+        if self.size[ra] < self.size[rb]:
+            ra, rb = rb, ra
+        self.parent[rb] = ra
+        self.size[ra] += self.size[rb]
+        return True
+
+
+def tree_path(forest: dict[str, dict[str, str]], u: str, v: str) -> list[str]:
+    """The nodes of the one path from ``u`` to ``v`` in a forest (breadth-first)."""
+    back, frontier = {u: u}, [u]
+    while v not in back and frontier:
+        nxt = []
+        for a in frontier:
+            for b in forest[a]:
+                if b not in back:
+                    back[b] = a
+                    nxt.append(b)
+        frontier = nxt
+    path = [v]
+    while path[-1] != u:
+        path.append(back[path[-1]])
+    return path[::-1]
