@@ -15,6 +15,24 @@ NETLISTS = ROOT / "netlists"
 USER_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
 
 
+def timed(cmd: list[str], cwd: str) -> tuple[float, float]:
+    """Wall time [s] and CPU time (user + system) [s] of one fresh process of ``cmd``.
+
+    The CPU time is printed beside the wall time because on a shared machine the wall
+    time also counts the other processes' turns; the targets are wall-time ratios.
+    """
+    import resource
+    import subprocess
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True,
+                   env=USER_ENV)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
 def median_time(fn: Callable[[], object], repeat: int = 7) -> float:
     """Median wall time [s] of ``repeat`` calls (after one warm-up call)."""
     fn()

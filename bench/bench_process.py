@@ -19,13 +19,11 @@ from __future__ import annotations
 
 import re
 import statistics
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
-from _common import NETLISTS, USER_ENV, environment
+from _common import NETLISTS, environment, timed
 
 from analog.ngspice import find_ngspice
 
@@ -40,15 +38,11 @@ def deck() -> str:
     return re.sub(r"^\.print ac .*$", ".print tran v(seat) v(xh.head)", text, flags=re.M)
 
 
-def wall(cmd: list[str], cwd: str) -> float:
-    """Median wall time [s] of ``cmd`` as a fresh process (one warm-up run first)."""
-    def once() -> float:
-        t0 = time.perf_counter()
-        subprocess.run(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True,
-                       env=USER_ENV)
-        return time.perf_counter() - t0
-    once()
-    return statistics.median(once() for _ in range(REPEAT))
+def wall(cmd: list[str], cwd: str) -> tuple[float, float]:
+    """Median wall and CPU times [s] of ``cmd`` as a fresh process (one warm-up run first)."""
+    timed(cmd, cwd)
+    runs = [timed(cmd, cwd) for _ in range(REPEAT)]
+    return statistics.median(w for w, _ in runs), statistics.median(c for _, c in runs)
 
 
 def main() -> int:
@@ -74,14 +68,17 @@ def main() -> int:
             "rc_lowpass analog": [py, "-m", "analog", str(NETLISTS / "rc_lowpass.net"), "--out",
                                   str(Path(tmp) / "rc"), "--force"],
         }
-        times = {name: wall(cmd, tmp) for name, cmd in runs.items()}
+        measured = {name: wall(cmd, tmp) for name, cmd in runs.items()}
+    times = {name: w for name, (w, _) in measured.items()}
+    cpu = {name: c for name, (_, c) in measured.items()}
     against = {"analog --out (csv)": "ngspice -b", "analog --format raw": "ngspice -b -r raw",
                "rc_lowpass analog": "rc_lowpass ngspice -b"}
     print("paper transient, 100 s at 1 ms, TRNOISE road, and rc_lowpass (whole process, "
           f"medians of {REPEAT}):")
     for name, t in times.items():
-        ratio = f"ours/{against[name]} {t / times[against[name]]:5.2f}" if name in against else ""
-        print(f"  {name:<22s} {t:7.3f} s   {ratio}")
+        ratio = (f"ours/{against[name]} {t / times[against[name]]:5.2f} (cpu "
+                 f"{cpu[name] / cpu[against[name]]:.2f})") if name in against else ""
+        print(f"  {name:<22s} {t:7.3f} s  cpu {cpu[name]:7.3f} s   {ratio}")
     raw = times["analog --format raw"] / times["ngspice -b -r raw"]
     print(f"  target: analog --format raw <= 0.2 x ngspice -b -r: {raw:.2f} "
           f"({raw / 0.2:.2f} x target)")

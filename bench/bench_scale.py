@@ -24,13 +24,11 @@ from __future__ import annotations
 import argparse
 import resource
 import statistics
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
-from _common import USER_ENV, environment, median_time
+from _common import environment, median_time, timed
 
 from analog.ngspice import find_ngspice
 
@@ -51,16 +49,11 @@ def ladder(sections: int, cards: list[str]) -> str:
     return "\n".join(lines + cards + [".end"]) + "\n"
 
 
-def run(cmd: list[str], cwd: str, repeat: int) -> tuple[float, float]:
-    """Median wall time [s] and the peak RSS [MB] of the largest child so far."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        subprocess.run(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True,
-                       env=USER_ENV)
-        times.append(time.perf_counter() - t0)
+def run(cmd: list[str], cwd: str, repeat: int) -> tuple[float, float, float]:
+    """Median wall and CPU times [s] and the peak RSS [MB] of the largest child so far."""
+    runs = [timed(cmd, cwd) for _ in range(repeat)]
     rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    return statistics.median(times), rss
+    return (statistics.median(w for w, _ in runs), statistics.median(c for _, c in runs), rss)
 
 
 def main() -> int:
@@ -75,7 +68,7 @@ def main() -> int:
         return 1
     print(environment())
     print(f"{'elements':>9s} {'analysis':>8s} {'ngspice [s]':>12s} {'ours [s]':>9s} {'ours/ng':>8s} "
-          f"{'target':>7s} {'peak RSS so far [MB]':>21s}")
+          f"{'target':>7s} {'cpu ours/ng':>11s} {'peak RSS so far [MB]':>21s}")
     ng_ac10k = None
     with tempfile.TemporaryDirectory() as tmp:
         for elements in (1_000, 10_000, 100_000, 1_000_000):
@@ -87,26 +80,26 @@ def main() -> int:
                                 ("tran", [".tran 1u 1m", f".print tran v(n{n}) v(n{n // 2})"])):
                 path = Path(tmp) / f"{kind}{elements}.cir"
                 path.write_text(ladder(n, cards))
-                t_ng, _ = run([ng, "-b", str(path)], tmp, repeat) if elements < 1_000_000 \
-                    else (float("nan"), 0)
-                t_us, rss = run([sys.executable, "-m", "analog", str(path), "--out",
+                t_ng, c_ng, _ = run([ng, "-b", str(path)], tmp, repeat) \
+                    if elements < 1_000_000 else (float("nan"), float("nan"), 0)
+                t_us, c_us, rss = run([sys.executable, "-m", "analog", str(path), "--out",
                                  str(Path(tmp) / "out"), "--force"], tmp, repeat)
                 if (elements, kind) == (10_000, "ac"):
                     ng_ac10k = t_ng
                 target = TARGETS.get((elements, kind))
                 shown = f"{target:7.2f}" if target else f"{'':7s}"
                 print(f"{elements:9d} {kind:>8s} {t_ng:12.3f} {t_us:9.3f} {t_us / t_ng:8.2f} "
-                      f"{shown} {rss:21.0f}")
+                      f"{shown} {c_us / c_ng:11.2f} {rss:21.0f}")
         deck, _ = rlc_grid(20)
         tight, _ = rlc_grid(20, ".options reltol=1e-6 abstol=1e-12 vntol=1e-9", tmax="0.5p")
         paths = {}
         for name, text in (("grid", deck), ("grid_tight", tight)):
             paths[name] = Path(tmp) / f"{name}.cir"
             paths[name].write_text(text)
-        t_ng, _ = run([ng, "-b", str(paths["grid"])], tmp, REPEAT)
-        t_tight, _ = run([ng, "-b", str(paths["grid_tight"])], tmp, REPEAT)
-        t_us, rss = run([sys.executable, "-m", "analog", str(paths["grid"]), "--out",
-                         str(Path(tmp) / "grid_out"), "--force"], tmp, REPEAT)
+        t_ng, _, _ = run([ng, "-b", str(paths["grid"])], tmp, args.repeat)
+        t_tight, _, _ = run([ng, "-b", str(paths["grid_tight"])], tmp, args.repeat)
+        t_us, _, rss = run([sys.executable, "-m", "analog", str(paths["grid"]), "--out",
+                         str(Path(tmp) / "grid_out"), "--force"], tmp, args.repeat)
         print(f"20x20 RLC grid, .tran 10p 4n: ngspice {t_ng:.3f} s, ngspice tight {t_tight:.3f} s, "
               f"ours {t_us:.3f} s ({t_us / t_ng:.2f} x ngspice, {t_us / t_tight:.2f} x tight), "
               f"peak RSS so far {rss:.0f} MB")
