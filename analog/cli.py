@@ -36,6 +36,12 @@ outputs (with --out DIR), for the outputs listed on the file's .print cards
   DIR/<stem>.pz.csv     kind,re,im,multiplicity      (poles and zeros) [rad/s]
   DIR/<stem>.sens.csv   name,value (DC) or freq,<name>.re,<name>.im,... (AC)
   DIR/<stem>.sp.csv     freq,S_1_1.re,S_1_1.im,...,Y_k_j [S],Z_k_j [Ohm]
+  DIR/<stem>.dc.csv     v-sweep|i-sweep|res-sweep|temp-sweep|param-sweep,<out>,...
+  DIR/<stem>.tf.csv     name,value   (transfer function, input and output impedance [Ohm])
+  DIR/<stem>.meas.csv   analysis,name,value,reason   (.meas; a failed one: no value)
+  DIR/<stem>.four.csv   output,harmonic,freq,magnitude,phase_deg,norm_magnitude,
+                        norm_phase_deg,thd_percent   (.four) [Hz, V or A, degrees, %]
+.meas and .four results are also printed as ngspice prints them.
 numbers are written with 17 significant digits. An existing output file is replaced only
 with --force; the outputs appear together, once every analysis has succeeded.
 with --format raw: DIR/<stem>.raw, ngspice's binary rawfile holding every analysis in
@@ -48,7 +54,7 @@ exit codes: 0 ok, 2 bad netlist, 3 singular circuit, 4 cannot write outputs.
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m analog", description="Run the analysis cards (.op .ac .tran .noise .pz .sens .sp) "
+        prog="python -m analog", description="Run the analysis cards (.op .dc .tf .ac .tran .noise .pz .sens .sp) "
         "of a SPICE netlist with the exact linear solver.", epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("file", help="netlist (.net or .cir)")
@@ -96,12 +102,14 @@ def _main(args) -> int:
     if not os.path.isfile(args.file):
         raise BadInput(f"{args.file}: no such file")
     if not netlist.analyses:
-        raise BadInput(f"{args.file}: no analysis card (.op, .ac, .tran, .noise, .pz, .sens "
-                       "or .sp) to run")
+        raise BadInput(f"{args.file}: no analysis card (.op, .dc, .tf, .ac, .tran, .noise, .pz, "
+                       ".sens or .sp) to run")
     stem = os.path.splitext(os.path.basename(args.file))[0]
     if final_dir:
         names = ([f"{stem}.raw"] if args.format == "raw" else
                  list(dict.fromkeys(f"{stem}.{spec.kind}.csv" for spec in netlist.analyses)))
+        names += [f"{stem}.{k}.csv" for k, c in (("meas", netlist.measures),
+                                                  ("four", netlist.fours)) if c]
         existing = [n for n in names if os.path.exists(os.path.join(final_dir, n))]
         if existing and not args.force:
             raise BadInput(f"{os.path.join(final_dir, existing[0])} exists (use --force to "
@@ -109,6 +117,7 @@ def _main(args) -> int:
     from .errors import SingularCircuitError
     from .mna import assemble
     system = assemble(netlist)
+    args.meas_rows, args.four_rows = [], []  # filled by each analysis: .meas, .four
     try:
         if final_dir:
             import tempfile
@@ -123,6 +132,7 @@ def _main(args) -> int:
                 else:
                     files = {n: Path(stage, n).read_bytes()
                              for n in sorted(os.listdir(stage))}
+                files.update(_measure_files(netlist, args, stem))
             from circuits.fileio import write_set
             problem = write_set(final_dir, files, force=True)
             if problem:
@@ -153,12 +163,51 @@ def _probes(system, analysis: str):
     return default_probes(system, analysis)
 
 
+def _measure_files(netlist, args, stem: str) -> dict[str, bytes]:
+    """``<stem>.meas.csv`` and ``<stem>.four.csv`` when the netlist has those cards."""
+    from .measure import meas_csv
+    files = {}
+    if netlist.measures:
+        files[f"{stem}.meas.csv"] = meas_csv(args.meas_rows)
+    if netlist.fours:
+        from .fourier import four_csv
+        files[f"{stem}.four.csv"] = four_csv(args.four_rows)
+    return files
+
+
+def _measure(kind: str, system, scale, vector, args) -> None:
+    """The .meas cards of one analysis (and .four after a transient), printed as ngspice."""
+    netlist = system.netlist
+    if netlist.measures:
+        from .measure import run_measures
+        run_measures(netlist, kind, scale, vector, args.meas_rows)
+    if kind == "tran" and netlist.fours:
+        from .fourier import run_fours
+        run_fours(netlist, scale, vector, args.four_rows)
+
+
+def _tran_vector(res):
+    """Probe → transient samples (the probes asked of tran, by their base vector)."""
+    from circuits import Probe
+
+    from .results import apply_modifier
+    return lambda p: apply_modifier(res[Probe(p.quantity, p.args)], p.modifier)
+
+
+def _noise_vector(res):
+    return lambda p: res.onoise if p.args[0] == "onoise" else res.inoise
+
+
 def _run(spec, system, args, stem: str):
     """Run one analysis card; print its summary or write its CSV, or return its
     :class:`~analog.rawfile.Plot` for ``--format raw``."""
     out = args.out
     if out and args.format == "raw":
         return _raw_plot(spec, system, args)
+    if spec.kind in ("dc", "tf"):
+        from .dc_cli import run_dc_tf
+        return run_dc_tf(spec, system, out, stem, _probes(system, "dc"),
+                         lambda res: _measure("dc", system, res.sweep, res.__getitem__, args))
     if spec.kind == "op":
         from .op import op
         res = op(system)
@@ -175,6 +224,9 @@ def _run(spec, system, args, stem: str):
         from .ac import ac
         res = ac(system, spec)
         probes = _probes(system, "ac")
+        _measure("ac", system, res.freqs, res.__getitem__, args)
+        from .outputs import add_expressions
+        add_expressions(res.values, probes, res.__getitem__, system.netlist)
         if out:
             res.to_csv(os.path.join(out, f"{stem}.ac.csv"), probes)
         else:
@@ -185,9 +237,19 @@ def _run(spec, system, args, stem: str):
                 print(f"  {label}  max {values[k]:.6g}{unit} at {res.freqs[k]:.6g} Hz, "
                       f"first {values[0]:.6g}{unit}, last {values[-1]:.6g}{unit}")
     elif spec.kind == "tran":
+        from .measure import measure_probes
+        from .outputs import add_expressions, expand
         from .transient import tran
-        res = tran(system, spec, method=args.method)
+        probes = _probes(system, "tran")
+        base = expand(probes)
+        extra = [p for p in measure_probes(system.netlist, "tran") if p not in base]
+        res = tran(system, spec, probes=base + extra, method=args.method)
         _note_method(args, res)
+        _measure("tran", system, res.time, _tran_vector(res), args)
+        add_expressions(res.values, probes, _tran_vector(res), system.netlist)
+        if extra or base != probes:  # only the .print outputs are shown and written
+            res = type(res)(res.time, {p.text: res[p] for p in probes}, res.inputs, res.system,
+                            res.method)
         if out:
             res.to_csv(os.path.join(out, f"{stem}.tran.csv"))
         else:
@@ -217,9 +279,11 @@ def _run(spec, system, args, stem: str):
             print(f".sp  {len(res.ports)} ports ({', '.join(res.ports)}), {len(res.freqs)} points "
                   f"{res.freqs[0]:g} .. {res.freqs[-1]:g} Hz")
             for name, v in res.vectors().items():
-                if name.startswith("S"):
+                if name.startswith("S_"):
                     db = 20 * np.log10(np.maximum(np.abs(v), 1e-300))
                     print(f"  {name:<8s} |S| dB  min {db.min():.6g}  max {db.max():.6g}")
+                elif name in ("NF", "NFmin"):  # the noise flag (analog.spnoise)
+                    print(f"  {name:<8s} dB     min {v.min():.6g}  max {v.max():.6g}")
     elif spec.kind == "sens":
         from .sens import sens
         res = sens(system.netlist, spec)
@@ -237,6 +301,7 @@ def _run(spec, system, args, stem: str):
     elif spec.kind == "noise":
         from .noise import noise
         res = noise(system, spec)
+        _measure("noise", system, res.freqs, _noise_vector(res), args)
         if out:
             res.to_csv(os.path.join(out, f"{stem}.noise.csv"))
         else:
@@ -248,23 +313,38 @@ def _run(spec, system, args, stem: str):
 def _raw_plot(spec, system, args):
     """Every MNA unknown of one analysis, as a rawfile plot."""
     from . import rawfile
+    if spec.kind in ("dc", "tf"):
+        from .dc_cli import raw_dc_tf
+        return raw_dc_tf(spec, system,
+                         lambda res: _measure("dc", system, res.sweep, res.__getitem__, args))
     if spec.kind == "op":
         from .op import op
         return rawfile.op_plot(system, op(system).x)
     if spec.kind == "ac":
         from .ac import ac
+        from .outputs import add_expressions, with_vectors
         res = ac(system, spec)
-        return rawfile.ac_plot(system, res.freqs, res.x)
+        _measure("ac", system, res.freqs, res.__getitem__, args)
+        exprs = add_expressions({}, _probes(system, "ac"), res.__getitem__, system.netlist)
+        return with_vectors(rawfile.ac_plot(system, res.freqs, res.x), exprs)
     if spec.kind == "tran":
         from circuits import Probe
 
+        from .measure import measure_probes
         from .transient import tran
         unknowns = ([Probe("v", (n,)) for n in system.nodes]
                     + [Probe("i", (b,)) for b in system.branches])
-        res = tran(system, spec, probes=unknowns, method=args.method)
+        from .outputs import add_expressions, expand, with_vectors
+        prints = _probes(system, "tran")
+        extra = [p for p in measure_probes(system.netlist, "tran") + expand(prints)
+                 if p not in unknowns]
+        res = tran(system, spec, probes=unknowns + list(dict.fromkeys(extra)),
+                   method=args.method)
         _note_method(args, res)
+        _measure("tran", system, res.time, _tran_vector(res), args)
+        exprs = add_expressions({}, prints, _tran_vector(res), system.netlist)
         x = np.column_stack([res[p] for p in unknowns]) if unknowns else np.zeros((len(res.time), 0))
-        return rawfile.tran_plot(system, res.time, x)
+        return with_vectors(rawfile.tran_plot(system, res.time, x), exprs)
     if spec.kind == "pz":
         from .pz import pz
         res = pz(system.netlist, spec)
@@ -280,6 +360,7 @@ def _raw_plot(spec, system, args):
         return rawfile.sens_plot(res.names, res.values, res.freqs)
     from .noise import noise
     res = noise(system, spec)
+    _measure("noise", system, res.freqs, _noise_vector(res), args)
     return rawfile.noise_plot(res.freqs, res.onoise, res.inoise)
 
 
@@ -287,6 +368,9 @@ def _note_method(args, res) -> None:
     """Say so when ``auto`` integrated instead of solving exactly."""
     if args.method == "auto" and res.method != "exact":
         from .defaults import TRAN_EXACT_LIMIT, TRAN_LTE_FRACTION
-        print(f"note: .tran: a block of more than {TRAN_EXACT_LIMIT} unknowns is beyond the "
-              f"exact solver's dense reduction: integrated by {res.method} TR-BDF2 (local "
+        from .tline import lines
+        why = ("a T line's delay has no exact matrix-exponential form" if lines(res.system)
+               else f"a block of more than {TRAN_EXACT_LIMIT} unknowns is beyond the "
+               "exact solver's dense reduction")
+        print(f"note: .tran: {why}: integrated by {res.method} TR-BDF2 (local "
               f"error per step ≤ {TRAN_LTE_FRACTION:g}·reltol of each waveform's range)", file=sys.stderr)

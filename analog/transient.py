@@ -144,10 +144,15 @@ def input_parts(system: MnaSystem, t: np.ndarray, spec: TranSpec,
 
 
 def initial_state(system: MnaSystem, u0: np.ndarray, uic: bool) -> np.ndarray:
-    """MNA vector at t = 0: DC operating point, or zero with ``ic=`` values (uic)."""
+    """MNA vector at t = 0: DC operating point (``.ic`` nodes held), or, with ``uic``, the
+    ``.ic`` node voltages with the elements' ``ic=`` values (:mod:`analog.initial`)."""
+    from .initial import held_op, uic_vector
+
     if not uic:
+        if system.netlist.ic:
+            return held_op(system, system.B @ u0)
         return solve_dc(system, system.B @ u0, "tran")
-    x = np.zeros(system.size)
+    x = uic_vector(system)
     rows, vals = [], []
     for e in system.netlist.elements:
         if isinstance(e, Inductor) and e.ic is not None:
@@ -163,7 +168,7 @@ def initial_state(system: MnaSystem, u0: np.ndarray, uic: bool) -> np.ndarray:
             vals.append(e.ic)
     if rows:
         R = np.array(rows)
-        x += np.linalg.lstsq(R, np.array(vals), rcond=None)[0]
+        x += np.linalg.lstsq(R, np.array(vals) - R @ x, rcond=None)[0]
     return x
 
 
@@ -218,7 +223,12 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
     L = system.output_matrix(plist)
     breaks = np.concatenate([breakpoints(system.source(n), spec.tstep, spec.tstop)
                              for n in system.inputs] + [np.zeros(0)])
-    t, out_idx = time_grid(spec, breaks)
+    from .tline import has_lines
+    with_lines = has_lines(system.netlist)
+    if with_lines:  # T lines: the method of characteristics on its own grid (analog.tline)
+        from .tline import line_grid
+        method, spec_grid, breaks = line_grid(system, spec, method, breaks)
+    t, out_idx = time_grid(spec_grid if with_lines else spec, breaks)
     u_lin, terms = input_parts(system, t, spec, rng)
     u = u_lin if terms is None else u_lin + terms.values(u_lin.shape[1])
     if method not in ("auto", "exact", "adaptive", "trap", "gear2", "trbdf2"):
@@ -235,7 +245,8 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         y = _exact(system, L, x0, u, t, hold) if hold == "zoh" or terms is None else \
             _exact(system, L, x0, u_lin, t, hold, terms)
     elif method == "adaptive":
-        y = _adaptive(system, L, x0, u_lin, terms, t)
+        y = _adaptive(system, L, x0, u_lin, terms, t,
+                      (spec.uic, breaks) if with_lines else None)
     else:
         from .integrators import GAMMA, fixed_step
         u_mid = None
@@ -244,6 +255,8 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
             if terms is not None:
                 u_mid += terms.at_fraction(np.diff(t), GAMMA, u_lin.shape[1])
         y = fixed_step(system, L, x0, u, t, method, u_mid)
+    if system.netlist.ic and not spec.uic:
+        y[0] = L @ x0  # ngspice writes the held operating point itself at t = 0 (analog.initial)
     keep = out_idx[t[out_idx] >= spec.tstart - 1e-12 * spec.tstop]
     values = {p.text: y[keep, k] for k, p in enumerate(plist)}
     return TranResult(t[keep], values, u[keep], system, method)
@@ -298,9 +311,13 @@ def _exact(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u: np.ndarray, t: n
 
 
 def _adaptive(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u_lin: np.ndarray,
-              terms: ExpTerms | None, t: np.ndarray) -> np.ndarray:
+              terms: ExpTerms | None, t: np.ndarray, lines_: tuple | None = None
+              ) -> np.ndarray:
     """Outputs at ``t`` by TR-BDF2 under local-error control (:func:`adaptive_trbdf2`),
-    to the tolerances of :mod:`analog.defaults` (``reltol`` tightened by the deck's)."""
+    to the tolerances of :mod:`analog.defaults` (``reltol`` tightened by the deck's).
+
+    ``lines_`` is None without T lines, else the run's ``(uic, breakpoints)``: the lines
+    then enter by the method of characteristics (:func:`analog.tline.step_lines`)."""
     from .integrators import adaptive_trbdf2
 
     H = np.diff(t)
@@ -317,6 +334,9 @@ def _adaptive(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u_lin: np.ndarra
     reltol = min(float(opt("reltol", RELTOL) or RELTOL), RELTOL)
     atol = np.full(system.size, float(opt("abstol", TRAN_ABSTOL) or TRAN_ABSTOL))
     atol[:len(system.nodes)] = float(opt("vntol", TRAN_VNTOL) or TRAN_VNTOL)
+    if lines_ is not None:
+        from .tline import step_lines
+        return step_lines(system, L, x0, t, source, TRAN_LTE_FRACTION * reltol, atol, *lines_)
     y, _ = adaptive_trbdf2(system, L, x0, t, source, TRAN_LTE_FRACTION * reltol, atol)
     return y
 

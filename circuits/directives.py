@@ -103,13 +103,15 @@ class SensSpec:
 
 @dataclass(frozen=True)
 class SpSpec:
-    """``.sp dec|oct|lin N fstart fstop``: S-, Y- and Z-parameters of the ports (voltage
-    sources with ``portnum``) over a frequency sweep (ngspice 39)."""
+    """``.sp dec|oct|lin N fstart fstop [1]``: S-, Y- and Z-parameters of the ports (voltage
+    sources with ``portnum``) over a frequency sweep (ngspice 39); with the flag 1, also
+    their noise parameters (``noise``)."""
 
     sweep: Sweep
     points: int
     fstart: float
     fstop: float
+    noise: bool = False
     loc: SourceLoc = field(default=SourceLoc(), compare=False, repr=False)
 
     kind = "sp"
@@ -126,7 +128,7 @@ class Probe:
     ``text`` is the canonical lower-case spelling used for CSV headers.
     """
 
-    quantity: Literal["v", "i", "noise"]
+    quantity: Literal["v", "i", "noise", "expr"]  # expr: args = (column name, expression)
     args: tuple[str, ...]
     modifier: str = ""
 
@@ -144,7 +146,7 @@ class Probe:
 
     @property
     def text(self) -> str:
-        if self.quantity == "noise":
+        if self.quantity in ("noise", "expr"):
             return self.args[0]
         return f"{self.quantity}{self.modifier}({','.join(self.args)})"
 
