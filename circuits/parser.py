@@ -7,9 +7,7 @@ cross-references → raise every error at once, or return the netlist.
 """
 from __future__ import annotations
 
-import gc
 import os
-from contextlib import contextmanager
 from typing import Callable, Mapping
 
 from . import elements as el
@@ -23,7 +21,7 @@ from .errors import DiagnosticSink, SourceLoc
 from .expr import ExprError
 from .funcs import func_defs
 from .initial import check_initial, node_values
-from .lexer import Card, Source, Token, card_text, lex_file, lex_text, strip_comment
+from .lexer import Card, Source, Token, card_text, gc_paused, lex_file, lex_text, strip_comment
 from .libsections import expand_libs
 from .netlist import Instance, Netlist, Param, SubcktDef
 from .params import ParamDef, ParamTable, param_defs
@@ -60,7 +58,7 @@ def parse_file(path: str | os.PathLike, params: Mapping[str, float] | None = Non
     NetlistError
         With every error of the file (``path:line:col: message``).
     """
-    with _no_gc():
+    with gc_paused():
         sink = DiagnosticSink()
         source = lex_file(os.fspath(path), sink)
         return _build(source, os.fspath(path), sink, params)
@@ -86,23 +84,9 @@ def parse_string(text: str, path: str = "<string>",
     NetlistError
         With every error of the text (``path:line:col: message``).
     """
-    with _no_gc():
+    with gc_paused():
         sink = DiagnosticSink()
         return _build(lex_text(text, path, sink), path, sink, params)
-
-
-@contextmanager
-def _no_gc():
-    """Parse with the cyclic garbage collector paused: a netlist is millions of small
-    objects that all stay alive, and every full collection walked them again (100 000
-    cards took 5.4 s with it, 3.4 s without); the parser makes no reference cycles."""
-    was = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if was:
-            gc.enable()
 
 
 def node_name(tok: Token, sink: DiagnosticSink) -> str:
