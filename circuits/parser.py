@@ -21,7 +21,7 @@ from .errors import DiagnosticSink, SourceLoc
 from .expr import ExprError
 from .funcs import func_defs
 from .initial import check_initial, node_values
-from .lexer import Card, Source, Token, card_text, lex_file, lex_text, strip_comment
+from .lexer import Card, Source, Token, card_text, gc_paused, lex_file, lex_text, strip_comment
 from .libsections import expand_libs
 from .netlist import Instance, Netlist, Param, SubcktDef
 from .params import ParamDef, ParamTable, param_defs
@@ -58,9 +58,10 @@ def parse_file(path: str | os.PathLike, params: Mapping[str, float] | None = Non
     NetlistError
         With every error of the file (``path:line:col: message``).
     """
-    sink = DiagnosticSink()
-    source = lex_file(os.fspath(path), sink)
-    return _build(source, os.fspath(path), sink, params)
+    with gc_paused():
+        sink = DiagnosticSink()
+        source = lex_file(os.fspath(path), sink)
+        return _build(source, os.fspath(path), sink, params)
 
 
 def parse_string(text: str, path: str = "<string>",
@@ -83,8 +84,9 @@ def parse_string(text: str, path: str = "<string>",
     NetlistError
         With every error of the text (``path:line:col: message``).
     """
-    sink = DiagnosticSink()
-    return _build(lex_text(text, path, sink), path, sink, params)
+    with gc_paused():
+        sink = DiagnosticSink()
+        return _build(lex_text(text, path, sink), path, sink, params)
 
 
 def node_name(tok: Token, sink: DiagnosticSink) -> str:
@@ -195,6 +197,8 @@ class _Builder:
         self.global_table: ParamTable | None = None
         self.mult: float | None = None  # m= of the top-level X being expanded
         self.initial: dict[str, dict] = {".ic": {}, ".nodeset": {}}  # node -> (V, loc)
+        self.scopes: dict[int, tuple[ParamTable, Scope]] = {}  # id(table) -> its Scope
+        self.dirs: dict[str, str] = {}  # a card's file -> the directory of its PWL files
 
     def card(self, card: Card, path: str, nodes: Callable[[str], str],
              rename: Callable[[str], str], table: ParamTable, stack: tuple[str, ...]) -> None:
@@ -205,7 +209,10 @@ class _Builder:
                             f"of the line, got '{card_text(toks[:1])}'")
             return
         letter = head[0]
-        scope = Scope(table.lookup, self.sink, table.funcs)
+        kept = self.scopes.get(id(table))
+        if kept is None or kept[0] is not table:  # one Scope per parameter table
+            kept = self.scopes[id(table)] = (table, Scope(table.lookup, self.sink, table.funcs))
+        scope = kept[1]
         if head.startswith("."):
             self._dot(card, path, scope, nodes)
             return
@@ -222,9 +229,12 @@ class _Builder:
             return tuple(nodes(node_name(t, self.sink)) for t in ts)
 
         name = rename(toks[0].text)
-        e = build_element(toks, name, map_nodes, scope, card.loc, path, rename,
-                          os.path.dirname(card.loc.path) if card.loc.path != "<string>"
-                          else self.base_dir, self.mult)
+        loc = card.loc
+        base = self.dirs.get(loc.path)
+        if base is None:  # PWL file= names are relative to the card's own file
+            base = self.dirs[loc.path] = (os.path.dirname(loc.path) if loc.path != "<string>"
+                                          else self.base_dir)
+        e = build_element(toks, name, map_nodes, scope, loc, path, rename, base, self.mult)
         if e is not None:
             self.elements.append(e)
             if letter in "fhk":
