@@ -14,6 +14,7 @@ from typing import Callable, Mapping
 
 from . import elements as el
 from . import funcs, multiplier
+from .construct import construct
 from .errors import CircuitError, DiagnosticSink, SourceLoc
 from .expr import PI_WARNING, ExprError, evaluate, parse_expr, render_expr, uses_constant
 from .lexer import Token
@@ -128,11 +129,18 @@ def key_values(tokens: list[Token], scope: Scope, what: str) -> dict[str, tuple[
 # --------------------------------------------------------------------------- elements
 #: Node fields of each element letter that may be grouped in parentheses.
 _NODE_COUNT = {"r": 2, "l": 2, "c": 2, "e": 4, "g": 4, "f": 2, "h": 2, "t": 4}
+#: what a message calls the value of an R, L or C card
+_VALUE_WHAT = {"r": "resistor value", "l": "inductor value", "c": "capacitor value"}
 
 
 def _ungroup_nodes(tokens: list[Token], count: int) -> list[Token]:
     """``E1 (a 0) (b 0) 10`` → ``E1 a 0 b 0 10``: ngspice's parenthesised node groups."""
-    if not count or not any(t.kind == "punct" and t.text in "()" for t in tokens[1:count + 3]):
+    if not count:
+        return tokens
+    for t in tokens[1:count + 3]:
+        if t.kind == "punct" and (t.text == "(" or t.text == ")"):
+            break
+    else:  # no group (a loop: a generator in any() cost 1 us a card)
         return tokens
     out, i, seen, depth = [tokens[0]], 1, 0, 0
     while i < len(tokens) and seen < count:
@@ -172,7 +180,6 @@ def _build_element(tokens: list[Token], name: str,
                    base_dir: str) -> el.Element | None:
     letter = tokens[0].lower[0]
     cls = el.KINDS.get(letter)
-    common = dict(name=name, loc=loc, scope=path)
     if letter in "efgh":
         from . import controlled
         outputs = _ungroup_nodes(tokens, 2)
@@ -183,6 +190,7 @@ def _build_element(tokens: list[Token], name: str,
             except CardError:
                 return None
     tokens = _ungroup_nodes(tokens, _NODE_COUNT.get(letter, 0))
+    common = dict(name=name, loc=loc, scope=path)
     try:
         if letter == "t":
             from . import tline
@@ -190,7 +198,12 @@ def _build_element(tokens: list[Token], name: str,
         if letter in "rlc":
             _need(tokens, 4, scope, "n1 n2 value")
             nodes = nodes_of(tokens[1:3])
-            value, expr = scope.value(tokens[3], f"{cls.__name__.lower()} value")
+            value, expr = scope.value(tokens[3], _VALUE_WHAT[letter])
+            if len(tokens) == 4:  # the common card, no instance parameters: nothing to check
+                if letter == "r" and value == 0:
+                    scope.fail(tokens[3].loc, "zero resistance: use a 0 V source for a short")
+                return construct(cls, name=name, loc=loc, scope=path, nodes=nodes,
+                                 value=value, expr=expr)
             extra = key_values(tokens[4:], scope, tokens[0].text)
             allowed = set(cls.options)  # instance parameters of each kind
             for key, (_, _, tok) in extra.items():
@@ -209,7 +222,7 @@ def _build_element(tokens: list[Token], name: str,
                 if (1.0 + kw.get("tc1", 0.0) * kw.get("dtemp", 0.0)
                         + kw.get("tc2", 0.0) * kw.get("dtemp", 0.0) ** 2) <= 0:
                     scope.fail(tokens[3].loc, "tc1/tc2/dtemp make the resistance <= 0")
-            return cls(**common, nodes=nodes, value=value, expr=expr, **kw)
+            return construct(cls, **common, nodes=nodes, value=value, expr=expr, **kw)
         if letter in "vi":
             _need(tokens, 3, scope, "n+ n- [DC v] [AC mag [phase]] [waveform]")
             fields = _source_fields(tokens[3:], scope, base_dir)

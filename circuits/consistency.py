@@ -10,6 +10,10 @@ from .directives import NoiseSpec, PrintSpec, PzSpec, SensSpec, SpSpec
 from .errors import DiagnosticSink, SourceLoc
 from .lexer import Token
 
+#: element kinds whose cards name no other element (their subclasses are checked)
+_SELF_CONTAINED = frozenset({el.Resistor, el.Capacitor, el.Inductor, el.VoltageSource,
+                             el.CurrentSource})
+
 
 def cross_check(elements: list[el.Element], sink: DiagnosticSink,
                  tokens: dict[str, list[Token]]) -> list[el.Element]:
@@ -19,14 +23,15 @@ def cross_check(elements: list[el.Element], sink: DiagnosticSink,
 
     by_key: dict[str, el.Element] = {}
     for e in elements:
-        if e.key in by_key:
-            first = by_key[e.key].loc
+        first = by_key.setdefault(e.name.lower(), e)  # e.key, without a property call
+        if first is not e:
             sink.error(e.loc, f"duplicate element name '{e.name}' (first defined at "
-                       f"{first.relative_to(e.loc)})")
-        else:
-            by_key[e.key] = e
+                       f"{first.loc.relative_to(e.loc)})")
     out: list[el.Element] = []
     for e in elements:
+        if type(e) in _SELF_CONTAINED:  # names no other element: nothing to check
+            out.append(e)
+            continue
         if isinstance(e, (el.CCCS, el.CCVS)):
             ctrl = by_key.get(e.control.lower())
             if not isinstance(ctrl, el.VoltageSource):
@@ -67,7 +72,7 @@ def check_outputs(elements: list[el.Element], analyses, prints: tuple[PrintSpec,
     """Check the outputs of the .print cards; an output naming a node the circuit does not
     have is dropped with a warning (as ngspice 39, "can't parse ...: ignored")."""
     nodes = {n for e in elements for n in e.nodes}
-    by_key = {e.key: e for e in elements}
+    by_key = {e.name.lower(): e for e in elements}  # e.key, without a property call
     kept_prints = []
     for p in prints:
         locs = output_locs.get(id(p), [])

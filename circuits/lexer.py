@@ -13,7 +13,8 @@ import os
 import re
 from contextlib import contextmanager
 from dataclasses import dataclass
-from functools import cached_property
+from functools import partial
+from itertools import count, repeat
 from typing import NamedTuple
 
 from .annotations import Annotation, collect
@@ -36,30 +37,36 @@ class Token(NamedTuple):
     text: str
     kind: str  # "word" | "expr" | "string" | "punct"
     where: SourceLoc  # the token's location, or (col > 0) its line's
-    col: int = 0  # 1-based column on the line ``where`` (0: ``where`` is the location)
+    col: int = 0  # 1-based column on the line ``where`` (0: ``where`` is the location;
+    # -k: the k-th blank-separated word of that line, its column found when asked)
 
     @property
     def loc(self) -> SourceLoc:
-        return self.where.at_col(self.col) if self.col else self.where
+        col = self.col
+        if col < 0:  # the (-col)-th word of a line of words only (see _words)
+            col = _word_column(self.where.text, -col)
+        return self.where.at_col(col) if col else self.where
 
     @property
     def lower(self) -> str:
         return self.text.lower()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Card:
-    """One logical line (after joining continuations)."""
+    """One logical line (after joining continuations); ``head`` is its first token in
+    lower case (``r1``, ``.tran``)."""
 
     tokens: tuple[Token, ...]
+
+    def __init__(self, tokens: tuple[Token, ...], _set=object.__setattr__):
+        # one per card: the generated frozen __init__ plus a cached property cost twice this
+        _set(self, "tokens", tokens)
+        _set(self, "head", tokens[0].text.lower())
 
     @property
     def loc(self) -> SourceLoc:
         return self.tokens[0].loc
-
-    @cached_property
-    def head(self) -> str:
-        return self.tokens[0].text.lower()
 
 
 @dataclass(frozen=True)
@@ -103,9 +110,34 @@ def strip_comment(line: str) -> str:
     return line
 
 
+_WORDS_ONLY = re.compile(r"[^;$'\"{}(),=]*\Z")  # no comment, brace, quote or punctuation
+_SPACE = re.compile(r"\s*")
+_WORD = re.compile(r"\S+\s*")
+_make_token = partial(tuple.__new__, Token)
+#: a line of words only that is not a comment, continuation or dot card, nor has bytes
+#: a card refuses: what _lex_lines would tokenize with the words-only branch as it is
+_COMMON_CARD = re.compile("\\s*[^\\s*%+.;$'\"{}(),=\ufffd\0][^;$'\"{}(),=\ufffd\0]*\\Z")
+
+
+def _word_column(text: str, k: int) -> int:
+    """1-based column of the k-th blank-separated word of ``text`` (as ``str.split``)."""
+    if k == 1:  # a card's name, asked for every card (its location)
+        return len(text) - len(text.lstrip()) + 1
+    i = _SPACE.match(text).end()
+    for _ in range(k - 1):
+        i = _WORD.match(text, i).end()
+    return i + 1
+
+
 def tokenize_line(line: str, loc: SourceLoc, sink: DiagnosticSink,
                   start: int = 0) -> list[Token]:
     """Split one physical line (comment already stripped) into tokens."""
+    if not start and _WORDS_ONLY.match(line):
+        # words only (`R12 n11 n12 10`, the common card): str.split, and each token's
+        # column counted from the line only when a message asks for it (a third of
+        # the time of the regex below; `\s` and str.split agree on what a blank is)
+        return list(map(_make_token, zip(line.split(), repeat("word"), repeat(loc.at_col(1)),
+                                         count(-1, -1))))
     if _PLAIN.match(line, start):
         # no braces or quotes: words and punctuation only (the common line, C-speed)
         line_loc = loc if loc.col == 1 else loc.at_col(1)
@@ -250,8 +282,14 @@ def _lex_lines(lines: list[str], path: str, first_line: int, base: str, stack: l
     for offset, raw in enumerate(lines):
         lineno = first_line + offset
         loc = SourceLoc(path, lineno, 1, raw)
+        if in_control is None and _COMMON_CARD.match(raw):
+            # an element card of words only (`R12 n11 n12 10`): none of the checks below
+            # can apply, and tokenize_line would take its words-only branch
+            cards.append(list(map(_make_token, zip(raw.split(), repeat("word"), repeat(loc),
+                                                   count(-1, -1)))))
+            continue
         stripped = raw.strip()
-        low = stripped.lower()
+        low = stripped.lower() if in_control is not None or stripped[:1] == "." else ""
         if in_control is not None:
             if low.startswith(".endc"):
                 in_control = None

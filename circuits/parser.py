@@ -93,8 +93,8 @@ def node_name(tok: Token, sink: DiagnosticSink) -> str:
     if tok.kind != "word":
         sink.error(tok.loc, f"expected a node name, got '{tok.text}'")
         raise CardError(tok.text)
-    low = tok.lower
-    return el.GROUND if low in ("0", "gnd") else low
+    low = tok.text.lower()
+    return el.GROUND if low == "0" or low == "gnd" else low
 
 
 # --------------------------------------------------------------------------- structure
@@ -199,6 +199,7 @@ class _Builder:
         self.initial: dict[str, dict] = {".ic": {}, ".nodeset": {}}  # node -> (V, loc)
         self.scopes: dict[int, tuple[ParamTable, Scope]] = {}  # id(table) -> its Scope
         self.dirs: dict[str, str] = {}  # a card's file -> the directory of its PWL files
+        self.mappers: dict[int, tuple] = {}  # id(node map) -> (it, its map of node tokens)
 
     def card(self, card: Card, path: str, nodes: Callable[[str], str],
              rename: Callable[[str], str], table: ParamTable, stack: tuple[str, ...]) -> None:
@@ -224,10 +225,12 @@ class _Builder:
             self.sink.error(card.loc, f"unsupported element '{toks[0].text}' ({kind}); this "
                             "linear simulator supports R L C V I E F G H K T and X")
             return
-
-        def map_nodes(ts: list[Token]) -> tuple[str, ...]:
-            return tuple(nodes(node_name(t, self.sink)) for t in ts)
-
+        mapper = self.mappers.get(id(nodes))
+        if mapper is None or mapper[0] is not nodes:  # one per node map, not one per card
+            sink = self.sink
+            mapper = self.mappers[id(nodes)] = (nodes, lambda ts: tuple(
+                [nodes(node_name(t, sink)) for t in ts]))
+        map_nodes = mapper[1]
         name = rename(toks[0].text)
         loc = card.loc
         base = self.dirs.get(loc.path)

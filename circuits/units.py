@@ -12,6 +12,7 @@ import math
 import re
 import sys
 from decimal import MAX_EMAX, MIN_EMIN, Decimal, localcontext
+from functools import lru_cache
 
 from .errors import CircuitError
 
@@ -36,6 +37,7 @@ class ValueOverflowError(ValueSyntaxError):
 FLOAT_RANGE = f"|value| <= {sys.float_info.max:.4g}"
 
 
+@lru_cache(maxsize=4096)  # a netlist repeats its values ("10", "1n"): 0.1 us a hit, 3 us a parse
 def parse_value(text: str) -> tuple[float, str | None]:
     """Parse a SPICE number such as ``15k``, ``66.7u``, ``2meg`` or ``10uF``.
 
