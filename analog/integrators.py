@@ -217,5 +217,9 @@ def adaptive_trbdf2(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndar
             # twice the step multiplies the error by 8: grow only with a margin of 2 on that
             if ratio < 1.0 / 16.0 and level > 0 and pos % 2 == 0:
                 level, pos = level - 1, pos // 2
+                # the next interval starts from the grown step: with h_prev left at the
+                # step just taken, a step halved once stayed halved for the whole run
+                # (2 224 steps where 1 000 pass, on the 10 000-element RC ladder)
+                h_prev = H / (1 << level)
         y[k + 1] = L @ x
     return y, steps

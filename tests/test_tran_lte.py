@@ -67,6 +67,21 @@ R1 b 0 15
         assert np.abs(auto[p] - ex[p]).max() / span <= 1e-3, p
 
 
+def test_the_step_grows_back_once_the_fast_transient_has_died():
+    """An RC decay (τ = 1 µs) on a 10 µs grid: the first intervals are crossed in small
+    steps; once the state has decayed (e^−100 by 100 µs) every interval is crossed in one
+    step again (a halved step used to stay halved: two steps an interval to the end)."""
+    deck = "decay\nR1 a 0 1k\nC1 a 0 1n ic=1\n.tran 10u 1m uic\n.end\n"
+    system = assemble(parse_string(deck))
+    t = np.linspace(0, 1e-3, 101)
+    times: list[float] = []
+    adaptive_trbdf2(system, np.eye(system.size), np.ones(system.size), t,
+                    lambda k, f: np.zeros(0), rtol=3e-5, atol=np.full(system.size, 1e-12),
+                    accepted=lambda time, x: times.append(time))
+    late = [s for s in times if s > 1.0001e-4]
+    assert len(late) == 90 and np.allclose(np.diff(late), 1e-5)
+
+
 def test_a_static_circuit_takes_one_step_per_interval():
     """Sources constant, nothing moves: no estimate can fail, so no step is halved."""
     deck = "static\nV1 a 0 1\nR1 a b 1k\nC1 b 0 1n\nL1 b 0 1m\n.tran 1u 100u\n.end\n"
