@@ -165,14 +165,22 @@ def _probes(system, analysis: str):
 
 def _measure_files(netlist, args, stem: str) -> dict[str, bytes]:
     """``<stem>.meas.csv`` and ``<stem>.four.csv`` when the netlist has those cards."""
-    from .measure import meas_csv
     files = {}
     if netlist.measures:
+        from .measure import meas_csv
         files[f"{stem}.meas.csv"] = meas_csv(args.meas_rows)
     if netlist.fours:
         from .fourier import four_csv
         files[f"{stem}.four.csv"] = four_csv(args.four_rows)
     return files
+
+
+def _measure_probes(netlist, kind: str) -> list:
+    """:func:`analog.measure.measure_probes`, imported only for a deck with .meas/.four."""
+    if not (netlist.measures or netlist.fours):
+        return []
+    from .measure import measure_probes
+    return measure_probes(netlist, kind)
 
 
 def _measure(kind: str, system, scale, vector, args) -> None:
@@ -237,12 +245,11 @@ def _run(spec, system, args, stem: str):
                 print(f"  {label}  max {values[k]:.6g}{unit} at {res.freqs[k]:.6g} Hz, "
                       f"first {values[0]:.6g}{unit}, last {values[-1]:.6g}{unit}")
     elif spec.kind == "tran":
-        from .measure import measure_probes
         from .outputs import add_expressions, expand
         from .transient import tran
         probes = _probes(system, "tran")
         base = expand(probes)
-        extra = [p for p in measure_probes(system.netlist, "tran") if p not in base]
+        extra = [p for p in _measure_probes(system.netlist, "tran") if p not in base]
         res = tran(system, spec, probes=base + extra, method=args.method)
         _note_method(args, res)
         _measure("tran", system, res.time, _tran_vector(res), args)
@@ -330,13 +337,12 @@ def _raw_plot(spec, system, args):
     if spec.kind == "tran":
         from circuits import Probe
 
-        from .measure import measure_probes
         from .transient import tran
         unknowns = ([Probe("v", (n,)) for n in system.nodes]
                     + [Probe("i", (b,)) for b in system.branches])
         from .outputs import add_expressions, expand, with_vectors
         prints = _probes(system, "tran")
-        extra = [p for p in measure_probes(system.netlist, "tran") + expand(prints)
+        extra = [p for p in _measure_probes(system.netlist, "tran") + expand(prints)
                  if p not in unknowns]
         res = tran(system, spec, probes=unknowns + list(dict.fromkeys(extra)),
                    method=args.method)
