@@ -81,13 +81,19 @@ def _main(args) -> int:
     final_dir = args.out
     if final_dir:
         check_out_dir(final_dir)  # before parsing and computing, not after
+    import gc
+    # the netlist lives to the end: frozen, later collections need not walk it again; the
+    # collector stays off until then (re-enabled first, it walked every object parse_file
+    # made once: 0.28 s of a 100 000-card deck)
+    gc.disable()
     try:
         netlist = parse_file(args.file)
     except NetlistError as exc:
         print(exc, file=sys.stderr)
         return BAD_INPUT
-    import gc
-    gc.freeze()  # the netlist lives to the end: later collections need not walk it again
+    finally:
+        gc.freeze()
+        gc.enable()
     for w in netlist.warnings:
         print(w.format(), file=sys.stderr)
     from circuits.graph import check, relaxed_directions

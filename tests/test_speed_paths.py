@@ -4,7 +4,8 @@
   (numpy.ma it may: numpy 2.4's own ``np.unique`` imports it),
   and scipy's array-API copy of numpy still answers those names (loaded on demand);
 * tokens make their locations on demand, equal to the ones the lexer always gave;
-* the parser pauses the garbage collector and gives it back as it found it, errors too.
+* the parser pauses the garbage collector and gives it back as it found it, errors too;
+  the command keeps it off until the netlist is frozen.
 """
 from __future__ import annotations
 
@@ -70,3 +71,32 @@ def test_the_parser_gives_the_collector_back_as_it_found_it(enabled):
         assert gc.isenabled() is enabled
     finally:
         gc.enable() if was else gc.disable()
+
+
+COLLECTIONS = """
+import gc, sys
+import circuits
+from analog.cli import main
+parse, parsing, before_freeze = circuits.parse_file, [], []
+def parse_file(*args):  # collections from the call on count
+    parsing.append(True)
+    return parse(*args)
+circuits.parse_file = parse_file
+gc.callbacks.append(lambda phase, info: phase == "start" and parsing
+                    and gc.get_freeze_count() == 0 and before_freeze.append(info["generation"]))
+main([sys.argv[1], "--out", sys.argv[2]])
+print("collections before the freeze:", before_freeze)
+"""
+
+
+def test_the_command_freezes_the_netlist_before_the_collector_runs(tmp_path):
+    """No collection walks the parsed netlist (0.28 s at 100 000 cards): the collector
+    stays off from parsing until the netlist is frozen."""
+    deck = tmp_path / "ladder.cir"
+    deck.write_text("ladder\nV1 n0 0 dc 1\n" + "".join(
+        f"R{i} n{i} n{i + 1} 1k\nC{i} n{i + 1} 0 1n\n" for i in range(300)) + ".op\n.end\n")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    out = subprocess.run([sys.executable, "-c", COLLECTIONS, str(deck), str(tmp_path / "o")],
+                         capture_output=True, text=True, env=env, cwd=tmp_path, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "collections before the freeze: []"
