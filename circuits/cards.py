@@ -14,7 +14,7 @@ from typing import Callable, Mapping
 
 from . import elements as el
 from . import funcs, multiplier
-from .construct import construct
+from .construct import construct, maker
 from .errors import CircuitError, DiagnosticSink, SourceLoc
 from .expr import PI_WARNING, ExprError, evaluate, parse_expr, render_expr, uses_constant
 from .lexer import Token
@@ -129,6 +129,9 @@ def key_values(tokens: list[Token], scope: Scope, what: str) -> dict[str, tuple[
 # --------------------------------------------------------------------------- elements
 #: Node fields of each element letter that may be grouped in parentheses.
 _NODE_COUNT = {"r": 2, "l": 2, "c": 2, "e": 4, "g": 4, "f": 2, "h": 2, "t": 4}
+#: R, L and C cards without instance parameters, the common card: its builder
+_PLAIN_RLC = {k: maker(el.KINDS[k], "name", "loc", "scope", "nodes", "value", "expr")
+              for k in "rlc"}
 #: what a message calls the value of an R, L or C card
 _VALUE_WHAT = {"r": "resistor value", "l": "inductor value", "c": "capacitor value"}
 
@@ -202,8 +205,7 @@ def _build_element(tokens: list[Token], name: str,
             if len(tokens) == 4:  # the common card, no instance parameters: nothing to check
                 if letter == "r" and value == 0:
                     scope.fail(tokens[3].loc, "zero resistance: use a 0 V source for a short")
-                return construct(cls, name=name, loc=loc, scope=path, nodes=nodes,
-                                 value=value, expr=expr)
+                return _PLAIN_RLC[letter](name, loc, path, nodes, value, expr)
             extra = key_values(tokens[4:], scope, tokens[0].text)
             allowed = set(cls.options)  # instance parameters of each kind
             for key, (_, _, tok) in extra.items():

@@ -285,8 +285,11 @@ def _lex_lines(lines: list[str], path: str, first_line: int, base: str, stack: l
         if in_control is None and _COMMON_CARD.match(raw):
             # an element card of words only (`R12 n11 n12 10`): none of the checks below
             # can apply, and tokenize_line would take its words-only branch
-            cards.append(list(map(_make_token, zip(raw.split(), repeat("word"), repeat(loc),
-                                                   count(-1, -1)))))
+            tokens = list(map(_make_token, zip(raw.split(), repeat("word"), repeat(loc),
+                                               count(-1, -1))))
+            if raw[0] == tokens[0][0][0]:  # the name's column, asked of every card: 1
+                tokens[0] = _make_token((tokens[0][0], "word", loc, 1))
+            cards.append(tokens)
             continue
         stripped = raw.strip()
         low = stripped.lower() if in_control is not None or stripped[:1] == "." else ""

@@ -89,6 +89,11 @@ def parse_string(text: str, path: str = "<string>",
         return _build(lex_text(text, path, sink), path, sink, params)
 
 
+def same(name: str) -> str:
+    """The node and element names of the top level: as they are."""
+    return name
+
+
 def node_name(tok: Token, sink: DiagnosticSink) -> str:
     if tok.kind != "word":
         sink.error(tok.loc, f"expected a node name, got '{tok.text}'")
@@ -228,8 +233,9 @@ class _Builder:
         mapper = self.mappers.get(id(nodes))
         if mapper is None or mapper[0] is not nodes:  # one per node map, not one per card
             sink = self.sink
-            mapper = self.mappers[id(nodes)] = (nodes, lambda ts: tuple(
-                [nodes(node_name(t, sink)) for t in ts]))
+            mapper = self.mappers[id(nodes)] = (nodes, (lambda ts: tuple(
+                [node_name(t, sink) for t in ts])) if nodes is same else (lambda ts: tuple(
+                    [nodes(node_name(t, sink)) for t in ts])))
         map_nodes = mapper[1]
         name = rename(toks[0].text)
         loc = card.loc
@@ -460,7 +466,7 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
         if card.head == ".global":
             b.globals.update(t.lower for t in card.tokens[1:] if t.kind == "word")
     for card in top:
-        b.card(card, "", lambda n: n, lambda n: n, table, ())
+        b.card(card, "", same, same, table, ())
     elements = cross_check(b.elements, sink, b.tokens)
     analyses = tuple(s for h, s in b.directives
                      if h in (".ac", ".tran", ".noise", ".op", ".pz", ".sens", ".sp", ".dc", ".tf"))

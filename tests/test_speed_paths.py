@@ -100,3 +100,38 @@ def test_the_command_freezes_the_netlist_before_the_collector_runs(tmp_path):
                          capture_output=True, text=True, env=env, cwd=tmp_path, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().splitlines()[-1] == "collections before the freeze: []"
+
+
+def test_words_only_cards_locate_every_token_as_the_regex_lexer():
+    """The str.split fast path's lazily counted columns: blanks, tabs, a form feed (both
+    str.split and the regex's \\s take it as a blank) and a trailing comment."""
+    import re
+    lines = ["  R1\tn1   n2 10 ; x", "C1 a b 1 $ c", "\fL1  a\t\tb 1m", "V1 a 0 5"]
+    src = lex_text("t\n" + "\n".join(lines) + "\n", "deck.cir", DiagnosticSink())
+    for card, line in zip(src.cards, lines):
+        body = re.split(r";|\s\$\s", line)[0]
+        want = [(m[0], m.start() + 1) for m in re.finditer(r"\S+", body)]
+        assert [(t.text, t.loc.col) for t in card.tokens] == want
+        assert card.loc == SourceLoc("deck.cir", card.loc.line, want[0][1], line)
+
+
+def test_elements_built_without_init_equal_the_dataclass_ones():
+    import dataclasses
+    import pickle
+
+    from circuits import elements as el
+    from circuits.construct import construct, maker
+    loc = SourceLoc("deck.cir", 2, 1, "R1 a b 10")
+    fast = maker(el.Resistor, "name", "loc", "scope", "nodes", "value", "expr")(
+        "R1", loc, "", ("a", "b"), 10.0, None)
+    slow = el.Resistor(name="R1", nodes=("a", "b"), loc=loc, value=10.0)
+    for e in (fast, construct(el.Resistor, name="R1", nodes=("a", "b"), loc=loc, value=10.0)):
+        assert e == slow and repr(e) == repr(slow) and hash(e) == hash(slow)
+        assert e.m == 1.0 and e.loc is loc and pickle.loads(pickle.dumps(e)) == slow
+        assert dataclasses.replace(e, m=2.0) == dataclasses.replace(slow, m=2.0)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            e.value = 1.0
+    with pytest.raises(TypeError, match="nodes"):
+        construct(el.Resistor, name="R1")
+    with pytest.raises(TypeError, match="bogus"):
+        maker(el.Resistor, "name", "nodes", "bogus")("R1", (), 1)
