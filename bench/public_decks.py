@@ -1,0 +1,310 @@
+"""Public linear decks nobody here wrote, run by ngspice 39 and by ``python -m analog``.
+
+The decks are not in this repository: ``bench/public_decks.toml`` names each one by
+repository, commit and path, and this script reads it from the local mirror that the
+``fetch`` tool made (``/work/.mirror/<owner>+<name>/repo``, or ``$MIRRORS``) with
+``git --git-dir … show COMMIT:PATH``.  Each deck is written to a temporary directory and run
+as it is, in two fresh processes:
+
+* ``ngspice -b -r deck.raw deck`` (through :func:`analog.ngspice.run`); it *ran* when it
+  exited cleanly and wrote at least one plot;
+* ``python -m analog deck --format raw -o DIR`` (every node voltage and branch current).
+
+Every vector both rawfiles hold (same plot kind, in order) is compared relative to the
+ngspice vector's range (its peak-to-peak, or its largest magnitude when that is larger, so
+a constant is compared relative to itself): at most 1e-3 for a transient, whose ngspice
+points are the integrator's own (it is interpolated linearly onto our output times), 1e-6
+for every other analysis.  Prints one row per deck — deck, ngspice ran?, ours ran?, agree?,
+reason — and the percentage "agree / ngspice ran"; ``--markdown FILE`` also writes the
+table.  Run: ``python bench/public_decks.py [-k SUBSTRING] [--markdown docs/…]``.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from _common import ROOT
+
+from analog.ngspice import find_ngspice
+from analog.rawfile import RawfileError, read_raw
+
+MANIFEST = Path(__file__).with_name("public_decks.toml")
+MIRRORS = Path(os.environ.get("MIRRORS", "/work/.mirror"))
+#: Tolerance relative to a vector's range: a transient's ngspice points are its own
+#: adaptive steps (interpolated here), every other analysis is solved at the same points.
+TOL = {"tran": 1e-3}
+TOL_DEFAULT = 1e-6
+TIMEOUT = 120.0  # [s] per deck and program
+#: Plots whose vectors are not node voltages or branch currents of one analysis point set
+#: (ngspice's integrated noise, its pole/zero and sensitivity listings) are not compared.
+SKIP_KINDS = {"noise_total", "sens"}
+#: ngspice lines that mean its run failed; a deck's ``.control`` plot command that cannot
+#: open a window in batch mode ("display type PrinterOnly") does not count: the analyses ran.
+NG_FAILURE = re.compile(r"^\s*error\b(?!.*(PrinterOnly|viewport))|singular matrix|circuit not "
+                        r"parsed|simulation\(s\) aborted|timestep too small",
+                        re.IGNORECASE | re.MULTILINE)
+
+#: The first error line of ours → its cause (a card, form or element), in this order.
+CAUSES = (
+    (r"'\.dc'|\.dc\b", ".dc (planned: dc)"),
+    (r"'\.tf'", ".tf (planned: dc)"),
+    (r"'\.temp'|option temp|tnom", ".temp / temp options (planned: dc)"),
+    (r"\.meas", ".meas (planned: meas)"),
+    (r"'\.four'", ".four (planned: meas)"),
+    (r"'\.ic'", ".ic (planned: cards)"),
+    (r"'\.nodeset'", ".nodeset (planned: cards)"),
+    (r"'\.func'", ".func (planned: cards)"),
+    (r"'\.lib'|\.endl", ".lib sections (planned: cards)"),
+    (r"'\.csparam'", ".csparam (planned: cards)"),
+    (r"ground cannot be a port|'gnd'", "GND as a port (planned: cards)"),
+    (r"parameter 'm'|m=", "M= multiplier (planned: cards)"),
+    (r"only the linear form", "E/G VALUE/POLY, F/H POLY (planned: elem)"),
+    (r"'t\w*' \(transmission line\)", "T line (planned: elem)"),
+    (r"SFFM|\bAM\b", "SFFM/AM source"),
+    (r"TRNOISE|TRRANDOM", "TRNOISE/TRRANDOM form"),
+    (r"expected an output like", ".print expression output (planned: meas)"),
+    (r"unsupported element", "nonlinear element"),
+    (r"\.model", ".model"),
+    (r"unsupported card", "unsupported card"),
+    (r"singular", "singular circuit"),
+)
+
+
+@dataclass(frozen=True)
+class Deck:
+    """One manifest entry: where the deck lives, and why it was chosen."""
+
+    repo: str
+    commit: str
+    path: str
+    note: str = ""
+
+    @property
+    def name(self) -> str:
+        return f"{self.repo.split('/')[-1]}:{self.path}"
+
+    def text(self) -> bytes:
+        """The deck's bytes at its commit, from the local mirror."""
+        git_dir = MIRRORS / self.repo.replace("/", "+") / "repo"
+        return subprocess.run(["git", "--git-dir", str(git_dir), "show",
+                               f"{self.commit}:{self.path}"], check=True,
+                              capture_output=True).stdout
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One deck's row of the table."""
+
+    deck: Deck
+    ngspice_ran: bool
+    ours_ran: bool
+    agree: bool
+    reason: str
+    worst: float | None = None  # largest relative difference over the common vectors
+
+
+def load_manifest(path: Path = MANIFEST) -> list[Deck]:
+    """Every ``[[deck]]`` of the manifest, in order."""
+    with open(path, "rb") as fh:
+        data = tomllib.load(fh)
+    return [Deck(d["repo"], d["commit"], d["path"], d.get("note", "")) for d in data["deck"]]
+
+
+def cause_of(message: str) -> str:
+    """The cause a refusal message names (see :data:`CAUSES`), else the message itself."""
+    for pattern, cause in CAUSES:
+        if re.search(pattern, message, re.IGNORECASE):
+            return cause
+    return message.strip()[:90]
+
+
+def _scale_range(ref: np.ndarray) -> float:
+    mag = float(np.max(np.abs(ref))) if ref.size else 0.0
+    spread = float(np.ptp(ref.real) + (np.ptp(ref.imag) if np.iscomplexobj(ref) else 0.0))
+    return max(mag, spread)
+
+
+def _tran_error(ng, us, name: str) -> float:
+    """Largest difference of a transient vector relative to ngspice's range.
+
+    The two runs sample the waveform at different times (ngspice at its own steps, which
+    need not include a source's corners; ours at the output grid), so each trace is
+    interpolated onto the other's times by a monotone cubic (PCHIP: third order where the
+    waveform is smooth, no overshoot at a corner) and the smaller of the two differences
+    is taken — agreement in either direction means both sample one waveform."""
+    from scipy.interpolate import PchipInterpolator
+    t_ng, y_ng = _distinct(ng["time"].real, ng[name].real)
+    t_us, y_us = _distinct(us["time"].real, us[name].real)
+    scale = _scale_range(y_ng)
+    errs = []
+    for (ta, ya), (tb, yb) in (((t_ng, y_ng), (t_us, y_us)), ((t_us, y_us), (t_ng, y_ng))):
+        inside = (tb >= ta[0]) & (tb <= ta[-1])
+        if len(ta) < 2 or not inside.any():
+            continue
+        errs.append(float(np.max(np.abs(PchipInterpolator(ta, ya)(tb[inside]) - yb[inside]))))
+    if not errs:
+        return np.inf
+    err = min(errs)
+    return err / scale if scale > 0 else (0.0 if err == 0 else np.inf)
+
+
+def _distinct(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Drop repeated times (a breakpoint written twice), keeping the later value."""
+    keep = np.append(np.diff(t) > 0, True)
+    return t[keep], y[keep]
+
+
+def _roots_error(ref: np.ndarray, got: np.ndarray) -> float:
+    """Poles or zeros as multisets: the largest distance after sorting, relative to the
+    largest magnitude (ngspice lists them in its own order)."""
+    if ref.shape != got.shape:
+        return np.inf
+    key = lambda z: (round(z.real, 6), abs(z.imag), z.imag)  # noqa: E731
+    a = np.array(sorted(ref, key=key))
+    b = np.array(sorted(got, key=key))
+    scale = float(np.max(np.abs(a))) if a.size else 0.0
+    err = float(np.max(np.abs(a - b))) if a.size else 0.0
+    return err / scale if scale > 0 else (0.0 if err == 0 else np.inf)
+
+
+def compare(ng_plots, our_plots) -> tuple[bool, str, float | None]:
+    """Compare every common vector of the plots both runs made, kind by kind in order."""
+    worst, where, compared = 0.0, "", 0
+    by_kind: dict[str, list] = {}
+    for p in our_plots:
+        by_kind.setdefault(p.kind, []).append(p)
+    seen: dict[str, int] = {}
+    for ng in ng_plots:
+        if ng.kind in SKIP_KINDS:
+            continue
+        k = seen.get(ng.kind, 0)
+        seen[ng.kind] = k + 1
+        ours = by_kind.get(ng.kind, [])
+        if k >= len(ours):
+            return False, f"no {ng.kind} plot of ours (ngspice's {ng.name})", None
+        us = ours[k]
+        tol = TOL.get(ng.kind, TOL_DEFAULT)
+        if ng.kind == "pz":
+            groups = [(g, [n for n in ng.vectors if g in n]) for g in ("pole", "zero")]
+            for g, names in groups:
+                ref = np.array([ng.vectors[n][0] for n in names])
+                got = np.array([us.vectors[n][0] for n in us.vectors if g in n])
+                rel = _roots_error(ref, got)
+                compared += 1
+                if rel > tol:
+                    return False, f"pz {g}s: {rel:.2g} of the largest ({len(ref)} ngspice, " \
+                        f"{len(got)} ours)", rel
+                worst, where = max((worst, where), (rel, f"pz {g}s"))
+            continue
+        scale_name = "time" if ng.kind == "tran" else next(iter(ng.vectors))
+        for name, ref in ng.vectors.items():
+            if name == scale_name or name not in us.vectors:
+                continue
+            got = us.vectors[name]
+            if ng.kind == "tran":
+                rel = _tran_error(ng, us, name)
+            else:
+                if got.shape != ref.shape:
+                    return False, f"{ng.kind}: {len(got)} points, ngspice {len(ref)}", None
+                scale = _scale_range(ref)
+                err = float(np.max(np.abs(got - ref))) if got.size else 0.0
+                rel = err / scale if scale > 0 else (0.0 if err == 0 else np.inf)
+            compared += 1
+            if rel > worst:
+                worst, where = rel, f"{ng.kind} {name}"
+            if rel > tol:
+                return False, f"{ng.kind} {name}: {rel:.2g} of its range (tolerance {tol:g})", rel
+    if not compared:
+        return False, "no common vector", None
+    return True, f"{compared} vectors, worst {worst:.1g} ({where})", worst
+
+
+def run_deck(deck: Deck) -> Outcome:
+    """Run one deck with both programs and compare."""
+    with tempfile.TemporaryDirectory(prefix="public-deck-") as tmp:
+        src = Path(tmp, Path(deck.path).name)
+        src.write_bytes(deck.text())
+        ng_raw = Path(tmp, "ngspice.raw")
+        try:
+            proc = subprocess.run([find_ngspice() or "ngspice", "-b", "-r", str(ng_raw),
+                                   str(src)], cwd=tmp, capture_output=True, text=True,
+                                  errors="replace", timeout=TIMEOUT, stdin=subprocess.DEVNULL)
+        except subprocess.TimeoutExpired:
+            return Outcome(deck, False, False, False, f"ngspice: no result within {TIMEOUT:g} s")
+        bad = NG_FAILURE.search(proc.stdout + "\n" + proc.stderr)
+        if proc.returncode != 0 or bad:
+            why = bad.group(0).strip() if bad else f"exit status {proc.returncode}"
+            return Outcome(deck, False, False, False, f"ngspice: {why[:80]}")
+        try:
+            ng_plots = read_raw(ng_raw.read_bytes()) if ng_raw.exists() else []
+        except RawfileError as exc:
+            return Outcome(deck, False, False, False, f"ngspice's rawfile: {exc}")
+        if not ng_plots:
+            return Outcome(deck, False, False, False, "ngspice wrote no plot")
+        out = Path(tmp, "ours")
+        env = dict(os.environ, PYTHONPATH=str(ROOT))
+        try:
+            proc = subprocess.run([sys.executable, "-m", "analog", str(src), "--format", "raw",
+                                   "-o", str(out)], cwd=tmp, env=env, capture_output=True,
+                                  text=True, timeout=TIMEOUT)
+        except subprocess.TimeoutExpired:
+            return Outcome(deck, True, False, False, f"ours: no result within {TIMEOUT:g} s")
+        raw = out / (src.stem + ".raw")
+        if proc.returncode != 0 or not raw.exists():
+            lines = [ln for ln in proc.stderr.splitlines() if "error" in ln]
+            first = (lines[0] if lines else proc.stderr.strip().splitlines()[-1:] or ["?"])
+            first = first if isinstance(first, str) else first[0]
+            msg = first.split("error:", 1)[-1]
+            return Outcome(deck, True, False, False, f"{cause_of(msg)}: {msg.strip()[:100]}")
+        agree, why, worst = compare(ng_plots, read_raw(raw.read_bytes()))
+        return Outcome(deck, True, True, agree, why, worst)
+
+
+def table(outcomes: list[Outcome]) -> str:
+    """The markdown table of the outcomes and the percentage line."""
+    yes = {True: "yes", False: "no"}
+    rows = ["| deck | ngspice ran | ours ran | agree | reason |", "|---|---|---|---|---|"]
+    for o in outcomes:
+        rows.append(f"| `{o.deck.name}` | {yes[o.ngspice_ran]} | {yes[o.ours_ran]} | "
+                    f"{yes[o.agree]} | {o.reason.replace('|', '/')} |")
+    ran = sum(o.ngspice_ran for o in outcomes)
+    agree = sum(o.agree for o in outcomes)
+    rows.append("")
+    rows.append(f"agree / ngspice ran: {agree}/{ran} = {100 * agree / max(ran, 1):.1f} % "
+                f"({len(outcomes)} decks)")
+    return "\n".join(rows)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("-k", default="", help="only decks whose name contains this")
+    ap.add_argument("--markdown", type=Path, help="also write the table to this file")
+    args = ap.parse_args(argv)
+    decks = [d for d in load_manifest() if args.k in d.name]
+    outcomes = []
+    t0 = time.perf_counter()
+    for d in decks:
+        o = run_deck(d)
+        outcomes.append(o)
+        print(f"{d.name:<78s} ng={o.ngspice_ran:d} ours={o.ours_ran:d} agree={o.agree:d} "
+              f"{o.reason}", flush=True)
+    text = table(outcomes)
+    print()
+    print(text)
+    print(f"({time.perf_counter() - t0:.0f} s)")
+    if args.markdown:
+        args.markdown.write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
