@@ -3,7 +3,7 @@
 Handles the SPICE line rules: the first line of the top file is the title;
 ``*`` comment lines; ``;`` and ``$ `` inline comments; ``+`` continuation lines;
 ``.include`` (relative to the including file, cycle-safe); ``.control … .endc``
-blocks (skipped with a warning); everything after ``.end`` is ignored.  The top
+blocks (skipped with a warning); ``.end`` is read as a comment, as ngspice 39 does.  The top
 file's ``*@`` annotation comments are collected (:mod:`circuits.annotations`).
 """
 from __future__ import annotations
@@ -282,7 +282,9 @@ def _lex_lines(lines: list[str], path: str, first_line: int, base: str, stack: l
             broken.add(len(cards))
         head = tokens[0].lower
         if head == ".end":
-            break
+            # ngspice 39 reads on past .end (inpcom.c makes the true .end a comment and
+            # appends one at the end of the deck): cards after it are part of the circuit
+            continue
         if head in (".include", ".inc"):
             cards.extend(list(c.tokens) for c in _include(tokens, base, stack, files, sink))
             continue

@@ -127,9 +127,11 @@ def test_form_feed_does_not_shift_line_numbers():
     assert n.element("C1").loc.line == 3
 
 
-def test_end_stops_reading():
-    n = net("R1 a 0 1\n.END\nthis is not a card {{{\nR2 a 0 2\n")
-    assert [e.name for e in n.elements] == ["R1"]
+def test_end_is_read_past_as_ngspice_39_does():
+    """ngspice 39 turns the true .end into a comment and reads on (inpcom.c; checked live in
+    tests/test_conformance_decks.py): a card after it is part of the circuit."""
+    n = net("R1 a 0 1\n.END\nR2 a 0 2\n.end\n")
+    assert [e.name for e in n.elements] == ["R1", "R2"]
 
 
 def test_control_block_is_skipped_with_a_warning():
@@ -514,10 +516,11 @@ def test_include_cycle_is_an_error_not_a_hang(tmp_path):
     assert Path(d.loc.path).name == "b.inc"
 
 
-def test_end_in_an_included_file_ends_that_file_only(tmp_path):
+def test_end_in_an_included_file_is_read_past_too(tmp_path):
+    """As ngspice 39 (checked live: a card after an included file's .end carries current)."""
     (tmp_path / "p.inc").write_text("R1 a 0 1\n.end\nR2 a 0 2\n")
     (tmp_path / "main.net").write_text("t\n.include p.inc\nR3 a 0 3\n")
-    assert [e.name for e in parse_file(tmp_path / "main.net")] == ["R1", "R3"]
+    assert [e.name for e in parse_file(tmp_path / "main.net")] == ["R1", "R2", "R3"]
 
 
 # --------------------------------------------------------------------------- cards
