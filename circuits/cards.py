@@ -285,6 +285,15 @@ def _source_fields(tokens: list[Token], scope: Scope, base_dir: str) -> dict:
             # so the exact transient cannot represent them
             scope.fail(tok.loc, f"{tok.text.upper()} (modulated) waveforms are not supported; "
                        "use SIN, EXP, PULSE, PWL or TRNOISE")
+        elif low in ("trrandom", "external"):
+            # a random sequence has no ngspice-equal sample path, and EXTERNAL values come
+            # from a shared-library host: neither is a waveform of the netlist
+            scope.fail(tok.loc, f"{tok.text.upper()} sources are not supported; use TRNOISE "
+                       "(white noise) or PWL (a given sequence, also PWL file=<name>)")
+        elif low in ("r", "td") and out.get("waveform") is not None \
+                and type(out["waveform"]).__name__ == "Pwl":
+            scope.fail(tok.loc, f"PWL {low}= (repeat or delay the table) is not supported; "
+                       "write the repeated or shifted points out in the table")
         elif is_value_token(tok) and "dc" not in out and i == 0:
             out["dc"] = scope.value(tok, "DC value")[0]
             i += 1

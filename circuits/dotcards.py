@@ -23,6 +23,8 @@ MAX_POINTS = 10_000_000
 #: Options that must be numbers (ngspice reads them as such).
 NUMERIC_OPTIONS = ("seed", "reltol", "abstol", "vntol", "gmin", "temp", "tnom", "itl1", "itl2",
                    "itl4", "trtol", "chgtol", "pivtol", "pivrel")
+#: ngspice options that add an element at every node (they change a linear circuit's answer).
+SHUNT_OPTIONS = {"rshunt": "resistor", "cshunt": "capacitor"}
 PRINT_ANALYSES = ("ac", "tran", "noise", "op", "dc", "pz", "sens", "sp")
 _PROBE_HEADS = {f"{q}{m}": (q, m) for q in "vi" for m in ("", "m", "p", "r", "i", "db")}
 
@@ -262,6 +264,9 @@ def _options(tokens: list[Token], scope: Scope) -> tuple[tuple[str, object], ...
         tok = tokens[i]
         if tok.kind != "word":
             scope.fail(tok.loc, f"unexpected '{tok.text}' in .options")
+        if tok.lower in SHUNT_OPTIONS:
+            scope.fail(tok.loc, f"option {tok.lower} (a {SHUNT_OPTIONS[tok.lower]} from every "
+                       "node to ground) is not supported: write those elements into the netlist")
         if i + 1 < len(tokens) and tokens[i + 1].text == "=":
             if i + 2 >= len(tokens):
                 scope.fail(tokens[i + 1].loc, f"option '{tok.text}=' needs a value")
