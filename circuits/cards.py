@@ -152,6 +152,8 @@ def build_element(tokens: list[Token], name: str, nodes_of: Callable[[list[Token
     tokens = _ungroup_nodes(tokens, _NODE_COUNT.get(letter, 0))
     try:
         if letter in "rlc":
+            if len(tokens) > 5 and tokens[3].lower == letter and tokens[4].text == "=":
+                tokens = tokens[:3] + tokens[5:]  # ngspice's keyword form `R1 a b r=1k`
             _need(tokens, 4, scope, "n1 n2 value")
             nodes = nodes_of(tokens[1:3])
             value, expr = scope.value(tokens[3], f"{cls.__name__.lower()} value")

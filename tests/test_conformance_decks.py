@@ -27,14 +27,17 @@ SYNTAX = """General syntax: comments, continuation, suffixes, parameters, includ
 .include sub.inc
 VIN In 0 DC 1.5 AC 1 30 ; an inline comment
 R1 in mid 2.2kOhm $ another inline comment
-C1 mid gnd 10nF
+C1 mid gnd c=10nF
 rload mid 0
 + {rbase}
 E1 e 0 mid 0 gain
 RE e 0 {half*(1+pick)}
 IB 0 mid dc 1u ac 0.5m
 X1 e out stage rs=2k
-.options abstol=1e-12 vntol=1e-6 gmin=1e-12 itl1=100 method=gear noacct
+R2 out x r=3k
+L2 x 0 l=1m
+.options abstol=1e-12 vntol=1e-6 gmin=1e-12 itl1=100 itl2=50 itl4=10 method=gear noacct
++ chgtol=1e-14 trtol=7 pivtol=1e-13 pivrel=1e-3 maxord=2 xmu=0.5
 .op
 .ac dec 5 10 1meg
 .noise v(out) VIN dec 5 10 1meg 1
@@ -161,3 +164,29 @@ def test_initial_conditions_uic_tstart_and_tmax_agree_with_ngspice(ngspice, tmp_
     for ours, theirs in (("v(a)", "v(a)"), ("i(L1)", "i(l1)"), ("v(b)", "v(b)")):
         want = np.interp(res.time[inside], ref["time"], ref[theirs])
         assert _rel(res[ours][inside], want) <= 5e-7 + 1e-6, ours
+
+
+@pytest.mark.ngspice
+def test_interp_prints_the_grid_we_write(ngspice, tmp_path):
+    """``.options interp``: ngspice interpolates its steps (≤ tmax = 2 us) linearly onto the
+    ``tstep`` grid, the grid our transient writes anyway.  Read from the table ngspice prints
+    (its 39 rawfile under interp repeats the variable list after ``Binary:``, which no reader
+    takes): 7 digits (5e-7, 5e-6 for a negative value) plus the interpolation bound above
+    and ngspice's reltol-level error."""
+    from analog.transient import tran
+    from circuits import parse_string
+
+    deck = TRAN_IC.replace("vntol=1e-12", "vntol=1e-12 interp").replace(
+        ".end", ".print tran v(a) v(b)\n.end")
+    path = tmp_path / "interp.cir"
+    path.write_text(deck)
+    printed = subprocess.run([ngspice, "-b", str(path)], cwd=tmp_path, capture_output=True,
+                             text=True, timeout=60).stdout
+    table = _printed_columns(printed)
+    res = tran(parse_string(deck), probes=["v(a)", "v(b)"])
+    # ngspice 39 under interp starts at tstart + tstep: tstart itself is not printed
+    np.testing.assert_allclose(table["time"], res.time[1:], rtol=5e-7, atol=0)
+    for name in ("v(a)", "v(b)"):
+        want = table[name]
+        tol = np.where(want < 0, 5e-6, 5e-7) * np.abs(want) + (5e-7 + 1e-6) * np.abs(want).max()
+        assert np.all(np.abs(res[name][1:] - want) <= tol), name
