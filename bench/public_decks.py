@@ -133,6 +133,21 @@ def _scale_range(ref: np.ndarray) -> float:
     return max(mag, spread)
 
 
+def _sampling_error(ng, us, name: str) -> float:
+    """How far apart two fair readings of ngspice's samples are at our times (its linear
+    against its monotone-cubic interpolant), relative to its range: a difference below this
+    says nothing either way."""
+    from scipy.interpolate import PchipInterpolator
+    t_ng, y_ng = _distinct(ng["time"].real, ng[name].real)
+    t_us = us["time"].real
+    t = t_us[(t_us >= t_ng[0]) & (t_us <= t_ng[-1])]
+    if len(t_ng) < 2 or not t.size:
+        return 0.0
+    gap = float(np.max(np.abs(PchipInterpolator(t_ng, y_ng)(t) - np.interp(t, t_ng, y_ng))))
+    scale = _scale_range(y_ng)
+    return gap / scale if scale > 0 else 0.0
+
+
 def _tran_error(ng, us, name: str) -> float:
     """Largest difference of a transient vector relative to ngspice's range.
 
@@ -222,6 +237,10 @@ def compare(ng_plots, our_plots) -> tuple[bool, str, float | None]:
             if rel > worst:
                 worst, where = rel, f"{ng.kind} {name}"
             if rel > tol:
+                if ng.kind == "tran" and rel <= max(tol, _sampling_error(ng, us, name)):
+                    return False, (f"tran sampling: {name} {rel:.2g} of its range, within what "
+                                   f"ngspice's own samples leave open "
+                                   f"({_sampling_error(ng, us, name):.2g})"), rel
                 return False, f"{ng.kind} {name}: {rel:.2g} of its range (tolerance {tol:g})", rel
     if not compared:
         return False, "no common vector", None

@@ -280,6 +280,10 @@ def _options(tokens: list[Token], scope: Scope) -> tuple[tuple[str, object], ...
                            f"got {value:g}")
             out.append((tok.lower, value))
             i += 3
+            # a list value (`breakpoints=1ms,2ms` of other simulators): ngspice 39 ignores an
+            # option it does not know, so the first item is kept and the rest skipped
+            while i + 1 < len(tokens) and tokens[i].text == ",":
+                i += 2
         else:
             out.append((tok.lower, True))
             i += 1

@@ -38,6 +38,8 @@ R2 out x r=3k
 L2 x 0 l=1m
 .options abstol=1e-12 vntol=1e-6 gmin=1e-12 itl1=100 itl2=50 itl4=10 method=gear noacct
 + chgtol=1e-14 trtol=7 pivtol=1e-13 pivrel=1e-3 maxord=2 xmu=0.5
+* options ngspice does not know, one with a list value (Xyce's), are ignored by it
+.options timeint breakpoints=1m,2m
 .op
 .ac dec 5 10 1meg
 .noise v(out) VIN dec 5 10 1meg 1
