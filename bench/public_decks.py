@@ -70,7 +70,7 @@ CAUSES = (
     (r"only the linear form", "E/G VALUE/POLY, F/H POLY (planned: elem)"),
     (r"'t\w*' \(transmission line\)", "T line (planned: elem)"),
     (r"SFFM|\bAM\b", "SFFM/AM source"),
-    (r"TRNOISE|TRRANDOM", "TRNOISE/TRRANDOM form"),
+    (r"TRNOISE", "TRNOISE 1/f or RTS terms"),
     (r"expected an output like", ".print expression output (planned: meas)"),
     (r"unsupported element", "nonlinear element"),
     (r"\.model", ".model"),
@@ -121,8 +121,11 @@ def load_manifest(path: Path = MANIFEST) -> list[Deck]:
 
 def cause_of(message: str) -> str:
     """The cause a refusal message names (see :data:`CAUSES`), else the message itself."""
+    # the lists a message ends with ("(supported: …", "(expected DC, AC, …") name other
+    # constructs: only the part before them says what was refused
+    head = re.split(r" \((?:supported|expected|known)\b", message)[0]
     for pattern, cause in CAUSES:
-        if re.search(pattern, message, re.IGNORECASE):
+        if re.search(pattern, head, re.IGNORECASE):
             return cause
     return message.strip()[:90]
 
@@ -133,43 +136,36 @@ def _scale_range(ref: np.ndarray) -> float:
     return max(mag, spread)
 
 
-def _sampling_error(ng, us, name: str) -> float:
-    """How far apart two fair readings of ngspice's samples are at our times (its linear
-    against its monotone-cubic interpolant), relative to its range: a difference below this
-    says nothing either way."""
-    from scipy.interpolate import PchipInterpolator
-    t_ng, y_ng = _distinct(ng["time"].real, ng[name].real)
-    t_us = us["time"].real
-    t = t_us[(t_us >= t_ng[0]) & (t_us <= t_ng[-1])]
-    if len(t_ng) < 2 or not t.size:
-        return 0.0
-    gap = float(np.max(np.abs(PchipInterpolator(t_ng, y_ng)(t) - np.interp(t, t_ng, y_ng))))
-    scale = _scale_range(y_ng)
-    return gap / scale if scale > 0 else 0.0
-
-
-def _tran_error(ng, us, name: str) -> float:
-    """Largest difference of a transient vector relative to ngspice's range.
+def _tran_error(ng, us, name: str) -> tuple[float, float]:
+    """Largest difference of a transient vector relative to ngspice's range, and how much
+    of it sampling alone can explain.
 
     The two runs sample the waveform at different times (ngspice at its own steps, which
     need not include a source's corners; ours at the output grid), so each trace is
     interpolated onto the other's times by a monotone cubic (PCHIP: third order where the
     waveform is smooth, no overshoot at a corner) and the smaller of the two differences
-    is taken — agreement in either direction means both sample one waveform."""
+    is taken: agreement in either direction means both sample one waveform.  The second
+    number is, for a direction, how far that trace's linear and cubic readings are apart at
+    the other's times: a difference below it says nothing either way (the smallest over the
+    directions whose difference it covers, else over both)."""
     from scipy.interpolate import PchipInterpolator
     t_ng, y_ng = _distinct(ng["time"].real, ng[name].real)
     t_us, y_us = _distinct(us["time"].real, us[name].real)
-    scale = _scale_range(y_ng)
-    errs = []
+    scale = _scale_range(y_ng) or 1.0
+    found = []
     for (ta, ya), (tb, yb) in (((t_ng, y_ng), (t_us, y_us)), ((t_us, y_us), (t_ng, y_ng))):
         inside = (tb >= ta[0]) & (tb <= ta[-1])
         if len(ta) < 2 or not inside.any():
             continue
-        errs.append(float(np.max(np.abs(PchipInterpolator(ta, ya)(tb[inside]) - yb[inside]))))
-    if not errs:
-        return np.inf
-    err = min(errs)
-    return err / scale if scale > 0 else (0.0 if err == 0 else np.inf)
+        cubic = PchipInterpolator(ta, ya)(tb[inside])
+        err = float(np.max(np.abs(cubic - yb[inside]))) / scale
+        amb = float(np.max(np.abs(cubic - np.interp(tb[inside], ta, ya)))) / scale
+        found.append((err, amb))
+    if not found:
+        return np.inf, 0.0
+    err = min(e for e, _ in found)
+    covered = [a for e, a in found if e <= a]
+    return err, (min(covered) if covered else min(a for _, a in found))
 
 
 def _distinct(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -225,8 +221,9 @@ def compare(ng_plots, our_plots) -> tuple[bool, str, float | None]:
             if name == scale_name or name not in us.vectors:
                 continue
             got = us.vectors[name]
+            amb = 0.0
             if ng.kind == "tran":
-                rel = _tran_error(ng, us, name)
+                rel, amb = _tran_error(ng, us, name)
             else:
                 if got.shape != ref.shape:
                     return False, f"{ng.kind}: {len(got)} points, ngspice {len(ref)}", None
@@ -237,10 +234,9 @@ def compare(ng_plots, our_plots) -> tuple[bool, str, float | None]:
             if rel > worst:
                 worst, where = rel, f"{ng.kind} {name}"
             if rel > tol:
-                if ng.kind == "tran" and rel <= max(tol, _sampling_error(ng, us, name)):
+                if ng.kind == "tran" and rel <= amb:
                     return False, (f"tran sampling: {name} {rel:.2g} of its range, within what "
-                                   f"ngspice's own samples leave open "
-                                   f"({_sampling_error(ng, us, name):.2g})"), rel
+                                   f"the two sample sets leave open ({amb:.2g})"), rel
                 return False, f"{ng.kind} {name}: {rel:.2g} of its range (tolerance {tol:g})", rel
     if not compared:
         return False, "no common vector", None
