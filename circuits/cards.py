@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import os
 import re
-from dataclasses import dataclass
-from typing import Callable
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
 
 from . import elements as el
+from . import funcs, multiplier
 from .errors import CircuitError, DiagnosticSink, SourceLoc
-from .expr import PI_WARNING, ExprError, evaluate, parse_expr, uses_constant
+from .expr import PI_WARNING, ExprError, evaluate, parse_expr, render_expr, uses_constant
 from .lexer import Token
 from .units import FLOAT_RANGE, ValueOverflowError, ValueSyntaxError, parse_value
 
@@ -42,18 +43,25 @@ class Scope:
 
     lookup: Callable[[str, int], float]
     sink: DiagnosticSink
+    funcs: Mapping = field(default_factory=dict)  # .func definitions (circuits.funcs)
 
     def value(self, tok: Token, what: str = "value") -> tuple[float, str | None]:
-        """A number or ``{expr}`` token → (value, expression text or None)."""
+        """A number or ``{expr}`` token → (value, expression text or None).
+
+        The text of an expression that calls a ``.func`` is its expansion."""
         if tok.kind == "expr":
+            text = tok.text
             try:
                 tree = parse_expr(tok.text)
+                if self.funcs and funcs.uses(tree, self.funcs):
+                    tree = funcs.expand(tree, self.funcs)
+                    text = render_expr(tree, "ngspice")
                 value = evaluate(tree, self.lookup)
             except ExprError as exc:
                 self.fail(expr_loc(tok, exc.offset), f"in {what}: {exc}")
             if uses_constant(tree, "pi"):
                 self.sink.warning(tok.loc, PI_WARNING)
-            return value, tok.text
+            return value, text
         if tok.kind != "word":
             self.fail(tok.loc, f"expected a {what}, got '{tok.text}'")
         try:
@@ -119,7 +127,7 @@ def key_values(tokens: list[Token], scope: Scope, what: str) -> dict[str, tuple[
 
 # --------------------------------------------------------------------------- elements
 #: Node fields of each element letter that may be grouped in parentheses.
-_NODE_COUNT = {"r": 2, "l": 2, "c": 2, "e": 4, "g": 4, "f": 2, "h": 2}
+_NODE_COUNT = {"r": 2, "l": 2, "c": 2, "e": 4, "g": 4, "f": 2, "h": 2, "t": 4}
 
 
 def _ungroup_nodes(tokens: list[Token], count: int) -> list[Token]:
@@ -144,13 +152,41 @@ def _ungroup_nodes(tokens: list[Token], count: int) -> list[Token]:
 
 def build_element(tokens: list[Token], name: str, nodes_of: Callable[[list[Token]], tuple[str, ...]],
                   scope: Scope, loc: SourceLoc, path: str, rename: Callable[[str], str],
-                  base_dir: str) -> el.Element | None:
-    """Build one R L C V I E F G H K element; ``rename`` maps local element names."""
+                  base_dir: str, mult: float | None = None) -> el.Element | None:
+    """Build one R L C V I E F G H K T element; ``rename`` maps local element names.
+
+    ``mult`` is the multiplier of the enclosing top-level ``X`` instance (``None`` at
+    top level), which replaces the card's own ``m=`` (:mod:`circuits.multiplier`).
+    """
+    try:
+        tokens, m = multiplier.take(tokens, scope, mult)
+    except CardError:
+        return None
+    return multiplier.apply(_build_element(tokens, name, nodes_of, scope, loc, path, rename,
+                                           base_dir), m)
+
+
+def _build_element(tokens: list[Token], name: str,
+                   nodes_of: Callable[[list[Token]], tuple[str, ...]], scope: Scope,
+                   loc: SourceLoc, path: str, rename: Callable[[str], str],
+                   base_dir: str) -> el.Element | None:
     letter = tokens[0].lower[0]
-    cls = el.KINDS[letter]
+    cls = el.KINDS.get(letter)
     common = dict(name=name, loc=loc, scope=path)
+    if letter in "efgh":
+        from . import controlled
+        outputs = _ungroup_nodes(tokens, 2)
+        if controlled.is_linear_form(outputs):  # VALUE={...} or POLY(n)
+            try:
+                return controlled.build(outputs, name, nodes_of, scope, loc, path, rename,
+                                        expr_loc)
+            except CardError:
+                return None
     tokens = _ungroup_nodes(tokens, _NODE_COUNT.get(letter, 0))
     try:
+        if letter == "t":
+            from . import tline
+            return tline.build(tokens, name, nodes_of, scope, loc, path)
         if letter in "rlc":
             if len(tokens) > 5 and tokens[3].lower == letter and tokens[4].text == "=":
                 tokens = tokens[:3] + tokens[5:]  # ngspice's keyword form `R1 a b r=1k`
@@ -158,7 +194,7 @@ def build_element(tokens: list[Token], name: str, nodes_of: Callable[[list[Token
             nodes = nodes_of(tokens[1:3])
             value, expr = scope.value(tokens[3], f"{cls.__name__.lower()} value")
             extra = key_values(tokens[4:], scope, tokens[0].text)
-            allowed = {"ic"} if letter in "lc" else set(el.Resistor.options)
+            allowed = set(cls.options)  # instance parameters of each kind
             for key, (_, _, tok) in extra.items():
                 if key not in allowed:
                     scope.fail(tok.loc, f"unsupported parameter '{key}' for {tokens[0].text}"
@@ -188,14 +224,16 @@ def build_element(tokens: list[Token], name: str, nodes_of: Callable[[list[Token
             _need(tokens, 6, scope, "n+ n- nc+ nc- gain")
             if len(tokens) > 6:
                 scope.fail(tokens[6].loc, f"unexpected '{tokens[6].text}': only the linear form "
-                           f"'{tokens[0].text} n+ n- nc+ nc- gain' is supported")
+                           f"'{tokens[0].text} n+ n- nc+ nc- gain' is supported (or "
+                           "VALUE={linear expression}, POLY(n))")
             value, expr = scope.value(tokens[5], "gain")
             return cls(**common, nodes=nodes_of(tokens[1:5]), value=value, expr=expr)
         if letter in "fh":
             _need(tokens, 5, scope, "n+ n- Vcontrol gain")
             if len(tokens) > 5:
                 scope.fail(tokens[5].loc, f"unexpected '{tokens[5].text}': only the linear form "
-                           f"'{tokens[0].text} n+ n- Vcontrol gain' is supported")
+                           f"'{tokens[0].text} n+ n- Vcontrol gain' is supported (or "
+                           "POLY(n) Vcontrols... p0 p1..pn)")
             value, expr = scope.value(tokens[4], "gain")
             control = rename(scope.name(tokens[3], "the controlling voltage source"))
             return cls(**common, nodes=nodes_of(tokens[1:3]), control=control,

@@ -22,10 +22,11 @@ SWEEPS = ("dec", "oct", "lin")
 MAX_POINTS = 10_000_000
 #: Options that must be numbers (ngspice reads them as such).
 NUMERIC_OPTIONS = ("seed", "reltol", "abstol", "vntol", "gmin", "temp", "tnom", "itl1", "itl2",
-                   "itl4", "trtol", "chgtol", "pivtol", "pivrel")
+                   "itl4", "trtol", "chgtol", "pivtol", "pivrel", "nfreqs", "fourgridsize",
+                   "polydegree")
 #: ngspice options that add an element at every node (they change a linear circuit's answer).
 SHUNT_OPTIONS = {"rshunt": "resistor", "cshunt": "capacitor"}
-PRINT_ANALYSES = ("ac", "tran", "noise", "op", "dc", "pz", "sens", "sp")
+PRINT_ANALYSES = ("ac", "tran", "noise", "op", "dc", "pz", "sens", "sp", "tf")
 _PROBE_HEADS = {f"{q}{m}": (q, m) for q in "vi" for m in ("", "m", "p", "r", "i", "db")}
 
 
@@ -49,10 +50,17 @@ def build_directive(tokens: list[Token], scope: Scope):
             return _sens(tokens, scope)
         if head == ".sp":
             kind, pts, f1, f2 = _sweep(tokens, 1, scope, ".sp")
-            if len(tokens) > 5:
-                scope.fail(tokens[5].loc, f"unexpected '{tokens[5].text}' after the .sp sweep "
-                           "(the noise option of .sp is not supported)")
-            return SpSpec(kind, pts, f1, f2, loc=tokens[0].loc)
+            noise = False
+            if len(tokens) > 5:  # ngspice 39's donoise flag (analog.spnoise)
+                flag = scope.value(tokens[5], ".sp noise flag")[0]
+                if flag not in (0.0, 1.0):
+                    scope.fail(tokens[5].loc, f".sp noise flag must be 0 or 1, got {flag:g} "
+                               "(write .sp dec|oct|lin N fstart fstop [1])")
+                noise = flag == 1.0
+            if len(tokens) > 6:
+                scope.fail(tokens[6].loc, f"unexpected '{tokens[6].text}' after the .sp noise "
+                           "flag (write .sp dec|oct|lin N fstart fstop [1])")
+            return SpSpec(kind, pts, f1, f2, noise, loc=tokens[0].loc)
         if head in (".print", ".plot"):  # .plot: a line-printer plot in ngspice, same outputs
             return _print(tokens, scope)
         if head in (".options", ".option", ".opt"):
@@ -216,7 +224,7 @@ def _print(tokens: list[Token], scope: Scope) -> PrintSpec | None:
                    f"got '{tokens[1].text}'")
     outputs: list[Probe] = []
     i = 2
-    if kind in ("pz", "sens", "sp"):
+    if kind in ("pz", "sens", "sp", "tf"):
         # every pole, zero, sensitivity or port parameter is printed and written anyway
         if not (len(tokens) == 3 and tokens[2].lower == "all"):
             scope.sink.warning(tokens[2].loc, f"{tokens[0].text} {kind}: the {kind} analysis "
@@ -231,6 +239,11 @@ def _print(tokens: list[Token], scope: Scope) -> PrintSpec | None:
             outputs += [Probe("noise", (n,)) for n in ("onoise", "inoise")
                         if Probe("noise", (n,)) not in outputs]
             i += 1
+            continue
+        expr = _expression(tokens, i, scope, kind)
+        if expr is not None:
+            outputs.append(expr[0])
+            i = expr[1]
             continue
         start = tokens[i]
         probe, i = parse_probe(tokens, i, scope)
@@ -253,8 +266,28 @@ def print_output_tokens(tokens: list[Token], scope: Scope) -> list[Token]:
         elif tokens[i].lower in ("onoise", "inoise"):
             i += 1
         else:
-            i = parse_probe(tokens, i, scope)[1]
+            from .outexpr import expression_output
+            found = expression_output(tokens, i)
+            i = found[2] if found else parse_probe(tokens, i, scope)[1]
     return out
+
+
+def _expression(tokens: list[Token], i: int, scope: Scope, kind: str):
+    """An expression output (``{…}``, ``par('…')``, ``v(a)-v(b)``) → (Probe, next index)."""
+    from .expr import ExprError
+    from .outexpr import expression_output, parse_output_expr
+    found = expression_output(tokens, i)
+    if found is None:
+        return None
+    column, text, end = found
+    if kind not in ("tran", "ac", "dc"):
+        scope.fail(tokens[i].loc, f".print {kind} '{text}': expression outputs are for "
+                   ".print tran, ac and dc (print the plain outputs here)")
+    try:
+        parse_output_expr(text, frozenset())
+    except ExprError as exc:
+        scope.fail(tokens[i].loc, f"in the .print output '{text}': {exc}")
+    return Probe("expr", (column, text)), end
 
 
 def _options(tokens: list[Token], scope: Scope) -> tuple[tuple[str, object], ...]:

@@ -112,15 +112,17 @@ def _spice_card(e: el.Element, exprs: bool) -> str:
     if isinstance(e, el.Mutual):
         return f"{e.name} {e.inductors[0]} {e.inductors[1]} {value}"
     nodes = " ".join(e.nodes)
+    if hasattr(e, "card_text"):  # VALUE/POLY sources, T lines (circuits.controlled, .tline)
+        return e.card_text(number_text)
     if isinstance(e, el.Source):
         return f"{e.name} {nodes}{_source_spec(e)}"
     if isinstance(e, (el.CCCS, el.CCVS)):
         return f"{e.name} {nodes} {e.control} {value}"
     ic = getattr(e, "ic", None)
     extra = f" ic={number_text(ic)}" if ic is not None else ""
-    if isinstance(e, el.Resistor):  # instance parameters that differ from their defaults
+    if isinstance(e, (el.Resistor, el.Capacitor, el.Inductor)):  # those not at their defaults
         defaults = {f.name: f.default for f in dc_fields(e)}
-        for key in el.Resistor.options:
+        for key in (k for k in type(e).options if k != "ic"):
             v = getattr(e, key)
             if v != defaults[key]:
                 extra += f" {key}={int(v) if isinstance(v, bool) else number_text(v)}"
@@ -146,13 +148,16 @@ def analysis_card(spec: AcSpec | TranSpec | NoiseSpec | OpSpec) -> str:
     if isinstance(spec, OpSpec):
         return ".op"
     if isinstance(spec, SpSpec):
-        return f".sp {spec.sweep} {spec.points} {number_text(spec.fstart)} {number_text(spec.fstop)}"
+        return (f".sp {spec.sweep} {spec.points} {number_text(spec.fstart)} "
+                f"{number_text(spec.fstop)}" + (" 1" if spec.noise else ""))
     if isinstance(spec, SensSpec):
         tail = (f" ac {spec.sweep} {spec.points} {number_text(spec.fstart)} "
                 f"{number_text(spec.fstop)}" if spec.sweep else "")
         return f".sens {spec.output.text}{tail}"
     if isinstance(spec, PzSpec):
         return f".pz {spec.in_p} {spec.in_n} {spec.out_p} {spec.out_n} {spec.input} {spec.which}"
+    if spec.kind in ("dc", "tf"):  # circuits.dotcards_dc
+        return spec.card()
     raise TypeError(f"not an analysis spec: {spec!r}")
 
 
@@ -168,8 +173,9 @@ def _directives(netlist: Netlist, ngspice: bool) -> list[str]:
     lines = [analysis_card(a) for a in netlist.analyses]
     prints, saved = [], {}
     for p in netlist.prints:
-        if ngspice and p.analysis in ("op", "dc"):
-            continue  # no .dc sweep here; ngspice prints the operating point by itself
+        if ngspice and (p.analysis == "op" or p.analysis == "dc" and not any(
+                a.kind == "dc" for a in netlist.analyses)):
+            continue  # ngspice prints the operating point by itself
         if ngspice and p.analysis == "noise":
             if ".print noise all" not in prints:
                 prints.append(".print noise all")  # the only form ngspice 39 -b accepts
@@ -186,6 +192,9 @@ def _directives(netlist: Netlist, ngspice: bool) -> list[str]:
         opts = [k if v is True else f"{k}={number_text(v) if isinstance(v, float) else v}"
                 for k, v in netlist.options]
         lines.append(".options " + " ".join(opts))
+    for card, values in ((".ic", netlist.ic), (".nodeset", netlist.nodeset)):
+        if values:
+            lines.append(card + " " + " ".join(f"v({n})={number_text(v)}" for n, v in values))
     return lines
 
 
@@ -233,6 +242,7 @@ def _top_cards(netlist: Netlist, exprs: bool) -> list[str]:
         if isinstance(item, Instance):
             params = ([(k, _rhs(t)) for k, t in item.param_text] if exprs
                       else [(k, number_text(v)) for k, v in item.params])
+            params += [("m", number_text(item.m))] if item.m != 1.0 else []
             cards.append(f"{item.local_name or item.name} {' '.join(item.nodes)} {item.subckt}"
                          + "".join(f" {k}={v}" for k, v in params))
         else:
