@@ -30,6 +30,14 @@ STRUCTURE_TOL = 1e-9
 COND_LIMIT = 1e12
 #: A design joins a reduction plan built on another design only below this condition number.
 JOIN_COND = 1e6
+#: A ``.dc`` sweep point solved by a low-rank update of the nominal factorisation
+#: (:mod:`analog.dc_update`) loses 1/ρ of its digits, ρ = σ_min(S)/(1 + ‖M Y_J‖): below
+#: this ρ (rounding amplified past eps/ρ ≈ 2e-10) the point gets a fresh factorisation.
+DC_UPDATE_MIN_RHO = 1e-6
+#: More changed rows and columns than this and each point is a fresh factorisation.  On
+#: 4 001 unknowns, 101 TEMP points, one BLAS thread: 16 rows 0.15 s against 1.35 s fresh,
+#: 64 rows 0.26 s / 1.17 s, 128 rows 0.81 s / 1.17 s (the s × s SVD per point grows as s³).
+DC_UPDATE_MAX_RANK = 64
 #: A DC right-hand side with |ℓᵀ b| below RELAX_TOL × ‖b‖ (‖ℓ‖ = 1) does not drive
 #: the null direction (the relaxed operating point).
 RELAX_TOL = 1e-9
@@ -103,3 +111,9 @@ SCAN_BLOCK = 4_000_000
 CSV_CHUNK = 65536
 #: Reduction plans a batch Reducer keeps across calls.
 MAX_PLANS = 16
+#: Sparse solves use LAPACK's banded LU after reverse Cuthill–McKee while the band
+#: (sub- plus super-diagonals) is at most this wide: its cost n·kl·(kl + ku) then stays
+#: below SuperLU's per-factorisation ordering and symbolic analysis (a 5 002-unknown
+#: ladder, band 2: 0.2 ms a frequency against 3.5 ms; a 20×20 grid's band, ≈ 90, is
+#: left to SuperLU).
+BAND_MAX_WIDTH = 64

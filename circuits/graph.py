@@ -31,18 +31,21 @@ columns that sum to zero), so they hold for any non-degenerate element values.
 from __future__ import annotations
 
 import os
-from typing import Iterable, Literal
-
-import networkx as nx
-from networkx.utils import UnionFind
+from typing import TYPE_CHECKING, Iterable, Literal
 
 from .directives import Analysis, TranSpec
 from .elements import GROUND, Element, Mutual
 from .errors import Diagnostic, Severity, SourceLoc
 from .netlist import Netlist
+from .topology import Graph as _Graph
+from .topology import UnionFind as _UnionFind
+from .topology import tree_path as _tree_path
+
+if TYPE_CHECKING:  # networkx is imported by to_graph and summary only (0.15 s)
+    import networkx as nx
 
 AnalysisName = Literal["op", "ac", "tran", "noise", "ngspice"]
-ANALYSES = ("op", "ac", "tran", "noise", "ngspice")
+ANALYSES = ("op", "ac", "tran", "noise", "ngspice", "dc", "tf")
 
 VOLTAGE_DEFINED = frozenset("veh")   # branch voltage set by the element
 CURRENT_DEFINED = frozenset("igf")   # branch current set by the element
@@ -78,6 +81,8 @@ def to_graph(netlist: Netlist) -> nx.MultiGraph:
         draw no current).  K couplings have no nodes; they are listed in
         ``G.graph["couplings"]`` (a tuple of :class:`~circuits.elements.Mutual`).
     """
+    import networkx as nx
+
     g = nx.MultiGraph(title=netlist.title)
     g.add_node(GROUND, ground=True)
     g.add_nodes_from(netlist.nodes, ground=False)
@@ -113,6 +118,8 @@ def summary(netlist: Netlist) -> dict:
         elements per SPICE letter (sorted); ``components``: connected parts of
         the graph of branches, the one holding ground included.
     """
+    import networkx as nx
+
     g = to_graph(netlist)
     kinds: dict[str, int] = {}
     for e in netlist.elements:
@@ -176,7 +183,8 @@ def _dc_labels(netlist: Netlist, analysis) -> list[str]:
     labels = []
     for s in specs:
         kind = s if isinstance(s, str) else s.kind
-        if kind == "op" or (isinstance(s, TranSpec) and not s.uic):
+        # .dc and .tf solve the DC circuit as .op does
+        if kind in ("op", "dc", "tf") or (isinstance(s, TranSpec) and not s.uic):
             labels.append(f".{kind}")
     return list(dict.fromkeys(labels))
 
@@ -188,8 +196,10 @@ def relaxed_directions(diagnostics: Iterable[Diagnostic]) -> list[Diagnostic]:
             and d.message.endswith((RELAXED_LOOP, RELAXED_CUTSET))]
 
 
-def _branches(g: nx.MultiGraph, drop: Iterable[str] = ()) -> nx.MultiGraph:
+def _branches(g: "nx.MultiGraph", drop: Iterable[str] = ()) -> "nx.MultiGraph":
     """View of the branch edges, all nodes kept, without the kinds in ``drop``."""
+    import networkx as nx
+
     drop = frozenset(drop)
     return nx.subgraph_view(g, filter_edge=lambda u, v, k: g.edges[u, v, k]["role"] == "branch"
                             and g.edges[u, v, k]["kind"] not in drop)
@@ -199,7 +209,8 @@ class _Context:
     """State of one :func:`check` call: the graph, element order, the findings."""
 
     def __init__(self, netlist: Netlist):
-        self.netlist, self.g = netlist, to_graph(netlist)
+        self.netlist, self.g = netlist, _Graph(netlist)
+        self.by_key = {ed.key: ed for ed in self.g.edges}
         self.order = {e.name: i for i, e in enumerate(netlist.elements)}
         self.out: list[tuple[int, Diagnostic]] = []   # (file position, diagnostic)
         self.floating: set[str] = set()
@@ -243,30 +254,29 @@ class _Context:
         return f"node {names} has" if len(ns) == 1 else f"nodes {names} have"
 
     def elements_of(self, edges: Iterable[Edge]) -> list[Element]:
-        return [self.g.edges[u, v, k]["element"] for u, v, k in edges]
+        return [self.by_key[k].element for _, _, k in edges]
 
     # -- checks
     def check_connectivity(self) -> None:
         """No ground at all, or parts with no path to ground."""
-        br = _branches(self.g)
         if not self.netlist.elements:
             return   # the parser already warns about an empty netlist
-        if br.degree(GROUND) == 0:
+        if self.g.degree(GROUND, branches=True) == 0:
             self.emit(None, "no element is connected to ground (node 0): every node "
                       "voltage is undetermined")
-            self.floating = set(self.g) - {GROUND}
+            self.floating = set(self.g.incident) - {GROUND}
             return
-        for part in sorted(nx.connected_components(br), key=lambda c: sorted(c)):
+        for part in sorted(self.g.components(), key=lambda c: sorted(c)):
             if GROUND in part:
                 continue
             self.floating |= part
-            edges = self.g.edges(part, data=True)
-            first, names = self.refs(d["element"] for _, _, d in edges if d["role"] == "branch")
+            edges = self.g.around(part)
+            first, names = self.refs(ed.element for ed in edges if ed.role == "branch")
             if first is not None:
                 self.emit(first, f"{self.nodes_phrase(part)} no connection to ground: the part "
                           f"made of {names} floats")
             else:   # only controlling pins, which draw no current: an empty KCL row
-                first, names = self.refs(d["element"] for _, _, d in edges)
+                first, names = self.refs(ed.element for ed in edges)
                 self.emit(first, f"{self.nodes_phrase(part)} no connection to ground: only "
                           f"the controlling pins of {names} touch it")
 
@@ -276,9 +286,9 @@ class _Context:
                   for c in e.controls()}
 
         def edges(kinds: Iterable[str], unsensed: bool) -> list[Edge]:
-            es = [(u, v, k) for u, v, k, d in self.g.edges(keys=True, data=True)
-                  if d["role"] == "branch" and d["kind"] in kinds
-                  and not (unsensed and k.lower() in sensed)]
+            es = [(ed.u, ed.v, ed.key) for ed in self.g.edges
+                  if ed.role == "branch" and ed.kind in kinds
+                  and not (unsensed and ed.key.lower() in sensed)]
             return sorted(es, key=lambda e: self.order[e[2]])
 
         found: set[frozenset[str]] = set()
@@ -324,16 +334,15 @@ class _Context:
         if labels:
             passes.append((f" (needed by {_join(labels)})", CURRENT_DEFINED | {"c"}))
         for dc, drop in passes:
-            rest = _branches(self.g, drop)
-            for island in sorted(nx.connected_components(rest), key=lambda c: sorted(c)):
+            for island in sorted(self.g.components(frozenset(drop)), key=lambda c: sorted(c)):
                 if GROUND in island or island & self.floating:
                     continue
                 if any(island <= r for r in reported):
                     continue
-                cut = [(u, v, k) for u, v, k, d in self.g.edges(island, keys=True, data=True)
-                       if (u in island) != (v in island)]
-                branch = [e for e in cut if self.g.edges[e]["role"] == "branch"]
-                controlled = any(self.g.edges[e]["kind"] in "gf" for e in branch)
+                cut = [(ed.u, ed.v, ed.key) for ed in self.g.around(island)
+                       if (ed.u in island) != (ed.v in island)]
+                branch = [e for e in cut if self.by_key[e[2]].role == "branch"]
+                controlled = any(self.by_key[e[2]].kind in "gf" for e in branch)
                 sensed = len(branch) < len(cut)
                 if controlled and sensed:
                     continue   # KCL rows and node columns both stay independent
@@ -357,17 +366,17 @@ class _Context:
 
     def check_pins(self) -> None:
         """Warnings: nodes with a single pin, elements shorted onto one node."""
-        for n in self.g:
+        for n in self.g.incident:
             if n != GROUND and self.g.degree(n) == 1:
-                (_, _, d), = self.g.edges(n, data=True)
-                pin = " control" if d["role"] == "control" else ""
-                self.emit(d["element"], f"node '{n}' has only one connection "
-                          f"({self.ref(d['element'])}{pin} pin)", "warning")
-        for u, v, d in self.g.edges(data=True):
-            if u == v:
-                pins = "controlling pins" if d["role"] == "control" else "pins"
-                self.emit(d["element"], f"{self.ref(d['element'])} has both {pins} on "
-                          f"node '{u}'", "warning")
+                d, = self.g.incident[n]
+                pin = " control" if d.role == "control" else ""
+                self.emit(d.element, f"node '{n}' has only one connection "
+                          f"({self.ref(d.element)}{pin} pin)", "warning")
+        for d in self.g.edges:
+            if d.u == d.v:
+                pins = "controlling pins" if d.role == "control" else "pins"
+                self.emit(d.element, f"{self.ref(d.element)} has both {pins} on "
+                          f"node '{d.u}'", "warning")
 
 
 def _cycles(seed: list[Edge], edges: list[Edge]) -> list[list[Edge]]:
@@ -376,15 +385,15 @@ def _cycles(seed: list[Edge], edges: list[Edge]) -> list[list[Edge]]:
     Union-find tracks connectivity; a spanning forest gives each cycle's path.
     Parallel edges and self-loops are cycles too.
     """
-    uf, forest = UnionFind(), nx.Graph()
+    uf, forest = _UnionFind(), {}
     cycles = []
     for i, (u, v, k) in enumerate(seed + edges):
-        if uf[u] != uf[v]:
-            uf.union(u, v)
-            forest.add_edge(u, v, key=k)
+        if uf.union(u, v):
+            forest.setdefault(u, {})[v] = k
+            forest.setdefault(v, {})[u] = k
         elif i >= len(seed):
-            path = nx.shortest_path(forest, u, v) if u != v else [u]
-            cycles.append([(a, b, forest.edges[a, b]["key"]) for a, b in zip(path, path[1:])]
+            path = _tree_path(forest, u, v) if u != v else [u]
+            cycles.append([(a, b, forest[a][b]) for a, b in zip(path, path[1:])]
                           + [(u, v, k)])
     return cycles
 
