@@ -61,45 +61,51 @@ def cross_check(elements: list[el.Element], sink: DiagnosticSink,
 _BRANCH_KINDS = (el.VoltageSource, el.VCVS, el.CCVS, el.Inductor)
 
 
+def _unreadable(probe, nodes, by_key) -> str | None:
+    """Why ngspice 39 cannot read one ``.print`` output of this circuit (None: it can)."""
+    if probe.quantity == "v":
+        missing = [n for n in probe.args if n != el.GROUND and n not in nodes]
+        return f"{probe.text}: no node '{missing[0]}' in the netlist" if missing else None
+    if probe.quantity == "expr":
+        from .outexpr import parse_output_expr
+        for _, q in parse_output_expr(probe.args[1]).vectors:
+            bad = ([n for n in q.args if n != el.GROUND and n not in nodes]
+                   if q.quantity == "v" else [] if q.quantity == "noise" or
+                   isinstance(by_key.get(q.args[0]), _BRANCH_KINDS) else [q.args[0]])
+            if bad:
+                return (f"{probe.args[1]}: no {'node' if q.quantity == 'v' else 'branch current'}"
+                        f" '{bad[0]}' in the netlist")
+    if probe.quantity == "i":
+        e = by_key.get(probe.args[0])
+        if not isinstance(e, _BRANCH_KINDS):
+            what = "no such element" if e is None else f"{e.name} has no branch current"
+            return f"{probe.text}: {what} (i() is of a V, E, H or L element)"
+    return None
+
+
 def check_outputs(elements: list[el.Element], analyses, prints: tuple[PrintSpec, ...],
                    sink: DiagnosticSink, output_locs: dict[int, list[SourceLoc]]
                    ) -> tuple[PrintSpec, ...]:
-    """Check the outputs of the .print cards; an output naming a node the circuit does not
-    have is dropped with a warning (as ngspice 39, "can't parse ...: ignored")."""
+    """Check the outputs of the .print cards; a card with an output naming a node, element
+    or branch current the circuit does not have is ignored with a warning (as ngspice 39:
+    "can't parse ...: ignored", and nothing of the line is printed)."""
     nodes = {n for e in elements for n in e.nodes}
     by_key = {e.key: e for e in elements}
     kept_prints = []
     for p in prints:
         locs = output_locs.get(id(p), [])
-        kept = []
+        why = None
         for k, probe in enumerate(p.outputs):
             loc = locs[k] if k < len(locs) else p.loc
-            kept.append(probe)
-            if probe.quantity == "v":
-                missing = [n for n in probe.args if n != el.GROUND and n not in nodes]
-                if missing:
-                    sink.warning(loc, f".print: {probe.text}: no node '{missing[0]}' in the "
-                                 "netlist; the output is dropped (as ngspice)")
-                    kept.pop()
-            elif probe.quantity == "expr":
-                from .outexpr import parse_output_expr
-                for _, q in parse_output_expr(probe.args[1]).vectors:
-                    bad = ([n for n in q.args if n != el.GROUND and n not in nodes]
-                           if q.quantity == "v" else [] if q.quantity == "noise" or
-                           isinstance(by_key.get(q.args[0]), _BRANCH_KINDS) else [q.args[0]])
-                    if bad:
-                        sink.error(loc, f".print: {probe.args[1]}: no "
-                                   f"{'node' if q.quantity == 'v' else 'branch current'} "
-                                   f"'{bad[0]}' in the netlist")
-                        break
-            elif probe.quantity == "i":
-                e = by_key.get(probe.args[0])
-                if not isinstance(e, _BRANCH_KINDS):
-                    what = "no such element" if e is None else f"{e.name} has no branch current"
-                    sink.error(loc, f".print: {probe.text}: {what} (use i() of a V, E, H or "
-                               "L element)")
-        if kept:
-            kept_prints.append(dataclasses.replace(p, outputs=tuple(kept)))
+            why = _unreadable(probe, nodes, by_key)
+            if why:
+                break
+        if why:
+            # ngspice 39 prints nothing of the line (checked live): circuits.printcheck
+            from .printcheck import unreadable
+            unreadable(sink, loc, why)
+        elif p.outputs:  # pz, sens, sp and tf cards list none: their analyses print all
+            kept_prints.append(p)
     for a in analyses:
         if isinstance(a, SpSpec):
             ports = sorted((e.portnum, e.name) for e in elements

@@ -211,6 +211,18 @@ def _noise(tokens: list[Token], scope: Scope) -> NoiseSpec:
 
 
 def _print(tokens: list[Token], scope: Scope) -> PrintSpec | None:
+    """A ``.print``/``.plot`` card; one that ngspice 39 cannot read is ignored with a
+    warning (ngspice never stops for it: :mod:`circuits.printcheck`)."""
+    mark = len(scope.sink.items)
+    try:
+        return _print_card(tokens, scope)
+    except CardError:
+        from .printcheck import ignore_card
+        ignore_card(scope.sink, mark, tokens[0].lower)
+        return None
+
+
+def _print_card(tokens: list[Token], scope: Scope) -> PrintSpec | None:
     if len(tokens) >= 2 and tokens[1].lower in _PROBE_HEADS:
         # ngspice 39 ignores a .print without its analysis ("no nodes given")
         scope.sink.warning(tokens[1].loc, f"{tokens[0].text} without an analysis type "

@@ -71,12 +71,13 @@ def test_braced_expression_and_raw(tmp_path, capsys):
     (".print tran {v(a)+*1}", "in the .print output"),
     (".print noise {onoise*2}", "expression outputs are for .print tran, ac and dc"),
 ])
-def test_print_expression_refusals(card, message):
-    from circuits import NetlistError, parse_string
-    with pytest.raises(NetlistError) as exc:
-        parse_string(f"t\nV1 a 0 1\nR1 a 0 1\n{card}\n.tran 1 2\n.end\n")
-    assert message in str(exc.value) and "<string>:5:" not in str(exc.value)
-    assert "<string>:4:" in str(exc.value)
+def test_print_expressions_ngspice_cannot_read_are_ignored(card, message):
+    """ngspice 39 warns "can't parse" and prints nothing of such a line (checked live:
+    tests/test_print_ignored.py); the card is ignored with a warning at its output."""
+    from circuits import parse_string
+    net = parse_string(f"t\nV1 a 0 1\nR1 a 0 1\n{card}\n.tran 1 2\n.end\n")
+    (w,) = [w for w in net.warnings if message in w.message]
+    assert w.loc.line == 4 and "the card is ignored" in w.message and not net.prints
 
 
 @pytest.mark.ngspice

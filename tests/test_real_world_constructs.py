@@ -165,13 +165,13 @@ C1 out 0 1u
 .end
 """)
     outputs = [p.text for spec in net.prints for p in spec.outputs]
-    assert outputs == ["vdb(out)", "v(out)"]  # the missing node is dropped
+    assert outputs == ["vdb(out)"]  # ngspice 39 prints nothing of a line with a missing node
     messages = [w.message for w in net.warnings]
     assert any(".probe is accepted and ignored" in m for m in messages)
     assert not any(".meas" in m for m in messages)  # evaluated now (tests/test_measure.py)
     assert [m.name for m in net.measures] == ["fc"]
     assert any(".print without an analysis type" in m for m in messages)
-    assert any("no node 'nowhere'" in m and "dropped" in m for m in messages)
+    assert any("no node 'nowhere'" in m and "the card is ignored" in m for m in messages)
     lines = {w.message.split()[0]: w.loc.line for w in net.warnings}
     assert lines[".probe"] == 6
 
