@@ -15,7 +15,16 @@ from typing import Callable, Mapping
 from . import elements as el
 from . import funcs, multiplier
 from .errors import CircuitError, DiagnosticSink, SourceLoc
-from .expr import PI_WARNING, ExprError, evaluate, parse_expr, render_expr, uses_constant
+from .expr import (
+    ONE_ARGUMENT_WARNING,
+    PI_WARNING,
+    ExprError,
+    evaluate,
+    one_argument_calls,
+    parse_expr,
+    render_expr,
+    uses_constant,
+)
 from .lexer import Token
 from .units import FLOAT_RANGE, ValueOverflowError, ValueSyntaxError, parse_value
 
@@ -61,6 +70,8 @@ class Scope:
                 self.fail(expr_loc(tok, exc.offset), f"in {what}: {exc}")
             if uses_constant(tree, "pi"):
                 self.sink.warning(tok.loc, PI_WARNING)
+            for f in one_argument_calls(tree):
+                self.sink.warning(tok.loc, ONE_ARGUMENT_WARNING.format(f=f))
             return value, text
         if tok.kind != "word":
             self.fail(tok.loc, f"expected a {what}, got '{tok.text}'")

@@ -71,6 +71,11 @@ class ExprError(CircuitError, ValueError):
         self.offset = offset
 
 
+class NotReal(ExprError):
+    """The value is not a real number (``log10(-1)``, ``sqrt(-4)``, ``ln(0)``): ngspice 39
+    makes it nan or ±inf and stops only where an element uses it (checked live)."""
+
+
 @dataclass(frozen=True)
 class Num:
     value: float
@@ -292,6 +297,32 @@ PI_WARNING = ("'pi' is built in here but undefined in ngspice 39 expressions: th
               "convert --to ngspice` substitute it)")
 
 
+#: ``max(x)`` and ``min(x)`` with one argument: ngspice 39's .param evaluator reads the
+#: missing second argument as 1 (checked live: max(0.25) = 1, max(7) = 7, min(0.5) = 0.5,
+#: min(2) = 1), so the same is done here, with :data:`ONE_ARGUMENT_WARNING`.
+ONE_ARGUMENT_AS_TWO = {"max": 1.0, "min": 1.0}
+ONE_ARGUMENT_WARNING = ("{f}() with one argument: ngspice 39 takes the missing second "
+                        "argument as 1 ({f}(x) = {f}(x, 1)), and so is it here; write "
+                        "{f}(x, y)")
+
+
+def one_argument_calls(node: Node) -> list[str]:
+    """Names of the functions of :data:`ONE_ARGUMENT_AS_TWO` called with one argument."""
+    found: list[str] = []
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        if isinstance(n, Call):
+            if n.func in ONE_ARGUMENT_AS_TWO and len(n.args) == 1 and n.func not in found:
+                found.append(n.func)
+            stack.extend(n.args)
+        elif isinstance(n, BinOp):
+            stack.extend((n.left, n.right))
+        elif isinstance(n, Neg):
+            stack.append(n.operand)
+    return found
+
+
 def uses_constant(node: Node, name: str = "pi") -> bool:
     """True when the tree reads the built-in constant ``name``."""
     return name in names(node, constants=True)
@@ -347,10 +378,19 @@ def _eval(node: Node, lookup: Callable[[str, int], float]) -> float:
     if isinstance(node, Neg):
         return -_eval(node.operand, lookup)
     if isinstance(node, Call):
+        if node.func in ("v", "i") and node.func not in FUNCTIONS:
+            # ngspice 39 (checked live): fatal in a .param ("Undefined parameter [v]"); on
+            # an R line it makes the element a behavioural (nonlinear) resistor
+            raise ExprError(f"{node.func}() is a circuit quantity, unknown when this value "
+                            "is computed before the analysis (ngspice 39 stops in a .param and "
+                            "makes an element with it behavioural, i.e. nonlinear); write a "
+                            "number, a .param, or a linear E/G source", node.offset)
         if node.func not in FUNCTIONS:
             known = ", ".join(sorted(FUNCTIONS))
             raise ExprError(f"unknown function '{node.func}' (known: {known})", node.offset)
         func, arity = FUNCTIONS[node.func]
+        if node.func in ONE_ARGUMENT_AS_TWO and len(node.args) == 1:
+            return func(_eval(node.args[0], lookup), ONE_ARGUMENT_AS_TWO[node.func])
         if len(node.args) != arity:
             raise ExprError(f"{node.func}() takes {arity} argument(s), got {len(node.args)}",
                             node.offset)
@@ -364,7 +404,7 @@ def _eval(node: Node, lookup: Callable[[str, int], float]) -> float:
             raise ExprError(f"{node.func}({', '.join(map(repr, args))}) overflows "
                             f"the float range ({FLOAT_RANGE})", node.offset) from None
         except ValueError:
-            raise ExprError(f"{node.func}() is undefined for {', '.join(map(repr, args))}",
+            raise NotReal(f"{node.func}() is undefined for {', '.join(map(repr, args))}",
                             node.offset) from None
         return _finite(result, node.offset)
     # Walk down the left spine of a chain (a+b+c+... leans left and may be
@@ -405,11 +445,11 @@ def _binop(node: BinOp, left: float, right: float) -> float:
 
 def _finite(x: float, offset: int) -> float:
     if isinstance(x, complex):
-        raise ExprError("result is complex, not a real number", offset)
+        raise NotReal("result is complex, not a real number", offset)
     if math.isinf(x):
         raise ExprError(f"result overflows the float range ({FLOAT_RANGE})", offset)
     if math.isnan(x):
-        raise ExprError("result is not a number (NaN)", offset)
+        raise NotReal("result is not a number (NaN)", offset)
     return float(x)
 
 

@@ -16,6 +16,7 @@ from .errors import DiagnosticSink, SourceLoc
 from .expr import (
     CONSTANTS,
     MIL_IN_EXPRESSION,
+    ONE_ARGUMENT_WARNING,
     PI_WARNING,
     BinOp,
     Call,
@@ -23,7 +24,9 @@ from .expr import (
     Name,
     Neg,
     Node,
+    NotReal,
     evaluate,
+    one_argument_calls,
     parse_expr,
     render_expr,
     uses_constant,
@@ -90,6 +93,8 @@ class ParamTable:
         self.sink = sink
         self.values: dict[str, float] = dict(fixed or {})
         self.failed: set[str] = set()
+        #: parameters whose value is not real (name -> why): only an error where used
+        self.not_real: dict[str, str] = {}
         self._parsed: dict[str, float | Node | None] = {}
         self.funcs: dict = {}  # .func definitions (circuits.funcs), set by the parser
         self.expanded: dict[str, str] = {}  # name -> its text with .func calls expanded
@@ -100,6 +105,10 @@ class ParamTable:
             self._resolve(name)
         if name in self.values:
             return self.values[name]
+        if name in self.not_real:
+            raise NotReal(f"parameter '{name}' is not a real number ({self.not_real[name]}); "
+                          "ngspice 39 stops here too ('unknown parameter (nan)'): give it a "
+                          "real value", offset)
         if name in self.failed:
             raise Reported(f"parameter '{name}' has an error", offset)
         if self.parent is not None:
@@ -137,6 +146,8 @@ class ParamTable:
             return None
         if uses_constant(tree, "pi"):
             self.sink.warning(d.loc, PI_WARNING)
+        for f in one_argument_calls(tree):
+            self.sink.warning(d.loc, f"parameter '{name}': " + ONE_ARGUMENT_WARNING.format(f=f))
         return tree
 
     def _resolve(self, root: str) -> None:
@@ -166,6 +177,17 @@ class ParamTable:
                     continue
                 try:
                     tree = evaluate(tree, self.lookup)
+                except NotReal as exc:
+                    # ngspice 39 makes it nan (log10(-1)) or -inf (log10(0)) and stops
+                    # only at an element that uses it (checked live)
+                    why = str(exc).split("; ngspice", 1)[0]
+                    self.not_real[name] = why
+                    self.sink.warning(self.defs[name].loc_at(exc.offset),
+                                      f"parameter '{name}': {why}: not a real number, as "
+                                      "in ngspice 39, which stops only where an element "
+                                      "uses it")
+                    self.failed.add(name)
+                    continue
                 except ExprError as exc:
                     if not isinstance(exc, Reported):
                         self.sink.error(self.defs[name].loc_at(exc.offset),

@@ -159,7 +159,9 @@ def _define(head: Card, body: list[Card], subckts: dict[str, SubcktDef], sink: D
         except CardError:
             return
         if ports[-1] in ports[:-1]:
-            sink.error(t.loc, f".subckt {name}: port '{t.text}' is listed twice")
+            sink.warning(t.loc, f".subckt {name}: port '{t.text}' is listed twice: as in "
+                         "ngspice 39 it is the node of its first listing, and the node an "
+                         "instance gives the second is not connected (give each its own name)")
     if el.GROUND in ports:
         # ngspice 39 (checked live): 'gnd' and '0' are the global ground everywhere, a
         # port so named too, and the node an instance connects there is left unconnected
@@ -365,9 +367,15 @@ class _Builder:
                     m_tok = rest[j]
                     j += 3
                     continue
-                if pname not in declared:
-                    scope.fail(rest[j].loc, f"subcircuit '{sub.name}' has no parameter '{pname}'"
-                               f" (declared: {', '.join(sorted(declared)) or 'none'})")
+                if pname not in declared:  # ngspice 39 (live): fatal ("Mismatch: 0 formal but
+                    # N actual params") if none is declared, else the name is ignored
+                    msg = (f"subcircuit '{sub.name}' has no parameter '{pname}' (declared: "
+                           f"{', '.join(sorted(declared)) or 'none'})")
+                    if not declared:
+                        scope.fail(rest[j].loc, f"{msg}: remove it or declare it on .subckt")
+                    self.sink.warning(rest[j].loc, f"{msg}; ignored, as in ngspice 39")
+                    j += 3
+                    continue
                 given[pname] = scope.value(rest[j + 2], f"parameter '{pname}'")[0]
                 given_text.append((pname, rest[j + 2].text))
                 j += 3
@@ -392,7 +400,9 @@ class _Builder:
             self.sink.error(toks[0].loc, f"{local}: {exc}")
             return
         table.resolve_all()
-        port_map = dict(zip(sub.ports, actual))
+        # a port listed twice is the node its first listing connects (ngspice 39, checked
+        # live): the node at the second listing is not connected to the subcircuit
+        port_map = dict(reversed(list(zip(sub.ports, actual))))
 
         def sub_nodes(n: str) -> str:
             if n == el.GROUND or (n in self.globals and n not in port_map):
@@ -477,7 +487,8 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     # a subcircuit's definition is re-evaluated for each instance: say each thing once
     sink.items[:] = dict.fromkeys(sink.items)
     sink.raise_if_errors()
-    params = tuple(Param(n, table.values[n], repr(fixed[n]) if n in fixed
+    # a parameter that is not real (table.not_real) is nan, as in ngspice 39
+    params = tuple(Param(n, table.values.get(n, float("nan")), repr(fixed[n]) if n in fixed
                          else table.expanded.get(n, d.text), d.loc)
                    for n, d in table.defs.items())
     return Netlist(title=title, elements=tuple(elements), instances=tuple(b.instances),

@@ -78,9 +78,10 @@ def test_every_function_is_tested_for_its_arity():
 
 
 @pytest.mark.parametrize("text, offset", [
-    ("sqrt(1, 2)", 0), ("1 + pow(2)", 4), ("2*min(1)", 2), ("max(1,2,3)", 0),
+    ("sqrt(1, 2)", 0), ("1 + pow(2)", 4), ("2*min(1,2,3)", 2), ("max(1,2,3)", 0),
 ])
 def test_arity_errors_point_at_the_function(text, offset):
+    # (one-argument min/max is ngspice's max(x, 1): tests/test_print_ignored.py)
     with pytest.raises(ExprError, match="argument") as info:
         ev(text)
     assert info.value.offset == offset

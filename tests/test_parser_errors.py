@@ -133,21 +133,12 @@ CASES = [
     ("«.noise v(a) Vq dec 10 1 2\nR1 a 0 1", r"input source 'Vq' is not an independent"),
     ("«.noise v(zz) V1 dec 1 1 2\nV1 a 0 1", r"\.noise: no node 'zz'"),
     ("«.noise", r"\.noise needs"),
-    (".print tran «vdb(a)\nR1 a 0 1", r"vdb\(a\): magnitude/phase modifiers are for \.print ac"),
-    (".print ac v(a) «i(R1)\nR1 a 0 1", r"i\(r1\): R1 has no branch current"),
-    (".print ac «i(Vq)\nR1 a 0 1", r"i\(vq\): no such element"),
-    (".print «foo v(a)", r"\.print analysis must be one of ac, tran, noise, op, dc"),
-    ("«.print ac", r"\.print needs an analysis type and at least one output"),
-    (".print ac «v(a", r"'v\(' is not closed"),
-    (".print ac «v()", r"v\(\) takes one or two nodes"),
-    (".print ac «i(a,b)", r"i\(\) takes one element"),
-    (".print ac «q(a)", r"expected an output like v\(node\)"),
+    # .print cards ngspice 39 cannot read are ignored with a warning: tests/test_print_ignored.py
     (".op «1", r"\.op takes no arguments"),
     (".options «(", r"unexpected '\(' in \.options"),
     (".options a«=", r"option 'a=' needs a value"),
     # subcircuits
     ("«.ends", r"\.ends without \.subckt"),
-    (".subckt s a «a\nR1 a 0 1\n.ends", r"port 'a' is listed twice"),
     ("«.subckt s a b\nR1 a b 1", r"\.subckt 's' is not closed by \.ends"),
     ("«.subckt\n.ends", r"\.subckt needs a name"),
     (".subckt s a b\n«X1 a b s\n.ends\nX1 n 0 s", r"recursive subcircuit: s -> s"),
@@ -159,8 +150,8 @@ CASES = [
     ("X1 a b «nosub", r"unknown subcircuit 'nosub' \(known: none defined\)"),
     ("X1 a b «nosub\n.subckt s1 a b\n.ends", r"unknown subcircuit 'nosub' \(known: s1\)"),
     ("«X1", r"expected X<name> nodes"),
-    (".subckt s a b r=1\nR1 a b {r}\n.ends\nX1 n 0 s «q=2",
-     r"subcircuit 's' has no parameter 'q' \(declared: r\)"),
+    (".subckt s a b\nR1 a b 1\n.ends\nX1 n 0 s «q=2",
+     r"subcircuit 's' has no parameter 'q' \(declared: none\): remove it or declare it"),
     (".subckt s a b r=1\nR1 a b {r}\n.ends\nX1 n 0 s r={1«/0}", r"in parameter 'r': division by zero"),
     (".subckt s a b r={1«/0}\nR1 a b {r}\n.ends\nX1 n 0 s", r"parameter 'r': division by zero",
      True),
@@ -233,7 +224,7 @@ def test_netlist_error_is_a_value_error():
 
 def test_several_errors_in_one_file_are_all_reported_in_line_order():
     text = ("t\n"
-            ".print ac i(nowhere)\n"   # 2: checked last, reported in order
+            ".pz zz 0 a 0 vol pz\n"    # 2: checked last, reported in order
             "R1 a b xyz\n"             # 3
             "Q1 c b e mod\n"           # 4
             ".param p={1/0}\n"         # 5
@@ -243,7 +234,7 @@ def test_several_errors_in_one_file_are_all_reported_in_line_order():
             ".bogus\n")                # 9
     diags = errors_of(text)
     assert [d.loc.line for d in diags] == [2, 3, 4, 5, 7, 8, 9]
-    assert [d.loc.col for d in diags] == [11, 8, 1, 12, 9, 7, 1]
+    assert [d.loc.col for d in diags] == [1, 8, 1, 12, 9, 7, 1]
     message = str(NetlistError(diags))
     assert message.count("error:") == 7
 
