@@ -1,12 +1,12 @@
-"""Independent-source values over time: DC, SIN, EXP, PULSE, PWL and seeded TRNOISE.
+"""Independent-source values over time: DC, SIN, EXP, PULSE, PWL, SFFM, AM and seeded TRNOISE.
 
 Waveform semantics follow ngspice 39 (defaults resolved against the
 transient's ``tstep``/``tstop``).  Noise comes from an explicit
 ``numpy.random.Generator``.
 
 For the exact transient every waveform is split into a part that is linear
-between breakpoints (PULSE, PWL, TRNOISE, constants) and, for SIN and EXP, a
-sum of complex exponentials ``Σ c·e^{σ(t − t₀)}`` per piece between
+between breakpoints (PULSE, PWL, TRNOISE, constants) and, for SIN, EXP, SFFM and AM,
+a sum of complex exponentials ``Σ c·e^{σ(t − t₀)}`` per piece between
 breakpoints (:func:`exponential_pieces`), which the integrator takes in closed
 form.
 """
@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from circuits.elements import Exp, Pulse, Pwl, Sin, Source, TrNoise
+from circuits.sourcewaves import Am, Sffm, modulated_values, pwl_values
 
 from .defaults import JUMP_GAP, JUMP_SIZE
 
@@ -58,7 +59,9 @@ def source_values(src: Source, t: np.ndarray, tstep: float, tstop: float,
     if isinstance(w, Pulse):
         return _pulse(w, t, tstep, tstop)
     if isinstance(w, Pwl):
-        return np.interp(t, w.times, w.values)
+        return pwl_values(w, t)
+    if isinstance(w, (Sffm, Am)):
+        return modulated_values(w, t, tstop)
     if isinstance(w, TrNoise):
         return trnoise(w, t, rng)
     raise TypeError(f"unknown waveform {w!r}")  # pragma: no cover
@@ -173,6 +176,8 @@ def exponential_pieces(src: Source, tstep: float, tstop: float) -> tuple[float, 
         sigma = complex(-w.theta, 2 * math.pi * sin_freq(w, tstop))
         return w.vo, (Piece(-math.inf, w.td, (complex(before),), (0j,)),
                       Piece(w.td, math.inf, (c / 2, c.conjugate() / 2), (sigma, sigma.conjugate())))
+    if isinstance(w, (Sffm, Am)):
+        return modulated_pieces(w, tstep, tstop)
     if isinstance(w, Exp):
         td1, tau1, td2, tau2 = exp_times(w, tstep)
         dv = w.v2 - w.v1
@@ -191,16 +196,18 @@ def exponential_pieces(src: Source, tstep: float, tstop: float) -> tuple[float, 
 
 def breakpoints(src: Source, tstep: float, tstop: float) -> np.ndarray:
     """Times [s] in [0, tstop] where the waveform's slope jumps (PULSE corners,
-    PWL points, TRNOISE sample times) or its exponential form changes (SIN's
-    delay, EXP's two edges)."""
+    PWL points, TRNOISE sample times) or its exponential form changes (SIN's and
+    AM's delay, EXP's two edges)."""
     w = src.waveform
     if isinstance(w, Sin):
         return np.array([w.td]) if 0 < w.td < tstop else np.zeros(0)
     if isinstance(w, Exp):
         td1, _, td2, _ = exp_times(w, tstep)
         return np.array([b for b in (td1, max(td1, td2)) if 0 < b < tstop])
+    if isinstance(w, Am):
+        return np.array([b for b in {w.td, am_start(w, tstep, tstop)} if 0 < b < tstop])
     if isinstance(w, Pwl):
-        return np.asarray(w.times)
+        return pwl_breakpoints(w, tstep, tstop)
     if isinstance(w, TrNoise):
         return w.nt * np.arange(int(np.floor(tstop / w.nt)) + 1)
     if isinstance(w, Pulse):
@@ -291,3 +298,85 @@ def linear_part(src: Source, t: np.ndarray, tstep: float, tstop: float,
     if split is None:
         return source_values(src, t, tstep, tstop, rng)
     return np.full(np.shape(t), split[0], dtype=float)
+
+
+def _sines(terms, offset: float, start: float, before: Piece | None) -> tuple[float, tuple[Piece, ...]]:
+    """``offset + Σ A·sin(ω·(t − start) + θ)`` over ``(A, ω, θ)`` from ``start`` on, as
+    pieces: ``A·sin(x) = Re(c·e^{jx})`` with ``c = −j·A``, split into conjugate halves."""
+    cs, sigmas = [], []
+    for a, omega, theta in terms:
+        c = -1j * a * complex(math.cos(theta), math.sin(theta))
+        cs += [c / 2, c.conjugate() / 2]
+        sigmas += [complex(0.0, omega), complex(0.0, -omega)]
+    after = Piece(start, math.inf, tuple(cs), tuple(sigmas))
+    return offset, (after,) if before is None else (before, after)
+
+
+#: Bessel terms of SFFM are kept while ``(|mdi|/2)^n / n!`` (a bound of ``|J_n(mdi)|``
+#: for ``n > |mdi|``) is above this: below it they are under a double's rounding.
+_BESSEL_TAIL = 1e-18
+
+
+def am_start(w: Am, tstep: float, tstop: float) -> float:
+    """Where AM's sines start [s]: ``td``, or ``JUMP_GAP·tstep`` after it when the value
+    jumps there (``phasec`` ≠ 0): ngspice 39 gives 0 at ``td`` itself (``τ ≤ 0``), and
+    the hold from ``td`` to the start stands for the jump, as for PULSE."""
+    phi = math.radians(w.phasec)
+    jump = w.va * (w.vo + math.sin(phi)) * math.sin(phi)
+    return w.td + JUMP_GAP * tstep if abs(jump) > JUMP_SIZE * abs(w.va) else w.td
+
+
+def modulated_pieces(w: Sffm | Am, tstep: float, tstop: float) -> tuple[float, tuple[Piece, ...]]:
+    """SFFM and AM as sums of exponentials (see :func:`exponential_pieces`).
+
+    AM is a product of two sines: three sines, at ``fc`` and ``fc ± mf``.  SFFM is
+    expanded by Jacobi–Anger, ``sin(a + m·sin b) = Σ_n J_n(m)·sin(a + n·b)``, cut where
+    the Bessel factors fall below a double's rounding, so the sum is the waveform to
+    machine precision.
+    """
+    if isinstance(w, Am):
+        mf, phi = 2 * math.pi * (w.mf or 1.0 / tstop), math.radians(w.phasec)
+        fc = 2 * math.pi * w.fc
+        # va·(vo + sin(mτ + φ))·sin(cτ + φ)
+        #   = va·vo·sin(cτ + φ) + va/2·cos((c − m)τ) − va/2·cos((c + m)τ + 2φ)
+        terms = [(w.va * w.vo, fc, phi), (w.va / 2, fc - mf, math.pi / 2),
+                 (-w.va / 2, fc + mf, 2 * phi + math.pi / 2)]
+        start = am_start(w, tstep, tstop)
+        # the sines are written from td; a start after it shifts their phases
+        terms = [(a, om, th + om * (start - w.td)) for a, om, th in terms]
+        return _sines(terms, 0.0, start, Piece(-math.inf, start, (0j,), (0j,)))
+    from scipy.special import jv
+
+    fc, fs = 2 * math.pi * (w.fc or 1.0 / tstop), 2 * math.pi * (w.fs or 1.0 / tstop)
+    m, phc, phs = w.mdi, math.radians(w.phasec), math.radians(w.phases)
+    n, bound = math.floor(abs(m)) + 1, 1.0
+    while True:  # the first n > |m| whose tail bound is negligible
+        bound = (abs(m) / 2) ** n / math.factorial(n)
+        if bound < _BESSEL_TAIL or m == 0:
+            break
+        n += 1
+    orders = range(-n, n + 1) if m else range(1)
+    # the Bessel factors themselves decide which orders count (fewer than the bound keeps)
+    terms = [(w.va * float(j), fc + k * fs, phc + k * phs) for k in orders
+             if abs(j := jv(k, m)) > _BESSEL_TAIL]
+    return _sines(terms, w.vo, 0.0, None)
+
+
+def pwl_breakpoints(w: Pwl, tstep: float, tstop: float) -> np.ndarray:
+    """Corners of a PWL in [0, tstop]: its points shifted by ``td`` and, with ``r``, the
+    repeated ones; where a repeat jumps (the table's ends differ) a point ``JUMP_GAP·tstep``
+    before the jump carries the left limit (as for PULSE)."""
+    times = np.asarray(w.times) + w.td
+    if w.r is None:
+        return times
+    period = w.period
+    tail = np.asarray(w.times)[list(w.times).index(w.r):] + w.td   # [r, t_last] delayed
+    k = np.arange(1, max(int(math.ceil((tstop - tail[0]) / period)), 0) + 1)
+    rep = (tail[None, :-1] + period * k[:, None]).ravel()
+    b = np.concatenate([times, rep])
+    b = np.unique(b[(b >= 0) & (b <= tstop)])
+    if w.values[-1] != w.values[list(w.times).index(w.r)]:
+        jumps = tail[-1] + period * np.arange(0, len(k) + 1)
+        gap = JUMP_GAP * tstep
+        b = np.union1d(b, (jumps - gap)[(jumps - gap > 0) & (jumps - gap < tstop)])
+    return b

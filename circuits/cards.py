@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Mapping
 
 from . import elements as el
@@ -320,26 +320,26 @@ def _source_fields(tokens: list[Token], scope: Scope, base_dir: str) -> dict:
                 j += 1
             scope.sink.warning(tok.loc, f"{tok.text.upper()} (a .disto input) is ignored")
             i = j
-        elif low in ("sffm", "am"):
-            # modulated carriers are neither piecewise linear nor sums of exponentials,
-            # so the exact transient cannot represent them
-            scope.fail(tok.loc, f"{tok.text.upper()} (modulated) waveforms are not supported; "
-                       "use SIN, EXP, PULSE, PWL or TRNOISE")
         elif low in ("trrandom", "external"):
             # a random sequence has no ngspice-equal sample path, and EXTERNAL values come
             # from a shared-library host: neither is a waveform of the netlist
             scope.fail(tok.loc, f"{tok.text.upper()} sources are not supported; use TRNOISE "
                        "(white noise) or PWL (a given sequence, also PWL file=<name>)")
-        elif low in ("r", "td") and out.get("waveform") is not None \
-                and type(out["waveform"]).__name__ == "Pwl":
-            scope.fail(tok.loc, f"PWL {low}= (repeat or delay the table) is not supported; "
-                       "write the repeated or shifted points out in the table")
+        elif low in ("r", "td") and isinstance(out.get("waveform"), el.Pwl):
+            out["waveform"], i = pwl_option(tokens, i, out["waveform"], scope)
+        elif low in ("pwr", "freq"):
+            # ngspice 39 (checked live): on a port these set an RF excitation
+            # sqrt(4·pwr·z0)·cos(2π·freq·t) that replaces DC and waveform in the OP and
+            # transient; the details (defaults, phase, without portnum) are not settled
+            scope.fail(tok.loc, f"{low} (an .sp port's RF power/frequency excitation) is not "
+                       "supported; write the excitation as a waveform, "
+                       "SIN(0 {sqrt(4*pwr*z0)} freq 0 0 90)")
         elif is_value_token(tok) and "dc" not in out and i == 0:
             out["dc"] = scope.value(tok, "DC value")[0]
             i += 1
         else:
             scope.fail(tok.loc, f"unexpected '{tok.text}' in source (expected DC, AC, "
-                       "SIN, EXP, PULSE, PWL or TRNOISE)")
+                       "SIN, EXP, PULSE, PWL, SFFM, AM or TRNOISE)")
     return out
 
 
@@ -431,3 +431,19 @@ def read_pwl_file(name_tok: Token, scope: Scope, base_dir: str) -> el.Pwl:
     if not times:
         scope.fail(name_tok.loc, f"PWL file '{name}' has no points")
     return el.Pwl(tuple(times), tuple(values), file=os.path.abspath(path))
+
+
+def pwl_option(tokens: list[Token], i: int, w: el.Pwl, scope: Scope) -> tuple[el.Pwl, int]:
+    """``r=R`` or ``td=D`` after a PWL table (at ``tokens[i]``): the table with it set,
+    checked as ngspice 39 checks it, and the index after the value."""
+    tok = tokens[i]
+    if i + 2 >= len(tokens) or tokens[i + 1].text != "=":
+        scope.fail(tok.loc, f"write PWL(...) {tok.lower}=<value> [s]")
+    v = scope.value(tokens[i + 2], f"PWL {tok.lower}= [s]")[0]
+    if tok.lower == "td":
+        return replace(w, td=v), i + 3
+    if v not in w.times[:-1]:
+        # ngspice 39 refuses a time off the table; at the last time it loops for ever
+        scope.fail(tokens[i + 2].loc, f"PWL r={v:g} s must be one of the table's times "
+                   f"before the last ({w.times[-1]:g} s): the repeat starts at a point")
+    return replace(w, r=v), i + 3

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from typing import ClassVar, Protocol
 
 from .errors import SourceLoc
+from .sourcewaves import Am, Pwl, Sffm, modulated_values, pwl_values
 from .temperature import KELVIN, stamper_temperatures, tc_factor, tc_product
 
 GROUND = "0"
@@ -130,21 +131,6 @@ class Exp:
 
 
 @dataclass(frozen=True)
-class Pwl:
-    """Piecewise-linear waveform: ``PWL(t1 v1 t2 v2 ...)`` or ``PWL file=name``.
-
-    ``times`` strictly increase [s]; the value is held before the first and
-    after the last point.  ``file`` is the resolved path when read from a file.
-    """
-
-    times: tuple[float, ...]
-    values: tuple[float, ...]
-    file: str | None = None
-
-    keyword: ClassVar[str] = "pwl"
-
-
-@dataclass(frozen=True)
 class TrNoise:
     """ngspice ``TRNOISE(na nt [nalpha [namp]])``: white Gaussian noise.
 
@@ -164,8 +150,8 @@ class TrNoise:
     required: ClassVar[int] = 2
 
 
-Waveform = Sin | Exp | Pulse | Pwl | TrNoise
-WAVEFORMS: dict[str, type] = {w.keyword: w for w in (Sin, Exp, Pulse, Pwl, TrNoise)}
+Waveform = Sin | Exp | Pulse | Pwl | TrNoise | Sffm | Am
+WAVEFORMS: dict[str, type] = {w.keyword: w for w in (Sin, Exp, Pulse, Pwl, TrNoise, Sffm, Am)}
 
 
 # --------------------------------------------------------------------------- elements
@@ -357,7 +343,9 @@ class Source(Element):
         if isinstance(w, (Pulse, Exp)):
             return w.v1
         if isinstance(w, Pwl):
-            return w.values[0]
+            return float(pwl_values(w, 0.0))
+        if isinstance(w, (Sffm, Am)):  # frequencies matter at t = 0 only for AM's td < 0
+            return float(modulated_values(w, 0.0, math.inf))
         return 0.0
 
 

@@ -93,10 +93,12 @@ def _waveform(w: el.Waveform | None, m: float) -> el.Waveform | None:
     """Every level of a waveform ×m (times unchanged)."""
     if w is None:
         return None
-    if isinstance(w, el.Sin):
+    if isinstance(w, (el.Sin, el.Sffm)):
         return replace(w, vo=w.vo * m, va=w.va * m)
     if isinstance(w, (el.Exp, el.Pulse)):
         return replace(w, v1=w.v1 * m, v2=w.v2 * m)
     if isinstance(w, el.Pwl):
         return replace(w, values=tuple(v * m for v in w.values))
+    if isinstance(w, el.Am):  # VA·(VO + sin)·sin: VO is relative
+        return replace(w, va=w.va * m)
     return replace(w, na=w.na * m)  # TrNoise: the RMS of every sample

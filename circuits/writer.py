@@ -77,7 +77,9 @@ def _wrap(line: str) -> str:
 def waveform_text(w: el.Waveform) -> str:
     """``SIN(...)``, ``EXP(...)``, ``PULSE(...)`` (trailing defaults omitted), ``PWL(...)`` or ``TRNOISE(...)``."""
     if isinstance(w, el.Pwl):
-        return "PWL(" + " ".join(f"{number_text(t)} {number_text(v)}" for t, v in zip(w.times, w.values)) + ")"
+        return ("PWL(" + " ".join(f"{number_text(t)} {number_text(v)}" for t, v in zip(w.times, w.values))
+                + ")" + (f" td={number_text(w.td)}" if w.td else "")
+                + (f" r={number_text(w.r)}" if w.r is not None else ""))
     values = [getattr(w, f) for f in w.fields]
     defaults = {f.name: f.default for f in dc_fields(w)}
     n = len(values)

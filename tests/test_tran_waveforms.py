@@ -182,8 +182,6 @@ def test_exp_is_parsed_written_and_refused_when_malformed():
     assert "EXP(0 5 2m 1m)" in to_net(net)
     with pytest.raises(NetlistError, match=r":2:\d+: .*EXP takes 2 to 6 values"):
         parse_string("t\nV1 a 0 EXP(1)\nR1 a 0 1\n.end\n")
-    with pytest.raises(NetlistError, match=r":2:8: error: SFFM \(modulated\) waveforms are not supported"):
-        parse_string("t\nV1 a 0 SFFM(0 1 1k 5 100)\nR1 a 0 1\n.end\n")
 
 
 # ----------------------------------------------------------------------------- ngspice
