@@ -71,7 +71,7 @@ CASES = [
     ("K1 «R1 L1 0.5\nL1 a 0 1\nR1 a 0 1", r"'R1' is a Resistor"),
     ("K1 L1 «L1 1\nL1 a 0 1", r"couples 'L1' with itself"),
     # sources
-    ("V1 a 0 «foo", r"unexpected 'foo' in source \(expected DC, AC, SIN, EXP, PULSE, PWL or TRNOISE\)"),
+    ("V1 a 0 «foo", r"unexpected 'foo' in source \(expected DC, AC, SIN, EXP, PULSE, PWL, SFFM, AM or TRNOISE\)"),
     ("V1 a 0 1 «2", r"unexpected '2' in source"),
     ("V1 a 0 «DC", r"DC needs a value"),
     ("V1 a 0 AC 1 2 «3", r"unexpected '3' in source"),
