@@ -137,6 +137,26 @@ def key_values(tokens: list[Token], scope: Scope, what: str) -> dict[str, tuple[
     return out
 
 
+def same(name: str) -> str:
+    """The node and element names of the top level: as they are."""
+    return name
+
+
+def node_name(tok: Token, sink: DiagnosticSink) -> str:
+    if tok.kind != "word":
+        sink.error(tok.loc, f"expected a node name, got '{tok.text}'")
+        raise CardError(tok.text)
+    low = tok.text.lower()
+    return el.GROUND if low == "0" or low == "gnd" else low
+
+
+def node_mapper(nodes: Callable[[str], str], sink: DiagnosticSink) -> Callable:
+    """Node tokens → the flattened netlist's node names, under the map ``nodes``."""
+    if nodes is same:  # the top level: a call less per node
+        return lambda ts: tuple([node_name(t, sink) for t in ts])
+    return lambda ts: tuple([nodes(node_name(t, sink)) for t in ts])
+
+
 # --------------------------------------------------------------------------- elements
 #: Node fields of each element letter that may be grouped in parentheses.
 _NODE_COUNT = {"r": 2, "l": 2, "c": 2, "e": 4, "g": 4, "f": 2, "h": 2, "t": 4}

@@ -12,7 +12,7 @@ from typing import Callable, Mapping
 
 from . import elements as el
 from . import multiplier
-from .cards import CardError, Scope, build_element, expr_loc
+from .cards import CardError, Scope, build_element, expr_loc, node_mapper, node_name, same
 from .consistency import check_outputs, cross_check
 from .directives import PrintSpec
 from .dotcards import build_directive, print_output_tokens
@@ -87,19 +87,6 @@ def parse_string(text: str, path: str = "<string>",
     with gc_paused():
         sink = DiagnosticSink()
         return _build(lex_text(text, path, sink), path, sink, params)
-
-
-def same(name: str) -> str:
-    """The node and element names of the top level: as they are."""
-    return name
-
-
-def node_name(tok: Token, sink: DiagnosticSink) -> str:
-    if tok.kind != "word":
-        sink.error(tok.loc, f"expected a node name, got '{tok.text}'")
-        raise CardError(tok.text)
-    low = tok.text.lower()
-    return el.GROUND if low == "0" or low == "gnd" else low
 
 
 # --------------------------------------------------------------------------- structure
@@ -234,10 +221,7 @@ class _Builder:
             return
         mapper = self.mappers.get(id(nodes))
         if mapper is None or mapper[0] is not nodes:  # one per node map, not one per card
-            sink = self.sink
-            mapper = self.mappers[id(nodes)] = (nodes, (lambda ts: tuple(
-                [node_name(t, sink) for t in ts])) if nodes is same else (lambda ts: tuple(
-                    [nodes(node_name(t, sink)) for t in ts])))
+            mapper = self.mappers[id(nodes)] = (nodes, node_mapper(nodes, self.sink))
         map_nodes = mapper[1]
         name = rename(toks[0].text)
         loc = card.loc
