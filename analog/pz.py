@@ -35,7 +35,7 @@ from circuits import CurrentSource, Netlist, PzSpec, VoltageSource
 from .errors import SingularCircuitError
 from .mna import MnaSystem, assemble
 from .results import write_csv_atomic
-from .statespace import FINITE_TOL, _equilibrate, _time_scale, structurally_singular
+from .statespace import FINITE_TOL, balance_pencil, structurally_singular
 
 
 @dataclass(frozen=True, eq=False)
@@ -143,10 +143,8 @@ def _finite_roots(A: np.ndarray, E: np.ndarray, singular: str) -> tuple[np.ndarr
     """
     if A.shape[0] == 0:
         return np.zeros(0, dtype=complex), np.zeros(0, dtype=int)
-    r, c = _equilibrate(A, E)
-    As, Es = r[:, None] * A * c[None, :], r[:, None] * E * c[None, :]
-    gamma = _time_scale(As, Es)
-    Es = gamma * Es
+    r, c, gamma = balance_pencil(A, E)
+    As, Es = r[:, None] * A * c[None, :], gamma * (r[:, None] * E * c[None, :])
     w, vl, vr = sla.eig(As, Es, left=True, right=True, homogeneous_eigvals=True)
     alpha, beta = w
     if np.any((np.abs(alpha) <= 1e-13 * np.abs(As).max(initial=0.0))
@@ -157,7 +155,8 @@ def _finite_roots(A: np.ndarray, E: np.ndarray, singular: str) -> tuple[np.ndarr
     # Jordan blocks at infinity that pass the first test)
     k = min(_finite_count(As, Es, singular),
             int(np.count_nonzero(np.abs(beta) > FINITE_TOL * np.abs(alpha))))
-    finite = np.argsort(-np.abs(beta) / np.maximum(np.abs(alpha), np.finfo(float).tiny))[:k]
+    # most finite first: |α|/(|α| + |β|) orders as |α/β| without overflowing at α ≈ 0
+    finite = np.argsort(np.abs(alpha) / (np.abs(alpha) + np.abs(beta)), kind="stable")[:k]
     lam = alpha[finite] / beta[finite]
     # first-order error of each computed eigenvalue (backward error eps on A and E):
     # eps·‖y‖‖x‖(‖A‖ + |λ|‖E‖)/|yᴴEx|, unit-norm vectors; huge for a split Jordan block

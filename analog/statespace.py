@@ -127,6 +127,45 @@ def _time_scale(A: np.ndarray, E: np.ndarray) -> float:
     return float(2.0 ** np.round(np.log2(a / e)))
 
 
+def balance_pencil(A: np.ndarray, E: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Row and column scales and a time scale that make the pencil's entries near 1 at once.
+
+    Curtis–Reid scaling in log space, with the time scale as one more unknown: the
+    least-squares solution of ``log₂|aᵢⱼ| + ρᵢ + κⱼ = 0`` over the nonzeros of A and
+    ``log₂|eᵢⱼ| + ρᵢ + κⱼ + τ = 0`` over those of E, rounded to integers (powers of two
+    keep the scaling exact).  Why not Ruiz on ``|A| + |E|`` and then ``γ = ‖A‖/‖E‖``:
+    that never trades the time scale against the row and column scales, so a stage pole
+    far from the pencil's unit (a 1 GΩ ‖ 1 H stage: |λ| = 1e9 on a pencil whose entries
+    are 1) stays a β/α of 1e-9, below the eps^(1/k) splitting of the index-k infinite
+    modes around it, and QZ loses it.  The solution is invariant under any change of
+    units (row, column or time scaling of the input), so stage values spread over many
+    decades are each brought near 1 as far as one time scale allows.
+
+    Returns
+    -------
+    r, c : ndarray, the row and column factors (powers of two)
+    gamma : float, the time scale: the eigenvalues of ``(r A c, γ r E c)`` are λ/γ [rad/s]
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import lsqr
+    n = A.shape[0]
+    ia, ja = np.nonzero(A)
+    ie, je = np.nonzero(E)
+    na, ne = len(ia), len(ie)
+    if n == 0 or na + ne == 0:
+        return np.ones(n), np.ones(n), 1.0
+    rows = np.concatenate([np.arange(na), np.arange(na), na + np.arange(ne), na + np.arange(ne),
+                           na + np.arange(ne)])
+    cols = np.concatenate([ia, n + ja, ie, n + je, np.full(ne, 2 * n)])
+    M = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(na + ne, 2 * n + 1))
+    rhs = -np.log2(np.abs(np.concatenate([A[ia, ja], E[ie, je]])))
+    # the minimum-norm solution (the scaling has a null space: ρ + 1, κ − 1); it is
+    # rounded to integers, so a residual of 1e-6 in log₂ is far below what matters
+    x = np.round(lsqr(M, rhs, atol=1e-10, btol=1e-10, iter_lim=50 * (2 * n + 1))[0])
+    gamma = float(2.0 ** x[2 * n]) if ne else 1.0
+    return 2.0 ** x[:n], 2.0 ** x[n:2 * n], gamma
+
+
 def structurally_singular(G, C) -> bool:
     """Whether the pencil ``G + sC`` is singular for *every* value of its nonzero entries:
     its sparsity pattern has no perfect matching of equations to unknowns (structural

@@ -262,3 +262,63 @@ L4 n4 0 1m
 @pytest.mark.parametrize("name", sorted(LIVE))
 def test_ladders_and_repeated_roots_agree_with_ngspice(name, ngspice):
     _agrees_with_ngspice(LIVE[name], ngspice)
+
+
+def shunt_rl_cascade(r: list[float], l: float, which: str = "pol") -> str:
+    """Shunt R ‖ L stages driven by a current, each the next one's input through a unity
+    VCCS (ngspice's tests/polezero/pz2.cir has four, 1e7 to 1e9 Ω on 1 H): the poles are
+    −R_k/L, one per stage, and the transimpedance ∝ sⁿ has n zeros at the origin."""
+    lines = ["shunt R-L cascade", "I1 1 0 dc 0 ac 1"]
+    for k, rk in enumerate(r, 1):
+        if k > 1:
+            lines.append(f"G{k} {k} 0 {k - 1} 0 1")
+        lines += [f"R{k} {k} 0 {rk}", f"L{k} {k} 0 {l}"]
+    return "\n".join(lines + [f".pz 1 0 {len(r)} 0 cur {which}", ".end"]) + "\n"
+
+
+def lead_sections(r: list[float], c: float) -> str:
+    """Buffered sections R_k in series, then R_k + C to ground: H_k = (1 + sR_kC) /
+    (1 + 2sR_kC), a zero at −1/(R_kC) and a pole at −1/(2R_kC) per section."""
+    lines = ["buffered lead sections", "V1 in 0 dc 0 ac 1"]
+    prev = "in"
+    for k, rk in enumerate(r, 1):
+        lines += [f"RA{k} {prev} a{k} {rk}", f"RB{k} a{k} m{k} {rk}", f"C{k} m{k} 0 {c}"]
+        if k < len(r):
+            lines.append(f"E{k} b{k} 0 a{k} 0 1")
+        prev = f"b{k}"
+    return "\n".join(lines + [f".pz in 0 a{len(r)} 0 vol pz", ".end"]) + "\n"
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 8, 12, 20])
+@pytest.mark.parametrize("decades", [6, 10])
+def test_stage_values_spread_over_decades_keep_every_pole(n, decades):
+    """Stage poles spread over six or ten decades (up to 1e13 rad/s) are each found, to
+    1e-12: neighbours at least a factor 2 apart are well conditioned roots of a cascade
+    (closer ones lose accuracy as κ·eps grows, whatever the method: see
+    :func:`test_buffered_rl_ladder_poles_are_minus_r_over_l_per_stage`).  Before the pencil was
+    balanced with its time scale (:func:`analog.statespace.balance_pencil`), the shunt
+    cascade kept 1 to 4 of its n poles (pz2.cir: one of four), the index-k infinite
+    modes' eps^(1/k) splitting swallowing the stages far from the pencil's unit."""
+    r = list(10.0 ** np.linspace(0, decades, n) * 1e3)
+    res = pz(parse_string(shunt_rl_cascade(r, 1.0, "pz")))
+    np.testing.assert_allclose(np.sort(res.poles.real), np.sort(-np.asarray(r)), rtol=1e-12)
+    assert not np.any(res.poles.imag) and list(res.pole_multiplicity) == [1] * n
+    assert res.distinct("zeros") == [(0j, n)]
+    res = pz(parse_string(lead_sections(r, 1e-6)))
+    rc = np.asarray(r) * 1e-6
+    np.testing.assert_allclose(np.sort(res.poles.real), np.sort(-0.5 / rc), rtol=1e-12)
+    np.testing.assert_allclose(np.sort(res.zeros.real), np.sort(-1.0 / rc), rtol=1e-12)
+    assert not np.any(res.zeros.imag) and list(res.zero_multiplicity) == [1] * n
+
+
+SPREAD = {
+    "shunt_cascade_pz2": shunt_rl_cascade([1.019524e9, 8.296965e8, 8.652054e7, 1.060594e7], 1.0),
+    "shunt_cascade_6_decades": shunt_rl_cascade([1e3, 3e4, 1e6, 2e7, 1e9], 1e-3),
+    "lead_sections_5_decades": lead_sections([1e2, 1e3, 1e4, 1e5, 1e7], 1e-9),
+}
+
+
+@pytest.mark.ngspice
+@pytest.mark.parametrize("name", sorted(SPREAD))
+def test_spread_stages_agree_with_ngspice(name, ngspice):
+    _agrees_with_ngspice(SPREAD[name], ngspice)
