@@ -130,10 +130,18 @@ def cause_of(message: str) -> str:
     return message.strip()[:90]
 
 
-def _scale_range(ref: np.ndarray) -> float:
+#: ngspice 39's own ABSTOL [A] and VNTOL [V]: the smallest current and voltage it tells
+#: apart from zero.  A vector whose range is below them is compared relative to them: a
+#: branch current that is exactly 0 (a VCVS into a capacitor at DC, sand23.cir's
+#: i(e.x1.ea)) is rounding noise in both runs (1.4e-25 A ngspice, -3.4e-30 A ours).
+FLOOR = {"i": 1e-12, "v": 1e-6}
+
+
+def _scale_range(ref: np.ndarray, name: str = "") -> float:
     mag = float(np.max(np.abs(ref))) if ref.size else 0.0
     spread = float(np.ptp(ref.real) + (np.ptp(ref.imag) if np.iscomplexobj(ref) else 0.0))
-    return max(mag, spread)
+    floor = FLOOR.get(name[0], 0.0) if name[1:2] == "(" else 0.0
+    return max(mag, spread, floor)
 
 
 def _tran_error(ng, us, name: str) -> tuple[float, float]:
@@ -227,7 +235,7 @@ def compare(ng_plots, our_plots) -> tuple[bool, str, float | None]:
             else:
                 if got.shape != ref.shape:
                     return False, f"{ng.kind}: {len(got)} points, ngspice {len(ref)}", None
-                scale = _scale_range(ref)
+                scale = _scale_range(ref, name)
                 err = float(np.max(np.abs(got - ref))) if got.size else 0.0
                 rel = err / scale if scale > 0 else (0.0 if err == 0 else np.inf)
             compared += 1

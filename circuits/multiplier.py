@@ -11,6 +11,10 @@ takes one (``listing expand`` shows ``r.x1.r2 a 0 1k m=2 m=3``), and the last ``
 wins: an element's own ``m=`` and a nested ``X``'s ``m=`` are replaced by the
 multiplier of the top-level instance (1 when it has none).  Checked live
 (tests/test_cards_ngspice.py); it is surprising, so a replaced ``m=`` draws a warning.
+It does so only to a subcircuit that some ``X`` card with ``m=`` instantiates
+(:func:`enabled`; ngspice's ``inp_fix_subckt_multiplier``): in any other, an element's own
+``m=`` stands (Xyce's ISSUE_267/test_a0.cir, ``R1 A B 0.5 M=5`` in a subcircuit no
+instance multiplies, is 0.1 Ω in ngspice 39).
 """
 from __future__ import annotations
 
@@ -100,3 +104,35 @@ def _waveform(w: el.Waveform | None, m: float) -> el.Waveform | None:
     if isinstance(w, el.Pwl):
         return replace(w, values=tuple(v * m for v in w.values))
     return replace(w, na=w.na * m)  # TrNoise: the RMS of every sample
+
+
+def enabled(top, subckts) -> set[str]:
+    """Names (lower case, unqualified) of the subcircuits whose elements take the
+    instance's multiplier: those an ``X`` card with ``m=`` instantiates, and, since
+    ngspice appends ``m={m}`` to every ``X`` card inside such a subcircuit, those the
+    ``X`` cards of an enabled one instantiate (to a fixed point)."""
+    def calls(cards):
+        for card in cards:
+            toks = card.tokens
+            if not toks or toks[0].lower[:1] != "x":
+                continue
+            rest = [t for t in toks[1:] if t.lower != "params:"]
+            k = next((i for i in range(len(rest) - 1) if rest[i + 1].text == "="), len(rest))
+            if k >= 1:
+                has_m = any(rest[i].lower == "m" for i in range(k, len(rest) - 1)
+                            if rest[i + 1].text == "=")
+                yield rest[k - 1].lower, has_m
+
+    bodies = {}
+    for name, sub in subckts.items():
+        bodies.setdefault(name.rpartition("/")[2], []).extend(sub.body)
+    out = {target for target, has_m in calls(top) if has_m}
+    for body in bodies.values():
+        out |= {target for target, has_m in calls(body) if has_m}
+    todo = list(out)
+    while todo:
+        for target, _ in calls(bodies.get(todo.pop(), ())):
+            if target not in out:
+                out.add(target)
+                todo.append(target)
+    return out

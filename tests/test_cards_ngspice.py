@@ -79,6 +79,47 @@ def test_multiplier_on_r_l_c_g_f_i_and_nested_x_as_ngspice(ngspice):
         assert ac[name] == pytest.approx(ref[name], rel=1e-9, abs=1e-15), name
 
 
+MULT_KEPT = """m= inside subcircuits that no X card multiplies
+V1 1 0 1
+R0 1 2 1
+X1 2 0 t
+R8 1 3 1
+X2 3 0 p
+R9 1 4 1
+X3 4 0 q m=3
+R10 1 5 1
+X4 5 0 q
+.subckt t a b
+R1 a b 1 m=5
+.ends
+.subckt p a b
+R1 a b 1 m=2
+X1 a b q m=2
+X2 a b t
+.ends
+.subckt q a b
+R1 a b 1 m=5
+.ends
+.op
+.end
+"""
+
+
+@pytest.mark.ngspice
+def test_multiplier_inside_a_subcircuit_stands_unless_an_x_card_multiplies_it(ngspice):
+    # ngspice 39 appends the instance's m only to subcircuits some X card with m=
+    # instantiates (inp_fix_subckt_multiplier): t and p keep their elements' m= (X1:
+    # 0.2 ohm, as Xyce's ISSUE_267/test_a0.cir), q takes its instance's (X3: 1/3, X4: 1,
+    # p's inner X1: 1/2 in parallel with p's own 1/2 and t's 1/5)
+    net = parse_string(MULT_KEPT)
+    ref = _op_agrees(MULT_KEPT)
+    assert ref["v(2)"][0] == pytest.approx(0.2 / 1.2, rel=1e-12)
+    assert ref["v(3)"][0] == pytest.approx(1 / 9 / (1 + 1 / 9), rel=1e-12)
+    assert ref["v(4)"][0] == pytest.approx(0.25, rel=1e-12)
+    assert ref["v(5)"][0] == pytest.approx(0.5, rel=1e-12)
+    replaced = [w.message for w in net.warnings if "replaced by the instance's" in w.message]
+    assert len(replaced) == 3  # q's R1 m=5 under X3 (m=3), X4 (m=1) and p's X1 (m=2)
+
 @pytest.mark.ngspice
 @pytest.mark.parametrize("card", ["E1 6 0 1 0 2 m=3", "H1 6 0 V1 2 m=3", "V3 6 0 1 m=2",
                                   "K1 L1 L2 0.5 m=2"])

@@ -212,3 +212,33 @@ def test_cli_writes_dc_and_tf_csv(tmp_path, capsys):
     assert main([str(path)]) == 0
     out = capsys.readouterr().out
     assert "(45 points, v-sweep)" in out and "i1#input_impedance = " in out
+
+
+OPEN_VCVS = """a VCVS whose only load is a resistor into a capacitor (sand23.cir's EA)
+VCC 2 0 15
+R1 2 1 10k
+R2 1 0 5k
+E1 11 0 1 0 3
+R3 11 12 5k
+C1 12 0 1p
+G1 0 14 0 12 1m
+R4 14 0 75
+.dc VCC 10 15 5
+.end
+"""
+
+
+@pytest.mark.ngspice
+def test_vcvs_branch_current_into_an_open_path_is_zero(ngspice):
+    """At DC no current flows into C1, so i(e1) = 0 exactly: ngspice's and ours are
+    rounding noise (Xyce's BUG_1011/sand23.cir: 1.4e-25 A against -3.4e-30 A, which the
+    public-deck bench read as "1 of the range" until it floored ranges at ngspice's
+    ABSTOL), far below the eps-level of the other currents."""
+    ref = ng.run(OPEN_VCVS).plot("dc")
+    res = dc(parse_string(OPEN_VCVS))
+    scale = np.abs(ref["i(vcc)"]).max()
+    for p in ("v(1)", "v(11)", "v(12)", "v(14)", "i(vcc)"):
+        np.testing.assert_allclose(res[p], ref[p], rtol=RTOL, atol=1e-18)
+    np.testing.assert_allclose(res["v(12)"], 3 * res["v(1)"], rtol=RTOL)
+    assert np.all(np.abs(res["i(e1)"]) <= 8 * np.finfo(float).eps * scale)
+    assert np.all(np.abs(ref["i(e1)"]) <= 8 * np.finfo(float).eps * scale)
