@@ -192,7 +192,8 @@ def discretize(ss: StateSpace, h: float, hold: Hold = "foh") -> tuple[np.ndarray
 
 def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
          probes: Sequence[Probe | str] | None = None, method: Method = "auto",
-         hold: Hold = "foh", rng: np.random.Generator | None = None) -> TranResult:
+         hold: Hold = "foh", rng: np.random.Generator | None = None,
+         times: np.ndarray | None = None) -> TranResult:
     """Transient analysis.
 
     Parameters
@@ -212,6 +213,10 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         How inputs vary between internal samples (``exact`` only).
     rng : numpy.random.Generator, optional
         Source of TRNOISE samples (default: seeded from ``.options seed=``, else 0).
+    times : array of float, optional
+        Output times [s] in ``[0, tstop]`` instead of ``tstart + k·tstep``: each joins the
+        internal grid as a breakpoint does, so the solution is computed there, not
+        interpolated (e.g. at another simulator's own steps).
     """
     system = circuit if isinstance(circuit, MnaSystem) else assemble(circuit)
     if spec is None:
@@ -228,7 +233,13 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
     if with_lines:  # T lines: the method of characteristics on its own grid (analog.tline)
         from .tline import line_grid
         method, spec_grid, breaks = line_grid(system, spec, method, breaks)
+    if times is not None:
+        times = np.asarray(times, dtype=float)
+        breaks = np.concatenate([breaks, times])
     t, out_idx = time_grid(spec_grid if with_lines else spec, breaks)
+    if times is not None:  # the grid point each time became (merged within 1e-9 of a step)
+        hi = np.clip(np.searchsorted(t, times), 1, len(t) - 1)
+        out_idx = np.where(np.abs(t[hi - 1] - times) <= np.abs(t[hi] - times), hi - 1, hi)
     u_lin, terms = input_parts(system, t, spec, rng)
     u = u_lin if terms is None else u_lin + terms.values(u_lin.shape[1])
     if method not in ("auto", "exact", "adaptive", "trap", "gear2", "trbdf2"):
@@ -257,7 +268,7 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         y = fixed_step(system, L, x0, u, t, method, u_mid)
     if system.netlist.ic and not spec.uic:
         y[0] = L @ x0  # ngspice writes the held operating point itself at t = 0 (analog.initial)
-    keep = out_idx[t[out_idx] >= spec.tstart - 1e-12 * spec.tstop]
+    keep = out_idx if times is not None else out_idx[t[out_idx] >= spec.tstart - 1e-12 * spec.tstop]
     values = {p.text: y[keep, k] for k, p in enumerate(plist)}
     return TranResult(t[keep], values, u[keep], system, method)
 

@@ -12,9 +12,10 @@ as it is, in two fresh processes:
 
 Every vector both rawfiles hold (same plot kind, in order) is compared relative to the
 ngspice vector's range (its peak-to-peak, or its largest magnitude when that is larger, so
-a constant is compared relative to itself): at most 1e-3 for a transient, whose ngspice
-points are the integrator's own (it is interpolated linearly onto our output times), 1e-6
-for every other analysis.  Prints one row per deck — deck, ngspice ran?, ours ran?, agree?,
+a constant is compared relative to itself, and never below ngspice's ABSTOL/VNTOL): at
+most 1e-3 for a transient, 1e-6 for every other analysis.  A transient is compared at
+ngspice's own time points, where ours is solved exactly (:func:`exact_tran`); beyond the
+exact path's size, the two sample sets are interpolated onto each other.  Prints one row per deck — deck, ngspice ran?, ours ran?, agree?,
 reason — and the percentage "agree / ngspice ran"; ``--markdown FILE`` also writes the
 table.  Run: ``python bench/public_decks.py [-k SUBSTRING] [--markdown docs/…]``.
 """
@@ -195,8 +196,42 @@ def _roots_error(ref: np.ndarray, got: np.ndarray) -> float:
     return err / scale if scale > 0 else (0.0 if err == 0 else np.inf)
 
 
-def compare(ng_plots, our_plots) -> tuple[bool, str, float | None]:
-    """Compare every common vector of the plots both runs made, kind by kind in order."""
+def exact_tran(src: Path):
+    """``at(k, times)``: the deck's k-th ``.tran`` solved exactly at ``times`` [s] (each a
+    point of the exact path's grid, :func:`analog.transient.tran` ``times=``), as
+    ``{vector name: values}`` with our rawfile's names; ``None`` where it cannot be, or
+    where a block has more than ``TRAN_EXACT_LIMIT`` unknowns (the default path is then
+    TR-BDF2, and the comparison falls back to interpolating the two sample sets)."""
+    from analog import rawfile
+    from analog.mna import assemble
+    from analog.transient import tran
+    from circuits import Probe, TranSpec, parse_file
+
+    def at(k: int, times: np.ndarray) -> dict | None:
+        try:
+            net = parse_file(str(src))
+            spec = [a for a in net.analyses if isinstance(a, TranSpec)][k]
+            system = assemble(net)
+            from analog.blocks import split
+            from analog.defaults import TRAN_EXACT_LIMIT
+            if max((len(b.rows) for b in split(system)), default=0) > TRAN_EXACT_LIMIT:
+                return None  # beyond the exact path's size (its default is TR-BDF2 there)
+            unknowns = ([Probe("v", (n,)) for n in system.nodes]
+                        + [Probe("i", (b,)) for b in system.branches])
+            res = tran(system, spec, probes=unknowns, method="exact", times=times)
+        except Exception:  # noqa: BLE001 - any failure: compare the sample sets instead
+            return None
+        x = np.column_stack([res[p] for p in unknowns])
+        return {k: v.real for k, v in rawfile.tran_plot(system, res.time, x).vectors.items()}
+    return at
+
+
+def compare(ng_plots, our_plots, at_times=None) -> tuple[bool, str, float | None]:
+    """Compare every common vector of the plots both runs made, kind by kind in order.
+
+    A transient is compared at ngspice's own time points, where ``at_times(k, times)``
+    (:func:`exact_tran`) computes ours exactly; without it, by interpolation
+    (:func:`_tran_error`)."""
     worst, where, compared = 0.0, "", 0
     by_kind: dict[str, list] = {}
     for p in our_plots:
@@ -225,12 +260,18 @@ def compare(ng_plots, our_plots) -> tuple[bool, str, float | None]:
                 worst, where = max((worst, where), (rel, f"pz {g}s"))
             continue
         scale_name = "time" if ng.kind == "tran" else next(iter(ng.vectors))
+        exact = (at_times(k, ng.vectors["time"].real)
+                 if ng.kind == "tran" and at_times is not None else None)
         for name, ref in ng.vectors.items():
             if name == scale_name or name not in us.vectors:
                 continue
             got = us.vectors[name]
             amb = 0.0
-            if ng.kind == "tran":
+            if exact is not None and name in exact:
+                scale = _scale_range(ref.real, name)
+                err = float(np.max(np.abs(exact[name] - ref.real))) if ref.size else 0.0
+                rel = err / scale if scale > 0 else (0.0 if err == 0 else np.inf)
+            elif ng.kind == "tran":
                 rel, amb = _tran_error(ng, us, name)
             else:
                 if got.shape != ref.shape:
@@ -288,7 +329,7 @@ def run_deck(deck: Deck) -> Outcome:
             first = first if isinstance(first, str) else first[0]
             msg = first.split("error:", 1)[-1]
             return Outcome(deck, True, False, False, f"{cause_of(msg)}: {msg.strip()[:100]}")
-        agree, why, worst = compare(ng_plots, read_raw(raw.read_bytes()))
+        agree, why, worst = compare(ng_plots, read_raw(raw.read_bytes()), exact_tran(src))
         return Outcome(deck, True, True, agree, why, worst)
 
 

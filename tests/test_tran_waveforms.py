@@ -331,3 +331,20 @@ def test_operating_point_inside_a_defaulted_ramp_is_refused():
 
     with pytest.raises(AnalysisError, match="V1: the PULSE at t = 0 .* omitted or zero"):
         op(parse_string(PULSE_OP.format(args="0 1 -0.05m")))
+
+
+def test_outputs_at_arbitrary_times_are_the_exact_solution_there():
+    """``tran(times=…)``: samples at irregular times (a simulator's own steps, a corner of
+    the source among them, one repeated) are the closed form there, not interpolations
+    of the output grid."""
+    p = dict(vo=0.5, va=2.0, f=50.0, td=3e-3, theta=40.0, phase=30.0, r=1e3, c=2e-6)
+    net = parse_string(RC_SIN.format(**p, tstep=2e-3, tstop=40e-3))
+    times = np.sort(np.concatenate([[0.0, 3e-3, 3e-3, 40e-3],
+                                    np.random.default_rng(1).uniform(0, 40e-3, 300)]))
+    res = tran(net, method="exact", times=times)
+    assert res.time.shape == times.shape
+    np.testing.assert_allclose(res.time, times, rtol=0, atol=1e-9 * 2e-3)
+    want = rc_sine_closed_form(times, p["vo"], p["va"], p["f"], p["td"], p["theta"],
+                               p["phase"], p["r"] * p["c"])
+    # linear joins of the 2 ms output grid would miss by ~5 % of the range
+    assert np.abs(res["v(out)"] - want).max() <= 1e-9 * np.ptp(want)
