@@ -12,10 +12,11 @@ as it is, in two fresh processes:
 
 Every vector both rawfiles hold (same plot kind, in order) is compared relative to the
 ngspice vector's range (its peak-to-peak, or its largest magnitude when that is larger, so
-a constant is compared relative to itself, and never below ngspice's ABSTOL/VNTOL): at
-most 1e-3 for a transient, 1e-6 for every other analysis.  A transient is compared at
-ngspice's own time points, where ours is solved exactly (:func:`exact_tran`); beyond the
-exact path's size, the two sample sets are interpolated onto each other.  Prints one row per deck — deck, ngspice ran?, ours ran?, agree?,
+a constant is compared relative to itself), beyond a rounding allowance of 64·eps of the
+largest vector of its kind: at most 1e-3 for a transient, 1e-6 for every other analysis.
+A transient is compared at ngspice's own time points, where ours is solved exactly
+(:func:`exact_tran`); beyond the exact path's size, the two sample sets are interpolated
+onto each other.  Prints one row per deck — deck, ngspice ran?, ours ran?, agree?,
 reason — and the percentage "agree / ngspice ran"; ``--markdown FILE`` also writes the
 table.  Run: ``python bench/public_decks.py [-k SUBSTRING] [--markdown docs/…]``.
 """
@@ -131,18 +132,24 @@ def cause_of(message: str) -> str:
     return message.strip()[:90]
 
 
-#: ngspice 39's own ABSTOL [A] and VNTOL [V]: the smallest current and voltage it tells
-#: apart from zero.  A vector whose range is below them is compared relative to them: a
-#: branch current that is exactly 0 (a VCVS into a capacitor at DC, sand23.cir's
-#: i(e.x1.ea)) is rounding noise in both runs (1.4e-25 A ngspice, -3.4e-30 A ours).
-FLOOR = {"i": 1e-12, "v": 1e-6}
+#: Rounding allowance of a solve, relative to the largest vector of the same kind (every
+#: voltage, every current) in the plot: an exactly zero branch current (a VCVS into a
+#: capacitor at DC, sand23.cir's i(e.x1.ea); an inductor in a cut set, bug971.cir) is
+#: rounding noise in both runs (1.4e-25 A ngspice, -3.4e-30 A ours, against 3 mA).
+ROUNDING = 64 * np.finfo(float).eps
 
 
-def _scale_range(ref: np.ndarray, name: str = "") -> float:
+def _scale_range(ref: np.ndarray) -> float:
     mag = float(np.max(np.abs(ref))) if ref.size else 0.0
     spread = float(np.ptp(ref.real) + (np.ptp(ref.imag) if np.iscomplexobj(ref) else 0.0))
-    floor = FLOOR.get(name[0], 0.0) if name[1:2] == "(" else 0.0
-    return max(mag, spread, floor)
+    return max(mag, spread)
+
+
+def _relative(got: np.ndarray, ref: np.ndarray, noise: float) -> float:
+    """Largest difference beyond the rounding ``noise``, relative to ngspice's range."""
+    scale = _scale_range(ref)
+    err = max(float(np.max(np.abs(got - ref))) - noise, 0.0) if got.size else 0.0
+    return err / scale if scale > 0 else (0.0 if err == 0 else np.inf)
 
 
 def _tran_error(ng, us, name: str) -> tuple[float, float]:
@@ -262,23 +269,22 @@ def compare(ng_plots, our_plots, at_times=None) -> tuple[bool, str, float | None
         scale_name = "time" if ng.kind == "tran" else next(iter(ng.vectors))
         exact = (at_times(k, ng.vectors["time"].real)
                  if ng.kind == "tran" and at_times is not None else None)
+        peak = {q: max((float(np.max(np.abs(v))) for n, v in ng.vectors.items()
+                        if n.startswith(q + "(") and v.size), default=0.0) for q in "vi"}
         for name, ref in ng.vectors.items():
+            noise = ROUNDING * peak.get(name[0], 0.0)
             if name == scale_name or name not in us.vectors:
                 continue
             got = us.vectors[name]
             amb = 0.0
             if exact is not None and name in exact:
-                scale = _scale_range(ref.real, name)
-                err = float(np.max(np.abs(exact[name] - ref.real))) if ref.size else 0.0
-                rel = err / scale if scale > 0 else (0.0 if err == 0 else np.inf)
+                rel = _relative(exact[name], ref.real, noise)
             elif ng.kind == "tran":
                 rel, amb = _tran_error(ng, us, name)
             else:
                 if got.shape != ref.shape:
                     return False, f"{ng.kind}: {len(got)} points, ngspice {len(ref)}", None
-                scale = _scale_range(ref, name)
-                err = float(np.max(np.abs(got - ref))) if got.size else 0.0
-                rel = err / scale if scale > 0 else (0.0 if err == 0 else np.inf)
+                rel = _relative(got, ref, noise)
             compared += 1
             if rel > worst:
                 worst, where = rel, f"{ng.kind} {name}"

@@ -138,3 +138,12 @@ def enabled(top, subckts) -> set[str]:
                 out.add(target)
                 todo.append(target)
     return out
+
+
+def inherit(outer: float | None, inst_m: float, sub_name: str, enabled: set[str]) -> float | None:
+    """The multiplier an ``X`` instance hands its subcircuit's cards: the top-level
+    instance's ``m`` (its own at top level) where the subcircuit is :func:`enabled`, else
+    ``None``: its elements keep their own ``m=``, as ngspice 39."""
+    if sub_name.rpartition("/")[2] not in enabled:
+        return None
+    return inst_m if outer is None else outer

@@ -198,7 +198,6 @@ class _Builder:
         self.tokens: dict[str, list[Token]] = {}  # element key -> its card (F H K)
         self.global_table: ParamTable | None = None
         self.mult: float | None = None  # m= of the top-level X being expanded
-        self.m_enabled: set[str] = set()  # subcircuits whose elements take the X's m=
         self.initial: dict[str, dict] = {".ic": {}, ".nodeset": {}}  # node -> (V, loc)
         self.scopes: dict[int, tuple[ParamTable, Scope]] = {}  # id(table) -> its Scope
         self.dirs: dict[str, str] = {}  # a card's file -> the directory of its PWL files
@@ -420,9 +419,7 @@ class _Builder:
             self.sink.warning(m_tok.loc, f"m={inst_m:g} on {local} inside a subcircuit is "
                               f"replaced by the instance's multiplier m={outer:g}, as "
                               "ngspice 39 does; put m= on the top-level X card")
-        # None: a subcircuit no X card multiplies keeps its elements' own m= (ngspice 39)
-        self.mult = ((inst_m if outer is None else outer)
-                     if sub_name.rpartition("/")[2] in self.m_enabled else None)
+        self.mult = multiplier.inherit(outer, inst_m, sub_name, self.m_enabled)
         try:
             for card in sub.body:
                 self.card(card, inst_path, sub_nodes, sub_rename, table, stack + (sub_name,))
@@ -464,8 +461,7 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     cs.resolve_all()
     base = os.path.dirname(os.path.abspath(path)) if path != "<string>" else os.getcwd()
     b = _Builder(subckts, sink, base)
-    b.m_enabled = multiplier.enabled(top, subckts)
-    b.global_table = table
+    b.global_table, b.m_enabled = table, multiplier.enabled(top, subckts)
     # .global nets are known before any instance is expanded, wherever the card stands
     for card in top:
         if card.head == ".global":
