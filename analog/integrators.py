@@ -48,11 +48,17 @@ def _factorizer(system: MnaSystem) -> Callable:
                            options=dict(SymmetricMode=True))
             return lu.solve
     else:
-        import scipy.linalg as sla
+        from scipy.linalg import lapack
 
         def factor(M):
-            f = sla.lu_factor(M)
-            return lambda rhs: sla.lu_solve(f, rhs)
+            # LAPACK's getrf/getrs straight: scipy.linalg.lu_solve's checks and array-API
+            # wrapper cost ~50 µs a call, 10× the solve of a 100-unknown system
+            M = np.asarray(M, dtype=float)
+            getrf, getrs = lapack.get_lapack_funcs(("getrf", "getrs"), (M,))
+            lu, piv, info = getrf(M)
+            if info > 0:
+                raise np.linalg.LinAlgError("singular matrix")
+            return lambda rhs: getrs(lu, piv, rhs)[0]
     return factor
 
 

@@ -25,7 +25,6 @@ not supported").
 """
 from __future__ import annotations
 
-import bisect
 import math
 import weakref
 from dataclasses import dataclass, replace
@@ -200,7 +199,7 @@ def line_grid(system: MnaSystem, spec, method: str, breaks: np.ndarray):
 
 #: Most halvings of the grid to bring the history's interpolation error within tolerance.
 MAX_REFINE = 6
-#: Least reduction of the estimated error per halving that keeps halving (h² gives 4).
+#: Least reduction of the estimated error per halving that keeps halving (h³ gives 8).
 REFINE_GAIN = 3.0
 
 
@@ -210,14 +209,15 @@ def step_lines(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndarray,
     """Outputs ``L x`` at ``t`` of a circuit with T lines, by adaptive TR-BDF2 with the
     method of characteristics.
 
-    TR-BDF2's error control sees the circuit, not the history: the linear interpolation
-    of a delayed wave errs by ``h²/8·|w''|`` between time points.  That is estimated
-    from the accepted waves (second differences, except across breakpoints, where a
-    corner is exact); while it exceeds ``rtol`` of the wave's range (plus ``atol``),
-    every grid interval is split in two and the run repeated — as long as each halving
-    divides the estimate by :data:`REFINE_GAIN` at least (a smooth wave's error falls
-    4×; one that falls less is a kink or jump between breakpoints, e.g. a ``uic`` start,
-    which halving everything does not resolve: the run then stands).
+    TR-BDF2's error control sees the circuit, not the history: the quadratic read of a
+    delayed wave errs by ``h³/(9√3)·|w'''|`` between time points
+    (:mod:`analog.tline_history`).  That is estimated from the accepted waves (third
+    differences, except across breakpoints, where a corner is exact); while it exceeds
+    ``rtol`` of the wave's range (plus ``atol``), every grid interval is split in two and
+    the run repeated — as long as each halving divides the estimate by
+    :data:`REFINE_GAIN` at least (a smooth wave's error falls 8×; one that falls less is
+    a kink or jump between breakpoints, e.g. a ``uic`` start, which halving everything
+    does not resolve: the run then stands).
     """
     from .integrators import adaptive_trbdf2
 
@@ -233,10 +233,10 @@ def step_lines(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndarray,
 
             def src(k: int, frac: float, _s=split) -> np.ndarray:
                 return source(k // _s, ((k % _s) + frac) / _s)
-        stepped, delayed, hist = characteristics(system, src, tt, x0, uic)
-        y, _ = adaptive_trbdf2(stepped, L, x0, tt, delayed, rtol, atol, hist.accept)
-        ratio = hist.interpolation_ratio(marks, rtol, atol)
-        # a smooth wave's error falls 4× per halving; much less means what is left is a
+        stepped, delayed, hist, accept = characteristics(system, src, tt, x0, uic, marks)
+        y, _ = adaptive_trbdf2(stepped, L, x0, tt, delayed, rtol, atol, accept)
+        ratio = hist.read_error_ratio(rtol, float(np.min(atol)))
+        # a smooth wave's error falls 8× per halving; much less means what is left is a
         # jump or a kink between breakpoints, which halving the whole grid does not buy
         if level == MAX_REFINE or ratio <= 1.0 or ratio > last / REFINE_GAIN:
             return y[::split]
@@ -244,70 +244,43 @@ def step_lines(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndarray,
     raise AssertionError("unreachable")  # pragma: no cover
 
 
-class _History:
-    """Accepted waves of every line: times [s] and ``v + Z0 i`` at both ports [V]."""
+def _wave_map(rows: tuple[LineRows, ...]) -> Callable[[np.ndarray], np.ndarray]:
+    """``wave(x)``: the waves ``v + Z0 i`` (2·lines,) leaving both ports of every line,
+    in the order the ports read them (port 2's, then port 1's: three gathers; a ground
+    node reads as 0 through a zero sign)."""
+    pos, neg, br, z0 = [], [], [], []
+    for q in rows:
+        for p, m, k in ((q.n3, q.n4, q.k2), (q.n1, q.n2, q.k1)):
+            pos.append(p)
+            neg.append(m)
+            br.append(k)
+            z0.append(q.line.z0)
+    s_p = np.array([p is not None for p in pos], dtype=float)
+    s_n = np.array([m is not None for m in neg], dtype=float)
+    pi = np.array([p or 0 for p in pos])
+    ni = np.array([m or 0 for m in neg])
+    ki, zz = np.array(br), np.array(z0)
 
-    def __init__(self, rows: tuple[LineRows, ...], w0: np.ndarray):
-        self.rows = rows
-        self.t: list[float] = [0.0]
-        self.w: list[np.ndarray] = [w0]  # (lines, 2)
-
-    def interpolation_ratio(self, marks: np.ndarray, rtol: float, atol: np.ndarray) -> float:
-        """Largest estimated interpolation error over its tolerance (≤ 1: within)."""
-        T = np.asarray(self.t)
-        if len(T) < 3:
-            return 0.0
-        W = np.asarray(self.w).reshape(len(T), -1)
-        h = np.diff(T)
-        slope = np.diff(W, axis=0) / h[:, None]
-        curv = 2.0 * np.abs(np.diff(slope, axis=0)) / (h[:-1, None] + h[1:, None])  # |w''|
-        # a stencil holding a breakpoint straddles a corner (exact) or a jump (none to
-        # resolve): only the curvature of smooth stretches is an interpolation error
-        tol_t = 1e-9 * np.maximum(h[:-1], h[1:])
-        lo = np.searchsorted(marks, T[:-2] - tol_t, side="left")
-        hi = np.searchsorted(marks, T[2:] + tol_t, side="right")
-        near = hi > lo
-        hmax = np.maximum(h[:-1], h[1:])[:, None]
-        err = np.where(near[:, None], 0.0, curv * hmax ** 2 / 8.0)
-        scale = rtol * np.ptp(W, axis=0)[None, :] + float(np.min(atol))
-        return float(np.max(err / scale))
-
-    def accept(self, t: float, x: np.ndarray) -> None:
-        if t <= self.t[-1]:
-            return
-        self.t.append(t)
-        self.w.append(np.array([[r.wave(x, 1), r.wave(x, 2)] for r in self.rows]))
-
-    def at(self, tau: np.ndarray) -> np.ndarray:
-        """Waves (lines, 2) at the times ``tau`` (lines,): linear between accepted points,
-        the initial wave before t = 0."""
-        out = np.empty((len(self.rows), 2))
-        for q, tq in enumerate(tau):
-            j = bisect.bisect_right(self.t, tq)
-            if j == 0:
-                out[q] = self.w[0][q]
-            elif j == len(self.t):
-                out[q] = self.w[-1][q]  # not reached while steps are <= TD
-            else:
-                t0, t1 = self.t[j - 1], self.t[j]
-                f = (tq - t0) / (t1 - t0)
-                out[q] = (1.0 - f) * self.w[j - 1][q] + f * self.w[j][q]
-        return out
+    def wave(x: np.ndarray) -> np.ndarray:
+        return s_p * x[pi] - s_n * x[ni] + zz * x[ki]
+    return wave
 
 
 def characteristics(system: MnaSystem, source: Callable[[int, float], np.ndarray],
-                    t: np.ndarray, x0: np.ndarray, uic: bool
-                    ) -> tuple[MnaSystem, Callable[[int, float], np.ndarray], "_History"]:
-    """The system, inputs and acceptance hook of the method of characteristics.
+                    t: np.ndarray, x0: np.ndarray, uic: bool, marks: np.ndarray):
+    """The system, inputs, history and acceptance hook of the method of characteristics.
 
     Returns the system with each line's rows in transient form (``v1 − Z0 i1 = E1``) and
     two more input columns per line (``E1``, ``E2``), a ``source(k, f)`` that appends the
-    delayed waves to the circuit's inputs, and the history (``accept(t, x)`` records
-    each step).
+    delayed waves to the circuit's inputs, the history
+    (:class:`analog.tline_history.WaveHistory`, ``marks`` its corners) and
+    ``accept(t, x)``, which records each step.
     With ``uic`` the waves before t = 0 come from the lines' ``IC=`` (as ngspice 39:
     ``E1 = v2 + Z0·i2`` of the IC), else from the operating point ``x0``.
     """
     import scipy.sparse as sp
+
+    from .tline_history import WaveHistory
 
     rows = lines(system)
     n, m = system.size, system.B.shape[1]
@@ -331,18 +304,22 @@ def characteristics(system: MnaSystem, source: Callable[[int, float], np.ndarray
         B[q.k2, m + 2 * j + 1] = 1.0
     names = tuple(f"{q.line.name}#e{p}" for q in rows for p in (1, 2))
     stepped = replace(system, G=G, B=B, inputs=system.inputs + names)
+    wave = _wave_map(rows)
     if uic:
-        w0 = np.array([[q.line.ic[0] + q.line.z0 * q.line.ic[1],
-                        q.line.ic[2] + q.line.z0 * q.line.ic[3]] for q in rows])
+        w0 = np.array([[q.line.ic[2] + q.line.z0 * q.line.ic[3],
+                        q.line.ic[0] + q.line.z0 * q.line.ic[1]] for q in rows]).ravel()
     else:
-        w0 = np.array([[q.wave(x0, 1), q.wave(x0, 2)] for q in rows])
-    hist = _History(rows, w0)
-    td = np.array([q.line.td for q in rows])
+        w0 = wave(x0)
+    hist = WaveHistory(w0, np.array([q.line.td for q in rows]), marks)
+    u = np.empty(m + 2 * len(rows))
 
     def delayed(k: int, f: float) -> np.ndarray:
         tau = t[k] + f * (t[k + 1] - t[k]) if f else t[k]
-        w = hist.at(tau - td)
-        # port 1 sees the wave that left port 2, and port 2 the one from port 1
-        return np.concatenate([source(k, f), w[:, ::-1].ravel()])
+        u[:m] = source(k, f)
+        u[m:] = hist.at(tau)
+        return u
 
-    return stepped, delayed, hist
+    def accept(tk: float, x: np.ndarray) -> None:
+        hist.accept(tk, wave(x))
+
+    return stepped, delayed, hist, accept
