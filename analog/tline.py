@@ -14,10 +14,11 @@ branch rows:
 * **Transient** — the method of characteristics (Branin): each port is ``Z0`` in series
   with the wave that left the other port ``TD`` earlier,
   ``v1(t) − Z0 i1(t) = v2(t − TD) + Z0 i2(t − TD)`` and the same with the ports
-  swapped.  The delayed waves are interpolated linearly in the accepted history, which
-  is exact for piecewise-linear waves when their corners are time points: so every
-  source corner delayed by each multiple of ``TD`` is a breakpoint, and no step is
-  longer than ``TD`` (the delayed time is then always in the past).  The stepping is
+  swapped.  The delayed waves are read quadratically between accepted points
+  (:mod:`analog.tline_history`), never across a corner, which is exact for
+  piecewise-linear waves when their corners are time points: so every source corner,
+  carried along every path of lines (:func:`delayed_breaks`), is a breakpoint, and no
+  step is longer than TD (the delayed time is then always in the past).  The stepping is
   TR-BDF2 under local-error control (:func:`analog.integrators.adaptive_trbdf2`).
 
 The line is not rational in ``s``: ``.pz`` refuses it (as ngspice 39: "Transmission lines
@@ -38,9 +39,11 @@ from .mna import MnaSystem
 
 #: Most time steps a line's delay may force (tstop/TD): beyond, the run is refused.
 MAX_LINE_STEPS = 2e6
-#: Most delayed breakpoints set (source corners × multiples of TD); beyond it the grid
-#: keeps the source corners only, and the interpolation is no longer exact at corners.
+#: Most delayed breakpoints set (source corners carried along the paths of lines); beyond
+#: it the later corners are not time points, and the reads across them not exact.
 MAX_DELAYED_BREAKS = 200_000
+#: Most lines on a path a corner is followed along (each adds at least the shortest TD).
+MAX_PATH_STEPS = 10_000
 
 _CACHE: "weakref.WeakKeyDictionary[MnaSystem, tuple]" = weakref.WeakKeyDictionary()
 
@@ -156,20 +159,105 @@ def refuse_pz(circuit) -> None:
 
 
 # --------------------------------------------------------------------------- transient
-def delayed_breaks(system: MnaSystem, breaks: np.ndarray, tstop: float) -> np.ndarray:
-    """Source corners (and t = 0) delayed by every multiple of each line's TD up to tstop."""
-    base = np.unique(np.concatenate([[0.0], np.asarray(breaks, dtype=float)]))
-    base = base[(base >= 0) & (base <= tstop)]
-    out = [breaks]
-    total = 0
-    for td in sorted({r.line.td for r in lines(system)}):
-        count = math.floor(tstop / td)
-        total += count * len(base)
-        if total > MAX_DELAYED_BREAKS:
+def _components(system: MnaSystem) -> Callable[[str], int | None]:
+    """``comp(node)``: which part of the circuit a node is in once the T lines are cut
+    (``None``: ground).  A corner in a node's waveform is a corner of every node of its
+    part at the same instant; only a line carries it on, ``TD`` later.  Ground holds
+    no wave, so it joins nothing; an element joins all its nodes and those of the
+    elements whose currents it reads (F, H, K, POLY)."""
+    parent: dict[str, str] = {}
+
+    def find(a: str) -> str:
+        while parent.setdefault(a, a) != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    def join(nodes) -> None:
+        live = [n for n in nodes if system.node_row(n) is not None]
+        for a in live[1:]:
+            parent[find(a)] = find(live[0])
+
+    by_name = {e.name.lower(): e for e in system.netlist.elements}
+    for e in system.netlist.elements:
+        if isinstance(e, TransmissionLine):
+            join(e.nodes[:2])  # each port's two nodes carry the port's one current
+            join(e.nodes[2:])
+            continue
+        ctrl = [n for c in e.controls() if c.lower() in by_name for n in by_name[c.lower()].nodes]
+        join(tuple(e.nodes) + tuple(ctrl))
+    return lambda n: find(n) if system.node_row(n) is not None else None
+
+
+def delayed_breaks(system: MnaSystem, spec, breaks: np.ndarray) -> np.ndarray:
+    """The sources' corners carried through the graph of lines, up to ``tstop`` [s].
+
+    A corner at time ``t`` in a part of the circuit (:func:`_components`) reaches the
+    other port of every line at that part at ``t + TD`` and, reflected, both ports at
+    each further ``TD``: so corners arrive at every sum of the delays along a path of
+    lines (``TD1 + TD2``, ``2·TD1 + TD2``, …).  t = 0 is a corner everywhere (the start).
+    The sets are grown a path step at a time until nothing new arrives before ``tstop``,
+    at most :data:`MAX_DELAYED_BREAKS` corners in all (earliest first): beyond, the
+    later corners are not time points and the reads across them are no longer exact.
+    """
+    from .waveforms import breakpoints
+
+    tstop = spec.tstop
+    comp = _components(system)
+    known: dict[object, np.ndarray] = {}
+
+    def seed(c, times) -> None:
+        if c is not None:
+            known[c] = np.concatenate([known.get(c, np.zeros(0)), times])
+    edges = []
+    for r in lines(system):
+        a = next((comp(n) for n in r.line.nodes[:2] if comp(n) is not None), None)
+        b = next((comp(n) for n in r.line.nodes[2:] if comp(n) is not None), None)
+        if a is not None and b is not None:
+            edges.append((a, b, r.line.td))
+            seed(a, np.zeros(1))
+            seed(b, np.zeros(1))
+    for name in system.inputs:
+        src = system.source(name)
+        corners = breakpoints(src, spec.tstep, tstop)
+        for n in src.nodes:
+            seed(comp(n), corners[(corners >= 0) & (corners < tstop)])
+    quantum = 1e-12 * tstop  # corners this close are one
+    keys = {c: np.unique(np.round(v / quantum)) for c, v in known.items()}
+    for a, b, _ in edges:
+        keys.setdefault(a, np.zeros(0))
+        keys.setdefault(b, np.zeros(0))
+    frontier = {c: k * quantum for c, k in keys.items()}
+    budget = MAX_DELAYED_BREAKS
+    out = [np.asarray(breaks, dtype=float)]
+    for _ in range(MAX_PATH_STEPS):
+        arrive: dict[object, list[np.ndarray]] = {}
+        for a, b, td in edges:
+            count = math.floor(tstop / td)
+            for src, dst in ((a, b), (b, a)):
+                f = frontier.get(src)
+                if f is None or not len(f):
+                    continue
+                k = np.arange(1, min(count, budget // len(f) + 1) + 1)
+                # odd multiples of TD reach the far port, even ones (reflected) this one
+                t = (f[:, None] + td * k[None, :]).ravel()
+                odd = np.tile(k % 2 == 1, len(f))
+                arrive.setdefault(dst, []).append(t[odd & (t < tstop)])
+                arrive.setdefault(src, []).append(t[~odd & (t < tstop)])
+        frontier = {}
+        for c, parts in arrive.items():
+            t = np.concatenate(parts)
+            key = np.round(t / quantum)
+            fresh = ~np.isin(key, keys[c])
+            key, first = np.unique(key[fresh], return_index=True)  # earliest first
+            key, t = key[:budget], t[fresh][first][:budget]
+            if len(t):
+                frontier[c] = t
+                keys[c] = np.union1d(keys[c], key)
+                out.append(t)
+                budget -= len(t)
+        if not frontier or budget <= 0:
             break
-        k = np.arange(1, count + 1)
-        shifted = (base[:, None] + td * k[None, :]).ravel()
-        out.append(shifted[shifted < tstop])
     return np.concatenate(out)
 
 
@@ -194,7 +282,7 @@ def line_grid(system: MnaSystem, spec, method: str, breaks: np.ndarray):
                             "model the line as a wire (a 0 V source) if its delay does not "
                             "matter")
     return ("adaptive", replace(spec, tmax=min(spec.tmax or td, td)),
-            delayed_breaks(system, breaks, spec.tstop))
+            delayed_breaks(system, spec, breaks))
 
 
 #: Most halvings of the grid to bring the history's interpolation error within tolerance.

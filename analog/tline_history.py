@@ -10,8 +10,9 @@ than the longest delay), so its memory is bounded by the steps in one delay, not
 39's ``traload.c``): the interval holding the time and the neighbour on the side without
 a corner.  Its error is at most ``h³/(9√3)·|w'''|`` (``h`` the larger spacing), the same
 order as TR-BDF2's own local error (``0.040·h³·x'''``), where a linear read errs by
-``h²/8·|w''|``.  On a sine through a mismatched line with the same steps the quadratic
-read is 80-300× closer to the closed form (``tests/test_tline2.py``).  A stencil never
+``h²/8·|w''|``.  On a sine of 100 MHz through a mismatched line, with the same steps
+(0.1 to 0.01 ns), the quadratic read is 23× to 230× closer to the closed form
+(``tests/test_tline_tran.py``), and the refinement pass the linear read needed is gone.  A stencil never
 straddles a corner: where both neighbours are corners the read is linear, which is exact
 for the piecewise-linear wave between two corners.
 """

@@ -98,7 +98,7 @@ def test_sine_on_a_mismatched_line_within_its_interpolation_error(ngspice):
         ours = np.interp(tt, r.time, r[name])
         peak = np.max(np.abs(r[name]))
         # reading our output linearly between its samples: (hω)²/8 of the peak; the
-        # history's own linear interpolation is held within 0.03·reltol of the waves'
+        # history's own (quadratic) read is held within 0.03·reltol of the waves'
         # range per read (analog.tline.step_lines), summed over the reflections
         tol = (h_out * w) ** 2 / 8 * peak + 0.03e-3 * 2 * peak / (1 - 0.2)
         err = np.max(np.abs(ours - ref.vectors[name].real))

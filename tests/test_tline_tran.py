@@ -1,0 +1,144 @@
+"""T lines in transient: corners carried through chains of lines, the quadratic read of
+the delayed waves and its bound, the history buffer, against closed forms and ngspice."""
+import heapq
+
+import numpy as np
+import pytest
+
+from analog.ngspice import run
+from analog.tline_history import QUAD_ERR, WaveHistory
+from analog.transient import tran
+from circuits import parse_string
+
+# two lines of incommensurate delays in cascade, mismatched at all three junctions: the
+# corners arrive at TD1 + TD2, 2·TD1 + TD2, … which no multiple of one TD hits
+CASCADE = """two lines in cascade
+V1 in 0 DC 0 PULSE(0 1 1n 0.5n 0.5n 3n 40n)
+Rs in a 25
+T1 a 0 b 0 Z0=50 TD=1.33n
+T2 b 0 c 0 Z0=100 TD=0.71n
+RL c 0 300
+.tran 0.05n 20n
+.print tran v(a) v(b) v(c)
+.end
+"""
+
+
+def _cascade_lattice(rs, z1, td1, z2, td2, rl, tstop):
+    """The bounce diagram of source – line 1 – line 2 – load: for each node the
+    ``(delay, weight)`` of ``v(node)(t) = Σ weight·a(t − delay)``, ``a`` the wave the
+    source launches (``vin·z1/(rs + z1)``).  Arrivals at a junction scatter by its
+    reflection (Γ) and transmission (1 + Γ) coefficients; equal arrival times merge."""
+    gs, gl, g12 = (rs - z1) / (rs + z1), (rl - z2) / (rl + z2), (z2 - z1) / (z1 + z2)
+    weights = {"a": {0: 1.0}, "b": {}, "c": {}}
+    pending, heap = {}, []
+
+    def push(t, kind, amp):
+        key = (round(t * 1e15), kind)  # fs: merges equal sums of delays
+        if t < tstop:
+            if key not in pending:
+                heapq.heappush(heap, key)
+                pending[key] = 0.0
+            pending[key] += amp
+
+    def add(node, key, w):
+        weights[node][key] = weights[node].get(key, 0.0) + w
+
+    push(td1, "line 1 at b", 1.0)
+    while heap:
+        key = heapq.heappop(heap)
+        t, kind, amp = key[0] * 1e-15, key[1], pending.pop(key)
+        if kind == "line 1 at b":
+            add("b", key[0], (1 + g12) * amp)
+            push(t + td1, "line 1 at a", g12 * amp)
+            push(t + td2, "line 2 at c", (1 + g12) * amp)
+        elif kind == "line 1 at a":
+            add("a", key[0], (1 + gs) * amp)
+            push(t + td1, "line 1 at b", gs * amp)
+        elif kind == "line 2 at c":
+            add("c", key[0], (1 + gl) * amp)
+            push(t + td2, "line 2 at b", gl * amp)
+        else:
+            add("b", key[0], (1 - g12) * amp)
+            push(t + td2, "line 2 at c", -g12 * amp)
+            push(t + td1, "line 1 at a", (1 - g12) * amp)
+    return {n: [(k * 1e-15, w) for k, w in sorted(d.items())] for n, d in weights.items()}
+
+
+def _pulse(t):
+    return np.interp(t, [0, 1e-9, 1.5e-9, 4.5e-9, 5e-9, 1.0], [0, 0, 1, 1, 0, 0])
+
+
+@pytest.mark.ngspice
+def test_corners_through_a_cascade_of_two_lines(ngspice):
+    r = tran(parse_string(CASCADE))
+    terms = _cascade_lattice(25, 50, 1.33e-9, 100, 0.71e-9, 300, 20e-9)
+    ref = run(CASCADE, executable=ngspice).plot("tran")
+    tt = ref.vectors["time"].real
+    h = np.max(np.diff(tt))
+    for n in "abc":
+        def exact(t):
+            return sum(w * _pulse(t - d) * 50 / 75 for d, w in terms[n])
+        # every corner on every path is a time point: exact to rounding (with the
+        # corners of one TD's multiples only, 7e-4 off)
+        assert np.max(np.abs(r[f"v({n})"] - exact(r.time))) < 1e-13, n
+        # ngspice reads the delayed waves by a quadratic through three of its points,
+        # which across a corner of slope change Δs errs by up to 0.1925·Δs·h; each
+        # delayed copy of a (its corners' Δs = 4/3 V/ns) carries its own such error
+        bound = 0.1925 * (4 / 3) * 1e9 * h * sum(abs(w) for _, w in terms[n])
+        err = np.max(np.abs(ref.vectors[f"v({n})"].real - exact(tt)))
+        assert err < bound, (n, err, bound)
+
+
+def _lattice(t, vin, rs, z0, rl, td, passes=60):
+    """Near and far port voltages of one line between a source resistance and a load."""
+    gs, gl = (rs - z0) / (rs + z0), (rl - z0) / (rl + z0)
+    a = lambda s: vin(s) * z0 / (rs + z0)  # noqa: E731 - the incident wave
+    near = a(t) + (1 + gs) * sum(gl ** k * gs ** (k - 1) * a(t - 2 * k * td)
+                                 for k in range(1, passes))
+    far = (1 + gl) * sum((gl * gs) ** k * a(t - (2 * k + 1) * td) for k in range(passes))
+    return near, far
+
+
+def test_quadratic_read_of_a_sine_within_its_bound():
+    """A resistive circuit has no truncation error: what is left is the delayed read.
+    TD is no multiple of the step, so every read falls between time points."""
+    w, h, td = 2 * np.pi * 100e6, 0.1e-9, 1.537e-9
+    deck = ("sine through a mismatched line\nV1 in 0 DC 0 SIN(0 1 100meg)\nRs in c 25\n"
+            f"T1 c 0 d 0 Z0=50 TD={td!r}\nRL d 0 200\n.tran 0.1n 20n\n.end\n")
+    r = tran(parse_string(deck))
+    near, far = _lattice(r.time, lambda t: np.where(t > 0, np.sin(w * t), 0.0),
+                         25, 50, 200, td)
+    # a read errs by QUAD_ERR·h³·|w'''|; w = v + Z0 i is twice a travelling wave, at most
+    # (2/3)/(1 − |Γs·ΓL|) of the source's 1 V, and each error returns after a round trip
+    # scaled by |Γs·ΓL| = 0.2.  (A linear read errs by h²ω²/8 of the wave: 3.9e-4 here.)
+    loop = 1 / 3 * 0.6
+    bound = QUAD_ERR * (h * w) ** 3 * 2 * (2 / 3) / (1 - loop) / (1 - loop)
+    for name, exact in (("v(c)", near), ("v(d)", far)):
+        err = np.max(np.abs(r[name] - exact))
+        assert err < bound, (name, err, bound)
+
+
+def test_history_reads_a_quadratic_exactly_across_compactions():
+    """Waves that are quadratic between corners are read exactly (three points), also
+    after the buffer dropped what the delay can no longer reach, and their third
+    differences (the read error estimate) vanish."""
+    td = np.array([0.3, 0.7])
+    marks = np.array([5.0])  # a corner: the quadratic changes at t = 5
+    wave = lambda t: np.where(t < 5, 1 + t - 0.2 * t ** 2, 1 + 3 * (t - 5) + 0.1 * (t - 5) ** 2)  # noqa: E731
+    hist = WaveHistory(np.full(4, 1.0), td, marks, capacity=16)
+    rng = np.random.default_rng(1)
+    t = np.cumsum(rng.uniform(0.005, 0.02, 2000))
+    t = np.sort(np.append(t[t < 5 - 0.005], np.append([5.0], t[t > 5 + 0.005])))
+    for tk in t:
+        tau = tk + 0.005
+        got = hist.at(tau)
+        q = np.repeat(tau - td, 2)
+        want = np.where(q > 0, wave(q), 1.0)
+        # every read sits on one side of the corner; rounding of the divided differences
+        assert np.max(np.abs(got - want)) < 1e-11, tk
+        hist.accept(tk, np.repeat(wave(tk), 4))
+    # the buffer holds one longest delay (≤ 0.7/0.005 + 3 points), doubled at most once
+    # beyond: compacted many times over the 2 000 steps, not grown with them
+    assert len(hist.T) <= 2 * 2 ** np.ceil(np.log2(0.7 / 0.005 + 3)) and hist.T[0] > 20
+    assert hist.read_error_ratio(1e-3, 1e-12) < 1e-6
