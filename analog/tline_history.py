@@ -7,14 +7,18 @@ one ``searchsorted`` and a gather; the buffer drops what no line can read any mo
 than the longest delay), so its memory is bounded by the steps in one delay, not the run.
 
 **Reading between time points** is quadratic, through three accepted points (as ngspice
-39's ``traload.c``): the interval holding the time and the neighbour on the side without
-a corner.  Its error is at most ``h³/(9√3)·|w'''|`` (``h`` the larger spacing), the same
-order as TR-BDF2's own local error (``0.040·h³·x'''``), where a linear read errs by
-``h²/8·|w''|``.  On a sine of 100 MHz through a mismatched line, with the same steps
-(0.1 to 0.01 ns), the quadratic read is 23× to 230× closer to the closed form
-(``tests/test_tline_tran.py``), and the refinement pass the linear read needed is gone.  A stencil never
-straddles a corner: where both neighbours are corners the read is linear, which is exact
-for the piecewise-linear wave between two corners.
+39's ``traload.c``): the interval holding the time and its right-hand neighbour, else
+(at a corner, or before that point exists) its left-hand one.  The error is at most
+``h³/(9√3)·|w'''|`` (``h`` the larger spacing), the same order as TR-BDF2's own local
+error (``0.040·h³·x'''``), where a linear read errs by ``h²/8·|w''|``.  On a 100 MHz
+sine through a mismatched line, with the same steps (0.1 to 0.01 ns), it is 28× to
+230× closer to the closed form than a linear read (``tests/test_tline_tran.py``).
+The side matters: a quadratic read is no convex combination, and with the left-hand
+neighbour first a grid-scale oscillation grew in a cascade of ten lines with a
+capacitor at each junction (which reflects high frequencies almost losslessly): 2.3×
+the steps of a linear read; with the right-hand one first the steps are those of the
+linear read.  A stencil never straddles a corner: where both neighbours are corners
+the read is linear, which is exact for the piecewise-linear wave between two corners.
 """
 from __future__ import annotations
 
@@ -49,21 +53,18 @@ class WaveHistory:
 
     def __init__(self, w0: np.ndarray, td: np.ndarray, marks: np.ndarray, capacity: int = 4096):
         td = np.asarray(td, dtype=float)
-        self.longest = float(np.max(td))
+        self.longest, self.shortest = float(np.max(td)), float(np.min(td))
         self.td2 = np.repeat(td, 2)
         c = len(self.td2)
         self._flat = np.arange(c)
-        self.T = np.zeros(capacity)
-        self.S0 = np.zeros(capacity)  # where each row's polynomial has s = 0
-        self.W = np.zeros((capacity, c))
-        self.P = np.zeros((capacity, c, 3))
-        self.corner = np.zeros(capacity, dtype=bool)
+        self._alloc(capacity, c)
         self.W[0] = w0
         self.P[0, :, 0] = w0
         self.corner[0] = True  # t = 0: the start is a corner
         self.n = 1
-        self._linear_last = False  # the last row is linear for want of a third point
-        self.marks = np.asarray(marks, dtype=float)
+        self._ready = 1  # rows below hold their read polynomial (the rest: _settle)
+        self._t_ready = 0.0  # T[_ready − 1]
+        self.marks = np.asarray(marks, dtype=float).tolist()
         self._mark = 0
         self._eps = 1e-9 * self.longest
         self._lo = np.array(w0, dtype=float)
@@ -71,79 +72,88 @@ class WaveHistory:
         self._err = np.zeros(c)  # largest estimated read error of folded stencils
         self._done = 0  # stencils (from index 0) folded into _err
 
+    def _alloc(self, capacity: int, c: int) -> None:
+        self.T = np.zeros(capacity)
+        self.S0 = np.zeros(capacity)  # where each row's polynomial has s = 0
+        self.W = np.zeros((capacity, c))
+        self._Pf = np.zeros((capacity * c, 3))  # flat: one gather reads every line
+        self.P = self._Pf.reshape(capacity, c, 3)
+        self.corner = np.zeros(capacity, dtype=bool)
+
     def accept(self, t: float, w: np.ndarray) -> None:
         """Record the waves ``w`` (2·lines,, read order) at the accepted time ``t`` [s]."""
         n = self.n
-        T = self.T
-        if t <= T[n - 1]:
+        if t <= self.T[n - 1]:
             return
-        if n == len(T):
+        if n == len(self.T):
             self._make_room(t)
-            n, T = self.n, self.T
+            n = self.n
+        # a corner: the accepted time is a breakpoint, within rounding
         m, marks = self._mark, self.marks
         while m < len(marks) and marks[m] < t - self._eps:
             m += 1
         self._mark = m
-        W, P, corner = self.W, self.P, self.corner
-        T[n] = t
-        W[n] = w
-        corner[n] = m < len(marks) and marks[m] <= t + self._eps
-        a, b = T[n - 1], t
-        self.S0[n] = a
-        d1 = (w - W[n - 1]) / (b - a)
-        P[n, :, 0] = W[n - 1]
-        if self._linear_last and not corner[n - 1]:
-            # the row before waited for its right-hand point: now quadratic
-            self._quadratic(n - 1, n)
-        if n >= 2 and not corner[n - 1]:
-            self._quadratic(n, n - 2, d1)
-            self._linear_last = False
-        else:
-            P[n, :, 1] = d1
-            P[n, :, 2] = 0.0
-            self._linear_last = True
+        self.T[n] = t
+        self.W[n] = w
+        self.corner[n] = m < len(marks) and marks[m] <= t + self._eps
         self.n = n + 1
 
-    def _quadratic(self, row: int, third: int, d1: np.ndarray | None = None) -> None:
-        """Row ``row`` (interval ``(T[row−1], T[row]]``) as the quadratic that also
-        passes through point ``third``: Newton form ``w_a + d1·s + dd·s·(s − (b − a))``."""
-        T, W = self.T, self.W
-        a, b, c = T[row - 1], T[row], T[third]
-        if d1 is None:
-            d1 = (W[row] - W[row - 1]) / (b - a)
-        d2 = (W[third] - W[row]) / (c - b) if third > row else (W[row - 1] - W[third]) / (a - c)
-        dd = (d2 - d1) / (c - a) if third > row else (d1 - d2) / (b - c)
-        self.P[row, :, 1] = d1 - dd * (b - a)
-        self.P[row, :, 2] = dd
+    def _settle(self) -> None:
+        """The read polynomials of the rows accepted since the last read, in one go.
+
+        Row ``r`` takes its third point right (``r + 1``) unless ``T[r]`` is a corner,
+        else left (``r − 2``) unless ``T[r−1]`` is one; neither: linear.  The last row,
+        read before its right-hand point exists, is settled again at the next read."""
+        n = self.n
+        rows = np.arange(self._ready, n)
+        if not len(rows):
+            return
+        T, W, corner = self.T, self.W, self.corner
+        ta, tb = T[rows - 1], T[rows]
+        wa, wb = W[rows - 1], W[rows]
+        d1 = (wb - wa) / (tb - ta)[:, None]
+        right = (rows + 1 < n) & ~corner[rows]
+        left = ~right & (rows >= 2) & ~corner[rows - 1]
+        j = np.where(right, np.minimum(rows + 1, n - 1), rows - 2)
+        tc = np.where(left | right, T[j], tb + 1.0)  # (no third point: any other time)
+        # second divided difference f[a, b, c] = (f[a, c] − f[a, b]) / (c − b)
+        dd = ((W[j] - wa) / (tc - ta)[:, None] - d1) / (tc - tb)[:, None]
+        dd[~(left | right)] = 0.0
+        P = self.P
+        P[rows, :, 0] = wa
+        P[rows, :, 1] = d1 - dd * (tb - ta)[:, None]
+        P[rows, :, 2] = dd
+        self.S0[rows] = ta
+        self._ready = n if corner[n - 1] else n - 1
+        self._t_ready = float(T[self._ready - 1])
 
     def at(self, tau: float) -> np.ndarray:
         """The delayed waves (2·lines,) the ports read at ``tau`` [s] (in read order):
         each line's at ``tau − TD``; before t = 0 the initial waves."""
-        n = self.n
+        if tau - self.shortest > self._t_ready:
+            self._settle()
         q = tau - self.td2
-        i = self.T[:n].searchsorted(q)  # q in (T[i−1], T[i]]: row i
+        i = self.T[:self.n].searchsorted(q)  # q in (T[i−1], T[i]]: row i
         s = q - self.S0[i]
-        c = self.P.reshape(-1, 3)[i * len(q) + self._flat]
+        c = self._Pf[i * len(q) + self._flat]
         return c[:, 0] + s * (c[:, 1] + s * c[:, 2])
 
     def _make_room(self, t: float) -> None:
         """Drop what no line can read any more, or grow the buffer ×2."""
         n = self.n
         drop = int(np.searchsorted(self.T[:n], t - self.longest)) - _KEEP
-        names = ("T", "S0", "W", "P", "corner")
         if drop > n // 2:
             self._fold(drop)
-            for name in names:
-                a = getattr(self, name)
+            for a in (self.T, self.S0, self.W, self.P, self.corner):
                 a[:n - drop] = a[drop:n]
             self._done -= drop
+            self._ready = max(self._ready - drop, 1)
             self.n = n - drop
         else:
-            for name in names:
-                old = getattr(self, name)
-                new = np.zeros((2 * len(old),) + old.shape[1:], dtype=old.dtype)
-                new[:n] = old[:n]
-                setattr(self, name, new)
+            old = (self.T, self.S0, self.W, self.P, self.corner)
+            self._alloc(2 * len(self.T), self.W.shape[1])
+            for a, b in zip((self.T, self.S0, self.W, self.P, self.corner), old):
+                a[:n] = b[:n]
 
     def _fold(self, upto: int) -> None:
         """Fold the read-error estimate of the stencils starting before ``upto`` into
