@@ -129,7 +129,8 @@ MAX_LEVEL = 30
 
 def adaptive_trbdf2(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndarray,
                     source: Callable[[int, float], np.ndarray], rtol: float,
-                    atol: np.ndarray, accepted: Callable[[float, np.ndarray], None] | None = None
+                    atol: np.ndarray, accepted: Callable[[float, np.ndarray], None] | None = None,
+                    check: Callable[[float, np.ndarray], float] | None = None
                     ) -> tuple[np.ndarray, int]:
     """TR-BDF2 under local-truncation-error control; outputs ``L x`` (K, p) at ``t`` (K,).
 
@@ -157,6 +158,10 @@ def adaptive_trbdf2(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndar
     accepted : callable, optional
         ``accepted(time, x)`` after each accepted step: the history a delayed input of
         ``source`` reads (the method of characteristics of :mod:`analog.tline`).
+    check : callable, optional
+        ``check(time, x)`` of a step that passed its local-error test: another error of
+        it over its tolerance, ``h³``-like (the read of a delayed wave), which joins the
+        local error's ratio (> 1 rejects and shortens the step as that would).
 
     Returns
     -------
@@ -207,6 +212,8 @@ def adaptive_trbdf2(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndar
             est = (2.0 * h * ERR_CONST) * ((F1 - Fg) / (1.0 - GAMMA) - (Fg - F0) / GAMMA)
             err = np.asarray(lu(est * s)).real
             ratio = float(np.max(np.abs(err) / (rtol * (hi - lo) + atol)))
+            if check is not None and ratio <= 1.0:
+                ratio = max(ratio, check(float(t[k]) + (pos + 1) * h, x1))
             if ratio > 1.0 and level < MAX_LEVEL:
                 # the error goes as h³: halve as often as that says, at least once
                 up = min(max(1, math.ceil(math.log2(ratio) / 3.0 + 0.1)), MAX_LEVEL - level)

@@ -285,12 +285,6 @@ def line_grid(system: MnaSystem, spec, method: str, breaks: np.ndarray):
             delayed_breaks(system, spec, breaks))
 
 
-#: Most halvings of the grid to bring the history's interpolation error within tolerance.
-MAX_REFINE = 6
-#: Least reduction of the estimated error per halving that keeps halving (h³ gives 8).
-REFINE_GAIN = 3.0
-
-
 def step_lines(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndarray,
                source: Callable[[int, float], np.ndarray], rtol: float, atol: np.ndarray,
                uic: bool, breaks: np.ndarray) -> np.ndarray:
@@ -299,37 +293,18 @@ def step_lines(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndarray,
 
     TR-BDF2's error control sees the circuit, not the history: the quadratic read of a
     delayed wave errs by ``h³/(9√3)·|w'''|`` between time points
-    (:mod:`analog.tline_history`).  That is estimated from the accepted waves (third
-    differences, except across breakpoints, where a corner is exact); while it exceeds
-    ``rtol`` of the wave's range (plus ``atol``), every grid interval is split in two and
-    the run repeated — as long as each halving divides the estimate by
-    :data:`REFINE_GAIN` at least (a smooth wave's error falls 8×; one that falls less is
-    a kink or jump between breakpoints, e.g. a ``uic`` start, which halving everything
-    does not resolve: the run then stands).
+    (:mod:`analog.tline_history`).  So each step is also held to that read error,
+    estimated from the four newest waves (third differences, except across a
+    breakpoint, where a corner is exact): ``rtol`` of each wave's range plus the node
+    tolerance (waves are volts), through the integrator's ``check``.
     """
     from .integrators import adaptive_trbdf2
 
     marks = np.unique(np.append(np.asarray(breaks, dtype=float), 0.0))  # t = 0: a corner
-    last = math.inf
-    for level in range(MAX_REFINE + 1):
-        split = 1 << level
-        if split == 1:
-            tt, src = t, source
-        else:
-            f = np.arange(split) / split
-            tt = np.append((t[:-1, None] + f[None, :] * np.diff(t)[:, None]).ravel(), t[-1])
-
-            def src(k: int, frac: float, _s=split) -> np.ndarray:
-                return source(k // _s, ((k % _s) + frac) / _s)
-        stepped, delayed, hist, accept = characteristics(system, src, tt, x0, uic, marks)
-        y, _ = adaptive_trbdf2(stepped, L, x0, tt, delayed, rtol, atol, accept)
-        ratio = hist.read_error_ratio(rtol, float(np.min(atol)))
-        # a smooth wave's error falls 8× per halving; much less means what is left is a
-        # jump or a kink between breakpoints, which halving the whole grid does not buy
-        if level == MAX_REFINE or ratio <= 1.0 or ratio > last / REFINE_GAIN:
-            return y[::split]
-        last = ratio
-    raise AssertionError("unreachable")  # pragma: no cover
+    stepped, delayed, check, accept = characteristics(system, source, t, x0, uic, marks,
+                                                      rtol, float(np.max(atol)))
+    y, _ = adaptive_trbdf2(stepped, L, x0, t, delayed, rtol, atol, accept, check)
+    return y
 
 
 def _wave_map(rows: tuple[LineRows, ...]) -> Callable[[np.ndarray], np.ndarray]:
@@ -355,14 +330,16 @@ def _wave_map(rows: tuple[LineRows, ...]) -> Callable[[np.ndarray], np.ndarray]:
 
 
 def characteristics(system: MnaSystem, source: Callable[[int, float], np.ndarray],
-                    t: np.ndarray, x0: np.ndarray, uic: bool, marks: np.ndarray):
-    """The system, inputs, history and acceptance hook of the method of characteristics.
+                    t: np.ndarray, x0: np.ndarray, uic: bool, marks: np.ndarray,
+                    rtol: float, atol: float):
+    """The system, inputs and step hooks of the method of characteristics.
 
     Returns the system with each line's rows in transient form (``v1 − Z0 i1 = E1``) and
     two more input columns per line (``E1``, ``E2``), a ``source(k, f)`` that appends the
-    delayed waves to the circuit's inputs, the history
-    (:class:`analog.tline_history.WaveHistory`, ``marks`` its corners) and
-    ``accept(t, x)``, which records each step.
+    delayed waves to the circuit's inputs, ``check(t, x)``, the read error of a
+    candidate step over its tolerance (``rtol`` of each wave's range plus ``atol`` [V]),
+    and ``accept(t, x)``, which records each step in the history
+    (:class:`analog.tline_history.WaveHistory`, ``marks`` its corners).
     With ``uic`` the waves before t = 0 come from the lines' ``IC=`` (as ngspice 39:
     ``E1 = v2 + Z0·i2`` of the IC), else from the operating point ``x0``.
     """
@@ -398,7 +375,7 @@ def characteristics(system: MnaSystem, source: Callable[[int, float], np.ndarray
                         q.line.ic[0] + q.line.z0 * q.line.ic[1]] for q in rows]).ravel()
     else:
         w0 = wave(x0)
-    hist = WaveHistory(w0, np.array([q.line.td for q in rows]), marks)
+    hist = WaveHistory(w0, np.array([q.line.td for q in rows]), marks, rtol, atol)
     u = np.empty(m + 2 * len(rows))
 
     def delayed(k: int, f: float) -> np.ndarray:
@@ -407,7 +384,10 @@ def characteristics(system: MnaSystem, source: Callable[[int, float], np.ndarray
         u[m:] = hist.at(tau)
         return u
 
+    def check(tk: float, x: np.ndarray) -> float:
+        return hist.read_ratio(tk, wave(x))
+
     def accept(tk: float, x: np.ndarray) -> None:
         hist.accept(tk, wave(x))
 
-    return stepped, delayed, hist, accept
+    return stepped, delayed, check, accept

@@ -19,6 +19,12 @@ capacitor at each junction (which reflects high frequencies almost losslessly): 
 the steps of a linear read; with the right-hand one first the steps are those of the
 linear read.  A stencil never straddles a corner: where both neighbours are corners
 the read is linear, which is exact for the piecewise-linear wave between two corners.
+
+**Its error is controlled per step**: :meth:`WaveHistory.read_ratio` estimates it for a
+candidate step from the four newest points, and the integrator refuses a step whose
+reads would err beyond the tolerance (``adaptive_trbdf2(check=…)``), as it refuses one
+whose local error does.  This replaced re-running the whole transient on a grid halved
+everywhere, which cost two or three runs where one stretch of the waves was sharp.
 """
 from __future__ import annotations
 
@@ -47,11 +53,15 @@ class WaveHistory:
         The lines' delays [s].
     marks : ndarray
         Sorted breakpoints [s]: an accepted time within rounding of one is a corner.
+    rtol, atol : float
+        The read error allowed: ``rtol`` of each wave's range so far plus ``atol`` [V]
+        (:meth:`read_ratio`).
     capacity : int
         Initial buffer length (grows ×2 while the longest delay holds more steps).
     """
 
-    def __init__(self, w0: np.ndarray, td: np.ndarray, marks: np.ndarray, capacity: int = 4096):
+    def __init__(self, w0: np.ndarray, td: np.ndarray, marks: np.ndarray, rtol: float = 1e-3,
+                 atol: float = 1e-6, capacity: int = 4096):
         td = np.asarray(td, dtype=float)
         self.longest, self.shortest = float(np.max(td)), float(np.min(td))
         self.td2 = np.repeat(td, 2)
@@ -67,10 +77,15 @@ class WaveHistory:
         self.marks = np.asarray(marks, dtype=float).tolist()
         self._mark = 0
         self._eps = 1e-9 * self.longest
+        self.rtol, self.atol = rtol, atol
         self._lo = np.array(w0, dtype=float)
         self._hi = np.array(w0, dtype=float)
-        self._err = np.zeros(c)  # largest estimated read error of folded stencils
-        self._done = 0  # stencils (from index 0) folded into _err
+        # divided differences of the newest points: first of the last interval, second of
+        # the last three (None: not yet defined), and the candidate's, kept for accept
+        self._d1: np.ndarray | None = None
+        self._d2: np.ndarray | None = None
+        self._cand: tuple | None = None
+        self._tried = (-1.0, np.inf)  # (start of the step, its last refused ratio)
 
     def _alloc(self, capacity: int, c: int) -> None:
         self.T = np.zeros(capacity)
@@ -93,10 +108,53 @@ class WaveHistory:
         while m < len(marks) and marks[m] < t - self._eps:
             m += 1
         self._mark = m
+        cand = self._cand
+        if cand is not None and cand[0] == t:
+            d1, d2 = cand[1], cand[2]
+        else:
+            d1, d2 = self._differences(t, w)
+        self._d1, self._d2 = d1, d2
+        self._cand = None
+        np.minimum(self._lo, w, out=self._lo)
+        np.maximum(self._hi, w, out=self._hi)
         self.T[n] = t
         self.W[n] = w
         self.corner[n] = m < len(marks) and marks[m] <= t + self._eps
         self.n = n + 1
+
+    def _differences(self, t: float, w: np.ndarray) -> tuple:
+        """First and second divided differences ending at a new point ``(t, w)``."""
+        n = self.n
+        d1 = (w - self.W[n - 1]) / (t - self.T[n - 1])
+        d2 = None if self._d1 is None else (d1 - self._d1) / (t - self.T[n - 2])
+        return d1, d2
+
+    def read_ratio(self, t: float, w: np.ndarray) -> float:
+        """The largest estimated read error of a candidate point ``(t, w)`` over its
+        tolerance (> 1: refuse the step).
+
+        The error of reading between the four newest points is ``QUAD_ERR·h³·|w'''|``
+        (``h`` their largest spacing; ``w''' = 6×`` the third divided difference), except
+        where one of the two inner points is a corner (no smooth stretch to read).  A
+        step refused before whose ratio did not fall 4× by the halving (a smooth wave's
+        falls 8×) holds a jump or a kink between breakpoints, which shorter steps do not
+        resolve: it is accepted."""
+        n = self.n
+        d1, d2 = self._differences(t, w)
+        self._cand = (t, d1, d2)
+        if d2 is None or self._d2 is None or n < 3 or self.corner[n - 1] or self.corner[n - 2]:
+            return 0.0
+        T = self.T
+        d3 = (d2 - self._d2) / (t - T[n - 3])
+        h = max(t - T[n - 1], T[n - 1] - T[n - 2], T[n - 2] - T[n - 3])
+        scale = self.rtol * (np.maximum(self._hi, w) - np.minimum(self._lo, w)) + self.atol
+        ratio = float((np.abs(d3) / scale).max()) * (6.0 * QUAD_ERR * h ** 3)
+        start, before = self._tried
+        if ratio > 1.0:
+            if start == T[n - 1] and ratio > before / 4.0:
+                return 0.0
+            self._tried = (float(T[n - 1]), ratio)
+        return ratio
 
     def _settle(self) -> None:
         """The read polynomials of the rows accepted since the last read, in one go.
@@ -143,10 +201,8 @@ class WaveHistory:
         n = self.n
         drop = int(np.searchsorted(self.T[:n], t - self.longest)) - _KEEP
         if drop > n // 2:
-            self._fold(drop)
             for a in (self.T, self.S0, self.W, self.P, self.corner):
                 a[:n - drop] = a[drop:n]
-            self._done -= drop
             self._ready = max(self._ready - drop, 1)
             self.n = n - drop
         else:
@@ -154,33 +210,3 @@ class WaveHistory:
             self._alloc(2 * len(self.T), self.W.shape[1])
             for a, b in zip((self.T, self.S0, self.W, self.P, self.corner), old):
                 a[:n] = b[:n]
-
-    def _fold(self, upto: int) -> None:
-        """Fold the read-error estimate of the stencils starting before ``upto`` into
-        ``_err`` and the range of the points before ``upto`` into ``_lo``/``_hi``."""
-        a, b = self._done, min(upto, self.n - 3)
-        if b > a:
-            self._err = np.maximum(self._err, self._stencil_err(a, b))
-            self._done = b
-        W = self.W[:upto]
-        np.minimum(self._lo, W.min(axis=0), out=self._lo)
-        np.maximum(self._hi, W.max(axis=0), out=self._hi)
-
-    def _stencil_err(self, a: int, b: int) -> np.ndarray:
-        """Largest ``QUAD_ERR·h³·|w'''|`` of the four-point stencils starting in [a, b):
-        third divided differences (×6 = w'''), except stencils with a corner inside."""
-        T, d = self.T[a:b + 3], self.W[a:b + 3]
-        for order in (1, 2, 3):
-            d = np.diff(d, axis=0) / (T[order:] - T[:-order])[:, None]
-        inner = self.corner[a + 1:b + 1] | self.corner[a + 2:b + 2]
-        h = np.diff(T)
-        h = np.maximum(np.maximum(h[:-2], h[1:-1]), h[2:])
-        err = np.where(inner[:, None], 0.0, QUAD_ERR * 6.0 * np.abs(d) * (h ** 3)[:, None])
-        return np.max(err, axis=0)
-
-    def read_error_ratio(self, rtol: float, atol: float) -> float:
-        """Largest estimated error of the delayed reads over its tolerance, ``rtol`` of each
-        wave's range plus ``atol`` (≤ 1: within)."""
-        self._fold(self.n)
-        scale = rtol * (self._hi - self._lo) + atol
-        return float(np.max(self._err / scale))

@@ -122,11 +122,12 @@ def test_quadratic_read_of_a_sine_within_its_bound():
 def test_history_reads_a_quadratic_exactly_across_compactions():
     """Waves that are quadratic between corners are read exactly (three points), also
     after the buffer dropped what the delay can no longer reach, and their third
-    differences (the read error estimate) vanish."""
+    differences (the read error estimate of each step) vanish."""
     td = np.array([0.3, 0.7])
     marks = np.array([5.0])  # a corner: the quadratic changes at t = 5
     wave = lambda t: np.where(t < 5, 1 + t - 0.2 * t ** 2, 1 + 3 * (t - 5) + 0.1 * (t - 5) ** 2)  # noqa: E731
-    hist = WaveHistory(np.full(4, 1.0), td, marks, capacity=16)
+    hist = WaveHistory(np.full(4, 1.0), td, marks, 1e-3, 1e-12, capacity=16)
+    worst = 0.0
     rng = np.random.default_rng(1)
     t = np.cumsum(rng.uniform(0.005, 0.02, 2000))
     t = np.sort(np.append(t[t < 5 - 0.005], np.append([5.0], t[t > 5 + 0.005])))
@@ -137,8 +138,21 @@ def test_history_reads_a_quadratic_exactly_across_compactions():
         want = np.where(q > 0, wave(q), 1.0)
         # every read sits on one side of the corner; rounding of the divided differences
         assert np.max(np.abs(got - want)) < 1e-11, tk
+        worst = max(worst, hist.read_ratio(tk, np.repeat(wave(tk), 4)))
         hist.accept(tk, np.repeat(wave(tk), 4))
     # the buffer holds one longest delay (≤ 0.7/0.005 + 3 points), doubled at most once
     # beyond: compacted many times over the 2 000 steps, not grown with them
     assert len(hist.T) <= 2 * 2 ** np.ceil(np.log2(0.7 / 0.005 + 3)) and hist.T[0] > 20
-    assert hist.read_error_ratio(1e-3, 1e-12) < 1e-6
+    assert worst < 1e-6  # no third derivative: no read error (the corner is skipped)
+
+
+def test_read_error_estimate_of_a_cubic_is_its_bound():
+    """w = t³ has w''' = 6 everywhere: the estimate of a candidate step is exactly
+    QUAD_ERR·h³·6 over rtol·range + atol (uniform spacing h)."""
+    h, rtol, atol = 0.01, 1e-3, 1e-9
+    hist = WaveHistory(np.zeros(2), np.array([1.0]), np.zeros(1), rtol, atol)
+    for k in range(1, 50):
+        hist.accept(k * h, np.full(2, (k * h) ** 3))
+    t = 50 * h
+    want = QUAD_ERR * h ** 3 * 6 / (rtol * t ** 3 + atol)
+    assert hist.read_ratio(t, np.full(2, t ** 3)) == pytest.approx(want, rel=1e-6)
