@@ -56,8 +56,12 @@ def _factorizer(system: MnaSystem) -> Callable:
             M = np.asarray(M, dtype=float)
             getrf, getrs = lapack.get_lapack_funcs(("getrf", "getrs"), (M,))
             lu, piv, info = getrf(M)
-            if info > 0:
-                raise np.linalg.LinAlgError("singular matrix")
+            if info > 0:  # as lu_factor: a warning, and the solves give inf/nan
+                import warnings
+
+                from scipy.linalg import LinAlgWarning
+                warnings.warn(f"Diagonal number {info} is exactly zero. Singular matrix.",
+                              LinAlgWarning, stacklevel=2)
             return lambda rhs: getrs(lu, piv, rhs)[0]
     return factor
 
@@ -203,15 +207,17 @@ def adaptive_trbdf2(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndar
             # trapezoid to t + γh, then BDF2 through x, x_γ, x⁺, both with C/(D·h) + G;
             # C x' = B u − G x at the new points follows from the stage equations
             # (no products with G): F_γ = C (x_γ − x)/(D·h) − F0, F⁺ = C x⁺/(D·h) − rhs
-            xg = np.asarray(lu(Cx * s + F0 + bg)).real
+            # (the solves of a real system return real arrays: no conversions per step)
+            xg = lu(Cx * s + F0 + bg)
             Cxg = C @ xg
-            hist = (c1 * Cxg - c2 * Cx) * s
-            x1 = np.asarray(lu(b1 + hist)).real
+            hist = (c1 * s) * Cxg - (c2 * s) * Cx
+            x1 = lu(b1 + hist)
             Cx1 = C @ x1
             Fg, F1 = (Cxg - Cx) * s - F0, Cx1 * s - hist
-            est = (2.0 * h * ERR_CONST) * ((F1 - Fg) / (1.0 - GAMMA) - (Fg - F0) / GAMMA)
-            err = np.asarray(lu(est * s)).real
-            ratio = float(np.max(np.abs(err) / (rtol * (hi - lo) + atol)))
+            # the error estimate 2h·ERR_CONST·((F1 − Fg)/(1 − γ) − (Fg − F0)/γ), through C/(D·h)
+            e = 2.0 * h * ERR_CONST * s
+            err = lu((F1 - Fg) * (e / (1.0 - GAMMA)) - (Fg - F0) * (e / GAMMA))
+            ratio = float((np.abs(err) / (rtol * (hi - lo) + atol)).max())
             if check is not None and ratio <= 1.0:
                 ratio = max(ratio, check(float(t[k]) + (pos + 1) * h, x1))
             if ratio > 1.0 and level < MAX_LEVEL:

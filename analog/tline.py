@@ -384,10 +384,13 @@ def characteristics(system: MnaSystem, source: Callable[[int, float], np.ndarray
         u[m:] = hist.at(tau)
         return u
 
+    last = [None, None]  # the waves of the step just checked: accept reuses them
+
     def check(tk: float, x: np.ndarray) -> float:
-        return hist.read_ratio(tk, wave(x))
+        last[0], last[1] = x, wave(x)
+        return hist.read_ratio(tk, last[1])
 
     def accept(tk: float, x: np.ndarray) -> None:
-        hist.accept(tk, wave(x))
+        hist.accept(tk, last[1] if last[0] is x else wave(x))
 
     return stepped, delayed, check, accept
