@@ -29,6 +29,7 @@ import numpy as np
 
 from circuits import Netlist, SensSpec
 from circuits import elements as el
+from circuits.tline import TransmissionLine
 
 from .defaults import COMPLEX_STEP
 from .errors import SingularCircuitError
@@ -95,6 +96,8 @@ def _parameters(netlist: Netlist, ac: bool) -> list[tuple[str, el.Element]]:
             out.append((e.name.lower(), e))
         elif isinstance(e, (el.VCVS, el.VCCS, el.CCCS, el.CCVS)):
             out.append((f"{e.name.lower()}_gain", e))
+        elif isinstance(e, TransmissionLine):  # ngspice 39 lists <T>_z0 (no TD), DC and AC
+            out.append((f"{e.name.lower()}_z0", e))
         elif isinstance(e, el.Source) and not hasattr(e, "terms"):  # not VALUE/POLY sources
             out.append((e.name.lower(), e))
             if ac:  # and its AC magnitude, as ngspice's <name>_acmag
@@ -141,7 +144,7 @@ def sens(circuit: Netlist, spec: SensSpec | None = None) -> SensResult:
     c = system.output_matrix([spec.output])[0]
     params = _parameters(circuit, ac)
     derivs = {name: _stamp_derivative(system, e, ac) for name, e in params
-              if not isinstance(e, el.Source)}
+              if not isinstance(e, (el.Source, TransmissionLine))}
     if not ac:
         from .op import solve_dc
         x = solve_dc(system, system.B @ system.dc_vector(), "op")
@@ -150,13 +153,17 @@ def sens(circuit: Netlist, spec: SensSpec | None = None) -> SensResult:
         except np.linalg.LinAlgError:
             raise SingularCircuitError(".sens: the DC matrix is singular (a node without a DC "
                                        "path, or a loop of inductors): no DC sensitivity") from None
+        # a T line's DC form is a lossless wire, whatever its Z0: 0 exactly.  (ngspice 39
+        # prints a t1_z0 of −10⁶ times the derivative of its own DC solution, which moves
+        # with Z0 only through its gmin terms: 4e-15 V/Ω in tests/test_tline_tran.py)
         values = np.array([lam @ system.B[:, system.inputs.index(e.name)] if isinstance(e, el.Source)
+                           else 0.0 if isinstance(e, TransmissionLine)
                            else -_bilinear(lam, derivs[name], x) for name, e in params])
         return SensResult(spec, tuple(n for n, _ in params), values, None, system)
     freqs = sweep_frequencies(spec.sweep, spec.points, spec.fstart, spec.fstop, "ac",
                               reltol_of(circuit))
     u = system.ac_vector()
-    from .tline import add_ac, lines
+    from .tline import add_ac, lines, z0_sensitivity
     lines_ = lines(system)
     values = np.empty((len(freqs), len(params)), dtype=complex)
     for f_i, f in enumerate(freqs):
@@ -176,6 +183,8 @@ def sens(circuit: Netlist, spec: SensSpec | None = None) -> SensResult:
                     values[f_i, k] = lam @ system.B[:, j] * np.exp(1j * np.deg2rad(e.ac_phase))
                 else:
                     values[f_i, k] = 0.0  # its DC value does not move a small-signal output
+            elif isinstance(e, TransmissionLine):
+                values[f_i, k] = z0_sensitivity(system, e, w, lam, x)
             else:
                 values[f_i, k] = -_bilinear(lam, derivs[name], x, w)
     return SensResult(spec, tuple(n for n, _ in params), values, freqs, system)

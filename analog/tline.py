@@ -126,6 +126,20 @@ def ac_sparse(system: MnaSystem, w: float):
     return sp.csr_matrix((v, (r, c)), shape=(system.size, system.size), dtype=complex)
 
 
+def z0_sensitivity(system: MnaSystem, line: TransmissionLine, w: float, lam: np.ndarray,
+                   x: np.ndarray) -> complex:
+    """``∂y/∂Z0 = −λᵀ (∂M/∂Z0) x`` of one line at ``w`` [rad/s] (``.sens``'s ``<T>_z0``):
+    of the chain-matrix rows only ``j Z0 sin θ`` and ``∓j sin θ / Z0`` hold Z0.  At DC
+    (``w = 0``) the line is a lossless wire and the derivative is 0 exactly."""
+    rows = next(r for r in lines(system) if r.line is line)
+    s, z0 = math.sin(w * line.td), line.z0
+    out = lam[rows.k1] * 1j * s * x[rows.k2]
+    for col, sign in ((rows.n3, 1.0), (rows.n4, -1.0)):
+        if col is not None:
+            out += lam[rows.k2] * sign * 1j * s / z0 ** 2 * x[col]
+    return -out
+
+
 def solve_adjoint(system: MnaSystem, freqs: np.ndarray, l: np.ndarray) -> np.ndarray:
     """Rows of ``M(ω)⁻¹`` selected by ``l`` (F, n), ``M = G + jωC`` with the lines' chain
     matrices: the noise analysis's adjoint (its transposed system cannot carry them)."""

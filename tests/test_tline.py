@@ -180,10 +180,19 @@ def test_ac_over_several_wavelengths_op_dc_and_noise(ngspice):
 def test_dc_sensitivity_through_a_line(ngspice):
     deck = AC.replace(".ac lin 301 1meg 2g\n.noise v(f) V1 lin 21 1meg 2g\n", ".sens v(f)\n")
     ref = run(deck, executable=ngspice).plots[-1]
-    s = sens(parse_string(deck))
+    net = parse_string(deck)
+    s = sens(net)
+    net_z0 = {e.name.lower(): e.z0 for e in net.elements if hasattr(e, "z0")}
+    vf = op(net)["v(f)"]
     for name in s.names:  # ngspice perturbs by 1e-6 relative: its values to ~1e-6
-        assert s[name] == pytest.approx(ref.vectors[f"v({name})"].real[0], rel=2e-5,
-                                        abs=1e-12), name
+        want = ref.vectors[f"v({name})"].real[0]
+        if name.endswith("_z0"):
+            # a lossless wire at DC: ours 0 exactly; ngspice's number is no derivative of
+            # the line (tests/test_tline_tran.py) and moves v(f) by < 1e-6 relative
+            z0 = net_z0[name[:-3]]
+            assert s[name] == 0.0 and abs(want) * z0 < 1e-6 * abs(vf), name
+            continue
+        assert s[name] == pytest.approx(want, rel=2e-5, abs=1e-12), name
 
 
 def test_defaults_and_written_back():

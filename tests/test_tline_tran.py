@@ -156,3 +156,43 @@ def test_read_error_estimate_of_a_cubic_is_its_bound():
     t = 50 * h
     want = QUAD_ERR * h ** 3 * 6 / (rtol * t ** 3 + atol)
     assert hist.read_ratio(t, np.full(2, t ** 3)) == pytest.approx(want, rel=1e-6)
+
+
+SENS = """a line's Z0 in .sens
+V1 in 0 DC 1 AC 1
+Rs in a 25
+T1 a 0 b 0 Z0=50 TD=2n
+RL b 0 200
+CL b 0 1p
+.sens v(b)
+.end
+"""
+
+
+@pytest.mark.ngspice
+def test_sensitivity_to_z0_as_ngspice_lists_it(ngspice):
+    """ngspice 39 lists ``t1_z0`` (and no TD) in DC and AC ``.sens``.  AC: the exact
+    derivative of the chain matrix, against central differences of the AC solution and
+    ngspice's forward difference.  DC: 0, a lossless wire; ngspice prints −10⁶ times the
+    derivative of its own DC solution, which moves with Z0 only through gmin."""
+    from analog.ac import ac
+    from analog.sens import sens
+
+    ac_deck = SENS.replace(".sens v(b)", ".sens v(b) ac lin 3 1meg 100meg")
+    s = sens(parse_string(ac_deck))
+    h = 50 * 1e-4
+    ys = [ac(parse_string(ac_deck.replace("Z0=50", f"Z0={50 + d!r}")), s.freqs,
+             probes=["v(b)"])["v(b)"] for d in (h, -h)]
+    fd = (ys[0] - ys[1]) / (2 * h)  # error O(h²): ~1e-8 of the derivative
+    assert np.max(np.abs(s["t1_z0"] - fd)) <= 1e-6 * np.max(np.abs(fd))
+    ref = run(ac_deck, executable=ngspice).plots[-1].vectors["v(t1_z0)"]
+    # ngspice's first frequency (its later ones drift: analog.sens); a forward difference
+    # with a 1e-6 relative step: its error is ~1e-4 of the value here
+    assert abs(s["t1_z0"][0] - ref[0]) <= 1e-4 * abs(ref[0])
+    dc = sens(parse_string(SENS))
+    assert dc.names == ("v1", "rs", "t1_z0", "rl") and dc["t1_z0"] == 0.0
+    printed = run(SENS, executable=ngspice).plots[-1].vectors["v(t1_z0)"].real[0]
+    vb = [run(SENS.replace("Z0=50", f"Z0={z}").replace(".sens v(b)", ".op"),
+              executable=ngspice).op["v(b)"][0] for z in (50, 1050)]
+    # (its v(b) moves by 4e-12 over 1 kΩ: two roundings of 1.1e-16 are 6e-5 of that)
+    assert printed == pytest.approx(-1e6 * (vb[1] - vb[0]) / 1000, rel=1e-3)
