@@ -9,14 +9,16 @@ Decks (written to a temporary directory):
   ``.tran 0.05n 100n``.
 
 Each runs as ``ngspice -b deck`` and ``python -m analog deck`` (the summary to stdout,
-discarded), each a fresh process, medians of ``REPEAT``; then ``python -m analog`` on
-``netlists/rc_lowpass.net`` (the process floor: interpreter, numpy and scipy imports,
-parsing) and the transient itself in this process (``analog.transient.tran`` after
-parsing, median of ``REPEAT``).  Prints each and the ratios ours / ngspice.
+discarded), each a fresh process, medians of ``REPEAT`` of wall and of CPU time; then
+``python -m analog`` on ``netlists/rc_lowpass.net`` (the process floor: interpreter,
+numpy and scipy imports, parsing) and the transient itself in this process
+(``analog.transient.tran`` after parsing, median of ``REPEAT``).  Prints each and the
+ratios ours / ngspice.
 Run:  ``python bench/bench_tline.py``
 """
 from __future__ import annotations
 
+import resource
 import statistics
 import subprocess
 import sys
@@ -53,15 +55,20 @@ def cascade() -> str:
                               ".end"]) + "\n"
 
 
-def wall(cmd: list[str], cwd: str) -> float:
-    """Median wall time [s] of ``cmd`` as a fresh process (one warm-up run first)."""
-    def once() -> float:
+def wall(cmd: list[str], cwd: str) -> tuple[float, float]:
+    """Median wall and CPU (user + system) times [s] of ``cmd`` as a fresh process (one
+    warm-up run first); the CPU time is the steadier one on a shared machine."""
+    def once() -> tuple[float, float]:
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         subprocess.run(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                        check=True)
-        return time.perf_counter() - t0
+        t = time.perf_counter() - t0
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return t, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
     once()
-    return statistics.median(once() for _ in range(REPEAT))
+    runs = [once() for _ in range(REPEAT)]
+    return statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs)
 
 
 def main() -> int:
@@ -75,19 +82,20 @@ def main() -> int:
     print(environment())
     py = sys.executable
     with tempfile.TemporaryDirectory() as tmp:
-        floor = wall([py, "-m", "analog", str(NETLISTS / "rc_lowpass.net")], tmp)
-        print(f"process floor (python -m analog rc_lowpass.net): {floor:.3f} s")
-        print(f"{'deck':<9s} {'ngspice':>9s} {'analog':>9s} {'ratio':>6s} "
-              f"{'tran() in process':>18s} {'ratio':>6s}")
+        floor, floor_cpu = wall([py, "-m", "analog", str(NETLISTS / "rc_lowpass.net")], tmp)
+        print(f"process floor (python -m analog rc_lowpass.net): {floor:.3f} s wall, "
+              f"{floor_cpu:.3f} s CPU")
+        print(f"{'deck':<9s} {'ngspice':>8s} {'analog':>8s} {'ratio':>6s} {'CPU ratio':>9s} "
+              f"{'tran() after parsing':>21s} {'ratio':>6s}")
         for name, text in (("ladder", ladder()), ("cascade", cascade())):
             path = Path(tmp) / f"{name}.cir"
             path.write_text(text)
-            t_ng = wall([ng, "-b", str(path)], tmp)
-            t_us = wall([py, "-m", "analog", str(path)], tmp)
+            t_ng, c_ng = wall([ng, "-b", str(path)], tmp)
+            t_us, c_us = wall([py, "-m", "analog", str(path)], tmp)
             net = parse_string(text)
             t_in = median_time(lambda: tran(net), REPEAT)
-            print(f"{name:<9s} {t_ng:8.3f}s {t_us:8.3f}s {t_us / t_ng:6.1f} {t_in:17.3f}s "
-                  f"{t_in / t_ng:6.1f}")
+            print(f"{name:<9s} {t_ng:7.3f}s {t_us:7.3f}s {t_us / t_ng:6.1f} {c_us / c_ng:9.1f} "
+                  f"{t_in:20.3f}s {t_in / t_ng:6.2f}")
     print("target: whole process <= 3 x ngspice")
     return 0
 
