@@ -24,6 +24,8 @@ MAX_POINTS = 10_000_000
 NUMERIC_OPTIONS = ("seed", "reltol", "abstol", "vntol", "gmin", "temp", "tnom", "itl1", "itl2",
                    "itl4", "trtol", "chgtol", "pivtol", "pivrel", "nfreqs", "fourgridsize",
                    "polydegree")
+#: ngspice options that add an element at every node (they change a linear circuit's answer).
+SHUNT_OPTIONS = {"rshunt": "resistor", "cshunt": "capacitor"}
 PRINT_ANALYSES = ("ac", "tran", "noise", "op", "dc", "pz", "sens", "sp", "tf")
 _PROBE_HEADS = {f"{q}{m}": (q, m) for q in "vi" for m in ("", "m", "p", "r", "i", "db")}
 
@@ -209,6 +211,18 @@ def _noise(tokens: list[Token], scope: Scope) -> NoiseSpec:
 
 
 def _print(tokens: list[Token], scope: Scope) -> PrintSpec | None:
+    """A ``.print``/``.plot`` card; one that ngspice 39 cannot read is ignored with a
+    warning (ngspice never stops for it: :mod:`circuits.printcheck`)."""
+    mark = len(scope.sink.items)
+    try:
+        return _print_card(tokens, scope)
+    except CardError:
+        from .printcheck import ignore_card
+        ignore_card(scope.sink, mark, tokens[0].lower)
+        return None
+
+
+def _print_card(tokens: list[Token], scope: Scope) -> PrintSpec | None:
     if len(tokens) >= 2 and tokens[1].lower in _PROBE_HEADS:
         # ngspice 39 ignores a .print without its analysis ("no nodes given")
         scope.sink.warning(tokens[1].loc, f"{tokens[0].text} without an analysis type "
@@ -329,6 +343,9 @@ def _options(tokens: list[Token], scope: Scope) -> tuple[tuple[str, object], ...
         tok = tokens[i]
         if tok.kind != "word":
             scope.fail(tok.loc, f"unexpected '{tok.text}' in .options")
+        if tok.lower in SHUNT_OPTIONS:
+            scope.fail(tok.loc, f"option {tok.lower} (a {SHUNT_OPTIONS[tok.lower]} from every "
+                       "node to ground) is not supported: write those elements into the netlist")
         if i + 1 < len(tokens) and tokens[i + 1].text == "=":
             if i + 2 >= len(tokens):
                 scope.fail(tokens[i + 1].loc, f"option '{tok.text}=' needs a value")
@@ -342,6 +359,10 @@ def _options(tokens: list[Token], scope: Scope) -> tuple[tuple[str, object], ...
                            f"got {value:g}")
             out.append((tok.lower, value))
             i += 3
+            # a list value (`breakpoints=1ms,2ms` of other simulators): ngspice 39 ignores an
+            # option it does not know, so the first item is kept and the rest skipped
+            while i + 1 < len(tokens) and tokens[i].text == ",":
+                i += 2
         else:
             out.append((tok.lower, True))
             i += 1

@@ -21,7 +21,7 @@ from .errors import DiagnosticSink, SourceLoc
 from .expr import ExprError
 from .funcs import func_defs
 from .initial import check_initial, node_values
-from .lexer import Card, Source, Token, card_text, lex_file, lex_text, strip_comment
+from .lexer import Card, Source, Token, card_text, gc_paused, lex_file, lex_text, strip_comment
 from .libsections import expand_libs
 from .netlist import Instance, Netlist, Param, SubcktDef
 from .params import ParamDef, ParamTable, param_defs
@@ -58,9 +58,10 @@ def parse_file(path: str | os.PathLike, params: Mapping[str, float] | None = Non
     NetlistError
         With every error of the file (``path:line:col: message``).
     """
-    sink = DiagnosticSink()
-    source = lex_file(os.fspath(path), sink)
-    return _build(source, os.fspath(path), sink, params)
+    with gc_paused():
+        sink = DiagnosticSink()
+        source = lex_file(os.fspath(path), sink)
+        return _build(source, os.fspath(path), sink, params)
 
 
 def parse_string(text: str, path: str = "<string>",
@@ -83,8 +84,9 @@ def parse_string(text: str, path: str = "<string>",
     NetlistError
         With every error of the text (``path:line:col: message``).
     """
-    sink = DiagnosticSink()
-    return _build(lex_text(text, path, sink), path, sink, params)
+    with gc_paused():
+        sink = DiagnosticSink()
+        return _build(lex_text(text, path, sink), path, sink, params)
 
 
 def node_name(tok: Token, sink: DiagnosticSink) -> str:
@@ -157,7 +159,9 @@ def _define(head: Card, body: list[Card], subckts: dict[str, SubcktDef], sink: D
         except CardError:
             return
         if ports[-1] in ports[:-1]:
-            sink.error(t.loc, f".subckt {name}: port '{t.text}' is listed twice")
+            sink.warning(t.loc, f".subckt {name}: port '{t.text}' is listed twice: as in "
+                         "ngspice 39 it is the node of its first listing, and the node an "
+                         "instance gives the second is not connected (give each its own name)")
     if el.GROUND in ports:
         # ngspice 39 (checked live): 'gnd' and '0' are the global ground everywhere, a
         # port so named too, and the node an instance connects there is left unconnected
@@ -195,6 +199,8 @@ class _Builder:
         self.global_table: ParamTable | None = None
         self.mult: float | None = None  # m= of the top-level X being expanded
         self.initial: dict[str, dict] = {".ic": {}, ".nodeset": {}}  # node -> (V, loc)
+        self.scopes: dict[int, tuple[ParamTable, Scope]] = {}  # id(table) -> its Scope
+        self.dirs: dict[str, str] = {}  # a card's file -> the directory of its PWL files
 
     def card(self, card: Card, path: str, nodes: Callable[[str], str],
              rename: Callable[[str], str], table: ParamTable, stack: tuple[str, ...]) -> None:
@@ -205,7 +211,10 @@ class _Builder:
                             f"of the line, got '{card_text(toks[:1])}'")
             return
         letter = head[0]
-        scope = Scope(table.lookup, self.sink, table.funcs)
+        kept = self.scopes.get(id(table))
+        if kept is None or kept[0] is not table:  # one Scope per parameter table
+            kept = self.scopes[id(table)] = (table, Scope(table.lookup, self.sink, table.funcs))
+        scope = kept[1]
         if head.startswith("."):
             self._dot(card, path, scope, nodes)
             return
@@ -222,9 +231,12 @@ class _Builder:
             return tuple(nodes(node_name(t, self.sink)) for t in ts)
 
         name = rename(toks[0].text)
-        e = build_element(toks, name, map_nodes, scope, card.loc, path, rename,
-                          os.path.dirname(card.loc.path) if card.loc.path != "<string>"
-                          else self.base_dir, self.mult)
+        loc = card.loc
+        base = self.dirs.get(loc.path)
+        if base is None:  # PWL file= names are relative to the card's own file
+            base = self.dirs[loc.path] = (os.path.dirname(loc.path) if loc.path != "<string>"
+                                          else self.base_dir)
+        e = build_element(toks, name, map_nodes, scope, loc, path, rename, base, self.mult)
         if e is not None:
             self.elements.append(e)
             if letter in "fhk":
@@ -355,9 +367,15 @@ class _Builder:
                     m_tok = rest[j]
                     j += 3
                     continue
-                if pname not in declared:
-                    scope.fail(rest[j].loc, f"subcircuit '{sub.name}' has no parameter '{pname}'"
-                               f" (declared: {', '.join(sorted(declared)) or 'none'})")
+                if pname not in declared:  # ngspice 39 (live): fatal ("Mismatch: 0 formal but
+                    # N actual params") if none is declared, else the name is ignored
+                    msg = (f"subcircuit '{sub.name}' has no parameter '{pname}' (declared: "
+                           f"{', '.join(sorted(declared)) or 'none'})")
+                    if not declared:
+                        scope.fail(rest[j].loc, f"{msg}: remove it or declare it on .subckt")
+                    self.sink.warning(rest[j].loc, f"{msg}; ignored, as in ngspice 39")
+                    j += 3
+                    continue
                 given[pname] = scope.value(rest[j + 2], f"parameter '{pname}'")[0]
                 given_text.append((pname, rest[j + 2].text))
                 j += 3
@@ -382,7 +400,9 @@ class _Builder:
             self.sink.error(toks[0].loc, f"{local}: {exc}")
             return
         table.resolve_all()
-        port_map = dict(zip(sub.ports, actual))
+        # a port listed twice is the node its first listing connects (ngspice 39, checked
+        # live): the node at the second listing is not connected to the subcircuit
+        port_map = dict(reversed(list(zip(sub.ports, actual))))
 
         def sub_nodes(n: str) -> str:
             if n == el.GROUND or (n in self.globals and n not in port_map):
@@ -467,7 +487,8 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     # a subcircuit's definition is re-evaluated for each instance: say each thing once
     sink.items[:] = dict.fromkeys(sink.items)
     sink.raise_if_errors()
-    params = tuple(Param(n, table.values[n], repr(fixed[n]) if n in fixed
+    # a parameter that is not real (table.not_real) is nan, as in ngspice 39
+    params = tuple(Param(n, table.values.get(n, float("nan")), repr(fixed[n]) if n in fixed
                          else table.expanded.get(n, d.text), d.loc)
                    for n, d in table.defs.items())
     return Netlist(title=title, elements=tuple(elements), instances=tuple(b.instances),
