@@ -201,8 +201,6 @@ def test_sensitivity_to_z0_as_ngspice_lists_it(ngspice):
 def test_corners_along_many_paths_are_bounded():
     """Ten lines of incommensurate delays: the sums of delays along paths grow without
     end; the corners set stop at MAX_DELAYED_BREAKS, the earliest kept."""
-    import time
-
     from analog.mna import assemble
     from analog.tline import MAX_DELAYED_BREAKS, delayed_breaks
 
@@ -210,9 +208,8 @@ def test_corners_along_many_paths_are_bounded():
     cards += [f"T{i} j{i} 0 j{i + 1} 0 Z0=50 TD={1 + 0.1 * i + 0.0137 * i * i:.4f}n"
               for i in range(10)]
     net = parse_string("\n".join(cards + ["RL j10 0 75", ".tran 0.1n 1u", ".end"]))
-    t0 = time.perf_counter()
+    # bounded work is the bounded count (speed belongs to bench/, not to a timed test)
     marks = delayed_breaks(assemble(net), net.analyses[0], np.zeros(0))
-    assert time.perf_counter() - t0 < 1.0
     assert MAX_DELAYED_BREAKS / 2 < len(marks) <= MAX_DELAYED_BREAKS + 1
     # the earliest corners are all there: TD1 + TD2 (two lines' first path) is one
     assert np.min(np.abs(marks - (1e-9 + 1.1137e-9))) < 1e-20
