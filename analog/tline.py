@@ -14,10 +14,11 @@ branch rows:
 * **Transient** — the method of characteristics (Branin): each port is ``Z0`` in series
   with the wave that left the other port ``TD`` earlier,
   ``v1(t) − Z0 i1(t) = v2(t − TD) + Z0 i2(t − TD)`` and the same with the ports
-  swapped.  The delayed waves are interpolated linearly in the accepted history, which
-  is exact for piecewise-linear waves when their corners are time points: so every
-  source corner delayed by each multiple of ``TD`` is a breakpoint, and no step is
-  longer than ``TD`` (the delayed time is then always in the past).  The stepping is
+  swapped.  The delayed waves are read quadratically between accepted points
+  (:mod:`analog.tline_history`), never across a corner, which is exact for
+  piecewise-linear waves when their corners are time points: so every source corner,
+  carried along every path of lines (:func:`delayed_breaks`), is a breakpoint, and no
+  step is longer than TD (the delayed time is then always in the past).  The stepping is
   TR-BDF2 under local-error control (:func:`analog.integrators.adaptive_trbdf2`).
 
 The line is not rational in ``s``: ``.pz`` refuses it (as ngspice 39: "Transmission lines
@@ -25,7 +26,6 @@ not supported").
 """
 from __future__ import annotations
 
-import bisect
 import math
 import weakref
 from dataclasses import dataclass, replace
@@ -39,9 +39,11 @@ from .mna import MnaSystem
 
 #: Most time steps a line's delay may force (tstop/TD): beyond, the run is refused.
 MAX_LINE_STEPS = 2e6
-#: Most delayed breakpoints set (source corners × multiples of TD); beyond it the grid
-#: keeps the source corners only, and the interpolation is no longer exact at corners.
+#: Most delayed breakpoints set (source corners carried along the paths of lines); beyond
+#: it the later corners are not time points, and the reads across them not exact.
 MAX_DELAYED_BREAKS = 200_000
+#: Most lines on a path a corner is followed along (each adds at least the shortest TD).
+MAX_PATH_STEPS = 10_000
 
 _CACHE: "weakref.WeakKeyDictionary[MnaSystem, tuple]" = weakref.WeakKeyDictionary()
 
@@ -124,6 +126,20 @@ def ac_sparse(system: MnaSystem, w: float):
     return sp.csr_matrix((v, (r, c)), shape=(system.size, system.size), dtype=complex)
 
 
+def z0_sensitivity(system: MnaSystem, line: TransmissionLine, w: float, lam: np.ndarray,
+                   x: np.ndarray) -> complex:
+    """``∂y/∂Z0 = −λᵀ (∂M/∂Z0) x`` of one line at ``w`` [rad/s] (``.sens``'s ``<T>_z0``):
+    of the chain-matrix rows only ``j Z0 sin θ`` and ``∓j sin θ / Z0`` hold Z0.  At DC
+    (``w = 0``) the line is a lossless wire and the derivative is 0 exactly."""
+    rows = next(r for r in lines(system) if r.line is line)
+    s, z0 = math.sin(w * line.td), line.z0
+    out = lam[rows.k1] * 1j * s * x[rows.k2]
+    for col, sign in ((rows.n3, 1.0), (rows.n4, -1.0)):
+        if col is not None:
+            out += lam[rows.k2] * sign * 1j * s / z0 ** 2 * x[col]
+    return -out
+
+
 def solve_adjoint(system: MnaSystem, freqs: np.ndarray, l: np.ndarray) -> np.ndarray:
     """Rows of ``M(ω)⁻¹`` selected by ``l`` (F, n), ``M = G + jωC`` with the lines' chain
     matrices: the noise analysis's adjoint (its transposed system cannot carry them)."""
@@ -157,20 +173,105 @@ def refuse_pz(circuit) -> None:
 
 
 # --------------------------------------------------------------------------- transient
-def delayed_breaks(system: MnaSystem, breaks: np.ndarray, tstop: float) -> np.ndarray:
-    """Source corners (and t = 0) delayed by every multiple of each line's TD up to tstop."""
-    base = np.unique(np.concatenate([[0.0], np.asarray(breaks, dtype=float)]))
-    base = base[(base >= 0) & (base <= tstop)]
-    out = [breaks]
-    total = 0
-    for td in sorted({r.line.td for r in lines(system)}):
-        count = math.floor(tstop / td)
-        total += count * len(base)
-        if total > MAX_DELAYED_BREAKS:
+def _components(system: MnaSystem) -> Callable[[str], int | None]:
+    """``comp(node)``: which part of the circuit a node is in once the T lines are cut
+    (``None``: ground).  A corner in a node's waveform is a corner of every node of its
+    part at the same instant; only a line carries it on, ``TD`` later.  Ground holds
+    no wave, so it joins nothing; an element joins all its nodes and those of the
+    elements whose currents it reads (F, H, K, POLY)."""
+    parent: dict[str, str] = {}
+
+    def find(a: str) -> str:
+        while parent.setdefault(a, a) != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    def join(nodes) -> None:
+        live = [n for n in nodes if system.node_row(n) is not None]
+        for a in live[1:]:
+            parent[find(a)] = find(live[0])
+
+    by_name = {e.name.lower(): e for e in system.netlist.elements}
+    for e in system.netlist.elements:
+        if isinstance(e, TransmissionLine):
+            join(e.nodes[:2])  # each port's two nodes carry the port's one current
+            join(e.nodes[2:])
+            continue
+        ctrl = [n for c in e.controls() if c.lower() in by_name for n in by_name[c.lower()].nodes]
+        join(tuple(e.nodes) + tuple(ctrl))
+    return lambda n: find(n) if system.node_row(n) is not None else None
+
+
+def delayed_breaks(system: MnaSystem, spec, breaks: np.ndarray) -> np.ndarray:
+    """The sources' corners carried through the graph of lines, up to ``tstop`` [s].
+
+    A corner at time ``t`` in a part of the circuit (:func:`_components`) reaches the
+    other port of every line at that part at ``t + TD`` and, reflected, both ports at
+    each further ``TD``: so corners arrive at every sum of the delays along a path of
+    lines (``TD1 + TD2``, ``2·TD1 + TD2``, …).  t = 0 is a corner everywhere (the start).
+    The sets are grown a path step at a time until nothing new arrives before ``tstop``,
+    at most :data:`MAX_DELAYED_BREAKS` corners in all (earliest first): beyond, the
+    later corners are not time points and the reads across them are no longer exact.
+    """
+    from .waveforms import breakpoints
+
+    tstop = spec.tstop
+    comp = _components(system)
+    known: dict[object, np.ndarray] = {}
+
+    def seed(c, times) -> None:
+        if c is not None:
+            known[c] = np.concatenate([known.get(c, np.zeros(0)), times])
+    edges = []
+    for r in lines(system):
+        a = next((comp(n) for n in r.line.nodes[:2] if comp(n) is not None), None)
+        b = next((comp(n) for n in r.line.nodes[2:] if comp(n) is not None), None)
+        if a is not None and b is not None:
+            edges.append((a, b, r.line.td))
+            seed(a, np.zeros(1))
+            seed(b, np.zeros(1))
+    for name in system.inputs:
+        src = system.source(name)
+        corners = breakpoints(src, spec.tstep, tstop)
+        for n in src.nodes:
+            seed(comp(n), corners[(corners >= 0) & (corners < tstop)])
+    quantum = 1e-12 * tstop  # corners this close are one
+    keys = {c: np.unique(np.round(v / quantum)) for c, v in known.items()}
+    for a, b, _ in edges:
+        keys.setdefault(a, np.zeros(0))
+        keys.setdefault(b, np.zeros(0))
+    frontier = {c: k * quantum for c, k in keys.items()}
+    budget = MAX_DELAYED_BREAKS
+    out = [np.asarray(breaks, dtype=float)]
+    for _ in range(MAX_PATH_STEPS):
+        arrive: dict[object, list[np.ndarray]] = {}
+        for a, b, td in edges:
+            count = math.floor(tstop / td)
+            for src, dst in ((a, b), (b, a)):
+                f = frontier.get(src)
+                if f is None or not len(f):
+                    continue
+                k = np.arange(1, min(count, budget // len(f) + 1) + 1)
+                # odd multiples of TD reach the far port, even ones (reflected) this one
+                t = (f[:, None] + td * k[None, :]).ravel()
+                odd = np.tile(k % 2 == 1, len(f))
+                arrive.setdefault(dst, []).append(t[odd & (t < tstop)])
+                arrive.setdefault(src, []).append(t[~odd & (t < tstop)])
+        frontier = {}
+        for c, parts in arrive.items():
+            t = np.concatenate(parts)
+            key = np.round(t / quantum)
+            fresh = ~np.isin(key, keys[c])
+            key, first = np.unique(key[fresh], return_index=True)  # earliest first
+            key, t = key[:budget], t[fresh][first][:budget]
+            if len(t):
+                frontier[c] = t
+                keys[c] = np.union1d(keys[c], key)
+                out.append(t)
+                budget -= len(t)
+        if not frontier or budget <= 0:
             break
-        k = np.arange(1, count + 1)
-        shifted = (base[:, None] + td * k[None, :]).ravel()
-        out.append(shifted[shifted < tstop])
     return np.concatenate(out)
 
 
@@ -195,13 +296,7 @@ def line_grid(system: MnaSystem, spec, method: str, breaks: np.ndarray):
                             "model the line as a wire (a 0 V source) if its delay does not "
                             "matter")
     return ("adaptive", replace(spec, tmax=min(spec.tmax or td, td)),
-            delayed_breaks(system, breaks, spec.tstop))
-
-
-#: Most halvings of the grid to bring the history's interpolation error within tolerance.
-MAX_REFINE = 6
-#: Least reduction of the estimated error per halving that keeps halving (h² gives 4).
-REFINE_GAIN = 3.0
+            delayed_breaks(system, spec, breaks))
 
 
 def step_lines(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndarray,
@@ -210,104 +305,61 @@ def step_lines(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndarray,
     """Outputs ``L x`` at ``t`` of a circuit with T lines, by adaptive TR-BDF2 with the
     method of characteristics.
 
-    TR-BDF2's error control sees the circuit, not the history: the linear interpolation
-    of a delayed wave errs by ``h²/8·|w''|`` between time points.  That is estimated
-    from the accepted waves (second differences, except across breakpoints, where a
-    corner is exact); while it exceeds ``rtol`` of the wave's range (plus ``atol``),
-    every grid interval is split in two and the run repeated — as long as each halving
-    divides the estimate by :data:`REFINE_GAIN` at least (a smooth wave's error falls
-    4×; one that falls less is a kink or jump between breakpoints, e.g. a ``uic`` start,
-    which halving everything does not resolve: the run then stands).
+    TR-BDF2's error control sees the circuit, not the history: the quadratic read of a
+    delayed wave errs by ``h³/(9√3)·|w'''|`` between time points
+    (:mod:`analog.tline_history`).  So each step is also held to that read error,
+    estimated from the four newest waves (third differences, except across a
+    breakpoint, where a corner is exact): ``rtol`` of each wave's range plus the node
+    tolerance (waves are volts), through the integrator's ``check``.
     """
     from .integrators import adaptive_trbdf2
 
     marks = np.unique(np.append(np.asarray(breaks, dtype=float), 0.0))  # t = 0: a corner
-    last = math.inf
-    for level in range(MAX_REFINE + 1):
-        split = 1 << level
-        if split == 1:
-            tt, src = t, source
-        else:
-            f = np.arange(split) / split
-            tt = np.append((t[:-1, None] + f[None, :] * np.diff(t)[:, None]).ravel(), t[-1])
-
-            def src(k: int, frac: float, _s=split) -> np.ndarray:
-                return source(k // _s, ((k % _s) + frac) / _s)
-        stepped, delayed, hist = characteristics(system, src, tt, x0, uic)
-        y, _ = adaptive_trbdf2(stepped, L, x0, tt, delayed, rtol, atol, hist.accept)
-        ratio = hist.interpolation_ratio(marks, rtol, atol)
-        # a smooth wave's error falls 4× per halving; much less means what is left is a
-        # jump or a kink between breakpoints, which halving the whole grid does not buy
-        if level == MAX_REFINE or ratio <= 1.0 or ratio > last / REFINE_GAIN:
-            return y[::split]
-        last = ratio
-    raise AssertionError("unreachable")  # pragma: no cover
+    stepped, delayed, check, accept = characteristics(system, source, t, x0, uic, marks,
+                                                      rtol, float(np.max(atol)))
+    y, _ = adaptive_trbdf2(stepped, L, x0, t, delayed, rtol, atol, accept, check)
+    return y
 
 
-class _History:
-    """Accepted waves of every line: times [s] and ``v + Z0 i`` at both ports [V]."""
+def _wave_map(rows: tuple[LineRows, ...]) -> Callable[[np.ndarray], np.ndarray]:
+    """``wave(x)``: the waves ``v + Z0 i`` (2·lines,) leaving both ports of every line,
+    in the order the ports read them (port 2's, then port 1's: three gathers; a ground
+    node reads as 0 through a zero sign)."""
+    pos, neg, br, z0 = [], [], [], []
+    for q in rows:
+        for p, m, k in ((q.n3, q.n4, q.k2), (q.n1, q.n2, q.k1)):
+            pos.append(p)
+            neg.append(m)
+            br.append(k)
+            z0.append(q.line.z0)
+    s_p = np.array([p is not None for p in pos], dtype=float)
+    s_n = np.array([m is not None for m in neg], dtype=float)
+    pi = np.array([p or 0 for p in pos])
+    ni = np.array([m or 0 for m in neg])
+    ki, zz = np.array(br), np.array(z0)
 
-    def __init__(self, rows: tuple[LineRows, ...], w0: np.ndarray):
-        self.rows = rows
-        self.t: list[float] = [0.0]
-        self.w: list[np.ndarray] = [w0]  # (lines, 2)
-
-    def interpolation_ratio(self, marks: np.ndarray, rtol: float, atol: np.ndarray) -> float:
-        """Largest estimated interpolation error over its tolerance (≤ 1: within)."""
-        T = np.asarray(self.t)
-        if len(T) < 3:
-            return 0.0
-        W = np.asarray(self.w).reshape(len(T), -1)
-        h = np.diff(T)
-        slope = np.diff(W, axis=0) / h[:, None]
-        curv = 2.0 * np.abs(np.diff(slope, axis=0)) / (h[:-1, None] + h[1:, None])  # |w''|
-        # a stencil holding a breakpoint straddles a corner (exact) or a jump (none to
-        # resolve): only the curvature of smooth stretches is an interpolation error
-        tol_t = 1e-9 * np.maximum(h[:-1], h[1:])
-        lo = np.searchsorted(marks, T[:-2] - tol_t, side="left")
-        hi = np.searchsorted(marks, T[2:] + tol_t, side="right")
-        near = hi > lo
-        hmax = np.maximum(h[:-1], h[1:])[:, None]
-        err = np.where(near[:, None], 0.0, curv * hmax ** 2 / 8.0)
-        scale = rtol * np.ptp(W, axis=0)[None, :] + float(np.min(atol))
-        return float(np.max(err / scale))
-
-    def accept(self, t: float, x: np.ndarray) -> None:
-        if t <= self.t[-1]:
-            return
-        self.t.append(t)
-        self.w.append(np.array([[r.wave(x, 1), r.wave(x, 2)] for r in self.rows]))
-
-    def at(self, tau: np.ndarray) -> np.ndarray:
-        """Waves (lines, 2) at the times ``tau`` (lines,): linear between accepted points,
-        the initial wave before t = 0."""
-        out = np.empty((len(self.rows), 2))
-        for q, tq in enumerate(tau):
-            j = bisect.bisect_right(self.t, tq)
-            if j == 0:
-                out[q] = self.w[0][q]
-            elif j == len(self.t):
-                out[q] = self.w[-1][q]  # not reached while steps are <= TD
-            else:
-                t0, t1 = self.t[j - 1], self.t[j]
-                f = (tq - t0) / (t1 - t0)
-                out[q] = (1.0 - f) * self.w[j - 1][q] + f * self.w[j][q]
-        return out
+    def wave(x: np.ndarray) -> np.ndarray:
+        return s_p * x[pi] - s_n * x[ni] + zz * x[ki]
+    return wave
 
 
 def characteristics(system: MnaSystem, source: Callable[[int, float], np.ndarray],
-                    t: np.ndarray, x0: np.ndarray, uic: bool
-                    ) -> tuple[MnaSystem, Callable[[int, float], np.ndarray], "_History"]:
-    """The system, inputs and acceptance hook of the method of characteristics.
+                    t: np.ndarray, x0: np.ndarray, uic: bool, marks: np.ndarray,
+                    rtol: float, atol: float):
+    """The system, inputs and step hooks of the method of characteristics.
 
     Returns the system with each line's rows in transient form (``v1 − Z0 i1 = E1``) and
     two more input columns per line (``E1``, ``E2``), a ``source(k, f)`` that appends the
-    delayed waves to the circuit's inputs, and the history (``accept(t, x)`` records
-    each step).
+    delayed waves to the circuit's inputs, ``check(t, x)``, the read error of a
+    candidate step over its tolerance (``rtol`` of each wave's range plus ``atol`` [V]),
+    and ``accept(t, x)``, which records each step in the history
+    (:class:`analog.tline_history.WaveHistory`, ``marks`` its corners).
     With ``uic`` the waves before t = 0 come from the lines' ``IC=`` (as ngspice 39:
     ``E1 = v2 + Z0·i2`` of the IC), else from the operating point ``x0``.
     """
     import scipy.sparse as sp
+
+    from .tline_history import WaveHistory
 
     rows = lines(system)
     n, m = system.size, system.B.shape[1]
@@ -331,18 +383,28 @@ def characteristics(system: MnaSystem, source: Callable[[int, float], np.ndarray
         B[q.k2, m + 2 * j + 1] = 1.0
     names = tuple(f"{q.line.name}#e{p}" for q in rows for p in (1, 2))
     stepped = replace(system, G=G, B=B, inputs=system.inputs + names)
+    wave = _wave_map(rows)
     if uic:
-        w0 = np.array([[q.line.ic[0] + q.line.z0 * q.line.ic[1],
-                        q.line.ic[2] + q.line.z0 * q.line.ic[3]] for q in rows])
+        w0 = np.array([[q.line.ic[2] + q.line.z0 * q.line.ic[3],
+                        q.line.ic[0] + q.line.z0 * q.line.ic[1]] for q in rows]).ravel()
     else:
-        w0 = np.array([[q.wave(x0, 1), q.wave(x0, 2)] for q in rows])
-    hist = _History(rows, w0)
-    td = np.array([q.line.td for q in rows])
+        w0 = wave(x0)
+    hist = WaveHistory(w0, np.array([q.line.td for q in rows]), marks, rtol, atol)
+    u = np.empty(m + 2 * len(rows))
 
     def delayed(k: int, f: float) -> np.ndarray:
         tau = t[k] + f * (t[k + 1] - t[k]) if f else t[k]
-        w = hist.at(tau - td)
-        # port 1 sees the wave that left port 2, and port 2 the one from port 1
-        return np.concatenate([source(k, f), w[:, ::-1].ravel()])
+        u[:m] = source(k, f)
+        u[m:] = hist.at(tau)
+        return u
 
-    return stepped, delayed, hist
+    last = [None, None]  # the waves of the step just checked: accept reuses them
+
+    def check(tk: float, x: np.ndarray) -> float:
+        last[0], last[1] = x, wave(x)
+        return hist.read_ratio(tk, last[1])
+
+    def accept(tk: float, x: np.ndarray) -> None:
+        hist.accept(tk, last[1] if last[0] is x else wave(x))
+
+    return stepped, delayed, check, accept
