@@ -12,9 +12,11 @@ as it is, in two fresh processes:
 
 Every vector both rawfiles hold (same plot kind, in order) is compared relative to the
 ngspice vector's range (its peak-to-peak, or its largest magnitude when that is larger, so
-a constant is compared relative to itself): at most 1e-3 for a transient, whose ngspice
-points are the integrator's own (it is interpolated linearly onto our output times), 1e-6
-for every other analysis.  Prints one row per deck — deck, ngspice ran?, ours ran?, agree?,
+a constant is compared relative to itself), beyond a rounding allowance of 64·eps of the
+largest vector of its kind: at most 1e-3 for a transient, 1e-6 for every other analysis.
+A transient is compared at ngspice's own time points, where ours is solved exactly
+(:func:`exact_tran`); beyond the exact path's size, the two sample sets are interpolated
+onto each other.  Prints one row per deck — deck, ngspice ran?, ours ran?, agree?,
 reason — and the percentage "agree / ngspice ran"; ``--markdown FILE`` also writes the
 table.  Run: ``python bench/public_decks.py [-k SUBSTRING] [--markdown docs/…]``.
 """
@@ -130,10 +132,24 @@ def cause_of(message: str) -> str:
     return message.strip()[:90]
 
 
+#: Rounding allowance of a solve, relative to the largest vector of the same kind (every
+#: voltage, every current) in the plot: an exactly zero branch current (a VCVS into a
+#: capacitor at DC, sand23.cir's i(e.x1.ea); an inductor in a cut set, bug971.cir) is
+#: rounding noise in both runs (1.4e-25 A ngspice, -3.4e-30 A ours, against 3 mA).
+ROUNDING = 64 * np.finfo(float).eps
+
+
 def _scale_range(ref: np.ndarray) -> float:
     mag = float(np.max(np.abs(ref))) if ref.size else 0.0
     spread = float(np.ptp(ref.real) + (np.ptp(ref.imag) if np.iscomplexobj(ref) else 0.0))
     return max(mag, spread)
+
+
+def _relative(got: np.ndarray, ref: np.ndarray, noise: float) -> float:
+    """Largest difference beyond the rounding ``noise``, relative to ngspice's range."""
+    scale = _scale_range(ref)
+    err = max(float(np.max(np.abs(got - ref))) - noise, 0.0) if got.size else 0.0
+    return err / scale if scale > 0 else (0.0 if err == 0 else np.inf)
 
 
 def _tran_error(ng, us, name: str) -> tuple[float, float]:
@@ -187,8 +203,42 @@ def _roots_error(ref: np.ndarray, got: np.ndarray) -> float:
     return err / scale if scale > 0 else (0.0 if err == 0 else np.inf)
 
 
-def compare(ng_plots, our_plots) -> tuple[bool, str, float | None]:
-    """Compare every common vector of the plots both runs made, kind by kind in order."""
+def exact_tran(src: Path):
+    """``at(k, times)``: the deck's k-th ``.tran`` solved exactly at ``times`` [s] (each a
+    point of the exact path's grid, :func:`analog.transient.tran` ``times=``), as
+    ``{vector name: values}`` with our rawfile's names; ``None`` where it cannot be, or
+    where a block has more than ``TRAN_EXACT_LIMIT`` unknowns (the default path is then
+    TR-BDF2, and the comparison falls back to interpolating the two sample sets)."""
+    from analog import rawfile
+    from analog.mna import assemble
+    from analog.transient import tran
+    from circuits import Probe, TranSpec, parse_file
+
+    def at(k: int, times: np.ndarray) -> dict | None:
+        try:
+            net = parse_file(str(src))
+            spec = [a for a in net.analyses if isinstance(a, TranSpec)][k]
+            system = assemble(net)
+            from analog.blocks import split
+            from analog.defaults import TRAN_EXACT_LIMIT
+            if max((len(b.rows) for b in split(system)), default=0) > TRAN_EXACT_LIMIT:
+                return None  # beyond the exact path's size (its default is TR-BDF2 there)
+            unknowns = ([Probe("v", (n,)) for n in system.nodes]
+                        + [Probe("i", (b,)) for b in system.branches])
+            res = tran(system, spec, probes=unknowns, method="exact", times=times)
+        except Exception:  # noqa: BLE001 - any failure: compare the sample sets instead
+            return None
+        x = np.column_stack([res[p] for p in unknowns])
+        return {k: v.real for k, v in rawfile.tran_plot(system, res.time, x).vectors.items()}
+    return at
+
+
+def compare(ng_plots, our_plots, at_times=None) -> tuple[bool, str, float | None]:
+    """Compare every common vector of the plots both runs made, kind by kind in order.
+
+    A transient is compared at ngspice's own time points, where ``at_times(k, times)``
+    (:func:`exact_tran`) computes ours exactly; without it, by interpolation
+    (:func:`_tran_error`)."""
     worst, where, compared = 0.0, "", 0
     by_kind: dict[str, list] = {}
     for p in our_plots:
@@ -217,19 +267,24 @@ def compare(ng_plots, our_plots) -> tuple[bool, str, float | None]:
                 worst, where = max((worst, where), (rel, f"pz {g}s"))
             continue
         scale_name = "time" if ng.kind == "tran" else next(iter(ng.vectors))
+        exact = (at_times(k, ng.vectors["time"].real)
+                 if ng.kind == "tran" and at_times is not None else None)
+        peak = {q: max((float(np.max(np.abs(v))) for n, v in ng.vectors.items()
+                        if n.startswith(q + "(") and v.size), default=0.0) for q in "vi"}
         for name, ref in ng.vectors.items():
+            noise = ROUNDING * peak.get(name[0], 0.0)
             if name == scale_name or name not in us.vectors:
                 continue
             got = us.vectors[name]
             amb = 0.0
-            if ng.kind == "tran":
+            if exact is not None and name in exact:
+                rel = _relative(exact[name], ref.real, noise)
+            elif ng.kind == "tran":
                 rel, amb = _tran_error(ng, us, name)
             else:
                 if got.shape != ref.shape:
                     return False, f"{ng.kind}: {len(got)} points, ngspice {len(ref)}", None
-                scale = _scale_range(ref)
-                err = float(np.max(np.abs(got - ref))) if got.size else 0.0
-                rel = err / scale if scale > 0 else (0.0 if err == 0 else np.inf)
+                rel = _relative(got, ref, noise)
             compared += 1
             if rel > worst:
                 worst, where = rel, f"{ng.kind} {name}"
@@ -280,7 +335,7 @@ def run_deck(deck: Deck) -> Outcome:
             first = first if isinstance(first, str) else first[0]
             msg = first.split("error:", 1)[-1]
             return Outcome(deck, True, False, False, f"{cause_of(msg)}: {msg.strip()[:100]}")
-        agree, why, worst = compare(ng_plots, read_raw(raw.read_bytes()))
+        agree, why, worst = compare(ng_plots, read_raw(raw.read_bytes()), exact_tran(src))
         return Outcome(deck, True, True, agree, why, worst)
 
 

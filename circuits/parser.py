@@ -412,7 +412,7 @@ class _Builder:
             self.sink.warning(m_tok.loc, f"m={inst_m:g} on {local} inside a subcircuit is "
                               f"replaced by the instance's multiplier m={outer:g}, as "
                               "ngspice 39 does; put m= on the top-level X card")
-        self.mult = inst_m if outer is None else outer
+        self.mult = multiplier.inherit(outer, inst_m, sub_name, self.m_enabled)
         try:
             for card in sub.body:
                 self.card(card, inst_path, sub_nodes, sub_rename, table, stack + (sub_name,))
@@ -454,7 +454,7 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     cs.resolve_all()
     base = os.path.dirname(os.path.abspath(path)) if path != "<string>" else os.getcwd()
     b = _Builder(subckts, sink, base)
-    b.global_table = table
+    b.global_table, b.m_enabled = table, multiplier.enabled(top, subckts)
     # .global nets are known before any instance is expanded, wherever the card stands
     for card in top:
         if card.head == ".global":
