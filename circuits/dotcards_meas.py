@@ -10,6 +10,13 @@ The forms of the ngspice 39 manual (chapter ".meas(ure)")::
     .meas ... NAME DERIV out AT=x | WHEN ...     (ngspice 39 does not compute it: a warning)
     .meas ... NAME PARAM='expression of earlier measures and .params'
 
+ngspice 39 runs on past a card it cannot evaluate (checked live): an unknown analysis
+(``ac_cont``: "unrecognized analysis type"), an unknown function (``DUTY``: "no such function
+as 'duty'") or an unbraced output it has no vector for (``P(R1)``: "no such vector as
+'p(r1)'") is reported, that measurement is not printed, and the run goes on.  Such a card is
+ignored here with a located warning, as :mod:`circuits.printcheck` does for ``.print``; a
+braced expression it cannot parse stops ngspice ("fatal error"), and is refused here.
+
 An ``out`` is an output expression (:mod:`circuits.outexpr`): a vector, ``par('…')``,
 ``{…}`` or an unbraced expression without blanks (``v(a)-v(b)``).
 """
@@ -117,11 +124,24 @@ def _split_eq(item: _Item) -> tuple[str, str] | None:
     return None
 
 
+class _Ignored(Exception):
+    """A card ngspice 39 reports as failed and runs past: ignored with a warning."""
+
+
+def _ignore(scope: Scope, loc: SourceLoc, card: str, message: str, ngspice_says: str) -> None:
+    """Warn that the ``.meas`` card is ignored because of ``message``, as ngspice 39 (which
+    reports ``ngspice_says``, prints no value for it and runs on) does, then stop reading it."""
+    scope.sink.warning(loc, f"{card}: {message}; ngspice 39 reports \"{ngspice_says}\", "
+                       "prints no value for it and runs on, so the card is ignored")
+    raise _Ignored
+
+
 def build_meas(tokens: list[Token], scope: Scope, params: frozenset[str]) -> MeasSpec | None:
-    """Build the spec of a ``.meas`` card (``None`` after reporting an error)."""
+    """Build the spec of a ``.meas`` card (``None`` after reporting an error or warning that
+    it is ignored)."""
     try:
         return _meas(tokens, scope, params)
-    except CardError:
+    except (CardError, _Ignored):
         return None
 
 
@@ -134,8 +154,9 @@ def _meas(tokens: list[Token], scope: Scope, params: frozenset[str]) -> MeasSpec
         scope.fail(tokens[0].loc, usage)
     kind = items[1].text.lower()
     if kind not in MEAS_ANALYSES:
-        scope.fail(items[1].loc, f"{card}: the analysis must be one of "
-                   f"{', '.join(MEAS_ANALYSES)}, got '{items[1].text}'")
+        _ignore(scope, items[1].loc, card, f"the analysis must be one of "
+                f"{', '.join(MEAS_ANALYSES)}, got '{items[1].text}'",
+                f"unrecognized analysis type '{kind}'")
     name = items[2].text.lower()
     if not name[0].isalpha() or not all(c.isalnum() or c == "_" for c in name):
         scope.fail(items[2].loc, f"{card}: the result name must be a name like t_rise, "
@@ -151,9 +172,9 @@ def _meas(tokens: list[Token], scope: Scope, params: frozenset[str]) -> MeasSpec
                    "their numbers; measure the error as the RMS or INTEG of a difference, e.g. "
                    f"{card} tran {name} RMS par('v(a)-v(b)')")
     if func not in FUNCTIONS:
-        scope.fail(head.loc, f"{card}: unknown measurement '{head.text}' (one of "
-                   "TRIG, FIND, WHEN, AVG, MIN, MAX, MIN_AT, MAX_AT, PP, RMS, INTEG, "
-                   "DERIV, PARAM)")
+        _ignore(scope, head.loc, card, f"unknown measurement '{head.text}' (one of "
+                "TRIG, FIND, WHEN, AVG, MIN, MAX, MIN_AT, MAX_AT, PP, RMS, INTEG, "
+                "DERIV, PARAM)", f"no such function as '{func}'")
     base = dict(analysis=kind, name=name, text=text, loc=tokens[0].loc)
     rest = items[4:]
     if func in ("param", "expr"):
@@ -199,7 +220,7 @@ def _meas(tokens: list[Token], scope: Scope, params: frozenset[str]) -> MeasSpec
 
 
 def _check_expr(text: str, item: _Item, scope: Scope, params: frozenset[str],
-                scalar: bool) -> str:
+                scalar: bool, meas: bool = True) -> str:
     """The expression of an output (``par('…')``, ``{…}`` or bare) or of PARAM=, checked."""
     body = text
     low = body.lower()
@@ -213,6 +234,9 @@ def _check_expr(text: str, item: _Item, scope: Scope, params: frozenset[str],
         else:
             parse_output_expr(body, params)
     except ExprError as exc:
+        if meas and not scalar and body == text:  # unbraced: ngspice fails only this measurement
+            _ignore(scope, item.loc, ".meas", f"in the output '{body}': {exc}",
+                    f"no such vector as '{body.lower()}'")
         tok = next((t for t in item.tokens if t.kind == "expr"), None)
         loc = expr_loc(tok, exc.offset) if tok is not None else item.loc.at_col(
             item.loc.col + exc.offset)
@@ -314,7 +338,7 @@ def build_measure_card(tokens: list[Token], scope: Scope, params: frozenset[str]
         if not freq > 0:
             scope.fail(items[1].loc, f"{tokens[0].text}: the fundamental frequency must be "
                        f"> 0 Hz, got {freq:g}")
-        outs = tuple(_check_expr(i.text, i, scope, params, False) for i in items[2:])
+        outs = tuple(_check_expr(i.text, i, scope, params, False, False) for i in items[2:])
         return FourSpec(freq, outs, loc=tokens[0].loc)
     except CardError:
         return None

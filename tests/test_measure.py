@@ -179,12 +179,8 @@ C1 out 0 1u
 @pytest.mark.parametrize("card, message", [
     (".meas tran x TRIG v(a) VAL=1 TARG v(a) VAL=2", "give RISE=, FALL= or CROSS="),
     (".meas tran x TRIG v(a) VAL=1 RISE=1", "needs a TARG clause"),
-    (".meas op x FIND v(a) AT=1", "the analysis must be one of tran, ac, dc, noise"),
-    (".meas tran x FOO v(a)", "unknown measurement 'FOO'"),
     (".meas tran x FIND v(a)", "needs WHEN out=value or AT=x"),
     (".meas tran x MAX v(a) FROM=1 BAR=2", "unexpected 'BAR='"),
-    (".meas tran x MAX v(a)+*2", "in the .meas output"),
-    (".meas tran x RISE=0", "unknown measurement"),
     (".meas tran x WHEN v(a)=1 RISE=0", "must be a count >= 1 or LAST"),
 ])
 def test_meas_refusals(card, message):
@@ -203,3 +199,22 @@ def test_meas_csv(tmp_path):
     assert text[0] == "analysis,name,value,reason"
     assert text[1] == "tran,h,0.5,"
     assert text[2] == "tran,z,,out of interval"
+
+
+@pytest.mark.ngspice
+def test_unevaluable_meas_cards_are_ignored_as_ngspice(ngspice, tmp_path, capsys):
+    """ngspice 39 reports P(R1), DUTY and AC_CONT measures as failed and runs on (live)."""
+    deck = tmp_path / "u.cir"
+    deck.write_text("unevaluable meas\nV1 in 0 dc 0 ac 1\nR1 in out 1k\nC1 out 0 1u\n"
+                    ".ac dec 10 10 100k\n.meas ac a2 max v(out)\n.meas ac a7 max P(R1)\n"
+                    ".meas ac_cont a8 max v(out)\n.meas ac d2 duty v(out) on=1 off=2\n.end\n")
+    ref = subprocess.run([ngspice, "-b", str(deck)], capture_output=True, text=True,
+                         timeout=60)
+    assert main([str(deck)]) == 0
+    cap = capsys.readouterr()
+    assert set(_parse(ref.stdout)) == set(_parse(cap.out)) == {"a2"}
+    assert _parse(cap.out)["a2"][0] == pytest.approx(_parse(ref.stdout)["a2"][0], rel=1e-6)
+    for where, says in (("7:17", "no such vector as 'p(r1)'"),
+                        ("8:7", "unrecognized analysis type 'ac_cont'"),
+                        ("9:13", "no such function as 'duty'")):
+        assert f"u.cir:{where}: warning:" in cap.err and says in cap.err
