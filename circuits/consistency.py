@@ -141,3 +141,26 @@ def check_outputs(elements: list[el.Element], analyses, prints: tuple[PrintSpec,
                 sink.error(a.loc, f".noise: input source '{a.source}' is not an independent "
                            "V or I source of this netlist")
     return tuple(kept_prints)
+
+
+def check_fours(elements: list[el.Element], fours: tuple, sink: DiagnosticSink) -> tuple:
+    """The ``.four`` cards whose outputs the circuit has; a card reading a node or branch
+    current it does not have is ignored as a whole with a warning, as ngspice 39 does
+    (checked live: "no such function as i, or i(r1) is not available", none of the card's
+    outputs printed, exit 0)."""
+    from .directives import Probe
+    from .outexpr import parse_output_expr
+    nodes = {n for e in elements for n in e.nodes}
+    by_key = {e.name.lower(): e for e in elements}
+    kept = []
+    for f in fours:
+        why = next((w for t in f.outputs for _, q in parse_output_expr(t).vectors
+                    if q.quantity != "noise"
+                    and (w := _unreadable(Probe(q.quantity, q.args), nodes, by_key))), None)
+        if why:
+            sink.warning(f.loc, f".four: {why}; ngspice 39 reports \"no such function ..., "
+                         "or ... is not available\", prints none of this card's outputs and "
+                         "runs on, so the whole card is ignored")
+        else:
+            kept.append(f)
+    return tuple(kept)

@@ -22,6 +22,7 @@ An ``out`` is an output expression (:mod:`circuits.outexpr`): a vector, ``par('â
 """
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 
@@ -237,6 +238,15 @@ def _check_expr(text: str, item: _Item, scope: Scope, params: frozenset[str],
         if meas and not scalar and body == text:  # unbraced: ngspice fails only this measurement
             _ignore(scope, item.loc, ".meas", f"in the output '{body}': {exc}",
                     f"no such vector as '{body.lower()}'")
+        if not scalar and body == text:
+            # ngspice 39 (checked live, exit 0): "no such function as p, or p(r1) is not
+            # available", and it prints none of the card's outputs, not even the good ones
+            fn = body.split("(")[0].lower()
+            scope.sink.warning(item.loc, f".four: in the output '{body}': {exc}; ngspice 39 "
+                               f"reports \"no such function as {fn}, or {body.lower()} is "
+                               "not available\", prints none of this card's outputs and runs "
+                               "on, so the whole card is ignored")
+            raise _Ignored
         tok = next((t for t in item.tokens if t.kind == "expr"), None)
         loc = expr_loc(tok, exc.offset) if tok is not None else item.loc.at_col(
             item.loc.col + exc.offset)
@@ -263,7 +273,12 @@ def _cond(items: list[_Item], head: _Item, scope: Scope, params: frozenset[str],
           clause: str) -> MeasCond:
     if not items:
         scope.fail(head.loc, f"{clause} needs an output and VAL= (or AT=)")
-    if _split_eq(items[0]) is not None:  # TRIG AT=t
+    eq = _split_eq(items[0])
+    if eq is not None and eq[0].lower() not in ("at", "td"):  # Xyce's TRIG out=val
+        _ignore(scope, items[0].loc, ".meas", f"{clause} {items[0].text} is the Xyce form; "
+                f"write {clause} {eq[0]} VAL={eq[1]} RISE=1 (or FALL=, CROSS=)",
+                f"no such vector as '{items[0].text.lower()}'")
+    if eq is not None:  # TRIG AT=t
         nums = _options(items, scope, ("at", "td"))
         if "at" not in nums:
             scope.fail(items[0].loc, f"{clause} needs an output and VAL= (or AT=)")
@@ -303,10 +318,16 @@ def _options(items: list[_Item], scope: Scope, allowed: tuple[str, ...]) -> dict
                 n = LAST
             else:
                 v = scope.value(_token(eq[1], item), key.upper())[0]
-                n = int(v + 0.5)  # ngspice rounds: floor(x + 0.5)
-                if n < 1:
-                    scope.fail(item.loc, f"{key.upper()}= must be a count >= 1 or LAST, "
-                               f"got '{eq[1]}'")
+                n = math.floor(v + 0.5)  # ngspice rounds: floor(x + 0.5)
+                # ngspice 39 (com_measure2.c, checked live): -1 is "not given" (the first
+                # crossing either way), -2 is LAST, below -2 a count no crossing reaches
+                # (the measure fails); 0 gives a line through its first two steps
+                # extrapolated to VAL, a number of its step sequence only: refused
+                if n == 0:
+                    scope.fail(item.loc, f"{key.upper()}= must be a count >= 1 or LAST "
+                               f"(-1: the first crossing, -2: LAST), got '{eq[1]}'")
+                if n == -1:
+                    n = None
             for c in _COUNTS:  # the last of RISE/FALL/CROSS wins, as in ngspice
                 out[c] = None
             out[key] = n
@@ -340,5 +361,5 @@ def build_measure_card(tokens: list[Token], scope: Scope, params: frozenset[str]
                        f"> 0 Hz, got {freq:g}")
         outs = tuple(_check_expr(i.text, i, scope, params, False, False) for i in items[2:])
         return FourSpec(freq, outs, loc=tokens[0].loc)
-    except CardError:
+    except (CardError, _Ignored):
         return None

@@ -13,7 +13,7 @@ from typing import Callable, Mapping
 from . import elements as el
 from . import multiplier
 from .cards import CardError, Scope, build_element, expr_loc, node_mapper, node_name, same
-from .consistency import check_outputs, cross_check
+from .consistency import check_fours, check_outputs, cross_check
 from .directives import PrintSpec
 from .dotcards import build_directive, print_output_tokens
 from .dotcards_dc import build_dc_card, resolve_sweeps
@@ -484,10 +484,11 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     params = tuple(Param(n, table.values.get(n, float("nan")), repr(fixed[n]) if n in fixed
                          else table.expanded.get(n, d.text), d.loc)
                    for n, d in table.defs.items())
+    fours = check_fours(elements, tuple(s for h, s in b.directives if h == ".four"), sink)
     return Netlist(title=title, elements=tuple(elements), instances=tuple(b.instances),
                    subckts=tuple(subckts.values()), params=params, analyses=analyses,
                    prints=prints, options=options, warnings=tuple(sink.warnings),
                    measures=tuple(s for h, s in b.directives if h == ".meas"),
-                   fours=tuple(s for h, s in b.directives if h == ".four"),
+                   fours=fours,
                    files=source.files + tuple(lib_files), path=path, annotations=source.annotations,
                    ic=initial[".ic"], nodeset=initial[".nodeset"])
