@@ -225,7 +225,11 @@ def exact_tran(src: Path):
                 return None  # beyond the exact path's size (its default is TR-BDF2 there)
             unknowns = ([Probe("v", (n,)) for n in system.nodes]
                         + [Probe("i", (b,)) for b in system.branches])
-            res = tran(system, spec, probes=unknowns, method="exact", times=times)
+            # T lines: the delay-exact method of characteristics ('auto' chooses it; the
+            # matrix exponential cannot hold a delay), solved at the same times
+            from analog.tline import has_lines
+            method = "auto" if has_lines(net) else "exact"
+            res = tran(system, spec, probes=unknowns, method=method, times=times)
         except Exception:  # noqa: BLE001 - any failure: compare the sample sets instead
             return None
         x = np.column_stack([res[p] for p in unknowns])

@@ -291,3 +291,33 @@ def test_ac_sensitivity_through_lines_matches_central_differences():
                  s.freqs, probes=["v(f)"])["v(f)"] for d in (h, -h)]
         fd = (ys[0] - ys[1]) / (2 * h)
         assert np.max(np.abs(s[name] - fd)) <= 1e-6 * np.max(np.abs(fd)), name
+
+
+# the construct of Xyce_Regression's BUG_1284/BUG_442/BUG_1317 decks: a matched line fed
+# by a pulse whose corners (0.1 ns edges) fall between the output points (tstep 0.25 ns),
+# into its second period; at ngspice 39's default step its grid misses the delayed corners and
+# its quadratic read of the history errs by 4.2e-3 of the range (checked live), so the
+# reference is held to 20 ps steps, where ngspice is exact to rounding
+OFF_GRID = """matched line, pulse corners off the output grid
+VIN 1 0 PULSE(0 5 0 0.1N 0.1N 5N 25N)
+RIN 1 2 50
+TLINE 2 0 3 0 Z0=50 TD=10N
+RL 3 0 50
+.TRAN 0.25N 36N 0 0.02N
+.end
+"""
+
+
+@pytest.mark.ngspice
+def test_delayed_corners_between_output_points(ngspice):
+    ref = run(OFF_GRID, executable=ngspice).plot("tran")
+    tt = ref.vectors["time"].real
+    r = tran(parse_string(OFF_GRID), probes=["v(2)", "v(3)"], times=tt)
+
+    def half_pulse(t):  # matched: the port sees half the source, the far end TD later
+        return 2.5 * np.interp(np.mod(np.maximum(t, 0), 25e-9),
+                               [0, 0.1e-9, 5.1e-9, 5.2e-9, 25e-9], [0, 1, 1, 0, 0])
+    for name, delay in (("v(2)", 0.0), ("v(3)", 10e-9)):
+        exact = np.where(tt >= delay, half_pulse(tt - delay), 0.0)
+        assert np.max(np.abs(r[name] - exact)) < 1e-12, name
+        assert np.max(np.abs(r[name] - ref.vectors[name].real)) < 1e-12, name
