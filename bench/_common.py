@@ -44,6 +44,17 @@ def median_time(fn: Callable[[], object], repeat: int = 7) -> float:
     return statistics.median(times)
 
 
+def ngspice_or_say() -> str | None:
+    """ngspice's path, or ``None`` after saying on stderr how to install it."""
+    import sys
+
+    from analog.ngspice import find_ngspice
+    path = find_ngspice()
+    if path is None:
+        print("ngspice not found: install Debian's ngspice to run the comparison", file=sys.stderr)
+    return path
+
+
 def environment() -> str:
     threads = {k: os.environ.get(k, "unset") for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")}
     return (f"python {platform.python_version()}, {os.cpu_count()} cores, "

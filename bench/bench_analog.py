@@ -6,15 +6,14 @@ Prints medians and ratios (ngspice time / our time).  Run:  python bench/bench_a
 from __future__ import annotations
 
 import re
-import sys
 import time
 
 import numpy as np
-from _common import NETLISTS, environment, median_time, seat_chain
+from _common import NETLISTS, environment, median_time, ngspice_or_say, seat_chain
 
 from analog.ac import ac
 from analog.mna import assemble
-from analog.ngspice import find_ngspice, run
+from analog.ngspice import run
 from analog.statespace import state_space
 from analog.transient import _direct, recurrence, tran
 from circuits import Probe, TranSpec, parse_string
@@ -95,8 +94,7 @@ def bench_many_seats() -> None:
 
 
 def main() -> int:
-    if find_ngspice() is None:
-        print("ngspice not found: install Debian's ngspice to run the comparison", file=sys.stderr)
+    if ngspice_or_say() is None:
         return 1
     print(environment())
     bench_ac()

@@ -22,9 +22,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from _common import environment, median_time
-
-from analog.ngspice import find_ngspice
+from _common import environment, median_time, ngspice_or_say
 
 REPEAT = 5
 NODES = 4000
@@ -52,9 +50,8 @@ def wall(cmd: list[str]) -> float:
 
 
 def main() -> int:
-    ng = find_ngspice()
+    ng = ngspice_or_say()
     if ng is None:
-        print("ngspice not found: install Debian's ngspice to run the comparison", file=sys.stderr)
         return 1
     from analog.dc import dc
     from analog.mna import assemble

@@ -23,9 +23,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from _common import NETLISTS, environment, timed
-
-from analog.ngspice import find_ngspice
+from _common import NETLISTS, environment, ngspice_or_say, timed
 
 REPEAT = 5
 
@@ -46,9 +44,8 @@ def wall(cmd: list[str], cwd: str) -> tuple[float, float]:
 
 
 def main() -> int:
-    ng = find_ngspice()
+    ng = ngspice_or_say()
     if ng is None:
-        print("ngspice not found: install Debian's ngspice to run the comparison", file=sys.stderr)
         return 1
     print(environment())
     with tempfile.TemporaryDirectory() as tmp:

@@ -28,9 +28,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from _common import environment, median_time, timed
-
-from analog.ngspice import find_ngspice
+from _common import environment, median_time, ngspice_or_say, timed
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from grids import rlc_grid  # noqa: E402
@@ -62,9 +60,8 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=REPEAT, help="runs per median (up to 10 000 "
                     "elements; 1 beyond)")
     args = ap.parse_args()
-    ng = find_ngspice()
+    ng = ngspice_or_say()
     if ng is None:
-        print("ngspice not found: install Debian's ngspice to run the comparison", file=sys.stderr)
         return 1
     print(environment())
     print(f"{'elements':>9s} {'analysis':>8s} {'ngspice [s]':>12s} {'ours [s]':>9s} {'ours/ng':>8s} "

@@ -26,9 +26,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from _common import NETLISTS, environment, median_time
-
-from analog.ngspice import find_ngspice
+from _common import NETLISTS, environment, median_time, ngspice_or_say
 
 REPEAT = 5
 
@@ -72,9 +70,8 @@ def wall(cmd: list[str], cwd: str) -> tuple[float, float]:
 
 
 def main() -> int:
-    ng = find_ngspice()
+    ng = ngspice_or_say()
     if ng is None:
-        print("ngspice not found: install Debian's ngspice to run the comparison", file=sys.stderr)
         return 1
     from analog.transient import tran
     from circuits import parse_string
