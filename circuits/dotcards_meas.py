@@ -27,7 +27,7 @@ import re
 from dataclasses import dataclass, field
 
 from .cards import CardError, Scope, expr_loc, is_value_token
-from .errors import SourceLoc
+from .errors import CircuitError, SourceLoc
 from .expr import ExprError, parse_expr
 from .lexer import Token
 from .outexpr import parse_output_expr
@@ -125,7 +125,7 @@ def _split_eq(item: _Item) -> tuple[str, str] | None:
     return None
 
 
-class _Ignored(Exception):
+class _Ignored(CircuitError):
     """A card ngspice 39 reports as failed and runs past: ignored with a warning."""
 
 
