@@ -21,7 +21,19 @@ from typing import Callable, ClassVar
 
 from . import elements as el
 from .errors import SourceLoc
-from .expr import FUNCTIONS, BinOp, Call, ExprError, Name, Neg, Node, Num, evaluate, parse_expr
+from .expr import (
+    FUNCTIONS,
+    BinOp,
+    Call,
+    ExprError,
+    Name,
+    Neg,
+    Node,
+    Num,
+    evaluate,
+    parse_expr,
+    walk,
+)
 from .lexer import Token
 
 NONLINEAR = "nonlinear behavioural sources are a separate issue"
@@ -146,20 +158,9 @@ def decompose(text: str, lookup: Lookup) -> tuple[float, list[tuple[str, tuple[s
 
 
 def _has_control(node: Node) -> bool:
-    stack = [node]
-    while stack:
-        n = stack.pop()
-        if isinstance(n, Call):
-            if n.func in ("v", "i"):
-                return True
-            stack.extend(n.args)
-        elif isinstance(n, Name) and n.name == "time":
-            return True
-        elif isinstance(n, BinOp):
-            stack.extend((n.left, n.right))
-        elif isinstance(n, Neg):
-            stack.append(n.operand)
-    return False
+    """True when the tree reads a circuit quantity (``v()``, ``i()``) or ``time``."""
+    return any((isinstance(n, Call) and n.func in ("v", "i"))
+               or (isinstance(n, Name) and n.name == "time") for n in walk(node))
 
 
 _NUM_TEXT = re.compile(r"[0-9A-Za-z_.]+")

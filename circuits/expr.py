@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from typing import Callable, Literal, Mapping, Union
+from typing import Callable, Iterator, Literal, Mapping, Union
 
 from .errors import CircuitError
 from .units import FLOAT_RANGE, ValueSyntaxError, parse_value, scale_suffix
@@ -306,21 +306,25 @@ ONE_ARGUMENT_WARNING = ("{f}() with one argument: ngspice 39 takes the missing s
                         "{f}(x, y)")
 
 
-def one_argument_calls(node: Node) -> list[str]:
-    """Names of the functions of :data:`ONE_ARGUMENT_AS_TWO` called with one argument."""
-    found: list[str] = []
+def walk(node: Node) -> Iterator[Node]:
+    """Every node of an expression tree, depth first, left to right (iterative: a long
+    ``a+b+c+...`` chain is a deep tree)."""
     stack = [node]
     while stack:
         n = stack.pop()
+        yield n
         if isinstance(n, Call):
-            if n.func in ONE_ARGUMENT_AS_TWO and len(n.args) == 1 and n.func not in found:
-                found.append(n.func)
-            stack.extend(n.args)
+            stack.extend(reversed(n.args))
         elif isinstance(n, BinOp):
-            stack.extend((n.left, n.right))
+            stack.extend((n.right, n.left))
         elif isinstance(n, Neg):
             stack.append(n.operand)
-    return found
+
+
+def one_argument_calls(node: Node) -> list[str]:
+    """Names of the functions of :data:`ONE_ARGUMENT_AS_TWO` called with one argument."""
+    return list(dict.fromkeys(n.func for n in walk(node) if isinstance(n, Call)
+                              and n.func in ONE_ARGUMENT_AS_TWO and len(n.args) == 1))
 
 
 def uses_constant(node: Node, name: str = "pi") -> bool:
@@ -330,20 +334,8 @@ def uses_constant(node: Node, name: str = "pi") -> bool:
 
 def names(node: Node, constants: bool = False) -> set[str]:
     """Parameter names referenced by an expression tree (built-in constants only if asked)."""
-    found: set[str] = set()
-    stack = [node]
-    while stack:  # iterative: a long a+b+c+... chain is a deep tree
-        n = stack.pop()
-        if isinstance(n, Name):
-            if constants or n.name not in CONSTANTS:
-                found.add(n.name)
-        elif isinstance(n, Call):
-            stack.extend(n.args)
-        elif isinstance(n, BinOp):
-            stack.extend((n.left, n.right))
-        elif isinstance(n, Neg):
-            stack.append(n.operand)
-    return found
+    return {n.name for n in walk(node)
+            if isinstance(n, Name) and (constants or n.name not in CONSTANTS)}
 
 
 def evaluate(node: Node, env: Mapping[str, float] | Callable[[str, int], float]) -> float:

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
 from .errors import DiagnosticSink, SourceLoc
-from .expr import FUNCTIONS, BinOp, Call, ExprError, Name, Neg, Node, Num, parse_expr
+from .expr import FUNCTIONS, BinOp, Call, ExprError, Name, Neg, Node, Num, parse_expr, walk
 from .lexer import Card, Token
 
 #: Nodes an expression may grow to by expanding calls (guards f(x)=g(x)+g(x), ... chains).
@@ -115,17 +115,7 @@ def _definition(card: Card, sink: DiagnosticSink,
 
 
 def _calls(node: Node) -> list[Call]:
-    out, stack = [], [node]
-    while stack:
-        n = stack.pop()
-        if isinstance(n, Call):
-            out.append(n)
-            stack.extend(n.args)
-        elif isinstance(n, BinOp):
-            stack.extend((n.left, n.right))
-        elif isinstance(n, Neg):
-            stack.append(n.operand)
-    return out
+    return [n for n in walk(node) if isinstance(n, Call)]
 
 
 def _cycle(start: str, defs: Mapping[str, FuncDef]) -> list[str] | None:

@@ -18,11 +18,8 @@ from .expr import (
     MIL_IN_EXPRESSION,
     ONE_ARGUMENT_WARNING,
     PI_WARNING,
-    BinOp,
-    Call,
     ExprError,
     Name,
-    Neg,
     Node,
     NotReal,
     evaluate,
@@ -30,6 +27,7 @@ from .expr import (
     parse_expr,
     render_expr,
     uses_constant,
+    walk,
 )
 from .funcs import expand, uses
 from .lexer import Card, Token
@@ -206,21 +204,9 @@ class ParamTable:
 
 
 def _names_in_order(tree: Node) -> list[str]:
-    """Parameter names of ``tree`` in order of appearance (iterative walk)."""
-    out: dict[str, None] = {}
-    stack = [tree]
-    while stack:
-        n = stack.pop()
-        if isinstance(n, Name):
-            if n.name not in CONSTANTS:
-                out.setdefault(n.name, None)
-        elif isinstance(n, Call):
-            stack.extend(reversed(n.args))
-        elif isinstance(n, BinOp):
-            stack.extend((n.right, n.left))
-        elif isinstance(n, Neg):
-            stack.append(n.operand)
-    return list(out)
+    """Parameter names of ``tree`` in order of appearance."""
+    return list(dict.fromkeys(n.name for n in walk(tree)
+                              if isinstance(n, Name) and n.name not in CONSTANTS))
 
 
 def param_defs(cards: list[Card], sink: DiagnosticSink, start: int = 1,
