@@ -292,6 +292,16 @@ def artefacts(tmp_path_factory) -> Path:
     return folder
 
 
+def test_missing_browser_is_named(monkeypatch):
+    """Without chromium and chromedriver the reason says what to install, and start()
+    raises the package's error instead of a selenium traceback."""
+    monkeypatch.setattr(br.shutil, "which", lambda name: None)
+    reason = br.unavailable()
+    assert "apt-get install chromium" in reason and "apt-get install chromium-driver" in reason
+    with pytest.raises(br.BrowserUnavailable, match="cannot start: not installed: chromium"):
+        br.start()
+
+
 CONTRACT_NET = DATA / "browser_contract.net"
 CONTRACT_HTML = DATA / "browser_contract.html"
 
@@ -375,11 +385,13 @@ def _page_command() -> bool:
 
 
 @pytest.mark.parametrize("net", NETLISTS, ids=lambda p: p.stem)
-def test_bundled_page_in_browser(driver, artefacts, tmp_path, net):
+def test_bundled_page_in_browser(request, artefacts, tmp_path, net):
     """The page of every bundled netlist passes the contract in chromium; its PNG is kept."""
     if not _page_command():
         pytest.skip("python -m circuits.analogy FILE --html OUT.html does not exist yet")
     from circuits.analogy.cli import main
+
+    driver = request.getfixturevalue("driver")   # not started for a skipped test
 
     page = tmp_path / f"{net.stem}.html"
     assert main([str(net), "--html", str(page)]) == 0
