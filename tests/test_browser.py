@@ -130,12 +130,23 @@ for (const svg of document.querySelectorAll("svg[data-view]")) {
 return out;
 """
 
-_BOXES = br.SHOWN + """return [...document.querySelectorAll('svg[data-view="' + arguments[0] + '"] g.inst')]
-  .filter(shown);"""
-_EXPANSION_SHOWN = br.SHOWN + """return shown(document.querySelector('svg[data-view="' + arguments[0]
-  + '"] g.expansion[data-inst="' + CSS.escape(arguments[1]) + '"]'));"""
-_ELEMENT = """return document.querySelector('svg[data-view="' + arguments[0]
-  + '"] g.el[data-el="' + CSS.escape(arguments[1]) + '"]');"""
+# the subcircuit boxes of a view that are shown
+_BOXES = br.SHOWN + """return [...document.querySelectorAll('svg[data-view="' + arguments[0]
+  + '"] g.inst')].filter(shown).map(b => b.dataset.inst);"""
+# click the box of instance arguments[1] in view arguments[0]: whether its expansion shows
+_CLICK_BOX = br.SHOWN + br.CLICK + """
+const svg = document.querySelector('svg[data-view="' + arguments[0] + '"]');
+const q = s => svg.querySelector(s + '[data-inst="' + CSS.escape(arguments[1]) + '"]');
+if (isdClick(q("g.inst"), "g.inst") === null) return null;
+return shown(q("g.expansion"));
+"""
+# click key arguments[1] in view arguments[0], then what _HIGHLIGHT reads (null: no point
+# of the element can be clicked)
+_CLICK_KEY = br.CLICK + """
+const el = document.querySelector('svg[data-view="' + arguments[0] + '"] g.el[data-el="'
+  + CSS.escape(arguments[1]) + '"]');
+if (isdClick(el, "g.el") === null) return null;
+""" + _HIGHLIGHT.replace("const key = arguments[0];", "const key = arguments[1];")
 
 
 def _fail(problems: list[str], what: str) -> None:
@@ -147,13 +158,6 @@ def _fail(problems: list[str], what: str) -> None:
 
 def _console(driver, when: str) -> None:
     _fail([f"console error: {m}" for m in br.console_errors(driver)], f"console errors {when}")
-
-
-def _click(driver, element, selector: str) -> None:
-    try:
-        br.click(driver, element, selector)
-    except br.BrowserUnavailable as exc:    # an element a user cannot click fails the page
-        raise AssertionError(str(exc)) from None
 
 
 def _structure(driver, exp: Expected) -> set[str]:
@@ -204,13 +208,14 @@ def _expansions(driver) -> int:
     n = 0
     for view in VIEWS:
         done: set[str] = set()
-        while todo := [b for b in driver.execute_script(_BOXES, view)
-                       if b.get_attribute("data-inst") not in done]:
-            box = todo[0]
-            inst = box.get_attribute("data-inst")
+        while todo := [i for i in driver.execute_script(_BOXES, view) if i not in done]:
+            inst = todo[0]
             for click, shown in enumerate((True, False, True) if not done else (True,)):
-                _click(driver, box, "g.inst")
-                if driver.execute_script(_EXPANSION_SHOWN, view, inst) != shown:
+                got = driver.execute_script(_CLICK_BOX, view, inst)
+                if got is None:
+                    raise AssertionError(f"{view} view: cannot click the box of {inst!r}: no "
+                                         "point of it reaches it (covered by another?)")
+                if got != shown:
                     raise AssertionError(
                         f"{view} view: click {click + 1} on the box of {inst!r} leaves its "
                         f"expansion {'hidden' if shown else 'shown'}")
@@ -229,9 +234,11 @@ def _clicks(driver, exp: Expected, unread: set[str]) -> int:
     for i, key in enumerate(keys):
         views = [v for v in VIEWS if not (v == "mechanical" and key in unread)]
         view = views[i % len(views)]
-        _click(driver, driver.execute_script(_ELEMENT, view, key), "g.el")
-        h = driver.execute_script(_HIGHLIGHT, key)
+        h = driver.execute_script(_CLICK_KEY, view, key)
         where = f"click on {key!r} in the {view} view"
+        if h is None:
+            raise AssertionError(f"cannot click g.el[data-el={key}] in view {view}: no point "
+                                 "of its box reaches it (hidden, covered by another, or empty)")
         problems += [f"{where}: counterpart {m} not highlighted" for m in h["missing"]]
         problems += [f"{where}: {m} also highlighted" for m in h["extra"]]
         local = key.rsplit(".", 1)[-1]

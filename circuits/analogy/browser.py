@@ -41,30 +41,35 @@ const shown = (e) => {
 };
 """
 
-#: The point of an element's box a click can reach (``document.elementFromPoint`` finds the
-#: element itself or one of its children there), or null. A grid is scanned because a
-#: symbol's centre is often empty (a zig-zag, a label beside a line).
-_HIT_POINT = """
-const el = arguments[0], sel = arguments[1];
+#: JavaScript: ``isdClick(element, selector)`` clicks an element as a user would, in one
+#: round trip: find a point of its box where it
+#: is on top (``document.elementFromPoint``, chromium's own hit test, finds the element or
+#: one of its children there; a grid is scanned because a symbol's centre is often empty),
+#: and dispatch there, to what is on top, the events of a hover and a click. Returns the
+#: point [CSS px], or null when no point reaches the element. (Trusted input through CDP
+#: reaches the same target but takes five round trips, ~0.1 s a click here.)
+CLICK = """
+const isdClick = (el, sel) => {
 el.scrollIntoView({block: "center", inline: "center"});
 const r = el.getBoundingClientRect();
 if (r.width <= 0 && r.height <= 0) return null;
 const n = 12, order = [[0.5, 0.5]];
-// cell centres, never the box's edge: the pointer lands on whole pixels
 for (let i = 0; i < n; i++) for (let j = 0; j < n; j++) order.push([(i + 0.5) / n, (j + 0.5) / n]);
 for (const [fx, fy] of order) {
-  const x = Math.round(r.left + fx * r.width), y = Math.round(r.top + fy * r.height);
+  const x = r.left + fx * r.width, y = r.top + fy * r.height;
   const hit = document.elementFromPoint(x, y);
-  if (hit && hit.closest(sel) === el) {
-    window.__isdClicked = null;
-    if (!window.__isdListening) {
-      window.__isdListening = true;
-      document.addEventListener("click", (ev) => { window.__isdClicked = ev.target; }, true);
-    }
-    return [x, y];
+  if (!hit || hit.closest(sel) !== el) continue;
+  const at = {bubbles: true, cancelable: true, composed: true, view: window, clientX: x,
+              clientY: y, button: 0, isPrimary: true, pointerType: "mouse"};
+  for (const type of ["pointerover", "mouseover", "pointermove", "mousemove", "pointerdown",
+                      "mousedown", "pointerup", "mouseup", "click"]) {
+    const Event = type.startsWith("pointer") ? PointerEvent : MouseEvent;
+    hit.dispatchEvent(new Event(type, {...at, buttons: type.endsWith("down") ? 1 : 0}));
   }
+  return [x, y];
 }
 return null;
+};
 """
 
 #: Every subcircuit box whose expansion is hidden, outermost first (document order puts a
@@ -146,10 +151,7 @@ def load(driver: Any, path: str | os.PathLike) -> None:
     """Open the page at ``path`` (a file) and wait until it has loaded; the console log
     of the previous page is read and discarded first."""
     driver.get_log("browser")
-    driver.get(Path(path).resolve().as_uri())
-    driver.execute_async_script(
-        "const done = arguments[0];"
-        "if (document.readyState === 'complete') done(); else addEventListener('load', done);")
+    driver.get(Path(path).resolve().as_uri())     # returns once the load event has fired
 
 
 def console_errors(driver: Any) -> list[str]:
@@ -168,7 +170,7 @@ def network_requests(driver: Any) -> list[str]:
 
 
 def click(driver: Any, element: Any, selector: str = "*") -> None:
-    """Click ``element`` with the pointer at a point where it is on top, as a user would.
+    """Hover and click ``element`` at a point where it is on top, as a user would.
 
     Parameters
     ----------
@@ -179,25 +181,12 @@ def click(driver: Any, element: Any, selector: str = "*") -> None:
     Raises
     ------
     BrowserUnavailable
-        No point of the element's box reaches it (hidden, covered or empty), or the
-        click event went elsewhere.
+        No point of the element's box reaches it (hidden, covered or empty).
     """
-    point = driver.execute_script(_HIT_POINT, element, selector)
-    if point is None:
+    if driver.execute_script(CLICK + "return isdClick(arguments[0], arguments[1]);",
+                             element, selector) is None:
         raise BrowserUnavailable(f"cannot click {describe(driver, element)}: no point of its "
                                  "box reaches it (hidden, covered by another, or empty)")
-    # a real mouse press and release through chromium's input pipeline (CDP): the browser
-    # hit-tests the point itself; selenium's pointer actions do the same but take ~0.1 s
-    for kind in ("mousePressed", "mouseReleased"):
-        driver.execute_cdp_cmd("Input.dispatchMouseEvent", {
-            "type": kind, "x": point[0], "y": point[1], "button": "left", "clickCount": 1})
-    # what the click event reached (a capturing listener saw its target)
-    reached = driver.execute_script(
-        "const t = window.__isdClicked; return t ? t.closest(arguments[1]) === arguments[0] : null;",
-        element, selector)
-    if not reached:
-        raise BrowserUnavailable(f"a click at {point} did not reach {describe(driver, element)}"
-                                 + ("" if reached is False else " (no click event)"))
 
 
 def describe(driver: Any, element: Any) -> str:
