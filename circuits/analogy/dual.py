@@ -80,12 +80,20 @@ class ForceVoltage:
     element_force : mapping of str to str
         Element name → voltage probe of its force [N] (the force on ``b``, as in
         the mobility netlist's current from ``a`` to ``b``).
+    origin : mapping of str to (str, str)
+        Dual element key (lower case; an instance's name) → (mechanical element
+        name, part) it stands for: part ``""`` for the element itself,
+        ``"inertance"`` for a motor's ball screw, the card name (``"Re1"``) for
+        an element of a motor's network, ``"drive"`` / ``"derivative"`` for a
+        displacement source's V and 1 F.  Ammeters and coupling transformers
+        stand for no element and are not in it.
     """
 
     text: str
     velocity: Mapping[str, str] = field(default_factory=dict)
     element_velocity: Mapping[str, tuple[str, int]] = field(default_factory=dict)
     element_force: Mapping[str, str] = field(default_factory=dict)
+    origin: Mapping[str, tuple[str, str]] = field(default_factory=dict)
 
     def netlist(self, path: str = "<string>") -> Netlist:
         """The text, parsed."""
@@ -203,8 +211,31 @@ def to_force_voltage(network: MechanicalNetwork, analyses: Sequence[str] = (DEFA
     outs = [velocity[n.lower()] for n in show]
     text = "\n".join([network.title + " (force-voltage analogy)", _HEADER, *pcards, *defs,
                       *aux, *body, *analyses, *spice.print_cards(outs), ".end"]) + "\n"
+    origin = {k: v for e in network.elements for k, v in _origin(e).items()}
     return ForceVoltage(text, MappingProxyType(velocity), MappingProxyType(e_vel),
-                        MappingProxyType(forces))
+                        MappingProxyType(forces), MappingProxyType(origin))
+
+
+def _origin(e: MechanicalElement) -> dict[str, tuple[str, str]]:
+    """The dual cards :func:`_links` writes for ``e`` (lower-case keys) → (e, part)."""
+    if isinstance(e, (Mass, Spring, Damper, Inerter)):
+        return {f"{e.impedance[0]}{e.name}".lower(): (e.name, "")}
+    if isinstance(e, VelocitySource):
+        return {f"i{e.name}".lower(): (e.name, "")}
+    if isinstance(e, ForceSource):
+        return {f"v{e.name}".lower(): (e.name, "")}
+    if isinstance(e, DisplacementSource):
+        return {f"f{e.name}".lower(): (e.name, ""), f"v{e.name}".lower(): (e.name, "drive"),
+                f"c{e.name}".lower(): (e.name, "derivative")}
+    if isinstance(e, Follower):   # one F per moving control node; the first stands for it
+        return {(f"f{e.name}" if e.ctrl != GROUND else f"f{e.name}_r").lower(): (e.name, "")}
+    if isinstance(e, MechatronicInerter):
+        out = {f"x{e.name}".lower(): (e.name, "")}
+        if e.inertance > 0:
+            out[f"l{e.inertance_name}".lower()] = (e.name, "inertance")
+        out.update({x.card_name.lower(): (e.name, x.card_name) for x in e.network})
+        return out
+    return {}  # pragma: no cover
 
 
 def _transformer(name: str, pair_node: str, reverse: bool) -> Link:
