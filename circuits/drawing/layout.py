@@ -5,10 +5,11 @@ each on its own horizontal rail (ground at the bottom).  A two-terminal element
 runs vertically in a column between its two rails, its body in the middle gap
 of its span and its label beside it; a mass (mechanical view) or a box whose
 terminals share a node sits on its rail; a many-terminal box spans its rails.
-Elements share a column only when their level spans are disjoint closed
-intervals, assigned greedily by lowest level — the interval colouring that
-needs the fewest columns.  So two bodies never meet: in one column their spans
-are disjoint (and a body stays inside its span), across columns their
+Elements share a column only when their level spans overlap in no gap between
+two rails (they may meet at a rail; a block on a rail meets nothing), assigned
+greedily by lowest level — the interval colouring that needs the fewest
+columns.  So two bodies never meet: in one column they sit in different gaps
+(a body stays inside its span, a block on its rail), across columns their
 x-ranges are disjoint.  Wires (rails, leads) are drawn outside any ``g.el``.
 """
 from __future__ import annotations
@@ -111,14 +112,22 @@ def _width(it: Item, point: bool) -> float:
     return 2 * HALF_WIDTH + 8 + _label_width(it.label) + 2 * _PAD
 
 
+def _apart(s: tuple[int, int], t: tuple[int, int]) -> bool:
+    """Whether two spans may share a column: two elements may meet at a rail (a chain
+    in series there, joined by the rail's dot), a block on a rail meets nothing."""
+    if s[0] == s[1] or t[0] == t[1]:
+        return s[1] < t[0] or t[1] < s[0]
+    return s[1] <= t[0] or t[1] <= s[0]
+
+
 def _columns(spans: list[tuple[int, int]]) -> list[int]:
-    """Column of each span: greedy by lowest level; closed intervals in a column disjoint."""
+    """Column of each span: greedy by lowest level (optimal for intervals)."""
     cols: list[list[tuple[int, int]]] = []
     out = [0] * len(spans)
     for i in sorted(range(len(spans)), key=lambda i: (spans[i][0], spans[i][1], i)):
         lo, hi = spans[i]
         for c, taken in enumerate(cols):
-            if all(hi < a or b < lo for a, b in taken):
+            if all(_apart((lo, hi), t) for t in taken):
                 taken.append((lo, hi))
                 out[i] = c
                 break

@@ -91,7 +91,8 @@ def _item(key: str, m, source, label0: str) -> Item | str:
             ep, en = m.terminals
             return Item(key, (m.a, m.b), "box", (label0, "motor", f"km = {tx.q(m.km)} H·N/m",
                                                  f"network ({ep}, {en}) →"))
-        return Item(key, (m.a, m.b), "inerter", (label0, f"ball screw b = {tx.q(m.inertance)} kg"))
+        return Item(key, (m.a, m.b), "inerter", (local(m.inertance_name or label0),
+                                                 f"ball screw b = {tx.q(m.inertance)} kg"))
     return NO_READING  # pragma: no cover - every element kind is listed above
 
 
@@ -121,8 +122,10 @@ class _Builder:
                 return motor.name, element_item(source, key)
             self.unread.append((key, r.statement))
             return "", None
-        name = source.local_name if isinstance(source, Instance) else source.name
-        got = _item(key, m, source, local(name) if "." in name else name)
+        # a mechanical element is called by its mechanical name (k1, not Lk1); the
+        # motor by its instance card (Xm), as the reading's statement does
+        name = source.local_name if isinstance(source, Instance) else local(m.name)
+        got = _item(key, m, source, name)
         if isinstance(got, str):
             self.unread.append((key, got))
             return "", None

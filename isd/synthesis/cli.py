@@ -40,7 +40,7 @@ the force), ``mechanical.cir``/``electrical.cir`` (ngspice 39 decks),
 ``mechanical.lcapy``/``electrical.lcapy``, ``network.lib`` (``.subckt TNET p
 n``: T(s)), ``mechatronic.lib`` (``.subckt TMECH p n``: b0·s + T(s), the motor
 subcircuit inlined), ``synthesis.json``, ``report.md``, ``bode.png`` and
-``schematic.png``.  Existing files are never replaced without ``--force``;
+``schematic.png`` (and the same drawing as ``schematic.svg``).  Existing files are never replaced without ``--force``;
 every file is written atomically.
 
 Exit codes: 0 ok; 2 malformed input (the JSON key and why; bad JSON as
@@ -75,7 +75,7 @@ __all__ = ["main"]
 
 OUTPUTS = ("mechanical.net", "electrical.net", "mechanical.cir", "electrical.cir",
            "mechanical.lcapy", "electrical.lcapy", "network.lib", "mechatronic.lib",
-           "synthesis.json", "report.md", "bode.png", "schematic.png")
+           "synthesis.json", "report.md", "bode.png", "schematic.png", "schematic.svg")
 
 
 def _tolerance(text: str) -> float:

@@ -1,10 +1,11 @@
 """PNG output: Bode plot of T(jω) and a schematic with mechanical symbols.
 
-matplotlib is imported here only, and only when a function is called; the
-figures use the Agg canvas directly (no pyplot, no LaTeX).  Symbols: spring
-(zig-zag), damper (dashpot: cup and piston), inerter (Smith's symbol: a body
-with a flywheel bar), drawn with line primitives between the ports p (left)
-and n (right); parallel branches between vertical rails.
+matplotlib is imported only when a function is called; the figures use the Agg
+canvas directly (no pyplot, no LaTeX).  The schematic is laid out here (series
+parts side by side, parallel ones between two rails, ports p left and n right)
+but drawn by the one drawing engine, :mod:`circuits.drawing`: its mechanical
+symbols (zig-zag spring, dashpot whose wires reach cylinder and piston, Smith's
+inerter) and its backends (matplotlib for the PNG, SVG text beside it).
 """
 from __future__ import annotations
 
@@ -12,10 +13,11 @@ import numpy as np
 
 from isd.synthesis.network import Leaf, Network, Parallel, Tree
 
-__all__ = ["bode_png", "schematic_png"]
+__all__ = ["bode_png", "schematic_drawing", "schematic_png", "schematic_svg"]
 
-_W, _H = 1.6, 1.1  # cell of one element [drawing units]
-_RAIL = 0.25
+_W, _H = 150.0, 80.0   # cell of one element [px]
+_RAIL = 25.0           # a parallel block's rail stands this far inside its cell [px]
+_MARGIN = 60.0
 
 
 def _figure(w: float, h: float):
@@ -55,87 +57,77 @@ def _size(t: Tree) -> tuple[float, float]:
     return sum(w for w, _ in sizes), max(h for _, h in sizes)
 
 
-def _symbol(ax, kind: str, x0: float, x1: float, y: float) -> None:
-    """Element symbol between x0 and x1 at height y (leads included)."""
-    L = dict(color="k", lw=1.2)
-    a, b = x0 + 0.35, x1 - 0.35
-    ax.plot([x0, a], [y, y], **L)
-    ax.plot([b, x1], [y, y], **L)
-    h = 0.18
-    if kind == "spring":
-        xs = np.linspace(a, b, 11)
-        ys = y + h * np.array([0, 1, -1, 1, -1, 1, -1, 1, -1, 1, 0])
-        ax.plot(xs, ys, **L)
-    elif kind == "damper":
-        m = a + 0.55 * (b - a)
-        ax.plot([a, a], [y - h, y + h], **L)                    # cup bottom
-        ax.plot([a, m + 0.12], [y + h, y + h], **L)             # cup walls
-        ax.plot([a, m + 0.12], [y - h, y - h], **L)
-        ax.plot([m, m], [y - 0.7 * h, y + 0.7 * h], lw=2.2, color="k")  # piston
-        ax.plot([m, b], [y, y], **L)                            # rod
-    else:  # inerter: body, flywheel, rod
-        m1, m2 = a + 0.25 * (b - a), a + 0.75 * (b - a)
-        ax.plot([a, m1], [y, y], **L)
-        ax.plot([m1, m1, m2, m2, m1], [y - h, y + h, y + h, y - h, y - h], **L)
-        c = 0.5 * (m1 + m2)
-        ax.fill([c - 0.04, c + 0.04, c + 0.04, c - 0.04], [y - 1.6 * h, y - 1.6 * h,
-                                                           y + 1.6 * h, y + 1.6 * h], color="k")
-        ax.plot([m2, b], [y, y], **L)
+def _leaf(leaf: Leaf, x0: float, x1: float, y: float, wires: list, out: list) -> None:
+    """One element: the engine's symbol centred in its cell, wires to the cell's ends."""
+    from circuits.drawing.geometry import Frame, Group, Text
+    from circuits.drawing.symbols_mech import MECHANICAL, wire
+    from isd.synthesis.network import UNITS
+
+    body = MECHANICAL[leaf.kind](Frame(0.5 * (x0 + x1), y, horizontal=True))
+    wires += [wire((x0, y), body.a), wire(body.b, (x1, y))]
+    unit = UNITS[leaf.kind].replace("*", "·")
+    label = Text(0.5 * (x0 + x1), y + 26, f"{leaf.name} = {float(leaf.value):.4g} {unit}",
+                 "middle")
+    out.append(Group((*body.prims, label), "el", (("data-el", leaf.name.lower()),)))
 
 
-def _label(ax, leaf: Leaf, x0: float, x1: float, y: float, unit: str) -> None:
-    ax.text(0.5 * (x0 + x1), y - 0.33, f"{leaf.name} = {float(leaf.value):.4g} {unit}",
-            ha="center", va="top", fontsize=7)
+def _place(t: Tree, x0: float, x1: float, y: float, wires: list, out: list) -> None:
+    """Series parts side by side, parallel ones stacked between two rails."""
+    from circuits.drawing.geometry import Line
 
-
-def _draw(ax, t: Tree, x0: float, x1: float, y: float, units: dict[str, str]) -> None:
-    L = dict(color="k", lw=1.2)
     if isinstance(t, Leaf):
-        _symbol(ax, t.kind, x0, x1, y)
-        _label(ax, t, x0, x1, y, units[t.kind])
+        _leaf(t, x0, x1, y, wires, out)
         return
     sizes = [_size(p) for p in t.parts]
     if isinstance(t, Parallel):
-        total = sum(h for _, h in sizes)
-        top = y + total / 2
+        top = y - sum(h for _, h in sizes) / 2
         ys = []
         for (_, h) in sizes:
-            ys.append(top - h / 2)
-            top -= h
-        l, r = x0 + _RAIL, x1 - _RAIL
-        ax.plot([x0, l], [y, y], **L)
-        ax.plot([r, x1], [y, y], **L)
-        ax.plot([l, l], [min(ys), max(ys)], **L)
-        ax.plot([r, r], [min(ys), max(ys)], **L)
+            ys.append(top + h / 2)
+            top += h
+        left, right = x0 + _RAIL, x1 - _RAIL
+        wires += [Line(x0, y, left, y), Line(right, y, x1, y),
+                  Line(left, min(ys), left, max(ys)), Line(right, min(ys), right, max(ys))]
         for p, yy in zip(t.parts, ys):
-            _draw(ax, p, l, r, yy, units)
+            _place(p, left, right, yy, wires, out)
         return
-    natural = sum(w for w, _ in sizes)
-    scale = (x1 - x0) / natural
+    scale = (x1 - x0) / sum(w for w, _ in sizes)
     x = x0
     for p, (w, _) in zip(t.parts, sizes):
-        _draw(ax, p, x, x + w * scale, y, units)
+        _place(p, x, x + w * scale, y, wires, out)
         x += w * scale
 
 
-def schematic_png(path: str, net: Network, title: str) -> None:
-    """Draw a series–parallel network between its ports (left p, right n)."""
-    from isd.synthesis.network import UNITS
+def schematic_drawing(net: Network, title: str):
+    """A series–parallel network between its ports (left p, right n) as a drawing of
+    the one engine (:mod:`circuits.drawing`): its symbols, its backends."""
+    from circuits.drawing.geometry import Circle, Drawing, Group, Line, Text, text_width
 
     if net.tree is None:
         raise ValueError("schematic drawing needs the series-parallel tree")
     w, h = _size(net.tree)
-    fig = _figure(max(4.0, 1.1 * (w + 1.2)), max(2.2, 0.9 * (h + 1.0)))
-    ax = fig.add_axes([0.02, 0.02, 0.96, 0.86])
-    ax.set_xlim(-0.6, w + 0.6)
-    ax.set_ylim(-h / 2 - 0.5, h / 2 + 0.3)
-    ax.set_aspect("equal")
-    ax.axis("off")
-    _draw(ax, net.tree, 0.0, w, 0.0, UNITS)
-    for x, name in ((-0.1, f"{net.p} (base)"), (w + 0.1, f"{net.n} (seat)")):
-        ax.plot([x], [0.0], "o", color="k", ms=4)
-        ax.text(x, 0.12, name, ha="center", va="bottom", fontsize=8)
-    ax.plot([-0.1, 0.0], [0, 0], color="k", lw=1.2)
-    ax.plot([w, w + 0.1], [0, 0], color="k", lw=1.2)
-    fig.suptitle(title, fontsize=9)
-    fig.savefig(path, format="png")
+    x0, y = _MARGIN, _MARGIN + 24 + h / 2
+    wires: list = []
+    out: list = []
+    _place(net.tree, x0, x0 + w, y, wires, out)
+    for x, name in ((x0 - 10, f"{net.p} (base)"), (x0 + w + 10, f"{net.n} (seat)")):
+        wires += [Circle(x, y, 3.5, fill="#000"), Text(x, y - 12, name, "middle")]
+    wires += [Line(x0 - 10, y, x0, y), Line(x0 + w, y, x0 + w + 10, y)]
+    root = Group((Text(_MARGIN, 18, title, bold=True), Group(tuple(wires), "wires"), *out),
+                 "view")
+    width = max(w + 2 * _MARGIN, text_width(title) + 2 * _MARGIN)
+    return Drawing(width, h + 2 * _MARGIN + 24, "mechanical", root, title)
+
+
+def schematic_png(path, net: Network, title: str) -> None:
+    """Draw a series–parallel network between its ports (left p, right n) as PNG."""
+    from circuits.drawing.mpl import save_png
+
+    save_png(schematic_drawing(net, title), path)
+
+
+def schematic_svg(net: Network, title: str) -> str:
+    """The same drawing as SVG text."""
+    from circuits.drawing.svg import to_svg
+
+    return to_svg(schematic_drawing(net, title))

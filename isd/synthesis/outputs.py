@@ -42,7 +42,7 @@ def build_outputs(spec, syn: Synthesis, outdir: str) -> tuple[dict[str, str | by
     """File name → content, and the summary printed by the CLI."""
     from circuits import parse_string
     from circuits.writer import to_lcapy, to_ngspice
-    from isd.synthesis.drawing import bode_png, schematic_png
+    from isd.synthesis.drawing import bode_png, schematic_png, schematic_svg
     from isd.synthesis.mechatronic import (
         E_KIND,
         E_UNIT,
@@ -89,6 +89,7 @@ def build_outputs(spec, syn: Synthesis, outdir: str) -> tuple[dict[str, str | by
     buf = io.BytesIO()
     schematic_png(buf, net, f"{spec.name}: {net.describe()}")
     files["schematic.png"] = buf.getvalue()
+    files["schematic.svg"] = schematic_svg(net, f"{spec.name}: {net.describe()}")
     elements = [{"name": e.name, "kind": e.kind, "nodes": list(e.nodes), "value": e.value,
                  "unit": UNITS[e.kind]} for e in net.elements]
     electrical = [{"name": e.card_name, "kind": E_KIND[e.kind], "nodes": list(e.nodes),
