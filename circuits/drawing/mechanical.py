@@ -12,8 +12,6 @@ and returned in ``Drawing.unread`` with the reason, never raised.
 """
 from __future__ import annotations
 
-from typing import Mapping
-
 from .. import elements as el
 from ..analogy import text as tx
 from ..analogy.mechanics import (
@@ -201,11 +199,6 @@ def mechanical_drawing(reading: Reading, title: str | None = None) -> Drawing:
 def mechanical_svg(reading: Reading, title: str | None = None) -> str:
     """The mechanism of a reading as one ``<svg data-view="mechanical">`` element.
 
-    The keys left out are in :func:`mechanical_drawing`'s ``unread``.
+    The keys left out, with the reason, are :func:`mechanical_drawing`'s ``unread``.
     """
     return to_svg(mechanical_drawing(reading, title))
-
-
-def unread_of(reading: Reading) -> Mapping[str, str]:
-    """Key → reason of every element the mechanical view leaves out."""
-    return dict(mechanical_drawing(reading).unread)
