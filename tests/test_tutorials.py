@@ -70,8 +70,13 @@ def test_notebook_runs_from_a_clean_kernel(name, tmp_path):
         client.execute()
     except CellExecutionError as exc:
         pytest.fail(f"{name}: a cell failed:\n{exc}")
-    text = "\n".join(o.get("text", "") for c in nb.cells if c.cell_type == "code"
-                     for o in c.outputs)
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    text = "\n".join(o.get("text", "") for o in outputs)
+    # a warning in a lesson is a bug in it (the suite treats warnings as errors too)
+    stderr = [o.text for o in outputs if o.output_type == "stream" and o.name == "stderr"]
+    assert not stderr, f"{name} wrote to stderr:\n" + "\n".join(stderr)
+    # each lesson plots its comparison
+    assert any("image/png" in o.get("data", {}) for o in outputs), f"{name}: no figure shown"
     if os.environ.get("ISD_REQUIRE_NGSPICE") == "1":
         # CI installs ngspice: the cross-check must have run, not printed its skip line
         assert "skipped: ngspice" not in text
