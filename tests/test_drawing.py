@@ -72,6 +72,38 @@ def test_every_view_draws_each_element_once_without_overlap(path):
     assert overlaps(v.force_voltage) == []
 
 
+ODD = {
+    "mutual": "k\nV1 a 0 ac 1\nL1 a 0 1m\nL2 b 0 1m\nK1 L1 L2 0.9\nR1 b 0 1\n.end\n",
+    "tline": "t\nV1 a 0 ac 1\nR1 a b 50\nT1 b 0 c 0 z0=50 td=1n\nR2 c 0 50\n.end\n",
+    "self-loop": "s\nV1 a 0 ac 1\nR1 a a 5\nR2 a 0 1\n.end\n",
+    "no source": "n\nR1 a b 1\nC1 b 0 1\n.end\n",
+    "controlled": ("c\nV1 a 0 ac 1\nR1 a 0 1\nG1 b 0 a 0 2\nH1 c 0 V1 3\nF1 d 0 V1 2\n"
+                   "R2 b 0 1\nR3 c 0 1\nR4 d 0 1\n.end\n"),
+    "empty subckt": "e\n.subckt z a\n.ends z\nV1 a 0 ac 1\nR1 a 0 1\nXz a z\n.end\n",
+    "zero C": "z\nV1 a 0 ac 1\nR1 a b 1\nC1 b 0 0\nC2 b 0 1\n.end\n",
+    "displacement": "d\nIx 0 x ac 1\nLx x 0 1\nEb base 0 x 0 1\nLk base m 1m\nCm m 0 10\n.end\n",
+}
+
+
+@pytest.mark.parametrize("name", ODD)
+def test_odd_netlists_are_drawn_and_their_unread_elements_listed(name):
+    net = parse_string(ODD[name])
+    expected = sorted(Hierarchy(net).keys())
+    d = schematic_drawing(net)
+    assert sorted(_keys(to_svg(d))) == expected and overlaps(d) == []
+    reading, dropped = _reading(net)
+    mech = mechanical_drawing(reading)
+    assert set(dict(mech.unread)) >= dropped
+    assert sorted(_keys(to_svg(mech)) + [k for k, _ in mech.unread]) == expected
+    assert overlaps(mech) == []
+    if not dropped:
+        fv = _keys(to_svg(views(reading).force_voltage))
+        # the dual stands for every element (a displacement source's three too), but
+        # for what the reading dropped as having no effect
+        gone = {k for k, why in mech.unread if "dropped" in why}
+        assert sorted(fv) == sorted(set(expected) - gone)
+
+
 def test_unreadable_elements_are_listed_with_the_reason():
     net = parse_file(str(ROOT / "netlists" / "gyrator_inductor.net"))
     reading, dropped = _reading(net)

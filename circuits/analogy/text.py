@@ -91,7 +91,8 @@ def card(e: el.Element | Instance) -> str:
         return f"{e.name} {nodes} {e.control} {e.value:g}"
     if isinstance(e, (el.VCVS, el.VCCS)):
         return f"{e.name} {nodes} {e.value:g}"
-    return f"{e.name} {nodes} {short(e.value)}"
+    value = getattr(e, "value", None)   # a T line has no single value
+    return f"{e.name} {nodes}" + ("" if value is None else f" {short(value)}")
 
 
 def _pt(n: str) -> str:
