@@ -28,6 +28,7 @@ GAP = 76.0          # distance between two rails [px]
 _PAD = 10.0         # space between columns and around a region [px]
 _TITLE = 20.0       # height of a region's title line [px]
 _BOX_MARGIN = 8.0   # a spanning box stops this short of its outer rails [px]
+_GROUND_ROOM = 24.0  # a grounded box stops this far above the rail below [px]
 
 Symbol = Callable[[Frame], Body]
 
@@ -164,8 +165,8 @@ def layout_region(region: Region, symbols: Mapping[str, Symbol], x0: float = 0.0
     def y(n: str | int) -> float:   # a node's rail, or a level's
         return ybase + (top_level - (n if isinstance(n, int) else level[n])) * GAP
 
-    spans = [(min(level[n] for n in it.nodes), max(level[n] for n in it.nodes))
-             for it in region.items]
+    local = region.ground == "electrical"
+    spans = [_span(it, level, local) for it in region.items]
     cols = _columns(spans)
     ncol = max(cols, default=-1) + 1
     widths = [0.0] * ncol
@@ -179,21 +180,19 @@ def layout_region(region: Region, symbols: Mapping[str, Symbol], x0: float = 0.0
     groups: list = []
     for it, c, (lo, hi) in zip(region.items, cols, spans):
         cx = xs[c] + _PAD
-        prims, attach = _place(it, symbols, cx, lo, hi, y, level, wires)
+        prims, attach = _place(it, symbols, cx, lo, hi, y, level, wires, local)
         for n, x in attach:
             reach[n] = max(reach.get(n, x), x)
         attrs = ((("data-inst", it.inst),) if it.cls == "inst" else (("data-el", it.key),))
         groups.append(Group(tuple(prims), it.cls, attrs))
     for n in order:
-        if n not in reach:
+        if n not in reach or (n == "0" and local):
             continue
         yy, x_end = y(n), reach[n]
         if n == "0" and region.ground == "frame":
             wires.append(frame_ground(x0 + label_w - _PAD, x_end + _PAD, yy))
         else:
             wires.append(Line(x0 + label_w - _PAD, yy, x_end, yy))
-            if n == "0":
-                wires += ground_sign(x0 + label_w - _PAD, yy)
         name = names.get(n, "frame" if n == "0" and region.ground == "frame" else n)
         wires.append(Text(x0 + label_w - _PAD - 4, yy - 3, name, "end"))
     title = Text(x0 + _PAD, y0 + _TITLE - 4, region.title, bold=True)
@@ -203,10 +202,21 @@ def layout_region(region: Region, symbols: Mapping[str, Symbol], x0: float = 0.0
         region.title) + 2 * _PAD), height
 
 
-def _place(it: Item, symbols, cx: float, lo: int, hi: int, y, level, wires):
+def _span(it: Item, level: Mapping[str, int], local: bool) -> tuple[int, int]:
+    """The levels an item covers.  With a local ground (circuit views) a grounded
+    item ends in a ground sign in the gap below its lowest other terminal."""
+    own = [level[n] for n in it.nodes if n != "0"]
+    if local and own and len(own) < len(it.nodes):
+        return min(own) - 1, max(own)
+    every = [level[n] for n in it.nodes]
+    return min(every), max(every)
+
+
+def _place(it: Item, symbols, cx: float, lo: int, hi: int, y, level, wires, local=False):
     """Primitives of one item (its body and label) and its rail attachments; its
     leads go into ``wires``."""
     point = lo == hi
+    grounded = local and "0" in it.nodes and any(n != "0" for n in it.nodes)
     if point:   # a block or box on its one rail
         n = it.nodes[0]
         if it.symbol == "mass":
@@ -221,15 +231,18 @@ def _place(it: Item, symbols, cx: float, lo: int, hi: int, y, level, wires):
         return prims, [(m, cx) for m in set(it.nodes)]
     if it.symbol == "box" or len(set(it.nodes)) > 2 or it.symbol not in symbols:
         w = _label_width(it.label) + 12
-        top, bottom = y(max(it.nodes, key=level.get)), y(min(it.nodes, key=level.get))
-        box = Rect(cx, top + _BOX_MARGIN, w, bottom - top - 2 * _BOX_MARGIN, fill="#fff",
-                   width=1.4)
+        # the box spans its rails (stopping short of the outer ones); grounded, it
+        # stops above the gap's ground sign instead
+        top = y(hi) + _BOX_MARGIN
+        bottom = y(lo) - (_GROUND_ROOM if grounded else _BOX_MARGIN)
+        box = Rect(cx, top, w, bottom - top, fill="#fff", width=1.4)
         mid = cx + w / 2
         attach = []
         for n in dict.fromkeys(it.nodes):
-            if level[n] in (lo, hi):
-                edge = top + _BOX_MARGIN if level[n] == hi else bottom - _BOX_MARGIN
-                wires.append(Line(mid, y(n), mid, edge))
+            if n == "0" and grounded:
+                wires += ground_sign(mid, bottom)
+            elif level[n] in (lo, hi):
+                wires.append(Line(mid, y(n), mid, top if level[n] == hi else bottom))
                 wires.append(dot(mid, y(n)))
                 attach.append((n, mid))
             else:   # a middle terminal: its rail runs to the box's side
@@ -238,6 +251,15 @@ def _place(it: Item, symbols, cx: float, lo: int, hi: int, y, level, wires):
         return (box, *_text_lines(mid, (top + bottom) / 2, it.label, "middle")), attach
     a, b = it.nodes[0], it.nodes[1]
     x = cx + HALF_WIDTH + 2
+    if grounded:   # hangs from its rail, a ground sign below
+        n = b if a == "0" else a
+        yc = y(n) + GAP * 0.42
+        body = symbols[it.symbol](Frame(x, yc, reverse=a != "0"))
+        end, top_end = (body.a, body.b) if a == "0" else (body.b, body.a)
+        wires += [wire((x, y(n)), top_end), dot(x, y(n)), wire(end, (x, end[1] + 3)),
+                  *ground_sign(x, end[1] + 3)]
+        label = _text_lines(x + HALF_WIDTH + 6, yc, it.label, "start")
+        return (*body.prims, *label), [(n, x)]
     gap = (lo + hi - 1) // 2      # the body sits between rails `gap` and `gap + 1`
     yc = (y(gap) + y(gap + 1)) / 2
     body = symbols[it.symbol](Frame(x, yc, reverse=level[a] > level[b]))

@@ -18,42 +18,45 @@ def _fill(c: str | None) -> str:
     return "none" if c is None else c
 
 
-def draw_on(ax, group: Group, show_hidden: bool = True) -> None:
-    """Draw a group's primitives on a matplotlib axes in drawing coordinates."""
+def draw_on(ax, group: Group, show_hidden: bool = True, _z: list | None = None) -> None:
+    """Draw a group's primitives on a matplotlib axes in drawing coordinates, each
+    above the ones before it (as in SVG; matplotlib would put patches under lines)."""
     from matplotlib.patches import Circle as MCircle
     from matplotlib.patches import Polygon, Rectangle
 
     if group.hidden and not show_hidden:
         return
+    z = [0] if _z is None else _z
     for p in group.children:
+        z[0] += 1
         if isinstance(p, Group):
-            draw_on(ax, p, show_hidden)
+            draw_on(ax, p, show_hidden, z)
         elif isinstance(p, Line):
             ax.plot([p.x0, p.x1], [p.y0, p.y1], color="k", lw=p.width * _PT,
-                    ls="--" if p.dash else "-", solid_capstyle="butt")
+                    ls="--" if p.dash else "-", solid_capstyle="butt", zorder=z[0])
         elif isinstance(p, Polyline):
             if p.fill is not None or p.closed:
                 ax.add_patch(Polygon(p.points, closed=True, fc=_fill(p.fill), ec="k",
-                                     lw=p.width * _PT))
+                                     lw=p.width * _PT, zorder=z[0]))
             else:
                 ax.plot([x for x, _ in p.points], [y for _, y in p.points], color="k",
-                        lw=p.width * _PT)
+                        lw=p.width * _PT, zorder=z[0])
         elif isinstance(p, Rect):
             ax.add_patch(Rectangle((p.x, p.y), p.w, p.h, fc=_fill(p.fill), ec="k",
-                                   lw=p.width * _PT, ls="--" if p.dash else "-"))
+                                   lw=p.width * _PT, ls="--" if p.dash else "-", zorder=z[0]))
         elif isinstance(p, Circle):
             ax.add_patch(MCircle((p.cx, p.cy), p.r, fc=_fill(p.fill), ec="k",
-                                 lw=p.width * _PT))
+                                 lw=p.width * _PT, zorder=z[0]))
         elif isinstance(p, Text):
             ax.text(p.x, p.y, p.text, ha={"start": "left", "middle": "center",
                                            "end": "right"}[p.anchor], va="baseline",
                     fontsize=p.size * _PT, family=["DejaVu Sans Mono", "DejaVu Sans"],
-                    fontweight="bold" if p.bold else "normal")
+                    fontweight="bold" if p.bold else "normal", zorder=z[0])
         elif isinstance(p, Hatch):
-            ax.plot([p.x0, p.x1], [p.y, p.y], color="k", lw=1.2)
+            ax.plot([p.x0, p.x1], [p.y, p.y], color="k", lw=1.2, zorder=z[0])
             x = p.x0 + p.step
             while x <= p.x1:
-                ax.plot([x, x - p.depth], [p.y, p.y + p.depth], color="k", lw=0.6)
+                ax.plot([x, x - p.depth], [p.y, p.y + p.depth], color="k", lw=0.6, zorder=z[0])
                 x += p.step
 
 
