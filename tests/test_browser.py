@@ -1,9 +1,10 @@
 """The analogy page in a real browser (issue 22, item 4): headless chromium via selenium.
 
-For a page and its mobility netlist, :func:`check_page` checks the page contract of issue 22
-(``docs/analogy.md``, "The page"): no console error and no network request; each element key
-exactly once in each of the three views (the mechanical view without the ``#unread`` ones)
-and a row of the correspondence table; a subcircuit box shows and hides its expansion on
+For a page and its mobility netlist, :func:`check_page` checks the page contract of issue 22:
+no console error and no network request; each element key exactly once in each of the three
+views (the mechanical view without the ``#unread`` ones) and a row of the correspondence
+table; a user subcircuit's elements inside the expansion of its box (in the mechanism and the
+circuit; the dual, written flat, may draw them flat), the box showing and hiding it on
 click; a click on an element highlights all its counterparts and nothing else and writes its
 reading; no two visible element symbols intersect, nor leave their drawing, once every box
 is open. The expected keys come from the netlist (:func:`expected`), not from the page.
@@ -29,6 +30,8 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data"
 NETLISTS = sorted((ROOT / "netlists").glob("*.net"))
 VIEWS = ("mechanical", "mobility", "force-voltage")
+#: The views that must draw a user subcircuit's instance as a box holding its elements.
+HIERARCHICAL = ("mechanical", "mobility")
 #: Netlists with more keys than this get a sample of SAMPLE clicks instead of one per key.
 ALL_CLICKS, SAMPLE = 12, 8
 #: Float noise of getBoundingClientRect [CSS px]: boxes that merely touch do not intersect.
@@ -177,12 +180,16 @@ def _structure(driver, exp: Expected) -> set[str]:
             problems.append(f"{v['count']} svg[data-view={view}] (one expected)")
             continue
         want = exp.keys - unread if view == "mechanical" else exp.keys
+        boxes = set(v["boxes"])
+        # the netlist's hierarchy is the drawing's in the mechanism and the circuit; the
+        # dual is written flat from the mechanics (dual.py), so its boxes are optional
+        nested = view in HIERARCHICAL or bool(boxes)
         drawn: dict[str, int] = {}
         for key, inside in v["els"]:
             if not key:
                 continue        # an auxiliary element of the dual (g.el.aux, data-el="")
             drawn[key] = drawn.get(key, 0) + 1
-            if key in exp.scope and inside != exp.scope[key]:
+            if nested and key in exp.scope and inside != exp.scope[key]:
                 problems.append(f"{view} view: {key!r} is in the expansion of {inside!r}, "
                                 f"not of {exp.scope[key]!r}")
         problems += [f"{view} view: element {k!r} is not drawn" for k in sorted(want - set(drawn))]
@@ -191,8 +198,7 @@ def _structure(driver, exp: Expected) -> set[str]:
                      for k in sorted(set(drawn) - want)]
         problems += [f"{view} view: element {k!r} is drawn {n} times (once expected)"
                      for k, n in sorted(drawn.items()) if n > 1]
-        boxes = set(v["boxes"])
-        needed = {exp.scope[k] for k in drawn if k in exp.scope and exp.scope[k]}
+        needed = {exp.scope[k] for k in drawn if nested and k in exp.scope and exp.scope[k]}
         needed |= {".".join(i.split(".")[:n]) for i in needed for n in range(1, i.count(".") + 1)}
         problems += [f"{view} view: no box g.inst[data-inst={i}] for subcircuit instance {i!r}"
                      for i in sorted(needed - boxes)]
@@ -355,6 +361,8 @@ BROKEN = {   # name: (what is changed, (old, new, occurrence), the failure expec
                      "mechanical view: 'gx' is drawn .* listed as unread"),
     "outside-expansion": (('<g class="el" data-el="l.xc.lkc">', '</g><g class="el" data-el="l.xc.lkc">', 0),
                           "'l.xc.lkc' is in the expansion of '', not of 'xc'"),
+    "flat-mobility": (('<g class="inst" data-inst="xc">', '<g class="instance" data-inst="xc">', 1),
+                      "mobility view: no box g.inst\\[data-inst=xc\\]"),
     "expansion-stuck": (('.classList.toggle("open")', '.classList.toggle("shut")', 0),
                         "click 1 on the box of 'xc' leaves its expansion hidden"),
     "partial-highlight": ((_SELECT, _SELECT.replace("'[data-el", "'svg [data-el"), 0),
