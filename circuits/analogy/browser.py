@@ -222,13 +222,34 @@ def open_expansions(driver: Any, limit: int = 1000) -> int:
     return opened
 
 
-def screenshot(driver: Any, path: str | os.PathLike) -> Path:
-    """Save a PNG of the whole page (beyond the window, as far as the content reaches);
-    returns the path written."""
+def screenshot(driver: Any, path: str | os.PathLike, around: str | None = None,
+               margin: float = 12.0) -> Path:
+    """Save a PNG of the whole page (beyond the window, as far as the content reaches), or
+    of the part around some elements; returns the path written.
+
+    Parameters
+    ----------
+    around : str, optional
+        A CSS selector: the picture is the smallest box holding every element it matches
+        (e.g. ``svg[data-view], #reading``), widened by ``margin`` [CSS px].
+    """
     size = driver.execute_cdp_cmd("Page.getLayoutMetrics", {})["cssContentSize"]
+    clip = {"x": 0, "y": 0, "width": size["width"], "height": size["height"]}
+    if around is not None:
+        box = driver.execute_script("""
+            const rs = [...document.querySelectorAll(arguments[0])].map(e => e.getBoundingClientRect())
+              .filter(r => r.width > 0 && r.height > 0);
+            if (!rs.length) return null;
+            const x = Math.min(...rs.map(r => r.left)), y = Math.min(...rs.map(r => r.top));
+            return [x + scrollX, y + scrollY, Math.max(...rs.map(r => r.right)) - x,
+                    Math.max(...rs.map(r => r.bottom)) - y];""", around)
+        if box is None:
+            raise BrowserUnavailable(f"nothing on the page matches {around!r}")
+        x, y = max(box[0] - margin, 0), max(box[1] - margin, 0)
+        clip = {"x": x, "y": y, "width": min(box[2] + 2 * margin, size["width"] - x),
+                "height": min(box[3] + 2 * margin, size["height"] - y)}
     shot = driver.execute_cdp_cmd("Page.captureScreenshot", {
-        "format": "png", "captureBeyondViewport": True,
-        "clip": {"x": 0, "y": 0, "width": size["width"], "height": size["height"], "scale": 1}})
+        "format": "png", "captureBeyondViewport": True, "clip": {**clip, "scale": 1}})
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     write_atomic(out, base64.b64decode(shot["data"]))
