@@ -15,7 +15,9 @@ mean two things the rule is applied and said, never guessed silently:
 
 Impossible readings (negative mass, stiffness or damping, a rigid link, other
 controlled sources, non-motor two-ports, mutual inductance) are errors naming
-the line, all reported together as one :class:`~circuits.errors.NetlistError`.
+the line, all reported together as one :class:`~circuits.errors.NetlistError`;
+``strict=False`` instead reads what can be read and lists the rest as
+:class:`~circuits.analogy.records.Unread` (key, reason, location).
 """
 from __future__ import annotations
 
@@ -44,9 +46,9 @@ from .mechanics import (
     VelocitySource,
 )
 from .network import MechanicalNetwork
-from .records import ElementReading, NodeReading
+from .records import ElementReading, NodeReading, Unread
 
-__all__ = ["ElementReading", "NodeReading", "Reading", "read_mechanical"]
+__all__ = ["ElementReading", "NodeReading", "Reading", "Unread", "read_mechanical"]
 
 NOTE_MASS = ("A capacitor with one node on ground (0) is read as a mass at its other node: "
              "an inerter to the inertial frame would be the same physics, so it is a mass.")
@@ -89,6 +91,8 @@ class Reading:
         Elements without a mechanical effect (zero capacitance), dropped.
     netlist : Netlist
         The netlist that was read.
+    unread : tuple of Unread
+        Elements with no mechanical reading, in file order (``strict=False`` only).
     """
 
     network: MechanicalNetwork
@@ -97,12 +101,12 @@ class Reading:
     notes: tuple[str, ...]
     warnings: tuple[Diagnostic, ...]
     netlist: Netlist = field(repr=False, compare=False)
+    unread: tuple[Unread, ...] = ()
 
     def cards_of(self, element: str) -> tuple[str, ...]:
         """Netlist names (as written) of the cards read as mechanical ``element``."""
         return tuple(r.card.split()[0] for r in self.elements
                      if r.element is not None and r.element.lower() == element.lower())
-
 
 
 def _is_library(netlist: Netlist, inst: Instance) -> bool:
@@ -138,6 +142,7 @@ class _Reader:
         self.names: set[str] = set()
         self.cards: set[str] = set()
         self.aux: dict[str, str] = {}   # derivative node of a displacement source -> its name
+        self.unread: dict[str, Unread] = {}   # key -> why it has no reading (all errors)
 
     # -- naming and values
     def name(self, e: el.Element, electrical: bool = False) -> str:
@@ -179,9 +184,13 @@ class _Reader:
             self.sink.error(loc or e.loc, f"{e.local_name or e.name}: {message}")
         else:
             self.sink.error(loc or e.loc, f"{e.name}: {message}{self.where(e)}")
+        key = e.name if isinstance(e, Instance) else e.key
+        old = self.unread.get(key)
+        self.unread[key] = Unread(key, f"{old.reason}; {message}" if old else message, e.loc)
 
     def say(self, e: el.Element | Instance, statement: str, element: str | None) -> None:
-        self.readings[self.position(e)] = ElementReading(tx.card(e), statement, element, e.loc)
+        key = e.name if isinstance(e, Instance) else e.key
+        self.readings[self.position(e)] = ElementReading(tx.card(e), statement, element, e.loc, key)
 
     def position(self, e: el.Element | Instance) -> int:
         """File order of an element; an instance stands where its first element stood."""
@@ -194,7 +203,7 @@ class _Reader:
         self.mech.append((m, source))
 
 
-def read_mechanical(netlist: Netlist) -> Reading:
+def read_mechanical(netlist: Netlist, strict: bool = True) -> Reading:
     """Read a force-current (mobility) netlist as a mechanical network.
 
     Parameters
@@ -202,6 +211,9 @@ def read_mechanical(netlist: Netlist) -> Reading:
     netlist : Netlist
         Written in the mobility convention: node voltage = velocity [m/s],
         current = force [N], ground = the inertial frame.
+    strict : bool
+        True: any impossible reading is an error.  False: read what can be read
+        and list the rest in :attr:`Reading.unread` (key, reason, location).
 
     Returns
     -------
@@ -211,7 +223,7 @@ def read_mechanical(netlist: Netlist) -> Reading:
     Raises
     ------
     NetlistError
-        With every impossible reading, each as ``path:line:col: error: ...``.
+        Strict only: every impossible reading, each as ``path:line:col: error: ...``.
     """
     r = _Reader(netlist)
     lib = {i.name: i for i in netlist.instances if _is_library(netlist, i)}
@@ -238,21 +250,35 @@ def read_mechanical(netlist: Netlist) -> Reading:
         else:
             kinds |= _mechanical(r, e, displacement.get(e.key))
     _motors(r, motors, networks)
-    r.sink.raise_if_errors()
+    if strict:
+        r.sink.raise_if_errors()
     rules = [note for kind, note in (("mass", NOTE_MASS), ("inerter", NOTE_INERTER),
                                      ("follower", NOTE_FOLLOWER),
                                      ("displacement", NOTE_DISPLACEMENT)) if kind in kinds]
     r.notes[:0] = rules + ([NOTE_MOTOR] if motors else [])
-    try:
-        ordered = sorted(r.mech, key=lambda ms: r.position(ms[1]))
-        network = MechanicalNetwork(tuple(m for m, _ in ordered), netlist.title)
-    except MechanicalError as exc:   # e.g. a follower sensing a point nothing else touches
-        at = next((src.loc for m, src in r.mech if str(exc).startswith(m.name + ":")),
-                  netlist.elements[0].loc if netlist.elements else SourceLoc(netlist.path))
-        raise NetlistError([Diagnostic(at, str(exc))]) from None
+    network = _network(r, strict)
     nodes = tx.node_readings(network, r.aux)
+    unread = sorted(r.unread.values(), key=lambda u: (u.loc.path, u.loc.line, u.loc.col))
     return Reading(network, tuple(v for _, v in sorted(r.readings.items())), nodes,
-                   tuple(dict.fromkeys(r.notes)), tuple(r.sink.warnings), netlist)
+                   tuple(dict.fromkeys(r.notes)), tuple(r.sink.warnings), netlist,
+                   () if strict else tuple(unread))
+
+
+def _network(r: _Reader, strict: bool) -> MechanicalNetwork:
+    """The network of the kept elements; tolerant: drop each element it refuses, retry."""
+    while True:
+        try:
+            ordered = sorted(r.mech, key=lambda ms: r.position(ms[1]))
+            return MechanicalNetwork(tuple(m for m, _ in ordered), r.net.title)
+        except MechanicalError as exc:   # e.g. a follower sensing a point nothing else touches
+            k = next((k for k, (m, _) in enumerate(r.mech) if str(exc).startswith(m.name + ":")),
+                     None)
+            if strict or k is None:
+                at = r.mech[k][1].loc if k is not None else (
+                    r.net.elements[0].loc if r.net.elements else SourceLoc(r.net.path))
+                raise NetlistError([Diagnostic(at, str(exc))]) from None
+            r.readings.pop(r.position(r.mech[k][1]), None)
+            r.error(r.mech.pop(k)[1], str(exc).split(": ", 1)[-1])
 
 
 def _domains(r: _Reader, rest: list[el.Element], motors: list[Instance]) -> dict[str, str]:

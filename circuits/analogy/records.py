@@ -6,7 +6,7 @@ from typing import Literal
 
 from ..errors import SourceLoc
 
-__all__ = ["ElementReading", "NodeReading"]
+__all__ = ["ElementReading", "NodeReading", "Unread"]
 
 
 @dataclass(frozen=True)
@@ -17,6 +17,8 @@ class ElementReading:
     statement: str
     element: str | None
     loc: SourceLoc = field(default=SourceLoc(), compare=False)
+    #: The netlist key it reads (``Element.key``, or ``Instance.name`` for an X instance).
+    key: str = field(default="", compare=False)
 
 
 @dataclass(frozen=True)
@@ -26,3 +28,24 @@ class NodeReading:
     node: str
     statement: str
     domain: Literal["mechanical", "electrical", "auxiliary"] = "mechanical"
+
+
+@dataclass(frozen=True)
+class Unread:
+    """An element (or bundled two-port instance) with no mechanical reading.
+
+    Kept by ``read_mechanical(netlist, strict=False)``, which reads the rest.
+
+    Attributes
+    ----------
+    key : str
+        ``Element.key`` (``gx1``, ``c.xh.cm1``) or ``Instance.name`` (``xg``).
+    reason : str
+        Why it has no reading (the strict mode's error message).
+    loc : SourceLoc
+        Where the card is.
+    """
+
+    key: str
+    reason: str
+    loc: SourceLoc = field(default=SourceLoc(), compare=False)
