@@ -1,4 +1,5 @@
-"""``python -m circuits.analogy FILE [--dual] [--to mechanical] [-o OUT] [--force]``.
+"""``python -m circuits.analogy FILE [--dual] [--to mechanical] [-o OUT] [--force]``,
+or ``python -m circuits.analogy FILE --html OUT.html [--port P N] [--force]`` (the page).
 
 Exit codes: 0 ok; 2 bad input (unreadable file, syntax errors, an element with
 no mechanical reading, a refused output file, bad arguments).
@@ -43,6 +44,12 @@ Examples:
   python -m circuits.analogy netlists/seat_isd_network.net
   python -m circuits.analogy netlists/seat_mechatronic.net --dual -o seat_fv.net
   python -m circuits.analogy netlists/two_mass.net --to mechanical -o two_mass.md
+  python -m circuits.analogy netlists/seat_mechatronic.net --html seat.html
+
+--html writes one self-contained teaching page (the mechanism, the circuit and its
+dual side by side, the correspondences, Y(s) at --port or the declared port, the
+transmissibility of the declared probes); elements with no mechanical reading are
+listed on the page instead of being errors.
 
 Exit codes: 0 ok, 2 bad input (errors are printed as path:line:col)."""
 
@@ -60,6 +67,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--to", choices=("mechanical",), dest="to",
                    help="mechanical: a Markdown summary table of the mechanics")
     add_out(p, "--output", dest="output", metavar="OUT", help="write to OUT instead of stdout")
+    p.add_argument("--html", metavar="OUT.html",
+                   help="write the teaching page (HTML, self-contained) to OUT.html")
+    p.add_argument("--port", nargs=2, metavar=("P", "N"),
+                   help="with --html: the port of Y(s) (default: *@ sws, *@ network, or the "
+                        "first source's nodes)")
     add_version(p)
     p.add_argument("--force", action="store_true", help="replace OUT if it exists")
     return p
@@ -80,6 +92,8 @@ def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     raises :class:`circuits.cliutil.CommandError` for a refusal."""
     if args.dual and args.to:
         raise BadInput("choose one of --dual and --to mechanical")
+    if args.html is not None or args.port:
+        return _page(args, err)
     if args.output is not None:
         refusal = fileio.refusal(args.output, args.file, force=args.force)
         if refusal:
@@ -115,6 +129,38 @@ def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     return OK
 
 
+def _page(args: argparse.Namespace, err: TextIO) -> int:
+    """``--html``: the teaching page, written atomically, never over the netlist's files."""
+    if args.html is None:
+        raise BadInput("--port needs --html OUT.html (the page shows Y(s) at that port)")
+    if args.dual or args.to or args.output is not None:
+        raise BadInput("--html writes the page alone: drop --dual, --to and -o")
+    refusal = fileio.refusal(args.html, args.file, force=args.force)
+    if refusal:
+        raise BadInput(refusal)
+    try:
+        netlist = parse_file(args.file)
+    except NetlistError as exc:
+        print(exc, file=err)
+        n = len([d for d in exc.diagnostics if d.severity == "error"])
+        print(f"{args.file}: {n} error{'s' if n != 1 else ''}", file=err)
+        return BAD_INPUT
+    if args.port:
+        known = {"0", "gnd", *netlist.nodes}
+        bad = [x for x in args.port if x.lower() not in known]
+        if bad:
+            raise BadInput(f"--port: '{bad[0]}' is not a node of {args.file}")
+    from .page import page_html  # lazy: sympy and the drawing engine only for a page
 
-
-
+    try:
+        page = page_html(netlist, tuple(args.port) if args.port else None)
+    except NetlistError as exc:
+        print(exc, file=err)
+        return BAD_INPUT
+    for w in netlist.warnings:
+        print(w.format(), file=err)
+    for line in page.notes:
+        print(line, file=err)
+    fileio.write_output(args.html, page.html, args.file, netlist.files)
+    print(f"wrote {args.html}", file=err)
+    return OK

@@ -226,7 +226,7 @@ def markdown(reading: "Reading") -> str:
             cards.setdefault(r.element.lower(), []).append(f"`{_md(r.card)}` ({where})")
     for e in net.elements:
         a, b = e.nodes
-        value, unit = _value_unit(e)
+        value, unit = value_unit(e)
         lines.append(f"| {_md(e.name)} | {e.kind} | {_pt(a)} – {_pt(b)} | {value} | {unit} | "
                      f"{'; '.join(cards.get(e.key, []))} |")
     motors = [e for e in net.elements if isinstance(e, MechatronicInerter)]
@@ -244,7 +244,8 @@ def markdown(reading: "Reading") -> str:
     return "\n".join(lines) + "\n"
 
 
-def _value_unit(e: MechanicalElement) -> tuple[str, str]:
+def value_unit(e: MechanicalElement) -> tuple[str, str]:
+    """The value (``k = 15 000``) and its unit (``N/m``) of a mechanical element."""
     if isinstance(e, (Mass, Spring, Damper, Inerter)):
         return f"{e.symbol} = {q(e.value)}", e.unit
     if isinstance(e, MechanicalSource):
