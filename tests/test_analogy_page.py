@@ -277,3 +277,21 @@ def test_the_provider_is_found_by_entry_point_and_a_broken_one_skipped(monkeypat
     monkeypatch.setattr(importlib.metadata, "entry_points",
                         lambda group=None: [broken, *registered] if group == resp.GROUP else [])
     assert resp.provider() is respond
+
+
+def test_the_port_is_the_declared_one_else_the_networks_else_the_first_sources(tmp_path):
+    import shutil
+
+    from circuits.analogy.page_math import choose_port
+
+    shutil.copytree(netlists.directory() / "lib", tmp_path / "lib")
+    text = (netlists.directory() / "seat_isd_network.net").read_text()
+    (tmp_path / "a.net").write_text(text.replace("*@ sws base seat\n", ""))
+    port = choose_port(parse_file(tmp_path / "a.net"))
+    assert (port.p, port.n, port.removed) == ("base", "seat", None) and "network" in port.why
+    (tmp_path / "b.net").write_text(text.replace("*@ sws base seat\n", "").replace(
+        "*@ network Rc11 Lk11 Rc33 Rc22 Cb1\n", ""))
+    port = choose_port(parse_file(tmp_path / "b.net"))
+    assert (port.p, port.n, port.removed) == ("base", "0", "vbase") and "Vbase" in port.why
+    port = choose_port(parse_file(tmp_path / "b.net"), ("SEAT", "gnd"))
+    assert (port.p, port.n, port.removed) == ("seat", "0", None)
