@@ -150,9 +150,14 @@ def _mathml(result: Immittance) -> str:
 
     def poly(coeffs, digits=None):
         deg = len(coeffs) - 1
-        return sum((sympy.Integer(1) if c == 1 else sympy.Float(c, digits) if digits
-                    else sympy.Float(repr(c))) * s ** (deg - k)
-                   for k, c in enumerate(coeffs) if c != 0)
+        def coeff(c):   # a float exactly as printed (repr); an exact one kept exact
+            if c == 1:
+                return sympy.Integer(1)
+            if digits:
+                return sympy.Float(c, digits)
+            return sympy.Float(repr(c)) if isinstance(c, float) else sympy.sympify(c)
+
+        return sum(coeff(c) * s ** (deg - k) for k, c in enumerate(coeffs) if c != 0)
 
     if result.is_open:
         body, exact = "<mn>0</mn>", "0"
