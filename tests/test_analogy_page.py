@@ -295,3 +295,18 @@ def test_the_port_is_the_declared_one_else_the_networks_else_the_first_sources(t
     assert (port.p, port.n, port.removed) == ("base", "0", "vbase") and "Vbase" in port.why
     port = choose_port(parse_file(tmp_path / "b.net"), ("SEAT", "gnd"))
     assert (port.p, port.n, port.removed) == ("seat", "0", None)
+
+
+def test_a_network_with_no_dual_still_gets_its_page(monkeypatch, drawing):
+    from circuits.analogy import MechanicalError, MechanicalNetwork
+
+    def refuse(self, *a, **k):
+        raise MechanicalError("k1: a name the dual cannot use")
+
+    monkeypatch.setattr(MechanicalNetwork, "to_force_voltage", refuse)
+    page = page_html(parse_file(netlists.directory() / "two_mass.net"), response=None)
+    dual = _tree(page.html).find(".//s:svg[@data-view='force-voltage']", NS)
+    keys = [g.get("data-el") for g in dual.iter(f"{{{NS['s']}}}g") if g.get("data-el")]
+    assert sorted(keys) == sorted(e.key for e in parse_file(netlists.directory()
+                                                             / "two_mass.net").elements)
+    assert "no force–voltage dual: k1: a name the dual cannot use" in page.html

@@ -23,7 +23,13 @@ from dataclasses import dataclass
 from ..netlist import Netlist
 from . import page_math, page_plot
 from . import text as tx
-from .mechanics import ANALOGY, AnalogyRow, MechanicalElement, MechatronicInerter
+from .mechanics import (
+    ANALOGY,
+    AnalogyRow,
+    MechanicalElement,
+    MechanicalError,
+    MechatronicInerter,
+)
 from .reading import Reading, read_mechanical
 from .response import ResponseProvider, provider
 
@@ -107,8 +113,13 @@ def _views(reading: Reading) -> list[str]:
 
     net = reading.netlist
     keys = _keys(reading)
-    dual = schematic_svg(reading.network.to_force_voltage().netlist(net.path),
-                         view="force-voltage", origin=reading)
+    try:
+        dual = schematic_svg(reading.network.to_force_voltage().netlist(net.path),
+                             view="force-voltage", origin=reading)
+    except MechanicalError as exc:   # no dual of this network: the view says why
+        dual = ('<svg xmlns="http://www.w3.org/2000/svg" data-view="force-voltage" '
+                f'viewBox="0 0 480 24"><text x="4" y="16" font-size="11">no force–voltage '
+                f"dual: {html.escape(str(exc))}</text></svg>")
     missing = [k for k in keys if f'data-el="{html.escape(k)}"' not in dual]
     shown = [("Mechanism", "the netlist read as masses, springs, dampers and inerters",
               mechanical_svg(reading)),
