@@ -2,18 +2,15 @@
 
 Oracles: the page's own parse as XML, the immittance ``python -m circuits immittance``
 prints for the same port, the transmissibility of ``isd.seat.transmissibility`` (one
-AC sweep of ``analog``), the netlist's own elements and annotations.  Until the
-drawing engine (``circuits.drawing``) is in the tree, a placeholder that follows the
-page's contract (one ``g.el`` per key per view) stands in for it, here only.
+AC sweep of ``analog``), the netlist's own elements and annotations.  The drawings
+are ``circuits.drawing``'s (its own tests check their geometry).
 """
 from __future__ import annotations
 
 import importlib.metadata
 import json
 import re
-import sys
 import tomllib
-import types
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -48,38 +45,12 @@ Rx x 0 1
 """
 
 
-# ------------------------------------------------------------------ placeholder drawing
-def _placeholder_keys(netlist):
+def _keys_of(netlist):
+    """The contract's keys: every element, a bundled two-port instance as one box."""
     boxes = {i.name for i in netlist.instances if i.subckt in cw.TWO_PORT_BODIES}
     inside = [e.key for e in netlist.elements
               if not any(e.scope == b or (e.scope or "").startswith(b + ".") for b in boxes)]
     return inside + sorted(boxes)
-
-
-def _placeholder_svg(view, keys):
-    body = "".join(f'<g class="el" data-el="{k}"><rect x="{10 + 70 * i}" y="10" width="60" '
-                   f'height="20"/><text x="{12 + 70 * i}" y="24">{k}</text></g>'
-                   for i, k in enumerate(keys))
-    return (f'<svg xmlns="http://www.w3.org/2000/svg" data-view="{view}" '
-            f'viewBox="0 0 {20 + 70 * len(keys)} 40">{body}</svg>')
-
-
-@pytest.fixture(autouse=True)
-def drawing(monkeypatch):
-    """The real engine when it is in the tree, else the contract's placeholder."""
-    try:
-        import circuits.drawing as real
-        if hasattr(real, "mechanical_svg") and hasattr(real, "schematic_svg"):
-            return real
-    except ImportError:
-        pass
-    fake = types.ModuleType("circuits.drawing")
-    fake.mechanical_svg = lambda reading, **kw: _placeholder_svg(
-        "mechanical", [r.key for r in reading.elements])
-    fake.schematic_svg = lambda netlist, *, view, origin=None, **kw: _placeholder_svg(
-        view, _placeholder_keys(netlist) if origin is None else [r.key for r in origin.elements])
-    monkeypatch.setitem(sys.modules, "circuits.drawing", fake)
-    return fake
 
 
 @pytest.fixture
@@ -116,10 +87,10 @@ def test_every_bundled_netlist_gets_a_page(name, tmp_path, registered, capsys):
     views = {s.get("data-view"): s for s in root.iter(f"{{{NS['s']}}}svg") if s.get("data-view")}
     assert set(views) == {"mechanical", "mobility", "force-voltage"}
     unread = {li.get("data-el") for li in root.iterfind(".//h:ul[@id='unread']/h:li", NS)}
-    keys = set(_placeholder_keys(netlist))
+    keys = set(_keys_of(netlist))
     rows = [tr.get("data-el") for tr in root.iterfind(".//h:table[@id='correspondence']//h:tr", NS)
             if tr.get("data-el")]
-    assert len(rows) == len(set(rows)) and set(rows) <= keys
+    assert len(rows) == len(set(rows)) and set(rows) == keys
     for view, svg in views.items():
         drawn = [g.get("data-el") for g in svg.iter(f"{{{NS['s']}}}g")
                  if "el" in (g.get("class") or "").split() and g.get("data-el")]
@@ -237,7 +208,7 @@ def _infix(node) -> str:
     return "(" + " ".join(kids) + ")"
 
 
-def test_above_the_limit_the_page_says_why(capsys, drawing):
+def test_above_the_limit_the_page_says_why(capsys):
     net = parse_file(netlists.directory() / "seat_passive.net")
     page = page_html(net, response=None)
     assert "<math" not in page.html and "more than the 12 this page solves" in page.html
@@ -248,7 +219,7 @@ def test_above_the_limit_the_page_says_why(capsys, drawing):
 
 
 # ------------------------------------------------------------------ the plot
-def test_the_plot_is_analogs_transmissibility(registered, drawing):
+def test_the_plot_is_analogs_transmissibility(registered):
     from isd.seat.transmissibility import transmissibility
 
     net = parse_file(netlists.directory() / "seat_passive.net")
@@ -262,7 +233,7 @@ def test_the_plot_is_analogs_transmissibility(registered, drawing):
     assert data["base"] == "base" and data["source"] == "Vbase"
 
 
-def test_without_a_provider_the_page_says_so(monkeypatch, drawing):
+def test_without_a_provider_the_page_says_so(monkeypatch):
     monkeypatch.setattr(importlib.metadata, "entry_points", lambda group=None: [])
     assert resp.provider() is None
     page = page_html(parse_file(netlists.directory() / "seat_passive.net"))
@@ -297,7 +268,7 @@ def test_the_port_is_the_declared_one_else_the_networks_else_the_first_sources(t
     assert (port.p, port.n, port.removed) == ("seat", "0", None)
 
 
-def test_a_network_with_no_dual_still_gets_its_page(monkeypatch, drawing):
+def test_a_network_with_no_dual_still_gets_its_page(monkeypatch):
     from circuits.analogy import MechanicalError, MechanicalNetwork
 
     def refuse(self, *a, **k):

@@ -84,7 +84,7 @@ def page_html(netlist: Netlist, port: tuple[str, str] | None = None, *,
     chosen = page_math.choose_port(netlist, port)
     f = page_math.formula(netlist, chosen, formula_limit)
     figure = page_plot.plot(netlist, provider() if response is _NOT_GIVEN else response)
-    views = _views(reading)
+    views, left_out = _views(reading)
     notes = [f"port {chosen.p} – {chosen.n}: {chosen.why}" if chosen else "no port"]
     notes += [f"no formula: {f.reason}"] if f.reason else []
     notes += [] if figure.svg else [f"no plot: {figure.caption}"]
@@ -94,7 +94,7 @@ def page_html(netlist: Netlist, port: tuple[str, str] | None = None, *,
         _header(netlist),
         '<section id="views">' + "".join(views) + "</section>",
         '<div id="reading" aria-live="polite">Click or hover an element to read it.</div>',
-        _unread(reading), _table(reading), _nodes(reading),
+        _unread(reading, left_out), _table(reading), _nodes(reading),
         _formula_section(f), _plot_section(figure), _notes(reading)])
     title = html.escape(netlist.title or netlist.path)
     page = (f'<!DOCTYPE html>\n<html xmlns="http://www.w3.org/1999/xhtml" lang="en">\n<head>\n'
@@ -107,28 +107,29 @@ def page_html(netlist: Netlist, port: tuple[str, str] | None = None, *,
 
 
 # --------------------------------------------------------------------------- views
-def _views(reading: Reading) -> list[str]:
-    """The three drawings, each in a figure (mechanism, mobility circuit, its dual)."""
-    from ..drawing import mechanical_svg, schematic_svg  # lazy: the engine is only for pages
+def _views(reading: Reading) -> tuple[list[str], tuple[tuple[str, str], ...]]:
+    """The three drawings, each in a figure, and the (key, reason) the mechanism left out."""
+    from ..drawing import mechanical_drawing, schematic_svg, to_svg, views  # only for pages
 
-    net = reading.netlist
-    keys = _keys(reading)
     try:
-        dual = schematic_svg(reading.network.to_force_voltage().netlist(net.path),
-                             view="force-voltage", origin=reading)
+        v = views(reading)
+        mech, mob, dual = (to_svg(d) for d in (v.mechanical, v.mobility, v.force_voltage))
+        left_out = v.mechanical.unread
     except MechanicalError as exc:   # no dual of this network: the view says why
+        drawing = mechanical_drawing(reading)
+        mech, left_out = to_svg(drawing), drawing.unread
+        mob = schematic_svg(reading.netlist, view="mobility")
         dual = ('<svg xmlns="http://www.w3.org/2000/svg" data-view="force-voltage" '
                 f'viewBox="0 0 480 24"><text x="4" y="16" font-size="11">no force–voltage '
                 f"dual: {html.escape(str(exc))}</text></svg>")
+    keys = _keys(reading)
     missing = [k for k in keys if f'data-el="{html.escape(k)}"' not in dual]
-    shown = [("Mechanism", "the netlist read as masses, springs, dampers and inerters",
-              mechanical_svg(reading)),
-             ("Mobility circuit (force–current)", "velocity = voltage, force = current",
-              schematic_svg(net, view="mobility")),
+    shown = [("Mechanism", "the netlist read as masses, springs, dampers and inerters", mech),
+             ("Mobility circuit (force–current)", "velocity = voltage, force = current", mob),
              ("Force–voltage dual", "force = voltage, velocity = current",
               _with_missing(dual, missing))]
-    return [f'<figure class="view"><figcaption><b>{a}</b> — {b}</figcaption>{svg}</figure>'
-            for a, b, svg in shown]
+    return ([f'<figure class="view"><figcaption><b>{a}</b> — {b}</figcaption>{svg}</figure>'
+             for a, b, svg in shown], tuple(left_out))
 
 
 def _keys(reading: Reading) -> list[str]:
@@ -153,6 +154,8 @@ def _with_missing(svg: str, keys: list[str]) -> str:
                     "force–voltage analogue (no mechanical reading)</text></g>")
     grown = 8 + 22 * len(keys)
     svg = svg[:box.start()] + f'viewBox="{x0:g} {y0:g} {w:g} {h + grown:g}"' + svg[box.end():]
+    svg = re.sub(r'(<svg[^>]*?\sheight=")([-\d.e]+)"',
+                 lambda m: f'{m.group(1)}{float(m.group(2)) + grown:g}"', svg, count=1)
     end = svg.rfind("</svg>")
     return svg[:end] + "".join(rows) + svg[end:]
 
@@ -166,11 +169,13 @@ def _header(netlist: Netlist) -> str:
             "</p></header>")
 
 
-def _unread(reading: Reading) -> str:
-    items = "".join(f'<li data-el="{html.escape(u.key)}">{html.escape(u.reason)} '
-                    f"({html.escape(u.loc.path)}:{u.loc.line})</li>" for u in reading.unread)
+def _unread(reading: Reading, left_out: tuple[tuple[str, str], ...]) -> str:
+    """``ul#unread``: every key the mechanism leaves out, with the reading's reason."""
+    where = {u.key: f" ({u.loc.path}:{u.loc.line})" for u in reading.unread}
+    items = "".join(f'<li data-el="{html.escape(k)}">{html.escape(why)}'
+                    f"{html.escape(where.get(k, ''))}</li>" for k, why in left_out)
     lead = ("These elements have no mechanical reading; they are drawn in the circuit views "
-            "only:" if reading.unread else "Every element has a mechanical reading.")
+            "only:" if left_out else "Every element has a mechanical reading.")
     return f'<section><h2>No mechanical reading</h2><p>{lead}</p><ul id="unread">{items}</ul>' \
            "</section>"
 
