@@ -124,6 +124,10 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--port", nargs=2, metavar=("P", "N"), required=True,
                    help="the port's nodes: Y is the current into P (out of N) per volt of "
                    "v(P) - v(N); N may be 0 (ground)")
+    m.add_argument("--only", nargs="+", metavar="NAME",
+                   help="the immittance of these elements alone (every other element "
+                   "removed, i.e. opened): element names, one subcircuit instance or "
+                   "definition, or @network for the netlist's '*@ network' list")
     m.add_argument("--symbolic", action="store_true",
                    help="coefficients in the .param names the values are written with, and "
                    "in element names for numeric values (default: numbers)")
@@ -232,13 +236,16 @@ def _convert(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 def _immittance(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from .immittance import PortError, format_immittance, port_immittance
+    from .selection import SelectionError
 
     netlist = _open(args, err)
     if netlist is None:
         return BAD_INPUT
     p, n = args.port
     try:
-        result = port_immittance(netlist, p, n, symbolic=args.symbolic)
-    except PortError as exc:
-        raise BadInput(f"{args.file}: {exc}") from None
+        result = port_immittance(netlist, p, n, symbolic=args.symbolic, only=args.only)
+    except (PortError, SelectionError) as exc:
+        text = str(exc)  # a message located in a file names it already
+        raise BadInput(text if text.startswith(tuple(netlist.files) + (args.file,))
+                       else f"{args.file}: {text}") from None
     return _emit(args, format_immittance(result, netlist.title), netlist, out, err)
