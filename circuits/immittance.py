@@ -285,6 +285,8 @@ def format_immittance(result: Immittance, title: str = "") -> str:
         lines += _poly_lines(_shown(znum, znum_ok), _shown(zden, zden_ok))
         if not r.symbolic:
             lines.append(_exactness(r))
+        from .immittance_text import factored_lines
+
         lines += factored_lines(r)
     if r.symbols:
         lines.append("symbols:")
@@ -312,69 +314,6 @@ def _exactness(r: Immittance) -> str:
         head = (f"exact: only the coefficients of N(s) {powers(r.num_exact)}; of D(s) "
                 f"{powers(r.den_exact)} (the others are floats)")
     return head + "; " + "; ".join(dict.fromkeys(r.inexact))
-
-
-def factored_lines(r: Immittance) -> list[str]:
-    """``Y(s)`` factored over the rationals (its irreducible factors), and its zeros and
-    poles: exact when rational, else numerical (15 significant digits)."""
-    import sympy
-
-    s = sympy.Symbol("s")
-    num, den = sympy.fraction(r.expression)
-    if r.symbolic:  # each coefficient is factored already
-        return []
-    if not all(r.num_exact + r.den_exact) or not all(
-            c.is_Rational for c in r.exact_num + r.exact_den):
-        return [f"zeros: {_roots(sympy.Poly(r.num, s))}", f"poles: {_roots(sympy.Poly(r.den, s))}"]
-    lead = sympy.Poly(den, s).LC()
-    top, bottom = _factored(num / lead, s), _factored(den / lead, s)
-    out = [f"factored over the rationals: Y(s) = {top}"
-           + (f" / ({bottom})" if bottom != "1" else "")]
-    out.append(f"zeros: {_roots(sympy.Poly(num, s))}")
-    out.append(f"poles: {_roots(sympy.Poly(den, s))}")
-    return out
-
-
-def _factored(poly: Any, s: Any) -> str:
-    """``K*(monic factor)*…``: each irreducible factor over the rationals made monic."""
-    import sympy
-
-    lead, factors = sympy.factor_list(poly, s)
-    parts = []
-    for f, k in factors:
-        c = sympy.Poly(f, s).LC()
-        lead *= c ** k
-        body = str(sympy.expand(f / c))
-        body = body if body == str(s) else f"({body})"
-        parts.append(body + (f"**{k}" if k > 1 else ""))
-    return "*".join(([str(lead)] if lead != 1 or not parts else []) + parts)
-
-
-def _roots(poly: Any) -> str:
-    """``s = …`` for each root: rational roots exact, the others numerically."""
-    import sympy
-
-    if poly.degree() < 1:
-        return "none"
-    found = []
-    exact = all(c.is_Rational for c in poly.all_coeffs())
-    for f, k in (sympy.factor_list(poly)[1] if exact else [(poly, 1)]):
-        if exact and f.degree() == 1:
-            roots = [(-f.all_coeffs()[1] / f.all_coeffs()[0], True)]
-        else:
-            roots = [(x, False) for x in f.nroots(n=15)]
-        for x, rational in roots:
-            text = str(x) if rational else _number(x)
-            found += [text + (" (exact)" if rational else "")] * k
-    return ", ".join(f"s = {x}" for x in found)
-
-
-def _number(x: Any) -> str:
-    z = complex(x)
-    if z.imag == 0:
-        return f"{z.real:.15g}"
-    sign = "+" if z.imag > 0 else "-"
-    return f"{z.real:.15g} {sign} {abs(z.imag):.15g}*I"
 
 
 # --------------------------------------------------------------------------- helpers

@@ -123,11 +123,11 @@ def test_malformed_forms_are_located(card, words):
     assert "deck.cir:5:" in str(err.value) and words in str(err.value), str(err.value)
 
 
-def test_lcapy_immittance_refuses_a_value_source():
+def test_exact_immittance_refuses_a_value_source():
     from circuits.immittance import PortError, port_immittance
 
-    with pytest.raises(PortError, match=r"deck.cir:7:1: E1 is a VALUE/POLY source, which is "
-                       "not written for lcapy"):
+    with pytest.raises(PortError, match=r"deck.cir:7:1: E1 is a VALUE/POLY source, whose gains are "
+                       "not solved exactly"):
         port_immittance(parse_string(DECK, "deck.cir"), "o1")
 
 

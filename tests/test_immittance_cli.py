@@ -253,10 +253,12 @@ def test_missing_file_and_bad_netlist_exit_2(tmp_path, capsys):
     capsys.readouterr()
 
 
-def test_node_inside_a_two_port_is_refused(capsys):
+def test_node_inside_a_two_port_is_solved_as_its_elements(capsys):
+    """The transformer's internal node x1.x sits on its zeroed sense source (Vsense x n1 0,
+    n1 = 0 here): that port is short-circuited, as its elements say."""
     path = str(ROOT / "netlists" / "transformer_match.net")
     code, _, err = _run(capsys, path, "--port", "x1.x", "0")
-    assert code == 2 and "node 'x1.x' is inside a two-port" in err
+    assert code == 2 and "the port x1.x-0 is short-circuited" in err
 
 
 def test_two_port_sense_sources_are_not_listed(capsys):
