@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from . import elements as el
+from .errors import CircuitError
 from .expr import BinOp, Call, ExprError, Name, Neg, Num, parse_expr
 from .netlist import Netlist
 
@@ -59,7 +60,7 @@ class ExactValue:
     reason: str = ""
 
 
-class _Inexact(Exception):
+class _Inexact(CircuitError):
     """This value cannot be had exactly; the message says why."""
 
 
