@@ -44,7 +44,7 @@ Examples:
   python -m circuits convert seat.net --to ngspice -o seat.cir
   python -m circuits convert seat.net --to ngspice --hier
   python -m circuits convert seat.net --to lcapy
-  python -m circuits immittance seat.net --port base seat
+  python -m circuits immittance netlists/seat_isd_network.net --port base seat --only @network
 
 Exit codes: 0 ok, 2 bad input (parse or topology errors, refused output).
 """
@@ -52,16 +52,27 @@ Exit codes: 0 ok, 2 bad input (parse or topology errors, refused output).
 
 _IMMITTANCE = f"""\
 Print the driving-point admittance Y(s) and impedance Z(s) = 1/Y(s) between nodes P
-and N of FILE as ratios of polynomials in s, highest power first, solved exactly by
-lcapy.  Every independent source is set to zero (V shorted, I opened); initial
-conditions are ignored; common factors are cancelled.
+and N of FILE as ratios of polynomials in s, highest power first, solved exactly (the
+elements' MNA stamps, determinants by sympy).  Every independent source is set to zero
+(V shorted, I opened); initial conditions are ignored; common factors are cancelled.
 
-Numeric (default): both denominators monic, coefficients that read back exactly.
+Numeric (default): the values as typed (1.5k is 1500, {{1/c11}} with c11=400 is 1/400),
+so coefficients are exact rationals (printed as 63329/100) wherever every value that
+enters them is; the output says which are (a literal of more than 15 significant
+digits, a function such as min() or a tc1/m= scaling makes them floats).  Both
+denominators monic.  Y(s) is also printed factored over the rationals, with its zeros
+and poles (exact when rational, else numerical).
 --symbolic: a value written as an expression of .param names keeps it, so the
 symbols are the parameters (Rc11 base seat {{1/c11}} gives c11); a value given as a
 number becomes a symbol named after its element (R1 a b 1k gives R1); parameters
 named like lcapy/sympy names (s, t, f, gamma...) are written p_<name>.  The
 symbols' values are listed.
+
+--only NAME...: the immittance of those elements alone: every other element is
+removed (opened), the selected sources are zeroed as above.  NAME is an element
+(Rc11; inside a subcircuit its flat name, c.xh.cm1), a subcircuit instance (Xh), a
+definition with one instance (seat_human), or @network for the netlist's declared
+'*@ network ...' list.  A part that does not touch ground is measured between P and N.
 
 Units: Y in S, Z in Ω.  In the mobility analogy (velocity = voltage, force =
 current) Y = F/v [N·s/m] is the mechanical admittance between the two points and
@@ -73,11 +84,14 @@ analog.immittance.admittance(netlist, P, N).
 
 Exit codes: 0 ok (an open port prints Y(s) = 0); 2 bad input: unreadable file,
 netlist errors, unknown node, P equal to N, a short-circuited port (Y infinite),
-a circuit too large or one lcapy cannot solve, a refused output file.
+a singular circuit or one too large, an --only name the netlist does not have
+(FILE:line:col for a '*@ network' member), a port node the selection does not touch,
+a selection that leaves the port open, a refused output file.
 
 Examples:
-  python -m circuits immittance seat.net --port base seat
-  python -m circuits immittance tnet.net --port base 0 --symbolic -o tnet_y.txt
+  python -m circuits immittance netlists/t_network.net --port base 0 --symbolic
+  python -m circuits immittance netlists/seat_isd_network.net --port base seat --only @network
+  python -m circuits immittance netlists/seat_isd_network.net --port seat 0 --only Xh -o y.txt
 """
 
 

@@ -12,7 +12,20 @@ __all__ = ["factored_lines"]
 
 def factored_lines(r) -> list[str]:
     """``Y(s)`` factored over the rationals (its irreducible factors), and its zeros and
-    poles: exact when rational, else numerical (15 significant digits)."""
+    poles: exact when rational, else numerical (15 significant digits).
+
+    Parameters
+    ----------
+    r : Immittance
+        A result of :func:`circuits.immittance.port_immittance`.
+
+    Returns
+    -------
+    list of str
+        ``factored over the rationals: Y(s) = …`` (when every coefficient is an exact
+        rational), ``zeros: s = …`` and ``poles: s = …``; nothing for a symbolic result,
+        whose coefficients are factored already.
+    """
     import sympy
 
     s = sympy.Symbol("s")
@@ -24,15 +37,16 @@ def factored_lines(r) -> list[str]:
         return [f"zeros: {_roots(sympy.Poly(r.num, s))}", f"poles: {_roots(sympy.Poly(r.den, s))}"]
     lead = sympy.Poly(den, s).LC()
     top, bottom = _factored(num / lead, s), _factored(den / lead, s)
-    out = [f"factored over the rationals: Y(s) = {top}"
-           + (f" / ({bottom})" if bottom != "1" else "")]
+    below = "" if bottom == ["1"] else " / " + (bottom[0] if len(bottom) == 1 else
+                                                 "(" + "*".join(bottom) + ")")
+    out = [f"factored over the rationals: Y(s) = {'*'.join(top)}{below}"]
     out.append(f"zeros: {_roots(sympy.Poly(num, s))}")
     out.append(f"poles: {_roots(sympy.Poly(den, s))}")
     return out
 
 
-def _factored(poly: Any, s: Any) -> str:
-    """``K*(monic factor)*…``: each irreducible factor over the rationals made monic."""
+def _factored(poly: Any, s: Any) -> list[str]:
+    """``[K, (monic factor), …]``: each irreducible factor over the rationals made monic."""
     import sympy
 
     lead, factors = sympy.factor_list(poly, s)
@@ -43,7 +57,7 @@ def _factored(poly: Any, s: Any) -> str:
         body = str(sympy.expand(f / c))
         body = body if body == str(s) else f"({body})"
         parts.append(body + (f"**{k}" if k > 1 else ""))
-    return "*".join(([str(lead)] if lead != 1 or not parts else []) + parts)
+    return ([str(lead)] if lead != 1 or not parts else []) + parts
 
 
 def _roots(poly: Any) -> str:

@@ -314,18 +314,21 @@ def test_circuits_layer_stays_light():
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT, timeout=60)
 
 
-def test_readme_example_runs_on_the_shipped_netlist_and_prints_what_it_shows():
-    """The README's ``$ python -m circuits immittance …`` block: its command runs from the
-    checkout on a shipped file, and every line it shows (``…`` elides) is printed."""
+def test_readme_examples_run_on_the_shipped_netlists_and_print_what_they_show(capsys,
+                                                                             monkeypatch):
+    """Each of the README's ``$ python -m circuits immittance …`` blocks: its command runs
+    from the checkout on a shipped file, and every line it shows (``…`` elides) is printed."""
     text = (ROOT / "README.md").read_text(encoding="utf-8")
-    block = re.search(r"```text\n\$ (python -m circuits immittance [^\n#]*?)\s*(#[^\n]*)?\n"
-                      r"(.*?)```", text, re.S)
-    assert block, "README has no immittance example"
-    command, shown = block.group(1).split(), block.group(3).splitlines()
-    assert (ROOT / command[4]).is_file(), command[4]
-    proc = subprocess.run([sys.executable, *command[1:]], capture_output=True, text=True,
-                          cwd=ROOT, timeout=120)
-    assert proc.returncode == 0, proc.stderr
-    printed = proc.stdout.splitlines()
-    shown = [line for line in shown if line.strip() != "…"]
-    assert len(shown) >= 4 and all(line in printed for line in shown), (shown, printed)
+    blocks = re.findall(r"```text\n\$ (python -m circuits immittance [^\n#]*?)\s*(#[^\n]*)?\n"
+                        r"(.*?)```", text, re.S)
+    assert len(blocks) >= 2, "README has no immittance example, or none of --only"
+    assert any("--only" in command for command, _, _ in blocks)
+    for command, _, body in blocks:
+        command, shown = command.split(), body.splitlines()
+        assert (ROOT / command[4]).is_file(), command[4]
+        monkeypatch.chdir(ROOT)  # the command as a user types it in the checkout
+        code, out, err = _run(capsys, *command[4:])
+        assert code == 0, err
+        printed = out.splitlines()
+        shown = [line for line in shown if line.strip() != "…"]
+        assert len(shown) >= 4 and all(line in printed for line in shown), (shown, printed)
