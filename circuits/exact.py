@@ -5,11 +5,12 @@ its expression.  An exact solution needs the value as *typed*: ``1.5k`` is 1500,
 ``{1/c11}`` with ``.param c11=400`` is 1/400, not the float nearest to it.  This module
 evaluates the same expression trees (:mod:`circuits.expr`) in exact arithmetic:
 
-* a number literal is the decimal it was typed as.  The tree holds the float; a float
-  read from a decimal of at most 15 significant digits prints back (Python's shortest
-  ``repr``) as exactly that decimal (15 ≤ DBL_DIG), so ``Rational(repr(x))`` recovers it.
-  A literal with 16 or more significant digits may not; it is taken as the float's own
-  decimal and marked *inexact*;
+* a number literal is the decimal it was typed as: in an expression or a ``.param``
+  its text is read exactly (digits, exponent, SPICE suffix).  An element's plain
+  value (``R1 a b 1.5k``) is known as a float only; a float read from a decimal of at
+  most 15 significant digits prints back (Python's shortest ``repr``) as exactly that
+  decimal (15 ≤ DBL_DIG), so ``Rational(repr(x))`` recovers it.  One with 16 or more
+  significant digits may not; it is taken as the float's own decimal, marked *inexact*;
 * a name is a ``.param`` (its defining text, evaluated the same way, recursively) or a
   parameter of the subcircuit instance the element belongs to (the instance's text, else
   the definition's default, evaluated in the instance's own scope);
@@ -25,6 +26,7 @@ sympy is imported inside the functions.
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -32,6 +34,7 @@ from . import elements as el
 from .errors import CircuitError
 from .expr import BinOp, Call, ExprError, Name, Neg, Num, parse_expr
 from .netlist import Netlist
+from .units import _NUMBER, scale_suffix
 
 __all__ = ["ExactValue", "exact_values", "literal"]
 
@@ -58,6 +61,11 @@ class ExactValue:
     value: Any
     exact: bool = True
     reason: str = ""
+
+
+#: SPICE scale suffixes as exact decimals (``circuits.units`` reads the same ones).
+_SCALE = {None: "1", "f": "1e-15", "p": "1e-12", "n": "1e-9", "u": "1e-6", "m": "1e-3",
+          "k": "1e3", "meg": "1e6", "g": "1e9", "t": "1e12", "mil": "25.4e-6"}
 
 
 class _Inexact(CircuitError):
@@ -146,8 +154,9 @@ class _Evaluator:
         return ExactValue(value)
 
     def text(self, text: str, scope: str) -> Any:
-        tree = parse_expr(text.strip().strip("{}'\""))
-        return _exact(tree, lambda name: self.name(name, scope))
+        text = text.strip().strip("{}'\"")
+        tree = parse_expr(text)
+        return _exact(tree, lambda name: self.name(name, scope), text)
 
     def name(self, name: str, scope: str) -> Any:
         key = (scope, name)
@@ -177,7 +186,21 @@ class _Evaluator:
         return self.text(p.expr, "")
 
 
-def _exact(node, lookup: Callable[[str], Any]) -> Any:
+def _typed(text: str, at: int, x: float) -> Any | None:
+    """The number literal at offset ``at`` of ``text`` read exactly, or None when it does
+    not read back as the parser's float ``x``."""
+    import sympy
+
+    m = _NUMBER.match(text, at)
+    if m is None:
+        return None
+    letters = re.match(r"[A-Za-z]*", text[m.end():]).group(0)  # as the expression lexer
+    suffix = scale_suffix(m.group(0) + letters)
+    value = sympy.Rational(m.group(0)) * sympy.Rational(_SCALE.get(suffix, "1"))
+    return value if abs(float(value) - x) <= AGREEMENT * abs(x) else None
+
+
+def _exact(node, lookup: Callable[[str], Any], text: str = "") -> Any:
     import sympy
 
     funcs = {"sqrt": sympy.sqrt, "exp": sympy.exp, "ln": sympy.log, "log": sympy.log,
@@ -185,6 +208,9 @@ def _exact(node, lookup: Callable[[str], Any]) -> Any:
 
     def r(n):
         if isinstance(n, Num):
+            typed = _typed(text, n.offset, n.value) if text else None
+            if typed is not None:
+                return typed
             value, ok = literal(n.value)
             if not ok:
                 raise _Inexact(f"the literal {n.value!r} has more than {EXACT_DIGITS} digits")

@@ -211,15 +211,41 @@ def port_admittance(elements: Sequence[el.Element], p: str, n: str,
     floats = set().union(*(v.atoms(sympy.Float) for v in a if not v.is_Integer))
     scaled = any(float(f) not in _STAMP_CONSTANTS for f in floats)
     a = a.xreplace({f: sympy.Rational(repr(float(f))) for f in floats})
-    a = a.xreplace({symbol[k]: sympy.sympify(values[k]) for k in symbol})
+    given, back = {}, {}
+    for k in symbol:  # an irrational value (sqrt(km), pi) is solved as a symbol of its own:
+        v = sympy.sympify(values[k])  # determinants over QQ[s, x] stay fast, EX would not
+        if not _rational_function(v):
+            v = back.setdefault(v, sympy.Dummy(f"irrational{len(back)}"))
+        given[symbol[k]] = v
+    a = a.xreplace(given)
     det_m = _det(DomainMatrix, a)
     det_a = _det(DomainMatrix, a[:size, :size]) if size else sympy.Integer(1)
+    if back:
+        inverse = {d: v for v, d in back.items()}
+        det_m, det_a = (sympy.expand(x.xreplace(inverse)) for x in (det_m, det_a))
     if det_m == 0:
         if det_a == 0:
             raise ExactSolveError("the circuit is singular at every s", "singular")
         raise ExactSolveError(f"the port {p}-{n} is short-circuited (Y infinite): a "
                               "voltage source (set to zero) or a wire joins its nodes", "short")
     return -det_a / det_m, scaled
+
+
+def _rational_function(v: Any) -> bool:
+    """A rational function of symbols with rational coefficients (a Rational included)."""
+    import sympy
+
+    if v.is_Rational:
+        return True
+    syms = sorted(v.free_symbols, key=str)
+    if not syms:
+        return False
+    top, bottom = sympy.fraction(sympy.together(v))
+    try:
+        return all(sympy.Poly(x, *syms).domain.is_QQ or sympy.Poly(x, *syms).domain.is_ZZ
+                   for x in (top, bottom))
+    except sympy.PolynomialError:
+        return False
 
 
 def _det(domain_matrix, m) -> Any:

@@ -190,3 +190,35 @@ def test_an_unknown_network_member_is_located_in_the_file(tmp_path, capsys):
     code, _, err = _run(capsys, str(path), "--port", "p", "0", "--only", "@network")
     col = text.splitlines()[1].index("Rq") + 1
     assert code == 2 and f"{path}:2:{col}: no element" in err and "'Rq'" in err, err
+
+
+def _agrees_with_analog(net, p: str, n: str, r) -> None:
+    num, den = admittance(net, p, n)
+    for x in (0.37j, 2.1 + 5j, 40j):
+        got = np.polyval(r.num, x) / np.polyval(r.den, x)
+        want = np.polyval(num, x) / np.polyval(den, x)
+        assert abs(got - want) <= 1e-9 * abs(want), x
+
+
+def test_the_motor_two_port_stays_exact_and_agrees_with_analog():
+    """K = sqrt(km) on both sides of the motor: the algebraic number cancels to km."""
+    net = parse_file(str(ROOT / "netlists" / "seat_mechatronic.net"))
+    r = port_immittance(net, "base", "seat")
+    assert all(r.num_exact + r.den_exact) and all(c.is_Rational for c in r.exact_num + r.exact_den)
+    _agrees_with_analog(net, "base", "seat", r)
+
+
+def test_coupling_and_temperature_scaling_against_analog():
+    k = parse_string("mutual\nL1 a 0 1m\nL2 b 0 4m\nK1 L1 L2 0.9\nR2 b 0 50\nR1 a 0 1k\n.end\n")
+    r = port_immittance(k, "a", "0")
+    assert all(r.num_exact + r.den_exact)
+    _agrees_with_analog(k, "a", "0", r)
+    tc = parse_string("tc\nR1 a 0 1k tc1=0.01\nC1 a 0 1u\n.temp 50\n.end\n")
+    r = port_immittance(tc, "a", "0")
+    assert not any(r.num_exact + r.den_exact) and "scaled by a float" in r.inexact[0]
+    _agrees_with_analog(tc, "a", "0", r)
+
+
+def test_a_long_literal_in_a_param_is_read_as_typed():
+    net = parse_string("t\n.param twopi=6.283185307179586\nR1 p 0 {twopi*1k}\n.end\n")
+    assert exact_values(net)["r1"].value == sympy.Rational("6283.185307179586")
