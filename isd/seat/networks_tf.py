@@ -3,8 +3,9 @@
 The ``*@ network`` annotation names the elements (or subcircuit instances)
 that form the network between the working-space nodes ``*@ sws a b``.  Its
 admittance ``T(s) = F/v`` [N·s/m] (force through the network per relative
-velocity, mobility analogy) is found exactly: the members are copied into a
-netlist of their own, whose driving-point admittance
+velocity, mobility analogy) is found exactly: the members
+(:func:`circuits.selection.select`, as ``python -m circuits immittance --only @network``)
+are copied into a netlist of their own, whose driving-point admittance
 :func:`analog.immittance.admittance` gives as polynomials.
 """
 from __future__ import annotations
@@ -28,24 +29,20 @@ def declared_network_tf(net: Netlist, roles: Roles | None = None) -> tuple[np.nd
     if not roles.network or not roles.sws:
         raise RoleError(f"{net.path}: declare the suspension network and its nodes "
                         "(*@ network NAME ... and *@ sws A B) to compute its T(s)")
-    members = {m.lower() for m in roles.network}
-    a, b = (n.lower() for n in roles.sws)
+    from dataclasses import replace
 
-    def inside(e) -> bool:
-        scope = e.scope
-        while scope:
-            if scope in members:
-                return True
-            scope = scope.rpartition(".")[0]
-        return e.key in members
+    from analog.immittance import admittance
+    from circuits.selection import SelectionError, select
+
+    try:  # the one reading of member names (elements, instances), as `immittance --only`
+        members = select(net, roles.network).elements
+    except SelectionError as exc:
+        raise RoleError(f"{net.path}: the declared network: {exc}") from None
+    a, b = (n.lower() for n in roles.sws)
 
     def port(node: str) -> str:
         return GROUND if node == b else node
 
-    from dataclasses import replace
-
-    from analog.immittance import admittance
-
-    chosen = [replace(e, nodes=tuple(port(n) for n in e.nodes)) for e in net.elements if inside(e)]
+    chosen = [replace(e, nodes=tuple(port(n) for n in e.nodes)) for e in members]
     return admittance(Netlist(title="T(s) of the declared network", elements=tuple(chosen),
                               path=net.path), a, GROUND)
