@@ -100,7 +100,8 @@ def test_every_bundled_netlist_gets_a_page(name, tmp_path, registered, capsys):
     assert set(readings) == set(rows) and all("→" in t for t in readings.values())
     assert root.find(".//h:code[@id='netlist-file']", NS).text.endswith(name)
     maths = list(root.iter(f"{{{NS['m']}}}math"))
-    assert bool(maths) == (len(netlist.elements) <= FORMULA_LIMIT), err
+    network = any(a.key == "network" for a in netlist.annotations)
+    assert bool(maths) == (len(netlist.elements) <= FORMULA_LIMIT or network), err
     declared = any(a.key in ("probe", "output") for a in netlist.annotations)
     assert bool(root.find(".//s:svg[@class='plot']", NS) is not None) == declared
 
@@ -163,8 +164,8 @@ def test_bad_input_is_a_located_error(tmp_path, capsys):
 
 
 # ------------------------------------------------------------------ the formula
-def _cli_admittance(path, p, n, capsys):
-    assert circuits_main(["immittance", str(path), "--port", p, n]) == 0
+def _cli_admittance(path, p, n, capsys, *extra):
+    assert circuits_main(["immittance", str(path), "--port", p, n, *extra]) == 0
     text = capsys.readouterr().out
     lines = text.splitlines()
     k = next(i for i, line in enumerate(lines) if line.startswith("Y(s) = N(s)/D(s)"))
@@ -172,7 +173,8 @@ def _cli_admittance(path, p, n, capsys):
     return num / den
 
 
-@pytest.mark.parametrize("name,port", [("t_network.net", None), ("two_mass.net", ("seat", "occupant"))])
+@pytest.mark.parametrize("name,port", [("t_network.net", None), ("two_mass.net", ("seat", "occupant")),
+                                       ("seat_isd_network.net", None)])
 def test_the_formula_is_what_the_immittance_command_prints(name, port, tmp_path, capsys):
     path = netlists.directory() / name
     extra = ["--port", *port] if port else []
@@ -180,9 +182,14 @@ def test_the_formula_is_what_the_immittance_command_prints(name, port, tmp_path,
     err = capsys.readouterr().err
     assert code == 0
     p, n = port or re.search(r"port (\S+) – (\S+):", err).groups()
-    math = next(_tree(out.read_text()).iter(f"{{{NS['m']}}}math"))
+    root = _tree(out.read_text())
+    math = next(root.iter(f"{{{NS['m']}}}math"))
+    alone = "declared network alone" in "".join(root.find(".//h:section[@id='immittance']",
+                                                          NS).itertext())
+    assert alone == (name == "seat_isd_network.net")
     page_y = sympy.sympify(math.get("data-y"))
-    assert sympy.simplify(page_y - _cli_admittance(path, p, n, capsys)) == 0
+    cli_y = _cli_admittance(path, p, n, capsys, *(["--only", "@network"] if alone else []))
+    assert sympy.simplify(page_y - cli_y) == 0
     # and the typeset formula, read back from its MathML, is that Y(s) to the 6 digits shown
     outer = list(math[0])
     typeset = sympy.sympify(_infix(outer[[x.text for x in outer].index("=") + 1]))

@@ -231,7 +231,7 @@ def _formula_section(f: page_math.Formula) -> str:
     port = (f"<p>Port <code>{html.escape(f.port.p)}</code> – <code>{html.escape(f.port.n)}"
             f"</code>: {html.escape(f.port.why)}. Y = F/v [N·s/m], the force into "
             f"{html.escape(f.port.p)} per velocity across the port; independent sources set "
-            "to zero.</p>") if f.port else ""
+            f"to zero{'; ' + html.escape(f.scope) if f.scope else ''}.</p>") if f.port else ""
     shown = f.mathml or f'<p class="why">No formula: {html.escape(f.reason)}</p>'
     return f'<section id="immittance"><h2>Driving-point admittance</h2>{port}{shown}</section>'
 

@@ -5,10 +5,12 @@ the two outer nodes of its ``*@ network`` members, else the nodes of its first
 independent source — that source removed, so the formula is what the source drives
 (set to zero, a velocity source would short its own port).  The page says which.
 
-The immittance is :func:`circuits.immittance.port_immittance` (lcapy, exact), the one
+The immittance is :func:`circuits.immittance.port_immittance` (exact), the one
 ``python -m circuits immittance`` prints, bounded by :data:`FORMULA_LIMIT` elements
-(lcapy's time grows quickly with size, and a 12th-order polynomial in floats teaches
-nothing); above it, or when the port cannot be solved, the page says why instead.
+(the solve's time grows quickly with size, and a 12th-order polynomial teaches
+nothing): above it, a netlist that declares ``*@ network`` gets the formula of that
+network alone (``--only @network``); else, or when the port cannot be solved, the
+page says why instead.
 sympy is imported inside the functions.
 """
 from __future__ import annotations
@@ -21,10 +23,11 @@ from dataclasses import dataclass, replace
 from .. import elements as el
 from ..immittance import Immittance, PortError, port_immittance
 from ..netlist import Netlist
+from ..selection import NETWORK, SelectionError, select
 
 __all__ = ["FORMULA_LIMIT", "Port", "Formula", "choose_port", "formula"]
 
-#: Most netlist elements whose immittance the page solves (each solve ≲ 0.3 s).
+#: Most netlist elements whose immittance the page solves (each solve ≲ 0.3 s here).
 FORMULA_LIMIT = 12
 
 
@@ -62,12 +65,16 @@ class Formula:
     reason : str
         Why there is no formula (empty when there is one).
     result : Immittance or None
+    scope : str
+        Empty for the whole circuit, else which part was solved (the declared
+        ``*@ network`` alone when the whole is above the limit).
     """
 
     port: Port | None
     mathml: str = ""
     reason: str = ""
     result: Immittance | None = None
+    scope: str = ""
 
 
 def _node(name: str) -> str:
@@ -127,45 +134,47 @@ def formula(netlist: Netlist, port: Port | None, limit: int = FORMULA_LIMIT) -> 
     if port.removed:
         solved = replace(netlist, elements=tuple(e for e in netlist.elements
                                                  if e.key != port.removed))
-    size = len(solved.elements)
+    size, only, alone = len(solved.elements), None, ""
+    if size > limit and any(a.key == "network" for a in netlist.annotations):
+        try:   # the declared network alone: the formula a student can read
+            chosen = select(netlist, [NETWORK])
+        except SelectionError as exc:
+            return Formula(port, reason=str(exc))
+        size, only = len(chosen.elements), [NETWORK]
+        alone = f"of the declared network alone ({chosen.origin}: {' '.join(chosen.names)})"
     if size > limit:
         return Formula(port, reason=f"{size} elements: more than the {limit} this page solves "
-                       "exactly (lcapy's time grows quickly with size); run  python -m circuits "
+                       "exactly (the exact solve grows quickly with size); run  python -m circuits "
                        f"immittance {netlist.path} --port {port.p} {port.n}")
     try:
-        result = port_immittance(solved, port.p, port.n)
-    except PortError as exc:
+        result = port_immittance(solved, port.p, port.n, only=only)
+    except (PortError, SelectionError) as exc:
         return Formula(port, reason=str(exc))
-    except Exception as exc:   # lcapy's own failures: the page says so, never a traceback
-        return Formula(port, reason=f"lcapy could not solve the port: {exc}")
-    return Formula(port, _mathml(result), result=result)
+    except Exception as exc:   # the solver's own failures: the page says so, never a traceback
+        return Formula(port, reason=f"the port could not be solved: {exc}")
+    return Formula(port, _mathml(result), result=result, scope=alone)
 
 
 def _mathml(result: Immittance) -> str:
-    """``Y(s) = N(s)/D(s)``: 6 significant digits shown, full precision in ``data-y``."""
+    """``Y(s) = N(s)/D(s)``: 6 significant digits shown (integers as they are), the exact
+    expression in ``data-y``."""
     import sympy
     from sympy.printing.mathml import mathml
 
     s = sympy.Symbol("s")
 
-    def poly(coeffs, digits=None):
+    def shown(coeffs):
         deg = len(coeffs) - 1
-        def coeff(c):   # a float exactly as printed (repr); an exact one kept exact
-            if c == 1:
-                return sympy.Integer(1)
-            if digits:
-                return sympy.Float(c, digits)
-            return sympy.Float(repr(c)) if isinstance(c, float) else sympy.sympify(c)
-
-        return sum(coeff(c) * s ** (deg - k) for k, c in enumerate(coeffs) if c != 0)
+        return sum((sympy.Integer(c) if sympy.sympify(c).is_integer else sympy.Float(c, 6))
+                   * s ** (deg - k) for k, c in enumerate(coeffs) if c != 0)
 
     if result.is_open:
         body, exact = "<mn>0</mn>", "0"
     else:
-        shown = sympy.Mul(poly(result.num, 6), sympy.Pow(poly(result.den, 6), -1),
-                          evaluate=False)
-        body = _numeric_entities(mathml(shown, printer="presentation"))
-        exact = f"({poly(result.num)})/({poly(result.den)})"
+        num, den = result.exact_num or result.num, result.exact_den or result.den
+        body = _numeric_entities(mathml(sympy.Mul(shown(num), sympy.Pow(shown(den), -1),
+                                                  evaluate=False), printer="presentation"))
+        exact = str(result.expression)
     return ('<math xmlns="http://www.w3.org/1998/Math/MathML" display="block" '
             f'data-y="{html.escape(exact)}"><mrow><mi>Y</mi><mo>(</mo><mi>s</mi><mo>)</mo>'
             f"<mo>=</mo>{body}</mrow></math>")
