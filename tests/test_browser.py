@@ -392,21 +392,10 @@ def test_broken_contract_page_fails(driver, tmp_path, name):
         check_page(driver, page, CONTRACT_NET)
 
 
-def _page_command() -> bool:
-    """Whether ``python -m circuits.analogy`` has ``--html`` (issue 22's page, part "page")."""
-    from circuits.analogy.cli import build_parser
-
-    return any("--html" in a.option_strings for a in build_parser()._actions)
-
-
 @pytest.mark.parametrize("net", NETLISTS, ids=lambda p: p.stem)
-def test_bundled_page_in_browser(request, artefacts, tmp_path, net):
+def test_bundled_page_in_browser(driver, artefacts, tmp_path, net):
     """The page of every bundled netlist passes the contract in chromium; its PNG is kept."""
-    if not _page_command():
-        pytest.skip("python -m circuits.analogy FILE --html OUT.html does not exist yet")
     from circuits.analogy.cli import main
-
-    driver = request.getfixturevalue("driver")   # not started for a skipped test
 
     page = tmp_path / f"{net.stem}.html"
     assert main([str(net), "--html", str(page)]) == 0
