@@ -7,7 +7,8 @@ elements they stand for:
 * a subcircuit instance (``Xh``): every element inside it, nested instances included;
 * a subcircuit definition (``seat_human``) that has exactly one instance: that instance;
 * :data:`NETWORK` (``@network``), alone: the members of the netlist's declared
-  ``*@ network …`` annotation (elements or instances), each located in the file.
+  ``*@ network …`` annotation (elements or instances, read by :mod:`circuits.roles`),
+  each located in the file.
 
 A K coupling comes with its two inductors when both are selected.  A controlled source
 whose controlling current or voltage lies outside the selection is an error (its
@@ -22,6 +23,7 @@ from typing import Sequence
 from . import elements as el
 from .errors import CircuitError, SourceLoc
 from .netlist import Netlist
+from .roles import declared_roles
 
 __all__ = ["NETWORK", "Selection", "SelectionError", "select"]
 
@@ -92,13 +94,16 @@ def select(netlist: Netlist, names: Sequence[str]) -> Selection:
         if len(names) > 1:
             raise SelectionError(f"--only {NETWORK} stands alone (it names the declared "
                                  "network); drop the other names or list them all")
-        found = [a for a in netlist.annotations if a.key == "network"]
-        if not found:
+        roles = declared_roles(netlist.annotations, strict=False)
+        lines = {a.loc for a in netlist.annotations if a.key == "network"}
+        bad = [d.format() for d in roles.problems if d.loc in lines]
+        if bad:   # a malformed or repeated declaration: which network is meant is unclear
+            raise SelectionError("\n".join(bad))
+        if roles.network is None:
             raise SelectionError(f"--only {NETWORK}: {netlist.path} declares no network "
                                  "(a comment line '*@ network NAME ...')")
-        note = found[-1]
-        located = list(zip(note.args, note.arg_locs))
-        origin = f"*@ network at {note.loc}"
+        located = list(zip(roles.network, roles.member_locs))
+        origin = f"*@ network at {roles.locs['network']}"
     chosen: set[str] = set()
     for name, loc in located:
         chosen |= _resolve(netlist, name, loc)

@@ -25,7 +25,7 @@ from circuits.analogy import read_mechanical
 from circuits.analogy import response as resp
 from circuits.analogy.cli import main
 from circuits.analogy.page import page_html
-from circuits.analogy.page_math import FORMULA_LIMIT
+from circuits.analogy.page_math import FORMULA_LIMIT, choose_port, formula
 from circuits.cli import main as circuits_main
 from circuits.errors import NetlistError
 
@@ -100,8 +100,8 @@ def test_every_bundled_netlist_gets_a_page(name, tmp_path, registered, capsys):
     assert set(readings) == set(rows) and all("→" in t for t in readings.values())
     assert root.find(".//h:code[@id='netlist-file']", NS).text.endswith(name)
     maths = list(root.iter(f"{{{NS['m']}}}math"))
-    network = any(a.key == "network" for a in netlist.annotations)
-    assert bool(maths) == (len(netlist.elements) <= FORMULA_LIMIT or network), err
+    # small enough, or its declared network, or the circuit without the loads on one node
+    assert maths, err
     declared = any(a.key in ("probe", "output") for a in netlist.annotations)
     assert bool(root.find(".//s:svg[@class='plot']", NS) is not None) == declared
 
@@ -215,11 +215,39 @@ def _infix(node) -> str:
     return "(" + " ".join(kids) + ")"
 
 
-def test_above_the_limit_the_page_says_why(capsys):
+def test_without_its_load_the_seat_is_its_suspension():
+    """Above the limit the seated human (Xh, on the seat node only) is left out, and said."""
+    s = sympy.Symbol("s")
     net = parse_file(netlists.directory() / "seat_passive.net")
+    assert len(net.elements) > FORMULA_LIMIT
+    f = formula(net, choose_port(net))
+    assert "without the load xh (seat_human) on seat" in f.scope
+    # the spring and damper in parallel, from the values the netlist holds: c + k/s
+    r, inv_k = (next(e for e in net.elements if e.key == k).value for k in ("rc1", "lk1"))
+    y = sympy.lambdify(s, f.result.expression)
+    w = 2j * np.pi * np.array([0.1, 1.0, 10.0, 100.0])   # [rad/s]
+    np.testing.assert_allclose(y(w), 1 / r + 1 / (inv_k * w), rtol=1e-13)   # a few roundings
     page = page_html(net, response=None)
-    assert "<math" not in page.html and "more than the 12 this page solves" in page.html
-    assert any("sws" in n for n in page.notes)
+    assert "<math" in page.html and "without the load" in page.html
+
+
+def test_the_mechatronic_seat_formula_is_the_suspension_the_command_prints(capsys):
+    path = netlists.directory() / "seat_mechatronic.net"
+    net = parse_file(path)
+    f = formula(net, choose_port(net))
+    assert f.mathml and "xh (seat_human)" in f.scope
+    only = "Lk1 Cb0 Xm Re1 Le Re3 Re2 Ce".split()
+    assert sympy.simplify(f.result.expression
+                          - _cli_admittance(path, "base", "seat", capsys, "--only", *only)) == 0
+
+
+def test_above_the_limit_the_page_says_why(tmp_path, capsys):
+    n = FORMULA_LIMIT // 2 + 1   # an RC ladder of 2n > limit elements, no load to leave out
+    cards = [f"R{k} n{k} n{k + 1} 1k\nC{k} n{k + 1} 0 1u" for k in range(n)]
+    deck = tmp_path / "ladder.net"
+    deck.write_text("ladder\nV1 n0 0 ac 1\n" + "\n".join(cards) + "\n.end\n")
+    page = page_html(parse_file(deck), ("n0", "0"), response=None)
+    assert "<math" not in page.html and f"more than the {FORMULA_LIMIT} this page solves" in page.html
     short = page_html(parse_file(netlists.directory() / "rc_lowpass.net"), ("in", "0"),
                       response=None)
     assert "short-circuited" in short.html and "<math" not in short.html

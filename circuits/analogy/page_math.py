@@ -23,6 +23,7 @@ from dataclasses import dataclass, replace
 from .. import elements as el
 from ..immittance import Immittance, PortError, port_immittance
 from ..netlist import Netlist
+from ..roles import declared_roles
 from ..selection import NETWORK, SelectionError, select
 
 __all__ = ["FORMULA_LIMIT", "Port", "Formula", "choose_port", "formula"]
@@ -85,15 +86,16 @@ def choose_port(netlist: Netlist, port: tuple[str, str] | None = None) -> Port |
     """The port of the formula (see the module notes); None if the netlist offers none."""
     if port is not None:
         return Port(_node(port[0]), _node(port[1]), "chosen with --port")
-    for a in netlist.annotations:
-        if a.key == "sws" and len(a.args) == 2:
-            return Port(_node(a.args[0]), _node(a.args[1]),
-                        f"declared by '*@ sws' ({a.loc.path}:{a.loc.line})")
-    for a in netlist.annotations:
-        if a.key == "network" and a.args:
-            ends = _outer_nodes(netlist, {x.lower() for x in a.args})
-            if ends:
-                return Port(*ends, f"the outer nodes of '*@ network' ({a.loc.path}:{a.loc.line})")
+    roles = declared_roles(netlist.annotations, strict=False)
+    if roles.sws:
+        loc = roles.locs["sws"]
+        return Port(_node(roles.sws[0]), _node(roles.sws[1]),
+                    f"declared by '*@ sws' ({loc.path}:{loc.line})")
+    if roles.network:
+        ends = _outer_nodes(netlist, {x.lower() for x in roles.network})
+        if ends:
+            loc = roles.locs["network"]
+            return Port(*ends, f"the outer nodes of '*@ network' ({loc.path}:{loc.line})")
     src = next((e for e in netlist.elements if isinstance(e, el.Source) and not e.scope), None)
     if src is None:
         return None
@@ -135,13 +137,19 @@ def formula(netlist: Netlist, port: Port | None, limit: int = FORMULA_LIMIT) -> 
         solved = replace(netlist, elements=tuple(e for e in netlist.elements
                                                  if e.key != port.removed))
     size, only, alone = len(solved.elements), None, ""
-    if size > limit and any(a.key == "network" for a in netlist.annotations):
+    if size > limit and declared_roles(netlist.annotations, strict=False).network:
         try:   # the declared network alone: the formula a student can read
             chosen = select(netlist, [NETWORK])
         except SelectionError as exc:
             return Formula(port, reason=str(exc))
         size, only = len(chosen.elements), [NETWORK]
         alone = f"of the declared network alone ({chosen.origin}: {' '.join(chosen.names)})"
+    elif size > limit:
+        kept, loads = _without_loads(solved, port)
+        if loads:   # the suspension without the bodies it carries (the seated human)
+            size, only = len(select(solved, kept).elements), kept
+            alone = ("without the load " + ", ".join(loads) + ", hanging from one port node: "
+                     f"the circuit between {port.p} and {port.n} alone")
     if size > limit:
         return Formula(port, reason=f"{size} elements: more than the {limit} this page solves "
                        "exactly (the exact solve grows quickly with size); run  python -m circuits "
@@ -153,6 +161,19 @@ def formula(netlist: Netlist, port: Port | None, limit: int = FORMULA_LIMIT) -> 
     except Exception as exc:   # the solver's own failures: the page says so, never a traceback
         return Formula(port, reason=f"the port could not be solved: {exc}")
     return Formula(port, _mathml(result), result=result, scope=alone)
+
+
+def _without_loads(netlist: Netlist, port: Port) -> tuple[list[str], list[str]]:
+    """The top-level names to keep, and the subcircuit loads left out (``Xh (seat_human)
+    on seat``): instances whose nodes, ground aside, are one port node only."""
+    ends = {port.p, port.n} - {el.GROUND}
+    loads = [i for i in netlist.instances if not i.scope
+             and len(set(i.nodes) - {el.GROUND}) == 1 and set(i.nodes) - {el.GROUND} <= ends]
+    if not loads:
+        return [], []
+    kept = [e.name for e in netlist.elements if not e.scope]
+    kept += [i.name for i in netlist.instances if not i.scope and i not in loads]
+    return kept, [f"{i.name} ({i.subckt}) on {i.nodes[0]}" for i in loads]
 
 
 def _mathml(result: Immittance) -> str:

@@ -6,8 +6,8 @@ with a unit phasor) and ``*@ transmissibility SEAT BASE`` (each curve is then
 divided by the BASE probe: |v/v_base| = |a/a_base|, since a = jω·v for both).  The
 response itself comes from a :class:`~circuits.analogy.response.ResponseProvider`
 (``analog``'s, found by entry point): ``circuits`` computes nothing numeric here.
-A malformed declaration is not this page's to judge (``isd.seat.roles`` reports
-it with its location); the page skips it and says so.
+The declarations are read by :mod:`circuits.roles` (the one reader, which the
+seat study uses too); a malformed one is left out, and the caption says where.
 """
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 from ..directives import Probe
 from ..netlist import Netlist
+from ..roles import declared_roles
 from .response import GROUP, ResponseProvider
 
 __all__ = ["Declared", "Plot", "declared", "plot"]
@@ -46,31 +47,18 @@ class Plot:
 
 
 def declared(netlist: Netlist) -> Declared:
-    """The ``*@ probe``/``output``/``input``/``transmissibility`` declarations of a netlist."""
-    probes: dict[str, str] = {}
-    skipped: list[str] = []
-    source = base = None
-    for a in netlist.annotations:
-        pairs = []
-        if a.key == "probe":
-            pairs = [(x.partition("=")[0].lower(), x.partition("=")[2]) for x in a.args]
-        elif a.key == "output" and len(a.args) == 1:
-            pairs = [("output", a.args[0])]
-        elif a.key == "input" and len(a.args) == 1:
-            source = a.args[0]
-        elif a.key == "transmissibility" and len(a.args) == 2:
-            base = a.args[1].lower()
-        for name, text in pairs:
-            try:
-                p = Probe.from_text(text)
-                ok = p.quantity == "v" and not p.modifier and name
-            except (ValueError, KeyError):
-                ok = False
-            if ok:
-                probes.setdefault(name, p.text)
-            else:
-                skipped.append(f"{name}={text} ({a.loc.path}:{a.loc.line})")
-    return Declared(probes, source, base if base in probes else None, tuple(skipped))
+    """The curves of a netlist's declared roles (:func:`circuits.roles.declared_roles`).
+
+    The probes, then the ``*@ output`` (as the curve ``output``); a malformed declaration
+    is left out and named in ``skipped`` with its location (the page still draws).
+    """
+    roles = declared_roles(netlist.annotations, strict=False)
+    probes = {name: Probe.from_text(text).text for name, text in roles.probes.items()}
+    if roles.output is not None:
+        probes.setdefault("output", Probe.from_text(roles.output).text)
+    base = roles.transmissibility[1] if roles.transmissibility else None
+    skipped = tuple(f"{d.message} ({d.loc})" for d in roles.problems)
+    return Declared(probes, roles.source, base if base in probes else None, skipped)
 
 
 def plot(netlist: Netlist, provider: ResponseProvider | None) -> Plot:

@@ -23,8 +23,11 @@ working space is measured, with annotation comments (``*@``, ignored by SPICE):
 * ``network NAME ...`` — the elements (or subcircuit instances) that form the
   suspension's network T(s) between the ``sws`` nodes (what is synthesised).
 
-A configuration may override any role; every role is validated against the
-netlist with a located error (``path:line:col``, or the configuration key).
+The syntax of the annotations is read by :func:`circuits.roles.declared_roles` (the one
+reader, which the teaching page and ``--only @network`` use too); this module adds what
+the application needs: a configuration may override any role, and every role is
+validated against the netlist with a located error (``path:line:col``, or the
+configuration key).
 """
 from __future__ import annotations
 
@@ -33,12 +36,13 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 from circuits import Netlist, Probe, Source
-from circuits.annotations import ORPHAN, Annotation
-from circuits.errors import Diagnostic, SourceLoc
+from circuits.roles import EXAMPLES as _EXAMPLES
+from circuits.roles import KEYS, DeclaredRoles, RoleSyntaxError, declared_roles, probe_problem
 from isd.errors import RoleError
 
+__all__ = ["KEYS", "Roles", "roles_of"]
+
 _NAME = re.compile(r"[a-z_][a-z0-9_]*\Z")
-KEYS = ("input", "probe", "sws", "transmissibility", "output", "network")
 
 
 @dataclass(frozen=True)
@@ -166,11 +170,6 @@ class Roles:
         return f"{where}: error: {message}" if where else f"error: {message}"
 
 
-_EXAMPLES = {"input": "*@ input Vbase", "probes": "*@ probe seat=v(seat) head=v(xh.head)",
-             "sws": "*@ sws base seat", "transmissibility": "*@ transmissibility seat base",
-             "output": "*@ output v(body)", "network": "*@ network Rc11 Lk11 Cb1"}
-
-
 def roles_of(netlist: Netlist) -> Roles:
     """The roles declared in a netlist's ``*@`` annotations, validated against it.
 
@@ -182,74 +181,26 @@ def roles_of(netlist: Netlist) -> Roles:
     RoleError
         Every malformed or inconsistent declaration, each at its ``path:line:col``.
     """
-    return _from_annotations(netlist.annotations, netlist)
-
-
-def _from_annotations(notes: tuple[Annotation, ...], netlist: Netlist) -> Roles:
-    errors: list[Diagnostic] = []
-    kw: dict[str, object] = {}
-    probes: dict[str, str] = {}
-    where: dict[str, str] = {"file": netlist.path}
-
-    def err(loc: SourceLoc, message: str) -> None:
-        errors.append(Diagnostic(loc, message))
-
-    for a in notes:
-        if a.key == ORPHAN:
-            err(a.loc, "'*@+' continues an annotation, but no '*@' line comes before it")
-            continue
-        if a.key not in KEYS:
-            err(a.loc, f"unknown annotation '*@ {a.key}' (known: {', '.join(KEYS)})")
-            continue
-        if a.key == "network":
-            if not a.args:
-                err(a.loc, "'*@ network' needs the names of its elements or instances")
-            elif "network" in kw:
-                err(a.loc, f"'*@ network' declared twice (first at {where['network']})")
-            else:
-                kw["network"] = tuple(a.args)
-                where["network"] = str(a.loc)
-            continue
-        if a.key == "probe":
-            if not a.args:
-                err(a.loc, "'*@ probe' needs name=v(node) ...")
-            for arg, loc in zip(a.args, a.arg_locs):
-                name, sep, text = arg.partition("=")
-                if not sep or not _NAME.match(name.lower()) or not text:
-                    err(loc, f"expected name=v(node), got '{arg}'")
-                    continue
-                if name.lower() in probes:
-                    err(loc, f"probe '{name}' declared twice")
-                probes[name.lower()] = text
-                where[f"probe.{name.lower()}"] = str(loc)
-            continue
-        want = {"input": 1, "output": 1, "sws": 2, "transmissibility": 2}[a.key]
-        if len(a.args) != want:
-            err(a.loc, f"'*@ {a.key}' takes {want} argument(s), got {len(a.args)}: "
-                       f"e.g. {_EXAMPLES[a.key]}")
-            continue
-        field_name = "source" if a.key == "input" else a.key
-        if field_name in kw:
-            err(a.loc, f"'*@ {a.key}' declared twice (first at {where[a.key]})")
-            continue
-        kw[field_name] = a.args[0] if want == 1 else (a.args[0], a.args[1])
-        if a.key == "transmissibility":
-            kw[field_name] = (a.args[0].lower(), a.args[1].lower())
-        where[a.key] = str(a.loc)
-    if errors:
-        raise RoleError("\n".join(d.format() for d in errors))
-    roles = Roles(probes=probes, where=where, **kw)
+    try:
+        declared = declared_roles(netlist.annotations)
+    except RoleSyntaxError as exc:
+        raise RoleError(str(exc)) from None
+    roles = _from_declared(declared, netlist.path)
     roles.validate(netlist)
     return roles
 
 
+def _from_declared(d: DeclaredRoles, path: str) -> Roles:
+    """The application's record of the declared roles, their locations as text."""
+    where = {"file": path, **{k: str(loc) for k, loc in d.locs.items()}}
+    return Roles(d.source, dict(d.probes), d.sws, d.transmissibility, d.output, d.network, where)
+
+
 def _probe_problem(text: str, nodes: set[str]) -> str | None:
-    try:
-        p = Probe.from_text(text)
-    except (ValueError, KeyError) as exc:
-        return f"not a probe ({exc})"
-    if p.quantity != "v" or p.modifier:
-        return "must be a node velocity v(node) or v(a,b)"
+    bad = probe_problem(text)
+    if bad:
+        return bad
+    p = Probe.from_text(text)
     missing = [n for n in p.args if n.lower() not in nodes and n.lower() != "gnd"]
     if missing:
         return f"node '{missing[0]}' is not in the netlist"
