@@ -230,7 +230,7 @@ class _Context:
     def refs(self, elements: Iterable[Element]) -> tuple[Element | None, str]:
         """The first element in file order, and the list of all."""
         es = sorted(set(elements), key=lambda e: self.order[e.name])
-        return (es[0] if es else None), ", ".join(self.ref(e) for e in es)
+        return (es[0] if es else None), _capped([self.ref(e) for e in es])
 
     def emit(self, at: Element | None, message: str, severity: Severity = "error") -> None:
         """Record a diagnostic located at element ``at`` (the first one if None)."""
@@ -250,7 +250,7 @@ class _Context:
     @staticmethod
     def nodes_phrase(nodes: Iterable[str]) -> str:
         ns = sorted(nodes)
-        names = ", ".join(f"'{n}'" for n in ns)
+        names = _capped([f"'{n}'" for n in ns])
         return f"node {names} has" if len(ns) == 1 else f"nodes {names} have"
 
     def elements_of(self, edges: Iterable[Edge]) -> list[Element]:
@@ -396,6 +396,18 @@ def _cycles(seed: list[Edge], edges: list[Edge]) -> list[list[Edge]]:
             cycles.append([(a, b, forest[a][b]) for a, b in zip(path, path[1:])]
                           + [(u, v, k)])
     return cycles
+
+
+#: Most names a diagnostic lists: a message stays a line a user reads (a 20 000-node
+#: island would otherwise print a megabyte), and the rest are counted.
+LIST_LIMIT = 10
+
+
+def _capped(names: list[str]) -> str:
+    """``a, b, c`` — or the first :data:`LIST_LIMIT` and ``… and N more``."""
+    if len(names) <= LIST_LIMIT:
+        return ", ".join(names)
+    return ", ".join(names[:LIST_LIMIT]) + f", … and {len(names) - LIST_LIMIT} more"
 
 
 def _join(labels: list[str]) -> str:

@@ -15,6 +15,7 @@ import pytest
 
 from circuits import Capacitor, Inductor, Mutual, Resistor, TranSpec, parse_string
 from circuits.graph import (
+    LIST_LIMIT,
     RELAXED_CUTSET,
     RELAXED_LOOP,
     check,
@@ -276,6 +277,18 @@ I2 c 0 DC 1m
                 "the voltage is undetermined")
     for analysis in ("ac", "noise", "op", TranSpec(1e-3, 1.0, uic=True)):
         assert errors(text, analysis) == [expected]
+
+
+def test_a_large_island_is_named_by_its_first_nodes_and_counted():
+    """An RC ladder of 2·LIST_LIMIT + 5 nodes reached only through its capacitors (its
+    resistors one island): one readable line, not a name per node."""
+    n = 2 * LIST_LIMIT + 5
+    text = "island\nI1 0 n0 dc 0\n" + "".join(f"R{k} n{k} n{k + 1} 1k\nC{k} n{k + 1} 0 1u\n"
+                                 for k in range(n - 1)) + ".op\n.end\n"
+    (w,) = warnings_(text, "op")
+    nodes, _, through = w.partition(" have no DC path")
+    assert nodes.count("'n") == LIST_LIMIT and f"… and {n - LIST_LIMIT} more" in nodes
+    assert through.count("(line ") == LIST_LIMIT and f"… and {n - LIST_LIMIT} more" in through
 
 
 def test_capacitor_only_node():

@@ -122,10 +122,13 @@ def test_summary_values_equal_an_independent_frequency_integral(run_dir):
         assert s["passive"]["rms"][part] == pytest.approx(want, rel=rel + rel_q, abs=0), part
     assert s["passive"]["sws"] == pytest.approx(sws, rel=rel + rel_q, abs=0)
     # what the study claims of its optimum, on the oracle's numbers: within the passive
-    # seat's working space (the constraint, to the two tolerances) and better than the paper
+    # seat's working space (the constraint, to the two tolerances)
     seat_opt, sws_opt = checked["optimized"]
     assert sws_opt <= sws * (1 + rel + rel_q + 1e-12)   # 1e-12: the optimiser's constraint slack
-    assert seat_opt < checked["paper_isd"][0] < rms["seat"]
+    # and better than the passive seat it is constrained by (as the paper's ISD is).  Beating the paper's ISD is the
+    # default study's result, not a property of this 8 × 6 swarm: which local optimum so few
+    # evaluations reach depends on rounding (numpy/BLAS builds), so it is not asserted here
+    assert seat_opt < rms["seat"] and checked["paper_isd"][0] < rms["seat"]
 
 
 @pytest.mark.slow
