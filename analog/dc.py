@@ -26,7 +26,7 @@ import numpy as np
 from circuits import Netlist, Probe
 from circuits.dotcards_dc import END_TOLERANCE, DcSpec, DcSweep
 
-from .mna import MnaSystem, assemble
+from .mna import MnaSystem, assemble, is_nonlinear
 from .op import solve_dc
 from .results import _all_unknowns, _probe, write_csv_atomic
 from .sweep import reltol_of, sweep_frequencies
@@ -74,6 +74,8 @@ class DcResult:
         The values of a resistor, ``TEMP`` or ``.param`` sweep (indices into their distinct
         values, in sweep order) ill-conditioned for the low-rank update of the nominal
         factorisation, and so solved by a fresh one (:mod:`analog.dc_update`).
+    notes : tuple of str
+        A nonlinear circuit's points that needed gmin or source stepping, and how.
     """
 
     sweep: np.ndarray
@@ -82,6 +84,7 @@ class DcResult:
     scale: str
     system: MnaSystem = field(repr=False)
     fresh: tuple[int, ...] = ()
+    notes: tuple[str, ...] = ()
 
     def __getitem__(self, probe: Probe | str) -> np.ndarray:
         """``v(a)``, ``v(a,b)`` or ``i(X)`` at every point (real float64 [V or A])."""
@@ -130,7 +133,7 @@ class DcResult:
 
 
 def dc(circuit: Netlist | MnaSystem, spec: DcSpec | None = None, *,
-       text: str | None = None) -> DcResult:
+       text: str | None = None, kinds=None) -> DcResult:
     """Run a ``.dc`` sweep (default: the netlist's first ``.dc`` card).
 
     Parameters
@@ -140,6 +143,10 @@ def dc(circuit: Netlist | MnaSystem, spec: DcSpec | None = None, *,
     text : str, optional
         The netlist text, for a ``.param`` sweep of a netlist parsed from a string (the
         sweep re-parses it at each value; a file is re-read from its path).
+    kinds : mapping, optional
+        Nonlinear element class → device group builder (default
+        :data:`analog.nonlinear.device.KINDS`); a nonlinear circuit is solved by Newton at
+        every point, continued from the previous one (:mod:`analog.nonlinear.dc`).
 
     Raises
     ------
@@ -154,14 +161,13 @@ def dc(circuit: Netlist | MnaSystem, spec: DcSpec | None = None, *,
         spec = next((a for a in netlist.analyses if isinstance(a, DcSpec)), None)
         if spec is None:
             raise ValueError("no .dc card in the netlist and no DcSpec given")
-    reltol = reltol_of(netlist)
     inner = spec.sweeps[0]
-    vin = sweep_values(inner, reltol)
-    two = len(spec.sweeps) > 1
-    vout = sweep_values(spec.sweeps[1], reltol) if two else np.zeros(1)
-    sweep = np.tile(vin, len(vout))
-    outer = np.repeat(vout, len(vin)) if two else None
-    columns = [sweep] + ([outer] if two else [])
+    sweep, outer, columns = sweep_grid(spec, netlist)
+    if kinds is not None or is_nonlinear(netlist):
+        from .nonlinear.dc import sweep_points
+        x, notes = sweep_points(system, spec, sweep, outer, columns,
+                                lambda values: _system_at(system, values, text), kinds)
+        return DcResult(sweep, outer, x, inner.scale, system, (), notes)
     sources = [k for k, s in enumerate(spec.sweeps) if s.kind in ("v", "i")]
     others = [k for k, s in enumerate(spec.sweeps) if s.kind not in ("v", "i")]
     x = np.empty((len(sweep), system.size))
@@ -189,6 +195,19 @@ def dc(circuit: Netlist | MnaSystem, spec: DcSpec | None = None, *,
                                for i, k in enumerate(sources)), np.zeros((len(at), 1)))
     return DcResult(sweep, outer, x, inner.scale, system,
                     tuple(update.fresh) if changes is not None else ())
+
+
+def sweep_grid(spec: DcSpec, netlist: Netlist) -> tuple[np.ndarray, np.ndarray | None,
+                                                       list[np.ndarray]]:
+    """The points of a ``.dc`` card in ngspice's order (the inner sweep fastest): the
+    inner values, the outer ones (None for one sweep) and both as the columns by sweep."""
+    reltol = reltol_of(netlist)
+    vin = sweep_values(spec.sweeps[0], reltol)
+    two = len(spec.sweeps) > 1
+    vout = sweep_values(spec.sweeps[1], reltol) if two else np.zeros(1)
+    sweep = np.tile(vin, len(vout))
+    outer = np.repeat(vout, len(vin)) if two else None
+    return sweep, outer, [sweep] + ([outer] if two else [])
 
 
 def _columns(system: MnaSystem, names: list[str]) -> np.ndarray:

@@ -117,3 +117,23 @@ MAX_PLANS = 16
 #: ladder, band 2: 0.2 ms a frequency against 3.5 ms; a 20×20 grid's band, ≈ 90, is
 #: left to SuperLU).
 BAND_MAX_WIDTH = 64
+
+# --------------------------------------------------------------- Newton–Raphson (analog.nonlinear)
+#: ngspice's conductance [S] holding an ``.ic`` or ``.nodeset`` node whose KCL row has a
+#: branch current (CKTload; :mod:`analog.initial`, :class:`analog.nonlinear.system.Hold`).
+IC_CONDUCTANCE = 1e10
+#: ngspice's iteration limits: ``itl1`` (a DC operating point), ``itl2`` (a ``.dc`` sweep
+#: point and each gmin or source step), ``itl4`` (a transient time point).
+ITL1, ITL2, ITL4 = 100, 50, 10
+#: ngspice's NIiter raises any iteration limit below this to it (niiter.c, since 2007): a
+#: transient point or a ``.dc`` point gets 100 iterations, whatever ``itl2``/``itl4`` say.
+ITL_FLOOR = 100
+#: ngspice's default ``gmin`` [S] (a conductance in parallel with every junction) and
+#: ``chgtol`` [C] (the charge floor of the transient's error test).
+GMIN, CHGTOL = 1e-12, 1e-14
+#: Dynamic gmin stepping (ngspice's cktop.c): the first diagonal conductance [S] is
+#: GMIN_START / GMIN_FACTOR, each success divides it by up to GMIN_FACTOR (``gminfactor``).
+GMIN_START, GMIN_FACTOR = 1e-2, 10.0
+#: Source stepping: the first raise of the source factor (ngspice's ``raise = 0.001``), the
+#: largest raise after a failure (0.01) and the smallest step before giving up (1e-7).
+SRC_RAISE, SRC_RAISE_AFTER_FAIL, SRC_RAISE_MIN = 1e-3, 1e-2, 1e-7

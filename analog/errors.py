@@ -19,6 +19,21 @@ class SingularCircuitError(AnalogError, ArithmeticError):
         self.elements = elements
 
 
+class ConvergenceError(AnalogError, ArithmeticError):
+    """Newton–Raphson found no solution of a nonlinear circuit (after every fallback).
+
+    The message is located (``path:line:col`` of the device most off) and names the
+    unknown most off, the iteration count and what was tried; ``unknown`` and
+    ``device`` hold those names.
+    """
+
+    def __init__(self, message: str, unknown: str = "", device: str = ""):
+        super().__init__(message)
+        self.reason = message
+        self.unknown = unknown
+        self.device = device
+
+
 class AnalysisError(AnalogError, ValueError):
     """An analysis was asked for something the circuit does not have."""
 
@@ -37,4 +52,4 @@ class RawfileError(NgspiceError):
 
 #: Exit codes of the commands for this package's exceptions (``circuits.cliutil.run_command``):
 #: an analysis the circuit cannot answer is bad input, a singular circuit a numerical failure.
-EXIT_CODES = {AnalogError: 3, AnalysisError: 2, SingularCircuitError: 3}
+EXIT_CODES = {AnalogError: 3, AnalysisError: 2, SingularCircuitError: 3, ConvergenceError: 3}

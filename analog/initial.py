@@ -16,10 +16,8 @@ from dataclasses import replace
 import numpy as np
 import scipy.sparse as sp
 
+from .defaults import IC_CONDUCTANCE
 from .mna import MnaSystem
-
-#: ngspice's conductance [S] holding an ``.ic`` node whose row has a branch current
-IC_CONDUCTANCE = 1e10
 
 
 def held_op(system: MnaSystem, rhs: np.ndarray) -> np.ndarray:

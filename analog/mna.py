@@ -90,6 +90,9 @@ class MnaSystem:
         noise analyses; see :func:`small_signal_system`.
     temp, tnom : float
         The circuit temperature and the nominal one [°C] it was stamped at.
+    operating_point : ndarray or None
+        For a nonlinear netlist's small-signal system, the DC solution [V, A] its ``G``
+        and ``C`` were linearised about (:func:`analog.nonlinear.system.linearised`).
     """
 
     G: np.ndarray | sp.csr_matrix
@@ -103,6 +106,7 @@ class MnaSystem:
     small_signal: bool = False
     temp: float = DEFAULT_CELSIUS
     tnom: float = DEFAULT_CELSIUS
+    operating_point: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def size(self) -> int:
@@ -244,6 +248,17 @@ def assemble(netlist: Netlist, sparse: bool | None = None, small_signal: bool = 
         B[r, c] += v
     return MnaSystem(build(st.g), build(st.c), B, tuple(nodes), branches, sources,
                      tuple(st.noise), netlist, small_signal, temp, tnom)
+
+
+#: Element classes (of ``circuits``) solved by :mod:`analog.nonlinear`: the keys of its
+#: ``device.KINDS`` (a test keeps them equal), named here so that deciding the path
+#: imports nothing of that package.
+NONLINEAR_CLASSES = frozenset({"Diode", "VSwitch", "CSwitch", "Behavioural"})
+
+
+def is_nonlinear(netlist: Netlist) -> bool:
+    """Whether the netlist has an element that only the nonlinear solvers can solve."""
+    return any(type(e).__name__ in NONLINEAR_CLASSES for e in netlist.elements)
 
 
 def small_signal_system(system: MnaSystem) -> MnaSystem:

@@ -7,7 +7,7 @@ from circuits import Netlist
 
 from .defaults import RCOND_SINGULAR, RELAX_DENSE_LIMIT, RELAX_TOL
 from .diagnostics import explain
-from .mna import MnaSystem, assemble
+from .mna import MnaSystem, assemble, is_nonlinear
 from .results import OpResult
 
 
@@ -25,8 +25,13 @@ def op(circuit: Netlist | MnaSystem, u: np.ndarray | None = None) -> OpResult:
     ------
     SingularCircuitError
         E.g. a node reached only through capacitors ("no DC path to ground").
+    ConvergenceError
+        A nonlinear circuit (:mod:`analog.nonlinear.op`) without a DC solution found.
     """
     system = circuit if isinstance(circuit, MnaSystem) else assemble(circuit)
+    if is_nonlinear(system.netlist):  # diodes, switches, B sources: Newton (ngspice's CKTop)
+        from .nonlinear.op import op as nonlinear_op
+        return nonlinear_op(system, u)
     uu = system.dc_vector() if u is None else np.asarray(u, dtype=float)
     return OpResult(solve_dc(system, system.B @ uu, "op"), system)
 

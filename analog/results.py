@@ -168,10 +168,16 @@ class AcResult:
 
 @dataclass(frozen=True, eq=False)
 class OpResult:
-    """DC operating point: ``x`` [V, A] for the sources' DC values."""
+    """DC operating point: ``x`` [V, A] for the sources' DC values.
+
+    ``notes`` are the fallbacks a nonlinear circuit's Newton needed (gmin or source
+    stepping), as ngspice reports them; ``iterations`` its Newton iterations (0: linear).
+    """
 
     x: np.ndarray
     system: MnaSystem = field(repr=False)
+    notes: tuple[str, ...] = ()
+    iterations: int = 0
 
     def __getitem__(self, probe: Probe | str) -> float:
         p = _probe(probe)

@@ -1,0 +1,276 @@
+"""A nonlinear circuit's equations at one ``x``: residual, Jacobians and the Newton solve.
+
+The linear part is :func:`analog.mna.assemble`'s ``G, C, B``; the nonlinear elements are
+the device groups of :func:`analog.nonlinear.device.groups_for`.  At ``x`` (SI units)::
+
+    F(x) = G x + f(x) − s·B u          (the DC residual [A or V])
+    J(x) = G + ∂f/∂x                   (its exact Jacobian [S or 1])
+    Cq(x) = C + ∂q/∂x                  (the charge Jacobian [F or H], transient and AC)
+
+The Newton matrix is solved as the linear path solves its matrices: dense LAPACK up to
+:data:`~analog.defaults.SPARSE_THRESHOLD` unknowns; above, LAPACK's banded LU after
+reverse Cuthill–McKee where the band is narrow (:mod:`analog.banded`: a diode ladder's
+band is a few entries wide, and its pattern, hence its plan, is computed once), else
+SuperLU (``splu``).  The pattern of ``G`` plus the groups' triplets is fixed while the
+groups return the same rows and columns, so each iteration only scatters values.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import scipy.sparse as sp
+
+from circuits import Netlist
+
+from ..defaults import IC_CONDUCTANCE
+from ..mna import MnaSystem, assemble, small_signal_system
+from .device import DeviceGroup, EvalContext, Index, Loaded, groups_for
+
+__all__ = ["Hold", "NonlinearSystem", "JacobianSolver", "build", "linearised"]
+
+
+@dataclass(frozen=True)
+class Hold:
+    """Node voltages held during a Newton solve (``.nodeset``, a transient's ``.ic``).
+
+    As ngspice's CKTload: the held node's KCL row loses its node-voltage entries and reads
+    ``v = value``, or ``g·v + (branch currents) = g·value`` with ``g`` =
+    :data:`~analog.initial.IC_CONDUCTANCE` when a branch current enters the row.
+
+    Attributes
+    ----------
+    rows : ndarray of int
+        Unknown indices of the held nodes.
+    values : ndarray
+        Their voltages [V].
+    """
+
+    rows: np.ndarray
+    values: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class NonlinearSystem:
+    """The linear MNA system and the device groups of a nonlinear netlist.
+
+    Attributes
+    ----------
+    mna : MnaSystem
+        The linear part (nonlinear elements stamp only what they own that is linear).
+    groups : tuple of DeviceGroup
+        One group per nonlinear element kind.
+    index : Index
+        Node and branch positions the groups were built with.
+    g_rows, g_cols, g_vals : ndarray
+        ``G`` as COO triplets (duplicates summed).
+    """
+
+    mna: MnaSystem
+    groups: tuple[DeviceGroup, ...]
+    index: Index
+    g_rows: np.ndarray = field(repr=False)
+    g_cols: np.ndarray = field(repr=False)
+    g_vals: np.ndarray = field(repr=False)
+
+    @property
+    def size(self) -> int:
+        return self.mna.size
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.mna.nodes)
+
+    def labels(self) -> list[str]:
+        """``v(node)`` and ``i(element)`` of each unknown, in order."""
+        return ([f"v({n})" for n in self.mna.nodes]
+                + [f"i({b.lower()})" for b in self.mna.branches])
+
+    def initial_states(self) -> list[Any]:
+        return [g.initial_state() for g in self.groups]
+
+    def loads(self, x: np.ndarray, ctx: EvalContext, states: Sequence[Any]) -> list[Loaded]:
+        # an exponential overflowing far from the solution is a failed iteration (the
+        # solve sees inf and reports it), not a warning
+        with np.errstate(over="ignore", invalid="ignore"):
+            return [g.load(x, ctx, s) for g, s in zip(self.groups, states)]
+
+    def residual(self, x: np.ndarray, ctx: EvalContext, states: Sequence[Any],
+                 rhs: np.ndarray, diag_gmin: float = 0.0, hold: Hold | None = None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``F(x)`` and the triplets of ``J(x)``.
+
+        Parameters
+        ----------
+        x : ndarray
+            The unknowns [V, A].
+        ctx : EvalContext
+        states : sequence
+            Each group's accepted state.
+        rhs : ndarray
+            ``s·B u`` [A or V], the source-stepping factor already applied.
+        diag_gmin : float
+            A conductance [S] from every node to ground (ngspice's ``diagGmin`` of gmin
+            stepping).
+        hold : Hold, optional
+            Node voltages held (see :class:`Hold`).
+        """
+        loaded = self.loads(x, ctx, states)
+        n = self.size
+        F = self.mna.G @ x - rhs
+        for ld in loaded:
+            if len(ld.f_rows):
+                F += np.bincount(ld.f_rows, ld.f_vals, minlength=n)
+        rows = [self.g_rows] + [ld.j_rows for ld in loaded]
+        cols = [self.g_cols] + [ld.j_cols for ld in loaded]
+        vals = [self.g_vals] + [ld.j_vals for ld in loaded]
+        if diag_gmin:
+            nodes = np.arange(self.n_nodes)
+            F[:self.n_nodes] += diag_gmin * x[:self.n_nodes]
+            rows.append(nodes), cols.append(nodes), vals.append(np.full(self.n_nodes, diag_gmin))
+        r, c, v = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+        if hold is not None and len(hold.rows):
+            r, c, v, F = _held(self.n_nodes, n, r, c, v, F, x, hold)
+        return F, r, c, v
+
+    def jacobian(self, x: np.ndarray, ctx: EvalContext, states: Sequence[Any]):
+        """``G + ∂f/∂x`` at ``x``, in ``G``'s format (dense or CSR)."""
+        loaded = self.loads(x, ctx, states)
+        return _add(self.mna.G, [(ld.j_rows, ld.j_cols, ld.j_vals) for ld in loaded])
+
+    def charge_jacobian(self, x: np.ndarray, ctx: EvalContext, states: Sequence[Any]):
+        """``C + ∂q/∂x`` at ``x``, in ``C``'s format (dense or CSR)."""
+        loaded = self.loads(x, ctx, states)
+        return _add(self.mna.C, [(ld.c_rows, ld.c_cols, ld.c_vals) for ld in loaded])
+
+    def charges(self, x: np.ndarray, ctx: EvalContext, states: Sequence[Any]) -> np.ndarray:
+        """``C x + q(x)`` [C or Wb] per row."""
+        out = self.mna.C @ x
+        for ld in self.loads(x, ctx, states):
+            if len(ld.q_rows):
+                out = out + np.bincount(ld.q_rows, ld.q_vals, minlength=self.size)
+        return out
+
+
+def _held(n_nodes, n, r, c, v, F, x, hold: Hold):
+    """The triplets and residual with the held rows replaced (see :class:`Hold`)."""
+    is_held = np.zeros(n, dtype=bool)
+    is_held[hold.rows] = True
+    in_row = is_held[r]
+    branch_entry = in_row & (c >= n_nodes) & (v != 0.0)
+    has_branch = np.zeros(n, dtype=bool)
+    has_branch[r[branch_entry]] = True
+    g = np.where(has_branch[hold.rows], IC_CONDUCTANCE, 1.0)
+    keep = ~in_row | (c >= n_nodes)
+    r, c, v = r[keep], c[keep], v[keep]
+    F = F.copy()
+    kept_branch = is_held[r]
+    F[hold.rows] = g * (x[hold.rows] - hold.values)
+    F += np.bincount(r[kept_branch], v[kept_branch] * x[c[kept_branch]], minlength=n)
+    return (np.concatenate([r, hold.rows]), np.concatenate([c, hold.rows]),
+            np.concatenate([v, g]), F)
+
+
+def _add(base, triplets):
+    parts = [t for t in triplets if len(t[0])]
+    if not parts:
+        return base
+    r, c, v = (np.concatenate([t[k] for t in parts]) for k in range(3))
+    extra = sp.coo_matrix((v, (r, c)), shape=base.shape)
+    if sp.issparse(base):
+        return (base + extra).tocsr()
+    return base + extra.toarray()
+
+
+class JacobianSolver:
+    """Solves ``J Δ = b`` from COO triplets, keeping the pattern's plan between calls.
+
+    Dense up to the linear path's sparse threshold; banded LU after RCM on a narrow
+    pattern; SuperLU otherwise.  The plan is rebuilt only when the triplets' rows and
+    columns change.
+    """
+
+    def __init__(self, n: int, sparse: bool):
+        self.n, self.sparse = n, sparse
+        self._key: tuple[np.ndarray, np.ndarray] | None = None
+        self._band = None
+        self._flat: np.ndarray | None = None
+
+    def _plan(self, r: np.ndarray, c: np.ndarray) -> None:
+        self._key = (r.copy(), c.copy())
+        self._band, self._flat = None, None
+        n = self.n
+        if not self.sparse:
+            self._flat = r * n + c
+            return
+        from ..banded import plan
+
+        pattern = sp.coo_matrix((np.ones(len(r)), (r, c)), shape=(n, n)).tocsr()
+        pattern = pattern + sp.identity(n, format="csr")
+        band = plan(pattern)
+        if band is not None:
+            self._band = band
+            self._flat = (band.kl + band.ku + band.inv[r] - band.inv[c]) * n + band.inv[c]
+
+    def solve(self, r: np.ndarray, c: np.ndarray, v: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+        """The solution, or ``None`` where ``J`` is singular (to working precision)."""
+        n = self.n
+        key = self._key
+        if key is None or len(key[0]) != len(r) or not (np.array_equal(key[0], r)
+                                                       and np.array_equal(key[1], c)):
+            self._plan(r, c)
+        if not self.sparse:
+            J = np.bincount(self._flat, v, minlength=n * n).reshape(n, n)
+            try:
+                out = np.linalg.solve(J, b)
+            except np.linalg.LinAlgError:
+                return None
+            return out if np.all(np.isfinite(out)) else None
+        if self._band is not None:
+            from scipy.linalg.lapack import dgbsv
+
+            p = self._band
+            ab = np.bincount(self._flat, v, minlength=p.ldab * n).reshape(p.ldab, n)
+            _, _, x, info = dgbsv(p.kl, p.ku, ab, b[p.perm], overwrite_ab=1, overwrite_b=1)
+            return x[p.inv] if info == 0 and np.all(np.isfinite(x)) else None
+        import scipy.sparse.linalg as spla
+
+        J = sp.csc_matrix((v, (r, c)), shape=(n, n))
+        try:
+            out = spla.splu(J).solve(b)
+        except RuntimeError:
+            return None
+        return out if np.all(np.isfinite(out)) else None
+
+
+def build(circuit: Netlist | MnaSystem, kinds: Mapping[str, str] | None = None) -> NonlinearSystem:
+    """The nonlinear system of a netlist (or of its assembled linear part).
+
+    Parameters
+    ----------
+    circuit : Netlist or MnaSystem
+    kinds : mapping, optional
+        Element class name → ``"module:builder"`` (default
+        :data:`analog.nonlinear.device.KINDS`).
+    """
+    mna = circuit if isinstance(circuit, MnaSystem) else assemble(circuit)
+    index = Index(node=mna.node_row, branch=mna.branch_row, size=mna.size)
+    groups = tuple(groups_for(mna.netlist.elements, index, kinds))
+    G = sp.coo_matrix(mna.G)
+    G.sum_duplicates()
+    return NonlinearSystem(mna, groups, index, G.row.astype(np.intp), G.col.astype(np.intp),
+                           G.data.astype(float))
+
+
+def linearised(nsys: NonlinearSystem, x: np.ndarray, ctx: EvalContext,
+               states: Sequence[Any]) -> MnaSystem:
+    """The small-signal system about ``x``: ``G + ∂f/∂x``, ``C + ∂q/∂x`` (and a resistor's
+    ``ac=`` value), for the linear AC, ``.tf`` analyses; ``operating_point`` records ``x``."""
+    base = small_signal_system(nsys.mna)
+    loaded = nsys.loads(x, ctx, states)
+    G = _add(base.G, [(ld.j_rows, ld.j_cols, ld.j_vals) for ld in loaded])
+    C = _add(base.C, [(ld.c_rows, ld.c_cols, ld.c_vals) for ld in loaded])
+    return dataclasses.replace(base, G=G, C=C, small_signal=True,
+                               operating_point=np.array(x, dtype=float))
