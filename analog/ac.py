@@ -18,7 +18,7 @@ from .defaults import (
     SPARSE_SOLVE_ABOVE,
 )
 from .diagnostics import explain
-from .mna import MnaSystem, assemble, small_signal_system
+from .mna import MnaSystem, assemble, is_nonlinear, small_signal_system
 from .results import AcResult
 from .sweep import reltol_of, sweep_frequencies
 
@@ -58,7 +58,12 @@ def ac(circuit: Netlist | MnaSystem, freqs: np.ndarray | AcSpec | None = None,
     SingularCircuitError
         When ``G + jωC`` is singular at some frequency, with the reason.
     """
-    system = small_signal_system(circuit if isinstance(circuit, MnaSystem) else assemble(circuit))
+    system = circuit if isinstance(circuit, MnaSystem) else assemble(circuit)
+    if system.operating_point is None and is_nonlinear(system.netlist):
+        # about the DC operating point: G + ∂f/∂x, C + ∂q/∂x (analog.nonlinear.system)
+        from .nonlinear.op import small_signal
+        system = small_signal(system)[0]
+    system = small_signal_system(system)
     if freqs is None:
         specs = [a for a in system.netlist.analyses if isinstance(a, AcSpec)]
         if not specs:

@@ -225,6 +225,8 @@ def _run(spec, system, args, stem: str):
     if spec.kind == "op":
         from .op import op
         res = op(system)
+        for note in res.notes:  # gmin/source stepping of a nonlinear circuit, as ngspice says
+            print(note, file=sys.stderr)
         names = [f"v({n})" for n in system.nodes] + [f"i({b.lower()})" for b in system.branches]
         values = list(res.x)
         if out:

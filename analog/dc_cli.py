@@ -3,6 +3,7 @@ the rawfile plot (kept apart from :mod:`analog.cli`, which dispatches here)."""
 from __future__ import annotations
 
 import os
+import sys
 
 
 def run_dc_tf(spec, system, out: str | None, stem: str, probes, after=None) -> None:
@@ -21,6 +22,8 @@ def run_dc_tf(spec, system, out: str | None, stem: str, probes, after=None) -> N
         return
     from .dc import dc
     res = dc(system, spec)
+    for note in res.notes:  # a nonlinear sweep's points that needed gmin/source stepping
+        print(note, file=sys.stderr)
     if after is not None:
         after(res)
     if out:

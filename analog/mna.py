@@ -261,6 +261,19 @@ def is_nonlinear(netlist: Netlist) -> bool:
     return any(type(e).__name__ in NONLINEAR_CLASSES for e in netlist.elements)
 
 
+def require_linear(netlist: Netlist, analysis: str, why: str) -> None:
+    """Refuse an analysis the nonlinear path does not provide yet, located at the first
+    nonlinear element: ``path:line:col: .<analysis> of a nonlinear circuit …``."""
+    first = next((e for e in netlist.elements if type(e).__name__ in NONLINEAR_CLASSES), None)
+    if first is None:
+        return
+    from .errors import AnalysisError
+    names = [e.name for e in netlist.elements if type(e).__name__ in NONLINEAR_CLASSES]
+    more = f" (and {len(names) - 1} more)" if len(names) > 1 else ""
+    raise AnalysisError(f"{first.loc.path}:{first.loc.line}:{first.loc.col}: .{analysis} of a "
+                        f"nonlinear circuit ({first.name}{more}) is not supported yet: {why}")
+
+
 def small_signal_system(system: MnaSystem) -> MnaSystem:
     """The system the AC and noise analyses solve: ``system`` itself unless a resistor
     has an ``ac=`` value, then the netlist re-assembled with it."""

@@ -19,7 +19,7 @@ import numpy as np
 from circuits import Netlist, NoiseSpec, Probe
 
 from .ac import solve_ac
-from .mna import MnaSystem, assemble, small_signal_system
+from .mna import MnaSystem, assemble, require_linear, small_signal_system
 from .results import write_csv_atomic
 from .sweep import reltol_of, sweep_frequencies
 
@@ -70,7 +70,10 @@ class NoiseResult:
 
 def noise(circuit: Netlist | MnaSystem, spec: NoiseSpec | None = None) -> NoiseResult:
     """Noise analysis for a ``.noise`` spec (default: the netlist's first ``.noise`` card)."""
-    system = small_signal_system(circuit if isinstance(circuit, MnaSystem) else assemble(circuit))
+    system = circuit if isinstance(circuit, MnaSystem) else assemble(circuit)
+    require_linear(system.netlist, "noise", "the devices' own noise (a diode's shot and "
+                   "flicker noise) is not modelled; .ac runs about the operating point")
+    system = small_signal_system(system)
     if spec is None:
         specs = [a for a in system.netlist.analyses if isinstance(a, NoiseSpec)]
         if not specs:

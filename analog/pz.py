@@ -33,7 +33,7 @@ from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
 from circuits import CurrentSource, Netlist, PzSpec, VoltageSource
 
 from .errors import SingularCircuitError
-from .mna import MnaSystem, assemble
+from .mna import MnaSystem, assemble, require_linear
 from .results import write_csv_atomic
 from .statespace import FINITE_TOL, balance_pencil, structurally_singular
 
@@ -255,6 +255,8 @@ def pz(circuit: Netlist, spec: PzSpec | None = None) -> PzResult:
     SingularCircuitError
         When the circuit is singular, or the output does not depend on the input.
     """
+    require_linear(circuit, "pz", "poles and zeros are computed on the linear circuit only; "
+                   ".ac runs about the operating point")
     if spec is None:
         specs = [a for a in circuit.analyses if isinstance(a, PzSpec)]
         if not specs:

@@ -33,7 +33,7 @@ from circuits.tline import TransmissionLine
 
 from .defaults import COMPLEX_STEP
 from .errors import SingularCircuitError
-from .mna import MnaStamper, MnaSystem, assemble, small_signal_system
+from .mna import MnaStamper, MnaSystem, assemble, require_linear, small_signal_system
 from .results import write_csv_atomic
 from .sweep import reltol_of, sweep_frequencies
 
@@ -131,6 +131,8 @@ def _bilinear(lam: np.ndarray, d: tuple, x: np.ndarray, w: float = 0.0) -> compl
 
 def sens(circuit: Netlist, spec: SensSpec | None = None) -> SensResult:
     """Exact sensitivities of a ``.sens`` card (default: the netlist's first)."""
+    require_linear(circuit, "sens", "the derivatives of device models by their parameters "
+                   "are not implemented")
     if spec is None:
         specs = [a for a in circuit.analyses if isinstance(a, SensSpec)]
         if not specs:

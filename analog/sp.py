@@ -24,7 +24,7 @@ from circuits import Netlist, SpSpec, VoltageSource
 
 from .ac import solve_ac
 from .errors import SingularCircuitError
-from .mna import MnaSystem, assemble
+from .mna import MnaSystem, assemble, require_linear
 from .results import write_csv_atomic
 from .sweep import reltol_of, sweep_frequencies
 
@@ -76,6 +76,8 @@ class SpResult:
 
 def sp(circuit: Netlist, spec: SpSpec | None = None) -> SpResult:
     """S-, Y- and Z-parameters of the netlist's ports (default: its first ``.sp`` card)."""
+    require_linear(circuit, "sp", "S-parameters are computed on the linear circuit only; "
+                   ".ac runs about the operating point")
     if spec is None:
         specs = [a for a in circuit.analyses if isinstance(a, SpSpec)]
         if not specs:

@@ -25,7 +25,7 @@ import numpy as np
 from circuits import Netlist
 from circuits.dotcards_dc import TfSpec
 
-from .mna import MnaSystem, assemble
+from .mna import MnaSystem, assemble, is_nonlinear
 from .op import solve_dc
 from .results import write_csv_atomic
 
@@ -81,6 +81,10 @@ def tf(circuit: Netlist | MnaSystem, spec: TfSpec | None = None) -> TfResult:
         The DC circuit has no solution for a unit input or output current.
     """
     system = circuit if isinstance(circuit, MnaSystem) else assemble(circuit)
+    if system.operating_point is None and is_nonlinear(system.netlist):
+        # the small-signal transfer about the operating point (ngspice's .tf)
+        from .nonlinear.op import small_signal
+        system = small_signal(system)[0]
     if spec is None:
         spec = next((a for a in system.netlist.analyses if isinstance(a, TfSpec)), None)
         if spec is None:

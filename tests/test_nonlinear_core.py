@@ -139,3 +139,29 @@ def test_a_linear_deck_does_not_import_the_nonlinear_package(tmp_path):
                          text=True, check=True)
     assert out.stdout.strip().splitlines()[-1] == "False"
     assert analog.op  # the package itself is importable without it
+
+
+def test_nodeset_seeds_newton_and_is_then_released():
+    # a .nodeset on a node fed by a source (its row has a branch current: held by 1e10 S)
+    # and on the junction's node: the answer is the closed form, as without the card
+    text = DECK.format(vin=5.0, r=1e3) + ".nodeset v(a)=0.3 v(in)=2\n"
+    res = op(with_elements(text, Junction("D1", ("a", "0"))), kinds=KINDS)
+    assert res["v(a)"] == pytest.approx(5.0 - 1e3 * _lambert(5.0, 1e3), rel=1e-10)
+    assert res["v(in)"] == pytest.approx(5.0, rel=1e-12)
+
+
+def test_ac_and_tf_about_the_operating_point_are_the_small_signal_closed_form():
+    from analog.ac import ac
+    from analog.nonlinear.op import small_signal
+    from analog.tf import tf
+    text = DECK.format(vin=2.0, r=1e3).replace("{vin}", "2") + ".ac lin 3 1 1k\n.tf v(a) V1\n"
+    text = text.replace("V1 in 0 2.0", "V1 in 0 2.0 ac 1")
+    net = with_elements(text, Junction("D1", ("a", "0")))
+    lin, notes = small_signal(analog.assemble(net), KINDS)
+    g = (_lambert(2.0, 1e3) + 1e-14) / VT  # the junction's conductance at its bias [S]
+    gain = 1.0 / (1.0 + 1e3 * g)
+    np.testing.assert_allclose(np.abs(ac(lin)["v(a)"]), gain, rtol=1e-9)
+    res = tf(lin)
+    assert res.transfer == pytest.approx(gain, rel=1e-9)
+    assert res.values()[1] == pytest.approx(1e3 + 1.0 / g, rel=1e-9)
+    assert notes == ()
