@@ -2,7 +2,8 @@
 
 Deck: ``V1`` drives a ladder of 1 000 series resistors (10 Ω) with a diode (``.model dmod
 D is=1e-14``) from every rung to ground: 1 000 node voltages, one branch current, 1 000
-junctions; ``.dc V1 0 5 0.05`` (101 points) at ``reltol=1e-6 abstol=1e-15 vntol=1e-9``.
+junctions; ``.dc V1 0 5 0.05`` (101 points) at ``reltol=1e-6 abstol=1e-15 vntol=1e-9``,
+``.print dc`` of three nodes (ngspice's table, our summary).
 
 Timed, medians of ``REPEAT`` (after a warm-up): ``ngspice -b deck`` and ``python -m
 analog deck`` as fresh processes, and in this process the sweep alone
@@ -33,7 +34,8 @@ def deck(points: int) -> str:
     step = 5.0 / (points - 1)
     return "\n".join(lines + [".model dmod d is=1e-14",
                               ".options reltol=1e-6 abstol=1e-15 vntol=1e-9",
-                              f".dc V1 0 5 {step!r}", ".end", ""])
+                              f".dc V1 0 5 {step!r}", ".print dc v(n1) v(n500) v(n1000)",
+                              ".end", ""])
 
 
 def wall(cmd: list[str], cwd: str) -> float:
