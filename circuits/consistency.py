@@ -32,7 +32,7 @@ def cross_check(elements: list[el.Element], sink: DiagnosticSink,
         if type(e) in _SELF_CONTAINED:  # names no other element: nothing to check
             out.append(e)
             continue
-        if isinstance(e, (el.CCCS, el.CCVS)):
+        if isinstance(e, (el.CCCS, el.CCVS)) or e.letter == "w":  # W: circuits.devices
             ctrl = by_key.get(e.control.lower())
             if not isinstance(ctrl, el.VoltageSource):
                 what = "does not exist" if ctrl is None else f"is a {type(ctrl).__name__}"

@@ -132,6 +132,9 @@ class Netlist:
             for n in e.nodes:
                 if n != GROUND:
                     seen.setdefault(n, None)
+        for e in self.elements:  # a diode's internal node: after all, as ngspice makes it
+            for n in getattr(e, "internal_nodes", ()):
+                seen.setdefault(n, None)
         return tuple(seen)
 
     def param(self, name: str) -> float:

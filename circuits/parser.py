@@ -14,6 +14,7 @@ from . import elements as el
 from . import multiplier
 from .cards import CardError, Scope, build_element, expr_loc, node_mapper, node_name, same
 from .consistency import check_fours, check_outputs, cross_check
+from .devices import DEVICE_LETTERS, build_device
 from .directives import PrintSpec
 from .dotcards import build_directive, print_output_tokens
 from .dotcards_dc import build_dc_card, resolve_sweeps
@@ -23,6 +24,7 @@ from .funcs import func_defs
 from .initial import check_initial, node_values
 from .lexer import Card, Source, Token, card_text, gc_paused, lex_file, lex_text, strip_comment
 from .libsections import expand_libs
+from .models import read_models
 from .netlist import Instance, Netlist, Param, SubcktDef
 from .params import ParamDef, ParamTable, param_defs
 
@@ -32,11 +34,10 @@ SUPPORTED_CARDS = (".param", ".subckt", ".ends", ".include", ".ac", ".tran", ".n
                    ".save/.probe (accepted; outputs come from .print)",
                    ".meas/.measure", ".four", ".control/.endc (skipped)")
 UNSUPPORTED_LETTERS = {
-    "d": "diode", "q": "bipolar transistor", "m": "MOSFET", "j": "JFET", "z": "MESFET",
-    "b": "behavioural source", "a": "XSPICE code model", "s": "voltage switch",
-    "w": "current switch", "o": "lossy line", "u": "RC line",
+    "b": "behavioural source", "a": "XSPICE code model", "o": "lossy line", "u": "RC line",
     "y": "transmission line", "p": "coupled line", "n": "OSDI device",
 }
+BUILT = DEVICE_LETTERS + "t"  # letters built outside el.KINDS (T: circuits.tline)
 _DC_CARDS = (".dc", ".tf", ".temp")  # circuits.dotcards_dc
 MAX_DEPTH = 50  # subcircuit nesting levels
 MAX_INSTANCES = 100_000  # guards against exponentially expanding hierarchies
@@ -194,6 +195,7 @@ class _Builder:
         self.scopes: dict[int, tuple[ParamTable, Scope]] = {}  # id(table) -> its Scope
         self.dirs: dict[str, str] = {}  # a card's file -> the directory of its PWL files
         self.mappers: dict[int, tuple] = {}  # id(node map) -> (it, its map of node tokens)
+        self.models: list[dict] = []  # circuits.models of each open scope, innermost last
 
     def card(self, card: Card, path: str, nodes: Callable[[str], str],
              rename: Callable[[str], str], table: ParamTable, stack: tuple[str, ...]) -> None:
@@ -214,7 +216,7 @@ class _Builder:
         if letter == "x":
             self._instance(toks, path, nodes, table, stack)
             return
-        if letter in UNSUPPORTED_LETTERS or (letter not in el.KINDS and letter != "t"):
+        if letter in UNSUPPORTED_LETTERS or (letter not in el.KINDS and letter not in BUILT):
             kind = UNSUPPORTED_LETTERS.get(letter, "unknown element")
             self.sink.error(card.loc, f"unsupported element '{toks[0].text}' ({kind}); this "
                             "linear simulator supports R L C V I E F G H K T and X")
@@ -229,10 +231,12 @@ class _Builder:
         if base is None:  # PWL file= names are relative to the card's own file
             base = self.dirs[loc.path] = (os.path.dirname(loc.path) if loc.path != "<string>"
                                           else self.base_dir)
-        e = build_element(toks, name, map_nodes, scope, loc, path, rename, base, self.mult)
+        e = (build_device(toks, name, map_nodes, scope, loc, path, rename, self.models, self.mult)
+             if letter in DEVICE_LETTERS else  # D S W, and Q J M Z refused: circuits.devices
+             build_element(toks, name, map_nodes, scope, loc, path, rename, base, self.mult))
         if e is not None:
             self.elements.append(e)
-            if letter in "fhk":
+            if letter in "fhkw":
                 self.tokens.setdefault(e.key, toks)
 
     def _dot(self, card: Card, path: str, scope: Scope,
@@ -250,11 +254,11 @@ class _Builder:
                 if isinstance(spec, PrintSpec):
                     self.output_locs[id(spec)] = [
                         t.loc for t in print_output_tokens(list(card.tokens), scope)]
-        elif head in (".param", ".func", ".csparam"):
+        elif head in (".param", ".func", ".csparam", ".model"):
             if path and head == ".csparam":
                 self.sink.error(card.loc, f"{head} inside a .subckt is not supported: move it "
                                 "to the top level of the file")
-            return  # handled with the scope's parameter table (_build)
+            return  # handled with the scope's parameter table (_build; .model: read_models)
         elif head in (".ic", ".nodeset"):
             try:  # in a .subckt: per instance, its local names mapped (ngspice 39, live)
                 self.initial[head].update({nodes(n): (v, loc) for n, v, loc in
@@ -284,9 +288,6 @@ class _Builder:
                 self.directives.append((".meas" if head.startswith(".meas") else ".four", spec))
         elif head == ".endc":
             self.sink.error(card.loc, ".endc without .control")
-        elif head == ".model":
-            self.sink.error(card.loc, ".model (device models) is not supported: this is a "
-                            "linear circuit simulator")
         else:
             self.sink.error(card.loc, f"unsupported card '{card.tokens[0].text}' "
                             f"(supported: {', '.join(SUPPORTED_CARDS)})")
@@ -413,11 +414,13 @@ class _Builder:
                               f"replaced by the instance's multiplier m={outer:g}, as "
                               "ngspice 39 does; put m= on the top-level X card")
         self.mult = multiplier.inherit(outer, inst_m, sub_name, self.m_enabled)
+        self.models.append(read_models(sub.body, Scope(table.lookup, self.sink, table.funcs)))
         try:
             for card in sub.body:
                 self.card(card, inst_path, sub_nodes, sub_rename, table, stack + (sub_name,))
         finally:
             self.mult = outer
+            self.models.pop()
 
 
 def _build(source: Source, path: str, sink: DiagnosticSink,
@@ -459,6 +462,7 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     for card in top:
         if card.head == ".global":
             b.globals.update(t.lower for t in card.tokens[1:] if t.kind == "word")
+    b.models.append(read_models(top, Scope(table.lookup, sink, table.funcs)))
     for card in top:
         b.card(card, "", same, same, table, ())
     elements = cross_check(b.elements, sink, b.tokens)

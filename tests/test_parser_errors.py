@@ -31,15 +31,15 @@ def errors_of(text: str, **kw):
 # (netlist body after the title line, message regex, more errors allowed?)
 CASES = [
     # unsupported things, named with the line
-    ("«Q1 c b e mod", r"unsupported element 'Q1' \(bipolar transistor\).*R L C V I E F G H K"),
-    ("«D1 a 0 dmod", r"'D1' \(diode\)"),
-    ("«M1 d g s b nmos", r"'M1' \(MOSFET\)"),
+    ("«Q1 c b e mod", r"'Q1' is a bipolar transistor \(BJT\): not supported; BJTs, MOSFETs"),
+    ("D1 a 0 «dmod", r"D1: no \.model 'dmod' \(a D model, junction diode\) is defined"),
+    ("«M1 d g s b nmos", r"'M1' is a MOSFET: not supported; .*out of scope"),
     ("«B1 a 0 V={1}", r"'B1' \(behavioural source\)"),
     ("«A1 a b mod", r"'A1' \(XSPICE code model\)"),
-    ("«S1 a b c d sw", r"'S1' \(voltage switch\)"),
+    ("S1 a b c d «sw", r"S1: no \.model 'sw' \(a SW model"),
     ("«Y1 a 0 b 0 z0=50", r"'Y1' \(transmission line\)"),
     ("«.foo bar", r"unsupported card '\.foo' \(supported: \.param, .*\.ac"),
-    ("«.model dmod D", r"\.model .*not supported"),
+    (".model dmod «npn", r"\.model dmod npn: the bipolar transistor \(BJT\) is not supported"),
     (".ic v(«a)=1", r"\.ic v\(a\): no node .a. in the circuit"),
     ("«.endc", r"\.endc without \.control"),
     ("«{1} a b", r"expected an element name or a dot card .* got '\{1\}'"),
