@@ -69,6 +69,9 @@ class EvalContext:
     init_junctions : bool
         True on the first iteration of an operating point: junctions start at
         their ``off``/critical voltage (ngspice's MODEINITJCT).
+    reltol, abstol : float
+        ngspice's ``reltol`` and ``abstol`` [A]: the device convergence test's
+        tolerances (and the diode's breakdown-knee match, diotemp.c).
     """
 
     mode: Literal["dc", "tran"] = "dc"
@@ -78,6 +81,8 @@ class EvalContext:
     temp: float = 27.0
     tnom: float = 27.0
     init_junctions: bool = False
+    reltol: float = 1e-3
+    abstol: float = 1e-12
 
 
 @dataclass(frozen=True)
