@@ -226,6 +226,10 @@ def _build_element(tokens: list[Token], name: str,
     tokens = _ungroup_nodes(tokens, _NODE_COUNT.get(letter, 0))
     common = dict(name=name, loc=loc, scope=path)
     try:
+        if letter == "b":
+            from . import behavioural
+            return behavioural.build_b(tokens, name, nodes_of, scope, loc, path, rename,
+                                       expr_loc)
         if letter == "t":
             from . import tline
             return tline.build(tokens, name, nodes_of, scope, loc, path)

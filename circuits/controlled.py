@@ -16,11 +16,13 @@ does (at DC and in transient it is there, in AC and noise it is not).
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, ClassVar
 
 from . import elements as el
-from .errors import SourceLoc
+from .controls import Control
+from .controls import node_token as _node_token
+from .errors import CircuitError, SourceLoc
 from .expr import (
     FUNCTIONS,
     BinOp,
@@ -32,6 +34,7 @@ from .expr import (
     Num,
     evaluate,
     parse_expr,
+    render_expr,
     walk,
 )
 from .lexer import Token
@@ -40,24 +43,6 @@ NONLINEAR = "nonlinear behavioural sources are a separate issue"
 #: keywords that introduce the expression: E and G both take VALUE; ngspice 39 also
 #: takes ``vol`` on E and ``cur`` on G (its B-source spellings)
 KEYWORDS = {"e": ("value", "vol"), "g": ("value", "cur")}
-
-
-@dataclass(frozen=True)
-class Control:
-    """One term ``gain · control`` of a linear controlled source.
-
-    ``quantity`` is ``"v"`` (``args`` one or two nodes, the second ground by default)
-    or ``"i"`` (``args`` the element whose branch current is read) [V or A].
-    """
-
-    quantity: str
-    args: tuple[str, ...]
-    gain: float
-    loc: SourceLoc = field(default=SourceLoc(), compare=False, repr=False)
-
-    @property
-    def text(self) -> str:
-        return f"{self.quantity}({','.join(self.args)})"
 
 
 @dataclass(frozen=True)
@@ -259,19 +244,47 @@ def is_linear_form(tokens: list[Token]) -> bool:
     if len(tokens) <= 3:
         return False
     word = tokens[3].lower
-    return word in ("poly", *REFUSED) or word in KEYWORDS.get(tokens[0].lower[0], ())
+    return word in ("poly", "table", *REFUSED) or word in KEYWORDS.get(tokens[0].lower[0], ())
 
 
 #: E/G forms ngspice 39 takes (or refuses) that are not linear sources here
 REFUSED = {
-    "table": f"TABLE is a piecewise-linear lookup, nonlinear in its control; {NONLINEAR}",
     "laplace": ("LAPLACE is not taken by ngspice 39 (a fatal error there); write the "
                 "transfer function as an R, L, C network"),
 }
 
 
+class _Nonlinear(CircuitError):
+    """Internal: the card is not linear; build a behavioural source from ``tree``."""
+
+    def __init__(self, tree: Node, text: str, near: Token):
+        self.tree, self.text, self.near = tree, text, near
+
+
 def build(tokens: list[Token], name: str, nodes_of, scope, loc: SourceLoc, path: str,
-          rename: Callable[[str], str], expr_loc) -> LinearControlled:
+          rename: Callable[[str], str], expr_loc):
+    """Build the element of an E/F/G/H card in VALUE, POLY or TABLE form: a
+    :class:`LinearControlled` if it is linear in its controls, else a
+    :class:`circuits.behavioural.Behavioural`.
+"""
+    try:
+        return _build(tokens, name, nodes_of, scope, loc, path, rename, expr_loc)
+    except _Nonlinear as nl:
+        from . import behavioural
+        letter = tokens[0].lower[0]
+        try:
+            return behavioural.make("v" if letter in "eh" else "i", nl.text, nl.tree,
+                                    name=name, out_nodes=nodes_of(tokens[1:3]),
+                                    lookup=scope.lookup, nodes_of=nodes_of, rename=rename,
+                                    near=nl.near, expr_loc=expr_loc, loc=loc, path=path,
+                                    card=letter)
+        except ExprError as exc:
+            scope.fail(expr_loc(nl.near, exc.offset), f"{tokens[0].text} {tokens[3].text}: "
+                       f"{exc}")
+
+
+def _build(tokens: list[Token], name: str, nodes_of, scope, loc: SourceLoc, path: str,
+           rename: Callable[[str], str], expr_loc) -> LinearControlled:
     """Build the element of an E/F/G/H card in VALUE or POLY form.
 
     ``scope`` is the card builder's :class:`circuits.cards.Scope` (its ``fail`` records
@@ -285,6 +298,8 @@ def build(tokens: list[Token], name: str, nodes_of, scope, loc: SourceLoc, path:
                   form=" ".join(t.text for t in tokens[3:]))
     if kw.lower in REFUSED:
         scope.fail(kw.loc, f"{tokens[0].text}: {REFUSED[kw.lower]}")
+    if kw.lower == "table":
+        _table(tokens, scope)
     if kw.lower == "poly":
         offset, terms = _poly(tokens, nodes_of, scope, rename)
     else:
@@ -300,6 +315,8 @@ def build(tokens: list[Token], name: str, nodes_of, scope, loc: SourceLoc, path:
                        "expression")
         try:
             offset, raw = decompose(etok.text, scope.lookup)
+        except LinearityError:
+            raise _Nonlinear(parse_expr(etok.text), etok.text, etok) from None
         except ExprError as exc:
             scope.fail(expr_loc(etok, exc.offset), f"{tokens[0].text} {kw.text}: {exc}")
         terms = []
@@ -313,10 +330,6 @@ def build(tokens: list[Token], name: str, nodes_of, scope, loc: SourceLoc, path:
     cls = LinearVoltage if letter in "eh" else LinearCurrent
     ctrl_nodes = tuple(n for c in terms if c.quantity == "v" for n in c.args)
     return cls(nodes=out_nodes + ctrl_nodes, dc=offset, terms=tuple(terms), **common)
-
-
-def _node_token(near: Token, name: str) -> Token:
-    return Token(name, "word", near.loc)
 
 
 def _poly(tokens: list[Token], nodes_of, scope, rename) -> tuple[float, list[Control]]:
@@ -344,11 +357,16 @@ def _poly(tokens: list[Token], nodes_of, scope, rename) -> tuple[float, list[Con
         scope.fail(ctrl_toks[-1].loc, f"POLY({n}) needs its coefficients p0 p1 ... after "
                    f"the {what}")
     coefs = [scope.value(t, f"POLY coefficient p{k}")[0] for k, t in enumerate(coef_toks)]
-    for k in range(n + 1, len(coefs)):
-        if coefs[k] != 0:
-            scope.fail(coef_toks[k].loc, f"POLY coefficient p{k} = {coefs[k]:g} is of order "
-                       f">= 2 (products of the controls): only p0 (offset) and p1..p{n} "
-                       f"(gains) may be nonzero; {NONLINEAR}")
+    if any(coefs[n + 1:]):  # products of the controls: a behavioural source
+        from .behavioural import poly_tree
+        if per == 2:
+            xs = [Call("v", (Name(ctrl_toks[2 * j].lower, 0), Name(ctrl_toks[2 * j + 1].lower, 0)),
+                       0) for j in range(n)]
+        else:
+            xs = [Call("i", (Name(scope.name(t, "a controlling voltage source"), 0),), 0)
+                  for t in ctrl_toks]
+        tree = poly_tree(coefs, xs)
+        raise _Nonlinear(tree, render_expr(tree, "ngspice"), kw)
     terms = []
     for j in range(n):
         gain = coefs[j + 1] if j + 1 < len(coefs) else 0.0
@@ -361,3 +379,30 @@ def _poly(tokens: list[Token], nodes_of, scope, rename) -> tuple[float, list[Con
             src = rename(scope.name(t, "a controlling voltage source"))
             terms.append(Control("i", (src,), gain, t.loc))
     return coefs[0], terms
+
+
+def _table(tokens: list[Token], scope) -> None:
+    """``TABLE {expr} = (x0, y0) (x1, y1) ...`` → :class:`_Nonlinear` (ngspice 39's
+    inpcom.c: a pwl flat beyond the ends; at least two points, x increasing)."""
+    from .behavioural import table_tree
+    kw, rest = tokens[3], tokens[4:]
+    if not rest or rest[0].kind != "expr":
+        scope.fail(kw.loc, f"{tokens[0].text}: write TABLE {{expr}} = (x0, y0) (x1, y1) ...")
+    etok = rest[0]
+    body = [t for t in rest[1:] if not (t.kind == "punct" and t.text in "(),=")
+            and t.text not in ("=", ",")]
+    if len(body) < 4 or len(body) % 2:
+        scope.fail(etok.loc, f"{tokens[0].text} TABLE needs at least two (x, y) pairs, got "
+                   f"{len(body)} numbers")
+    vals = [scope.value(t, "TABLE point")[0] for t in body]
+    xs, ys = vals[0::2], vals[1::2]
+    for k in range(1, len(xs)):
+        if not xs[k] > xs[k - 1]:
+            scope.fail(body[2 * k].loc, f"{tokens[0].text} TABLE: the x values must increase "
+                       f"({xs[k]:g} after {xs[k - 1]:g})")
+    try:
+        tree = parse_expr(etok.text)
+    except ExprError as exc:
+        scope.fail(etok.loc.at_col(etok.loc.col + 1 + exc.offset), f"{tokens[0].text} "
+                   f"TABLE: {exc}")
+    raise _Nonlinear(table_tree(tree, xs, ys), etok.text, etok)

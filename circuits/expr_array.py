@@ -74,8 +74,11 @@ def evaluate_array(node: Node,
         Parameter values by lower-case name, or ``lookup(name, offset)``; each
         value is a float or an array (one entry per design).
     functions : mapping, optional
-        Further functions, name → (numpy callable, arity): the vector functions of
-        output expressions (:func:`circuits.outexpr.vector_functions`).
+        Further functions, name → (numpy callable, arity or ``None`` for any number):
+        the vector functions of output expressions
+        (:func:`circuits.outexpr.vector_functions`), the B-source functions
+        (:func:`circuits.behavioural.array_functions`).  They take precedence over
+        :data:`FUNCTIONS` of the same name.
 
     Returns
     -------
@@ -127,7 +130,7 @@ def _eval_array(node: Node, lookup: Callable[[str, int], Any],
         return -_eval_array(node.operand, lookup, extra)
     if isinstance(node, Call) and node.func in extra:
         fn, arity = extra[node.func]
-        if len(node.args) != arity:
+        if arity is not None and len(node.args) != arity:  # None: any number (pwl)
             raise ExprError(f"{node.func}() takes {arity} argument(s), got {len(node.args)}",
                             node.offset)
         args = [_eval_array(a, lookup, extra) for a in node.args]

@@ -24,7 +24,7 @@ from . import elements as el
 from .lexer import Token
 
 #: Element letters that take ``m=`` in ngspice 39 (X instances too, see the parser).
-TAKES_M = "rlcgfi"
+TAKES_M = "rlcgfib"
 _NO_M = {"e": "VCVS", "h": "CCVS", "v": "voltage source", "k": "coupling"}
 
 
@@ -83,6 +83,8 @@ def apply(e: el.Element | None, m: float) -> el.Element | None:
         return replace(e, value=e.value / m, expr=_scaled(e.expr, "/", m))
     if isinstance(e, (el.Capacitor, el.VCCS, el.CCCS)):
         return replace(e, value=e.value * m, expr=_scaled(e.expr, "*", m))
+    if type(e).__name__ == "Behavioural":  # circuits.behavioural (I= only: see there)
+        return replace(e, m=m)
     if isinstance(e, el.CurrentSource):
         return replace(e, dc=None if e.dc is None else e.dc * m, ac_mag=e.ac_mag * m,
                        waveform=_waveform(e.waveform, m))

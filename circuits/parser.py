@@ -33,7 +33,7 @@ SUPPORTED_CARDS = (".param", ".subckt", ".ends", ".include", ".ac", ".tran", ".n
                    ".meas/.measure", ".four", ".control/.endc (skipped)")
 UNSUPPORTED_LETTERS = {
     "d": "diode", "q": "bipolar transistor", "m": "MOSFET", "j": "JFET", "z": "MESFET",
-    "b": "behavioural source", "a": "XSPICE code model", "s": "voltage switch",
+    "a": "XSPICE code model", "s": "voltage switch",
     "w": "current switch", "o": "lossy line", "u": "RC line",
     "y": "transmission line", "p": "coupled line", "n": "OSDI device",
 }
@@ -214,7 +214,7 @@ class _Builder:
         if letter == "x":
             self._instance(toks, path, nodes, table, stack)
             return
-        if letter in UNSUPPORTED_LETTERS or (letter not in el.KINDS and letter != "t"):
+        if letter in UNSUPPORTED_LETTERS or (letter not in el.KINDS and letter not in "tb"):
             kind = UNSUPPORTED_LETTERS.get(letter, "unknown element")
             self.sink.error(card.loc, f"unsupported element '{toks[0].text}' ({kind}); this "
                             "linear simulator supports R L C V I E F G H K T and X")

@@ -83,26 +83,24 @@ def test_decomposition_is_exact_and_written_back():
     assert back.element("F1").terms == net.element("F1").terms
 
 
-@pytest.mark.parametrize("card, at, words", [
-    # `at`: the text the caret points to (the operator or call of the nonlinear term)
-    ("E9 x 0 VALUE={v(a)*v(b)}", "*v(b)", "a product of two controls is not linear"),
-    ("E9 x 0 VALUE={1 + sin(v(a))}", "sin", "sin() of a control is not linear"),
-    ("E9 x 0 VALUE={2/v(a)}", "/", "dividing by a control is not linear"),
-    ("E9 x 0 VALUE={v(a)**2}", "**", "a power of a control is not linear"),
-    ("G9 x 0 cur={time*1m}", "time", "'time' makes the source a function of time"),
-    ("E9 x 0 VALUE={v(a) > 1}", ">", "'>' of a control is not linear"),
-    ("E9 x 0 POLY(1) a 0 0 1 0.5", "0.5", "POLY coefficient p2 = 0.5 is of order >= 2"),
-    ("F9 x 0 POLY(2) V1 V1 0 1 1 0 0 3", "3", "POLY coefficient p5 = 3 is of order >= 2"),
-    ("E9 x 0 TABLE {v(a)} = (0,0) (1,1)", "TABLE", "TABLE is a piecewise-linear lookup"),
+@pytest.mark.parametrize("card, tree", [
+    # nonlinear in the controls: a behavioural source (circuits.behavioural), the tree
+    # with its controls numbered #0, #1 ... in order of appearance
+    ("E9 x 0 VALUE={v(a)*v(b)}", "(#0 * #1)"),
+    ("E9 x 0 VALUE={1 + sin(v(a))}", "(1.0 + sin(#0))"),
+    ("E9 x 0 VALUE={2/v(a)}", "(2.0 / #0)"),
+    ("E9 x 0 VALUE={v(a)**2}", "pow(#0, 2.0)"),
+    ("G9 x 0 cur={time*1m}", "(time * 0.001)"),
+    ("E9 x 0 VALUE={v(a) > 1}", "(#0 > 1.0)"),
+    ("E9 x 0 POLY(1) a 0 0 1 0.5", "((0.0 + (1.0 * #0)) + ((0.5 * #0) * #0))"),
+    ("F9 x 0 POLY(2) V1 V1 0 1 1 0 0 3", "(((0.0 + (1.0 * #0)) + (1.0 * #0)) + ((3.0 * #0) * #0))"),
+    ("E9 x 0 TABLE {v(a)} = (0,0) (1,1)", "pwl(#0, -0.5, 0.0, 0.0, 0.0, 1.0, 1.0, 1.5, 1.0)"),
 ])
-def test_nonlinear_forms_are_refused_where_they_are(card, at, words):
+def test_nonlinear_forms_are_behavioural_sources(card, tree):
     text = f"t\nV1 a 0 1\nR1 a 0 1\nR2 x 0 1\n{card}\n.end\n"
-    with pytest.raises(NetlistError) as err:
-        parse_string(text, "deck.cir")
-    msg = str(err.value)
-    col = card.rindex(at) + 1
-    assert f"deck.cir:5:{col}:" in msg and words in msg, msg
-    assert "nonlinear behavioural sources are a separate issue" in msg
+    e = parse_string(text, "deck.cir").elements[-1]
+    assert type(e).__name__ == "Behavioural" and e.key_text == tree
+    assert e.kind == ("v" if card[0] in "EH" else "i")
 
 
 @pytest.mark.parametrize("card, words", [

@@ -34,7 +34,6 @@ CASES = [
     ("«Q1 c b e mod", r"unsupported element 'Q1' \(bipolar transistor\).*R L C V I E F G H K"),
     ("«D1 a 0 dmod", r"'D1' \(diode\)"),
     ("«M1 d g s b nmos", r"'M1' \(MOSFET\)"),
-    ("«B1 a 0 V={1}", r"'B1' \(behavioural source\)"),
     ("«A1 a b mod", r"'A1' \(XSPICE code model\)"),
     ("«S1 a b c d sw", r"'S1' \(voltage switch\)"),
     ("«Y1 a 0 b 0 z0=50", r"'Y1' \(transmission line\)"),
