@@ -119,7 +119,7 @@ class Behavioural(el.Element):
 
     letter: ClassVar[str] = "b"
     description: ClassVar[str] = ("behavioural B<name> n+ n- V={expr} | I={expr} [tc1= tc2= "
-                                  "temp= dtemp= reciproctc=] [m=] (I=)")
+                                  "temp= dtemp= reciproctc=] [m=]")
 
     @property
     def n_branches(self) -> int:  # type: ignore[override]
@@ -135,10 +135,12 @@ class Behavioural(el.Element):
 
     def factor(self, circuit_temp: float) -> float:
         """The temperature factor times ``m`` at the circuit temperature [°C]."""
-        t = (circuit_temp if self.temp is None else self.temp) + self.dtemp
+        # ngspice 39 (asrcload.c): ΔT from 300.15 K, not TNOM; an instance temp= wins
+        # over dtemp=; m scales V= as well as I= (checked live)
+        t = circuit_temp + self.dtemp if self.temp is None else self.temp
         d = t - 27.0
         f = 1.0 + self.tc1 * d + self.tc2 * d * d
-        return (1.0 / f if self.reciproctc else f) * (self.m if self.kind == "i" else 1.0)
+        return (1.0 / f if self.reciproctc else f) * self.m
 
     def stamp(self, s: el.Stamper) -> None:
         """Only the incidence of a V= source's branch: the expression is the device's."""
@@ -289,8 +291,7 @@ def build_b(tokens: list[Token], name: str, nodes_of, scope, loc: SourceLoc, pat
     rest = tokens[5:]
     # the expression runs to the first `key =` of an instance parameter (v=expr without
     # braces is several tokens)
-    end = next((i for i in range(len(rest) - 1) if rest[i + 1].text == "="
-                and rest[i].lower in INSTANCE_PARAMS), len(rest))
+    end = next((i for i in range(len(rest) - 1) if _is_key(rest, i)), len(rest))
     body, extra = rest[:end], rest[end:]
     if not body:
         scope.fail(tokens[4].loc, f"{tokens[0].text}: {tokens[3].text}= needs an expression")
@@ -314,6 +315,9 @@ def build_b(tokens: list[Token], name: str, nodes_of, scope, loc: SourceLoc, pat
         v = scope.value(extra[i + 2], f"{tokens[0].text} parameter '{key.lower}'")[0]
         params[key.lower] = (v != 0) if key.lower == "reciproctc" else v
         i += 3
+    if "temp" in params and params.get("dtemp"):
+        scope.sink.warning(tokens[0].loc, f"{tokens[0].text}: instance temp= given, dtemp= "
+                           "ignored (as ngspice 39)")
     try:
         tree = parse_expr(text)
         if scope.funcs:
@@ -326,6 +330,17 @@ def build_b(tokens: list[Token], name: str, nodes_of, scope, loc: SourceLoc, pat
     except ExprError as exc:
         scope.fail(expr_loc(etok, exc.offset), f"{tokens[0].text} {tokens[3].text}=: {exc}")
     raise AssertionError  # pragma: no cover - scope.fail raised
+
+
+def _is_key(toks: list[Token], i: int) -> bool:
+    """Whether ``toks[i]`` starts a ``key = value`` (not part of ``==``, ``<=`` …)."""
+    t, eq = toks[i], toks[i + 1]
+    if eq.text != "=" or t.kind != "word" or not t.text.isidentifier():
+        return False
+    if i + 2 < len(toks) and toks[i + 2].text == "=":
+        return False
+    before = eq.loc.text[eq.loc.col - 2:eq.loc.col - 1] if eq.loc.col > 1 else ""
+    return before not in ("<", ">", "!", "=")
 
 
 def poly_tree(coefs: list[float], controls: list[Node]) -> Node:

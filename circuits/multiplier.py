@@ -83,7 +83,7 @@ def apply(e: el.Element | None, m: float) -> el.Element | None:
         return replace(e, value=e.value / m, expr=_scaled(e.expr, "/", m))
     if isinstance(e, (el.Capacitor, el.VCCS, el.CCCS)):
         return replace(e, value=e.value * m, expr=_scaled(e.expr, "*", m))
-    if type(e).__name__ == "Behavioural":  # circuits.behavioural (I= only: see there)
+    if type(e).__name__ == "Behavioural":  # circuits.behavioural: V= and I= alike
         return replace(e, m=m)
     if isinstance(e, el.CurrentSource):
         return replace(e, dc=None if e.dc is None else e.dc * m, ac_mag=e.ac_mag * m,
