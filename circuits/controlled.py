@@ -2,11 +2,13 @@
 
 ``E``/``G`` with ``VALUE={expr}`` (also ``value = {…}``, ``vol='…'`` on E and ``cur='…'``
 on G, ngspice 39's spellings, which it turns into a B source) and ``POLY(n)`` on E, F, G
-and H (ngspice 39 runs these through its XSPICE ``spice2poly`` model).  This simulator
-is linear: the expression is decomposed exactly, through the tree of
-:mod:`circuits.expr`, into gains on node voltages ``v(a)``, ``v(a,b)`` and branch
-currents ``i(Vx)`` plus a constant; a product of two controls, a function of a control,
-``time``, or a nonzero POLY coefficient of order ≥ 2 is refused with its location.
+and H (ngspice 39 runs these through its XSPICE ``spice2poly`` model).  An expression
+linear in its controls is decomposed exactly, through the tree of :mod:`circuits.expr`,
+into gains on node voltages ``v(a)``, ``v(a,b)`` and branch currents ``i(Vx)`` plus a
+constant, and stays a linear source (the exact linear path).  A product of two
+controls, a function of a control, ``time``, a nonzero POLY coefficient of order ≥ 2 or
+a ``TABLE`` makes the card a nonlinear behavioural source instead
+(:class:`circuits.behavioural.Behavioural`, ngspice 39's own translation to a B source).
 
 The constant is what an independent source of the same kind would add, so
 :class:`LinearControlled` is a :class:`~circuits.elements.Source` whose DC value is that
@@ -39,7 +41,7 @@ from .expr import (
 )
 from .lexer import Token
 
-NONLINEAR = "nonlinear behavioural sources are a separate issue"
+NONLINEAR = "it is a behavioural source"  # (LinearityError never reaches a user)
 #: keywords that introduce the expression: E and G both take VALUE; ngspice 39 also
 #: takes ``vol`` on E and ``cur`` on G (its B-source spellings)
 KEYWORDS = {"e": ("value", "vol"), "g": ("value", "cur")}
