@@ -110,6 +110,7 @@ class Behavioural(el.Element):
     terms: tuple[Control, ...] = ()
     text: str = ""
     card: str = "b"
+    form: str = ""
     tc1: float = 0.0
     tc2: float = 0.0
     temp: float | None = None
@@ -132,6 +133,23 @@ class Behavioural(el.Element):
 
     def controls(self) -> tuple[str, ...]:
         return tuple(c.args[0] for c in self.terms if c.quantity == "i")
+
+    def card_text(self, number: Callable[[float], str]) -> str:
+        """The card: ``B… V={…}``/``I={…}``, E/G ``VALUE={…}`` (the normalised tree, which
+        reads back the same), F/H as written (``form``)."""
+        out = f"{self.name} {self.nodes[0]} {self.nodes[1]}"
+        if self.card in "fh":
+            return f"{out} {self.form}"
+        controls = {f"#{k}": c.text for k, c in enumerate(self.terms)}
+        body = render_expr(_renumber(self.tree, number), "ngspice",
+                           lambda n: controls.get(n, n))
+        if self.card == "b":
+            keys = [f"{k}={number(getattr(self, k))}" for k in ("tc1", "tc2", "dtemp", "m")
+                    if getattr(self, k) != (1.0 if k == "m" else 0.0)]
+            keys += [f"temp={number(self.temp)}"] if self.temp is not None else []
+            keys += ["reciproctc=1"] if self.reciproctc else []
+            return " ".join([f"{out} {self.kind.upper()}={{{body}}}", *keys])
+        return f"{out} VALUE={{{body}}}"
 
     def factor(self, circuit_temp: float) -> float:
         """The temperature factor times ``m`` at the circuit temperature [°C]."""
@@ -172,6 +190,21 @@ class _Controls:
             self.terms.append(Control(quantity, (arg,), 1.0,
                                       self.expr_loc(self.near, offset)))
         return Name(f"#{self.index[key]}", offset)
+
+
+def _renumber(tree: Node, number: Callable[[float], str]) -> Node:
+    """``tree`` with its numbers as ``number`` writes them (a writer's own format)."""
+    if isinstance(tree, Num):
+        return Name(number(tree.value), tree.offset) if tree.value >= 0 else \
+            Neg(Name(number(-tree.value), tree.offset), tree.offset)
+    if isinstance(tree, Neg):
+        return Neg(_renumber(tree.operand, number), tree.offset)
+    if isinstance(tree, BinOp):
+        return BinOp(tree.op, _renumber(tree.left, number), _renumber(tree.right, number),
+                     tree.offset)
+    if isinstance(tree, Call):
+        return Call(tree.func, tuple(_renumber(a, number) for a in tree.args), tree.offset)
+    return tree
 
 
 def _arg_name(a: Node, text: str) -> str:

@@ -279,7 +279,7 @@ def build(tokens: list[Token], name: str, nodes_of, scope, loc: SourceLoc, path:
                                     name=name, out_nodes=nodes_of(tokens[1:3]),
                                     lookup=scope.lookup, nodes_of=nodes_of, rename=rename,
                                     near=nl.near, expr_loc=expr_loc, loc=loc, path=path,
-                                    card=letter)
+                                    card=letter, form=" ".join(t.text for t in tokens[3:]))
         except ExprError as exc:
             scope.fail(expr_loc(nl.near, exc.offset), f"{tokens[0].text} {tokens[3].text}: "
                        f"{exc}")

@@ -465,6 +465,8 @@ def render_expr(node: Node, dialect: Literal["ngspice", "sympy"],
         if isinstance(n, BinOp):
             return f"({r(n.left)} {n.op} {r(n.right)})"
         args = [r(a) for a in n.args]
+        if dialect == "ngspice" and n.func == "ternary_fcn":  # B sources know only ?:
+            return f"({args[0]} ? {args[1]} : {args[2]})"
         if dialect == "sympy" and n.func == "pow":
             return f"({args[0]} ** {args[1]})"
         if dialect == "sympy" and n.func == "log10":

@@ -221,3 +221,16 @@ def test_unbraced_expression_with_blanks_and_params():
     e = net.element("b1")
     assert e.key_text == "((3.0 * (#0 * #0)) + 1.0)" and e.tc1 == 0.5 and e.dtemp == 2
     assert e.factor(27.0) == 2.0 and not math.isnan(e.factor(27.0))
+
+
+def test_written_back_the_sources_read_the_same():
+    from circuits.writer import to_net
+
+    text = ("t\nva a 0 1\nvb b 0 -2\nb1 y 0 i={v(a) > 0 ? -1.5e-3*v(a,b) : pwl(time, 0,1, 1m,-2)}"
+            " m=2 tc1=1m temp=30 reciproctc=1\ne1 z 0 table {v(b)} = (0,0) (1,2)\n"
+            "f1 w 0 poly(1) va 0 1 2\ng1 u 0 value={pow(v(b), 2.5)*i(vb)}\nr1 w 0 1\n.end\n")
+    net = parse_string(text)
+    back = parse_string(to_net(net))
+    for name in ("b1", "e1", "f1", "g1"):
+        a, b = net.element(name), back.element(name)
+        assert (a.key_text, a.factor(27.0), a.terms) == (b.key_text, b.factor(27.0), b.terms)
