@@ -19,6 +19,11 @@ class SingularCircuitError(AnalogError, ArithmeticError):
         self.elements = elements
 
 
+class ConvergenceError(AnalogError, ArithmeticError):
+    """Newton–Raphson did not converge (a nonlinear operating point or transient point):
+    the message names the time, the unknown and the device furthest from converging."""
+
+
 class AnalysisError(AnalogError, ValueError):
     """An analysis was asked for something the circuit does not have."""
 
@@ -37,4 +42,4 @@ class RawfileError(NgspiceError):
 
 #: Exit codes of the commands for this package's exceptions (``circuits.cliutil.run_command``):
 #: an analysis the circuit cannot answer is bad input, a singular circuit a numerical failure.
-EXIT_CODES = {AnalogError: 3, AnalysisError: 2, SingularCircuitError: 3}
+EXIT_CODES = {AnalogError: 3, AnalysisError: 2, SingularCircuitError: 3, ConvergenceError: 3}

@@ -64,7 +64,10 @@ class TranResult:
     inputs : ndarray (K, m)
         Source values at the output times.
     method : str
-        How the run was integrated: ``exact``, ``trap``, ``gear2`` or ``trbdf2``.
+        How the run was integrated: ``exact``, ``trap``, ``gear2`` or ``trbdf2``; a
+        nonlinear circuit's (:mod:`analog.nonlinear.tran`) ``trap`` or ``gear``.
+    stats : dict
+        Step counts of a variable-step run (``steps``, ``rejected``, ``newton_failures``).
     """
 
     time: np.ndarray
@@ -72,6 +75,7 @@ class TranResult:
     inputs: np.ndarray
     system: MnaSystem = field(repr=False)
     method: str = "exact"
+    stats: dict = field(default_factory=dict, repr=False)
 
     def __getitem__(self, probe: Probe | str) -> np.ndarray:
         return self.values[_probe(probe).text]

@@ -1,0 +1,444 @@
+"""Variable-step transient of a nonlinear circuit, as ngspice 39's ``DCtran``.
+
+``G x + f(x) + d/dt (C x + q(x)) = B u(t)`` is integrated on the charges
+(:mod:`analog.nonlinear.integrate`: trapezoidal by default, Gear 2 with
+``.options method=gear``), one Newton solve per time point (at most ``itl4``
+iterations, :mod:`analog.nonlinear.companion`).  The step follows ngspice's
+rules (``dctran.c``, ``cktterr.c``, ``ckttrunc.c``):
+
+* the first step is ``min(tstop/100, tstep)/10``, cut to a tenth of the
+  distance to the next breakpoint and by 10 again (the operating point is a
+  breakpoint); the first point is accepted without an error check;
+* the step never exceeds ``tmax`` (default ``min(tstep, (tstop − tstart)/50)``);
+* after each point the truncation error of every charge state (and a group's
+  own ``max_step``, a switch nearing its threshold) gives the next step, at most
+  twice the last; below 0.9 of the step taken the point is rejected and redone
+  with the smaller step; order 2 is tried after each accepted order-1 point;
+* a Newton failure cuts the step by 8 and returns to order 1; a step below
+  ``delmin = 1e-11·tmax`` twice in a row is a :class:`ConvergenceError`
+  ("timestep too small") that names the time, the unknown and the device;
+* breakpoints (every source waveform's, :func:`analog.waveforms.breakpoints`, the
+  groups' ``breakpoints``) are landed on exactly; after each the order drops to
+  1 and the step to a tenth of the smaller of the step before and the gap to the
+  next breakpoint.
+
+The output times (``tstart + k·tstep`` and ``tstop``, or the ``times`` asked
+for) are landed on as well, without the breakpoints' order and step cut, so the
+result holds the solution there (not an interpolation) in the linear transient's
+own :class:`analog.transient.TranResult`.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+import numpy as np
+
+from circuits import Netlist, Probe, TranSpec
+from circuits.elements import Pulse, Pwl, Source, TrNoise
+
+from ..defaults import CHGTOL, GMIN, ITL1, ITL4, RELTOL, TRAN_ABSTOL, TRAN_VNTOL, TRTOL
+from ..errors import AnalysisError, ConvergenceError
+from ..mna import MnaStamper, MnaSystem, assemble
+from ..results import _probe
+from ..transient import TranResult, default_probes
+from .companion import Equations, NewtonFailure, equations
+from .device import EvalContext
+from .integrate import coefficients, next_step
+
+__all__ = ["tran", "Options"]
+
+#: the ``maxUlps`` of ngspice's AlmostEqualUlps test "at a breakpoint"
+_ULPS = 100
+
+
+def _almost_equal(a: float, b: float) -> bool:
+    if a == b:
+        return True
+    return abs(a - b) <= _ULPS * math.ulp(max(abs(a), abs(b)))
+
+
+class Options:
+    """The ``.options`` the transient reads, with ngspice's defaults
+    (:mod:`analog.defaults`): ``reltol abstol vntol chgtol trtol itl1 itl4 method maxord``."""
+
+    def __init__(self, netlist: Netlist):
+        opt = netlist.option
+
+        def num(name, default):
+            v = opt(name, None)
+            return default if v is None else float(v)
+
+        self.reltol = num("reltol", RELTOL)
+        self.abstol = num("abstol", TRAN_ABSTOL)
+        self.vntol = num("vntol", TRAN_VNTOL)
+        self.chgtol = num("chgtol", CHGTOL)
+        self.trtol = num("trtol", TRTOL)
+        self.itl1 = int(num("itl1", ITL1))
+        self.itl4 = int(num("itl4", ITL4))
+        method = str(opt("method", "trap") or "trap").lower()
+        if method in ("trap", "trapezoidal"):
+            self.method = "trap"
+        elif method == "gear":
+            self.method = "gear"
+        else:
+            raise AnalysisError(f".options method={method}: ngspice 39 knows trap and gear")
+        self.maxord = max(1, min(2, int(num("maxord", 2))))
+        self.gmin = num("gmin", GMIN)
+
+
+def _sources(system: MnaSystem, spec: TranSpec, rng: np.random.Generator):
+    """``u(t)`` [V or A] of every independent source, one call per time point."""
+    from ..waveforms import source_values, trnoise
+
+    srcs: list[Source] = [system.source(n) for n in system.inputs]
+    noise: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    for j, s in enumerate(srcs):
+        if isinstance(s.waveform, TrNoise):
+            # one draw of the samples for the whole run, joined linearly between them
+            tk = s.waveform.nt * np.arange(int(np.ceil(spec.tstop / s.waveform.nt)) + 2)
+            noise[j] = (tk, trnoise(s.waveform, tk, rng.spawn(1)[0]))
+    one = np.zeros(1)
+
+    def u(t: float) -> np.ndarray:
+        out = np.empty(len(srcs))
+        one[0] = t
+        for j, s in enumerate(srcs):
+            if j in noise:
+                out[j] = np.interp(t, *noise[j])
+            else:
+                out[j] = source_values(s, one, spec.tstep, spec.tstop, rng)[0]
+        return out
+
+    return u
+
+
+def _charge_states(system: MnaSystem) -> np.ndarray:
+    """Rows ``S`` with ``S x`` = the linear charge states ngspice checks: each capacitor's
+    charge (its row at its first non-ground node) and each branch row's flux (an
+    inductor's, mutual terms included)."""
+    st = MnaStamper(system.nodes, system.branches, system.inputs, False, system.temp,
+                    system.tnom)
+    n, n_nodes = system.size, len(system.nodes)
+    rows: list[np.ndarray] = []
+    for e in system.netlist.elements:
+        before = len(st.c)
+        e.stamp(st)
+        trip = [t for t in st.c[before:] if t[0] < n_nodes]
+        if trip:
+            first = trip[0][0]
+            row = np.zeros(n)
+            for r, c, v in trip:
+                if r == first:
+                    row[c] += v
+            rows.append(row)
+    C = system.C.toarray() if system.is_sparse else np.asarray(system.C)
+    for b in range(n_nodes, n):
+        if np.any(C[b] != 0):
+            rows.append(C[b].copy())
+    return np.array(rows).reshape(len(rows), n)
+
+
+def _breakpoints(system: MnaSystem, eqs: Equations, spec: TranSpec, min_break: float) -> list[float]:
+    """Sorted breakpoints in [0, tstop], merged within ``min_break`` keeping the earlier
+    (ngspice's CKTsetBreak).
+
+    Of the sources, ngspice 39 breaks only at PULSE corners, PWL points and TRNOISE
+    samples (``vsrcacct.c``: SIN, EXP, SFFM and AM set none, a delayed SIN's start
+    included); so does this transient, whose steps then follow ngspice's.
+    """
+    from ..waveforms import breakpoints
+
+    times = [0.0, spec.tstop]
+    for name in system.inputs:
+        src = system.source(name)
+        if isinstance(src.waveform, (Pulse, Pwl, TrNoise)):
+            times += [float(b) for b in breakpoints(src, spec.tstep, spec.tstop)]
+    for g in eqs.groups:
+        times += [float(b) for b in g.breakpoints(spec.tstop)]
+    out: list[float] = []
+    for t in sorted(b for b in times if 0.0 <= b <= spec.tstop):
+        if not out or t - out[-1] > min_break:
+            out.append(t)
+    if out[-1] < spec.tstop:
+        out[-1] = spec.tstop if spec.tstop - out[-1] <= min_break else out[-1]
+        if out[-1] != spec.tstop:
+            out.append(spec.tstop)
+    return out
+
+
+def _initial(eqs: Equations, spec: TranSpec, u0: np.ndarray, opts: Options,
+             states: list[Any]) -> np.ndarray:
+    """The state at t = 0: the operating point (``.ic`` nodes held), or with ``uic``
+    the ``.ic`` and element ``ic=`` values as the linear path sets them."""
+    system = eqs.system
+    if spec.uic:
+        from ..transient import initial_state
+        return initial_state(system, u0, True)
+    held = None
+    if system.netlist.ic:
+        n_nodes = len(system.nodes)
+        G = system.G.toarray() if system.is_sparse else np.asarray(system.G)
+        rows = [system.node_row(n) for n, _ in system.netlist.ic]
+        scale = [1e10 if np.any(G[r, n_nodes:] != 0) else 1.0 for r in rows]
+        held = (rows, [v for _, v in system.netlist.ic], scale, n_nodes)
+    ctx = EvalContext(mode="dc", init_junctions=True, gmin=opts.gmin, temp=system.temp,
+                      tnom=system.tnom)
+    out = eqs.newton(np.zeros(eqs.size), ctx, states, 0.0, np.zeros(eqs.size),
+                     system.B @ u0, opts.itl1, opts.reltol, opts.vntol, opts.abstol, held)
+    if isinstance(out, NewtonFailure):
+        raise ConvergenceError(_failure_text(eqs, out, "the transient's operating point", 0.0))
+    return out[0]
+
+
+def _failure_text(eqs: Equations, fail: NewtonFailure, what: str, t: float) -> str:
+    system = eqs.system
+    names = [f"v({n})" for n in system.nodes] + [f"i({b})" for b in system.branches]
+    where = names[fail.unknown] if fail.unknown is not None else "?"
+    dev = f", device {fail.device}" if fail.device else ""
+    why = "singular Jacobian" if fail.singular else f"no convergence in {fail.iterations} iterations"
+    return f"{what} at t = {t:.6g} s: {why} (unknown {where}{dev})"
+
+
+def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
+         probes: Sequence[Probe | str] | None = None, times: np.ndarray | None = None,
+         at_steps: bool = False, kinds=None,
+         rng: np.random.Generator | None = None) -> TranResult:
+    """Transient analysis of a circuit with nonlinear elements.
+
+    Parameters
+    ----------
+    circuit : Netlist or MnaSystem
+    spec : TranSpec, optional
+        ``.tran tstep tstop [tstart [tmax]] [uic]`` [s] (default: the netlist's card).
+    probes : sequence of Probe or str, optional
+        Outputs (default: ``.print tran`` outputs, else every node voltage).
+    times : array of float, optional
+        Output times [s] in ``[0, tstop]`` instead of ``tstart + k·tstep`` (e.g.
+        another simulator's own points); each is landed on.
+    at_steps : bool
+        Output every accepted time point instead (ngspice's rawfile without ``interp``).
+    kinds : mapping, optional
+        Element class → group builder (default :data:`analog.nonlinear.device.KINDS`).
+    rng : numpy.random.Generator, optional
+        TRNOISE samples (default: seeded from ``.options seed=``, else 0).
+
+    Returns
+    -------
+    TranResult
+        ``method`` is ``"trap"`` or ``"gear"``; ``steps`` accepted and ``rejected``
+        points are in ``result.stats``.
+    """
+    system = circuit if isinstance(circuit, MnaSystem) else assemble(circuit)
+    if spec is None:
+        specs = [a for a in system.netlist.analyses if isinstance(a, TranSpec)]
+        if not specs:
+            raise AnalysisError("no .tran card in the netlist and no TranSpec given")
+        spec = specs[0]
+    plist = [_probe(p) for p in probes] if probes else default_probes(system, "tran")
+    L = system.output_matrix(plist)
+    opts = Options(system.netlist)
+    eqs = equations(system, kinds)
+    if rng is None:
+        rng = np.random.default_rng(int(system.netlist.option("seed", 0) or 0))
+    u = _sources(system, spec, rng)
+    run = _Run(eqs, spec, opts, u, times, at_steps)
+    ts, xs = run.go()
+    keep = ts >= spec.tstart - 1e-12 * spec.tstop if times is None else np.ones(len(ts), bool)
+    ts, xs = ts[keep], xs[keep]
+    y = xs @ L.T
+    inputs = np.array([u(t) for t in ts]).reshape(len(ts), len(system.inputs))
+    return TranResult(ts, {p.text: y[:, k] for k, p in enumerate(plist)}, inputs, system,
+                      opts.method, {"steps": run.accepted, "rejected": run.rejected,
+                                    "newton_failures": run.failures})
+
+
+class _Run:
+    """One run of the step loop (the state ngspice keeps in its CKTcircuit)."""
+
+    def __init__(self, eqs: Equations, spec: TranSpec, opts: Options, u, times,
+                 at_steps: bool = False):
+        self.eqs, self.spec, self.opts, self.u = eqs, spec, opts, u
+        self.at_steps = at_steps
+        self.max_step = spec.tmax if spec.tmax else min(spec.tstep, (spec.tstop - spec.tstart) / 50)
+        self.delmin = 1e-11 * self.max_step
+        self.min_break = 10.0 * self.delmin
+        self.breaks = _breakpoints(eqs.system, eqs, spec, self.min_break)
+        if at_steps:
+            out = np.zeros(0)
+        elif times is None:
+            n_out = math.floor((spec.tstop - spec.tstart) / spec.tstep + 1e-9)
+            out = spec.tstart + spec.tstep * np.arange(n_out + 1)
+            if spec.tstop - out[-1] > 1e-9 * spec.tstep:
+                out = np.append(out, spec.tstop)
+        else:
+            out = np.unique(np.clip(np.asarray(times, dtype=float), 0.0, spec.tstop))
+        self.out = out
+        self.S = _charge_states(eqs.system)
+        self.accepted = self.rejected = self.failures = 0
+
+    # the charge states ngspice checks: linear ones and the devices' (by row)
+    def _states(self, x: np.ndarray, qdev: np.ndarray) -> np.ndarray:
+        return np.concatenate([self.S @ x, qdev[self.dev_rows]])
+
+    def go(self) -> tuple[np.ndarray, np.ndarray]:
+        eqs, spec, opts = self.eqs, self.spec, self.opts
+        system = eqs.system
+        gstates = [g.initial_state() for g in eqs.groups]
+        x = _initial(eqs, spec, self.u(0.0), opts, gstates)
+        ctx0 = EvalContext(mode="tran", time=0.0, gmin=opts.gmin, temp=system.temp,
+                           tnom=system.tnom)
+        p = eqs.load(x, ctx0, gstates)
+        self.dev_rows = np.flatnonzero(p.q != 0) if not eqs.groups else np.unique(np.concatenate(
+            [g.load(x, ctx0, st).q_rows for g, st in zip(eqs.groups, gstates)] + [np.zeros(0, np.intp)]))
+        qtot = eqs.C @ x + p.q
+        # histories, newest first: row charges and currents; charge states and currents
+        hq = [qtot]
+        hi = np.zeros(eqs.size)
+        s0 = self._states(x, p.q)
+        hs = [s0, s0, s0, s0]
+        si = np.zeros(len(s0))
+        xs_hist = [x, x]
+        steps = [self.max_step] * 4
+        gstates = [g.accept(x, ctx0, st) for g, st in zip(eqs.groups, gstates)]
+
+        t = 0.0
+        delta = min(spec.tstop / 100, spec.tstep) / 10
+        save_delta = spec.tstop / 50
+        order = 1
+        first = True
+        breaks = list(self.breaks)
+        out_t: list[float] = []
+        out_x: list[np.ndarray] = []
+        oi = 0
+        planned = None
+        while True:
+            # record the output times this point lands on
+            if self.at_steps and (t > 0 or not spec.uic):  # ngspice writes no t = 0 with uic
+                out_t.append(t)
+                out_x.append(x)
+            while oi < len(self.out) and self.out[oi] <= t + self.min_break:
+                if abs(self.out[oi] - t) <= self.min_break:
+                    out_t.append(float(self.out[oi]))
+                    out_x.append(x)
+                oi += 1
+            if t > breaks[0]:
+                breaks.pop(0)
+            if abs(t - spec.tstop) < self.min_break or _almost_equal(t, spec.tstop):
+                break
+            delta = min(delta, self.max_step)
+            if _almost_equal(t, breaks[0]) or breaks[0] - t <= self.delmin:
+                order = 1
+                delta = min(delta, 0.1 * min(save_delta, breaks[1] - breaks[0]))
+                if first:
+                    if spec.uic:
+                        self._set_break(breaks, t, spec.tstep)
+                    delta /= 10
+            while len(breaks) > 1 and (_almost_equal(breaks[0], t) or breaks[0] <= t + self.min_break):
+                breaks.pop(0)
+            target = None
+            if t + delta > breaks[0]:
+                save_delta = delta
+                delta = breaks[0] - t
+                target = breaks[0]
+            # land on the next output time, without a breakpoint's cuts
+            planned = None
+            if oi < len(self.out) and t + delta > self.out[oi] + self.min_break \
+                    and self.out[oi] - t > self.min_break:
+                planned = delta
+                delta = self.out[oi] - t
+                target = float(self.out[oi])
+            steps = [delta] + steps[:5]
+            olddelta_target = delta
+            while True:
+                olddelta = delta
+                # a step cut to land on a time lands on it exactly
+                t_new = target if target is not None and delta == olddelta_target else t + delta
+                steps[0] = delta
+                co = coefficients(opts.method, order, delta, steps[1])
+                hist = co.history(hq[:len(co.a_old)], hi)
+                ctx = EvalContext(mode="tran", time=t_new, gmin=opts.gmin, temp=system.temp,
+                                  tnom=system.tnom)
+                # ngspice's devices predict from the last two points (DEVpred)
+                xp = xs_hist[0] + (xs_hist[0] - xs_hist[1]) * (delta / steps[1]) if not first \
+                    else xs_hist[0]
+                res = eqs.newton(xp, ctx, gstates, co.a0, hist, system.B @ self.u(t_new),
+                                 opts.itl4, opts.reltol, opts.vntol, opts.abstol)
+                if isinstance(res, NewtonFailure):
+                    self.failures += 1
+                    delta /= 8
+                    order = 1
+                    fail = res
+                else:
+                    x_new, p = res
+                    q_new = eqs.C @ x_new + p.q
+                    i_new = co.a0 * q_new + hist
+                    s_new = self._states(x_new, p.q)
+                    s_hist = co.history(hs[:len(co.a_old)], si)
+                    si_new = co.a0 * s_new + s_hist
+                    if first:
+                        hs = [hs[0]] * 4
+                        first = False
+                        accepted = True
+                        newdelta = delta
+                    else:
+                        lte = self._lte(order, [s_new] + hs, si_new, si, steps)
+                        dev = self._device_limit(x_new, xs_hist[0], delta, ctx, gstates)
+                        newdelta = min(2 * delta, lte, dev)
+                        accepted = newdelta > 0.9 * delta
+                        if accepted and order == 1 and opts.maxord > 1:
+                            # ngspice keeps the order-2 estimate, also when it stays at 1
+                            newdelta = min(2 * delta, self._lte(2, [s_new] + hs, si_new, si, steps), dev)
+                            order = 2 if newdelta > 1.05 * delta else 1
+                        if accepted and planned is not None:
+                            newdelta = min(max(newdelta, planned), lte, dev)
+                    if accepted:
+                        self.accepted += 1
+                        t = t_new
+                        x = x_new
+                        hq = [q_new] + hq[:2]
+                        hi = i_new
+                        hs = [s_new] + hs[:3]
+                        si = si_new
+                        xs_hist = [x_new, xs_hist[0]]
+                        gstates = [g.accept(x, ctx, st) for g, st in zip(eqs.groups, gstates)]
+                        delta = newdelta
+                        break
+                    self.rejected += 1
+                    delta = newdelta
+                    fail = None
+                if delta <= self.delmin:
+                    if olddelta > self.delmin:
+                        delta = self.delmin
+                    else:
+                        why = (_failure_text(eqs, fail, "transient", t + olddelta) if fail
+                               else f"transient at t = {t + olddelta:.6g} s: truncation error")
+                        raise ConvergenceError(f"{why}: timestep too small "
+                                               f"({olddelta:.3g} s ≤ delmin {self.delmin:.3g} s; "
+                                               f"steps cut by 8 on each failure)")
+        if not out_t:
+            return np.zeros(0), np.zeros((0, eqs.size))
+        return np.array(out_t), np.array(out_x)
+
+    def _lte(self, order: int, s: list[np.ndarray], i_now, i_prev, steps) -> float:
+        o = self.opts
+        return next_step(o.method, order, s[:order + 2], i_now, i_prev, steps[:order + 1],
+                         o.trtol, o.reltol, o.abstol, o.chgtol)
+
+    def _device_limit(self, x, x_prev, h, ctx, gstates) -> float:
+        """The groups' own step limits (optional ``max_step``: a switch near its threshold)."""
+        out = np.inf
+        for g, st in zip(self.eqs.groups, gstates):
+            f = getattr(g, "max_step", None)
+            if f is not None:
+                out = min(out, float(f(x, x_prev, h, ctx, st)))
+        return out
+
+    def _set_break(self, breaks: list[float], t: float, when: float) -> None:
+        for k, b in enumerate(breaks):
+            if b > when:
+                if b - when <= self.min_break:
+                    breaks[k] = when
+                elif k == 0 or when - breaks[k - 1] > self.min_break:
+                    breaks.insert(k, when)
+                return
