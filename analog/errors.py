@@ -32,8 +32,6 @@ class ConvergenceError(AnalogError, ArithmeticError):
         self.reason = message
         self.unknown = unknown
         self.device = device
-    """Newton–Raphson did not converge (a nonlinear operating point or transient point):
-    the message names the time, the unknown and the device furthest from converging."""
 
 
 class AnalysisError(AnalogError, ValueError):

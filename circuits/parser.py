@@ -34,10 +34,7 @@ SUPPORTED_CARDS = (".param", ".subckt", ".ends", ".include", ".ac", ".tran", ".n
                    ".save/.probe (accepted; outputs come from .print)",
                    ".meas/.measure", ".four", ".control/.endc (skipped)")
 UNSUPPORTED_LETTERS = {
-    "b": "behavioural source", "a": "XSPICE code model", "o": "lossy line", "u": "RC line",
-    "d": "diode", "q": "bipolar transistor", "m": "MOSFET", "j": "JFET", "z": "MESFET",
-    "a": "XSPICE code model", "s": "voltage switch",
-    "w": "current switch", "o": "lossy line", "u": "RC line",
+    "a": "XSPICE code model", "o": "lossy line", "u": "RC line",
     "y": "transmission line", "p": "coupled line", "n": "OSDI device",
 }
 BUILT = DEVICE_LETTERS + "t"  # letters built outside el.KINDS (T: circuits.tline)
@@ -219,11 +216,10 @@ class _Builder:
         if letter == "x":
             self._instance(toks, path, nodes, table, stack)
             return
-        if letter in UNSUPPORTED_LETTERS or (letter not in el.KINDS and letter not in BUILT):
-        if letter in UNSUPPORTED_LETTERS or (letter not in el.KINDS and letter not in "tb"):
+        if letter in UNSUPPORTED_LETTERS or (letter not in el.KINDS and letter not in BUILT + "b"):
             kind = UNSUPPORTED_LETTERS.get(letter, "unknown element")
             self.sink.error(card.loc, f"unsupported element '{toks[0].text}' ({kind}); this "
-                            "linear simulator supports R L C V I E F G H K T and X")
+                            "simulator supports R L C V I E F G H B K T D S W and X")
             return
         mapper = self.mappers.get(id(nodes))
         if mapper is None or mapper[0] is not nodes:  # one per node map, not one per card
