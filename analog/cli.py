@@ -380,7 +380,7 @@ def _raw_plot(spec, system, args):
 
 def _note_method(args, res) -> None:
     """Say so when ``auto`` integrated instead of solving exactly."""
-    if args.method == "auto" and res.method != "exact":
+    if args.method == "auto" and res.method not in ("exact", "trap", "gear"):
         from .defaults import TRAN_EXACT_LIMIT, TRAN_LTE_FRACTION
         from .tline import lines
         why = ("a T line's delay has no exact matrix-exponential form" if lines(res.system)

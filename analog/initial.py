@@ -16,6 +16,8 @@ from dataclasses import replace
 import numpy as np
 import scipy.sparse as sp
 
+from circuits.elements import Capacitor, Inductor
+
 from .defaults import IC_CONDUCTANCE
 from .mna import MnaSystem
 
@@ -59,4 +61,28 @@ def uic_vector(system: MnaSystem) -> np.ndarray:
     x = np.zeros(system.size)
     for node, value in system.netlist.ic:
         x[system.node_row(node)] = value
+    return x
+
+
+def uic_state(system: MnaSystem) -> np.ndarray:
+    """The MNA vector a ``uic`` transient starts from: the ``.ic`` node voltages
+    (:func:`uic_vector`), each inductor's ``ic=`` current and each capacitor's ``ic=``
+    voltage (least squares where capacitors' ``ic=`` share nodes) [V, A]."""
+    x = uic_vector(system)
+    rows, vals = [], []
+    for e in system.netlist.elements:
+        if isinstance(e, Inductor) and e.ic is not None:
+            x[system.branch_row(e.name)] = e.ic
+        elif isinstance(e, Capacitor) and e.ic is not None:
+            a, b = system.node_row(e.nodes[0]), system.node_row(e.nodes[1])
+            row = np.zeros(system.size)
+            if a is not None:
+                row[a] = 1.0
+            if b is not None:
+                row[b] = -1.0
+            rows.append(row)
+            vals.append(e.ic)
+    if rows:
+        R = np.array(rows)
+        x += np.linalg.lstsq(R, np.array(vals) - R @ x, rcond=None)[0]
     return x

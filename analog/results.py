@@ -202,3 +202,55 @@ class OpResult:
         """Node voltages [V] as bars (matplotlib, lazily)."""
         from .plotting import plot_op
         return plot_op(self, ax=ax)
+
+
+@dataclass(frozen=True, eq=False)
+class TranResult:
+    """Waveforms of a transient run.
+
+    Attributes
+    ----------
+    time : ndarray (K,)
+        Output times [s]: ``tstart + k·tstep`` up to ``tstop``.
+    values : dict
+        Probe text (``"v(out)"``) → samples [V or A].
+    inputs : ndarray (K, m)
+        Source values at the output times.
+    method : str
+        How the run was integrated: ``exact``, ``trap``, ``gear2`` or ``trbdf2``; a
+        nonlinear circuit's (:mod:`analog.nonlinear.tran`) ``trap`` or ``gear``.
+    stats : dict
+        Step counts of a variable-step run (``steps``, ``rejected``, ``newton_failures``).
+    """
+
+    time: np.ndarray
+    values: dict[str, np.ndarray]
+    inputs: np.ndarray
+    system: MnaSystem = field(repr=False)
+    method: str = "exact"
+    stats: dict = field(default_factory=dict, repr=False)
+
+    def __getitem__(self, probe: Probe | str) -> np.ndarray:
+        return self.values[_probe(probe).text]
+
+    def to_dict(self, probes: Sequence[Probe | str] | None = None) -> dict:
+        """``{"time": [s...], "<probe>": [...]}`` [V or A]."""
+        names = [_probe(p).text for p in probes] if probes else list(self.values)
+        return {"time": self.time.tolist(), **{n: self.values[n].tolist() for n in names}}
+
+    def to_csv(self, path: str | os.PathLike, probes: Sequence[Probe | str] | None = None) -> None:
+        """``time,<out>,...`` with one row per output time."""
+        names = [_probe(p).text for p in probes] if probes else list(self.values)
+        write_csv_atomic(path, ["time"] + names, [self.time] + [self.values[n] for n in names])
+
+    def plot(self, probes: Sequence[Probe | str] | None = None, ax=None):
+        from .plotting import plot_tran
+        names = [_probe(p).text for p in probes] if probes else list(self.values)
+        return plot_tran(self, names, ax=ax)
+
+
+def default_probes(system: MnaSystem, analysis: str) -> list[Probe]:
+    """The ``.print`` outputs for ``analysis``, else every node voltage."""
+    probes = [p for spec in system.netlist.prints if spec.analysis == analysis
+              for p in spec.outputs]
+    return probes or [Probe("v", (n,)) for n in system.nodes]

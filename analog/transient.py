@@ -22,15 +22,13 @@ without ``uic``), or, with ``uic``, zero apart from capacitor/inductor ``ic=``.
 from __future__ import annotations
 
 import math
-import os
-from dataclasses import dataclass, field
 from typing import Literal, Sequence
 
 import numpy as np
 import scipy.linalg as sla
 
 from circuits import Netlist, Probe, TranSpec
-from circuits.elements import Capacitor, Inductor, TrNoise
+from circuits.elements import TrNoise
 
 from .defaults import (
     MODAL_COND_LIMIT,
@@ -41,66 +39,14 @@ from .defaults import (
     TRAN_LTE_FRACTION,
     TRAN_VNTOL,
 )
-from .mna import MnaSystem, assemble
+from .mna import MnaSystem, assemble, is_nonlinear
 from .op import solve_dc
-from .results import _probe, write_csv_atomic
+from .results import TranResult, _probe, default_probes
 from .statespace import StateSpace, state_space
 from .waveforms import ExpTerms, breakpoints, exponential_terms, linear_part
 
 Method = Literal["auto", "exact", "adaptive", "trap", "gear2", "trbdf2"]
 Hold = Literal["foh", "zoh"]
-
-
-@dataclass(frozen=True, eq=False)
-class TranResult:
-    """Waveforms of a transient run.
-
-    Attributes
-    ----------
-    time : ndarray (K,)
-        Output times [s]: ``tstart + k·tstep`` up to ``tstop``.
-    values : dict
-        Probe text (``"v(out)"``) → samples [V or A].
-    inputs : ndarray (K, m)
-        Source values at the output times.
-    method : str
-        How the run was integrated: ``exact``, ``trap``, ``gear2`` or ``trbdf2``; a
-        nonlinear circuit's (:mod:`analog.nonlinear.tran`) ``trap`` or ``gear``.
-    stats : dict
-        Step counts of a variable-step run (``steps``, ``rejected``, ``newton_failures``).
-    """
-
-    time: np.ndarray
-    values: dict[str, np.ndarray]
-    inputs: np.ndarray
-    system: MnaSystem = field(repr=False)
-    method: str = "exact"
-    stats: dict = field(default_factory=dict, repr=False)
-
-    def __getitem__(self, probe: Probe | str) -> np.ndarray:
-        return self.values[_probe(probe).text]
-
-    def to_dict(self, probes: Sequence[Probe | str] | None = None) -> dict:
-        """``{"time": [s...], "<probe>": [...]}`` [V or A]."""
-        names = [_probe(p).text for p in probes] if probes else list(self.values)
-        return {"time": self.time.tolist(), **{n: self.values[n].tolist() for n in names}}
-
-    def to_csv(self, path: str | os.PathLike, probes: Sequence[Probe | str] | None = None) -> None:
-        """``time,<out>,...`` with one row per output time."""
-        names = [_probe(p).text for p in probes] if probes else list(self.values)
-        write_csv_atomic(path, ["time"] + names, [self.time] + [self.values[n] for n in names])
-
-    def plot(self, probes: Sequence[Probe | str] | None = None, ax=None):
-        from .plotting import plot_tran
-        names = [_probe(p).text for p in probes] if probes else list(self.values)
-        return plot_tran(self, names, ax=ax)
-
-
-def default_probes(system: MnaSystem, analysis: str) -> list[Probe]:
-    """The ``.print`` outputs for ``analysis``, else every node voltage."""
-    probes = [p for spec in system.netlist.prints if spec.analysis == analysis
-              for p in spec.outputs]
-    return probes or [Probe("v", (n,)) for n in system.nodes]
 
 
 def time_grid(spec: TranSpec, breaks: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -150,30 +96,13 @@ def input_parts(system: MnaSystem, t: np.ndarray, spec: TranSpec,
 def initial_state(system: MnaSystem, u0: np.ndarray, uic: bool) -> np.ndarray:
     """MNA vector at t = 0: DC operating point (``.ic`` nodes held), or, with ``uic``, the
     ``.ic`` node voltages with the elements' ``ic=`` values (:mod:`analog.initial`)."""
-    from .initial import held_op, uic_vector
+    from .initial import held_op, uic_state
 
     if not uic:
         if system.netlist.ic:
             return held_op(system, system.B @ u0)
         return solve_dc(system, system.B @ u0, "tran")
-    x = uic_vector(system)
-    rows, vals = [], []
-    for e in system.netlist.elements:
-        if isinstance(e, Inductor) and e.ic is not None:
-            x[system.branch_row(e.name)] = e.ic
-        elif isinstance(e, Capacitor) and e.ic is not None:
-            a, b = system.node_row(e.nodes[0]), system.node_row(e.nodes[1])
-            row = np.zeros(system.size)
-            if a is not None:
-                row[a] = 1.0
-            if b is not None:
-                row[b] = -1.0
-            rows.append(row)
-            vals.append(e.ic)
-    if rows:
-        R = np.array(rows)
-        x += np.linalg.lstsq(R, np.array(vals) - R @ x, rcond=None)[0]
-    return x
+    return uic_state(system)
 
 
 def discretize(ss: StateSpace, h: float, hold: Hold = "foh") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -212,7 +141,10 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         or a fixed-step integrator on the descriptor system (:mod:`analog.integrators`).
         ``auto`` (default) is ``exact`` while every independent block has at most
         :data:`TRAN_EXACT_LIMIT` unknowns and ``adaptive`` (sparse LU) beyond;
-        ``result.method`` says which ran.
+        ``result.method`` says which ran.  A circuit with diodes, switches or behavioural
+        sources is integrated as ngspice integrates it (:mod:`analog.nonlinear.tran`):
+        ``auto`` takes ``.options method=``, ``trap`` and ``gear2`` override it, the
+        others are refused.
     hold : {"foh", "zoh"}
         How inputs vary between internal samples (``exact`` only).
     rng : numpy.random.Generator, optional
@@ -223,6 +155,10 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         interpolated (e.g. at another simulator's own steps).
     """
     system = circuit if isinstance(circuit, MnaSystem) else assemble(circuit)
+    if is_nonlinear(system.netlist):  # diodes, switches, B sources: ngspice's DCtran
+        from .nonlinear.tran import tran as nonlinear_tran
+        return nonlinear_tran(system, spec, probes=probes, times=times, rng=rng,
+                              method=None if method == "auto" else method)
     if spec is None:
         specs = [a for a in system.netlist.analyses if isinstance(a, TranSpec)]
         if not specs:

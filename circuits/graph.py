@@ -39,6 +39,7 @@ from .errors import Diagnostic, Severity, SourceLoc
 from .netlist import Netlist
 from .topology import Graph as _Graph
 from .topology import UnionFind as _UnionFind
+from .topology import edges_of
 from .topology import tree_path as _tree_path
 
 if TYPE_CHECKING:  # networkx is imported by to_graph and summary only (0.15 s)
@@ -76,9 +77,11 @@ def to_graph(netlist: Netlist) -> nx.MultiGraph:
         ``ground``, true only for ``"0"``).  Each element's output branch is an
         edge keyed by the element name, ``G.edges[a, b, "R1"]``, with attributes
         ``element`` (the frozen element), ``kind`` (its SPICE letter) and
-        ``role="branch"``.  E and G elements add an edge ``"<name>:ctrl"``
+        ``role="branch"``.  E, G and S elements add an edge ``"<name>:ctrl"``
         between their controlling nodes with ``role="control"`` (those pins
-        draw no current).  K couplings have no nodes; they are listed in
+        draw no current); VALUE, POLY and behavioural sources one ``"<name>:ctrlK"``
+        per sensed voltage; a diode with ``RS`` two branch edges through its internal
+        node (:func:`circuits.topology.edges_of` says which and why).  K couplings have no nodes; they are listed in
         ``G.graph["couplings"]`` (a tuple of :class:`~circuits.elements.Mutual`).
     """
     import networkx as nx
@@ -86,24 +89,9 @@ def to_graph(netlist: Netlist) -> nx.MultiGraph:
     g = nx.MultiGraph(title=netlist.title)
     g.add_node(GROUND, ground=True)
     g.add_nodes_from(netlist.nodes, ground=False)
-    couplings = []
-    for e in netlist.elements:
-        if isinstance(e, Mutual):
-            couplings.append(e)
-            continue
-        a, b = e.nodes[:2]
-        g.add_edge(a, b, key=e.name, element=e, kind=e.letter, role="branch")
-        terms = getattr(e, "terms", None)  # VALUE/POLY sources (circuits.controlled)
-        if terms is not None:
-            for j, c in enumerate(t for t in terms if t.quantity == "v"):
-                g.add_edge(c.args[0], c.args[1] if len(c.args) > 1 else GROUND,
-                           key=f"{e.name}:ctrl{j}", element=e, kind=e.letter, role="control")
-        elif e.letter in ("e", "g"):
-            c, d = e.nodes[2:4]
-            g.add_edge(c, d, key=f"{e.name}:ctrl", element=e, kind=e.letter, role="control")
-        elif e.letter == "t":  # a T line's second port (circuits.tline)
-            g.add_edge(*e.nodes[2:4], key=f"{e.name}:port2", element=e, kind="t",
-                       role="branch")
+    for ed in edges_of(netlist):
+        g.add_edge(ed.u, ed.v, key=ed.key, element=ed.element, kind=ed.kind, role=ed.role)
+    couplings = [e for e in netlist.elements if isinstance(e, Mutual)]
     g.graph["couplings"] = tuple(couplings)
     return g
 
@@ -282,7 +270,7 @@ class _Context:
 
     def check_loops(self, labels: list[str]) -> None:
         """Loops of voltage-defined branches, and at DC of those and inductors."""
-        sensed = {c.lower() for e in self.netlist.elements if e.letter in "fh"
+        sensed = {c.lower() for e in self.netlist.elements if e.letter in "fhb"
                   for c in e.controls()}
 
         def edges(kinds: Iterable[str], unsensed: bool) -> list[Edge]:

@@ -23,6 +23,53 @@ class Edge(NamedTuple):
     role: str  # "branch" | "control"
 
 
+def edges_of(netlist: Netlist) -> list[Edge]:
+    """Every edge of the circuit graph, in element order: the one list both
+    :func:`circuits.graph.to_graph` and :class:`Graph` read.
+
+    A *branch* edge joins two terminals that carry current (a KCL connection), a
+    *control* edge two pins that only sense a voltage (no current, as in ngspice's
+    matrix, where they add no entry to the row of their nodes):
+
+    * two-terminal elements and sources: ``n+``–``n-``; a T line also its second port;
+    * E/G (linear, VALUE and POLY forms) and behavioural sources (B, nonlinear E/G):
+      the output ``n+``–``n-``, a control edge per sensed voltage ``v(a[, b])``; a
+      behavioural source's edge kind is ``e`` for ``V=`` and ``g`` for ``I=`` (a
+      voltage- or current-defined controlled branch, as the checks need);
+    * a diode: its junction, between its internal node and its cathode, and its
+      ``RS`` (key ``<name>:rs``) between its anode and that node;
+    * an S switch: the switched conductance ``n+``–``n-`` (``ROFF`` at the least:
+      always a connection) and a control edge ``nc+``–``nc-``; a W switch its output.
+    """
+    new = tuple.__new__  # an Edge without NamedTuple's Python-level __new__
+    out: list[Edge] = []
+    add = out.append
+    for e in netlist.elements:
+        if isinstance(e, Mutual):  # couplings have no nodes
+            continue
+        letter = e.letter
+        nodes = e.nodes
+        kind = letter
+        if letter == "b":
+            kind = "e" if getattr(e, "kind", "i") == "v" else "g"
+        internal = getattr(e, "internal", None) if letter == "d" else None
+        if internal:
+            add(new(Edge, (nodes[0], internal, f"{e.name}:rs", e, letter, "branch")))
+            add(new(Edge, (internal, nodes[1], e.name, e, letter, "branch")))
+        else:
+            add(new(Edge, (nodes[0], nodes[1], e.name, e, kind, "branch")))
+        terms = getattr(e, "terms", None)  # VALUE/POLY/behavioural sources' controls
+        if terms is not None:
+            for j, c in enumerate(t for t in terms if t.quantity == "v"):
+                add(new(Edge, (c.args[0], c.args[1] if len(c.args) > 1 else GROUND,
+                               f"{e.name}:ctrl{j}", e, kind, "control")))
+        elif letter == "e" or letter == "g" or letter == "s":
+            add(new(Edge, (nodes[2], nodes[3], f"{e.name}:ctrl", e, letter, "control")))
+        elif letter == "t":  # a T line's second port (circuits.tline)
+            add(new(Edge, (nodes[2], nodes[3], f"{e.name}:port2", e, letter, "branch")))
+    return out
+
+
 class Graph:
     """The circuit graph as plain edge lists: ``check`` walks it in linear time
     (networkx's views cost 0.27 s at 10 000 elements, this 20 ms), and the default
@@ -30,17 +77,7 @@ class Graph:
 
     def __init__(self, netlist: Netlist):
         self.nodes = [GROUND] + [n for n in netlist.nodes if n != GROUND]
-        new = tuple.__new__  # an Edge without NamedTuple's Python-level __new__
-        self.edges: list[Edge] = []
-        add = self.edges.append
-        for e in netlist.elements:
-            if isinstance(e, Mutual):  # couplings have no nodes
-                continue
-            letter = e.letter
-            nodes = e.nodes
-            add(new(Edge, (nodes[0], nodes[1], e.name, e, letter, "branch")))
-            if letter == "e" or letter == "g":
-                add(new(Edge, (nodes[2], nodes[3], f"{e.name}:ctrl", e, letter, "control")))
+        self.edges: list[Edge] = edges_of(netlist)
         incident: dict[str, list[Edge]] = {n: [] for n in self.nodes}
         for ed in self.edges:
             u, v = ed[0], ed[1]

@@ -184,6 +184,38 @@ def test_node_touched_only_by_controlling_pins_floats():
                                f"{line_of(text, 'E1')}) control pin)"]
 
 
+def test_devices_terminals_connect_and_their_controls_do_not():
+    """A diode's RS node, a switch's output and a behavioural source's output are
+    connections (ngspice stamps them in the KCL rows); the pins a switch or a B source
+    only senses are not: they add no entry to their nodes' rows (checked live: ngspice 39
+    says "singular matrix: check node y" for the B source; for the switch's pin, which
+    then has no matrix entry at all, it prints v(z) = 0 without a word)."""
+    models = (".model dm d is=1e-14 rs=5\n"
+              ".model sm sw vt=0.3 vh=0.1 ron=10 roff=1meg\n")
+    text = (RC + models + "D1 out 0 dm\nS1 s 0 out 0 sm\nRs s1 s 1k\nVs s1 0 1\n"
+            "B1 b 0 V={tanh(v(out))}\nRb b 0 1k\nG1 0 g VALUE={v(out)*v(out)}\nRg g 0 1\n")
+    assert errors(text, "op") == []
+    g = to_graph(parse_string(text))
+    assert g.edges["out", "d1#internal", "D1:rs"]["role"] == "branch"
+    assert g.edges["d1#internal", "0", "D1"]["role"] == "branch"
+    assert g.edges["out", "0", "S1:ctrl"]["role"] == "control"
+    assert g.edges["out", "0", "B1:ctrl0"]["role"] == "control"
+    sensed = RC + models + "S1 s 0 z 0 sm\nRs s 0 1k\nB1 b 0 V={v(y)}\nRb b 0 1k\n"
+    assert errors(sensed) == [
+        f"node 'z' has no connection to ground: only the controlling pins of S1 (line "
+        f"{line_of(sensed, 'S1')}) touch it",
+        f"node 'y' has no connection to ground: only the controlling pins of B1 (line "
+        f"{line_of(sensed, 'B1')}) touch it"]
+
+
+def test_value_source_with_one_control_node_and_t_line_port():
+    """``VALUE={2*v(a)}`` senses one node (against ground) and a T line's second port is a
+    branch: both read without error."""
+    text = ("t\nV1 a 0 1\nR1 a 0 1k\nE1 o 0 VALUE={2*v(a)}\nR2 o 0 1k\n"
+            "T1 a 0 p 0 z0=50 td=1n\nR3 p 0 50\n.op\n")
+    assert errors(text) == []
+
+
 # --------------------------------------------------------------------------- warnings
 def test_dangling_node_warning():
     text = RC + "R9 out tip 1k\n"

@@ -40,8 +40,7 @@ from circuits.elements import Pulse, Pwl, Source, TrNoise
 from ..defaults import CHGTOL, GMIN, ITL1, ITL4, RELTOL, TRAN_ABSTOL, TRAN_VNTOL, TRTOL
 from ..errors import AnalysisError, ConvergenceError
 from ..mna import MnaStamper, MnaSystem, assemble
-from ..results import _probe
-from ..transient import TranResult, default_probes
+from ..results import TranResult, _probe, default_probes
 from .companion import Equations, NewtonFailure, equations
 from .device import EvalContext
 from .integrate import coefficients, next_step
@@ -62,7 +61,7 @@ class Options:
     """The ``.options`` the transient reads, with ngspice's defaults
     (:mod:`analog.defaults`): ``reltol abstol vntol chgtol trtol itl1 itl4 method maxord``."""
 
-    def __init__(self, netlist: Netlist):
+    def __init__(self, netlist: Netlist, method: str | None = None):
         opt = netlist.option
 
         def num(name, default):
@@ -76,7 +75,14 @@ class Options:
         self.trtol = num("trtol", TRTOL)
         self.itl1 = int(num("itl1", ITL1))
         self.itl4 = int(num("itl4", ITL4))
-        method = str(opt("method", "trap") or "trap").lower()
+        if method is not None:
+            if method not in ("trap", "gear2"):
+                raise AnalysisError(f"--method {method}: a circuit with diodes, switches or "
+                                    "behavioural sources integrates by trap or gear2 "
+                                    "(ngspice's DCtran)")
+            method = "gear" if method == "gear2" else method
+        else:
+            method = str(opt("method", "trap") or "trap").lower()
         if method in ("trap", "trapezoidal"):
             self.method = "trap"
         elif method == "gear":
@@ -173,8 +179,8 @@ def _initial(eqs: Equations, spec: TranSpec, u0: np.ndarray, opts: Options,
     the ``.ic`` and element ``ic=`` values as the linear path sets them."""
     system = eqs.system
     if spec.uic:
-        from ..transient import initial_state
-        return initial_state(system, u0, True)
+        from ..initial import uic_state
+        return uic_state(system)
     held = None
     if system.netlist.ic:
         n_nodes = len(system.nodes)
@@ -202,8 +208,8 @@ def _failure_text(eqs: Equations, fail: NewtonFailure, what: str, t: float) -> s
 
 def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
          probes: Sequence[Probe | str] | None = None, times: np.ndarray | None = None,
-         at_steps: bool = False, kinds=None,
-         rng: np.random.Generator | None = None) -> TranResult:
+         at_steps: bool = False, kinds=None, rng: np.random.Generator | None = None,
+         method: str | None = None) -> TranResult:
     """Transient analysis of a circuit with nonlinear elements.
 
     Parameters
@@ -222,6 +228,9 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         Element class → group builder (default :data:`analog.nonlinear.device.KINDS`).
     rng : numpy.random.Generator, optional
         TRNOISE samples (default: seeded from ``.options seed=``, else 0).
+    method : {"trap", "gear2"}, optional
+        The integration formula instead of ``.options method=`` (``gear2`` is ngspice's
+        ``gear`` at order 2).
 
     Returns
     -------
@@ -237,7 +246,7 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         spec = specs[0]
     plist = [_probe(p) for p in probes] if probes else default_probes(system, "tran")
     L = system.output_matrix(plist)
-    opts = Options(system.netlist)
+    opts = Options(system.netlist, method)
     eqs = equations(system, kinds)
     if rng is None:
         rng = np.random.default_rng(int(system.netlist.option("seed", 0) or 0))
@@ -426,12 +435,13 @@ class _Run:
                          o.trtol, o.reltol, o.abstol, o.chgtol)
 
     def _device_limit(self, x, x_prev, h, ctx, gstates) -> float:
-        """The groups' own step limits (optional ``max_step``: a switch near its threshold)."""
+        """The groups' own step limits (optional ``max_step``: a switch near its threshold),
+        from the states at the new point ``x`` (ngspice's SWtrunc reads ``CKTstate0``)."""
         out = np.inf
         for g, st in zip(self.eqs.groups, gstates):
             f = getattr(g, "max_step", None)
             if f is not None:
-                out = min(out, float(f(x, x_prev, h, ctx, st)))
+                out = min(out, float(f(x, x_prev, h, g.accept(x, ctx, st))))
         return out
 
     def _set_break(self, breaks: list[float], t: float, when: float) -> None:
