@@ -379,7 +379,10 @@ def _raw_plot(spec, system, args):
 
 
 def _note_method(args, res) -> None:
-    """Say so when ``auto`` integrated instead of solving exactly."""
+    """Say so when ``auto`` integrated instead of solving exactly, and print the notes of a
+    nonlinear circuit's operating point (gmin or source stepping, as ngspice says)."""
+    for note in res.stats.get("notes", ()):
+        print(note, file=sys.stderr)
     if args.method == "auto" and res.method not in ("exact", "trap", "gear"):
         from .defaults import TRAN_EXACT_LIMIT, TRAN_LTE_FRACTION
         from .tline import lines

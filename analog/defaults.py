@@ -82,13 +82,9 @@ TRAN_ABSTOL, TRAN_VNTOL = 1e-12, 1e-6
 #: The adaptive transient allows each step a local error of TRAN_LTE_FRACTION·reltol of each
 #: unknown's range so far (ngspice allows trtol = 7 times reltol of the value).
 TRAN_LTE_FRACTION = 0.03
-#: ngspice's charge floor [C] (``chgtol``) and truncation-error factor (``trtol``) of the
-#: nonlinear transient's step control (``cktterr.c``).
-CHGTOL, TRTOL = 1e-14, 7.0
-#: ngspice's Newton iteration limits: DC operating point (``itl1``), a transient point (``itl4``).
-ITL1, ITL4 = 100, 10
-#: ngspice's junction conductance [S] in parallel with every pn junction (``gmin``).
-GMIN = 1e-12
+#: ngspice's truncation-error factor (``trtol``) of the nonlinear transient's step control
+#: (``cktterr.c``; its charge floor ``chgtol`` is with the Newton defaults below).
+TRTOL = 7.0
 
 # --------------------------------------------------------------- sizes (paths and memory)
 #: Above this many unknowns the matrices are assembled as scipy.sparse CSR.

@@ -1,5 +1,8 @@
 """Newton–Raphson on ``F(x) = G x + f(x) − s·B u = 0`` with ngspice's convergence tests.
 
+The same solve serves the transient's time points, whose ``F`` carries the integration
+formula's charge currents (``a0``, ``hist``: :meth:`~analog.nonlinear.system.NonlinearSystem.residual`).
+
 One solve is ngspice's NIiter (niiter.c, niconv.c):
 
 * each iteration loads the groups at ``x``, solves ``J Δ = −F`` and takes ``x + Δ``,
@@ -115,7 +118,8 @@ class Outcome:
 def newton(nsys: NonlinearSystem, x0: np.ndarray, rhs: np.ndarray, ctx: EvalContext,
            states: Sequence[Any], opts: NewtonOptions, max_iter: int, *,
            init_junctions: bool = False, diag_gmin: float = 0.0, hold: Hold | None = None,
-           solver: JacobianSolver | None = None, min_iter: int = 2) -> Outcome:
+           solver: JacobianSolver | None = None, min_iter: int = 2, a0: float = 0.0,
+           hist: np.ndarray | None = None) -> Outcome:
     """Newton–Raphson from ``x0`` (see the module).
 
     Parameters
@@ -143,6 +147,9 @@ def newton(nsys: NonlinearSystem, x0: np.ndarray, rhs: np.ndarray, ctx: EvalCont
         Reused between solves of one analysis (keeps the pattern's plan).
     min_iter : int
         The first iteration that may converge (ngspice: the second).
+    a0, hist
+        A transient point's integration formula (:meth:`NonlinearSystem.residual`):
+        ``a0`` [1/s] the weight of the new charges, ``hist`` [A or V] the fixed part.
     """
     n, n_nodes = nsys.size, nsys.n_nodes
     solver = solver or JacobianSolver(n, nsys.mna.is_sparse)
@@ -153,7 +160,8 @@ def newton(nsys: NonlinearSystem, x0: np.ndarray, rhs: np.ndarray, ctx: EvalCont
     limited = False
     worst, device = -1, ""
     for it in range(1, max_iter + 1):
-        F, r, c, v = nsys.residual(x, first if it == 1 else ctx, states, rhs, diag_gmin, hold)
+        F, r, c, v = nsys.residual(x, first if it == 1 else ctx, states, rhs, diag_gmin, hold,
+                                   a0, hist)
         step = solver.solve(r, c, v, -F) if np.all(np.isfinite(F)) else None
         if step is None:
             return Outcome(x, False, it, worst, device, singular=True)

@@ -66,6 +66,8 @@ class NonlinearSystem:
         Node and branch positions the groups were built with.
     g_rows, g_cols, g_vals : ndarray
         ``G`` as COO triplets (duplicates summed).
+    c_rows, c_cols, c_vals : ndarray
+        ``C`` as COO triplets (the transient's ``a0·C`` companion term).
     """
 
     mna: MnaSystem
@@ -74,6 +76,9 @@ class NonlinearSystem:
     g_rows: np.ndarray = field(repr=False)
     g_cols: np.ndarray = field(repr=False)
     g_vals: np.ndarray = field(repr=False)
+    c_rows: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0, np.intp))
+    c_cols: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0, np.intp))
+    c_vals: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
 
     @property
     def size(self) -> int:
@@ -98,9 +103,16 @@ class NonlinearSystem:
             return [g.load(x, ctx, s) for g, s in zip(self.groups, states)]
 
     def residual(self, x: np.ndarray, ctx: EvalContext, states: Sequence[Any],
-                 rhs: np.ndarray, diag_gmin: float = 0.0, hold: Hold | None = None
+                 rhs: np.ndarray, diag_gmin: float = 0.0, hold: Hold | None = None,
+                 a0: float = 0.0, hist: np.ndarray | None = None,
+                 loaded: list[Loaded] | None = None
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``F(x)`` and the triplets of ``J(x)``.
+
+        At a transient time point the integration formula makes the charges' currents
+        ``a0·(C x + q(x)) + hist`` (:mod:`analog.nonlinear.integrate`):
+        ``F = G x + f(x) + a0·(C x + q(x)) + hist − rhs`` and
+        ``J = G + ∂f/∂x + a0·(C + ∂q/∂x)``.
 
         Parameters
         ----------
@@ -116,8 +128,15 @@ class NonlinearSystem:
             stepping).
         hold : Hold, optional
             Node voltages held (see :class:`Hold`).
+        a0 : float
+            The formula's weight of the new charge [1/s] (0: DC).
+        hist : ndarray, optional
+            The formula's part of the charges' currents fixed during the step [A or V].
+        loaded : list of Loaded, optional
+            The groups' contributions at ``x`` when already evaluated.
         """
-        loaded = self.loads(x, ctx, states)
+        if loaded is None:
+            loaded = self.loads(x, ctx, states)
         n = self.size
         F = self.mna.G @ x - rhs
         for ld in loaded:
@@ -126,6 +145,17 @@ class NonlinearSystem:
         rows = [self.g_rows] + [ld.j_rows for ld in loaded]
         cols = [self.g_cols] + [ld.j_cols for ld in loaded]
         vals = [self.g_vals] + [ld.j_vals for ld in loaded]
+        if a0:
+            q = self.mna.C @ x
+            for ld in loaded:
+                if len(ld.q_rows):
+                    q += np.bincount(ld.q_rows, ld.q_vals, minlength=n)
+            F += a0 * q
+            if hist is not None:
+                F += hist
+            rows += [self.c_rows] + [ld.c_rows for ld in loaded]
+            cols += [self.c_cols] + [ld.c_cols for ld in loaded]
+            vals += [a0 * self.c_vals] + [a0 * ld.c_vals for ld in loaded]
         if diag_gmin:
             nodes = np.arange(self.n_nodes)
             F[:self.n_nodes] += diag_gmin * x[:self.n_nodes]
@@ -147,11 +177,22 @@ class NonlinearSystem:
 
     def charges(self, x: np.ndarray, ctx: EvalContext, states: Sequence[Any]) -> np.ndarray:
         """``C x + q(x)`` [C or Wb] per row."""
-        out = self.mna.C @ x
+        return self.mna.C @ x + self.device_charges(x, ctx, states)
+
+    def device_charges(self, x: np.ndarray, ctx: EvalContext, states: Sequence[Any]
+                       ) -> np.ndarray:
+        """``q(x)`` [C or Wb] per row: the groups' charges alone."""
+        out = np.zeros(self.size)
         for ld in self.loads(x, ctx, states):
             if len(ld.q_rows):
-                out = out + np.bincount(ld.q_rows, ld.q_vals, minlength=self.size)
+                out += np.bincount(ld.q_rows, ld.q_vals, minlength=self.size)
         return out
+
+    def charge_rows(self, x: np.ndarray, ctx: EvalContext, states: Sequence[Any]
+                    ) -> np.ndarray:
+        """The rows where a group puts a charge (sorted, each once)."""
+        rows = [ld.q_rows for ld in self.loads(x, ctx, states)]
+        return np.unique(np.concatenate(rows + [np.zeros(0, np.intp)])).astype(np.intp)
 
 
 def _held(n_nodes, n, r, c, v, F, x, hold: Hold):
@@ -271,10 +312,12 @@ def build(circuit: Netlist | MnaSystem, kinds: Mapping[str, str] | None = None) 
     mna = circuit if isinstance(circuit, MnaSystem) else assemble(circuit)
     index = Index(node=mna.node_row, branch=mna.branch_row, size=mna.size)
     groups = tuple(groups_for(mna.netlist.elements, index, kinds))
-    G = sp.coo_matrix(mna.G)
+    G, C = sp.coo_matrix(mna.G), sp.coo_matrix(mna.C)
     G.sum_duplicates()
+    C.sum_duplicates()
     return NonlinearSystem(mna, groups, index, G.row.astype(np.intp), G.col.astype(np.intp),
-                           G.data.astype(float))
+                           G.data.astype(float), C.row.astype(np.intp), C.col.astype(np.intp),
+                           C.data.astype(float))
 
 
 def linearised(nsys: NonlinearSystem, x: np.ndarray, ctx: EvalContext,

@@ -3,7 +3,11 @@
 ``G x + f(x) + d/dt (C x + q(x)) = B u(t)`` is integrated on the charges
 (:mod:`analog.nonlinear.integrate`: trapezoidal by default, Gear 2 with
 ``.options method=gear``), one Newton solve per time point (at most ``itl4``
-iterations, :mod:`analog.nonlinear.companion`).  The step follows ngspice's
+iterations raised to ngspice's floor of 100: the core's Newton,
+:func:`analog.nonlinear.newton.newton`, on :class:`~analog.nonlinear.system.NonlinearSystem`
+with the formula's ``a0·(C x + q)`` and history terms), from the core's operating point
+(:func:`analog.nonlinear.op.solve_op`: gmin and source stepping, ``.nodeset``; ``.ic``
+nodes held).  The step follows ngspice's
 rules (``dctran.c``, ``cktterr.c``, ``ckttrunc.c``):
 
 * the first step is ``min(tstop/100, tstep)/10``, cut to a tenth of the
@@ -37,13 +41,15 @@ import numpy as np
 from circuits import Netlist, Probe, TranSpec
 from circuits.elements import Pulse, Pwl, Source, TrNoise
 
-from ..defaults import CHGTOL, GMIN, ITL1, ITL4, RELTOL, TRAN_ABSTOL, TRAN_VNTOL, TRTOL
-from ..errors import AnalysisError, ConvergenceError
+from ..defaults import TRTOL
+from ..errors import AnalysisError
 from ..mna import MnaStamper, MnaSystem, assemble
 from ..results import TranResult, _probe, default_probes
-from .companion import Equations, NewtonFailure, equations
 from .device import EvalContext
 from .integrate import coefficients, next_step
+from .newton import NewtonOptions, Outcome, newton
+from .op import context, failure, nodeset_hold, solve_op
+from .system import Hold, JacobianSolver, NonlinearSystem, build
 
 __all__ = ["tran", "Options"]
 
@@ -58,23 +64,18 @@ def _almost_equal(a: float, b: float) -> bool:
 
 
 class Options:
-    """The ``.options`` the transient reads, with ngspice's defaults
-    (:mod:`analog.defaults`): ``reltol abstol vntol chgtol trtol itl1 itl4 method maxord``."""
+    """The ``.options`` the transient reads, with ngspice's defaults: the Newton ones
+    (:class:`~analog.nonlinear.newton.NewtonOptions`: ``reltol abstol vntol chgtol itl1
+    itl4 gmin`` …) and ``trtol method maxord``."""
 
     def __init__(self, netlist: Netlist, method: str | None = None):
         opt = netlist.option
-
-        def num(name, default):
-            v = opt(name, None)
-            return default if v is None else float(v)
-
-        self.reltol = num("reltol", RELTOL)
-        self.abstol = num("abstol", TRAN_ABSTOL)
-        self.vntol = num("vntol", TRAN_VNTOL)
-        self.chgtol = num("chgtol", CHGTOL)
-        self.trtol = num("trtol", TRTOL)
-        self.itl1 = int(num("itl1", ITL1))
-        self.itl4 = int(num("itl4", ITL4))
+        self.newton = NewtonOptions.of(netlist)
+        for name in ("reltol", "abstol", "vntol", "chgtol", "gmin"):
+            setattr(self, name, getattr(self.newton, name))
+        self.itl4 = self.newton.limit("itl4")
+        trtol = opt("trtol", None)
+        self.trtol = TRTOL if trtol is None else float(trtol)
         if method is not None:
             if method not in ("trap", "gear2"):
                 raise AnalysisError(f"--method {method}: a circuit with diodes, switches or "
@@ -89,8 +90,8 @@ class Options:
             self.method = "gear"
         else:
             raise AnalysisError(f".options method={method}: ngspice 39 knows trap and gear")
-        self.maxord = max(1, min(2, int(num("maxord", 2))))
-        self.gmin = num("gmin", GMIN)
+        maxord = opt("maxord", None)
+        self.maxord = max(1, min(2, int(2 if maxord is None else float(maxord))))
 
 
 def _sources(system: MnaSystem, spec: TranSpec, rng: np.random.Generator):
@@ -145,7 +146,8 @@ def _charge_states(system: MnaSystem) -> np.ndarray:
     return np.array(rows).reshape(len(rows), n)
 
 
-def _breakpoints(system: MnaSystem, eqs: Equations, spec: TranSpec, min_break: float) -> list[float]:
+def _breakpoints(system: MnaSystem, nsys: NonlinearSystem, spec: TranSpec,
+                 min_break: float) -> list[float]:
     """Sorted breakpoints in [0, tstop], merged within ``min_break`` keeping the earlier
     (ngspice's CKTsetBreak).
 
@@ -160,7 +162,7 @@ def _breakpoints(system: MnaSystem, eqs: Equations, spec: TranSpec, min_break: f
         src = system.source(name)
         if isinstance(src.waveform, (Pulse, Pwl, TrNoise)):
             times += [float(b) for b in breakpoints(src, spec.tstep, spec.tstop)]
-    for g in eqs.groups:
+    for g in nsys.groups:
         times += [float(b) for b in g.breakpoints(spec.tstop)]
     out: list[float] = []
     for t in sorted(b for b in times if 0.0 <= b <= spec.tstop):
@@ -173,37 +175,28 @@ def _breakpoints(system: MnaSystem, eqs: Equations, spec: TranSpec, min_break: f
     return out
 
 
-def _initial(eqs: Equations, spec: TranSpec, u0: np.ndarray, opts: Options,
-             states: list[Any]) -> np.ndarray:
-    """The state at t = 0: the operating point (``.ic`` nodes held), or with ``uic``
-    the ``.ic`` and element ``ic=`` values as the linear path sets them."""
-    system = eqs.system
+def _initial(nsys: NonlinearSystem, spec: TranSpec, u0: np.ndarray, opts: Options
+             ) -> tuple[np.ndarray, list[Any], tuple[str, ...]]:
+    """The state at t = 0, the groups' states there and the operating point's notes: the
+    operating point (:func:`~analog.nonlinear.op.solve_op`, ``.ic`` nodes held
+    throughout, ``.nodeset`` ones until the first convergence), or with ``uic`` the
+    ``.ic`` and element ``ic=`` values as the linear path sets them."""
+    system = nsys.mna
+    ctx = context(system, opts.newton)
     if spec.uic:
         from ..initial import uic_state
-        return uic_state(system)
+        x = uic_state(system)
+        states = [g.accept(x, ctx, s) for g, s in zip(nsys.groups, nsys.initial_states())]
+        return x, states, ()
     held = None
     if system.netlist.ic:
-        n_nodes = len(system.nodes)
-        G = system.G.toarray() if system.is_sparse else np.asarray(system.G)
-        rows = [system.node_row(n) for n, _ in system.netlist.ic]
-        scale = [1e10 if np.any(G[r, n_nodes:] != 0) else 1.0 for r in rows]
-        held = (rows, [v for _, v in system.netlist.ic], scale, n_nodes)
-    ctx = EvalContext(mode="dc", init_junctions=True, gmin=opts.gmin, temp=system.temp,
-                      tnom=system.tnom)
-    out = eqs.newton(np.zeros(eqs.size), ctx, states, 0.0, np.zeros(eqs.size),
-                     system.B @ u0, opts.itl1, opts.reltol, opts.vntol, opts.abstol, held)
-    if isinstance(out, NewtonFailure):
-        raise ConvergenceError(_failure_text(eqs, out, "the transient's operating point", 0.0))
-    return out[0]
-
-
-def _failure_text(eqs: Equations, fail: NewtonFailure, what: str, t: float) -> str:
-    system = eqs.system
-    names = [f"v({n})" for n in system.nodes] + [f"i({b})" for b in system.branches]
-    where = names[fail.unknown] if fail.unknown is not None else "?"
-    dev = f", device {fail.device}" if fail.device else ""
-    why = "singular Jacobian" if fail.singular else f"no convergence in {fail.iterations} iterations"
-    return f"{what} at t = {t:.6g} s: {why} (unknown {where}{dev})"
+        pairs = [(system.node_row(n), v) for n, v in system.netlist.ic]
+        pairs = [(r, v) for r, v in pairs if r is not None]
+        held = Hold(np.array([r for r, _ in pairs], dtype=np.intp),
+                    np.array([v for _, v in pairs], dtype=float))
+    solved = solve_op(nsys, system.B @ u0, ctx, opts.newton, hold=held,
+                      nodeset=nodeset_hold(nsys), what="the transient's operating point")
+    return solved.x, solved.states, solved.notes
 
 
 def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
@@ -247,11 +240,11 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
     plist = [_probe(p) for p in probes] if probes else default_probes(system, "tran")
     L = system.output_matrix(plist)
     opts = Options(system.netlist, method)
-    eqs = equations(system, kinds)
+    nsys = build(system, kinds)
     if rng is None:
         rng = np.random.default_rng(int(system.netlist.option("seed", 0) or 0))
     u = _sources(system, spec, rng)
-    run = _Run(eqs, spec, opts, u, times, at_steps)
+    run = _Run(nsys, spec, opts, u, times, at_steps)
     ts, xs = run.go()
     keep = ts >= spec.tstart - 1e-12 * spec.tstop if times is None else np.ones(len(ts), bool)
     ts, xs = ts[keep], xs[keep]
@@ -259,20 +252,20 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
     inputs = np.array([u(t) for t in ts]).reshape(len(ts), len(system.inputs))
     return TranResult(ts, {p.text: y[:, k] for k, p in enumerate(plist)}, inputs, system,
                       opts.method, {"steps": run.accepted, "rejected": run.rejected,
-                                    "newton_failures": run.failures})
+                                    "newton_failures": run.failures, "notes": run.notes})
 
 
 class _Run:
     """One run of the step loop (the state ngspice keeps in its CKTcircuit)."""
 
-    def __init__(self, eqs: Equations, spec: TranSpec, opts: Options, u, times,
+    def __init__(self, nsys: NonlinearSystem, spec: TranSpec, opts: Options, u, times,
                  at_steps: bool = False):
-        self.eqs, self.spec, self.opts, self.u = eqs, spec, opts, u
+        self.nsys, self.spec, self.opts, self.u = nsys, spec, opts, u
         self.at_steps = at_steps
         self.max_step = spec.tmax if spec.tmax else min(spec.tstep, (spec.tstop - spec.tstart) / 50)
         self.delmin = 1e-11 * self.max_step
         self.min_break = 10.0 * self.delmin
-        self.breaks = _breakpoints(eqs.system, eqs, spec, self.min_break)
+        self.breaks = _breakpoints(nsys.mna, nsys, spec, self.min_break)
         if at_steps:
             out = np.zeros(0)
         elif times is None:
@@ -283,33 +276,31 @@ class _Run:
         else:
             out = np.unique(np.clip(np.asarray(times, dtype=float), 0.0, spec.tstop))
         self.out = out
-        self.S = _charge_states(eqs.system)
+        self.S = _charge_states(nsys.mna)
         self.accepted = self.rejected = self.failures = 0
+        self.notes: tuple[str, ...] = ()
 
     # the charge states ngspice checks: linear ones and the devices' (by row)
     def _states(self, x: np.ndarray, qdev: np.ndarray) -> np.ndarray:
         return np.concatenate([self.S @ x, qdev[self.dev_rows]])
 
     def go(self) -> tuple[np.ndarray, np.ndarray]:
-        eqs, spec, opts = self.eqs, self.spec, self.opts
-        system = eqs.system
-        gstates = [g.initial_state() for g in eqs.groups]
-        x = _initial(eqs, spec, self.u(0.0), opts, gstates)
+        nsys, spec, opts = self.nsys, self.spec, self.opts
+        system = nsys.mna
+        x, gstates, self.notes = _initial(nsys, spec, self.u(0.0), opts)
         ctx0 = EvalContext(mode="tran", time=0.0, gmin=opts.gmin, temp=system.temp,
                            tnom=system.tnom)
-        p = eqs.load(x, ctx0, gstates)
-        self.dev_rows = np.flatnonzero(p.q != 0) if not eqs.groups else np.unique(np.concatenate(
-            [g.load(x, ctx0, st).q_rows for g, st in zip(eqs.groups, gstates)] + [np.zeros(0, np.intp)]))
-        qtot = eqs.C @ x + p.q
+        solver = JacobianSolver(nsys.size, system.is_sparse)
+        self.dev_rows = nsys.charge_rows(x, ctx0, gstates)
+        qdev = nsys.device_charges(x, ctx0, gstates)
         # histories, newest first: row charges and currents; charge states and currents
-        hq = [qtot]
-        hi = np.zeros(eqs.size)
-        s0 = self._states(x, p.q)
+        hq = [system.C @ x + qdev]
+        hi = np.zeros(nsys.size)
+        s0 = self._states(x, qdev)
         hs = [s0, s0, s0, s0]
         si = np.zeros(len(s0))
         xs_hist = [x, x]
         steps = [self.max_step] * 4
-        gstates = [g.accept(x, ctx0, st) for g, st in zip(eqs.groups, gstates)]
 
         t = 0.0
         delta = min(spec.tstop / 100, spec.tstep) / 10
@@ -371,18 +362,19 @@ class _Run:
                 # ngspice's devices predict from the last two points (DEVpred)
                 xp = xs_hist[0] + (xs_hist[0] - xs_hist[1]) * (delta / steps[1]) if not first \
                     else xs_hist[0]
-                res = eqs.newton(xp, ctx, gstates, co.a0, hist, system.B @ self.u(t_new),
-                                 opts.itl4, opts.reltol, opts.vntol, opts.abstol)
-                if isinstance(res, NewtonFailure):
+                res = newton(nsys, xp, system.B @ self.u(t_new), ctx, gstates, opts.newton,
+                             opts.itl4, solver=solver, a0=co.a0, hist=hist)
+                if not res.converged:
                     self.failures += 1
                     delta /= 8
                     order = 1
                     fail = res
                 else:
-                    x_new, p = res
-                    q_new = eqs.C @ x_new + p.q
+                    x_new = res.x
+                    qdev = nsys.device_charges(x_new, ctx, gstates)
+                    q_new = system.C @ x_new + qdev
                     i_new = co.a0 * q_new + hist
-                    s_new = self._states(x_new, p.q)
+                    s_new = self._states(x_new, qdev)
                     s_hist = co.history(hs[:len(co.a_old)], si)
                     si_new = co.a0 * s_new + s_hist
                     if first:
@@ -410,7 +402,7 @@ class _Run:
                         hs = [s_new] + hs[:3]
                         si = si_new
                         xs_hist = [x_new, xs_hist[0]]
-                        gstates = [g.accept(x, ctx, st) for g, st in zip(eqs.groups, gstates)]
+                        gstates = [g.accept(x, ctx, st) for g, st in zip(nsys.groups, gstates)]
                         delta = newdelta
                         break
                     self.rejected += 1
@@ -420,13 +412,9 @@ class _Run:
                     if olddelta > self.delmin:
                         delta = self.delmin
                     else:
-                        why = (_failure_text(eqs, fail, "transient", t + olddelta) if fail
-                               else f"transient at t = {t + olddelta:.6g} s: truncation error")
-                        raise ConvergenceError(f"{why}: timestep too small "
-                                               f"({olddelta:.3g} s ≤ delmin {self.delmin:.3g} s; "
-                                               f"steps cut by 8 on each failure)")
+                        raise self._too_small(fail, t, olddelta)
         if not out_t:
-            return np.zeros(0), np.zeros((0, eqs.size))
+            return np.zeros(0), np.zeros((0, nsys.size))
         return np.array(out_t), np.array(out_x)
 
     def _lte(self, order: int, s: list[np.ndarray], i_now, i_prev, steps) -> float:
@@ -438,11 +426,27 @@ class _Run:
         """The groups' own step limits (optional ``max_step``: a switch near its threshold),
         from the states at the new point ``x`` (ngspice's SWtrunc reads ``CKTstate0``)."""
         out = np.inf
-        for g, st in zip(self.eqs.groups, gstates):
+        for g, st in zip(self.nsys.groups, gstates):
             f = getattr(g, "max_step", None)
             if f is not None:
                 out = min(out, float(f(x, x_prev, h, g.accept(x, ctx, st))))
         return out
+
+    def _too_small(self, fail: Outcome | None, t: float, h: float):
+        """The :class:`~analog.errors.ConvergenceError` of a step below ``delmin`` twice
+        (ngspice's "timestep too small"): where Newton last failed (the unknown, the
+        device, located at its card), the time and what was tried."""
+        what = (f"transient at t = {t + h:.6g} s: timestep too small ({h:.3g} s ≤ delmin "
+                f"{self.delmin:.3g} s)")
+        tried = [f"steps cut by 8 after each failed Newton ({self.opts.itl4} iterations "
+                 f"each, itl4), {self.failures} failures, order 1"]
+        if fail is not None:
+            return failure(self.nsys, fail, tried, what, fail.iterations)
+        from ..errors import ConvergenceError
+
+        return ConvergenceError(f"{self.nsys.mna.netlist.path}: {what}: the truncation error "
+                                f"of the charges needs a smaller step (trtol = "
+                                f"{self.opts.trtol:g}, reltol = {self.opts.reltol:g})")
 
     def _set_break(self, breaks: list[float], t: float, when: float) -> None:
         for k, b in enumerate(breaks):
