@@ -1,8 +1,8 @@
 """The diode and switch device groups (analog.nonlinear.diode, .switch).
 
-Operating points against ngspice 39 live, solved here by a plain Newton iteration on
-``G x + f(x) = B u`` with the groups' own loads, Jacobians and limiting (the solver of
-the nonlinear core is another part's); the Jacobians against central differences.
+Operating points against ngspice 39 live, solved by the core's Newton on
+``G x + f(x) = B u`` with the groups' own loads, Jacobians and limiting; the Jacobians
+against central differences.
 """
 import numpy as np
 import pytest
@@ -10,7 +10,10 @@ import pytest
 from analog.mna import assemble
 from analog.ngspice import run
 from analog.nonlinear.device import EvalContext, Index, groups_for
+from analog.nonlinear.newton import NewtonOptions
+from analog.nonlinear.op import context, solve_op
 from analog.nonlinear.switch import HYST_OFF, HYST_ON, REALLY_OFF, REALLY_ON
+from analog.nonlinear.system import build
 from circuits import parse_string
 
 TIGHT = ".options reltol=1e-9 abstol=1e-18 vntol=1e-12\n"
@@ -22,33 +25,15 @@ def _setup(text):
     return sys, groups_for(sys.netlist.elements, index)
 
 
-def _op(text, temp=27.0):
-    """A Newton operating point with the groups (ngspice's first-iteration junction
-    start, pnjlim); the unknowns by name (``v(a)``, ``i(v1)``)."""
-    sys, groups = _setup(text)
-    G = sys.dense()[0]
-    b = sys.B @ sys.dc_vector()
-    x = np.zeros(sys.size)
-    states = [g.initial_state() for g in groups]
-    for it in range(100):
-        ctx = EvalContext(temp=temp, init_junctions=it == 0, reltol=1e-9, abstol=1e-18)
-        J, r = G.copy(), G @ x - b
-        for g, s in zip(groups, states):
-            ld = g.load(x, ctx, s)
-            np.add.at(r, ld.f_rows, ld.f_vals)
-            np.add.at(J, (ld.j_rows, ld.j_cols), ld.j_vals)
-        new = x - np.linalg.solve(J, r)
-        for g, s in zip(groups, states):
-            lim = g.limit(new, x, ctx, s)
-            new = new if lim is None else lim
-        done = it > 0 and np.max(np.abs(new - x)) < 1e-14 * max(1.0, np.max(np.abs(x)))
-        x = new
-        if done and all(g.converged(x, x, ctx, s) is None for g, s in zip(groups, states)):
-            break
-    else:
-        raise AssertionError("no convergence")
-    names = [f"v({n})" for n in sys.nodes] + [f"i({b.lower()})" for b in sys.branches]
-    return dict(zip(names, x))
+def _op(text, temp=None):
+    """The operating point by the core's Newton (ngspice's first-iteration junction start,
+    pnjlim, the switches' state carried between iterations) at the deck's tolerances; the
+    unknowns by name (``v(a)``, ``i(v1)``)."""
+    nsys = build(assemble(parse_string(text), sparse=False))
+    opts = NewtonOptions.of(nsys.mna.netlist)
+    solved = solve_op(nsys, nsys.mna.B @ nsys.mna.dc_vector(), context(nsys.mna, opts, temp),
+                      opts)
+    return dict(zip(nsys.labels(), solved.x))
 
 
 def _agree(text):

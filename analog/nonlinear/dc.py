@@ -88,7 +88,7 @@ def sweep_points(system: MnaSystem, spec: DcSpec, sweep: np.ndarray, outer: np.n
                          solver=solver)
         if out is not None and out.converged:
             xp = out.x
-            states = [g.accept(xp, ctx, s) for g, s in zip(nsys.groups, states)]
+            states = out.states
         else:
             what = f".dc point {p + 1} ({_where(spec, columns, p)})"
             solved = solve_op(nsys, rhs, ctx, opts, states=states, solver=solver,

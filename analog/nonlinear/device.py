@@ -69,6 +69,10 @@ class EvalContext:
     init_junctions : bool
         True on the first iteration of an operating point: junctions start at
         their ``off``/critical voltage (ngspice's MODEINITJCT).
+    init_pred : bool
+        True on the first iteration of a transient time point (ngspice's MODEINITPRED):
+        ``x`` is the prediction from the last two points; a switch keeps the state
+        accepted at the last point (ngspice's swload.c reads the last solution there).
     reltol, abstol : float
         ngspice's ``reltol`` and ``abstol`` [A]: the device convergence test's
         tolerances (and the diode's breakdown-knee match, diotemp.c).
@@ -81,6 +85,7 @@ class EvalContext:
     temp: float = 27.0
     tnom: float = 27.0
     init_junctions: bool = False
+    init_pred: bool = False
     reltol: float = 1e-3
     abstol: float = 1e-12
 
@@ -124,6 +129,10 @@ class DeviceGroup(Protocol):
     ``state`` is whatever the group keeps between accepted points (a switch's
     on/off memory for its hysteresis); the solvers store it and hand it back,
     the group never mutates it in place (return a new one from :meth:`accept`).
+    A group with a true class attribute ``iterates`` has its state carried from one
+    Newton iteration to the next as well (ngspice's ``CKTstate0``: the state ``accept``
+    returns at each iterate is what the next load starts from, and ``converged`` is
+    handed the state the load at ``x_old`` started from).
     """
 
     #: element keys of the group, in netlist order (for messages)

@@ -12,7 +12,12 @@ One solve is ngspice's NIiter (niiter.c, niconv.c):
   or ``+ abstol`` (branch currents), and every group's own test passes;
 * the first iteration of an operating point loads junctions at their initial voltages
   (``EvalContext.init_junctions``, ngspice's MODEINITJCT);
-* ngspice raises any iteration limit below :data:`~analog.defaults.ITL_FLOOR` to it.
+* ngspice raises any iteration limit below :data:`~analog.defaults.ITL_FLOOR` to it;
+* a group whose ``iterates`` is true (the switches) carries its state from one iteration
+  to the next, as ngspice's ``CKTstate0``: the load at ``x_k`` starts from the state the
+  load at ``x_(k−1)`` left (``accept``; the junction-initialising first load leaves the
+  given one), its device test asks whether that load changed it, and
+  :attr:`Outcome.states` is the state of the last load (what ngspice accepts).
 
 The options come from the netlist's ``.options`` (:class:`NewtonOptions`).
 """
@@ -105,6 +110,9 @@ class Outcome:
         Key of a device that failed its own test (``""`` if none).
     singular : bool
         The Jacobian was singular (or the step not finite).
+    states : list
+        The groups' states after the last load (the given ones for groups that do not
+        iterate theirs): what the caller accepts with ``x``.
     """
 
     x: np.ndarray
@@ -113,13 +121,14 @@ class Outcome:
     worst: int = -1
     device: str = ""
     singular: bool = False
+    states: list = dataclasses.field(default_factory=list)
 
 
 def newton(nsys: NonlinearSystem, x0: np.ndarray, rhs: np.ndarray, ctx: EvalContext,
            states: Sequence[Any], opts: NewtonOptions, max_iter: int, *,
            init_junctions: bool = False, diag_gmin: float = 0.0, hold: Hold | None = None,
            solver: JacobianSolver | None = None, min_iter: int = 2, a0: float = 0.0,
-           hist: np.ndarray | None = None) -> Outcome:
+           hist: np.ndarray | None = None, predicted: bool = False) -> Outcome:
     """Newton–Raphson from ``x0`` (see the module).
 
     Parameters
@@ -150,29 +159,41 @@ def newton(nsys: NonlinearSystem, x0: np.ndarray, rhs: np.ndarray, ctx: EvalCont
     a0, hist
         A transient point's integration formula (:meth:`NonlinearSystem.residual`):
         ``a0`` [1/s] the weight of the new charges, ``hist`` [A or V] the fixed part.
+    predicted : bool
+        ``x0`` is a transient point's prediction: the first load is ngspice's MODEINITPRED
+        (``EvalContext.init_pred``).
     """
     n, n_nodes = nsys.size, nsys.n_nodes
     solver = solver or JacobianSolver(n, nsys.mna.is_sparse)
     floor = np.full(n, opts.abstol)
     floor[:n_nodes] = opts.vntol
     x = np.array(x0, dtype=float)
-    first = dataclasses.replace(ctx, init_junctions=True) if init_junctions else ctx
+    first = dataclasses.replace(ctx, init_junctions=True) if init_junctions else \
+        dataclasses.replace(ctx, init_pred=True) if predicted else ctx
     limited = False
     worst, device = -1, ""
+    groups = nsys.groups
+    tracks = [bool(getattr(g, "iterates", False)) for g in groups]
+    work = list(states)
     for it in range(1, max_iter + 1):
-        F, r, c, v = nsys.residual(x, first if it == 1 else ctx, states, rhs, diag_gmin, hold,
-                                   a0, hist)
+        c_it = first if it == 1 else ctx
+        F, r, c, v = nsys.residual(x, c_it, work, rhs, diag_gmin, hold, a0, hist)
+        # the junction-initialising first load (ngspice's INITJCT/INITFIX, where a switch
+        # reads its on/off flag, not its band) leaves the given state as the memory
+        loaded = [g.accept(x, c_it, w) if t else w for g, w, t in zip(groups, work, tracks)] \
+            if any(tracks) and not (it == 1 and init_junctions) else work
         step = solver.solve(r, c, v, -F) if np.all(np.isfinite(F)) else None
         if step is None:
-            return Outcome(x, False, it, worst, device, singular=True)
+            return Outcome(x, False, it, worst, device, singular=True, states=loaded)
         x_new = x + step
         excess = np.abs(step) / (opts.reltol * np.maximum(np.abs(x_new), np.abs(x)) + floor)
         worst = int(np.argmax(excess)) if n else -1
         if not limited and it >= min_iter and (n == 0 or excess[worst] <= 1.0):
-            device = next((d for g, s in zip(nsys.groups, states)
+            device = next((d for g, s in zip(groups, work)
                            if (d := g.converged(x_new, x, ctx, s)) is not None), "")
             if not device:
-                return Outcome(x_new, True, it, -1, "")
+                return Outcome(x_new, True, it, -1, "", states=loaded)
+        work = loaded
         limited = False
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             for g, s in zip(nsys.groups, states):
@@ -180,4 +201,4 @@ def newton(nsys: NonlinearSystem, x0: np.ndarray, rhs: np.ndarray, ctx: EvalCont
                 if y is not None:
                     x_new, limited = y, True
         x = x_new
-    return Outcome(x, False, max_iter, worst, device)
+    return Outcome(x, False, max_iter, worst, device, states=work)

@@ -145,25 +145,25 @@ def solve_op(nsys: NonlinearSystem, rhs: np.ndarray, ctx: EvalContext,
                       diag_gmin=dg, hold=hold, solver=solver)
         return out
 
-    def done(x) -> Solved:
-        accepted = [g.accept(x, ctx, s) for g, s in zip(nsys.groups, states)]
-        return Solved(x, accepted, att.iterations, tuple(att.notes))
+    def done(out: Outcome) -> Solved:
+        accepted = out.states or [g.accept(out.x, ctx, s) for g, s in zip(nsys.groups, states)]
+        return Solved(out.x, accepted, att.iterations, tuple(att.notes))
 
     if not opts.noopiter:
         out = attempt(zero if x0 is None else x0, itl)
         if out.converged:
-            return done(out.x)
+            return done(out)
         att.tried.append(f"Newton ({out.iterations} iterations)")
     if opts.gminsteps >= 1:
         out = (_dynamic_gmin if opts.gminsteps == 1 else _spice3_gmin)(
             attempt, att, opts, zero, itl, itl2)
         if out is not None and out.converged:
-            return done(out.x)
+            return done(out)
     if opts.srcsteps >= 1:
         out = _gillespie_src(attempt, att, opts, zero, itl2) if opts.srcsteps == 1 else \
             _spice3_src(attempt, att, opts, zero, itl2)
         if out is not None and out.converged:
-            return done(out.x)
+            return done(out)
     raise failure(nsys, att.last, att.tried, what, att.iterations)
 
 
@@ -326,9 +326,10 @@ def failure(nsys: NonlinearSystem, last: Outcome | None, tried: Sequence[str], w
 
 
 def context(mna, opts: NewtonOptions, temp: float | None = None) -> EvalContext:
-    """The DC context of a circuit: its temperature, ``gmin``."""
+    """The DC context of a circuit: its temperature, ``gmin`` and the device tests'
+    ``reltol``/``abstol``."""
     return EvalContext(mode="dc", gmin=opts.gmin, temp=mna.temp if temp is None else temp,
-                       tnom=mna.tnom)
+                       tnom=mna.tnom, reltol=opts.reltol, abstol=opts.abstol)
 
 
 def op(circuit, u: np.ndarray | None = None, *, kinds=None):

@@ -52,6 +52,9 @@ class SwitchGroup:
     g_on: np.ndarray
     r_off: np.ndarray  # nan: 1/gmin
     first: np.ndarray = field(repr=False)  # the state before the first point
+    #: the state follows Newton's iterations (ngspice's CKTstate0: the hysteresis band
+    #: keeps the state of the previous iteration's load, :func:`analog.nonlinear.newton.newton`)
+    iterates = True
 
     # ------------------------------------------------------------------ contract
     def initial_state(self) -> np.ndarray:
@@ -78,13 +81,13 @@ class SwitchGroup:
 
     def converged(self, x: np.ndarray, x_old: np.ndarray, ctx: EvalContext,
                   state: Any) -> str | None:
-        # ngspice counts a state change as non-convergence ("one more iteration")
-        changed = np.flatnonzero(self.on(self.states(x, state))
-                                 != self.on(self.states(x_old, state)))
+        # ngspice counts a state change in the load at x_old as non-convergence ("one more
+        # iteration"); ``state`` is what that load started from
+        changed = np.flatnonzero(self.states(x_old, state) != np.asarray(state))
         return self.keys[changed[0]] if changed.size else None
 
     def accept(self, x: np.ndarray, ctx: EvalContext, state: Any) -> np.ndarray:
-        return self.states(x, state)
+        return np.asarray(state) if ctx.init_pred else self.states(x, state)
 
     def breakpoints(self, tstop: float) -> Sequence[float]:
         return ()  # where a switch changes depends on the solution: see max_step
@@ -135,7 +138,8 @@ class SwitchGroup:
     def conductances(self, x: np.ndarray, ctx: EvalContext, state: Any) -> np.ndarray:
         """Conductance [S] of every switch at ``x``."""
         g_off = 1.0 / np.where(np.isnan(self.r_off), 1.0 / ctx.gmin, self.r_off)
-        return np.where(self.on(self.states(x, state)), self.g_on, g_off)
+        codes = np.asarray(state) if ctx.init_pred else self.states(x, state)
+        return np.where(self.on(codes), self.g_on, g_off)
 
 
 def build(elements: Sequence[Any], index: Index) -> SwitchGroup:

@@ -300,6 +300,8 @@ class _Run:
         hs = [s0, s0, s0, s0]
         si = np.zeros(len(s0))
         xs_hist = [x, x]
+        x_last = x  # the last Newton solution, accepted or not (ngspice's CKTrhsOld)
+        iterates = [bool(getattr(g, "iterates", False)) for g in nsys.groups]
         steps = [self.max_step] * 4
 
         t = 0.0
@@ -362,8 +364,14 @@ class _Run:
                 # ngspice's devices predict from the last two points (DEVpred)
                 xp = xs_hist[0] + (xs_hist[0] - xs_hist[1]) * (delta / steps[1]) if not first \
                     else xs_hist[0]
-                res = newton(nsys, xp, system.B @ self.u(t_new), ctx, gstates, opts.newton,
-                             opts.itl4, solver=solver, a0=co.a0, hist=hist)
+                # the first load of a point (MODEINITPRED) decides a switch's state from the
+                # last solution Newton reached, a rejected attempt's included (swload.c reads
+                # CKTrhsOld), and the state accepted at the last point
+                pre = [g.accept(x_last, ctx, st) if it else st
+                       for g, st, it in zip(nsys.groups, gstates, iterates)]
+                res = newton(nsys, xp, system.B @ self.u(t_new), ctx, pre, opts.newton,
+                             opts.itl4, solver=solver, a0=co.a0, hist=hist, predicted=True)
+                x_last = res.x
                 if not res.converged:
                     self.failures += 1
                     delta /= 8
@@ -384,12 +392,13 @@ class _Run:
                         newdelta = delta
                     else:
                         lte = self._lte(order, [s_new] + hs, si_new, si, steps)
-                        dev = self._device_limit(x_new, xs_hist[0], delta, ctx, gstates)
+                        dev = self._device_limit(x_new, xs_hist[0], delta, res.states)
                         newdelta = min(2 * delta, lte, dev)
                         accepted = newdelta > 0.9 * delta
                         if accepted and order == 1 and opts.maxord > 1:
                             # ngspice keeps the order-2 estimate, also when it stays at 1
-                            newdelta = min(2 * delta, self._lte(2, [s_new] + hs, si_new, si, steps), dev)
+                            newdelta = min(2 * delta, self._lte(2, [s_new] + hs, si_new, si, steps),
+                                           dev)
                             order = 2 if newdelta > 1.05 * delta else 1
                         if accepted and planned is not None:
                             newdelta = min(max(newdelta, planned), lte, dev)
@@ -402,7 +411,7 @@ class _Run:
                         hs = [s_new] + hs[:3]
                         si = si_new
                         xs_hist = [x_new, xs_hist[0]]
-                        gstates = [g.accept(x, ctx, st) for g, st in zip(nsys.groups, gstates)]
+                        gstates = res.states
                         delta = newdelta
                         break
                     self.rejected += 1
@@ -422,14 +431,15 @@ class _Run:
         return next_step(o.method, order, s[:order + 2], i_now, i_prev, steps[:order + 1],
                          o.trtol, o.reltol, o.abstol, o.chgtol)
 
-    def _device_limit(self, x, x_prev, h, ctx, gstates) -> float:
+    def _device_limit(self, x, x_prev, h, states) -> float:
         """The groups' own step limits (optional ``max_step``: a switch near its threshold),
-        from the states at the new point ``x`` (ngspice's SWtrunc reads ``CKTstate0``)."""
+        from the states Newton left at the new point ``x`` (ngspice's SWtrunc reads
+        ``CKTstate0``)."""
         out = np.inf
-        for g, st in zip(self.nsys.groups, gstates):
+        for g, st in zip(self.nsys.groups, states):
             f = getattr(g, "max_step", None)
             if f is not None:
-                out = min(out, float(f(x, x_prev, h, g.accept(x, ctx, st))))
+                out = min(out, float(f(x, x_prev, h, st)))
         return out
 
     def _too_small(self, fail: Outcome | None, t: float, h: float):
