@@ -1,4 +1,5 @@
-"""The 1 000-diode ladder's ``.dc`` sweep (Newton at every point) against ngspice 39.
+"""The 1 000-diode ladder's ``.dc`` sweep (Newton at every point) and the clamp deck's
+transient against ngspice 39.
 
 Deck: ``V1`` drives a ladder of 1 000 series resistors (10 Ω) with a diode (``.model dmod
 D is=1e-14``) from every rung to ground: 1 000 node voltages, one branch current, 1 000
@@ -11,6 +12,10 @@ analog deck`` as fresh processes, and in this process the sweep alone
 ≤ 1) and the largest difference from ngspice's rawfile.  Run: ``python
 bench/bench_nonlinear.py [points]`` (default 101 points; more amortise the start-up of
 both programs).
+
+The transient: the clamp deck (sine through 1 kΩ into a diode with RS, CJO and TT, a
+10 nF capacitor, a ``tanh`` B source and a hysteresis S switch reading the clamped
+node) over 100 ms (100 periods) at ngspice's default tolerances, ``.tran 10u 100m``.
 """
 from __future__ import annotations
 
@@ -36,6 +41,25 @@ def deck(points: int) -> str:
                               ".options reltol=1e-6 abstol=1e-15 vntol=1e-9",
                               f".dc V1 0 5 {step!r}", ".print dc v(n1) v(n500) v(n1000)",
                               ".end", ""])
+
+
+CLAMP = """clamp deck
+V1 in 0 sin(0 5 1k)
+R1 in out 1k
+D1 out 0 dmod
+C1 out 0 10n
+B1 b 0 V={tanh(v(out))}
+Rb b 0 1k
+S1 s 0 out 0 smod
+Rs s 0 1k
+Vs s1 0 1
+Rs1 s1 s 1k
+.model dmod d is=1e-14 n=1.2 cjo=2p tt=1n rs=5
+.model smod sw vt=0.3 vh=0.1 ron=10 roff=1meg
+.tran 10u 100m
+.print tran v(out) v(b) v(s)
+.end
+"""
 
 
 def wall(cmd: list[str], cwd: str) -> float:
@@ -77,7 +101,35 @@ def main() -> int:
     print(f"  ngspice -b (whole run)       {t_ng:8.3f} s")
     print(f"  python -m analog (process)   {t_proc:8.3f} s   ratio {t_proc / t_ng:6.2f}")
     print(f"  analog.dc.dc (in-process)    {t_in:8.3f} s   ratio {t_in / t_ng:6.2f}")
+    clamp_transient(ng)
     return 0
+
+
+def clamp_transient(ng: str) -> None:
+    """The clamp deck's 100 ms transient: ngspice's whole run, ours as a process and
+    in-process, and the largest difference on ngspice's time points."""
+    import numpy as np
+
+    from analog.ngspice import run
+    from analog.transient import tran
+    from circuits import parse_file
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp, "clamp.cir")
+        path.write_text(CLAMP)
+        net = parse_file(path)
+        ref = run(path).plot("tran")
+        t = np.real(ref["time"])
+        res = tran(net, times=t, probes=["v(out)"])
+        worst = float(np.max(np.abs(res["v(out)"] - np.real(ref["v(out)"]))))
+        t_ng = wall([ng, "-b", str(path)], tmp)
+        t_proc = wall([sys.executable, "-m", "analog", str(path)], tmp)
+        t_in = median_time(lambda: tran(net), REPEAT)
+    print(f"clamp deck, .tran 10u 100m: largest difference of v(out) from ngspice on its "
+          f"{len(t)} points {worst:.2e} V")
+    print(f"  ngspice -b (whole run)       {t_ng:8.3f} s")
+    print(f"  python -m analog (process)   {t_proc:8.3f} s   ratio {t_proc / t_ng:6.2f}")
+    print(f"  analog.transient.tran        {t_in:8.3f} s   ratio {t_in / t_ng:6.2f}")
 
 
 if __name__ == "__main__":
