@@ -298,3 +298,19 @@ C1 a 0 1u
     np.testing.assert_allclose(tb.time, tr.time, rtol=1e-12, atol=0)
     np.testing.assert_allclose(tb["v(a)"], tr["v(a)"], rtol=1e-12, atol=1e-15)
     assert tb.method == tr.method == "trap"
+
+
+def test_no_operating_point_says_where_and_what_was_tried():
+    """The oscillator without ``uic`` has no DC solution (ngspice 39's gmin and source
+    stepping fail as well): the error is located at the switch's card and lists the
+    fallbacks, within itl1/itl2-bounded iterations."""
+    from analog.errors import ConvergenceError
+
+    deck = RELAX.format(options=TIGHT, tail="")
+    with pytest.raises(ConvergenceError) as err:
+        tran(parse_string(deck, path="relax.cir"))
+    msg = str(err.value)
+    line = next(k for k, ln in enumerate(deck.splitlines(), 1) if ln.startswith("S1"))
+    assert msg.startswith(f"relax.cir:{line}:1: ")
+    assert "device S1" in msg and "dynamic gmin stepping" in msg and "source stepping" in msg
+    assert err.value.device == "S1"

@@ -314,6 +314,12 @@ def failure(nsys: NonlinearSystem, last: Outcome | None, tried: Sequence[str], w
     if element is None and unknown.startswith("i("):
         name = unknown[2:-1]
         element = netlist.element(name) if name in netlist else None
+    keys = {k for g in nsys.groups for k in g.keys}
+    if element is not None and element.key not in keys:
+        # a linear element's current or node is the symptom; a nonlinear device on its
+        # nodes (a switch toggling, a junction running away) is the cause to name
+        near = [e for e in netlist.elements if e.key in keys and set(e.nodes) & set(element.nodes)]
+        element = near[0] if near else element
     where = f"{element.loc.path}:{element.loc.line}:{element.loc.col}: " \
         if element is not None and element.loc.line > 0 else f"{netlist.path}: "
     why = "a singular Jacobian" if last is not None and last.singular else \
