@@ -225,6 +225,8 @@ def _run(spec, system, args, stem: str):
     if spec.kind == "op":
         from .op import op
         res = op(system)
+        for note in res.notes:  # gmin/source stepping of a nonlinear circuit, as ngspice says
+            print(note, file=sys.stderr)
         names = [f"v({n})" for n in system.nodes] + [f"i({b.lower()})" for b in system.branches]
         values = list(res.x)
         if out:
@@ -377,8 +379,11 @@ def _raw_plot(spec, system, args):
 
 
 def _note_method(args, res) -> None:
-    """Say so when ``auto`` integrated instead of solving exactly."""
-    if args.method == "auto" and res.method != "exact":
+    """Say so when ``auto`` integrated instead of solving exactly, and print the notes of a
+    nonlinear circuit's operating point (gmin or source stepping, as ngspice says)."""
+    for note in res.stats.get("notes", ()):
+        print(note, file=sys.stderr)
+    if args.method == "auto" and res.method not in ("exact", "trap", "gear"):
         from .defaults import TRAN_EXACT_LIMIT, TRAN_LTE_FRACTION
         from .tline import lines
         why = ("a T line's delay has no exact matrix-exponential form" if lines(res.system)
