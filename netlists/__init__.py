@@ -2,7 +2,7 @@
 
 The files beside this module are the project's shipped data: the study's
 netlists (``*.net``), the subcircuit libraries (``lib/*.lib``: the two-ports SPICE
-lacks, the seated human, the network classes, the study's parameters), the
+lacks, the nonlinear mechanical elements, the seated human, the network classes, the study's parameters), the
 optimiser's specifications (``*.toml``) and the study's T(s) (``study_T.json``).
 They are package data, found through :mod:`importlib.resources`, so a wheel
 installed anywhere carries them; nothing finds them relative to a source tree.
