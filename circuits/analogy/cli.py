@@ -32,7 +32,8 @@ The file is a SPICE netlist in the force-current (mobility) analogy: node voltag
 
 Readings that could be ambiguous are stated: a capacitor to ground is a mass, a
 capacitor between two other nodes an inerter; R, L, C behind a motor's electrical
-port stay electrical.  Negative values, rigid links (L = 0), F/G/H sources, gains
+port stay electrical.  Instances of lib/nonlinear.lib (endstop, coulomb, asymdamper)
+are read as end-stops, dry friction and asymmetric dampers (they have no dual).  Negative values, rigid links (L = 0), F/G/H sources, gains
 other than 1 and non-motor two-ports are errors naming the line.
 
 --dual writes the force-voltage netlist: one loop per moving point (current =
@@ -108,6 +109,11 @@ def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         return BAD_INPUT
     for w in netlist.warnings + reading.warnings:
         print(w.format(), file=err)
+    if args.dual and reading.nonlinear:
+        names = ", ".join(f"{m.kind} {m.name}" for m in reading.nonlinear)
+        print(f"{args.file}: error: no force-voltage dual is written for nonlinear elements "
+              f"({names})", file=err)
+        return BAD_INPUT
     try:
         if args.dual:
             cards = [analysis_card(a) for a in netlist.analyses] or None

@@ -30,6 +30,7 @@ from .mechanics import (
     MechanicalError,
     MechatronicInerter,
 )
+from .nonlinear import NonlinearElement
 from .reading import Reading, read_mechanical
 from .response import ResponseProvider, provider
 
@@ -82,7 +83,10 @@ def page_html(netlist: Netlist, port: tuple[str, str] | None = None, *,
     """
     reading = read_mechanical(netlist, strict=False)
     chosen = page_math.choose_port(netlist, port)
-    f = page_math.formula(netlist, chosen, formula_limit)
+    f = page_math.formula(netlist, chosen, formula_limit) if not reading.nonlinear else \
+        page_math.Formula(chosen, reason="nonlinear elements (" + ", ".join(
+            f"{m.kind} {m.name}" for m in reading.nonlinear) + ") have no immittance Y(s); "
+            "they have one only linearised about an operating point")
     figure = page_plot.plot(netlist, provider() if response is _NOT_GIVEN else response)
     views, left_out = _views(reading)
     notes = [f"port {chosen.p} – {chosen.n}: {chosen.why}" if chosen else "no port"]
@@ -123,7 +127,11 @@ def _views(reading: Reading) -> tuple[list[str], tuple[tuple[str, str], ...]]:
                 f'viewBox="0 0 480 24"><text x="4" y="16" font-size="11">no force–voltage '
                 f"dual: {html.escape(str(exc))}</text></svg>")
     keys = _keys(reading)
-    missing = [k for k in keys if f'data-el="{html.escape(k)}"' not in dual]
+    nonlinear = {r.key for r in reading.elements
+                 if r.element in {m.name for m in reading.nonlinear}}
+    missing = [(k, "nonlinear: no force–voltage dual is written for it" if k in nonlinear
+                else "no force–voltage analogue (no mechanical reading)")
+               for k in keys if f'data-el="{html.escape(k)}"' not in dual]
     shown = [("Mechanism", "the netlist read as masses, springs, dampers and inerters", mech),
              ("Mobility circuit (force–current)", "velocity = voltage, force = current", mob),
              ("Force–voltage dual", "force = voltage, velocity = current",
@@ -138,20 +146,21 @@ def _keys(reading: Reading) -> list[str]:
     return list(dict.fromkeys(out))
 
 
-def _with_missing(svg: str, keys: list[str]) -> str:
-    """Boxes below the drawing for elements with no force–voltage analogue (unread ones):
-    each key is in every view once, the dual says it has none."""
+def _with_missing(svg: str, keys: list[tuple[str, str]]) -> str:
+    """Boxes below the drawing for elements with no force–voltage analogue (unread or
+    nonlinear ones, each ``(key, why)``): each key is in every view once, the dual says
+    why it has none."""
     box = re.search(r'viewBox="([-\d.e]+) ([-\d.e]+) ([-\d.e]+) ([-\d.e]+)"', svg)
     if not keys or box is None:
         return svg
     x0, y0, w, h = (float(v) for v in box.groups())
     rows = []
-    for i, k in enumerate(keys):
+    for i, (k, why) in enumerate(keys):
         y = y0 + h + 8 + 22 * i
         rows.append(f'<g class="el" data-el="{html.escape(k)}"><rect x="{x0 + 4:g}" y="{y:g}" '
                     f'width="{max(w - 8, 60):g}" height="18" fill="#fff4f4" stroke="#b55"/>'
-                    f'<text x="{x0 + 10:g}" y="{y + 13:g}" font-size="11">{html.escape(k)}: no '
-                    "force–voltage analogue (no mechanical reading)</text></g>")
+                    f'<text x="{x0 + 10:g}" y="{y + 13:g}" font-size="11">{html.escape(k)}: '
+                    f"{html.escape(why)}</text></g>")
     grown = 8 + 22 * len(keys)
     svg = svg[:box.start()] + f'viewBox="{x0:g} {y0:g} {w:g} {h + grown:g}"' + svg[box.end():]
     svg = re.sub(r'(<svg[^>]*?\sheight=")([-\d.e]+)"',
@@ -191,7 +200,7 @@ def _row_of(mech: MechanicalElement | None, key: str) -> AnalogyRow | None:
 
 
 def _table(reading: Reading) -> str:
-    by_name = {m.name.lower(): m for m in reading.network.elements}
+    by_name = {m.name.lower(): m for m in reading.network.elements + reading.nonlinear}
     rows = []
     for r in reading.elements:
         mech = by_name.get((r.element or "").lower())
@@ -204,7 +213,9 @@ def _table(reading: Reading) -> str:
             value, unit = tx.value_unit(mech)
             what, value = f"{mech.kind} {mech.name}", f"{value} {unit}".strip()
         mob, fv = (row.mobility, row.impedance) if row else (
-            ("itself", "itself, behind the motor's gyrator") if "motor" in r.statement else ("", ""))
+            ("itself", "itself, behind the motor's gyrator") if "motor" in r.statement else
+            (f"B sources of lib/nonlinear.lib ({mech.subckt})", "none written (nonlinear)")
+            if isinstance(mech, NonlinearElement) else ("", ""))
         cells = (r.card, what, value, mob, fv)
         rows.append(f'<tr data-el="{html.escape(r.key)}">'
                     + "".join(f"<td>{html.escape(c)}</td>" for c in cells) + "</tr>")

@@ -21,7 +21,6 @@ the line, all reported together as one :class:`~circuits.errors.NetlistError`;
 """
 from __future__ import annotations
 
-import re
 from collections import defaultdict
 from dataclasses import dataclass, field
 
@@ -30,6 +29,7 @@ from ..errors import Diagnostic, DiagnosticSink, NetlistError, SourceLoc
 from ..lexer import card_text
 from ..netlist import Instance, Netlist
 from ..writer import TWO_PORT_BODIES
+from . import nonlinear as nl
 from . import text as tx
 from .mechanics import (
     Damper,
@@ -46,6 +46,7 @@ from .mechanics import (
     VelocitySource,
 )
 from .network import MechanicalNetwork
+from .patterns import displacement_patterns, field_loc
 from .records import ElementReading, NodeReading, Unread
 
 __all__ = ["ElementReading", "NodeReading", "Reading", "Unread", "read_mechanical"]
@@ -93,6 +94,9 @@ class Reading:
         The netlist that was read.
     unread : tuple of Unread
         Elements with no mechanical reading, in file order (``strict=False`` only).
+    nonlinear : tuple of NonlinearElement
+        Instances of ``lib/nonlinear.lib`` (end-stops, friction, asymmetric dampers), in
+        file order; they are not in :attr:`network` (no Y(s), no force–voltage dual).
     """
 
     network: MechanicalNetwork
@@ -102,6 +106,7 @@ class Reading:
     warnings: tuple[Diagnostic, ...]
     netlist: Netlist = field(repr=False, compare=False)
     unread: tuple[Unread, ...] = ()
+    nonlinear: tuple[nl.NonlinearElement, ...] = ()
 
     def cards_of(self, element: str) -> tuple[str, ...]:
         """Netlist names (as written) of the cards read as mechanical ``element``."""
@@ -116,16 +121,6 @@ def _is_library(netlist: Netlist, inst: Instance) -> bool:
     s = netlist.subckt(inst.subckt)
     body = tuple(" ".join(card_text(c.tokens).lower().split()) for c in s.body)
     return (s.ports, body, [n for n, _ in s.default_text]) == (spec[0], spec[1], [spec[2]])
-
-
-def _field_loc(e: el.Element, k: int) -> SourceLoc:
-    """Location of whitespace-separated field ``k`` of the element's card line."""
-    line = e.loc.text
-    start = max(e.loc.col - 1, 0)
-    tokens = list(re.finditer(r"\{[^}]*\}|'[^']*'|[^\s;]+", line[start:]))
-    if k < len(tokens) and not line[start:].lstrip().startswith("+"):
-        return e.loc.at_col(start + tokens[k].start() + 1)
-    return e.loc
 
 
 class _Reader:
@@ -143,6 +138,16 @@ class _Reader:
         self.cards: set[str] = set()
         self.aux: dict[str, str] = {}   # derivative node of a displacement source -> its name
         self.unread: dict[str, Unread] = {}   # key -> why it has no reading (all errors)
+        self.nonlinear: list[tuple[nl.NonlinearElement, Instance]] = []
+        self.nl_nodes: list[NodeReading] = []
+
+    def instance_name(self, inst: Instance) -> str:
+        """An instance's mechanical name: its card name without the X (``Xm`` → ``m``)."""
+        name = (f"{inst.scope}." if inst.scope else "") + (inst.local_name[1:] or inst.name)
+        if name.lower() in self.names:
+            name = inst.name
+        self.names.add(name.lower())
+        return name
 
     # -- naming and values
     def name(self, e: el.Element, electrical: bool = False) -> str:
@@ -230,10 +235,11 @@ def read_mechanical(netlist: Netlist, strict: bool = True) -> Reading:
     for inst in lib.values():
         if inst.subckt != "motor":
             r.error(inst, _REJECTED[inst.subckt])
-    rest = [e for e in netlist.elements if e.scope not in lib]
+    found = {i.name: (i, c) for i in netlist.instances if (c := nl.declared(netlist, i))}
+    rest = [e for e in netlist.elements if e.scope not in lib and e.scope not in found]
     motors = [i for i in lib.values() if i.subckt == "motor"]
     owner = _domains(r, rest, motors)
-    displacement = _displacement_patterns(rest, owner)
+    displacement = displacement_patterns(rest, owner)
     consumed = {x.key for trio in displacement.values() for x in trio[1:]}
     networks: dict[str, list[tuple[ElectricalElement, el.Element]]] = defaultdict(list)
     kinds: set[str] = set()
@@ -250,18 +256,20 @@ def read_mechanical(netlist: Netlist, strict: bool = True) -> Reading:
         else:
             kinds |= _mechanical(r, e, displacement.get(e.key))
     _motors(r, motors, networks)
+    _nonlinear(r, found.values())
     if strict:
         r.sink.raise_if_errors()
     rules = [note for kind, note in (("mass", NOTE_MASS), ("inerter", NOTE_INERTER),
                                      ("follower", NOTE_FOLLOWER),
                                      ("displacement", NOTE_DISPLACEMENT)) if kind in kinds]
-    r.notes[:0] = rules + ([NOTE_MOTOR] if motors else [])
+    r.notes[:0] = rules + ([NOTE_MOTOR] if motors else []) + ([nl.NOTE] if found else [])
     network = _network(r, strict)
-    nodes = tx.node_readings(network, r.aux)
+    nodes = tx.node_readings(network, r.aux) + tuple(r.nl_nodes)
     unread = sorted(r.unread.values(), key=lambda u: (u.loc.path, u.loc.line, u.loc.col))
     return Reading(network, tuple(v for _, v in sorted(r.readings.items())), nodes,
                    tuple(dict.fromkeys(r.notes)), tuple(r.sink.warnings), netlist,
-                   () if strict else tuple(unread))
+                   () if strict else tuple(unread),
+                   tuple(m for m, i in sorted(r.nonlinear, key=lambda mi: r.position(mi[1]))))
 
 
 def _network(r: _Reader, strict: bool) -> MechanicalNetwork:
@@ -320,34 +328,6 @@ def _domains(r: _Reader, rest: list[el.Element], motors: list[Instance]) -> dict
     return {n: claimed[uf[n]].name for n in nodes if uf[n] in claimed}
 
 
-def _displacement_patterns(rest: list[el.Element], owner: dict[str, str]):
-    """E key → (E, I, L): a unity E sensing a node that only a current source into a 1 H
-    inductor to ground drives — the derivative circuit of a displacement source."""
-    touching: dict[str, list[el.Element]] = defaultdict(list)
-    sensing: dict[str, list[el.Element]] = defaultdict(list)
-    for e in rest:
-        for n in e.nodes[:2]:
-            touching[n].append(e)
-        if isinstance(e, (el.VCVS, el.VCCS)):
-            for n in e.nodes[2:]:
-                sensing[n].append(e)
-    found = {}
-    for e in rest:
-        if not (isinstance(e, el.VCVS) and e.value == 1.0 and e.nodes[3] == el.GROUND):
-            continue
-        x = e.nodes[2]
-        if x == el.GROUND or x in owner or len(sensing[x]) != 1:
-            continue
-        others = [t for t in touching[x]]
-        srcs = [t for t in others if isinstance(t, el.CurrentSource)
-                and t.nodes == (el.GROUND, x)]
-        inds = [t for t in others if isinstance(t, el.Inductor) and t.value == 1.0
-                and t.ic is None and set(t.nodes) == {x, el.GROUND}]
-        if len(others) == 2 and len(srcs) == 1 and len(inds) == 1:
-            found[e.key] = (e, srcs[0], inds[0])
-    return found
-
-
 def _electrical(r: _Reader, e: el.Element, motor: str,
                 networks: dict[str, list[tuple[ElectricalElement, el.Element]]]) -> None:
     local = motor.split(".")[-1][1:] or motor
@@ -358,7 +338,7 @@ def _electrical(r: _Reader, e: el.Element, motor: str,
     kind = e.letter.upper()
     if e.value <= 0:
         r.error(e, f"{'negative' if e.value < 0 else 'zero'} {kind} = {e.value:g} in the "
-                   f"electrical network of motor {local} is not passive", _field_loc(e, 3))
+                   f"electrical network of motor {local} is not passive", field_loc(e, 3))
         return
     name = r.name(e, electrical=True)
     ic = getattr(e, "ic", None)
@@ -388,7 +368,7 @@ def _mechanical(r: _Reader, e: el.Element, trio) -> set[str]:
             if e.value != 1.0:
                 r.error(e, f"gain {e.value:g}: only a unity-gain E (a follower, or the "
                            "derivative of a displacement source) has a mechanical reading",
-                        _field_loc(e, 5))
+                        field_loc(e, 5))
                 return set()
             if trio is not None:
                 src = trio[1]
@@ -404,9 +384,11 @@ def _mechanical(r: _Reader, e: el.Element, trio) -> set[str]:
                 return {"displacement"}
             m = Follower(r.name(e), a, e.nodes[2], b, e.nodes[3])
         else:
+            nonlinear = (" (a nonlinear force is read as an instance of lib/nonlinear.lib: "
+                         "endstop, coulomb, asymdamper)" if e.letter == "b" else "")
             r.error(e, f"{type(e).__name__} ({e.letter.upper()}) has no mechanical reading: "
                        "only the motor two-port and a unity-gain E are read as controlled "
-                       "sources")
+                       f"sources{nonlinear}")
             return set()
     except MechanicalError as exc:
         r.error(e, str(exc).split(": ", 1)[-1])
@@ -423,18 +405,18 @@ def _passive(r: _Reader, e: el.TwoTerminal) -> set[str]:
     if e.value < 0:
         mech = 1.0 / e.value if e.letter != "c" else e.value
         r.error(e, f"negative {what[0]}: {what[1]} = {mech:g} {what[2]} is impossible "
-                   "(it must be > 0)", _field_loc(e, 3))
+                   "(it must be > 0)", field_loc(e, 3))
         return set()
     if e.letter == "l" and e.value == 0:
         r.error(e, "zero inductance is an infinitely stiff spring (a rigid link): join the two "
-                   "points into one node instead", _field_loc(e, 3))
+                   "points into one node instead", field_loc(e, 3))
         return set()
     if a == b:
         r.error(e, f"both terminals on node '{a}': a {('damper', 'spring', 'capacitor')['rlc'.index(e.letter)]} "
                    "from a point to itself has no mechanical reading")
         return set()
     if e.letter == "c" and e.value == 0:
-        r.sink.warning(_field_loc(e, 3), f"{e.name}: zero capacitance: no mass or inertance; "
+        r.sink.warning(field_loc(e, 3), f"{e.name}: zero capacitance: no mass or inertance; "
                        "dropped")
         r.say(e, "zero capacitance: no mechanical effect (dropped)", None)
         return set()
@@ -466,10 +448,7 @@ def _motors(r: _Reader, motors: list[Instance], networks) -> None:
         if any(d.loc == inst.loc for d in r.sink.errors):
             continue
         mp, mn, ep, en = inst.nodes
-        name = (f"{inst.scope}." if inst.scope else "") + (inst.local_name[1:] or inst.name)
-        if name.lower() in r.names:
-            name = inst.name
-        r.names.add(name.lower())
+        name = r.instance_name(inst)
         inertance, iname = 0.0, None
         if el.GROUND not in (mp, mn):
             caps = [(k, m) for k, (m, src) in enumerate(r.mech) if isinstance(m, Inerter)
@@ -497,3 +476,21 @@ def _motors(r: _Reader, motors: list[Instance], networks) -> None:
         r.say(inst, tx.statement(m), name)
         for x, src in networks.get(inst.name, ()):  # restate with the motor's constant
             r.say(src, tx.electrical_statement(x, name, m.km), None)
+
+
+def _nonlinear(r: _Reader, found) -> None:
+    """One element per instance of ``lib/nonlinear.lib``, its inside not read."""
+    for inst, cls in found:
+        name = r.instance_name(inst)
+        try:
+            m = nl.from_instance(cls, inst, name)
+        except MechanicalError as exc:
+            r.error(inst, str(exc).split(": ", 1)[-1])
+            continue
+        r.nonlinear.append((m, inst))
+        r.say(inst, tx.statement(m), m.name)
+        node = f"{inst.name}.{getattr(cls, 'displacement', '')}"
+        if isinstance(m, nl.EndStop) and node in r.net.nodes:
+            r.nl_nodes.append(NodeReading(node, f"displacement node of end-stop {m.name}: "
+                                          f"voltage = x({m.a}) − x({m.b}) [m] (its integrator)",
+                                          "auxiliary"))

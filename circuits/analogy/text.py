@@ -22,6 +22,7 @@ from .mechanics import (
     Spring,
     VelocitySource,
 )
+from .nonlinear import AsymmetricDamper, CoulombFriction, EndStop, NonlinearElement
 from .records import NodeReading
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -64,6 +65,14 @@ def short(x: float) -> str:
     if abs(mant) >= 1000 and exp3 + 3 in _SUFFIX:
         mant, exp3 = mant / 1000, exp3 + 3
     return f"{mant:g}{_SUFFIX[exp3]}"
+
+
+def eng(x: float, unit: str) -> str:
+    """A mechanical value with an SI prefix: ``200 kN/m``, ``25 mm``, ``1 mm/s``."""
+    if x == 0 or not math.isfinite(x):
+        return f"{q(x)} {unit}"
+    exp3 = max(-6, min(6, 3 * math.floor(math.log10(abs(x)) / 3)))
+    return f"{q(x / 10.0 ** exp3)} {dict(zip((-6, -3, 0, 3, 6), 'µm kM'))[exp3].strip()}{unit}"
 
 
 def drive(s: MechanicalSource) -> str:
@@ -124,6 +133,8 @@ def statement(m: MechanicalElement) -> str:
         node = m.node if m.ref == el.GROUND else f"{m.node} relative to {m.ref}"
         return (f"follower: {node} moves with the velocity of {ctrl} (one-way coupling: no "
                 f"reaction on {m.ctrl})")
+    if isinstance(m, NonlinearElement):
+        return nonlinear_statement(m)
     if isinstance(m, MechatronicInerter):
         names = ", ".join(x.card_name for x in m.network) or "nothing (open circuit: no force)"
         return (f"mechatronic inerter {m.name}: motor K = √km = {m.k:.4g} V·s/m between "
@@ -131,6 +142,24 @@ def statement(m: MechanicalElement) -> str:
                 f"terminals ({m.terminals[0]}, {m.terminals[1]}) closed by {names}: "
                 "F/v = km·Y_e(s)")
     return m.kind  # pragma: no cover
+
+
+def nonlinear_statement(m: NonlinearElement) -> str:
+    """An element of ``lib/nonlinear.lib`` in words (force on b = the current a → b)."""
+    a, b = _pt(m.a), _pt(m.b)
+    if isinstance(m, EndStop):
+        damping = f"{eng(m.c, 'N·s/m')} damping" if m.c else "no damping"
+        return (f"end-stop: no force inside ±{eng(m.gap, 'm')}, then a {eng(m.k, 'N/m')} spring "
+                f"with {damping} between {a} and {b}; it only pushes (never pulls the points "
+                "back into contact)")
+    if isinstance(m, CoulombFriction):
+        return (f"Coulomb friction between {a} and {b}: F = {eng(m.f0, 'N')}·tanh(v/"
+                f"{eng(m.v0, 'm/s')}), sliding at {eng(m.f0, 'N')}; within ~{eng(m.v0, 'm/s')} "
+                f"of rest a stiff damper of {eng(m.f0 / m.v0, 'N·s/m')} stands in for sticking")
+    if isinstance(m, AsymmetricDamper):
+        return (f"asymmetric damper between {a} and {b}: {eng(m.cc, 'N·s/m')} in compression "
+                f"(v({m.a}) < v({m.b})), {eng(m.cr, 'N·s/m')} in rebound (v({m.a}) > v({m.b}))")
+    return m.kind  # pragma: no cover - every kind of the library is listed above
 
 
 def electrical_statement(x: ElectricalElement, motor: str, km: float | None) -> str:
@@ -230,6 +259,10 @@ def markdown(reading: "Reading") -> str:
         value, unit = value_unit(e)
         lines.append(f"| {_md(e.name)} | {e.kind} | {_pt(a)} – {_pt(b)} | {value} | {unit} | "
                      f"{'; '.join(cards.get(e.key, []))} |")
+    for e in reading.nonlinear:
+        value, unit = value_unit(e)
+        lines.append(f"| {_md(e.name)} | {e.kind} | {_pt(e.a)} – {_pt(e.b)} | {value} | {unit} | "
+                     f"{'; '.join(cards.get(e.key, []))} |")
     motors = [e for e in net.elements if isinstance(e, MechatronicInerter)]
     if motors:
         lines += ["", "| motor | electrical element | nodes | value | acts as |", "|---|---|---|---|---|"]
@@ -253,6 +286,8 @@ def value_unit(e: MechanicalElement) -> tuple[str, str]:
         return drive(e).replace(f" {e.unit}", ""), e.unit
     if isinstance(e, Follower):
         return "gain 1", "m/s per m/s"
+    if isinstance(e, NonlinearElement):
+        return ", ".join(f"{p} = {q(v)} {u}" for p, v, u in e.values()), ""
     if isinstance(e, MechatronicInerter):
         b = f", b = {q(e.inertance)} kg" if e.inertance else ""
         return f"km = {q(e.km)}{b}", "H·N/m"

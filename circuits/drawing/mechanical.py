@@ -5,7 +5,8 @@ hatched at the bottom, each moving point a rail named as its body (seat,
 pelvis, …), a mass as the block on its body's rail, springs, dashpots and
 inerters between rails, sources as arrows into the point they drive, a
 mechatronic inerter's motor as a box whose electrical network is drawn beside
-the mechanism.  Keys are the mobility netlist's (``Element.key``, or the motor
+the mechanism, an end-stop, a friction element or an asymmetric damper of
+``lib/nonlinear.lib`` as a labelled box between its two points.  Keys are the mobility netlist's (``Element.key``, or the motor
 instance's name); the ball-screw capacitor a reading merged into its motor is
 drawn as the inerter it is.  An element with no mechanical reading is left out
 and returned in ``Drawing.unread`` with the reason, never raised.
@@ -25,6 +26,7 @@ from ..analogy.mechanics import (
     Spring,
     VelocitySource,
 )
+from ..analogy.nonlinear import AsymmetricDamper, CoulombFriction, EndStop, NonlinearElement
 from ..analogy.reading import Reading
 from ..netlist import Instance
 from .geometry import Drawing
@@ -84,6 +86,8 @@ def _item(key: str, m, source, label0: str) -> Item | str:
         return Item(key, (m.ref, m.node), "displacement", (label0, f"x: {tx.drive(m)}"))
     if isinstance(m, Follower):
         return Item(key, (m.ref, m.node), "follower", (label0, f"follows v({m.ctrl})"))
+    if isinstance(m, NonlinearElement):
+        return Item(key, (m.a, m.b), "box", (label0,) + _nonlinear_label(m))
     if isinstance(m, MechatronicInerter):
         if isinstance(source, Instance):
             ep, en = m.terminals
@@ -94,6 +98,18 @@ def _item(key: str, m, source, label0: str) -> Item | str:
     return NO_READING  # pragma: no cover - every element kind is listed above
 
 
+def _nonlinear_label(m: NonlinearElement) -> tuple[str, ...]:
+    """The kind and value lines of a nonlinear element's box (three lines)."""
+    if isinstance(m, EndStop):
+        return (f"end-stop ±{tx.eng(m.gap, 'm')}", f"k = {tx.eng(m.k, 'N/m')}",
+                f"c = {tx.eng(m.c, 'N·s/m')}")
+    if isinstance(m, CoulombFriction):
+        return (m.kind, f"F0 = {tx.eng(m.f0, 'N')}", f"v0 = {tx.eng(m.v0, 'm/s')}")
+    if isinstance(m, AsymmetricDamper):
+        return (m.kind, f"cc = {tx.eng(m.cc, 'N·s/m')}", f"cr = {tx.eng(m.cr, 'N·s/m')}")
+    return ()  # pragma: no cover - every kind of the library is listed above
+
+
 class _Builder:
     """State of one mechanical drawing: which key goes where."""
 
@@ -101,7 +117,7 @@ class _Builder:
         self.reading = reading
         self.hier = Hierarchy(reading.netlist)
         self.readings = reading_keys(reading)
-        self.mech = {m.name: m for m in reading.network.elements}
+        self.mech = {m.name: m for m in reading.network.elements + reading.nonlinear}
         self.motors = [m for m in reading.network.elements if isinstance(m, MechatronicInerter)]
         self.told = _unread_reasons(reading)
         self.unread: list[tuple[str, str]] = []

@@ -2,7 +2,8 @@
 
 Every element of the flattened netlist is one ``g.el`` keyed by its
 ``Element.key``; a bundled two-port of ``netlists/lib/twoports.lib`` (motor,
-transformer, gyrator, …) is one labelled box keyed by its instance name, its
+transformer, gyrator, …) or an element of ``netlists/lib/nonlinear.lib`` (end-stop,
+friction, asymmetric damper) is one labelled box keyed by its instance name, its
 inside not drawn; a user subcircuit instance is a ``g.inst`` box whose inside
 is a hidden ``g.expansion`` of the same ``<svg>`` (nested instances nest).  In
 the force–voltage view ``origin`` maps each dual element to the mobility key it
@@ -14,6 +15,7 @@ from typing import Mapping
 
 from .. import elements as el
 from ..analogy import text as tx
+from ..analogy.nonlinear import declared  # the one test of "a nonlinear library element"
 from ..analogy.reading import _is_library  # the one test of "a bundled two-port"
 from ..netlist import Instance, Netlist
 from .geometry import Drawing
@@ -41,14 +43,15 @@ def si(x: float, unit: str) -> str:
 class Hierarchy:
     """Which elements and instances a netlist draws in each scope.
 
-    ``library`` holds the instances of bundled two-ports (drawn as boxes, their
-    inside skipped); the other instances are user subcircuits (drawn as boxes
-    with an expansion).
+    ``library`` holds the instances of bundled two-ports and of the nonlinear
+    elements of ``lib/nonlinear.lib`` (drawn as boxes, their inside skipped); the
+    other instances are user subcircuits (drawn as boxes with an expansion).
     """
 
     def __init__(self, netlist: Netlist):
         self.netlist = netlist
-        self.library = {i.name for i in netlist.instances if _is_library(netlist, i)}
+        self.library = {i.name for i in netlist.instances
+                        if _is_library(netlist, i) or declared(netlist, i) is not None}
         self.instances = [i for i in netlist.instances if not self._in_library(i.scope)]
 
     def _in_library(self, scope: str) -> bool:
