@@ -47,6 +47,28 @@ def rms(x: np.ndarray, axis: int = -1) -> np.ndarray:
     return np.sqrt(np.mean(x * x, axis=axis))
 
 
+def batch_mean_squares(x: np.ndarray, batches: int = 20) -> np.ndarray:
+    """Mean squares of ``batches`` equal consecutive batches of ``x`` (K,) (the tail that
+    does not fill a batch is dropped) [unit of ``x`` squared]."""
+    x = np.asarray(x, dtype=float)
+    n = len(x) // batches
+    if n < 1:
+        raise ValueError(f"{len(x)} samples cannot fill {batches} batches")
+    return (x[: n * batches].reshape(batches, n) ** 2).mean(axis=1)
+
+
+def rms_with_error(x: np.ndarray, batches: int = 20) -> tuple[float, float]:
+    """RMS of a stationary signal and its standard error by batch means [unit of ``x``].
+
+    The batches' mean squares are nearly independent when a batch is much longer
+    than the signal's correlation time; the standard error of their mean, by the
+    delta method ``d√m = dm/(2√m)``, gives the RMS's: ``SE = ½·s/√B / m̄ · RMS``.
+    """
+    ms = batch_mean_squares(x, batches)
+    value = float(np.sqrt(ms.mean()))
+    return value, float(0.5 * ms.std(ddof=1) / np.sqrt(len(ms)) / ms.mean() * value)
+
+
 def vdv(a: np.ndarray, dt: float, axis: int = -1) -> np.ndarray:
     """Vibration dose value ``(∫ a⁴ dt)^¼`` [m/s^1.75] (ISO 2631-1, 6.3.2).
 

@@ -195,3 +195,16 @@ class Road:
         from scipy.signal import lfilter
         z[1:] = lfilter([sigma], [1.0, -phi], xi[1:], zi=[phi * z[0]])[0]
         return dt * np.arange(n), z
+
+    def velocity_realisation(self, duration: float, dt: float, rng: np.random.Generator
+                             ) -> tuple[np.ndarray, np.ndarray]:
+        """A seeded road velocity [m/s] at t = 0, dt, ... < duration + dt, for a PWL source.
+
+        The model's velocity ``ż_r = −a z_r + b w`` holds white noise and has no samples;
+        the PWL that joins ``v_k = (z_{k+1} − z_k)/dt`` of :meth:`realisation`'s exact
+        profile linearly has the road's displacement increments over every step, so its
+        velocity PSD is the model's times ``sinc²(f·dt)`` twice (the difference and the
+        linear join): > 0.98 up to 0.05/dt (10 Hz at dt = 5 ms), where a seat responds.
+        """
+        t, z = self.realisation(duration + dt, dt, rng)
+        return t[:-1], np.diff(z) / dt

@@ -31,7 +31,11 @@ class StudyConfig:
     seed : PSO and time-simulation seed; particles, iterations : PSO size;
     weights : (w1, w2, w3) of Formula 9; alphas : SWS limits (× passive) of the
     trade-off curve; sim_duration [s], sim_dt [s] : time-domain cross-check;
-    params : overrides of netlists/lib/paper_params.lib (e.g. {"k1": 15000}).
+    params : overrides of netlists/lib/paper_params.lib (e.g. {"k1": 15000});
+    nonlinear_duration [s] : length of each transient run of the seats with end-stops and
+    friction (:mod:`isd.study.nonlinear`; 0: the section is not run), nonlinear_dt [s] :
+    the road's PWL step and output step; endstop_gap [m], endstop_k [N/m], endstop_c
+    [N·s/m] : the end-stops; friction_f0 [N], friction_v0 [m/s] : the linkage friction.
     """
 
     road_class: str = ROAD_CLASS
@@ -46,6 +50,13 @@ class StudyConfig:
     sim_duration: float = 2000.0
     sim_dt: float = 2e-3
     params: dict[str, float] = field(default_factory=dict)
+    nonlinear_duration: float = 0.0
+    nonlinear_dt: float = 5e-3
+    endstop_gap: float = 0.05
+    endstop_k: float = 2e5
+    endstop_c: float = 1e3
+    friction_f0: float = 50.0
+    friction_v0: float = 0.01
 
     def __post_init__(self):
         keys = Keys(ConfigError)  # load_config prefixes the file
@@ -73,6 +84,15 @@ class StudyConfig:
         if not isinstance(self.params, dict):
             keys.fail("params", "a table of parameter values", self.params)
         check_params(keys, self.params)
+        nl = keys.number("nonlinear_duration", self.nonlinear_duration, 0.0, 1e5, "s")
+        nl_dt = keys.number("nonlinear_dt", self.nonlinear_dt, 1e-5, 0.05, "s")
+        if nl and not nl_dt <= nl / 100:
+            keys.fail("nonlinear_dt", "<= nonlinear_duration/100 s", nl_dt)
+        keys.number("endstop_gap", self.endstop_gap, unit="m", above=0.0)
+        keys.number("endstop_k", self.endstop_k, unit="N/m", above=0.0)
+        keys.number("endstop_c", self.endstop_c, 0.0, unit="N*s/m")
+        keys.number("friction_f0", self.friction_f0, 0.0, unit="N")
+        keys.number("friction_v0", self.friction_v0, unit="m/s", above=0.0)
 
 
 def check_params(keys: Keys, params: dict) -> None:
@@ -131,6 +151,14 @@ KEYS = {
     "sim_dt": "its step [s], < sim_duration/100, at most 5e6 steps",
     "params": "overrides of netlists/lib/paper_params.lib, e.g. {\"k1\": 15000} [SI units], "
               "each > 0 and within a factor 1e6 of its bundled value",
+    "nonlinear_duration": "length of each transient run with end-stops and friction [s] "
+                          "(after 5 s of settling; 0: not run; 100 s takes minutes per run)",
+    "nonlinear_dt": "the road's PWL step and the output step of those runs [s]",
+    "endstop_gap": "free travel of the seat to each end-stop, ± [m]",
+    "endstop_k": "stiffness of an end-stop beyond the free travel [N/m]",
+    "endstop_c": "damping of an end-stop while in contact [N*s/m]",
+    "friction_f0": "Coulomb friction of the seat linkage [N] (0: none)",
+    "friction_v0": "width of the friction's stick band, F = f0*tanh(v/v0) [m/s]",
 }
 
 

@@ -32,7 +32,13 @@ from isd.design import check
 from isd.design import optimize as op
 from isd.design.space import DesignSpace, Variable
 from isd.errors import CheckError
-from isd.ride.comfort import append_filter, stationary_variance, vdv, vdv_gaussian
+from isd.ride.comfort import (
+    append_filter,
+    rms_with_error,
+    stationary_variance,
+    vdv,
+    vdv_gaussian,
+)
 from isd.ride.comfort_metrics import FORMULA9_METRICS, formula9_terms
 from isd.ride.road import Road
 from isd.seat.models import COUPLED, SEATS, base_filter, load, netlist_metrics, seat_response
@@ -88,6 +94,7 @@ class StudyResult:
     two_way: dict[str, dict] = field(default_factory=dict)
     transfer: dict[str, list[float]] = field(default_factory=dict)
     relaxed: dict | None = None  # the optimum with its bounds relaxed (relax_bounds)
+    nonlinear: dict | None = None  # isd.study.nonlinear.section (nonlinear_duration > 0)
 
 
 def run(config: StudyConfig = StudyConfig(), progress: bool | None = None) -> StudyResult:
@@ -179,10 +186,15 @@ def run(config: StudyConfig = StudyConfig(), progress: bool | None = None) -> St
     two_way = _two_way(road, config, paper_design, best.design, settings, rng, progress)
     timings["two_way"] = time.perf_counter() - t1
     checks.update(two_way.pop("check"))
+    nonlinear = None
+    if config.nonlinear_duration > 0:
+        t1 = time.perf_counter()
+        nonlinear = _nonlinear(config, {**seats, "optimized": opt_net}, progress)
+        timings["nonlinear"] = time.perf_counter() - t1
     timings["total"] = time.perf_counter() - t0
     result = StudyResult(config, road, metrics, paper_design, best, paper, tradeoff, psd, sweep,
                          sensitivity, checks, timings, best_wk, two_way,
-                         _transfer(opt_net, roles), relaxed)
+                         _transfer(opt_net, roles), relaxed, nonlinear)
     enforce(checks)
     return result
 
@@ -312,6 +324,27 @@ def _two_way(road, config, paper_design, one_way_best, settings, rng, progress) 
     return out
 
 
+def _nonlinear(config: StudyConfig, seats: dict, progress=None) -> dict:
+    """The seats with end-stops and friction (:func:`isd.study.nonlinear.section`), with
+    the linear study's metrics of each seat on each of its roads."""
+    from isd.seat.models import NETLISTS, VEHICLE
+    from isd.study import nonlinear as nl
+
+    lib = NETLISTS / "lib" / "nonlinear.lib"
+    if not lib.is_file():
+        raise CheckError(f"the nonlinear section needs {lib} (its endstop and coulomb "
+                         "subcircuits)")
+    params = config.params or None
+    linear = {}
+    for key, (cls, speed) in nl.SCENARIOS.items():
+        base = base_filter(Road.iso(cls, speed, form=config.road_form,
+                                    white_noise=config.white_noise), params)
+        linear[key] = {d: seat_response(seats[d], base).to_dict() for d in nl.DESIGNS}
+    say = (lambda text: print(text, flush=True)) if progress else None
+    return nl.section(config, {d: seats[d] for d in nl.DESIGNS}, load(VEHICLE, params),
+                      lib.read_text(encoding="utf-8"), linear, say)
+
+
 def _cross_checks(ss, base, best: op.OptimizationResult, config: StudyConfig, rng: np.random.Generator,
                   roles) -> dict:
     system = ss.system
@@ -331,10 +364,7 @@ def _cross_checks(ss, base, best: op.OptimizationResult, config: StudyConfig, rn
     steps = int(config.sim_duration / config.sim_dt)
     sim = simulate(A, B, C, base.psd, config.sim_dt, steps, rng, burn_in=int(20 / config.sim_dt))
     y, yw = sim[:, 0], sim[:, 1]
-    batches = y[: len(y) // 20 * 20].reshape(20, -1)
-    ms = (batches ** 2).mean(axis=1)
-    sim_rms = float(np.sqrt(ms.mean()))
-    sim_err = float(0.5 * ms.std(ddof=1) / np.sqrt(len(ms)) / ms.mean() * sim_rms)
+    sim_rms, sim_err = rms_with_error(y)
     return {"exact_seat_rms": float(exact.rms[0]), "batched_vs_netlist_rel": float(batched_vs_netlist),
             "frequency_integral_seat_rms": integral,
             "integral_vs_exact_rel": abs(integral - exact.rms[0]) / exact.rms[0],

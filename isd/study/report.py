@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from circuits.fileio import write_set
+from isd.study import report_nonlinear
 from isd.study.pipeline import (
     PAPER_TABLE5,
     SPEC,
@@ -78,6 +79,7 @@ def summary(result: StudyResult) -> dict:
                         "objective": "Wk-weighted seat RMS", "feasible": result.optimized_wk.feasible}
         out["optimized_wk"] = wk
     out["tradeoff"] = [dict(t) for t in result.tradeoff]
+    out["nonlinear"] = report_nonlinear.summary(result)
     if result.two_way:
         tw = result.two_way
         out["two_way"] = {k: _block(tw[k]) for k in ("passive", "paper_isd", "optimized")}
@@ -274,6 +276,7 @@ def markdown(result: StudyResult, files: dict[str, str]) -> str:
     for i in range(0, 50, 7):
         row = sens["head_rms"][i]
         lines.append(f"| {sens['k1'][i]:.0f} | {best_b0[i]:.1f} | {row.min():.4f} | {row.max() - row.min():.4f} |")
+    lines += report_nonlinear.markdown(result)
     lines += ["", "## Files", ""] + [f"- `{name}`: {what}" for name, what in files.items()] + [""]
     return "\n".join(lines)
 
@@ -356,6 +359,12 @@ def figures(result: StudyResult, blobs: dict[str, bytes]) -> dict[str, str]:
         _save(fig, blobs, stem)
         plt.close(fig)
         files[f"{stem}.png"] = text
+    fig = report_nonlinear.figure(result)
+    if fig is not None:
+        _save(fig, blobs, "nonlinear")
+        plt.close(fig)
+        files["nonlinear.png"] = ("seat acceleration and end-stop force around an impact, "
+                                  "with end-stops and friction (also .svg)")
     return files
 
 
@@ -461,6 +470,11 @@ def write(result: StudyResult, out: Path, extra_files: dict[str, str] | None = N
     blobs: dict[str, bytes | str] = dict(extra_blobs or {})
     files = figures(result, blobs)
     files.update(extra_files or {})
+    nl_decks = report_nonlinear.decks(result)
+    if nl_decks:
+        blobs.update(nl_decks)
+        files["nonlinear/"] = ("the decks of the runs with end-stops and friction, "
+                               "<seat>_<road>.net, each runnable in ngspice -b as it is")
     files["summary.json"] = "exact stationary metrics and the optimized design, for other programs"
     blobs["summary.json"] = json.dumps(summary(result), indent=2) + "\n"
     blobs["report.md"] = markdown(result, files)
