@@ -1,0 +1,109 @@
+"""The study's seats with end-stops and friction (isd.study.nonlinear): the written deck run by
+ngspice 39 agrees with this project's run; with the stops out of reach the nonlinear run is the
+linear one, and the linear transient of the same deck meets the study's exact (Lyapunov) RMS
+within its statistical error."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from analog.ngspice import run as ngspice_run
+from analog.transient import tran as linear_tran
+from circuits import parse_string
+from isd.ride.road import Road
+from isd.seat.models import NETLISTS, base_filter, load, seat_response
+from isd.study import nonlinear as nl
+from isd.study.config import ConfigError, StudyConfig
+
+HERE = Path(__file__).parent
+
+
+def _lib() -> str:
+    """netlists/lib/nonlinear.lib, or the test fixture with its interface until it is bundled."""
+    bundled = NETLISTS / "lib" / "nonlinear.lib"
+    path = bundled if bundled.is_file() else HERE / "data" / "nonlinear_stops.lib"
+    return path.read_text(encoding="utf-8")
+
+
+def _deck(design: str, cls: str, speed: float, duration: float, stops: nl.Stops,
+          seed: int = 1, dt: float = 5e-3) -> str:
+    seat = load({"passive": "seat_passive", "paper_isd": "seat_isd_network"}[design])
+    road = Road.iso(cls, speed)
+    t, v = road.velocity_realisation(duration, dt, np.random.default_rng(seed))
+    return nl.deck(seat, load("quarter_car"), _lib(), t, v, stops, f"{design} test deck")
+
+
+def _ngspice(path: Path) -> nl.Run:
+    """ngspice's run of a deck on the deck's own output grid (every grid time is a PWL
+    point, so ngspice lands on it: the interpolation reads its own points)."""
+    p = ngspice_run(path).tran
+    t = p.vectors["time"]
+    spec_dt, stop = (float(x) for x in next(
+        ln for ln in path.read_text().splitlines() if ln.startswith(".tran")).split()[1:3])
+    grid = spec_dt * np.arange(int(round(stop / spec_dt)) + 1)
+    return nl.Run(grid, *(np.interp(grid, t, p.vectors[k]) for k in
+                          ("i(vam)", "v(xstop.x)", "i(vstop)")))
+
+
+@pytest.mark.ngspice
+def test_ngspice_runs_the_written_deck_and_agrees(ngspice, tmp_path):
+    # a shortened class D run at 108 km/h with 5 mm of free travel: impacts in 2 s
+    stops = nl.Stops(gap=0.005)
+    path = tmp_path / "passive_D_108.net"
+    path.write_text(_deck("passive", "D", 108.0, 2.0, stops))
+    ours = nl.metrics(nl.simulate(path.read_text(), str(path)), stops.gap, settle=0.5)
+    theirs = nl.metrics(_ngspice(path), stops.gap, settle=0.5)
+    assert ours["impacts"] >= 3  # the test means something
+    assert ours["impacts"] == theirs["impacts"]
+    for key in ("seat_rms", "seat_vdv"):
+        assert ours[key] == pytest.approx(theirs[key], rel=1e-3), key
+
+
+def test_far_stops_run_as_the_linear_circuit():
+    # stops 10 m away and no friction: the circuit never leaves its linear part, so the
+    # nonlinear transient meets the linear transient of the deck without the stop, exact
+    # for the PWL road (a first-order hold), within the error its step control admits: the
+    # truncation error of a step is held to trtol·reltol = 7 × 1e-3 of the charges (ngspice's
+    # defaults; ngspice's own run of this deck is as far from the exact one, checked above)
+    stops = nl.Stops(gap=10.0, f0=0.0)
+    text = _deck("paper_isd", "C", 72.0, 2.0, stops)
+    ours = nl.metrics(nl.simulate(text), stops.gap, settle=0.5)
+    linear = [ln for ln in text.splitlines() if not ln.startswith(("Xstop", "Vstop", ".print"))]
+    lin = linear_tran(parse_string("\n".join(linear)), probes=["i(vam)"], method="exact")
+    run = nl.Run(lin.time, lin["i(vam)"], np.zeros_like(lin.time), np.zeros_like(lin.time))
+    theirs = nl.metrics(run, stops.gap, settle=0.5)
+    assert ours["impacts"] == 0
+    for key in ("seat_rms", "seat_vdv", "peak_seat"):
+        assert ours[key] == pytest.approx(theirs[key], rel=7e-3), key
+
+
+def test_the_linear_deck_meets_the_exact_rms_within_its_statistical_error():
+    # 300 s of the paper's ISD seat on class C at 72 km/h without stops, by the exact
+    # linear transient of the deck: its seat RMS is the study's Lyapunov value within 4
+    # batch-means standard errors (the PWL road's sinc⁴ loss above 10 Hz is < 0.2 % of it)
+    stops = nl.Stops(gap=10.0, f0=0.0)
+    text = _deck("paper_isd", "C", 72.0, 305.0, stops, seed=7)
+    linear = [ln for ln in text.splitlines() if not ln.startswith(("Xstop", "Vstop", ".print"))]
+    lin = linear_tran(parse_string("\n".join(linear)), probes=["i(vam)"], method="exact")
+    run = nl.Run(lin.time, lin["i(vam)"], np.zeros_like(lin.time), np.zeros_like(lin.time))
+    m = nl.metrics(run, stops.gap)
+    exact = seat_response(load("seat_isd_network"), base_filter(Road.iso("C", 72.0)))
+    assert abs(m["seat_rms"] - exact.rms["seat"]) < 4 * m["seat_rms_se"]
+    assert m["seat_rms_se"] < 0.02 * m["seat_rms"]  # the check has teeth
+
+
+def test_impacts_count_entries_into_a_stop():
+    x = np.array([0.0, 0.02, 0.06, 0.07, 0.04, -0.06, -0.055, 0.0, 0.051])
+    assert list(nl.impacts(x, 0.05)) == [2, 5, 8]
+
+
+@pytest.mark.parametrize("key, value, says", [
+    ("nonlinear_duration", -1, "nonlinear_duration"),
+    ("endstop_gap", 0, "endstop_gap"),
+    ("friction_v0", "fast", "friction_v0"),
+])
+def test_bad_nonlinear_settings_name_their_key(key, value, says):
+    with pytest.raises(ConfigError, match=f"key '{says}'"):
+        StudyConfig(**{key: value})
