@@ -40,10 +40,10 @@ def markdown(result) -> list[str]:
         f"{set_['duration_s']:g} s after {set_['settle_s']:g} s of settling, the road's PWL and "
         f"the outputs every {1e3 * set_['dt_s']:g} ms; the three seats of a scenario ride the "
         "same road. Between seat and base:", "",
-        f"- **end-stops** at ±{1e3 * st['gap_m']:g} mm ({src['gap']}), k = "
-        f"{st['k_n_per_m']:g} N/m ({src['k']}), c = {st['c_ns_per_m']:g} N·s/m ({src['c']});",
-        f"- **linkage friction** F0·tanh(v/v0), F0 = {st['f0_n']:g} N ({src['f0']}), v0 = "
-        f"{1e3 * st['v0_m_per_s']:g} mm/s ({src['v0']}).", "",
+        f"- **end-stops** at ±{1e3 * st['gap_m']:g} mm, k = {st['k_n_per_m']:g} N/m, c = "
+        f"{st['c_ns_per_m']:g} N·s/m; sources: {src['gap']}; {src['k']}; {src['c']};",
+        f"- **linkage friction** F0·tanh(v/v0), F0 = {st['f0_n']:g} N, v0 = "
+        f"{1e3 * st['v0_m_per_s']:g} mm/s; sources: {src['f0']}; {src['v0']}.", "",
         "Seat RMS is unweighted (the study's metric) with its batch-means standard error "
         f"({set_['batches']} batches); VDV (ISO 2631-1 §6.3) is of the Wk-weighted seat "
         f"acceleration over the {set_['duration_s']:g} s window; 'linear' is the study's exact "
