@@ -184,7 +184,7 @@ def _chain(path: Path, letter_c: str, analysis: str, n: int = 20_000) -> None:
 
 def _long_inputs(tmp: Path) -> dict[str, list[str]]:
     """Each command with an input it works on for several seconds."""
-    _chain(tmp / "big.net", "1u", ".op")
+    _chain(tmp / "big.net", "1u", ".op", n=60_000)   # ≈ 7 s of checking: a wide window
     _chain(tmp / "mech.net", "1", ".ac dec 10 1 10")
     (tmp / "tran.net").write_text("rc\nV1 in 0 sin(0 1 50)\nR1 in out 1k\nC1 out 0 1u\n"
                                   ".tran 10u 10\n.end\n")  # a million steps
