@@ -314,3 +314,16 @@ def test_no_operating_point_says_where_and_what_was_tried():
     assert msg.startswith(f"relax.cir:{line}:1: ")
     assert "device S1" in msg and "dynamic gmin stepping" in msg and "source stepping" in msg
     assert err.value.device == "S1"
+
+
+@pytest.mark.ngspice
+def test_thousand_diode_ladder_dc(ngspice):
+    """A 1 000-junction ladder (1 000 node voltages, tridiagonal Newton matrices) swept in
+    ``.dc``: every rung at every point as ngspice 39 gives it, within the DC rule above."""
+    n = 1000
+    deck = "\n".join(["diode ladder", "V1 n0 0 5"]
+                     + [f"R{k} n{k} n{k + 1} 10" for k in range(n)]
+                     + [f"D{k} n{k + 1} 0 dmod" for k in range(n)]
+                     + [".model dmod d is=1e-14 n=1.05", TIGHT.strip(), ".dc V1 0 5 0.5",
+                        f".print dc v(n1) v(n{n // 2}) v(n{n}) i(v1)", ".end", ""])
+    _dc_agrees(deck, ["v(n1)", f"v(n{n // 2})", f"v(n{n})", "i(v1)"])
