@@ -29,6 +29,7 @@ from .errors import SourceLoc
 from .expr import BinOp, Call, ExprError, Name, Neg, Node, Num, parse_expr, render_expr, walk
 from .expr_diff import derivative
 from .lexer import Token
+from .table import CURVATURE, SLOPE, TABLE, table_function
 
 #: The functions of ngspice 39's B-source expressions (inpptree.c's table; ``?:`` is
 #: ``ternary_fcn``) → number of arguments (``None``: pwl's any even number + 1).
@@ -46,7 +47,7 @@ REFUSED_FUNCTIONS = {
              "without a message; write min(max(x, lo), hi)",
     "table": "ngspice 39's B source has no table() ('no such function'); write pwl(x, "
              "x1, y1, x2, y2, ...) (it extends the end segments) or an E/G TABLE (flat "
-             "beyond the ends)",
+             "beyond the ends, corners rounded)",
     "ddt": "ddt() (a time derivative inside an expression) is not supported; use a "
            "capacitor or inductor",
     "sdt": "sdt() (a time integral inside an expression) is not supported; use a "
@@ -61,8 +62,8 @@ INSTANCE_PARAMS = ("tc1", "tc2", "temp", "dtemp", "reciproctc")
 
 @cache
 def array_functions() -> dict[str, tuple[Callable[..., Any], int | None]]:
-    """numpy versions of :data:`B_FUNCTIONS` and ``pwl_derivative`` with ngspice 39's
-    values, for :func:`circuits.expr_array.evaluate_array`'s ``functions``."""
+    """numpy versions of :data:`B_FUNCTIONS`, ``pwl_derivative`` and the E/G TABLE's
+    functions (:mod:`circuits.table`) with ngspice 39's values, for :func:`circuits.expr_array.evaluate_array`'s ``functions``."""
     import numpy as np
 
     def pwl(x, *pts, slope=False):
@@ -89,6 +90,9 @@ def array_functions() -> dict[str, tuple[Callable[..., Any], int | None]]:
         "ge0": (lambda x: (x >= 0) * 1.0, 1), "le0": (lambda x: (x <= 0) * 1.0, 1),
         "pwl": (pwl, None),
         "pwl_derivative": (lambda x, *pts: pwl(x, *pts, slope=True), None),
+        TABLE: (table_function, None),
+        SLOPE: (lambda x, *pts: table_function(x, *pts, order=1), None),
+        CURVATURE: (lambda x, *pts: table_function(x, *pts, order=2), None),
     }
     return table
 
@@ -136,20 +140,28 @@ class Behavioural(el.Element):
 
     def card_text(self, number: Callable[[float], str]) -> str:
         """The card: ``B… V={…}``/``I={…}``, E/G ``VALUE={…}`` (the normalised tree, which
-        reads back the same), F/H as written (``form``)."""
+        reads back the same), an E/G TABLE as a TABLE, F/H as written (``form``)."""
         out = f"{self.name} {self.nodes[0]} {self.nodes[1]}"
         if self.card in "fh":
             return f"{out} {self.form}"
         controls = {f"#{k}": c.text for k, c in enumerate(self.terms)}
-        body = render_expr(_renumber(self.tree, number), "ngspice",
-                           lambda n: controls.get(n, n))
+        m = f" m={number(self.m)}" if self.card == "g" and self.m != 1.0 else ""  # G only
+
+        def text(tree: Node) -> str:
+            return render_expr(_renumber(tree, number), "ngspice", lambda n: controls.get(n, n))
+        if isinstance(self.tree, Call) and self.tree.func == TABLE:
+            inner, *pts = self.tree.args
+            vals = [("-" if p.value < 0 else "") + number(abs(p.value)) for p in pts]
+            pairs = " ".join(f"({a}, {b})" for a, b in zip(vals[0::2], vals[1::2]))
+            return f"{out} TABLE {{{text(inner)}}} = {pairs}{m}"
+        body = text(self.tree)
         if self.card == "b":
             keys = [f"{k}={number(getattr(self, k))}" for k in ("tc1", "tc2", "dtemp", "m")
                     if getattr(self, k) != (1.0 if k == "m" else 0.0)]
             keys += [f"temp={number(self.temp)}"] if self.temp is not None else []
             keys += ["reciproctc=1"] if self.reciproctc else []
             return " ".join([f"{out} {self.kind.upper()}={{{body}}}", *keys])
-        return f"{out} VALUE={{{body}}}"
+        return f"{out} VALUE={{{body}}}{m}"
 
     def factor(self, circuit_temp: float) -> float:
         """The temperature factor times ``m`` at the circuit temperature [°C]."""
@@ -265,6 +277,8 @@ def normalise(tree: Node, text: str, lookup, ctl: _Controls) -> Node:
             if m is None:
                 return p if p is not None else Num(0.0, n.offset)
             return Neg(m, n.offset) if p is None else BinOp("-", p, m, n.offset)
+        if n.func == TABLE:  # built by table_tree (its points numbers already)
+            return _fold(Call(TABLE, (go(n.args[0]), *n.args[1:]), n.offset))
         if n.func in REFUSED_FUNCTIONS:
             raise ExprError(REFUSED_FUNCTIONS[n.func], n.offset)
         if n.func not in B_FUNCTIONS:
@@ -398,8 +412,10 @@ def poly_tree(coefs: list[float], controls: list[Node]) -> Node:
 
 
 def table_tree(expr: Node, xs: list[float], ys: list[float]) -> Node:
-    """E/G ``TABLE``: ngspice 39 (inpcom.c) makes it ``pwl(expr, x0−d, y0, x0, y0, …,
-    xn, yn, xn+d, yn)`` with d = (xn − x0)/2, flat beyond the table's ends."""
-    d = (xs[-1] - xs[0]) / 2
-    pts = [xs[0] - d, ys[0], *[v for xy in zip(xs, ys) for v in xy], xs[-1] + d, ys[-1]]
-    return Call("pwl", (expr, *(Num(v, 0) for v in pts)), 0)
+    """E/G ``TABLE``: ``#table(expr, x1, y1, …, xn, yn)``, the table with ngspice 39's
+    rounded corners and flat ends (:mod:`circuits.table`); one pair is the constant y1
+    (inpcom.c then makes the card a voltage source, the expression unread)."""
+    if len(xs) == 1:
+        return Num(ys[0], 0)
+    pts = [v for xy in zip(xs, ys) for v in xy]
+    return Call(TABLE, (expr, *(Num(v, 0) for v in pts)), 0)

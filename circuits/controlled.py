@@ -385,7 +385,7 @@ def _poly(tokens: list[Token], nodes_of, scope, rename) -> tuple[float, list[Con
 
 def _table(tokens: list[Token], scope) -> None:
     """``TABLE {expr} = (x0, y0) (x1, y1) ...`` → :class:`_Nonlinear` (ngspice 39's
-    inpcom.c: a pwl flat beyond the ends; at least two points, x increasing)."""
+    inpcom.c: :mod:`circuits.table`, x increasing; a single pair is the constant y0)."""
     from .behavioural import table_tree
     kw, rest = tokens[3], tokens[4:]
     if not rest or rest[0].kind != "expr":
@@ -393,8 +393,8 @@ def _table(tokens: list[Token], scope) -> None:
     etok = rest[0]
     body = [t for t in rest[1:] if not (t.kind == "punct" and t.text in "(),=")
             and t.text not in ("=", ",")]
-    if len(body) < 4 or len(body) % 2:
-        scope.fail(etok.loc, f"{tokens[0].text} TABLE needs at least two (x, y) pairs, got "
+    if len(body) < 2 or len(body) % 2:
+        scope.fail(etok.loc, f"{tokens[0].text} TABLE needs (x, y) pairs, got "
                    f"{len(body)} numbers")
     vals = [scope.value(t, "TABLE point")[0] for t in body]
     xs, ys = vals[0::2], vals[1::2]

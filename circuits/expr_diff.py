@@ -17,6 +17,8 @@ against ngspice's small-signal (AC) analysis:
   on a tie the second argument's derivative;
 * ``pwl(x, …)'`` is the slope of the segment that holds x, the right one at a corner,
   the first and last segments extended beyond the table;
+* an E/G TABLE (:mod:`circuits.table`, rounded corners) has its exact slope, and that
+  slope its curvature (piecewise constant);
 * ``(c ? a : b)' = (c ? a' : b')``;
 * ``pow(a, b)`` and ``a^b``/``a**b`` are ``|a|^b``: with b constant the derivative is
   ``b·pwr(a, b−1)·a'`` (signed), with a constant ``pow(a, b)·ln|a|·b'``, else
@@ -31,11 +33,12 @@ from __future__ import annotations
 import math
 
 from .expr import BinOp, Call, Name, Neg, Node, Num
+from .table import CURVATURE, SLOPE, TABLE
 
 __all__ = ["derivative", "has_name"]
 
 _ZERO_DERIVATIVE = frozenset({"sgn", "u", "floor", "ceil", "nint", "eq0", "ne0", "gt0",
-                              "lt0", "ge0", "le0", "pwl_derivative"})
+                              "lt0", "ge0", "le0", "pwl_derivative", CURVATURE})
 _LOGICAL = frozenset({"==", "!=", "<", "<=", ">", ">=", "&&", "||"})
 
 
@@ -211,5 +214,7 @@ def derivative(node: Node, var: str) -> Node:
         return _power(f, a, b, derivative(a, var), derivative(b, var))
     if f == "pwl":
         return mul(call("pwl_derivative", *args), derivative(args[0], var))
+    if f in (TABLE, SLOPE):
+        return mul(call(SLOPE if f == TABLE else CURVATURE, *args), derivative(args[0], var))
     (u,) = args
     return mul(_unary_slope(f, u), derivative(u, var))

@@ -204,7 +204,7 @@ def test_sources_of_one_tree_are_one_part():
     ("B1 x 0 q=v(a)", 8, "write B1 n+ n- V={expr} or I={expr}"),
     ("B1 x 0 i=v(a) foo=1", 15, "unexpected 'foo'"),
     ("E1 x 0 TABLE {v(a)} = (1,0) (0,1)", 30, "the x values must increase"),
-    ("E1 x 0 TABLE {v(a)} = (1,0)", 14, "needs at least two (x, y) pairs"),
+    ("E1 x 0 TABLE {v(a)} = (1,0) (2)", 14, "TABLE needs (x, y) pairs, got 3 numbers"),
     ("G1 x 0 value={limit(v(a), 0, 1)}", 15, "has no limit()"),
 ])
 def test_refusals_are_located(card, col, words):

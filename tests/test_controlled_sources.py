@@ -94,7 +94,7 @@ def test_decomposition_is_exact_and_written_back():
     ("E9 x 0 VALUE={v(a) > 1}", "(#0 > 1.0)"),
     ("E9 x 0 POLY(1) a 0 0 1 0.5", "((0.0 + (1.0 * #0)) + ((0.5 * #0) * #0))"),
     ("F9 x 0 POLY(2) V1 V1 0 1 1 0 0 3", "(((0.0 + (1.0 * #0)) + (1.0 * #0)) + ((3.0 * #0) * #0))"),
-    ("E9 x 0 TABLE {v(a)} = (0,0) (1,1)", "pwl(#0, -0.5, 0.0, 0.0, 0.0, 1.0, 1.0, 1.5, 1.0)"),
+    ("E9 x 0 TABLE {v(a)} = (0,0) (1,1)", "#table(#0, 0.0, 0.0, 1.0, 1.0)"),
 ])
 def test_nonlinear_forms_are_behavioural_sources(card, tree):
     text = f"t\nV1 a 0 1\nR1 a 0 1\nR2 x 0 1\n{card}\n.end\n"

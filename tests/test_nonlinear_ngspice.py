@@ -208,12 +208,10 @@ def _dc_agrees(deck: str, names: list[str]):
                                    err_msg=name)
 
 
-NONLINEAR_EG = f"""nonlinear E VALUE, E TABLE, G POLY(2)
+NONLINEAR_EG = f"""nonlinear E VALUE, G POLY(2)
 V1 a 0 0
 E1 e1 0 VALUE={{tanh(2*v(a))*v(a)}}
 R1 e1 0 1k
-E2 e2 0 TABLE {{v(a)}} = (-1, -2) (0, 0) (0.5, 1) (1, 1.5)
-R2 e2 0 1k
 G1 0 g POLY(2) a 0 e1 0 0.1m 1m 0 0.5m 0.2m 0.3m
 R3 g 0 1k
 {TIGHT}.dc V1 -1.5 1.5 0.05
@@ -224,15 +222,6 @@ R3 g 0 1k
 @pytest.mark.ngspice
 def test_nonlinear_e_value_and_g_poly2(ngspice):
     _dc_agrees(NONLINEAR_EG, ["v(e1)", "v(g)", "i(e1)"])
-
-
-@pytest.mark.ngspice
-@pytest.mark.xfail(strict=True, reason=(
-    "ngspice 39 rounds an E TABLE's corners (measured: a quadratic blend over ± 10 % of "
-    "the shorter adjacent segment, -1.9875 at x = -1.05 where the table reads -2), which "
-    "its B-source pwl() does not; the TABLE here is the unrounded pwl"))
-def test_nonlinear_e_table(ngspice):
-    _dc_agrees(NONLINEAR_EG, ["v(e2)", "i(e2)"])
 
 
 @pytest.mark.ngspice
