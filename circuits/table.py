@@ -27,6 +27,10 @@ The code model also limits its input from one Newton iteration to the next (its
 ``limit_x_value``: at most 0.3 of the segment the last input was in, and an iteration
 that was limited is not converged).  That shapes ngspice's Newton path only: at a
 converged point the input moved less than that, so the answer is the function above.
+In a transient ngspice's accepted steps differ from those of the same circuit without a
+code model (measured: any XSPICE analog instance, even an unconnected ``gain``, takes an
+RC circuit from 507 to 685 steps, 12 to 28 rejected), so a TABLE's transient agrees with
+ngspice's on its time points, not step by step.
 """
 from __future__ import annotations
 
