@@ -140,3 +140,10 @@ GMIN_START, GMIN_FACTOR = 1e-2, 10.0
 #: Source stepping: the first raise of the source factor (ngspice's ``raise = 0.001``), the
 #: largest raise after a failure (0.01) and the smallest step before giving up (1e-7).
 SRC_RAISE, SRC_RAISE_AFTER_FAIL, SRC_RAISE_MIN = 1e-3, 1e-2, 1e-7
+#: The port-polynomial path (:mod:`analog.portpoly`) accepts a design's variance when its
+#: first-order error bound (coefficients and Routh recursion) is below this, relative: a
+#: tenth of the 1e-9 agreement with the one-design path that the design loop promises.
+PORTPOLY_RTOL = 1e-10
+#: The fixed part's polynomials must reproduce direct MNA solves at test frequencies, and
+#: the port impedance's numerator the shorted circuit's characteristic polynomial, to this.
+PORTPOLY_CHECK_RTOL = 1e-11

@@ -150,10 +150,16 @@ class DesignSpace:
     text : str, optional
         The text a netlist parsed by ``parse_string`` came from (re-parsed for
         one-design checks, see :class:`circuits.parametric.Parametric`).
+    polynomial : bool
+        Evaluate by the port polynomials (:mod:`analog.portpoly`) where the variables
+        change one R, L, C one-port; the designs that path does not accept (Routh test
+        failed, conditioning estimate above its bound, a drifting integral) and every
+        design of any other netlist go through the state-space reduction and Lyapunov
+        solves, which is the only path with ``polynomial=False``.
     """
 
     def __init__(self, netlist: Netlist, drive: ShapingFilter, variables: Sequence[str] = (),
-                 roles: Roles | None = None, text: str | None = None):
+                 roles: Roles | None = None, text: str | None = None, polynomial: bool = True):
         self.netlist = netlist
         self.roles = roles_of(netlist) if roles is None else roles
         self.roles.validate(netlist)
@@ -170,6 +176,8 @@ class DesignSpace:
         self._kinds = ["rate"] * len(probes) + (["integral"] if self.roles.sws else [])
         self.probe_names = tuple(self.roles.probes)
         self._structural: dict = {}  # per-structure decisions of output_systems
+        self.polynomial = polynomial
+        self._ports: dict = {}       # weighted probes → PortPolynomials or the reason it is not
 
     @contextmanager
     def own_plans(self):
@@ -203,8 +211,58 @@ class DesignSpace:
 
     def variances(self, designs: Mapping[str, np.ndarray], weighted: Sequence[str] = ()) -> np.ndarray:
         """Variances (N, rows) of the output rows (see :meth:`systems`); NaN where invalid."""
+        port = self.port_polynomials(weighted)
+        if port is None:
+            return self._lyapunov_variances(designs, weighted)
+        n = _count(designs)
+        var, ok = port.variances(self._port_values(port, designs), n)
+        rest = np.flatnonzero(~ok)
+        if len(rest):  # the general path decides what the polynomials do not accept
+            sub = {k: (np.broadcast_to(v, (n,))[rest] if np.ndim(v) else v)
+                   for k, v in designs.items()}
+            var[rest] = self._lyapunov_variances(sub, weighted)
+        return var
+
+    def _lyapunov_variances(self, designs, weighted):
         systems, _, finite, bss = self.systems(designs, weighted)
         return group_variances(systems, finite, bss)
+
+    def port_polynomials(self, weighted: Sequence[str] = ()):
+        """The :class:`analog.portpoly.PortPolynomials` of these outputs, or None where the
+        variables do not change one R, L, C one-port (``port_reason`` says why)."""
+        key = tuple(weighted)
+        if key not in self._ports:
+            self._ports[key] = self._build_port(key) if self.polynomial else "polynomial=False"
+        got = self._ports[key]
+        return None if isinstance(got, str) else got
+
+    def port_reason(self, weighted: Sequence[str] = ()) -> str | None:
+        """Why the port polynomials are not used (None when they are)."""
+        self.port_polynomials(weighted)
+        got = self._ports[tuple(weighted)]
+        return got if isinstance(got, str) else None
+
+    def _build_port(self, weighted: tuple[str, ...]):
+        from analog.portpoly import NotOnePort, PortPolynomials
+        if not self.param.varying:
+            return "no element varies"
+        keep = [n for t in self.roles.probes.values() for n in Probe.from_text(t).args]
+        keep += list(self.roles.sws or ())
+        weights = []
+        if weighted:
+            from isd.ride.weighting import weighting
+            wk = weighting("wk").state_space()  # the filter append_filter puts on the rows
+            weights = [(self.probe_names.index(p), wk) for p in weighted]
+        try:
+            return PortPolynomials(self.netlist, self.param.varying, self.roles.source,
+                                   self.drive, self._L, self._kinds, weights, keep)
+        except NotOnePort as exc:
+            return str(exc)
+
+    def _port_values(self, port, designs) -> dict:
+        vals = self.param.values(designs)
+        fixed = {e.key: e.value for e in self.netlist.elements if e.key in port.port.keys}
+        return {k: vals.get(k, fixed.get(k)) for k in port.port.keys}
 
     def metrics(self, designs: Mapping[str, np.ndarray], weighted: Sequence[str] = ()) -> Metrics:
         """Metrics of N designs (see the module docstring).
@@ -264,6 +322,16 @@ class DesignSpace:
             col = np.full(d + 1, base[n], dtype=complex)
             col[1 + j] += 1j * steps[j]
             pert[n] = col
+        port = self.port_polynomials(weighted)
+        if port is not None:  # complex steps through the polynomials and the Routh recursion
+            var0, ok0 = port.variances(self._port_values(port, base), 1)
+            cvar, ok = port.variances(self._port_values(port, pert), d + 1)
+            if ok0[0] and np.all(ok):
+                var = var0[0]
+                dvar = cvar[1:].imag / steps[:, None]               # (d, rows)
+                W = np.array([np.asarray(f(var), dtype=float) for f in weight_fns])
+                grads = W @ dvar.T                                  # (f, d)
+                return var, [dict(zip(names, g.tolist())) for g in grads]
         systems, _, finite, bss = self.systems(pert, weighted)
         if len(systems) != 1 or len(systems[0][0]) != d + 1 or not np.all(finite):
             raise ArithmeticError("the design has no finite stationary response to "
