@@ -144,6 +144,10 @@ SRC_RAISE, SRC_RAISE_AFTER_FAIL, SRC_RAISE_MIN = 1e-3, 1e-2, 1e-7
 #: first-order error bound (coefficients and Routh recursion) is below this, relative: a
 #: tenth of the 1e-9 agreement with the one-design path that the design loop promises.
 PORTPOLY_RTOL = 1e-10
-#: The fixed part's polynomials must reproduce direct MNA solves at test frequencies, and
-#: the port impedance's numerator the shorted circuit's characteristic polynomial, to this.
+#: The port impedance's numerator and the shorted circuit's characteristic polynomial (one
+#: polynomial computed twice) must agree to this on the circuit's frequency scale; their
+#: difference is the coefficients' accuracy that the conditioning estimate multiplies.
 PORTPOLY_CHECK_RTOL = 1e-11
+#: The fixed transfers must reproduce direct MNA solves at test frequencies to this (a check
+#: of structure and degree; evaluating a ratio of polynomials near a zero loses digits).
+PORTPOLY_SPOT_RTOL = 1e-8

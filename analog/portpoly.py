@@ -34,7 +34,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from .batch import BatchAssembler
-from .defaults import PORTPOLY_CHECK_RTOL, PORTPOLY_RTOL
+from .defaults import PORTPOLY_CHECK_RTOL, PORTPOLY_RTOL, PORTPOLY_SPOT_RTOL
 from .errors import AnalogError
 from .oneport import NotOnePort, OnePort, find_one_port
 from .polyh2 import EPS, h2_integral, transfer_polynomials
@@ -134,7 +134,7 @@ class PortPolynomials:
             wn, _ = _clean(wn[0], wne[0], wd)
             self.groups.append(([len(kinds) + j], den.times(wd), [rows[r].times(wn)]))
         self.outputs = len(kinds) + len(weights)
-        #: the fixed polynomials' relative accuracy, as checked (at least a few roundings)
+        #: the fixed polynomials' relative accuracy: N_Z two ways (at least a few roundings)
         self.check = err["check"]
         self.accuracy = max(self.check, 8 * K * EPS)
 
@@ -202,10 +202,7 @@ def _clean(p: np.ndarray, err: np.ndarray, den: np.ndarray | None = None):
     structure has none, which would otherwise make a transfer look improper)."""
     p = np.where(np.abs(p) <= err, 0.0, p)
     if den is not None:
-        roots = np.abs(np.roots(den[::-1])) if len(den) > 1 else np.ones(1)
-        roots = roots[roots > 0]
-        wc = float(np.exp(np.log(roots).mean())) if len(roots) else 1.0
-        scaled = np.abs(p) * wc ** np.arange(p.shape[-1])
+        scaled = np.abs(p) * _scale(den) ** np.arange(p.shape[-1])
         p = np.where(scaled <= STRUCTURAL_ZERO * scaled.max(axis=-1, keepdims=True), 0.0, p)
     return p, np.where(p == 0.0, 0.0, err)
 
@@ -266,19 +263,33 @@ def _fixed_polynomials(netlist, port: OnePort, source: str, L: np.ndarray):
         raise NotOnePort("the port impedance's degree differs from the shorted circuit's order")
     NZ, errNZ = NZ[:k + 1], errNZ[:k + 1]
     lead = NZ[k]
+    den_s, errden_s = _clean(den_s, errden_s, den_s)
     # N_Z / lead and the shorted circuit's characteristic polynomial: one polynomial, twice
-    mismatch = np.abs(NZ / lead - den_s) / np.maximum(np.abs(den_s) + errNZ / abs(lead)
-                                                        + errden_s, 1e-300)
-    check = float(mismatch.max(initial=0.0))
+    # (compared on the frequency scale of its roots, as the coefficients act there)
+    check = _scaled_difference(NZ / lead, den_s)
     if check > PORTPOLY_CHECK_RTOL:
         raise NotOnePort(f"the port impedance and the shorted circuit disagree ({check:.1e})")
     My, errMy = lead * num_s, abs(lead) * err_s + np.abs(num_s) * errNZ[k]
     Nyu, errNyu = _clean(num_u[:-1], err_u[:-1], D)
-    D, errD = _clean(D, errD)
-    check = max(check, _spot_check(G, C, bu, e, Lk, D, Nyu, NZ, My, Gs, Cs))
-    if check > PORTPOLY_CHECK_RTOL:
-        raise NotOnePort(f"the fixed polynomials miss the MNA solves by {check:.1e}")
+    D, errD = _clean(D, errD, D)
+    miss = _spot_check(G, C, bu, e, Lk, D, Nyu, NZ, My, Gs, Cs)
+    if miss > PORTPOLY_SPOT_RTOL:
+        raise NotOnePort(f"the fixed polynomials miss the MNA solves by {miss:.1e}")
     return D, Nyu, NZ, My, {"D": errD, "Nyu": errNyu, "NZ": errNZ, "My": errMy, "check": check}
+
+
+def _scale(den: np.ndarray) -> float:
+    """The geometric mean of the magnitudes of den's roots [rad/s], those at s = 0 (within
+    1e-8 of the largest) left out; 1 if none."""
+    roots = np.abs(np.roots(den[::-1])) if len(den) > 1 else np.ones(1)
+    roots = roots[roots > 1e-8 * roots.max(initial=0.0)]
+    return float(np.exp(np.log(roots).mean())) if len(roots) else 1.0
+
+
+def _scaled_difference(p: np.ndarray, q: np.ndarray) -> float:
+    """``max_k |p_k − q_k| ω^k / max_k |q_k| ω^k`` on q's frequency scale ω."""
+    w = _scale(q) ** np.arange(len(q))
+    return float(np.max(np.abs(p - q) * w) / max(np.max(np.abs(q) * w), 1e-300))
 
 
 def _feed(ss, C, D) -> np.ndarray:
