@@ -170,32 +170,31 @@ def h2_integral(num: np.ndarray, den: np.ndarray, condition: bool = False):
             kappa = np.abs(value.imag) / (h * np.abs(value.real))
         return value.real, stable, np.where(stable, kappa, np.inf)
     shape = np.broadcast_shapes(num.shape[:-1], den.shape[:-1])
+    den = den.reshape((1,) * (len(shape) + 1 - den.ndim) + den.shape)
+    dshape = den.shape[:-1]
     dtype = np.result_type(num, den, float)
-    # descending, with one zero of padding so that a[j + 2] exists for every step
-    a = np.zeros(shape + (n + 2,), dtype=dtype)
-    b = np.zeros(shape + (n + 1,), dtype=dtype)
-    a[..., :n + 1] = den[..., ::-1]
-    b[..., :n] = num[..., ::-1]
-    flip = np.real(a[..., 0]) < 0                    # the sign of A is immaterial
-    a[flip] *= -1
+    # coefficient axis first, descending, one zero of padding so that a[j + 2] exists; the
+    # denominator's recursion runs once for every numerator that shares it (broadcasting)
+    a = np.zeros((n + 2,) + dshape, dtype=dtype)
+    a[:n + 1] = np.moveaxis(den[..., ::-1], -1, 0)
+    b = np.zeros((n + 1,) + shape, dtype=dtype)
+    b[:n] = np.moveaxis(num[..., ::-1], -1, 0)
+    flip = np.real(a[0]) < 0                         # the sign of A is immaterial
+    a[:, flip] *= -1
     total = np.zeros(shape, dtype=dtype)
-    stable = np.real(a[..., 0]) > 0
+    stable = np.broadcast_to(np.real(a[0]) > 0, shape).copy()
     with np.errstate(all="ignore"):
-        for k in range(n, 0, -1):
-            alpha, beta = a[..., 0] / a[..., 1], b[..., 0] / a[..., 1]
+        for _ in range(n):
+            # A_{k−1} = [a1, a2 − α a3, a3, a4 − α a5, …], B_{k−1} = [b2, b3 − β a3, b4, …],
+            # in place: the even entries from the second on take their update, then shift
+            alpha, beta = a[0] / a[1], b[0] / a[1]
             stable &= np.real(alpha) > 0
             total = total + beta * beta / (2 * alpha)
-            # A_{k−1} = [a1, a2 − α a3, a3, a4 − α a5, …], B_{k−1} = [b2, b3 − β a3, b4, …]
-            odd = a[..., 3:k + 2:2]                      # a3, a5, … (a[k + 1] = 0 padding)
-            j = odd.shape[-1]
-            a_next = np.zeros(shape + (k + 1,), dtype=dtype)
-            a_next[..., :k] = a[..., 1:k + 1]
-            a_next[..., 1:2 * j:2] -= alpha[..., None] * odd
-            b_next = np.zeros(shape + (k,), dtype=dtype)
-            b_next[..., :k - 1] = b[..., 1:k]
-            jb = min(j, (k - 1) // 2)                    # b3 − β a3 … within B_{k−1}
-            if jb:
-                b_next[..., 1:2 * jb:2] -= beta[..., None] * odd[..., :jb]
-            a, b = a_next, b_next
+            odd = a[3::2]
+            a[2:2 + 2 * len(odd):2] -= alpha * odd
+            m = min(len(odd), (len(b) - 1) // 2)
+            if m:
+                b[2:2 + 2 * m:2] -= beta * odd[:m]
+            a, b = a[1:], b[1:]
     stable &= np.isfinite(total)
     return np.where(stable, total, np.nan), stable, None
