@@ -32,7 +32,7 @@ from .errors import AnalogError
 _POWER = {"r": 0, "l": -1, "c": 1}
 
 
-class NotOnePort(AnalogError):
+class NotOnePort(AnalogError, ValueError):
     """The varying elements do not form one R, L, C one-port (the reason is the message)."""
 
 
