@@ -47,6 +47,9 @@ RELAX_FACTOR = 1e3
 SEARCH_ITERATIONS = 100
 #: The search's polish budget.
 SEARCH_POLISH_ITERATIONS = 100
+#: How long the search waits for a running Dask scheduler (``--scheduler``) to answer [s]:
+#: Dask retries a refused connection until then, so a scheduler still starting is found.
+SCHEDULER_TIMEOUT = 20.0
 
 # --------------------------------------------------------------- road
 #: ISO 8608 road class and vehicle speed [km/h] when none is given.

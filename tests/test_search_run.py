@@ -1,5 +1,6 @@
 """The network search (isd.search.run): serial and Dask runs give identical rows,
-a killed or partial search resumes without recomputing stored tasks, stored
+a partial search resumes without recomputing stored tasks (a killed one, and a real
+cluster's faults: tests/test_search_cluster.py), stored
 optima re-evaluate from their subcircuit text through the one-design path and
 are certified positive-real, and the command line reports bad input by key."""
 from __future__ import annotations
@@ -7,11 +8,9 @@ from __future__ import annotations
 import io
 import json
 import re
-import signal
 import sqlite3
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -133,25 +132,6 @@ def test_distributed_run_gives_identical_rows(serial, tmp_path):
 
 
 @pytest.mark.slow
-def test_existing_scheduler_gives_identical_rows(serial, tmp_path):
-    """--scheduler ADDRESS: a cluster started elsewhere (here: by the test)."""
-    import logging
-
-    from distributed import LocalCluster
-
-    _, want = serial
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                      dashboard_address=":0", silence_logs=logging.ERROR) as cluster:
-        rc, out, err = _cli("--max-elements", "2", "-o", str(tmp_path), "--scheduler",
-                            cluster.scheduler_address, "--scenarios", str(_scenario_file(tmp_path)),
-                            "--seed", "7", "--particles", "8", "--iterations", "5")
-    assert rc == 0, err
-    assert "9 computed now" in out and "c + b" in out
-    got = _rows(tmp_path)
-    assert set(got) == set(want) and all(_same(got[k], want[k]) for k in want)
-
-
-@pytest.mark.slow
 def test_partial_run_resumes_only_the_missing_tasks(serial, tmp_path):
     _, want = serial
     first = run_search(2, tmp_path, [SCENARIO], workers=0, seed=7, limit=4, progress=False, **TINY)
@@ -176,37 +156,6 @@ def test_partial_run_resumes_only_the_missing_tasks(serial, tmp_path):
                       "--scenarios", str(_scenario_file(tmp_path)), "--seed", "8",
                       "--particles", "8", "--iterations", "5")
     assert rc == 2 and "seed" in err and "--force" in err
-
-
-@pytest.mark.slow
-def test_killed_search_resumes(serial, tmp_path):
-    out = tmp_path / "run"
-    args = [sys.executable, "-m", "isd.search", "--max-elements", "2", "-o", str(out),
-            "--workers", "0", "--scenarios", str(_scenario_file(tmp_path)), "--seed", "7",
-            "--particles", "8", "--iterations", "20"]
-    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    # poll until two rows are stored, however long that takes on a loaded machine (the
-    # per-test timeout bounds a hang); a deadline here made the test fail under load
-    stored = 0
-    while proc.poll() is None:
-        if (out / "results.sqlite").exists():
-            try:
-                stored = len(_rows(out))
-            except sqlite3.OperationalError:  # the table is being created
-                stored = 0
-            if stored >= 2:
-                break
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    before = _rows(out)
-    assert 2 <= len(before) < 9, "the search ended before it could be killed"
-    done = subprocess.run(args, capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
-    m = re.search(r"(\d+) computed now, (\d+) stored before", done.stdout)
-    assert m and (int(m.group(1)), int(m.group(2))) == (9 - len(before), len(before))
-    after = _rows(out)
-    assert len(after) == 9 and all(after[k]["seconds"] == r["seconds"] for k, r in before.items())
 
 
 @pytest.mark.slow

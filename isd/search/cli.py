@@ -63,7 +63,8 @@ scenarios: default ISO 8608 classes B, C, D at 36, 72, 108 km/h; --scenarios FIL
 JSON or TOML: a list 'scenarios' of tables {{name, road_class, speed_kmh}}.
 workers: --workers K starts a local Dask cluster of K single-threaded processes
 (0: no Dask, run in this process); --scheduler ADDRESS uses a running cluster whose
-workers have this package installed.
+workers have this package installed (reached before DIR is written: an unreachable
+scheduler is exit 2 and leaves DIR as it was; a worker lost mid-run loses no task).
 exit codes: 0 ok, 2 bad input, 3 numerical failure, 4 cannot write, 130 interrupted."""
 
 

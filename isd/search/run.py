@@ -119,7 +119,9 @@ def run_search(max_elements: int, out: str | Path, scenarios: Sequence[Scenario]
     workers : int
         Local Dask worker processes (0: no Dask, run here).
     scheduler : str, optional
-        Address of a running Dask scheduler (instead of local workers).
+        Address of a running Dask scheduler (instead of local workers); connected
+        (:func:`connect`) before the search directory is made, so an unreachable one
+        leaves nothing written.
     force : bool
         Delete the stored results and start afresh.
     limit : int, optional
@@ -130,7 +132,8 @@ def run_search(max_elements: int, out: str | Path, scenarios: Sequence[Scenario]
     Raises
     ------
     SearchError
-        Bad settings, or settings that differ from the stored search's.
+        Bad settings, settings that differ from the stored search's, or a scheduler that
+        cannot be reached.
     StoreError
         The results cannot be written.
     """
@@ -145,7 +148,14 @@ def run_search(max_elements: int, out: str | Path, scenarios: Sequence[Scenario]
     settings = {"particles": int(particles), "iterations": int(iterations), "polish": bool(polish)}
     meta = {"seed": int(seed), **settings, "ranges": {**RANGES, "b0": list(B0_RANGE)},
             "objective": "rms.seat / passive, subject to sws <= passive sws"}
-    store = Store(out, fresh=force)
+    # the scheduler first: an unreachable one is refused before anything is written
+    client = connect(scheduler) if scheduler is not None else None
+    try:
+        store = Store(out, fresh=force)
+    except BaseException:
+        if client is not None:
+            client.close()
+        raise
     try:
         _check_resume(store, meta, scenarios)
         store.set_meta(meta)
@@ -177,7 +187,7 @@ def run_search(max_elements: int, out: str | Path, scenarios: Sequence[Scenario]
                     for task in tasks:
                         record(evaluate(task))
                 else:
-                    _distributed(tasks, record, workers, scheduler)
+                    _distributed(tasks, record, workers, client)
             except KeyboardInterrupt:
                 summary.interrupted = True
             finally:
@@ -190,6 +200,8 @@ def run_search(max_elements: int, out: str | Path, scenarios: Sequence[Scenario]
         summary.uncertified = [r for r in rows if not r["pr_certified"]]
     finally:
         store.close()
+        if client is not None:
+            client.close()
     summary.seconds = time.perf_counter() - t0
     return summary
 
@@ -216,9 +228,63 @@ def _check_resume(store: Store, meta: dict, scenarios: Sequence[Scenario]) -> No
                               "or use --force to start afresh")
 
 
+def connect(address: str, timeout: float | None = None):
+    """A Dask client of the running scheduler at ``address``.
+
+    The address is first reached by a bare Dask connection (its handshake, no client),
+    so that a failure leaves no half-made client behind (whose clean-up would wait and
+    print a traceback at exit).
+
+    Parameters
+    ----------
+    address : str
+        E.g. ``tcp://127.0.0.1:8786``.
+    timeout : float, optional
+        Seconds to wait for an answer (default :data:`isd.defaults.SCHEDULER_TIMEOUT`).
+
+    Raises
+    ------
+    SearchError
+        The address is malformed, nothing answers there in time, or what answers is not
+        a Dask scheduler.
+    """
+    import asyncio
+    import concurrent.futures
+
+    from circuits.lazy import require
+    from isd.defaults import SCHEDULER_TIMEOUT
+
+    require("distributed", "search", "the network search (Dask)")
+    from distributed import Client
+    from distributed.comm import connect as open_comm
+
+    timeout = SCHEDULER_TIMEOUT if timeout is None else timeout
+
+    async def probe() -> None:
+        comm = await open_comm(address, timeout=timeout)
+        await comm.close()
+
+    def refuse(exc: BaseException) -> SearchError:
+        why = str(exc) or type(exc).__name__
+        return SearchError(f"cannot connect to the Dask scheduler at --scheduler {address}: "
+                           f"{why}")
+
+    # in a thread of its own: asyncio.run refuses to start inside a running event loop
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        try:
+            pool.submit(asyncio.run, probe()).result()
+        except Exception as exc:  # OSError (no answer), ValueError (address), a protocol error
+            raise refuse(exc) from None
+    try:
+        return Client(address, timeout=f"{timeout}s")
+    except Exception as exc:  # the scheduler went away between the probe and the client
+        raise refuse(exc) from None
+
+
 def _distributed(tasks: Iterable[dict], record: Callable[[dict], None], workers: int,
-                 scheduler: str | None) -> None:
-    """Run the tasks on Dask, ``record`` each result as it completes."""
+                 client=None) -> None:
+    """Run the tasks on Dask, ``record`` each result as it completes: on ``client``'s
+    cluster (closed by the caller), or a local cluster of ``workers`` processes."""
     import logging
     import signal
 
@@ -229,13 +295,7 @@ def _distributed(tasks: Iterable[dict], record: Callable[[dict], None], workers:
 
     cluster = None
     try:
-        if scheduler is not None:
-            try:
-                client = Client(scheduler, timeout="20s")
-            except (OSError, TimeoutError) as exc:
-                raise SearchError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") \
-                    from None
-        else:
+        if client is None:
             # worker processes inherit an ignored SIGINT: Ctrl-C stops this process only.
             # The dashboard gets a free port: None does not disable it (dask/distributed
             # issue 8136), and a fixed port collides with any other running cluster.
@@ -246,8 +306,10 @@ def _distributed(tasks: Iterable[dict], record: Callable[[dict], None], workers:
                                        silence_logs=logging.ERROR)
             finally:
                 signal.signal(signal.SIGINT, previous)
-            client = Client(cluster)
-        with client:
+            client = owned = Client(cluster)
+        else:
+            owned = None
+        try:
             slots = IN_FLIGHT * max(1, sum(client.nthreads().values()))
             pending, inflight = iter(tasks), {}
 
@@ -270,6 +332,9 @@ def _distributed(tasks: Iterable[dict], record: Callable[[dict], None], workers:
                 task = next(pending, None)
                 if task is not None:
                     ac.add(submit(task))
+        finally:
+            if owned is not None:
+                owned.close()
     finally:
         if cluster is not None:
             cluster.close()
