@@ -15,15 +15,14 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import signal
 import socket
-import sqlite3
 import subprocess
 import sys
 import time
 
 import pytest
+import search_rows as sr
 from dask_processes import ProcessCluster
 
 from isd.search.run import run_search
@@ -35,42 +34,6 @@ SCENARIO = Scenario("C36", "C", 36.0)
 SETTINGS = {"particles": 8, "iterations": 60, "polish": True}
 SEED = 7
 TASKS = 9
-TIME_DEPENDENT = {"seconds"}
-
-
-def _rows(directory) -> dict[tuple[str, str], dict]:
-    db = sqlite3.connect(directory / "results.sqlite")
-    try:
-        cur = db.execute("SELECT * FROM results")
-        names = [d[0] for d in cur.description]
-        return {(r[0], r[2]): dict(zip(names, r)) for r in cur}
-    finally:
-        db.close()
-
-
-def _stored(directory) -> int:
-    """Rows stored so far (0 while the file or its table is being made)."""
-    if not (directory / "results.sqlite").exists():
-        return 0
-    try:
-        return len(_rows(directory))
-    except sqlite3.OperationalError:
-        return 0
-
-
-def _failures(directory) -> list:
-    db = sqlite3.connect(directory / "results.sqlite")
-    try:
-        return db.execute("SELECT * FROM failures").fetchall()
-    finally:
-        db.close()
-
-
-def _same(a: dict, b: dict) -> bool:
-    return {k: v for k, v in a.items() if k not in TIME_DEPENDENT} == \
-        {k: v for k, v in b.items() if k not in TIME_DEPENDENT}
-
-
 def _command(out, tmp_path, *where: str) -> list[str]:
     scenarios = tmp_path / "scenarios.json"
     scenarios.write_text(json.dumps([SCENARIO.to_dict()]), encoding="utf-8")
@@ -78,13 +41,6 @@ def _command(out, tmp_path, *where: str) -> list[str]:
             "--scenarios", str(scenarios), "--seed", str(SEED),
             "--particles", str(SETTINGS["particles"]),
             "--iterations", str(SETTINGS["iterations"])]
-
-
-def _counts(stdout: str) -> tuple[int, int, int]:
-    """(computed now, stored before, failed) of the command's summary line."""
-    m = re.search(r"(\d+) computed now, (\d+) stored before, (\d+) failed", stdout)
-    assert m, stdout
-    return int(m.group(1)), int(m.group(2)), int(m.group(3))
 
 
 @pytest.fixture
@@ -115,7 +71,7 @@ def reference(tmp_path_factory):
     out = tmp_path_factory.mktemp("one_process")
     summary = run_search(2, out, [SCENARIO], workers=0, seed=SEED, progress=False, **SETTINGS)
     assert (summary.total, summary.computed, len(summary.failures)) == (TASKS, TASKS, 0)
-    return _rows(out)
+    return sr.rows(out)
 
 
 @pytest.fixture(scope="module")
@@ -149,11 +105,11 @@ def test_scheduler_results_equal_the_one_process_run(reference, cluster, tmp_pat
     done = subprocess.run(_command(out, tmp_path, "--scheduler", cluster.address),
                           capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    assert _counts(done.stdout) == (TASKS, 0, 0)
-    rows = _rows(out)
+    assert sr.counts(done.stdout) == (TASKS, 0, 0)
+    rows = sr.rows(out)
     assert set(rows) == set(reference)
     for key, want in reference.items():
-        assert _same(rows[key], want), key
+        assert sr.same(rows[key], want), key
     assert set(cluster.workers()) == {"w0", "w1"}  # both still there: nothing was lost
 
 
@@ -164,22 +120,22 @@ def test_a_killed_worker_loses_no_task_and_stores_none_twice(reference, own_clus
     proc = spawn(_command(out, tmp_path, "--scheduler", own_cluster.address),
                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # mid-run: results are arriving and w0 holds tasks (running or queued on it)
-    _until(lambda: _stored(out) >= 1 and own_cluster.processing("w0"), proc,
+    _until(lambda: sr.stored(out) >= 1 and own_cluster.processing("w0"), proc,
            "worker w0 held a task")
     held = own_cluster.processing("w0")
     own_cluster.kill("w0")
-    stored_at_kill = _stored(out)
+    stored_at_kill = sr.stored(out)
     stdout, stderr = proc.communicate()
     assert proc.returncode == 0, stderr
     assert stored_at_kill < TASKS, "the search ended before the worker was killed"
     assert held
     # every task recorded exactly once (a task recorded twice would count twice here)
-    assert _counts(stdout) == (TASKS, 0, 0)
-    assert _failures(out) == []
-    rows = _rows(out)
+    assert sr.counts(stdout) == (TASKS, 0, 0)
+    assert sr.failures(out) == []
+    rows = sr.rows(out)
     assert set(rows) == set(reference)
     for key, want in reference.items():
-        assert _same(rows[key], want), key
+        assert sr.same(rows[key], want), key
     assert set(own_cluster.workers()) == {"w1"}  # the rest ran on the surviving worker
 
 
@@ -194,20 +150,20 @@ def test_a_killed_driver_resumes_to_the_same_database(reference, where, tmp_path
     out = tmp_path / "run"
     args = _command(out, tmp_path, *flags)
     proc = spawn(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    _until(lambda: _stored(out) >= 2, proc, "two results were stored")
+    _until(lambda: sr.stored(out) >= 2, proc, "two results were stored")
     proc.send_signal(signal.SIGKILL)   # the driver only: a local cluster's workers are orphaned
     proc.wait()
-    before = _rows(out)
+    before = sr.rows(out)
     assert 2 <= len(before) < TASKS, "the search ended before it could be killed"
     done = subprocess.run(args, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    assert _counts(done.stdout) == (TASKS - len(before), len(before), 0)
-    after = _rows(out)
+    assert sr.counts(done.stdout) == (TASKS - len(before), len(before), 0)
+    after = sr.rows(out)
     assert set(after) == set(reference)
     for key, row in before.items():
         assert after[key] == row, key                  # kept as stored, not recomputed
     for key, want in reference.items():
-        assert _same(after[key], want), key
+        assert sr.same(after[key], want), key
 
 
 def _free_port() -> int:

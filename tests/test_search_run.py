@@ -14,6 +14,8 @@ import sys
 
 import numpy as np
 import pytest
+from search_rows import rows as _rows
+from search_rows import same as _same
 
 from analog.immittance import admittance
 from analog.mna import assemble
@@ -29,23 +31,6 @@ from isd.synthesis.positive_real import certify
 
 SCENARIO = Scenario("C36", "C", 36.0)
 TINY = {"particles": 8, "iterations": 5, "polish": True}   # 2 elements: 9 networks
-TIME_DEPENDENT = {"seconds"}
-
-
-def _rows(directory) -> dict[tuple[str, str], dict]:
-    db = sqlite3.connect(directory / "results.sqlite")
-    cur = db.execute("SELECT * FROM results")
-    names = [d[0] for d in cur.description]
-    out = {(r[0], r[2]): dict(zip(names, r)) for r in cur}
-    db.close()
-    return out
-
-
-def _same(a: dict, b: dict) -> bool:
-    return {k: v for k, v in a.items() if k not in TIME_DEPENDENT} == \
-        {k: v for k, v in b.items() if k not in TIME_DEPENDENT}
-
-
 @pytest.fixture(scope="module")
 def serial(tmp_path_factory):
     out = tmp_path_factory.mktemp("serial")
