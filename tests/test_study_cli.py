@@ -60,12 +60,16 @@ def test_files_and_summary_schema(run_dir):
     assert "Table 5 reproduced" in report and "Trade-off" in report
 
 
-def _oracle(name, drive, params=None):
+def _oracle(name, drive, params=None, augmented=False):
     """RMS of every declared body part and the working space of a bundled netlist by
     ∫|H|²S df of direct MNA solves (tests/oracles.py), with a tolerance: the quadrature's
     own error estimate plus the modal rounding bound 8n·eps·cond(V) of the netlist's state
     space (the study's exact values come from that state space, whose eigen-decomposition
-    is backward stable: they are the values of a matrix within n·eps of it)."""
+    is backward stable: they are the values of a matrix within n·eps of it).
+
+    ``augmented``: the bound of the state space augmented with the drive filter instead
+    (n and V of that system), whose variances the study solves: on the road-driven
+    vehicle chain its modes are far worse conditioned (cond(V) ≈ 6e4 against ≈ 800)."""
     from oracles import psd_variance
     from rounding import EPS
 
@@ -82,7 +86,14 @@ def _oracle(name, drive, params=None):
     var, err = psd_variance(net, roles.source, drive, list(roles.probes.values()), "rate")
     sws, sws_err = psd_variance(net, roles.source, drive, "v({},{})".format(*roles.sws), "integral")
     ss = state_space(assemble(net))
-    rel = 8 * ss.A.shape[0] * EPS * ss.modal[3] + max(err.max(), sws_err)
+    n, cond = ss.A.shape[0], ss.modal[3]
+    if augmented:
+        from analog.stochastic import augment
+        from circuits import Probe
+        seat = ss.system.output_matrix([Probe.from_text(roles.probes["seat"])])
+        A = augment(ss, roles.source, drive, seat, derivative=True)[0]
+        n, cond = A.shape[0], float(np.linalg.cond(np.linalg.eig(A)[1]))
+    rel = 8 * n * EPS * cond + max(err.max(), sws_err)
     rms = {k: float(np.sqrt(v)) for k, v in zip(roles.probes, var)}
     return rms, float(np.sqrt(sws)), rel
 
@@ -129,6 +140,59 @@ def test_summary_values_equal_an_independent_frequency_integral(run_dir):
     # default study's result, not a property of this 8 × 6 swarm: which local optimum so few
     # evaluations reach depends on rounding (numpy/BLAS builds), so it is not asserted here
     assert seat_opt < rms["seat"] and checked["paper_isd"][0] < rms["seat"]
+
+
+@pytest.mark.slow
+def test_two_way_optima_under_both_limits_and_their_split_equal_the_frequency_integral(run_dir):
+    """summary.json's two-way optima, under the coupled passive seat's SWS and under the
+    one-way passive seat's, against ∫|H|²S df of direct MNA solves on the coupled netlists at
+    their stored values; the split of the optimum's change (coupling, then limit) recomputed
+    from the oracle's RMS values, to the tolerance they carry (a reduction 100·(1 − a/b) [%]
+    moves by 100·(a/b)·(rel_a + rel_b) points)."""
+    from isd.ride.road import Road
+    from isd.seat.models import base_filter
+
+    s = json.loads((run_dir / "summary.json").read_text())
+    tw, a = s["two_way"], s["two_way"]["attribution"]
+    road = Road.iso("C", 36.0)
+    drive = road.velocity_filter()
+    passive2, sws_p2, rel_p2 = _oracle("vehicle_seat_coupled_passive", drive, augmented=True)
+    _, _, rel_q = _oracle("vehicle_seat_isd", drive)
+    passive1, sws_p1, rel_p1 = _oracle("seat_passive", base_filter(road))
+    rel_p1 += rel_q
+    opt1, _, rel_1 = _oracle("vehicle_seat_isd", drive, s["optimized"]["design"]["elements"])
+    reductions = {"one_way_reduction_pct": (opt1["seat"], rel_1, passive1["seat"], rel_p1)}
+    for key, limit, rel_limit, name in (
+            ("optimized", sws_p2, rel_p2, "two_way_reduction_pct"),
+            ("optimized_one_way_limit", sws_p1, rel_p1, "two_way_one_way_limit_reduction_pct")):
+        got = tw[key]
+        rms, sws, rel = _oracle("vehicle_seat_coupled_isd", drive, got["design"]["elements"],
+                                augmented=True)
+        for part, want in rms.items():
+            assert got["rms"][part] == pytest.approx(want, rel=rel, abs=0), (key, part)
+        assert got["sws"] == pytest.approx(sws, rel=rel, abs=0), key
+        # each optimum meets its own limit, the limit being that passive seat's SWS
+        assert got["design"]["sws_limit"] == pytest.approx(limit, rel=rel_limit, abs=0), key
+        assert got["design"]["feasible"] and sws <= limit * (1 + rel + rel_limit + 1e-12), key
+        reductions[name] = (rms["seat"], rel, passive2["seat"], rel_p2)
+    assert tw["optimized"]["design"]["sws_limit"] < tw["optimized_one_way_limit"]["design"][
+        "sws_limit"]                                       # the coupled seat moves less
+    pct, tol = {}, {}
+    for name, (x, rel_x, p, rel_p) in reductions.items():
+        pct[name], tol[name] = 100 * (1 - x / p), 100 * (x / p) * (rel_x + rel_p)
+        assert a[name] == pytest.approx(pct[name], rel=0, abs=tol[name]), name
+    r1, same, r2 = (pct[k] for k in ("one_way_reduction_pct", "two_way_one_way_limit_reduction_pct",
+                                      "two_way_reduction_pct"))
+    t1, t_same, t2 = (tol[k] for k in ("one_way_reduction_pct",
+                                       "two_way_one_way_limit_reduction_pct",
+                                       "two_way_reduction_pct"))
+    assert a["coupling_points"] == pytest.approx(same - r1, rel=0, abs=t_same + t1)
+    assert a["limit_points"] == pytest.approx(r2 - same, rel=0, abs=t2 + t_same)
+    assert a["total_points"] == pytest.approx(a["coupling_points"] + a["limit_points"], abs=1e-12)
+    # the looser limit's run starts from the tighter one's optimum: never worse than it
+    assert a["limit_points"] <= t2 + t_same
+    report = (run_dir / "report.md").read_text()
+    assert "Coupling or limit?" in report and f"{a['coupling_points']:+.2f}" in report
 
 
 @pytest.mark.slow

@@ -5,7 +5,7 @@ On the bundled default (the paper's parameters) it reads the models from
 (Table 5, acceleration PSDs, the sinusoidal sweep, the k1 × b0 sensitivity
 map), optimises the seat's network values and b0 on the netlist itself
 (:mod:`isd.design.space`, :mod:`isd.optimize`), repeats the comparison with the seat
-loading the vehicle (two-way coupling), checks the optimum by three further
+loading the vehicle (two-way coupling, :mod:`isd.study.two_way`), checks the optimum by three further
 methods, and writes a report.
 
 Conventions (also written into ``summary.json``): mobility analogy; one-sided
@@ -26,7 +26,6 @@ from analog.mna import assemble
 from analog.statespace import state_space
 from analog.stochastic import augment, filter_variance, simulate, stationary
 from circuits import Probe
-from circuits.parametric import Parametric
 from isd.defaults import INTEGRAL_CHECK_RTOL, NETLIST_CHECK_RTOL, SIMULATION_CHECK_SIGMA
 from isd.design import check
 from isd.design import optimize as op
@@ -41,8 +40,9 @@ from isd.ride.comfort import (
 )
 from isd.ride.comfort_metrics import FORMULA9_METRICS, formula9_terms
 from isd.ride.road import Road
-from isd.seat.models import COUPLED, SEATS, base_filter, load, netlist_metrics, seat_response
+from isd.seat.models import SEATS, base_filter, load, netlist_metrics, seat_response
 from isd.seat.roles import roles_of
+from isd.study import two_way as coupled
 from isd.study.config import StudyConfig
 
 #: Table 5 of the study as printed: RMS [m/s²] passive, ISD, improvement [%].
@@ -183,9 +183,12 @@ def run(config: StudyConfig = StudyConfig(), progress: bool | None = None) -> St
 
     # --- two-way coupling: the seat loads the vehicle body ----------------------------
     t1 = time.perf_counter()
-    two_way = _two_way(road, config, paper_design, best.design, settings, rng, progress)
+    two_way = coupled.run(road, config, VARIABLES, paper_design, best.design, ref["sws"],
+                          settings, rng, progress)
     timings["two_way"] = time.perf_counter() - t1
     checks.update(two_way.pop("check"))
+    two_way["attribution"] = coupled.attribution(metrics["optimized"], metrics["passive"],
+                                                 two_way)
     nonlinear = None
     if config.nonlinear_duration > 0:
         t1 = time.perf_counter()
@@ -298,30 +301,6 @@ def _sensitivity(isd_net, base) -> dict[str, np.ndarray]:
     m = space.metrics({"k1": K1.ravel(), "b0": B0.ravel()})
     return {"k1": k1g, "b0": b0g, "head_rms": m["rms.head"].reshape(K1.shape),
             "paper": np.array([isd_net.param("k1"), isd_net.param("b0")])}
-
-
-def _two_way(road, config, paper_design, one_way_best, settings, rng, progress) -> dict[str, dict]:
-    """Passive, paper ISD and re-optimised ISD seats loading the vehicle body."""
-    params = config.params or None
-    drive = road.velocity_filter()
-    pas = load(COUPLED["passive"], params)
-    isd = load(COUPLED["paper_isd"], params)
-    ref = netlist_metrics(pas, drive, None, ["seat", "base"])
-    space = DesignSpace(isd, drive, NETWORK)
-    obj = op.Objective((("rms.seat", 1.0),), (op.Constraint("sws", 1.0),))
-    best = op.pso(op.Problem(space, VARIABLES, obj, ref), rng, settings, progress,
-                  [paper_design, one_way_best])
-    best = op.polish(op.Problem(space, VARIABLES, obj, ref), best)
-    out = {"passive": seat_response(pas, drive).to_dict(), "paper_isd": seat_response(isd, drive).to_dict()}
-    opt_net = Parametric(isd, list(NETWORK)).netlist_at(best.design)
-    out["optimized"] = seat_response(opt_net, drive).to_dict()
-    out["optimized"]["design"] = dict(best.design)
-    out["optimized"]["feasible"] = best.feasible
-    out["one_way_optimum"] = seat_response(
-        Parametric(isd, list(NETWORK)).netlist_at(one_way_best), drive).to_dict()
-    out["check"] = {"two_way_batched_vs_netlist_rel": check.batched_vs_netlist(
-        best.metrics, {"rms.seat": out["optimized"]["rms"]["seat"]})[0]}
-    return out
 
 
 def _nonlinear(config: StudyConfig, seats: dict, progress=None) -> dict:

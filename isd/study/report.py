@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from circuits.fileio import write_set
-from isd.study import report_nonlinear
+from isd.study import report_nonlinear, report_two_way
 from isd.study.pipeline import (
     PAPER_TABLE5,
     SPEC,
@@ -49,10 +49,7 @@ def summary(result: StudyResult) -> dict:
     m = result.metrics
 
     def block(key):
-        d = m[key]
-        return {"rms": {p: d["rms"][p] for p in ("seat", "pelvis", "upper_trunk", "viscera", "head", "base")},
-                "sws": d["sws"], "transmissibility": d["transmissibility"],
-                "wk_rms": d["wk_rms"], "seat_factor_percent": d["seat_factor_percent"]}
+        return report_two_way.block(m[key])
 
     opt = block("optimized")
     best = result.optimized
@@ -80,20 +77,10 @@ def summary(result: StudyResult) -> dict:
         out["optimized_wk"] = wk
     out["tradeoff"] = [dict(t) for t in result.tradeoff]
     out["nonlinear"] = report_nonlinear.summary(result)
-    if result.two_way:
-        tw = result.two_way
-        out["two_way"] = {k: _block(tw[k]) for k in ("passive", "paper_isd", "optimized")}
-        out["two_way"]["optimized"]["design"] = {"elements": tw["optimized"]["design"],
-                                                 "b0": tw["optimized"]["design"]["b0"],
-                                                 "feasible": tw["optimized"]["feasible"]}
-        out["two_way"]["one_way_optimum_on_coupled_vehicle"] = _block(tw["one_way_optimum"])
+    two_way = report_two_way.summary(result)
+    if two_way is not None:
+        out["two_way"] = two_way
     return out
-
-
-def _block(d: dict) -> dict:
-    return {"rms": {p: d["rms"][p] for p in ("seat", "pelvis", "upper_trunk", "viscera", "head", "base")},
-            "sws": d["sws"], "transmissibility": d["transmissibility"],
-            "wk_rms": d["wk_rms"], "seat_factor_percent": d["seat_factor_percent"]}
 
 
 def _bound_lines(result: StudyResult, units: dict[str, str]) -> list[str]:
@@ -256,7 +243,7 @@ def markdown(result: StudyResult, files: dict[str, str]) -> str:
         else:  # never reported as an optimum
             lines.append(f"| {t['alpha']:g} | – | – | {1e3 * t['sws']:.3f} (best found) | "
                          f"{1e3 * t['sws_limit']:.3f} | **no design meets the limit** | – |")
-    lines += _two_way_lines(result)
+    lines += report_two_way.markdown(result)
     lines += ["", "## Sinusoidal base excitation (Figs. 8–9)", "",
               "Input: harmonic seat-base motion; the curves are acceleration transmissibilities "
               "|a_part/a_base| (equal to the velocity ratio). Low-frequency (< 8 Hz) resonance peaks:", "",
@@ -279,41 +266,6 @@ def markdown(result: StudyResult, files: dict[str, str]) -> str:
     lines += report_nonlinear.markdown(result)
     lines += ["", "## Files", ""] + [f"- `{name}`: {what}" for name, what in files.items()] + [""]
     return "\n".join(lines)
-
-
-def _two_way_lines(result: StudyResult) -> list[str]:
-    tw = result.two_way
-    if not tw:
-        return []
-    m = result.metrics
-    rows = ["", "## Two-way coupling: the seat loads the vehicle body", "",
-            "The study lets the seat ride on the body without loading it. Standing the same seats on "
-            "the body (`vehicle_seat_coupled_*.net`, road input), and re-optimising the network "
-            "under the coupling:", "",
-            "| RMS [m/s²] | passive 1-way | passive 2-way | paper ISD 1-way | paper ISD 2-way | "
-            "optimized 1-way | 1-way optimum, 2-way | re-optimized 2-way |", "|---|---|---|---|---|---|---|---|"]
-    for p in PARTS + ("base",):
-        rows.append(f"| {LABEL.get(p, p)} | {m['passive']['rms'][p]:.4f} | {tw['passive']['rms'][p]:.4f} | "
-                    f"{m['paper_isd']['rms'][p]:.4f} | {tw['paper_isd']['rms'][p]:.4f} | "
-                    f"{m['optimized']['rms'][p]:.4f} | {tw['one_way_optimum']['rms'][p]:.4f} | "
-                    f"{tw['optimized']['rms'][p]:.4f} |")
-    rows.append(f"| SWS [mm] | {1e3 * m['passive']['sws']:.3f} | {1e3 * tw['passive']['sws']:.3f} | "
-                f"{1e3 * m['paper_isd']['sws']:.3f} | {1e3 * tw['paper_isd']['sws']:.3f} | "
-                f"{1e3 * m['optimized']['sws']:.3f} | {1e3 * tw['one_way_optimum']['sws']:.3f} | "
-                f"{1e3 * tw['optimized']['sws']:.3f} |")
-    one = 100 * (1 - m["paper_isd"]["rms"]["seat"] / m["passive"]["rms"]["seat"])
-    two = 100 * (1 - tw["paper_isd"]["rms"]["seat"] / tw["passive"]["rms"]["seat"])
-    o1 = 100 * (1 - m["optimized"]["rms"]["seat"] / m["passive"]["rms"]["seat"])
-    o2 = 100 * (1 - tw["optimized"]["rms"]["seat"] / tw["passive"]["rms"]["seat"])
-    rows += ["", f"Seat RMS reduction of the paper's design: {one:.2f} % one-way, {two:.2f} % two-way; "
-             f"of the optimum: {o1:.2f} % one-way, {o2:.2f} % two-way (re-optimised, feasible: "
-             f"{tw['optimized']['feasible']}). "
-             + ("The coupling keeps the ranking (optimum better than the paper's design, both better than "
-                "passive) but " if o2 > two > 0 else "The coupling changes the ranking; ")
-             + f"it changes the paper's seat improvement by {two - one:+.2f} points and the optimum's by "
-             f"{o2 - o1:+.2f} points: the one-way model the study uses "
-             + ("overstates" if two < one else "understates") + " the benefit of its ISD seat.", ""]
-    return rows
 
 
 def _peak_table(peaks: dict[str, dict[str, float]]) -> list[str]:
