@@ -16,8 +16,10 @@ elements × class C at 36 km/h, one seed) six ways, each from scratch, whole com
    (the resumed run's time);
 6. ``--scheduler`` at a port nothing listens on: its exit code, time, and what it wrote.
 
-Each line says whether the rows equal the reference (every column but the wall time) and
-how many tasks the run computed and found stored (a task stored twice would count twice).
+Each line says whether the rows equal the reference (every column but the wall time), how
+many tasks the run computed and found stored (a task stored twice would count twice), and
+the sum of the tasks' own wall times (column ``seconds``): on a machine shared with other
+work the command's wall time also counts their turns.
 """
 from __future__ import annotations
 
@@ -69,7 +71,8 @@ def _kill_group(proc: subprocess.Popen) -> None:
 def _verdict(directory: Path, reference: dict) -> str:
     got = sr.rows(directory / "run")
     equal = set(got) == set(reference) and all(sr.same(got[k], reference[k]) for k in reference)
-    return f"rows {'equal' if equal else 'DIFFER from'} the one-process run's ({len(got)} rows)"
+    return (f"tasks' own wall time {sum(r['seconds'] for r in got.values()):.1f} s; rows "
+            f"{'equal' if equal else 'DIFFER from'} the one-process run's ({len(got)} rows)")
 
 
 def _line(label: str, seconds: float, done: subprocess.CompletedProcess, verdict: str) -> None:
@@ -110,7 +113,9 @@ def main() -> None:
         if done.returncode != 0:
             raise SystemExit(f"the one-process run failed: {done.stderr}")
         reference = sr.rows(one / "run")
-        _line("1. one process (--workers 0)", seconds, done, "the reference")
+        _line("1. one process (--workers 0)", seconds, done,
+              f"tasks' own wall time {sum(r['seconds'] for r in reference.values()):.1f} s; "
+              "the reference")
 
         local = tmp / "local"
         local.mkdir()

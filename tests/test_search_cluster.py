@@ -175,22 +175,18 @@ def _free_port() -> int:
 
 @pytest.mark.slow
 def test_an_unreachable_scheduler_is_exit_2_with_nothing_written(tmp_path):
-    """Nothing answers at the address: after the connection timeout, exit 2 with one error
+    """Nothing answers at the address: after the connection timeout
+    (isd.defaults.SCHEDULER_TIMEOUT; pytest-timeout bounds a hang), exit 2 with one error
     line, no traceback (not even from a half-made client at exit), no directory."""
-    from isd.defaults import SCHEDULER_TIMEOUT
-
     out = tmp_path / "run"
-    t0 = time.perf_counter()
     done = subprocess.run(_command(out, tmp_path, "--scheduler",
                                    f"tcp://127.0.0.1:{_free_port()}"),
                           capture_output=True, text=True)
-    seconds = time.perf_counter() - t0
     assert done.returncode == 2, done.stderr
     assert done.stderr.startswith("error: cannot connect to the Dask scheduler at --scheduler "
                                   "tcp://127.0.0.1:")
     assert len(done.stderr.splitlines()) == 1 and "Traceback" not in done.stderr
     assert not done.stdout and not out.exists()
-    assert seconds < SCHEDULER_TIMEOUT + 30   # the timeout, plus the interpreter's start
 
 
 @pytest.mark.parametrize("address", ["nonsense", "foo://127.0.0.1:1", "tcp://127.0.0.1:port"])

@@ -9,7 +9,9 @@ they are kept in the store and compared.
 
 Dask: ``workers=K`` starts a ``distributed.LocalCluster`` of K single-threaded
 worker processes on this machine, ``scheduler=ADDRESS`` connects to a running
-cluster (whose workers have this package installed), ``workers=0`` runs the
+cluster (whose workers have this package installed; reached before anything is
+written, and a worker lost mid-run has its tasks run again by the scheduler, each
+result stored once), ``workers=0`` runs the
 tasks here without Dask.  At most a few tasks per worker are in flight, so the
 client's memory does not grow with the number of networks.
 """
