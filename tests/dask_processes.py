@@ -73,13 +73,11 @@ class ProcessCluster:
         info = self.directory / "scheduler.json"
         proc = self._spawn("scheduler", ["scheduler", "--host", HOST, "--port", "0",
                                          "--no-dashboard", "--scheduler-file", str(info)])
-        deadline = time.monotonic() + self.timeout
+        # the per-test timeout (pytest-timeout) bounds this wait, not a wall clock here
         while not self.address:
             if proc.poll() is not None:
                 raise RuntimeError(f"dask scheduler exited ({proc.returncode}): "
                                    f"{self.log('scheduler')}")
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"dask scheduler did not start: {self.log('scheduler')}")
             try:
                 self.address = json.loads(info.read_text())["address"]
             except (OSError, ValueError, KeyError):

@@ -74,7 +74,8 @@ def test_formula9_is_the_optimisers_objective():
 
 # --------------------------------------------------------------- batched variances
 def test_the_design_space_uses_analogs_variance_loop(monkeypatch):
-    """DesignSpace.variances and analog.lyapunov.variances share group_variances."""
+    """DesignSpace.variances and analog.lyapunov.variances share group_variances (the
+    Lyapunov path: the only one with polynomial=False, the verifier of the polynomial one)."""
     import analog.lyapunov as lyap
     import isd.design.space as space
     assert space.group_variances is lyap.group_variances
@@ -88,7 +89,8 @@ def test_the_design_space_uses_analogs_variance_loop(monkeypatch):
     monkeypatch.setattr(space, "group_variances", spy)
     from isd.ride.road import Road
     from isd.seat.models import base_filter, load
-    ds = space.DesignSpace(load("seat_isd_network"), base_filter(Road.iso()), ["b0"])
+    ds = space.DesignSpace(load("seat_isd_network"), base_filter(Road.iso()), ["b0"],
+                           polynomial=False)
     var = ds.variances({"b0": np.array([10.0, 80.0])})
     assert calls and var.shape[0] == 2 and np.all(np.isfinite(var))
 
