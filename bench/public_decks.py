@@ -237,12 +237,33 @@ def exact_tran(src: Path):
     return at
 
 
-def compare(ng_plots, our_plots, at_times=None) -> tuple[bool, str, float | None]:
+def conductance_scale(src: Path) -> float:
+    """The largest conductance of the deck's circuit [S] (its MNA matrix's largest entry
+    among the node rows), 0 where it cannot be assembled.
+
+    A current that is exactly zero is computed from node voltages as a sum of
+    conductance·voltage terms, so its rounding noise is of order eps·G·V, not eps times
+    the largest current (which may be that zero itself: BUG_359_SON's i(vin) through a
+    capacitor at DC is 4.3e-19 A in ngspice's run, exactly 0 in ours)."""
+    try:
+        from analog.mna import assemble
+        from circuits import parse_file
+        system = assemble(parse_file(str(src)), sparse=False)
+    except Exception:  # noqa: BLE001 - a circuit the linear assembly does not take
+        return 0.0
+    n = len(system.nodes)
+    return float(np.max(np.abs(system.G[:n, :n]))) if n else 0.0
+
+
+def compare(ng_plots, our_plots, at_times=None, g_scale: float = 0.0
+            ) -> tuple[bool, str, float | None]:
     """Compare every common vector of the plots both runs made, kind by kind in order.
 
     A transient is compared at ngspice's own time points, where ``at_times(k, times)``
     (:func:`exact_tran`) computes ours exactly; without it, by interpolation
-    (:func:`_tran_error`)."""
+    (:func:`_tran_error`).  ``g_scale`` [S] (:func:`conductance_scale`) sets the rounding
+    allowance of the currents: 64·eps of the largest current or of ``g_scale`` times the
+    largest voltage, whichever is larger."""
     worst, where, compared = 0.0, "", 0
     by_kind: dict[str, list] = {}
     for p in our_plots:
@@ -275,6 +296,7 @@ def compare(ng_plots, our_plots, at_times=None) -> tuple[bool, str, float | None
                  if ng.kind == "tran" and at_times is not None else None)
         peak = {q: max((float(np.max(np.abs(v))) for n, v in ng.vectors.items()
                         if n.startswith(q + "(") and v.size), default=0.0) for q in "vi"}
+        peak["i"] = max(peak["i"], g_scale * peak["v"])
         for name, ref in ng.vectors.items():
             noise = ROUNDING * peak.get(name[0], 0.0)
             if name == scale_name or name not in us.vectors:
@@ -339,7 +361,8 @@ def run_deck(deck: Deck) -> Outcome:
             first = first if isinstance(first, str) else first[0]
             msg = first.split("error:", 1)[-1]
             return Outcome(deck, True, False, False, f"{cause_of(msg)}: {msg.strip()[:100]}")
-        agree, why, worst = compare(ng_plots, read_raw(raw.read_bytes()), exact_tran(src))
+        agree, why, worst = compare(ng_plots, read_raw(raw.read_bytes()), exact_tran(src),
+                                    conductance_scale(src))
         return Outcome(deck, True, True, agree, why, worst)
 
 

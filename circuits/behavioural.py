@@ -56,6 +56,8 @@ HERTZ = ("'hertz' (the AC analysis frequency) is not supported in a behavioural 
          "ngspice 39 reads it as 0 outside AC, and a frequency-dependent source is not a "
          "nonlinear device; write the frequency response with R, L, C")
 _TIME_NAMES = {"time": "time", "temper": "temper", "temperature": "temper"}
+#: ngspice 39's PTfudge_factor at the default gmin = 1e-12 S (ifeval.c: gmin·1e-20)
+PT_FUDGE = 1e-32
 INSTANCE_PARAMS = ("tc1", "tc2", "temp", "dtemp", "reciproctc")
 
 
@@ -73,6 +75,11 @@ def array_functions() -> dict[str, tuple[Callable[..., Any], int | None]]:
         s = (ys[k + 1] - ys[k]) / (xs[k + 1] - xs[k])
         return s if slope else ys[k] + s * (x - xs[k])
 
+    def divide(a, b):
+        # PTdivide: the divisor moved away from 0 by PTfudge_factor = gmin·1e-20 (1e-32
+        # at the default gmin), so 0/0 is 0 and x/0 a huge finite number (ptfuncs.c)
+        return a / np.where(b >= 0, b + PT_FUDGE, b - PT_FUDGE)
+
     def step(x):
         return np.where(x > 0, 1.0, np.where(x < 0, 0.0, 0.5))
 
@@ -87,7 +94,7 @@ def array_functions() -> dict[str, tuple[Callable[..., Any], int | None]]:
         "eq0": (lambda x: (x == 0).astype(float), 1), "ne0": (lambda x: (x != 0) * 1.0, 1),
         "gt0": (lambda x: (x > 0) * 1.0, 1), "lt0": (lambda x: (x < 0) * 1.0, 1),
         "ge0": (lambda x: (x >= 0) * 1.0, 1), "le0": (lambda x: (x <= 0) * 1.0, 1),
-        "pwl": (pwl, None),
+        "pwl": (pwl, None), "/": (divide, 2),
         "pwl_derivative": (lambda x, *pts: pwl(x, *pts, slope=True), None),
     }
     return table

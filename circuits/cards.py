@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 from typing import Callable, Mapping
 
 from . import elements as el
-from . import funcs, multiplier
+from . import funcs, multiplier, solution_dependent
 from .construct import construct, maker
 from .errors import CircuitError, DiagnosticSink, SourceLoc
 from .expr import (
@@ -226,10 +226,10 @@ def _build_element(tokens: list[Token], name: str,
     tokens = _ungroup_nodes(tokens, _NODE_COUNT.get(letter, 0))
     common = dict(name=name, loc=loc, scope=path)
     try:
-        if letter == "b":
-            from . import behavioural
-            return behavioural.build_b(tokens, name, nodes_of, scope, loc, path, rename,
-                                       expr_loc)
+        if letter == "b" or (letter == "r" and solution_dependent.wanted(tokens)):
+            from . import behavioural  # an R reading v(), i() or time: ngspice's B source
+            return (behavioural.build_b if letter == "b" else solution_dependent.build_r)(
+                tokens, name, nodes_of, scope, loc, path, rename, expr_loc)
         if letter == "t":
             from . import tline
             return tline.build(tokens, name, nodes_of, scope, loc, path)

@@ -160,8 +160,8 @@ def _eval_array(node: Node, lookup: Callable[[str, int], Any],
             result = acc - right
         elif op.op == "*":
             result = acc * right
-        elif op.op == "/":
-            result = acc / right
+        elif op.op == "/":  # a B source's division (``extra["/"]``) is ngspice's own
+            result = extra["/"][0](acc, right) if "/" in extra else acc / right
         elif op.op in LOGICAL:
             result = LOGICAL[op.op](acc, right).astype(float)
         else:

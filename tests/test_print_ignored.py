@@ -139,8 +139,9 @@ def test_param_and_subckt_quirks_as_ngspice(ngspice):
      r"real number \(log10\(\) is undefined for -1.0\); ngspice 39 stops here too"),
     # ngspice 39: "Undefined parameter [v]", fatal (checked live)
     (".param p={«v(a)+1}", r"parameter 'p': v\(\) is a circuit quantity"),
-    # ngspice 39 makes this R a behavioural resistor R = V(a) (checked live): nonlinear
-    ("R2 a 0 1 TC=0.1 temp={«V(a)}", r"v\(\) is a circuit quantity, unknown when this value"),
+    # ngspice 39 makes this C a B source with an integrator (inpcom.c): not supported
+    # (an R is: tests/test_solution_dependent.py)
+    ("C2 a 0 {«V(a)*1n}", r"v\(\) is a circuit quantity, unknown when this value"),
 ])
 def test_values_ngspice_stops_on_are_refused(body, pattern):
     lines = body.split("\n")
