@@ -349,7 +349,9 @@ class _Builder:
         given: dict[str, float] = {}
         inst_m, m_tok = 1.0, None
         given_text: list[tuple[str, str]] = []
-        declared = {n for n, _ in sub.default_text}
+        # an instance may set the body's .params too (ngspice 39: inp_add_params_to_subckt)
+        body_defs = param_defs([c for c in sub.body if c.head == ".param"], self.sink)
+        declared = {n for n, _ in sub.default_text} | set(body_defs)
         try:
             j = k
             while j < len(rest):
@@ -382,8 +384,8 @@ class _Builder:
         defaults_table = ParamTable(
             {n: declared_defs.get(n, ParamDef(t, sub.loc)) for n, t in sub.default_text
              if n not in given}, self.global_table.lookup, self.sink, given)
-        body_params = [c for c in sub.body if c.head == ".param"]
-        table = ParamTable(param_defs(body_params, self.sink), defaults_table.lookup, self.sink)
+        table = ParamTable({n: d for n, d in body_defs.items() if n not in given},
+                           defaults_table.lookup, self.sink)
         defaults_table.funcs = table.funcs = parent.funcs
         local_funcs = [c for c in sub.body if c.head == ".func"]
         if local_funcs:  # a .func of the body is local to it and shadows outer ones
