@@ -1,7 +1,7 @@
 """Lossless transmission lines (:class:`circuits.tline.TransmissionLine`) in each analysis.
 
-The line's own stamp is its DC form (a lossless wire: ``v1 = v2``, ``i1 = −i2``), so the
-operating point and ``.sens`` at DC need nothing here.  Two analyses replace its two
+The line's own stamp is its DC form (ngspice's: ``i1 = −i2``, ``v1 − v2 = gmin·Z0·i1``), so
+the operating point and ``.sens`` at DC need nothing here.  Two analyses replace its two
 branch rows:
 
 * **AC** — the exact chain matrix at every frequency, ``θ = ω·TD``::
@@ -99,7 +99,9 @@ def _ac_entries(rows: LineRows, w: np.ndarray) -> list[tuple[int, int | None, np
     th = w * rows.line.td
     c, s, z0 = np.cos(th), np.sin(th), rows.line.z0
     one_c = 2.0 * np.sin(th / 2) ** 2  # 1 − cos θ without cancellation at small θ
-    return [(rows.k1, rows.n3, one_c), (rows.k1, rows.n4, -one_c),
+    # the DC stamp's gmin·Z0 is not in ngspice's AC rows (traacld.c): taken out again
+    return [(rows.k1, rows.k1, rows.line.dc_resistance + 0 * w),
+            (rows.k1, rows.n3, one_c), (rows.k1, rows.n4, -one_c),
             (rows.k1, rows.k2, 1j * z0 * s), (rows.k2, rows.k2, c - 1.0 + 0j),
             (rows.k2, rows.n3, -1j * s / z0), (rows.k2, rows.n4, 1j * s / z0)]
 
@@ -366,8 +368,9 @@ def characteristics(system: MnaSystem, source: Callable[[int, float], np.ndarray
     r, c, v = [], [], []
     for q in rows:
         z0 = q.line.z0
-        # row k1 from v1 − v2 = 0 to v1 − Z0 i1; row k2 from i1 + i2 = 0 to v2 − Z0 i2
-        for row, col, val in ((q.k1, q.n3, 1.0), (q.k1, q.n4, -1.0), (q.k1, q.k1, -z0),
+        # row k1 from v1 − v2 = gmin·Z0·i1 to v1 − Z0 i1; row k2 from i1 + i2 = 0 to v2 − Z0 i2
+        for row, col, val in ((q.k1, q.n3, 1.0), (q.k1, q.n4, -1.0),
+                              (q.k1, q.k1, q.line.dc_resistance - z0),
                               (q.k2, q.k1, -1.0), (q.k2, q.k2, -1.0 - z0),
                               (q.k2, q.n3, 1.0), (q.k2, q.n4, -1.0)):
             if col is not None:

@@ -9,8 +9,9 @@ for delayed corners; here every delayed corner is a breakpoint, so they are acce
 have no effect.
 
 The element owns two branch currents ``i1`` (into ``n1``) and ``i2`` (into ``n3``).  Its
-stamp is the DC form of the line, a lossless wire between the ports (``v1 = v2``,
-``i1 = −i2``); the AC analysis replaces those two rows by the line's exact chain matrix
+stamp is the DC form of the line as ngspice 39 writes it (traload.c, MODEDC): ``i1 = −i2``
+and ``v1 − v2 = gmin·Z0·i1``, a wire of gmin·Z0 (5e-11 Ω for 50 Ω), so lines in parallel
+share a DC current as in ngspice instead of leaving it undetermined; the AC analysis replaces those two rows by the line's exact chain matrix
 at each frequency and the transient by the method of characteristics
 (:mod:`analog.tline`).
 """
@@ -22,6 +23,8 @@ from typing import ClassVar
 from . import elements as el
 
 NL_DEFAULT = 0.25
+#: ngspice's default gmin [S]: its DC rows are ``v1 − Z0·i1 = v2 + (1 − gmin)·Z0·i2``
+DC_GMIN = 1e-12
 F_DEFAULT = 1e9  # Hz
 
 
@@ -47,14 +50,20 @@ class TransmissionLine(el.Element):
         """Names of the two branch currents (into ``n1`` and into ``n3``)."""
         return f"{self.name}#i1", f"{self.name}#i2"
 
+    @property
+    def dc_resistance(self) -> float:
+        """The DC form's resistance between the ports, gmin·Z0 [Ω] (see the module)."""
+        return DC_GMIN * self.z0
+
     def stamp(self, s: el.Stamper) -> None:
         n1, n2, n3, n4 = (s.node(n) for n in self.nodes)
         k1, k2 = (s.branch(b) for b in self.branch_names)
         for node, k, sign in ((n1, k1, 1.0), (n2, k1, -1.0), (n3, k2, 1.0), (n4, k2, -1.0)):
             s.add_g(node, k, sign)
-        # DC: v(n1,n2) − v(n3,n4) = 0 and i1 + i2 = 0 (ngspice 39's MODEDC rows, to gmin)
+        # DC: v(n1,n2) − v(n3,n4) − gmin·Z0·i1 = 0 and i1 + i2 = 0 (ngspice 39's MODEDC)
         for node, sign in ((n1, 1.0), (n2, -1.0), (n3, -1.0), (n4, 1.0)):
             s.add_g(k1, node, sign)
+        s.add_g(k1, k1, -self.dc_resistance)
         s.add_g(k2, k1, 1.0)
         s.add_g(k2, k2, 1.0)
 

@@ -321,3 +321,35 @@ def test_delayed_corners_between_output_points(ngspice):
         exact = np.where(tt >= delay, half_pulse(tt - delay), 0.0)
         assert np.max(np.abs(r[name] - exact)) < 1e-12, name
         assert np.max(np.abs(r[name] - ref.vectors[name].real)) < 1e-12, name
+
+
+PARALLEL = """two lines in parallel: ngspice's DC rows give each gmin*Z0, not an undetermined split
+VIN 1 0 PULSE(0 5 0 0.1N 0.1N 5N 25N)
+RIN 1 2 50
+T1 2 0 3 0 Z0=50 NL=10
+T2 2 0 3 0 Z0=50 TD=10ns F=1GHZ NL=10
+RL 3 0 50
+.tran 0.25n 50n 0 5p
+.end
+"""
+
+
+def test_lines_in_parallel_have_ngspices_dc_form(ngspice):
+    # Xyce's TRANSLINE/ErrorMessageTest2.cir: v1 − v2 = gmin·Z0·i1 (traload.c, MODEDC)
+    net = parse_string(PARALLEL.replace("PULSE(0 5", "DC 1 PULSE(0 5"))
+    x = op(net)
+    ref = run(PARALLEL.replace("PULSE(0 5", "DC 1 PULSE(0 5").replace(".tran 0.25n 50n 0 5p",
+                                                                      ".op"), executable=ngspice).op
+    for p in ("v(2)", "v(3)", "i(vin)"):
+        assert x[p] == pytest.approx(ref[p][0], rel=1e-12), p
+    # 5 mA through each line's gmin*Z0 = 5e-11 Ohm; the difference of two 0.5 V values
+    # carries a few eps*0.5 V of rounding
+    assert x["v(2)"] - x["v(3)"] == pytest.approx(0.005 * 1e-12 * 50, abs=8 * 0.5 * 2.2e-16)
+    # in time: two lines of 50 Ohm in parallel are one of 25 Ohm (the same delay), up to
+    # the gmin*Z0 of the operating point (ngspice's own run differs by its quadratic read
+    # across the delayed corners, as test_delayed_corners_between_output_points shows)
+    one = tran(parse_string(PARALLEL.replace("T2 2 0 3 0 Z0=50 TD=10ns F=1GHZ NL=10\n", "")
+                            .replace("Z0=50 NL=10", "Z0=25 NL=10")), probes=["v(2)", "v(3)"])
+    two = tran(parse_string(PARALLEL), probes=["v(2)", "v(3)"], times=one.time)
+    for p in ("v(2)", "v(3)"):
+        assert np.max(np.abs(two[p] - one[p])) <= 1e-9 * np.ptp(one[p]), p
