@@ -61,12 +61,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     add_out(parser, metavar="DIR", help="write CSV results (or, with --format raw, a rawfile) "
             "into DIR")
     add_version(parser)
-    parser.add_argument("--method", choices=("auto", "exact", "adaptive", "trap", "gear2", "trbdf2"),
-                        default="auto",
+    parser.add_argument("--method", choices=("auto", "exact", "adaptive", "trap", "gear2", "trbdf2",
+                                             "ngspice"), default="auto",
                         help="transient integration: exact discretisation, TR-BDF2 under "
-                        "local-error control (adaptive), or a second-order fixed-step "
-                        "integrator on the sparse circuit (default auto: exact up to 400 "
-                        "unknowns per independent block, adaptive beyond)")
+                        "local-error control (adaptive), a second-order fixed-step "
+                        "integrator on the sparse circuit, or ngspice 39's own variable "
+                        "step with its truncation error, at its time points (ngspice) "
+                        "(default auto: exact up to 400 unknowns per independent block, "
+                        "adaptive beyond)")
     parser.add_argument("--force", action="store_true", help="replace existing output files")
     parser.add_argument("--format", choices=("csv", "raw"), default="csv",
                         help="with --out: one CSV per analysis (default) or one ngspice "

@@ -16,6 +16,13 @@ truncation error control (:func:`analog.integrators.adaptive_trbdf2`): what
 ``method="trap"`` / ``"gear2"`` / ``"trbdf2"`` are fixed-step trapezoidal and BDF2 integrators
 on the descriptor system itself, as SPICE uses (for cross-checks and teaching).
 
+``method="ngspice"`` asks for ngspice 39's own answer, truncation error included: its
+variable-step DCtran at its tolerances (:mod:`analog.nonlinear.tran`, ``.options method=
+reltol= trtol= …`` as ngspice reads them), output at its accepted time points as its
+rawfile holds them.  On the public decks whose default ngspice run is 0.003–0.04 of the
+range from the exact answer it reproduces ngspice's points one for one
+(``docs/public-decks.md``); the default stays the exact solution.
+
 Initial state: the DC operating point of the sources at t = 0 (as ngspice
 without ``uic``), or, with ``uic``, zero apart from capacitor/inductor ``ic=``.
 """
@@ -45,7 +52,7 @@ from .results import TranResult, _probe, default_probes
 from .statespace import StateSpace, state_space
 from .waveforms import ExpTerms, breakpoints, exponential_terms, linear_part
 
-Method = Literal["auto", "exact", "adaptive", "trap", "gear2", "trbdf2"]
+Method = Literal["auto", "exact", "adaptive", "trap", "gear2", "trbdf2", "ngspice"]
 Hold = Literal["foh", "zoh"]
 
 
@@ -136,9 +143,10 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         Time step, stop time [s], ... (default: the netlist's ``.tran`` card).
     probes : sequence of Probe or str, optional
         Outputs (default: ``.print tran`` outputs, else all node voltages).
-    method : {"auto", "exact", "adaptive", "trap", "gear2", "trbdf2"}
+    method : {"auto", "exact", "adaptive", "trap", "gear2", "trbdf2", "ngspice"}
         Exact discretisation of the linear system, TR-BDF2 under local-error control,
-        or a fixed-step integrator on the descriptor system (:mod:`analog.integrators`).
+        a fixed-step integrator on the descriptor system (:mod:`analog.integrators`), or
+        ngspice's own variable-step DCtran with its output points (see the module).
         ``auto`` (default) is ``exact`` while every independent block has at most
         :data:`TRAN_EXACT_LIMIT` unknowns and ``adaptive`` (sparse LU) beyond;
         ``result.method`` says which ran.  A circuit with diodes, switches or behavioural
@@ -155,10 +163,11 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         interpolated (e.g. at another simulator's own steps).
     """
     system = circuit if isinstance(circuit, MnaSystem) else assemble(circuit)
-    if is_nonlinear(system.netlist):  # diodes, switches, B sources: ngspice's DCtran
+    if method == "ngspice" or is_nonlinear(system.netlist):  # ngspice's DCtran
         from .nonlinear.tran import tran as nonlinear_tran
         return nonlinear_tran(system, spec, probes=probes, times=times, rng=rng,
-                              method=None if method == "auto" else method)
+                              at_steps=method == "ngspice" and times is None,
+                              method=None if method in ("auto", "ngspice") else method)
     if spec is None:
         specs = [a for a in system.netlist.analyses if isinstance(a, TranSpec)]
         if not specs:

@@ -112,6 +112,10 @@ class Outcome:
     agree: bool
     reason: str
     worst: float | None = None  # largest relative difference over the common vectors
+    #: with ``--method ngspice`` (ngspice's own steps), for a deck with a transient:
+    #: whether it agrees, and why (None: no transient, or the default run failed)
+    agree_ngspice: bool | None = None
+    reason_ngspice: str = ""
 
 
 def load_manifest(path: Path = MANIFEST) -> list[Deck]:
@@ -346,38 +350,58 @@ def run_deck(deck: Deck) -> Outcome:
             return Outcome(deck, False, False, False, f"ngspice's rawfile: {exc}")
         if not ng_plots:
             return Outcome(deck, False, False, False, "ngspice wrote no plot")
-        out = Path(tmp, "ours")
-        env = dict(os.environ, PYTHONPATH=str(ROOT))
-        try:
-            proc = subprocess.run([sys.executable, "-m", "analog", str(src), "--format", "raw",
-                                   "-o", str(out)], cwd=tmp, env=env, capture_output=True,
-                                  text=True, timeout=TIMEOUT)
-        except subprocess.TimeoutExpired:
-            return Outcome(deck, True, False, False, f"ours: no result within {TIMEOUT:g} s")
-        raw = out / (src.stem + ".raw")
-        if proc.returncode != 0 or not raw.exists():
-            lines = [ln for ln in proc.stderr.splitlines() if "error" in ln]
-            first = (lines[0] if lines else proc.stderr.strip().splitlines()[-1:] or ["?"])
-            first = first if isinstance(first, str) else first[0]
-            msg = first.split("error:", 1)[-1]
-            return Outcome(deck, True, False, False, f"{cause_of(msg)}: {msg.strip()[:100]}")
-        agree, why, worst = compare(ng_plots, read_raw(raw.read_bytes()), exact_tran(src),
-                                    conductance_scale(src))
-        return Outcome(deck, True, True, agree, why, worst)
+        plots, failure = _ours(src, Path(tmp, "ours"))
+        if failure:
+            return Outcome(deck, True, False, False, failure)
+        agree, why, worst = compare(ng_plots, plots, exact_tran(src), conductance_scale(src))
+        if not any(p.kind == "tran" for p in ng_plots):
+            return Outcome(deck, True, True, agree, why, worst)
+        # the second column: ngspice's own variable step, compared at its accepted points
+        plots, failure = _ours(src, Path(tmp, "ours-ngspice"), "--method", "ngspice")
+        ng_agree, ng_why = (False, failure) if failure else \
+            compare(ng_plots, plots, None, conductance_scale(src))[:2]
+        return Outcome(deck, True, True, agree, why, worst, ng_agree, ng_why)
+
+
+def _ours(src: Path, out: Path, *args: str) -> tuple[list, str]:
+    """``python -m analog src --format raw -o out [args]``: (its plots, "") or ([], why)."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    try:
+        proc = subprocess.run([sys.executable, "-m", "analog", str(src), "--format", "raw",
+                               "-o", str(out), *args], cwd=src.parent, env=env,
+                              capture_output=True, text=True, timeout=TIMEOUT)
+    except subprocess.TimeoutExpired:
+        return [], f"ours: no result within {TIMEOUT:g} s"
+    raw = out / (src.stem + ".raw")
+    if proc.returncode != 0 or not raw.exists():
+        lines = [ln for ln in proc.stderr.splitlines() if "error" in ln]
+        first = (lines[0] if lines else proc.stderr.strip().splitlines()[-1:] or ["?"])
+        first = first if isinstance(first, str) else first[0]
+        msg = first.split("error:", 1)[-1]
+        return [], f"{cause_of(msg)}: {msg.strip()[:100]}"
+    return read_raw(raw.read_bytes()), ""
 
 
 def table(outcomes: list[Outcome]) -> str:
     """The markdown table of the outcomes and the percentage line."""
-    yes = {True: "yes", False: "no"}
-    rows = ["| deck | ngspice ran | ours ran | agree | reason |", "|---|---|---|---|---|"]
+    yes = {True: "yes", False: "no", None: "–"}
+    rows = ["| deck | ngspice ran | ours ran | agree | reason | agree, --method ngspice |",
+            "|---|---|---|---|---|---|"]
     for o in outcomes:
+        ng = yes[o.agree_ngspice] + (f" ({o.reason_ngspice.replace('|', '/')})"
+                                     if o.agree_ngspice is False else "")
         rows.append(f"| `{o.deck.name}` | {yes[o.ngspice_ran]} | {yes[o.ours_ran]} | "
-                    f"{yes[o.agree]} | {o.reason.replace('|', '/')} |")
+                    f"{yes[o.agree]} | {o.reason.replace('|', '/')} | {ng} |")
     ran = sum(o.ngspice_ran for o in outcomes)
     agree = sum(o.agree for o in outcomes)
+    # a deck agrees with ngspice's own steps when its transients do, else as by default
+    either = sum(o.agree_ngspice if o.agree_ngspice is not None else o.agree
+                 for o in outcomes)
     rows.append("")
     rows.append(f"agree / ngspice ran: {agree}/{ran} = {100 * agree / max(ran, 1):.1f} % "
                 f"({len(outcomes)} decks)")
+    rows.append(f"with --method ngspice for the transients: {either}/{ran} = "
+                f"{100 * either / max(ran, 1):.1f} %")
     return "\n".join(rows)
 
 
@@ -392,8 +416,10 @@ def main(argv: list[str] | None = None) -> int:
     for d in decks:
         o = run_deck(d)
         outcomes.append(o)
+        extra = "" if o.agree_ngspice is None else \
+            f" | --method ngspice: agree={o.agree_ngspice:d} {o.reason_ngspice}"
         print(f"{d.name:<78s} ng={o.ngspice_ran:d} ours={o.ours_ran:d} agree={o.agree:d} "
-              f"{o.reason}", flush=True)
+              f"{o.reason}{extra}", flush=True)
     text = table(outcomes)
     print()
     print(text)

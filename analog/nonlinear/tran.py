@@ -232,6 +232,11 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         points are in ``result.stats``.
     """
     system = circuit if isinstance(circuit, MnaSystem) else assemble(circuit)
+    from ..tline import has_lines
+    if has_lines(system.netlist):  # the DC stamp alone would make each line a wire
+        raise AnalysisError("T lines are not supported in ngspice's variable-step transient "
+                            "(a circuit with diodes, switches or B sources, or --method "
+                            "ngspice); drop --method ngspice, or model the line by L-C sections")
     if spec is None:
         specs = [a for a in system.netlist.analyses if isinstance(a, TranSpec)]
         if not specs:
