@@ -38,8 +38,10 @@ def _text(tok: Token) -> str:
 
 def wanted(tokens: list[Token]) -> bool:
     """Whether ngspice 39 makes this R card a B source (its fields after the nodes)."""
-    return any(t.kind == "expr" for t in tokens[3:]) and \
-        _WANTED.search(" ".join(_text(t) for t in tokens[3:])) is not None
+    for t in tokens[3:]:  # a loop, not any(): the common R card pays no generator
+        if t.kind == "expr":
+            return _WANTED.search(" ".join(_text(t) for t in tokens[3:])) is not None
+    return False
 
 
 def build_r(tokens: list[Token], name: str, nodes_of, scope, loc: SourceLoc, path: str,
