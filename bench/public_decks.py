@@ -16,7 +16,9 @@ a constant is compared relative to itself), beyond a rounding allowance of 64·e
 largest vector of its kind: at most 1e-3 for a transient, 1e-6 for every other analysis.
 A transient is compared at ngspice's own time points, where ours is solved exactly
 (:func:`exact_tran`); beyond the exact path's size, the two sample sets are interpolated
-onto each other.  Prints one row per deck — deck, ngspice ran?, ours ran?, agree?,
+onto each other.  A deck with a transient is run a second time with ``--method ngspice``
+(ngspice's own variable step, compared at its accepted points): a second column, and the
+share of decks that agree by default or that way.  Prints one row per deck — deck, ngspice ran?, ours ran?, agree?,
 reason — and the percentage "agree / ngspice ran"; ``--markdown FILE`` also writes the
 table.  Run: ``python bench/public_decks.py [-k SUBSTRING] [--markdown docs/…]``.
 """
@@ -311,6 +313,8 @@ def compare(ng_plots, our_plots, at_times=None, g_scale: float = 0.0
                 rel = _relative(exact[name], ref.real, noise)
             elif ng.kind == "tran":
                 rel, amb = _tran_error(ng, us, name)
+                scale = _scale_range(ref.real)  # the same rounding allowance as above
+                rel = max(rel - noise / scale, 0.0) if scale > 0 else rel
             else:
                 if got.shape != ref.shape:
                     return False, f"{ng.kind}: {len(got)} points, ngspice {len(ref)}", None
@@ -394,13 +398,12 @@ def table(outcomes: list[Outcome]) -> str:
                     f"{yes[o.agree]} | {o.reason.replace('|', '/')} | {ng} |")
     ran = sum(o.ngspice_ran for o in outcomes)
     agree = sum(o.agree for o in outcomes)
-    # a deck agrees with ngspice's own steps when its transients do, else as by default
-    either = sum(o.agree_ngspice if o.agree_ngspice is not None else o.agree
-                 for o in outcomes)
+    # the decks whose ngspice answer a user can have: by default, or with --method ngspice
+    either = sum(o.agree or bool(o.agree_ngspice) for o in outcomes)
     rows.append("")
     rows.append(f"agree / ngspice ran: {agree}/{ran} = {100 * agree / max(ran, 1):.1f} % "
                 f"({len(outcomes)} decks)")
-    rows.append(f"with --method ngspice for the transients: {either}/{ran} = "
+    rows.append(f"agree by default or with --method ngspice: {either}/{ran} = "
                 f"{100 * either / max(ran, 1):.1f} %")
     return "\n".join(rows)
 
