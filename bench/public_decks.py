@@ -16,7 +16,9 @@ a constant is compared relative to itself), beyond a rounding allowance of 64·e
 largest vector of its kind: at most 1e-3 for a transient, 1e-6 for every other analysis.
 A transient is compared at ngspice's own time points, where ours is solved exactly
 (:func:`exact_tran`); beyond the exact path's size, the two sample sets are interpolated
-onto each other.  Prints one row per deck — deck, ngspice ran?, ours ran?, agree?,
+onto each other.  A deck with a transient is run a second time with ``--method ngspice``
+(ngspice's own variable step, compared at its accepted points): a second column, and the
+share of decks that agree by default or that way.  Prints one row per deck — deck, ngspice ran?, ours ran?, agree?,
 reason — and the percentage "agree / ngspice ran"; ``--markdown FILE`` also writes the
 table.  Run: ``python bench/public_decks.py [-k SUBSTRING] [--markdown docs/…]``.
 """
@@ -112,6 +114,10 @@ class Outcome:
     agree: bool
     reason: str
     worst: float | None = None  # largest relative difference over the common vectors
+    #: with ``--method ngspice`` (ngspice's own steps), for a deck with a transient:
+    #: whether it agrees, and why (None: no transient, or the default run failed)
+    agree_ngspice: bool | None = None
+    reason_ngspice: str = ""
 
 
 def load_manifest(path: Path = MANIFEST) -> list[Deck]:
@@ -237,12 +243,33 @@ def exact_tran(src: Path):
     return at
 
 
-def compare(ng_plots, our_plots, at_times=None) -> tuple[bool, str, float | None]:
+def conductance_scale(src: Path) -> float:
+    """The largest conductance of the deck's circuit [S] (its MNA matrix's largest entry
+    among the node rows), 0 where it cannot be assembled.
+
+    A current that is exactly zero is computed from node voltages as a sum of
+    conductance·voltage terms, so its rounding noise is of order eps·G·V, not eps times
+    the largest current (which may be that zero itself: BUG_359_SON's i(vin) through a
+    capacitor at DC is 4.3e-19 A in ngspice's run, exactly 0 in ours)."""
+    try:
+        from analog.mna import assemble
+        from circuits import parse_file
+        system = assemble(parse_file(str(src)), sparse=False)
+    except Exception:  # noqa: BLE001 - a circuit the linear assembly does not take
+        return 0.0
+    n = len(system.nodes)
+    return float(np.max(np.abs(system.G[:n, :n]))) if n else 0.0
+
+
+def compare(ng_plots, our_plots, at_times=None, g_scale: float = 0.0
+            ) -> tuple[bool, str, float | None]:
     """Compare every common vector of the plots both runs made, kind by kind in order.
 
     A transient is compared at ngspice's own time points, where ``at_times(k, times)``
     (:func:`exact_tran`) computes ours exactly; without it, by interpolation
-    (:func:`_tran_error`)."""
+    (:func:`_tran_error`).  ``g_scale`` [S] (:func:`conductance_scale`) sets the rounding
+    allowance of the currents: 64·eps of the largest current or of ``g_scale`` times the
+    largest voltage, whichever is larger."""
     worst, where, compared = 0.0, "", 0
     by_kind: dict[str, list] = {}
     for p in our_plots:
@@ -275,6 +302,7 @@ def compare(ng_plots, our_plots, at_times=None) -> tuple[bool, str, float | None
                  if ng.kind == "tran" and at_times is not None else None)
         peak = {q: max((float(np.max(np.abs(v))) for n, v in ng.vectors.items()
                         if n.startswith(q + "(") and v.size), default=0.0) for q in "vi"}
+        peak["i"] = max(peak["i"], g_scale * peak["v"])
         for name, ref in ng.vectors.items():
             noise = ROUNDING * peak.get(name[0], 0.0)
             if name == scale_name or name not in us.vectors:
@@ -285,6 +313,8 @@ def compare(ng_plots, our_plots, at_times=None) -> tuple[bool, str, float | None
                 rel = _relative(exact[name], ref.real, noise)
             elif ng.kind == "tran":
                 rel, amb = _tran_error(ng, us, name)
+                scale = _scale_range(ref.real)  # the same rounding allowance as above
+                rel = max(rel - noise / scale, 0.0) if scale > 0 else rel
             else:
                 if got.shape != ref.shape:
                     return False, f"{ng.kind}: {len(got)} points, ngspice {len(ref)}", None
@@ -324,37 +354,57 @@ def run_deck(deck: Deck) -> Outcome:
             return Outcome(deck, False, False, False, f"ngspice's rawfile: {exc}")
         if not ng_plots:
             return Outcome(deck, False, False, False, "ngspice wrote no plot")
-        out = Path(tmp, "ours")
-        env = dict(os.environ, PYTHONPATH=str(ROOT))
-        try:
-            proc = subprocess.run([sys.executable, "-m", "analog", str(src), "--format", "raw",
-                                   "-o", str(out)], cwd=tmp, env=env, capture_output=True,
-                                  text=True, timeout=TIMEOUT)
-        except subprocess.TimeoutExpired:
-            return Outcome(deck, True, False, False, f"ours: no result within {TIMEOUT:g} s")
-        raw = out / (src.stem + ".raw")
-        if proc.returncode != 0 or not raw.exists():
-            lines = [ln for ln in proc.stderr.splitlines() if "error" in ln]
-            first = (lines[0] if lines else proc.stderr.strip().splitlines()[-1:] or ["?"])
-            first = first if isinstance(first, str) else first[0]
-            msg = first.split("error:", 1)[-1]
-            return Outcome(deck, True, False, False, f"{cause_of(msg)}: {msg.strip()[:100]}")
-        agree, why, worst = compare(ng_plots, read_raw(raw.read_bytes()), exact_tran(src))
-        return Outcome(deck, True, True, agree, why, worst)
+        plots, failure = _ours(src, Path(tmp, "ours"))
+        if failure:
+            return Outcome(deck, True, False, False, failure)
+        agree, why, worst = compare(ng_plots, plots, exact_tran(src), conductance_scale(src))
+        if not any(p.kind == "tran" for p in ng_plots):
+            return Outcome(deck, True, True, agree, why, worst)
+        # the second column: ngspice's own variable step, compared at its accepted points
+        plots, failure = _ours(src, Path(tmp, "ours-ngspice"), "--method", "ngspice")
+        ng_agree, ng_why = (False, failure) if failure else \
+            compare(ng_plots, plots, None, conductance_scale(src))[:2]
+        return Outcome(deck, True, True, agree, why, worst, ng_agree, ng_why)
+
+
+def _ours(src: Path, out: Path, *args: str) -> tuple[list, str]:
+    """``python -m analog src --format raw -o out [args]``: (its plots, "") or ([], why)."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    try:
+        proc = subprocess.run([sys.executable, "-m", "analog", str(src), "--format", "raw",
+                               "-o", str(out), *args], cwd=src.parent, env=env,
+                              capture_output=True, text=True, timeout=TIMEOUT)
+    except subprocess.TimeoutExpired:
+        return [], f"ours: no result within {TIMEOUT:g} s"
+    raw = out / (src.stem + ".raw")
+    if proc.returncode != 0 or not raw.exists():
+        lines = [ln for ln in proc.stderr.splitlines() if "error" in ln]
+        first = (lines[0] if lines else proc.stderr.strip().splitlines()[-1:] or ["?"])
+        first = first if isinstance(first, str) else first[0]
+        msg = first.split("error:", 1)[-1]
+        return [], f"{cause_of(msg)}: {msg.strip()[:100]}"
+    return read_raw(raw.read_bytes()), ""
 
 
 def table(outcomes: list[Outcome]) -> str:
     """The markdown table of the outcomes and the percentage line."""
-    yes = {True: "yes", False: "no"}
-    rows = ["| deck | ngspice ran | ours ran | agree | reason |", "|---|---|---|---|---|"]
+    yes = {True: "yes", False: "no", None: "–"}
+    rows = ["| deck | ngspice ran | ours ran | agree | reason | agree, --method ngspice |",
+            "|---|---|---|---|---|---|"]
     for o in outcomes:
+        ng = yes[o.agree_ngspice] + (f" ({o.reason_ngspice.replace('|', '/')})"
+                                     if o.agree_ngspice is False else "")
         rows.append(f"| `{o.deck.name}` | {yes[o.ngspice_ran]} | {yes[o.ours_ran]} | "
-                    f"{yes[o.agree]} | {o.reason.replace('|', '/')} |")
+                    f"{yes[o.agree]} | {o.reason.replace('|', '/')} | {ng} |")
     ran = sum(o.ngspice_ran for o in outcomes)
     agree = sum(o.agree for o in outcomes)
+    # the decks whose ngspice answer a user can have: by default, or with --method ngspice
+    either = sum(o.agree or bool(o.agree_ngspice) for o in outcomes)
     rows.append("")
     rows.append(f"agree / ngspice ran: {agree}/{ran} = {100 * agree / max(ran, 1):.1f} % "
                 f"({len(outcomes)} decks)")
+    rows.append(f"agree by default or with --method ngspice: {either}/{ran} = "
+                f"{100 * either / max(ran, 1):.1f} %")
     return "\n".join(rows)
 
 
@@ -369,8 +419,10 @@ def main(argv: list[str] | None = None) -> int:
     for d in decks:
         o = run_deck(d)
         outcomes.append(o)
+        extra = "" if o.agree_ngspice is None else \
+            f" | --method ngspice: agree={o.agree_ngspice:d} {o.reason_ngspice}"
         print(f"{d.name:<78s} ng={o.ngspice_ran:d} ours={o.ours_ran:d} agree={o.agree:d} "
-              f"{o.reason}", flush=True)
+              f"{o.reason}{extra}", flush=True)
     text = table(outcomes)
     print()
     print(text)
