@@ -2,9 +2,15 @@
 
 Sources whose expressions are the same tree (controls numbered in order of
 appearance, so ``B1 … I=tanh(v(a)/0.1)`` and ``B2 … I=tanh(v(b)/0.1)`` compute alike)
-form one *part*: its value and its derivative trees are evaluated once per Newton
-iteration on arrays over the part's instances (:func:`circuits.expr_array.evaluate_array`
-with the B-source functions), so a thousand friction sources cost one call per tree.
+form one *part*.  A part of a few instances is evaluated by its trees compiled once into
+one Python function of floats (:func:`circuits.expr_compile.compile_trees`: the value and
+the derivatives that are not 0, shared subtrees once), one call per instance; a larger
+part by the tree evaluator on arrays over its instances
+(:func:`circuits.expr_array.evaluate_array` with the B-source functions), so a thousand
+friction sources cost one call per tree.  Where the compiled function meets a value that
+is not finite it declines and the tree evaluator decides (its rules make the result NaN).
+The rows, columns and factors of every value are laid out once (:class:`_Layout`); a load
+fills one flat vector of values and scatters it by those indices.
 
 A current source (``I=``, G) adds ``F`` to the KCL row of n+ and ``−F`` to n-; a
 voltage source (``V=``, E) has its branch row ``v(n+) − v(n-) − F = 0`` (the incidence is
@@ -22,10 +28,17 @@ import numpy as np
 from circuits.behavioural import Behavioural, array_functions
 from circuits.expr import BinOp, Call, Name, Node, Num, walk
 from circuits.expr_array import evaluate_array
+from circuits.expr_compile import compile_trees
 
-from .device import EMPTY_INDEX, EvalContext, Index, Loaded
+from .device import EvalContext, Index, Loaded
 
 __all__ = ["BehaviouralGroup", "build"]
+
+
+#: parts of at most this many instances are evaluated by their compiled function, one
+#: call per instance; larger ones by the tree evaluator on arrays (numpy's per-call cost
+#: is then shared by the instances)
+SCALAR_INSTANCES = 16
 
 
 @dataclass(frozen=True)
@@ -34,7 +47,10 @@ class _Part:
 
     ``cols[:, k]`` is the unknown read by control ``#k`` of each instance (``size``:
     the ground, read as 0); ``rows_p``/``rows_n`` the rows the value enters with sign
-    + and − (``size`` where there is none); ``scale`` the factor of each instance.
+    + and − (``size`` where there is none); ``scale`` the factor of each instance;
+    ``trees`` the value tree and the derivative trees that are not 0 (``controls``: the
+    control each derivative is taken by); ``compiled`` their compiled function (``None``:
+    the tree evaluator on arrays).
     """
 
     tree: Node
@@ -43,26 +59,52 @@ class _Part:
     rows_p: np.ndarray
     rows_n: np.ndarray
     scale: np.ndarray
+    trees: tuple[Node, ...] = ()
+    controls: tuple[int, ...] = ()
+    compiled: Any = None
+
+
+@dataclass(frozen=True, eq=False)
+class _Layout:
+    """Where each part's values go: the flat vector of all values (per part, instance by
+    instance for a compiled part, tree by tree for an array part) → ``f`` and ``∂f/∂x``
+    entries, ground rows and columns dropped, sign and factor in ``*_mul``."""
+
+    parts: tuple[_Part, ...]
+    f_rows: np.ndarray
+    f_src: np.ndarray
+    f_mul: np.ndarray
+    j_rows: np.ndarray
+    j_cols: np.ndarray
+    j_src: np.ndarray
+    j_mul: np.ndarray
 
 
 class BehaviouralGroup:
     """All behavioural sources of a circuit (the :class:`~analog.nonlinear.device.DeviceGroup`
     protocol)."""
 
+    #: no charges: the solvers skip this group where only charges are asked for
+    has_charges = False
+
     def __init__(self, elements: Sequence[Behavioural], index: Index):
         self.keys = tuple(e.key for e in elements)
         self.size = index.size
         self.elements = tuple(elements)
         self._index = index
-        self._parts_at: dict[float, tuple[_Part, ...]] = {}
+        self._layout_at: dict[float, _Layout] = {}
         self._times = _breakpoint_times(elements)
 
     # ---------------------------------------------------------------- structure
     def parts(self, temp: float) -> tuple[_Part, ...]:
         """The parts at circuit temperature ``temp`` [°C] (the factors depend on it)."""
-        if temp not in self._parts_at:
-            self._parts_at[temp] = self._build_parts(temp)
-        return self._parts_at[temp]
+        return self.layout(temp).parts
+
+    def layout(self, temp: float) -> _Layout:
+        """The parts and their scatter at circuit temperature ``temp`` [°C] (cached)."""
+        if temp not in self._layout_at:
+            self._layout_at[temp] = _layout(self._build_parts(temp), self.size)
+        return self._layout_at[temp]
 
     def _build_parts(self, temp: float) -> tuple[_Part, ...]:
         ix, n = self._index, self.size
@@ -88,50 +130,57 @@ class BehaviouralGroup:
                 rows_n = np.array([node(e.nodes[1]) for e in members], dtype=np.intp)
                 sign = 1.0
             scale = sign * np.array([e.factor(temp) for e in members])
-            parts.append(_Part(members[0].tree, members[0].derivatives, cols, rows_p,
-                               rows_n, scale))
+            first = members[0]
+            controls = tuple(k for k, d in enumerate(first.derivatives)
+                             if not (isinstance(d, Num) and d.value == 0.0))
+            trees = (first.tree, *(first.derivatives[k] for k in controls))
+            compiled = compile_trees(trees, cols.shape[1]) \
+                if len(members) <= SCALAR_INSTANCES else None
+            parts.append(_Part(first.tree, first.derivatives, cols, rows_p, rows_n, scale,
+                               trees, controls, compiled))
         return tuple(parts)
 
     # ---------------------------------------------------------------- protocol
     def initial_state(self) -> Any:
         return None
 
+    def values(self, x: np.ndarray, ctx: EvalContext) -> np.ndarray:
+        """Every part's trees at ``x``, flat in the layout's order."""
+        xl = np.asarray(x, dtype=float).tolist()
+        xl.append(0.0)
+        time, temp = float(ctx.time), float(ctx.temp)
+        out: list[float] = []
+        arrays: list[tuple[int, np.ndarray]] = []
+        for part in self.layout(ctx.temp).parts:
+            if part.compiled is not None:
+                fn = part.compiled.function
+                for cols in part.cols.tolist():
+                    args = [xl[c] for c in cols]
+                    got = fn(*args, time, temp)
+                    out.extend(got if got is not None else _evaluated(part, args, time, temp))
+            else:
+                xg = np.asarray(xl)
+                env = {"time": ctx.time, "temper": ctx.temp}
+                env.update({f"#{k}": xg[part.cols[:, k]] for k in range(part.cols.shape[1])})
+                count = len(part.scale)
+                arrays.append((len(out), np.concatenate(
+                    [np.broadcast_to(evaluate_array(t, env, array_functions()), (count,))
+                     for t in part.trees])))
+                out.extend([0.0] * (count * len(part.trees)))
+        vals = np.array(out)
+        for at, v in arrays:
+            vals[at:at + len(v)] = v
+        return vals
+
     def load(self, x: np.ndarray, ctx: EvalContext, state: Any) -> Loaded:
         """``f`` and ``∂f/∂x`` of every source at ``x`` (no charges)."""
-        n = self.size
-        xg = np.append(np.asarray(x, dtype=float), 0.0)
-        funcs = array_functions()
-        f_rows, f_vals, j_rows, j_cols, j_vals = [], [], [], [], []
-        for part in self.parts(ctx.temp):
-            count = len(part.scale)
-            env = {"time": ctx.time, "temper": ctx.temp}
-            env.update({f"#{k}": xg[part.cols[:, k]] for k in range(part.cols.shape[1])})
-
-            def value(tree: Node) -> np.ndarray:
-                return np.broadcast_to(evaluate_array(tree, env, funcs), (count,))
-
-            f = value(part.tree) * part.scale
-            for rows, sign in ((part.rows_p, 1.0), (part.rows_n, -1.0)):
-                f_rows.append(rows)
-                f_vals.append(sign * f)
-                for k, d in enumerate(part.derivatives):
-                    if isinstance(d, Num) and d.value == 0.0:
-                        continue
-                    j_rows.append(rows)
-                    j_cols.append(part.cols[:, k])
-                    j_vals.append(sign * value(d) * part.scale)
-        if not f_rows:
+        lay = self.layout(ctx.temp)
+        if not len(lay.f_src) and not len(lay.j_src):
             return Loaded()
-        fr, fv = np.concatenate(f_rows), np.concatenate(f_vals)
-        keep = fr < n
-        if j_rows:
-            jr, jc, jv = np.concatenate(j_rows), np.concatenate(j_cols), np.concatenate(j_vals)
-            jk = (jr < n) & (jc < n)
-            jr, jc, jv = jr[jk], jc[jk], jv[jk]
-        else:
-            jr = jc = EMPTY_INDEX
-            jv = np.zeros(0)
-        return Loaded(f_rows=fr[keep], f_vals=fv[keep], j_rows=jr, j_cols=jc, j_vals=jv)
+        vals = self.values(x, ctx)
+        return Loaded(f_rows=lay.f_rows, f_vals=vals[lay.f_src] * lay.f_mul,
+                      j_rows=lay.j_rows, j_cols=lay.j_cols,
+                      j_vals=vals[lay.j_src] * lay.j_mul)
 
     def limit(self, x_new, x_old, ctx, state):
         return None  # ngspice limits no B-source control
@@ -146,6 +195,41 @@ class BehaviouralGroup:
         """The corners in time: the points of ``pwl(time ± c, …)`` and the steps of
         ``u``/``uramp``/``u2`` and comparisons of ``time ± c`` [s]."""
         return sorted(t for t in self._times if 0.0 < t <= tstop)
+
+
+def _evaluated(part: _Part, args: list[float], time: float, temp: float) -> list[float]:
+    """One instance's trees by the tree evaluator (where the compiled function declined:
+    a value that is not finite, whose rules are the evaluator's)."""
+    env = {f"#{k}": v for k, v in enumerate(args)}
+    env.update(time=time, temper=temp)
+    return [float(evaluate_array(t, env, array_functions())) for t in part.trees]
+
+
+def _layout(parts: tuple[_Part, ...], n: int) -> _Layout:
+    f_rows, f_src, f_mul, j_rows, j_cols, j_src, j_mul = ([] for _ in range(7))
+    at = 0
+    for part in parts:
+        count, width = len(part.scale), len(part.trees)
+        inst = np.arange(count)
+        # the flat position of tree t of instance i
+        pos = (at + inst[:, None] * width + np.arange(width)) if part.compiled is not None \
+            else (at + np.arange(width) * count + inst[:, None])
+        for rows, sign in ((part.rows_p, 1.0), (part.rows_n, -1.0)):
+            f_rows.append(rows), f_src.append(pos[:, 0]), f_mul.append(sign * part.scale)
+            for t, k in enumerate(part.controls, start=1):
+                j_rows.append(rows), j_cols.append(part.cols[:, k])
+                j_src.append(pos[:, t]), j_mul.append(sign * part.scale)
+        at += count * width
+
+    def cat(items, dtype):
+        return np.concatenate(items).astype(dtype) if items else np.zeros(0, dtype)
+
+    fr, fs, fm = cat(f_rows, np.intp), cat(f_src, np.intp), cat(f_mul, float)
+    jr, jc, js, jm = (cat(j_rows, np.intp), cat(j_cols, np.intp), cat(j_src, np.intp),
+                      cat(j_mul, float))
+    keep, jkeep = fr < n, (jr < n) & (jc < n)
+    return _Layout(parts, fr[keep], fs[keep], fm[keep], jr[jkeep], jc[jkeep], js[jkeep],
+                   jm[jkeep])
 
 
 def _time_shift(node: Node) -> float | None:
