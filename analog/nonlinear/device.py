@@ -137,6 +137,9 @@ class DeviceGroup(Protocol):
 
     #: element keys of the group, in netlist order (for messages)
     keys: tuple[str, ...]
+    #: optional (default true): false when the group never has charges, so the solvers
+    #: skip its load where only charges are asked for (each accepted transient point)
+    has_charges: bool
 
     def initial_state(self) -> Any:
         """The state before the first point (``on``/``off`` flags, ...)."""

@@ -71,6 +71,11 @@ class DiodeGroup:
     has_bv: np.ndarray = field(repr=False)
     with_charge: bool = False
 
+    @property
+    def has_charges(self) -> bool:
+        """Whether any diode has a junction or diffusion charge (CJO or TT)."""
+        return self.with_charge
+
     # ------------------------------------------------------------------ contract
     def initial_state(self) -> Any:
         return None

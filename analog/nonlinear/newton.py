@@ -171,24 +171,31 @@ def newton(nsys: NonlinearSystem, x0: np.ndarray, rhs: np.ndarray, ctx: EvalCont
     first = dataclasses.replace(ctx, init_junctions=True) if init_junctions else \
         dataclasses.replace(ctx, init_pred=True) if predicted else ctx
     limited = False
-    worst, device = -1, ""
+    excess, device = None, ""
     groups = nsys.groups
     tracks = [bool(getattr(g, "iterates", False)) for g in groups]
     work = list(states)
+    # a dense system without held nodes: G + a0·C once per solve, LAPACK in place
+    base = nsys.dense_base(a0, diag_gmin) if hold is None and not nsys.mna.is_sparse \
+        else None
     for it in range(1, max_iter + 1):
         c_it = first if it == 1 else ctx
-        F, r, c, v = nsys.residual(x, c_it, work, rhs, diag_gmin, hold, a0, hist)
+        if base is not None:
+            F, J = nsys.dense_residual(x, nsys.loads(x, c_it, work), base, rhs, a0, hist,
+                                       solver)
+            step = solver.solve_dense(J, -F) if np.isfinite(F).all() else None
+        else:
+            F, r, c, v = nsys.residual(x, c_it, work, rhs, diag_gmin, hold, a0, hist)
+            step = solver.solve(r, c, v, -F) if np.all(np.isfinite(F)) else None
         # the junction-initialising first load (ngspice's INITJCT/INITFIX, where a switch
         # reads its on/off flag, not its band) leaves the given state as the memory
         loaded = [g.accept(x, c_it, w) if t else w for g, w, t in zip(groups, work, tracks)] \
             if any(tracks) and not (it == 1 and init_junctions) else work
-        step = solver.solve(r, c, v, -F) if np.all(np.isfinite(F)) else None
         if step is None:
-            return Outcome(x, False, it, worst, device, singular=True, states=loaded)
+            return Outcome(x, False, it, _worst(excess), device, singular=True, states=loaded)
         x_new = x + step
         excess = np.abs(step) / (opts.reltol * np.maximum(np.abs(x_new), np.abs(x)) + floor)
-        worst = int(np.argmax(excess)) if n else -1
-        if not limited and it >= min_iter and (n == 0 or excess[worst] <= 1.0):
+        if not limited and it >= min_iter and (n == 0 or excess.max() <= 1.0):
             device = next((d for g, s in zip(groups, work)
                            if (d := g.converged(x_new, x, ctx, s)) is not None), "")
             if not device:
@@ -201,4 +208,9 @@ def newton(nsys: NonlinearSystem, x0: np.ndarray, rhs: np.ndarray, ctx: EvalCont
                 if y is not None:
                     x_new, limited = y, True
         x = x_new
-    return Outcome(x, False, max_iter, worst, device, states=work)
+    return Outcome(x, False, max_iter, _worst(excess), device, states=work)
+
+
+def _worst(excess: np.ndarray | None) -> int:
+    """The unknown furthest beyond its tolerance in the last step (−1: none yet)."""
+    return int(np.argmax(excess)) if excess is not None and len(excess) else -1

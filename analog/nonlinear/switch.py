@@ -55,6 +55,8 @@ class SwitchGroup:
     #: the state follows Newton's iterations (ngspice's CKTstate0: the hysteresis band
     #: keeps the state of the previous iteration's load, :func:`analog.nonlinear.newton.newton`)
     iterates = True
+    #: no charges: the solvers skip this group where only charges are asked for
+    has_charges = False
 
     # ------------------------------------------------------------------ contract
     def initial_state(self) -> np.ndarray:

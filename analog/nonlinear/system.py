@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from functools import cache
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -175,6 +176,49 @@ class NonlinearSystem:
         loaded = self.loads(x, ctx, states)
         return _add(self.mna.C, [(ld.c_rows, ld.c_cols, ld.c_vals) for ld in loaded])
 
+    def charged(self) -> list[tuple[int, DeviceGroup]]:
+        """The groups that may have charges, with their positions."""
+        return [(k, g) for k, g in enumerate(self.groups) if getattr(g, "has_charges", True)]
+
+    def dense_base(self, a0: float, diag_gmin: float = 0.0) -> np.ndarray:
+        """``G + a0·C`` (plus ``diag_gmin`` on the node rows), dense and column-major (the
+        order LAPACK factors in place): the part of a Newton matrix fixed during a solve."""
+        M = np.array(self.mna.G, dtype=float, order="F")
+        if a0:
+            M += a0 * np.asarray(self.mna.C)
+        if diag_gmin:
+            k = np.arange(self.n_nodes)
+            M[k, k] += diag_gmin
+        return M
+
+    def dense_residual(self, x: np.ndarray, loaded: list[Loaded], base: np.ndarray,
+                       rhs: np.ndarray, a0: float, hist: np.ndarray | None,
+                       solver: "JacobianSolver") -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`residual` of a dense system without held nodes, on the matrix of
+        :meth:`dense_base`: ``F`` and ``J`` (column-major), the groups' triplets scattered
+        by the positions ``solver`` keeps for their fixed patterns."""
+        n = self.size
+        F = base @ x - rhs
+        if hist is not None:
+            F += hist
+        flats, vals = [], []
+        for ld in loaded:
+            if len(ld.f_rows):
+                F += np.bincount(ld.f_rows, ld.f_vals, minlength=n)
+            if len(ld.j_rows):
+                flats.append(solver.flat(ld.j_rows, ld.j_cols))
+                vals.append(ld.j_vals)
+            if a0 and len(ld.q_rows):
+                F += a0 * np.bincount(ld.q_rows, ld.q_vals, minlength=n)
+            if a0 and len(ld.c_rows):
+                flats.append(solver.flat(ld.c_rows, ld.c_cols))
+                vals.append(a0 * ld.c_vals)
+        if not flats:
+            return F, base.copy(order="F")
+        flat = flats[0] if len(flats) == 1 else np.concatenate(flats)
+        val = vals[0] if len(vals) == 1 else np.concatenate(vals)
+        return F, base + np.bincount(flat, val, minlength=n * n).reshape(n, n).T
+
     def charges(self, x: np.ndarray, ctx: EvalContext, states: Sequence[Any]) -> np.ndarray:
         """``C x + q(x)`` [C or Wb] per row."""
         return self.mna.C @ x + self.device_charges(x, ctx, states)
@@ -183,7 +227,12 @@ class NonlinearSystem:
                        ) -> np.ndarray:
         """``q(x)`` [C or Wb] per row: the groups' charges alone."""
         out = np.zeros(self.size)
-        for ld in self.loads(x, ctx, states):
+        charged = self.charged()
+        if not charged:
+            return out
+        with np.errstate(over="ignore", invalid="ignore"):
+            loaded = [g.load(x, ctx, states[k]) for k, g in charged]
+        for ld in loaded:
             if len(ld.q_rows):
                 out += np.bincount(ld.q_rows, ld.q_vals, minlength=self.size)
         return out
@@ -191,7 +240,8 @@ class NonlinearSystem:
     def charge_rows(self, x: np.ndarray, ctx: EvalContext, states: Sequence[Any]
                     ) -> np.ndarray:
         """The rows where a group puts a charge (sorted, each once)."""
-        rows = [ld.q_rows for ld in self.loads(x, ctx, states)]
+        with np.errstate(over="ignore", invalid="ignore"):
+            rows = [g.load(x, ctx, states[k]).q_rows for k, g in self.charged()]
         return np.unique(np.concatenate(rows + [np.zeros(0, np.intp)])).astype(np.intp)
 
 
@@ -238,6 +288,25 @@ class JacobianSolver:
         self._key: tuple[np.ndarray, np.ndarray] | None = None
         self._band = None
         self._flat: np.ndarray | None = None
+        self._flats: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+    def flat(self, r: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """Column-major positions ``c·n + r`` of triplets, kept for arrays a group hands
+        back unchanged at every load (its fixed pattern; the entry holds them, so their
+        identity is theirs)."""
+        hit = self._flats.get((id(r), id(c)))
+        if hit is not None and hit[0] is r and hit[1] is c:
+            return hit[2]
+        out = c * self.n + r
+        if len(self._flats) < 64:
+            self._flats[id(r), id(c)] = (r, c, out)
+        return out
+
+    def solve_dense(self, J: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+        """``J Δ = b`` by LAPACK's ``getrf``/``getrs`` (``dgesv``) in place, ``J``
+        column-major; ``None`` where ``J`` is singular or the solution not finite."""
+        _, _, out, info = _dgesv()(J, b, overwrite_a=1, overwrite_b=1)
+        return out if info == 0 and np.isfinite(out).all() else None
 
     def _plan(self, r: np.ndarray, c: np.ndarray) -> None:
         self._key = (r.copy(), c.copy())
@@ -297,6 +366,13 @@ class JacobianSolver:
         except RuntimeError:
             return None
         return out if np.all(np.isfinite(out)) else None
+
+
+@cache
+def _dgesv():
+    from scipy.linalg.lapack import dgesv
+
+    return dgesv
 
 
 def build(circuit: Netlist | MnaSystem, kinds: Mapping[str, str] | None = None) -> NonlinearSystem:

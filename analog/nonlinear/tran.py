@@ -33,6 +33,7 @@ own :class:`analog.transient.TranResult`.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any, Sequence
 
@@ -40,6 +41,7 @@ import numpy as np
 
 from circuits import Netlist, Probe, TranSpec
 from circuits.elements import Pulse, Pwl, Source, TrNoise
+from circuits.sourcewaves import pwl_values
 
 from ..defaults import TRTOL
 from ..errors import AnalysisError
@@ -106,12 +108,24 @@ def _sources(system: MnaSystem, spec: TranSpec, rng: np.random.Generator):
             tk = s.waveform.nt * np.arange(int(np.ceil(spec.tstop / s.waveform.nt)) + 2)
             noise[j] = (tk, trnoise(s.waveform, tk, rng.spawn(1)[0]))
     one = np.zeros(1)
+    # a PWL's points as arrays once (np.interp would convert its tuples at every call: a
+    # road of 20 000 points costs 0.1 ms a point); a DC source is its value
+    fast: dict[int, Any] = {}
+    for j, s in enumerate(srcs):
+        if s.waveform is None:
+            fast[j] = float(s.dc or 0.0)
+        elif isinstance(s.waveform, Pwl):
+            fast[j] = dataclasses.replace(s.waveform, times=np.asarray(s.waveform.times, float),
+                                          values=np.asarray(s.waveform.values, float))
 
     def u(t: float) -> np.ndarray:
         out = np.empty(len(srcs))
         one[0] = t
         for j, s in enumerate(srcs):
-            if j in noise:
+            f = fast.get(j)
+            if f is not None:
+                out[j] = f if isinstance(f, float) else pwl_values(f, t)
+            elif j in noise:
                 out[j] = np.interp(t, *noise[j])
             else:
                 out[j] = source_values(s, one, spec.tstep, spec.tstop, rng)[0]
