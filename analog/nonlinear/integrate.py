@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Coefficients", "coefficients", "next_step"]
+__all__ = ["Coefficients", "coefficients", "next_step", "next_steps"]
 
 #: ngspice's error constants of the formulas, by order 1, 2, to its digits (``cktterr.c``)
 _TRAP_FACTOR = (0.5, 0.08333333333)
@@ -73,38 +73,57 @@ def next_step(method: str, order: int, q: list[np.ndarray], i_now: np.ndarray,
               i_prev: np.ndarray, steps: list[float], trtol: float, reltol: float,
               abstol: float, chgtol: float) -> float:
     """The largest step [s] the truncation error allows (ngspice's ``CKTterr`` over all
-    charge states; ``inf`` without any).
+    charge states; ``inf`` without any): :func:`next_steps` of one order."""
+    return next_steps(method, (order,), q, i_now, i_prev, steps, trtol, reltol, abstol,
+                      chgtol)[0]
+
+
+def next_steps(method: str, orders: tuple[int, ...], q: list[np.ndarray], i_now: np.ndarray,
+               i_prev: np.ndarray, steps: list[float], trtol: float, reltol: float,
+               abstol: float, chgtol: float) -> tuple[float, ...]:
+    """The largest step [s] the truncation error allows for each order of ``orders``
+    (ngspice's ``CKTterr`` over all charge states; ``inf`` without any).
+
+    The divided differences of the highest order pass through those of the lower ones
+    (the same operations on the same points), so one pass gives every order's estimate,
+    as ngspice's order-1 point asks for both its own and order 2's.
 
     Parameters
     ----------
     method : {"trap", "gear"}
-    order : int
-        Order of the formula the step was taken with (1 or 2).
+    orders : tuple of int
+        Orders of the formula (1 or 2) whose step is asked for.
     q : list of ndarray
-        Charges [C or Wb] at the new point and the ``order + 1`` points before it.
+        Charges [C or Wb] at the new point and the ``max(orders) + 1`` points before it.
     i_now, i_prev : ndarray
         Their currents ``dq/dt`` [A or V] at the new and previous point.
     steps : list of float
-        The steps [s] that led to those points, newest first (``order + 1`` of them).
+        The steps [s] that led to those points, newest first (``max(orders) + 1`` of them).
     """
     if not len(q[0]):
-        return np.inf
+        return tuple(np.inf for _ in orders)
     h = steps[0]
     volttol = abstol + reltol * np.maximum(np.abs(i_now), np.abs(i_prev))
     chargetol = reltol * np.maximum(np.maximum(np.abs(q[0]), np.abs(q[1])), chgtol) / h
-    tol = np.maximum(volttol, chargetol)
+    tol = trtol * np.maximum(volttol, chargetol)
     # divided differences over order + 2 points, as cktterr.c forms them
-    diff = [np.asarray(v, dtype=float) for v in q[:order + 2]]
-    span = list(steps[:order + 1])
-    j = order
+    top = max(orders)
+    diff = [np.asarray(v, dtype=float) for v in q[:top + 2]]
+    span = list(steps[:top + 1])
+    j = top
+    at: dict[int, np.ndarray] = {}
+    level = 0
     while True:
         diff = [(diff[k] - diff[k + 1]) / span[k] for k in range(j + 1)] + diff[j + 1:]
+        level += 1
+        at[level - 1] = diff[0]  # the difference of order `level - 1`'s estimate
         j -= 1
         if j < 0:
             break
         span = [span[k + 1] + steps[k] for k in range(j + 1)]
-    factor = (_TRAP_FACTOR if method == "trap" else _GEAR_FACTOR)[order - 1]
-    delta = trtol * tol / np.maximum(abstol, factor * np.abs(diff[0]))
-    if order == 2:
-        delta = np.sqrt(delta)
-    return float(np.min(delta))
+    table = _TRAP_FACTOR if method == "trap" else _GEAR_FACTOR
+    out = []
+    for order in orders:
+        delta = tol / np.maximum(abstol, table[order - 1] * np.abs(at[order]))
+        out.append(float(np.sqrt(np.min(delta)) if order == 2 else np.min(delta)))
+    return tuple(out)

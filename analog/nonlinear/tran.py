@@ -48,7 +48,7 @@ from ..errors import AnalysisError
 from ..mna import MnaStamper, MnaSystem, assemble
 from ..results import TranResult, _probe, default_probes
 from .device import EvalContext
-from .integrate import coefficients, next_step
+from .integrate import coefficients, next_steps
 from .newton import NewtonOptions, Outcome, newton
 from .op import context, failure, nodeset_hold, solve_op
 from .system import Hold, JacobianSolver, NonlinearSystem, build
@@ -405,14 +405,17 @@ class _Run:
                         accepted = True
                         newdelta = delta
                     else:
-                        lte = self._lte(order, [s_new] + hs, si_new, si, steps)
+                        # order 1 asks for order 2's estimate too: one pass gives both
+                        both = order == 1 and opts.maxord > 1
+                        ltes = self._lte((1, 2) if both else (order,), [s_new] + hs, si_new,
+                                         si, steps)
+                        lte = ltes[0]
                         dev = self._device_limit(x_new, xs_hist[0], delta, res.states)
                         newdelta = min(2 * delta, lte, dev)
                         accepted = newdelta > 0.9 * delta
-                        if accepted and order == 1 and opts.maxord > 1:
+                        if accepted and both:
                             # ngspice keeps the order-2 estimate, also when it stays at 1
-                            newdelta = min(2 * delta, self._lte(2, [s_new] + hs, si_new, si, steps),
-                                           dev)
+                            newdelta = min(2 * delta, ltes[1], dev)
                             order = 2 if newdelta > 1.05 * delta else 1
                         if accepted and planned is not None:
                             newdelta = min(max(newdelta, planned), lte, dev)
@@ -440,10 +443,11 @@ class _Run:
             return np.zeros(0), np.zeros((0, nsys.size))
         return np.array(out_t), np.array(out_x)
 
-    def _lte(self, order: int, s: list[np.ndarray], i_now, i_prev, steps) -> float:
-        o = self.opts
-        return next_step(o.method, order, s[:order + 2], i_now, i_prev, steps[:order + 1],
-                         o.trtol, o.reltol, o.abstol, o.chgtol)
+    def _lte(self, orders: tuple[int, ...], s: list[np.ndarray], i_now, i_prev, steps
+             ) -> tuple[float, ...]:
+        o, top = self.opts, max(orders)
+        return next_steps(o.method, orders, s[:top + 2], i_now, i_prev, steps[:top + 1],
+                          o.trtol, o.reltol, o.abstol, o.chgtol)
 
     def _device_limit(self, x, x_prev, h, states) -> float:
         """The groups' own step limits (optional ``max_step``: a switch near its threshold),
