@@ -20,7 +20,7 @@ sources (``asrcload.c``), so neither is one applied here.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 import numpy as np
@@ -78,6 +78,9 @@ class _Layout:
     j_cols: np.ndarray
     j_src: np.ndarray
     j_mul: np.ndarray
+    src: np.ndarray = field(default_factory=lambda: np.zeros(0, np.intp))
+    mul: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    scalars: Any = None
 
 
 class BehaviouralGroup:
@@ -146,27 +149,22 @@ class BehaviouralGroup:
 
     def values(self, x: np.ndarray, ctx: EvalContext) -> np.ndarray:
         """Every part's trees at ``x``, flat in the layout's order."""
-        xl = np.asarray(x, dtype=float).tolist()
+        lay = self.layout(ctx.temp)
+        xl = x.tolist()
         xl.append(0.0)
-        time, temp = float(ctx.time), float(ctx.temp)
-        out: list[float] = []
+        out = lay.scalars(xl, float(ctx.time), float(ctx.temp))
         arrays: list[tuple[int, np.ndarray]] = []
-        for part in self.layout(ctx.temp).parts:
-            if part.compiled is not None:
-                fn = part.compiled.function
-                for cols in part.cols.tolist():
-                    args = [xl[c] for c in cols]
-                    got = fn(*args, time, temp)
-                    out.extend(got if got is not None else _evaluated(part, args, time, temp))
-            else:
+        at = 0
+        for part in lay.parts:
+            count, width = len(part.scale), len(part.trees)
+            if part.compiled is None:
                 xg = np.asarray(xl)
                 env = {"time": ctx.time, "temper": ctx.temp}
                 env.update({f"#{k}": xg[part.cols[:, k]] for k in range(part.cols.shape[1])})
-                count = len(part.scale)
-                arrays.append((len(out), np.concatenate(
+                arrays.append((at, np.concatenate(
                     [np.broadcast_to(evaluate_array(t, env, array_functions()), (count,))
                      for t in part.trees])))
-                out.extend([0.0] * (count * len(part.trees)))
+            at += count * width
         vals = np.array(out)
         for at, v in arrays:
             vals[at:at + len(v)] = v
@@ -175,12 +173,12 @@ class BehaviouralGroup:
     def load(self, x: np.ndarray, ctx: EvalContext, state: Any) -> Loaded:
         """``f`` and ``∂f/∂x`` of every source at ``x`` (no charges)."""
         lay = self.layout(ctx.temp)
-        if not len(lay.f_src) and not len(lay.j_src):
+        if not len(lay.src):
             return Loaded()
-        vals = self.values(x, ctx)
-        return Loaded(f_rows=lay.f_rows, f_vals=vals[lay.f_src] * lay.f_mul,
-                      j_rows=lay.j_rows, j_cols=lay.j_cols,
-                      j_vals=vals[lay.j_src] * lay.j_mul)
+        both = self.values(x, ctx)[lay.src] * lay.mul
+        nf = len(lay.f_src)
+        return Loaded(f_rows=lay.f_rows, f_vals=both[:nf], j_rows=lay.j_rows,
+                      j_cols=lay.j_cols, j_vals=both[nf:])
 
     def limit(self, x_new, x_old, ctx, state):
         return None  # ngspice limits no B-source control
@@ -229,7 +227,30 @@ def _layout(parts: tuple[_Part, ...], n: int) -> _Layout:
                       cat(j_mul, float))
     keep, jkeep = fr < n, (jr < n) & (jc < n)
     return _Layout(parts, fr[keep], fs[keep], fm[keep], jr[jkeep], jc[jkeep], js[jkeep],
-                   jm[jkeep])
+                   jm[jkeep], np.concatenate([fs[keep], js[jkeep]]),
+                   np.concatenate([fm[keep], jm[jkeep]]), _scalars(parts))
+
+
+def _scalars(parts: tuple[_Part, ...]):
+    """One function ``(xl, time, temper) → list`` calling every compiled part's function
+    once per instance, its controls' positions written in (an array part leaves zeros
+    where :meth:`BehaviouralGroup.values` puts its values)."""
+    lines = ["def scalars(xl, time, temper):", "    out = []"]
+    space: dict[str, Any] = {"evaluated": _evaluated}
+    for p, part in enumerate(parts):
+        width = len(part.trees)
+        if part.compiled is None:
+            lines.append(f"    out.extend([0.0] * {len(part.scale) * width})")
+            continue
+        space[f"f{p}"], space[f"part{p}"] = part.compiled.function, part
+        for cols in part.cols.tolist():
+            args = "".join(f"xl[{c}], " for c in cols)
+            lines += [f"    r = f{p}({args}time, temper)",
+                      f"    out.extend(r if r is not None else "
+                      f"evaluated(part{p}, [{args}], time, temper))"]
+    lines.append("    return out")
+    exec(compile("\n".join(lines) + "\n", "<b-sources>", "exec"), space)  # noqa: S102
+    return space["scalars"]
 
 
 def _time_shift(node: Node) -> float | None:

@@ -27,6 +27,15 @@ __all__ = ["EMPTY_INDEX", "EvalContext", "Index", "Loaded", "DeviceGroup", "KIND
            "empty_loaded", "groups_for"]
 
 EMPTY_INDEX = np.zeros(0, dtype=np.intp)
+EMPTY_VALUES = np.zeros(0)
+
+
+def _no_index() -> np.ndarray:  # shared by every Loaded without those entries
+    return EMPTY_INDEX
+
+
+def _no_values() -> np.ndarray:
+    return EMPTY_VALUES
 
 
 @dataclass(frozen=True)
@@ -106,16 +115,16 @@ class Loaded:
         ``∂q/∂x`` as COO triplets (the small-signal capacitances [F]).
     """
 
-    f_rows: np.ndarray = field(default_factory=lambda: EMPTY_INDEX)
-    f_vals: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    j_rows: np.ndarray = field(default_factory=lambda: EMPTY_INDEX)
-    j_cols: np.ndarray = field(default_factory=lambda: EMPTY_INDEX)
-    j_vals: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    q_rows: np.ndarray = field(default_factory=lambda: EMPTY_INDEX)
-    q_vals: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    c_rows: np.ndarray = field(default_factory=lambda: EMPTY_INDEX)
-    c_cols: np.ndarray = field(default_factory=lambda: EMPTY_INDEX)
-    c_vals: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    f_rows: np.ndarray = field(default_factory=_no_index)
+    f_vals: np.ndarray = field(default_factory=_no_values)
+    j_rows: np.ndarray = field(default_factory=_no_index)
+    j_cols: np.ndarray = field(default_factory=_no_index)
+    j_vals: np.ndarray = field(default_factory=_no_values)
+    q_rows: np.ndarray = field(default_factory=_no_index)
+    q_vals: np.ndarray = field(default_factory=_no_values)
+    c_rows: np.ndarray = field(default_factory=_no_index)
+    c_cols: np.ndarray = field(default_factory=_no_index)
+    c_vals: np.ndarray = field(default_factory=_no_values)
 
 
 def empty_loaded() -> Loaded:

@@ -183,7 +183,7 @@ def newton(nsys: NonlinearSystem, x0: np.ndarray, rhs: np.ndarray, ctx: EvalCont
         if base is not None:
             F, J = nsys.dense_residual(x, nsys.loads(x, c_it, work), base, rhs, a0, hist,
                                        solver)
-            step = solver.solve_dense(J, -F) if np.isfinite(F).all() else None
+            step = solver.solve_dense(J, -F)  # a residual not finite: a step not finite
         else:
             F, r, c, v = nsys.residual(x, c_it, work, rhs, diag_gmin, hold, a0, hist)
             step = solver.solve(r, c, v, -F) if np.all(np.isfinite(F)) else None

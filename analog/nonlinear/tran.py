@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections import deque
 from typing import Any, Sequence
 
 import numpy as np
@@ -296,6 +297,8 @@ class _Run:
 
     # the charge states ngspice checks: linear ones and the devices' (by row)
     def _states(self, x: np.ndarray, qdev: np.ndarray) -> np.ndarray:
+        if not len(self.dev_rows):
+            return self.S @ x
         return np.concatenate([self.S @ x, qdev[self.dev_rows]])
 
     def go(self) -> tuple[np.ndarray, np.ndarray]:
@@ -323,7 +326,8 @@ class _Run:
         save_delta = spec.tstop / 50
         order = 1
         first = True
-        breaks = list(self.breaks)
+        breaks = deque(self.breaks)  # popped from the left: a road's PWL has 20 000
+        out_times = self.out.tolist()
         out_t: list[float] = []
         out_x: list[np.ndarray] = []
         oi = 0
@@ -333,13 +337,13 @@ class _Run:
             if self.at_steps and (t > 0 or not spec.uic):  # ngspice writes no t = 0 with uic
                 out_t.append(t)
                 out_x.append(x)
-            while oi < len(self.out) and self.out[oi] <= t + self.min_break:
-                if abs(self.out[oi] - t) <= self.min_break:
-                    out_t.append(float(self.out[oi]))
+            while oi < len(out_times) and out_times[oi] <= t + self.min_break:
+                if abs(out_times[oi] - t) <= self.min_break:
+                    out_t.append(out_times[oi])
                     out_x.append(x)
                 oi += 1
             if t > breaks[0]:
-                breaks.pop(0)
+                breaks.popleft()
             if abs(t - spec.tstop) < self.min_break or _almost_equal(t, spec.tstop):
                 break
             delta = min(delta, self.max_step)
@@ -351,7 +355,7 @@ class _Run:
                         self._set_break(breaks, t, spec.tstep)
                     delta /= 10
             while len(breaks) > 1 and (_almost_equal(breaks[0], t) or breaks[0] <= t + self.min_break):
-                breaks.pop(0)
+                breaks.popleft()
             target = None
             if t + delta > breaks[0]:
                 save_delta = delta
@@ -359,11 +363,11 @@ class _Run:
                 target = breaks[0]
             # land on the next output time, without a breakpoint's cuts
             planned = None
-            if oi < len(self.out) and t + delta > self.out[oi] + self.min_break \
-                    and self.out[oi] - t > self.min_break:
+            if oi < len(out_times) and t + delta > out_times[oi] + self.min_break \
+                    and out_times[oi] - t > self.min_break:
                 planned = delta
-                delta = self.out[oi] - t
-                target = float(self.out[oi])
+                delta = out_times[oi] - t
+                target = out_times[oi]
             steps = [delta] + steps[:5]
             olddelta_target = delta
             while True:
@@ -476,7 +480,7 @@ class _Run:
                                 f"of the charges needs a smaller step (trtol = "
                                 f"{self.opts.trtol:g}, reltol = {self.opts.reltol:g})")
 
-    def _set_break(self, breaks: list[float], t: float, when: float) -> None:
+    def _set_break(self, breaks: deque, t: float, when: float) -> None:
         for k, b in enumerate(breaks):
             if b > when:
                 if b - when <= self.min_break:
