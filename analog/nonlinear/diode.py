@@ -115,8 +115,10 @@ class DiodeGroup:
         brk = self.has_bv & (vnew < np.minimum(0.0, -t.bv + 10.0 * vtebrk))
         bv = np.where(brk, t.bv, 0.0)
         # in breakdown the junction is limited mirrored about the knee (dioload.c)
-        lim = np.where(brk, -(pnjlim(-(vnew + bv), -(vold + bv), vtebrk, t.vcrit) + bv),
-                       pnjlim(vnew, vold, vte, t.vcrit))
+        lim = pnjlim(vnew, vold, vte, t.vcrit)
+        if brk.any():
+            lim = np.where(brk, -(pnjlim(-(vnew + bv), -(vold + bv), vtebrk, t.vcrit) + bv),
+                           lim)
         changed = lim != vnew
         if not changed.any():
             return None
@@ -153,6 +155,9 @@ class DiodeGroup:
         """Junction current [A] and conductance [S] without gmin (dioload.c)."""
         vte = self.p["n"] * t.vt
         fwd = vd >= -3.0 * vte
+        if fwd.all():  # every junction forward (a ladder conducting): the one branch
+            ev = np.exp(vd / vte)
+            return t.isat * (ev - 1.0), t.isat * ev / vte
         brk = ~fwd & self.has_bv & (vd < -t.bv)
         rev = ~fwd & ~brk
         cd = np.empty_like(vd)
@@ -295,11 +300,13 @@ def pnjlim(vnew: np.ndarray, vold: np.ndarray, vt: np.ndarray,
     vnew, vold = np.asarray(vnew, dtype=float), np.asarray(vold, dtype=float)
     with np.errstate(invalid="ignore", divide="ignore"):
         big = (vnew > vcrit) & (np.abs(vnew - vold) > 2.0 * vt)
+        floor = np.where(vold > 0, -vold - 1.0, 2.0 * vold - 1.0)
+        rev = np.where((vnew < 0) & (vnew < floor), floor, vnew)
+        if not big.any():  # no forward step to limit: the logarithms are not needed
+            return rev
         arg = (vnew - vold) / vt
         up = vold + vt * (2.0 + np.log(arg - 2.0))
         down = vold - vt * (2.0 + np.log(2.0 - arg))
         from_off = vt * np.log(vnew / vt)
         fwd = np.where(vold > 0, np.where(arg > 0, up, down), from_off)
-        floor = np.where(vold > 0, -vold - 1.0, 2.0 * vold - 1.0)
-        rev = np.where((vnew < 0) & (vnew < floor), floor, vnew)
     return np.where(big, fwd, rev)
