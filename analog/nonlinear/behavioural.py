@@ -89,6 +89,8 @@ class BehaviouralGroup:
 
     #: no charges: the solvers skip this group where only charges are asked for
     has_charges = False
+    #: no limiting (``limit`` is always None): Newton skips the call
+    limits = False
 
     def __init__(self, elements: Sequence[Behavioural], index: Index):
         self.keys = tuple(e.key for e in elements)

@@ -149,6 +149,8 @@ class DeviceGroup(Protocol):
     #: optional (default true): false when the group never has charges, so the solvers
     #: skip its load where only charges are asked for (each accepted transient point)
     has_charges: bool
+    #: optional (default true): false when :meth:`limit` always returns ``None``
+    limits: bool
 
     def initial_state(self) -> Any:
         """The state before the first point (``on``/``off`` flags, ...)."""

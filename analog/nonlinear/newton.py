@@ -174,6 +174,8 @@ def newton(nsys: NonlinearSystem, x0: np.ndarray, rhs: np.ndarray, ctx: EvalCont
     excess, device = None, ""
     groups = nsys.groups
     tracks = [bool(getattr(g, "iterates", False)) for g in groups]
+    tracking = any(tracks)
+    limiters = [(g, st) for g, st in zip(groups, states) if getattr(g, "limits", True)]
     work = list(states)
     # a dense system without held nodes: G + a0·C once per solve, LAPACK in place
     base = nsys.dense_base(a0, diag_gmin) if hold is None and not nsys.mna.is_sparse \
@@ -190,7 +192,7 @@ def newton(nsys: NonlinearSystem, x0: np.ndarray, rhs: np.ndarray, ctx: EvalCont
         # the junction-initialising first load (ngspice's INITJCT/INITFIX, where a switch
         # reads its on/off flag, not its band) leaves the given state as the memory
         loaded = [g.accept(x, c_it, w) if t else w for g, w, t in zip(groups, work, tracks)] \
-            if any(tracks) and not (it == 1 and init_junctions) else work
+            if tracking and not (it == 1 and init_junctions) else work
         if step is None:
             return Outcome(x, False, it, _worst(excess), device, singular=True, states=loaded)
         x_new = x + step
@@ -202,8 +204,11 @@ def newton(nsys: NonlinearSystem, x0: np.ndarray, rhs: np.ndarray, ctx: EvalCont
                 return Outcome(x_new, True, it, -1, "", states=loaded)
         work = loaded
         limited = False
+        if not limiters:
+            x = x_new
+            continue
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            for g, s in zip(nsys.groups, states):
+            for g, s in limiters:
                 y = g.limit(x_new, x, ctx, s)
                 if y is not None:
                     x_new, limited = y, True

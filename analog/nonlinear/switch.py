@@ -57,6 +57,8 @@ class SwitchGroup:
     iterates = True
     #: no charges: the solvers skip this group where only charges are asked for
     has_charges = False
+    #: no limiting (``limit`` is always None): Newton skips the call
+    limits = False
 
     # ------------------------------------------------------------------ contract
     def initial_state(self) -> np.ndarray:
