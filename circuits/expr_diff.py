@@ -1,10 +1,11 @@
 """Symbolic derivatives of B-source expression trees (:mod:`circuits.expr` nodes).
 
 The derivative of a behavioural source's expression with respect to one control is
-itself a tree, built once when the circuit is read and evaluated (vectorised, by
-:func:`circuits.expr_array.evaluate_array` with
-:func:`circuits.behavioural.array_functions`) at every Newton iteration: the
-Jacobian is exact, no finite differences.
+itself a tree, built once when the circuit is read and evaluated at every Newton
+iteration (compiled with the value into one function, :mod:`circuits.expr_compile`, or
+vectorised by :func:`circuits.expr_array.evaluate_array` with
+:func:`circuits.behavioural.array_functions`): the Jacobian is exact, no finite
+differences.
 
 The rules are ngspice 39's (``src/spicelib/parser/inpptree.c``, ``PTdifferentiate``),
 including its choices where the function is not differentiable, all checked live
