@@ -165,11 +165,10 @@ def newton(nsys: NonlinearSystem, x0: np.ndarray, rhs: np.ndarray, ctx: EvalCont
     """
     n, n_nodes = nsys.size, nsys.n_nodes
     solver = solver or JacobianSolver(n, nsys.mna.is_sparse)
-    floor = np.full(n, opts.abstol)
-    floor[:n_nodes] = opts.vntol
+    floor = solver.floor(n_nodes, opts.vntol, opts.abstol)
     x = np.array(x0, dtype=float)
-    first = dataclasses.replace(ctx, init_junctions=True) if init_junctions else \
-        dataclasses.replace(ctx, init_pred=True) if predicted else ctx
+    first = EvalContext(**{**vars(ctx), "init_junctions": True}) if init_junctions else \
+        EvalContext(**{**vars(ctx), "init_pred": True}) if predicted else ctx
     limited = False
     excess, device = None, ""
     groups = nsys.groups

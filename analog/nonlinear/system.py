@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from functools import cache
+from functools import cache, cached_property
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -180,12 +180,16 @@ class NonlinearSystem:
         """The groups that may have charges, with their positions."""
         return [(k, g) for k, g in enumerate(self.groups) if getattr(g, "has_charges", True)]
 
+    @cached_property
+    def _dense_g_c(self) -> tuple[np.ndarray, np.ndarray]:
+        return (np.array(self.mna.G, dtype=float, order="F"),
+                np.array(self.mna.C, dtype=float, order="F"))
+
     def dense_base(self, a0: float, diag_gmin: float = 0.0) -> np.ndarray:
         """``G + a0·C`` (plus ``diag_gmin`` on the node rows), dense and column-major (the
         order LAPACK factors in place): the part of a Newton matrix fixed during a solve."""
-        M = np.array(self.mna.G, dtype=float, order="F")
-        if a0:
-            M += a0 * np.asarray(self.mna.C)
+        G, C = self._dense_g_c
+        M = G + a0 * C if a0 else G.copy(order="F")
         if diag_gmin:
             k = np.arange(self.n_nodes)
             M[k, k] += diag_gmin
@@ -289,6 +293,17 @@ class JacobianSolver:
         self._band = None
         self._flat: np.ndarray | None = None
         self._flats: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._floor: tuple[tuple, np.ndarray] | None = None
+
+    def floor(self, n_nodes: int, vntol: float, abstol: float) -> np.ndarray:
+        """The absolute tolerances of the unknowns: ``vntol`` [V] for the node voltages,
+        ``abstol`` [A] for the branch currents (kept between solves)."""
+        key = (n_nodes, vntol, abstol)
+        if self._floor is None or self._floor[0] != key:
+            out = np.full(self.n, abstol)
+            out[:n_nodes] = vntol
+            self._floor = (key, out)
+        return self._floor[1]
 
     def flat(self, r: np.ndarray, c: np.ndarray) -> np.ndarray:
         """Column-major positions ``c·n + r`` of triplets, kept for arrays a group hands
