@@ -30,8 +30,7 @@ On a quiet machine ngspice's whole run is 8.0 s (``.options acct``: 7.5 s of ana
 5.9 s of it loading the matrix, 201 757 Newton iterations at 95 206 time points).
 Before the B sources were compiled (``circuits.expr_compile``) and Newton's dense path
 cut, the same deck needed about 2.5 ms a point, some 240 s.  What is left is Python's
-floor (the reply of issue 19's speed step gives the breakdown): about 50 µs a Newton
-iteration (device loads 12, residual and Jacobian 9, LAPACK 9, the rest of the iteration
+floor, measured on the 10 s deck: about 50 µs a Newton iteration (device loads 12, residual and Jacobian 9, LAPACK 9, the rest of the iteration
 21) and 70 µs a point outside Newton (truncation error, prediction, history, sources).
 """
 from __future__ import annotations
