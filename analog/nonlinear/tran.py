@@ -33,20 +33,23 @@ own :class:`analog.transient.TranResult`.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections import deque
 from typing import Any, Sequence
 
 import numpy as np
 
 from circuits import Netlist, Probe, TranSpec
 from circuits.elements import Pulse, Pwl, Source, TrNoise
+from circuits.sourcewaves import pwl_values
 
 from ..defaults import TRTOL
 from ..errors import AnalysisError
 from ..mna import MnaStamper, MnaSystem, assemble
 from ..results import TranResult, _probe, default_probes
 from .device import EvalContext
-from .integrate import coefficients, next_step
+from .integrate import coefficients, next_steps
 from .newton import NewtonOptions, Outcome, newton
 from .op import context, failure, nodeset_hold, solve_op
 from .system import Hold, JacobianSolver, NonlinearSystem, build
@@ -106,12 +109,24 @@ def _sources(system: MnaSystem, spec: TranSpec, rng: np.random.Generator):
             tk = s.waveform.nt * np.arange(int(np.ceil(spec.tstop / s.waveform.nt)) + 2)
             noise[j] = (tk, trnoise(s.waveform, tk, rng.spawn(1)[0]))
     one = np.zeros(1)
+    # a PWL's points as arrays once (np.interp would convert its tuples at every call: a
+    # road of 20 000 points costs 0.1 ms a point); a DC source is its value
+    fast: dict[int, Any] = {}
+    for j, s in enumerate(srcs):
+        if s.waveform is None:
+            fast[j] = float(s.dc or 0.0)
+        elif isinstance(s.waveform, Pwl):
+            fast[j] = dataclasses.replace(s.waveform, times=np.asarray(s.waveform.times, float),
+                                          values=np.asarray(s.waveform.values, float))
 
     def u(t: float) -> np.ndarray:
         out = np.empty(len(srcs))
         one[0] = t
         for j, s in enumerate(srcs):
-            if j in noise:
+            f = fast.get(j)
+            if f is not None:
+                out[j] = f if isinstance(f, float) else pwl_values(f, t)
+            elif j in noise:
                 out[j] = np.interp(t, *noise[j])
             else:
                 out[j] = source_values(s, one, spec.tstep, spec.tstop, rng)[0]
@@ -287,6 +302,8 @@ class _Run:
 
     # the charge states ngspice checks: linear ones and the devices' (by row)
     def _states(self, x: np.ndarray, qdev: np.ndarray) -> np.ndarray:
+        if not len(self.dev_rows):
+            return self.S @ x
         return np.concatenate([self.S @ x, qdev[self.dev_rows]])
 
     def go(self) -> tuple[np.ndarray, np.ndarray]:
@@ -314,7 +331,8 @@ class _Run:
         save_delta = spec.tstop / 50
         order = 1
         first = True
-        breaks = list(self.breaks)
+        breaks = deque(self.breaks)  # popped from the left: a road's PWL has 20 000
+        out_times = self.out.tolist()
         out_t: list[float] = []
         out_x: list[np.ndarray] = []
         oi = 0
@@ -324,13 +342,13 @@ class _Run:
             if self.at_steps and (t > 0 or not spec.uic):  # ngspice writes no t = 0 with uic
                 out_t.append(t)
                 out_x.append(x)
-            while oi < len(self.out) and self.out[oi] <= t + self.min_break:
-                if abs(self.out[oi] - t) <= self.min_break:
-                    out_t.append(float(self.out[oi]))
+            while oi < len(out_times) and out_times[oi] <= t + self.min_break:
+                if abs(out_times[oi] - t) <= self.min_break:
+                    out_t.append(out_times[oi])
                     out_x.append(x)
                 oi += 1
             if t > breaks[0]:
-                breaks.pop(0)
+                breaks.popleft()
             if abs(t - spec.tstop) < self.min_break or _almost_equal(t, spec.tstop):
                 break
             delta = min(delta, self.max_step)
@@ -342,7 +360,7 @@ class _Run:
                         self._set_break(breaks, t, spec.tstep)
                     delta /= 10
             while len(breaks) > 1 and (_almost_equal(breaks[0], t) or breaks[0] <= t + self.min_break):
-                breaks.pop(0)
+                breaks.popleft()
             target = None
             if t + delta > breaks[0]:
                 save_delta = delta
@@ -350,11 +368,11 @@ class _Run:
                 target = breaks[0]
             # land on the next output time, without a breakpoint's cuts
             planned = None
-            if oi < len(self.out) and t + delta > self.out[oi] + self.min_break \
-                    and self.out[oi] - t > self.min_break:
+            if oi < len(out_times) and t + delta > out_times[oi] + self.min_break \
+                    and out_times[oi] - t > self.min_break:
                 planned = delta
-                delta = self.out[oi] - t
-                target = float(self.out[oi])
+                delta = out_times[oi] - t
+                target = out_times[oi]
             steps = [delta] + steps[:5]
             olddelta_target = delta
             while True:
@@ -396,14 +414,17 @@ class _Run:
                         accepted = True
                         newdelta = delta
                     else:
-                        lte = self._lte(order, [s_new] + hs, si_new, si, steps)
+                        # order 1 asks for order 2's estimate too: one pass gives both
+                        both = order == 1 and opts.maxord > 1
+                        ltes = self._lte((1, 2) if both else (order,), [s_new] + hs, si_new,
+                                         si, steps)
+                        lte = ltes[0]
                         dev = self._device_limit(x_new, xs_hist[0], delta, res.states)
                         newdelta = min(2 * delta, lte, dev)
                         accepted = newdelta > 0.9 * delta
-                        if accepted and order == 1 and opts.maxord > 1:
+                        if accepted and both:
                             # ngspice keeps the order-2 estimate, also when it stays at 1
-                            newdelta = min(2 * delta, self._lte(2, [s_new] + hs, si_new, si, steps),
-                                           dev)
+                            newdelta = min(2 * delta, ltes[1], dev)
                             order = 2 if newdelta > 1.05 * delta else 1
                         if accepted and planned is not None:
                             newdelta = min(max(newdelta, planned), lte, dev)
@@ -431,10 +452,11 @@ class _Run:
             return np.zeros(0), np.zeros((0, nsys.size))
         return np.array(out_t), np.array(out_x)
 
-    def _lte(self, order: int, s: list[np.ndarray], i_now, i_prev, steps) -> float:
-        o = self.opts
-        return next_step(o.method, order, s[:order + 2], i_now, i_prev, steps[:order + 1],
-                         o.trtol, o.reltol, o.abstol, o.chgtol)
+    def _lte(self, orders: tuple[int, ...], s: list[np.ndarray], i_now, i_prev, steps
+             ) -> tuple[float, ...]:
+        o, top = self.opts, max(orders)
+        return next_steps(o.method, orders, s[:top + 2], i_now, i_prev, steps[:top + 1],
+                          o.trtol, o.reltol, o.abstol, o.chgtol)
 
     def _device_limit(self, x, x_prev, h, states) -> float:
         """The groups' own step limits (optional ``max_step``: a switch near its threshold),
@@ -463,7 +485,7 @@ class _Run:
                                 f"of the charges needs a smaller step (trtol = "
                                 f"{self.opts.trtol:g}, reltol = {self.opts.reltol:g})")
 
-    def _set_break(self, breaks: list[float], t: float, when: float) -> None:
+    def _set_break(self, breaks: deque, t: float, when: float) -> None:
         for k, b in enumerate(breaks):
             if b > when:
                 if b - when <= self.min_break:
