@@ -30,6 +30,8 @@ from bisect import bisect_right
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
+from .behavioural import PT_FUDGE
+from .errors import CircuitError
 from .expr import CONSTANTS, BinOp, Call, Name, Neg, Node, Num
 
 __all__ = ["Compiled", "compile_trees"]
@@ -61,7 +63,7 @@ _INLINE1 = {
 }
 
 
-class _NotCompilable(Exception):
+class _NotCompilable(CircuitError, ValueError):
     """A tree this module does not write (the tree evaluator takes it)."""
 
 
@@ -183,7 +185,10 @@ class _Writer:
                 return self.temp(f"{a} {node.op} {b}", depth)
             if node.op == "/":
                 self.finite(b, depth)  # x/inf = 0
-                return self.temp(f"{a} / {b}", depth)
+                # ngspice's PTdivide, as the tree evaluator's: the divisor moved off 0
+                d = self.temp(f"({b} + {PT_FUDGE!r} if {b} >= 0.0 else {b} - {PT_FUDGE!r})",
+                              depth)
+                return self.temp(f"{a} / {d}", depth)
             if node.op == "**":  # the .param language's power (B trees use pow())
                 self.finite(a, depth), self.finite(b, depth)
                 return self.temp(f"pow({a}, {b})", depth)

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from circuits import parse_string
-from circuits.behavioural import B_FUNCTIONS, array_functions
+from circuits.behavioural import B_FUNCTIONS, PT_FUDGE, array_functions
 from circuits.errors import NetlistError
 from circuits.expr import Call, walk
 from circuits.expr_array import evaluate_array
@@ -152,7 +152,8 @@ def test_each_transcendental_function_and_its_derivative(func):
     agree = 0
     for p in points(rng, 2, 600, scale=1.0):
         got, ref = both(e, p)
-        u = p[0] / p[1] if p[1] != 0 else math.inf
+        # the B source's division is ngspice's PTdivide (the divisor moved off 0)
+        u = p[0] / (p[1] + PT_FUDGE if p[1] >= 0 else p[1] - PT_FUDGE)
         with np.errstate(all="ignore"):
             lib = [(float(nf(u)), mf) for nf, mf in pairs]
         try:
