@@ -182,9 +182,13 @@ def newton(nsys: NonlinearSystem, x0: np.ndarray, rhs: np.ndarray, ctx: EvalCont
     for it in range(1, max_iter + 1):
         c_it = first if it == 1 else ctx
         if base is not None:
-            F, J = nsys.dense_residual(x, nsys.loads(x, c_it, work), base, rhs, a0, hist,
-                                       solver)
-            step = solver.solve_dense(J, -F)  # a residual not finite: a step not finite
+            loads = nsys.loads(x, c_it, work)
+            F, J = nsys.dense_residual(x, loads, base, rhs, a0, hist, solver)
+            # the new point, as ngspice solves for it (NonlinearSystem.newton_rhs); a
+            # residual not finite: a point not finite
+            point = solver.solve_dense(J, nsys.newton_rhs(x, loads, rhs, a0, hist)) \
+                if np.isfinite(F).all() else None
+            step = None if point is None else point - x
         else:
             F, r, c, v = nsys.residual(x, c_it, work, rhs, diag_gmin, hold, a0, hist)
             step = solver.solve(r, c, v, -F) if np.all(np.isfinite(F)) else None

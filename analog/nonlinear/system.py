@@ -223,6 +223,30 @@ class NonlinearSystem:
         val = vals[0] if len(vals) == 1 else np.concatenate(vals)
         return F, base + np.bincount(flat, val, minlength=n * n).reshape(n, n).T
 
+    def newton_rhs(self, x: np.ndarray, loaded: list[Loaded], rhs: np.ndarray, a0: float,
+                   hist: np.ndarray | None) -> np.ndarray:
+        """``J x − F(x)`` of :meth:`dense_residual`, formed without the linear part, which
+        cancels exactly: ``rhs − hist`` plus each group's ``∂f/∂x·x − f`` and
+        ``a0·(∂q/∂x·x − q)``.  Solving ``J x_new`` for it is ngspice's Newton iteration:
+        where the circuit is linear the new point repeats to the last bit, whereas a step
+        ``−J⁻¹F`` carries the rounding of ``F``'s cancellation (``a0·C·x + hist``, large
+        against the residual at short steps) into every unknown, which a branch current
+        measured through ``a0·C`` amplifies past ``abstol``."""
+        n = self.size
+        b = np.array(rhs, dtype=float)
+        if hist is not None:
+            b -= hist
+        for ld in loaded:
+            if len(ld.f_rows):
+                b -= np.bincount(ld.f_rows, ld.f_vals, minlength=n)
+            if len(ld.j_rows):
+                b += np.bincount(ld.j_rows, ld.j_vals * x[ld.j_cols], minlength=n)
+            if a0 and len(ld.q_rows):
+                b -= a0 * np.bincount(ld.q_rows, ld.q_vals, minlength=n)
+            if a0 and len(ld.c_rows):
+                b += a0 * np.bincount(ld.c_rows, ld.c_vals * x[ld.c_cols], minlength=n)
+        return b
+
     def charges(self, x: np.ndarray, ctx: EvalContext, states: Sequence[Any]) -> np.ndarray:
         """``C x + q(x)`` [C or Wb] per row."""
         return self.mna.C @ x + self.device_charges(x, ctx, states)
