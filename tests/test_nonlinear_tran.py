@@ -182,3 +182,4 @@ def test_time_points_and_values_are_ngspices_step_by_step(ngspice, method):
 def test_uic_ic_tstart_and_tmax_follow_ngspice(ngspice):
     # with uic ngspice writes no t = 0 point; .ic sets the node, ic= the elements
     _steps_agree(DECK_UIC, parse_string(DECK_UIC), ["v(out)", "v(mid)", "i(l1)"])
+

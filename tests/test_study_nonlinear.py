@@ -107,3 +107,23 @@ def test_impacts_count_entries_into_a_stop():
 def test_bad_nonlinear_settings_name_their_key(key, value, says):
     with pytest.raises(ConfigError, match=f"key '{says}'"):
         StudyConfig(**{key: value})
+
+
+def test_every_scenario_starts_from_rest():
+    """The first 20 ms of each scenario's passive deck, with the study's default stops.
+    At the first short steps the charges' currents of the quarter car's body
+    (a0·C·x + hist ≈ 1e8 A) dwarf the residual; a Newton stepping by −J⁻¹F carried their
+    rounding into the seat acceleration read through a 1 F capacitor, past abstol, and the
+    class C run at 108 km/h stopped at t = 5e-5 s ("timestep too small")."""
+    from analog.nonlinear.tran import tran as nl_tran
+    from circuits import TranSpec
+
+    cfg = StudyConfig()
+    for i, (key, (cls, speed)) in enumerate(nl.SCENARIOS.items()):
+        road = Road.iso(cls, speed, form=cfg.road_form, white_noise=cfg.white_noise)
+        t, v = road.velocity_realisation(1.0, cfg.nonlinear_dt,
+                                         np.random.default_rng((cfg.seed, 19, i)))
+        text = nl.deck(load("seat_passive"), load("quarter_car"), _lib(), t, v,
+                       nl.Stops.of(cfg), key)
+        res = nl_tran(parse_string(text), TranSpec(1e-3, 0.02), probes=["i(vam)"])
+        assert res.time[-1] == pytest.approx(0.02) and np.isfinite(res["i(vam)"]).all(), key
