@@ -15,7 +15,9 @@ polynomial: the two computations are compared as a check).  With the one-port dr
 
     ``y/u = (Dy N_yu + Ny M_y) / (Dy D + Ny N_Z)``,
 
-two fixed polynomial products per design.  Times the filter's ``Nf/Df`` (white noise →
+two fixed polynomial products per design.  A root s = 0 that the denominator and every
+numerator share exactly (a loop of springs, a cutset of inerters: a mode the input does not
+drive) is cancelled, as the Lyapunov path relaxes it.  Times the filter's ``Nf/Df`` (white noise →
 source), ``s`` for a rate, ``1/s`` for an integral (its constant coefficient must vanish
 exactly), a weighting filter where asked, the variance is ``(psd/2) ·`` the H2 integral of
 :func:`analog.polyh2.h2_integral`.  The fixed polynomials come from the explicit state
@@ -127,12 +129,14 @@ class PortPolynomials:
         self._integral = [i for i, k in enumerate(kinds) if k == "integral"]
         self._n0 = num.T[:, self._integral, 0]               # constant coefficients (2K, q)
         rows = [_Poly(num.T[:, i]).shift(shifts[k]) for i, k in enumerate(kinds)]
-        self.groups = [(list(range(len(kinds))), den, rows)]
+        # a rate's own factor s is no part of a cancelled root at s = 0 (see variances)
+        rate = [int(k == "rate") for k in kinds]
+        self.groups = [(list(range(len(kinds))), den, rows, rate)]
         for j, (r, (Aw, Bw, Cw, Dw)) in enumerate(weights):
             wn, wd, wne, _ = transfer_polynomials(Aw, np.asarray(Bw)[:, 0], Cw,
                                                   np.asarray(Dw).reshape(1, 1))
             wn, _ = _clean(wn[0], wne[0], wd)
-            self.groups.append(([len(kinds) + j], den.times(wd), [rows[r].times(wn)]))
+            self.groups.append(([len(kinds) + j], den.times(wd), [rows[r].times(wn)], [rate[r]]))
         self.outputs = len(kinds) + len(weights)
         #: the fixed polynomials' relative accuracy: N_Z two ways (at least a few roundings)
         self.check = err["check"]
@@ -161,30 +165,43 @@ class PortPolynomials:
         # an integral's constant coefficient must vanish exactly (no drift)
         if self._integral:
             ok &= np.all(z @ self._n0 == 0, axis=1)
-        for cols, den, rows in self.groups:
+        for cols, den, rows, rate in self.groups:
             d = z @ den.T
             width = max(r.T.shape[-1] for r in rows)
             nums = np.zeros((n, len(rows), width), dtype=var.dtype)
             for i, r in enumerate(rows):
                 nums[:, i, :r.T.shape[-1]] = z @ r.T
-            # the degree per design: trailing exact zeros of the denominator are dropped
+            # the degree per design: trailing exact zeros of the denominator are dropped;
+            # its leading exact zeros, a root s = 0 of the design's structure, are cancelled
+            # when every output's numerator shares them (a rate's before its own factor s):
+            # a loop of springs or a cutset of inerters, a mode at s = 0 that the input does
+            # not drive (the relaxed state of analog.stochastic.relax).  A velocity that
+            # lacks the root is a driven mode at s = 0 (a free mass pushed by the noise):
+            # no stationary response, refused as the Lyapunov path refuses it
             nzd = d != 0
             deg = np.where(nzd.any(axis=1), d.shape[1] - 1 - np.argmax(nzd[:, ::-1], axis=1), -1)
-            for g in np.unique(deg[ok]):
-                idx = np.flatnonzero(ok & (deg == g))
-                if g < 1:
+            low = np.argmax(nzd, axis=1)
+            for g, lo in np.unique(np.stack([deg, low], axis=1)[ok], axis=0):
+                idx = np.flatnonzero(ok & (deg == g) & (low == lo))
+                if g - lo < 1:
                     ok[idx] = False
                     continue
                 if width > g:   # strictly proper: coefficients of degree ≥ g must be 0
                     proper = np.all(nums[idx][:, :, g:] == 0, axis=(1, 2))
                     ok[idx[~proper]] = False
                     idx = idx[proper]
+                if lo:
+                    shared = np.ones(len(idx), dtype=bool)
+                    for i, extra in enumerate(rate):
+                        shared &= np.all(nums[idx, i, :lo + extra] == 0, axis=1)
+                    ok[idx[~shared]] = False
+                    idx = idx[shared]
                 if not len(idx):
                     continue
-                numg = np.zeros((len(idx), len(rows), g), dtype=nums.dtype)
+                numg = np.zeros((len(idx), len(rows), g - lo), dtype=nums.dtype)
                 w = min(width, g)
-                numg[..., :w] = nums[idx][..., :w]
-                I, stable, kappa = h2_integral(numg, d[idx, None, :g + 1], condition=not cplx)
+                numg[..., :max(w - lo, 0)] = nums[idx][..., lo:w]
+                I, stable, kappa = h2_integral(numg, d[idx, None, lo:g + 1], condition=not cplx)
                 good = stable.all(axis=1)
                 if kappa is not None:
                     good &= np.all(kappa * self.accuracy <= rtol, axis=1)

@@ -269,3 +269,48 @@ def test_search_networks_equal_the_netlist_path(texts, elements):
         worst, _ = _against_netlist(space, _designs(bounds, 4, 17, corners=False),
                                     metrics={"rms.seat", "sws", "transmissibility"})
         assert worst <= RTOL, expression(net)
+
+
+@pytest.mark.parametrize("expr", ["k", "k ∥ b", "k ∥ (k + b)", "b + (b ∥ (k + b))",
+                                  "(k ∥ b) + (k ∥ b)", "k + (c ∥ (k + (c ∥ k)))",
+                                  "b + (b ∥ (c + k + b))"])
+def test_conserved_modes_are_cancelled_and_equal_the_netlist_path(texts, expr):
+    """A loop of springs (with the seat's k1) or a cutset of inerters: every design's
+    denominator and numerators share an exact root s = 0, which the polynomials cancel (the
+    relaxed state); the designs are evaluated here, not left to the Lyapunov path."""
+    from isd.search.enumerate import parse_expression
+    from isd.search.task import conserved_mode
+
+    assert conserved_mode(parse_expression(expr)) is not None
+    scenario = {"name": "C36", "road_class": "C", "speed_kmh": 36.0}
+    problem = problem_of(make_task(expr, scenario, *texts, {}, 1))
+    space = problem.space
+    bounds = [(v.name, v.low, v.high) for v in problem.variables]
+    designs = _designs(bounds, 40, 19, corners=False)
+    port = space.port_polynomials()
+    ok = port.variances(space._port_values(port, designs), 40)[1]
+    assert ok.mean() >= 0.5, expr
+    worst, compared = _against_netlist(space, designs,
+                                       metrics={"rms.seat", "sws", "transmissibility"})
+    assert compared >= 20 and worst <= RTOL, expr
+
+
+def test_a_driven_mode_at_zero_is_refused():
+    """Two masses joined by the designed damper, pushed by a random force, tied to nothing:
+    their velocities diffuse (a driven mode at s = 0).  The accelerations' numerators carry
+    the root only through their own factor s, so nothing is cancelled and the designs are
+    refused, as the Lyapunov path refuses them."""
+    from analog.batch import BatchAssembler
+    from analog.portpoly import PortPolynomials
+    from analog.stochastic import ShapingFilter
+    from circuits import Probe, parse_string
+
+    net = parse_string("free masses\nI1 0 n 1\nC1 n 0 1\nR1 n m {r}\nC2 m 0 2\n.param r=1\n.end\n")
+    filt = ShapingFilter(np.array([[-1.0]]), np.array([[1.0]]), np.array([[1.0]]),
+                         np.array([[0.0]]))
+    L = BatchAssembler(net, ["r1"]).template.output_matrix(
+        [Probe.from_text("v(n)"), Probe.from_text("v(m)")])
+    for kinds in (["rate", "rate"], ["value", "rate"], ["integral", "rate"]):
+        port = PortPolynomials(net, ["r1"], "i1", filt, L, kinds, keep=["n", "m"])
+        var, ok = port.variances({"r1": np.array([1.0, 2.0])}, 2)
+        assert not ok.any() and np.isnan(var).all(), kinds
