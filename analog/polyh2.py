@@ -139,31 +139,47 @@ def h2_integral(num: np.ndarray, den: np.ndarray, condition: bool = False):
         result is then the derivative.
     den : ndarray (..., n + 1)
         A's coefficients, ascending, broadcast against ``num``'s leading axes.
-    condition : bool
+    condition : bool or ndarray of bool
         Also estimate the relative condition number ``κ = |Σ_i c_i ∂I/∂c_i · r_i| / |I|``
         over every coefficient ``c_i`` of A and B, for a fixed direction of signs
         ``r_i = ±1``, by one complex step through the same recursion (real input only):
-        a relative perturbation ε of the coefficients moves I by about ``κ ε``.
+        a relative perturbation ε of the coefficients moves I by about ``κ ε``.  An array
+        (broadcast against ``den``'s leading axes) asks it for some entries only, whose
+        coefficients are real (zero imaginary parts), beside complex steps carried
+        analytically in the others: one recursion for both.
 
     Returns
     -------
     value : ndarray (...)
-        The integral (NaN where A is not strictly Hurwitz).
+        The integral (NaN where A is not strictly Hurwitz); the real part where the
+        condition was estimated.
     stable : ndarray of bool (...)
         The Routh test: every ``α_k > 0`` (of the real parts).
     kappa : ndarray (...)
-        With ``condition``: the estimate (inf where not stable); else None.
+        With ``condition``: the estimate (inf where not stable or not asked); else None.
     """
     den = np.asarray(den)
     num = np.asarray(num)
     n = den.shape[-1] - 1
     if num.shape[-1] != n:
         raise ValueError(f"the numerator needs {n} coefficients (degree < {n}), got {num.shape[-1]}")
+    h = 1e-30
+    signs = np.where(np.arange(2 * n + 1) * 0.618034 % 1.0 < 0.5, 1.0, -1.0)
+    if np.ndim(condition):
+        mask = np.asarray(condition, dtype=bool)
+        if np.any(np.imag(den)[np.broadcast_to(mask, den.shape[:-1])] != 0):
+            raise ValueError("a condition estimate needs real coefficients")
+        value, stable, _ = h2_integral(
+            np.where(mask[..., None], num * (1 + 1j * h * signs[:n]), num),
+            np.where(mask[..., None], den * (1 + 1j * h * signs[n:]), den))
+        mask = np.broadcast_to(mask, value.shape)
+        with np.errstate(all="ignore"):
+            kappa = np.abs(value.imag) / (h * np.abs(value.real))
+        return (np.where(mask, value.real, value), stable,
+                np.where(stable & mask, kappa, np.inf))
     if condition:
         if np.iscomplexobj(num) or np.iscomplexobj(den):
             raise ValueError("a condition estimate needs real coefficients")
-        h = 1e-30
-        signs = np.where(np.arange(2 * n + 1) * 0.618034 % 1.0 < 0.5, 1.0, -1.0)
         value, stable, _ = h2_integral(num * (1 + 1j * h * signs[:n]),
                                        den * (1 + 1j * h * signs[n:]))
         with np.errstate(all="ignore"):
@@ -181,20 +197,26 @@ def h2_integral(num: np.ndarray, den: np.ndarray, condition: bool = False):
     b[:n] = np.moveaxis(num[..., ::-1], -1, 0)
     flip = np.real(a[0]) < 0                         # the sign of A is immaterial
     a[:, flip] *= -1
-    total = np.zeros(shape, dtype=dtype)
-    stable = np.broadcast_to(np.real(a[0]) > 0, shape).copy()
+    alphas = np.empty((n,) + dshape, dtype=dtype)
+    betas = np.empty((n,) + shape, dtype=dtype)
     with np.errstate(all="ignore"):
-        for _ in range(n):
+        for k in range(n):
             # A_{k−1} = [a1, a2 − α a3, a3, a4 − α a5, …], B_{k−1} = [b2, b3 − β a3, b4, …],
             # in place: the even entries from the second on take their update, then shift
-            alpha, beta = a[0] / a[1], b[0] / a[1]
-            stable &= np.real(alpha) > 0
-            total = total + beta * beta / (2 * alpha)
+            alphas[k] = a[0] / a[1]
+            betas[k] = b[0] / a[1]
+            alpha, beta = alphas[k], betas[k]
             odd = a[3::2]
-            a[2:2 + 2 * len(odd):2] -= alpha * odd
+            if len(odd):
+                a[2:2 + 2 * len(odd):2] -= alpha * odd
             m = min(len(odd), (len(b) - 1) // 2)
             if m:
                 b[2:2 + 2 * m:2] -= beta * odd[:m]
             a, b = a[1:], b[1:]
+        # the terms β²/(2α) of every step at once, summed in the recursion's order
+        terms = betas * betas / (2 * alphas)
+        total = np.add.accumulate(terms, axis=0)[-1] if n else np.zeros(shape, dtype=dtype)
+    stable = np.broadcast_to(np.real(a[0]) > 0 if n == 0 else
+                             np.all(np.real(alphas) > 0, axis=0), shape).copy()
     stable &= np.isfinite(total)
     return np.where(stable, total, np.nan), stable, None

@@ -9,7 +9,8 @@ A family is the set of admittances T(s) [N·s/m] of one network for all positive
 element values.  :func:`family_regularity` decides it on exact samples: integer
 element values (log-uniform over six decades, seeded by the network), the
 admittance's integer coefficients from :func:`isd.search.symbolic.admittance_poly`,
-and the exact certificate :func:`isd.synthesis.positive_real.certify` on each.  A
+the exact certificate :func:`isd.synthesis.positive_real.certify` on the first and its
+regularity decision alone (:func:`isd.synthesis.positive_real.regular`) on the others.  A
 non-regular sample proves the family is not all regular (the witness values are
 returned); regular samples only support that it is.
 """
@@ -92,7 +93,7 @@ def family_regularity(net: Network | str, samples: int = SAMPLES) -> Regularity:
 
 @lru_cache(maxsize=4096)
 def _family_regularity(expr: str, samples: int) -> Regularity:
-    from isd.synthesis.positive_real import certify
+    from isd.synthesis.positive_real import certify, regular
 
     net = parse_expression(expr)
     names = symbol_names(net)
@@ -100,10 +101,19 @@ def _family_regularity(expr: str, samples: int) -> Regularity:
     for k in range(samples):
         values = {n: 1 if k == 0 else int(round(10 ** rng.uniform(0.0, DECADES)))
                   for n in names}
-        cert = certify(*coefficients_at(net, values))
-        if not cert.positive_real:
+        coefficients = coefficients_at(net, values)
+        # the first sample is certified in full (a check of the admittance); the others
+        # only need the regularity decision, with Re T(jω) ≥ 0 still checked
+        if k == 0:
+            cert = certify(*coefficients)
+            reg = cert.regular if cert.positive_real else None
+            why = cert.violated
+        else:
+            reg = regular(*coefficients)
+            why = "Re T(jω) ≥ 0"
+        if reg is None:
             raise ArithmeticError(f"{expr} at {values}: T(s) is not positive real "
-                                  f"({cert.violated}); a passive network cannot give that")
-        if not cert.regular:
+                                  f"({why}); a passive network cannot give that")
+        if not reg:
             return Regularity(k + 1, False, values)
     return Regularity(samples, True)

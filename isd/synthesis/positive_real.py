@@ -37,7 +37,7 @@ import sympy as sp
 
 from isd.synthesis.pr_text import fmt_complex, fmt_num, formula11, json_value
 
-__all__ = ["Condition", "Certificate", "certify", "formula11", "coefficients",
+__all__ = ["Condition", "Certificate", "certify", "formula11", "coefficients", "regular",
            "strictly_hurwitz"]
 
 _S = sp.Symbol("s")
@@ -439,11 +439,7 @@ def certify(numerator: Sequence[float], denominator: Sequence[float]) -> Certifi
         reg = reg_a = reg_i = True
         reg_m = 0.0
     elif pr:
-        ma = _ends(P, Q)
-        reg_a = _nonneg((P - sp.Poly(ma, _X, domain="QQ") * Q).set_domain("QQ"))
-        N = _in_x(_even_part(n, n))
-        mi = _ends(P, N)
-        reg_i = _nonneg((P - sp.Poly(mi, _X, domain="QQ") * N).set_domain("QQ"))
+        reg_a, reg_i, ma = _regularity(n, P, Q)
         reg = reg_a or reg_i
         reg_m = m - float(ma)
     return Certificate(num, den, _floats(n), _floats(d), pr, tuple(conds),
@@ -454,6 +450,59 @@ def certify(numerator: Sequence[float], denominator: Sequence[float]) -> Certifi
                        regular=reg, regular_admittance=reg_a, regular_impedance=reg_i,
                        regular_margin=reg_m, exact_numerator=tuple(_fractions(n)),
                        exact_denominator=tuple(_fractions(d)))
+
+
+def _regularity(n: sp.Poly, P: sp.Poly, Q: sp.Poly) -> tuple[bool, bool, sp.Rational]:
+    """(regular as an admittance, regular as an impedance, min(Re T(0), Re T(∞))) of a
+    positive-real T = n/d with ``P(ω²) = Re T(jω)·|d(jω)|²`` and ``Q(ω²) = |d(jω)|²``."""
+    ma = _ends(P, Q)
+    reg_a = _nonneg((P - sp.Poly(ma, _X, domain="QQ") * Q).set_domain("QQ"))
+    N = _in_x(_even_part(n, n))
+    mi = _ends(P, N)
+    reg_i = _nonneg((P - sp.Poly(mi, _X, domain="QQ") * N).set_domain("QQ"))
+    return reg_a, reg_i, ma
+
+
+def regular(numerator: Sequence[float], denominator: Sequence[float]) -> bool | None:
+    """Jiang and Smith's regularity of a T(s) known to be positive real, exactly.
+
+    The decision of :func:`certify` (its ``regular``) without the root locations and
+    residues, which a T of a passive network satisfies by construction: a few times
+    faster, for deciding many samples of a network family.  ``Re T(jω) ≥ 0`` is still
+    decided (exactly, as in :func:`certify`), as a check of the caller's claim.
+
+    Parameters
+    ----------
+    numerator, denominator : sequence of float, int or Fraction
+        Coefficients, highest power first.
+
+    Returns
+    -------
+    bool or None
+        True when min Re T(jω) or min Re 1/T(jω) is at ω = 0 or ∞ (a lossless T is
+        regular); None when ``Re T(jω) < 0`` somewhere (T is not positive real).
+
+    Raises
+    ------
+    ValueError
+        As :func:`certify`.
+    """
+    num = coefficients(numerator, "numerator")
+    den = coefficients(denominator, "denominator")
+    if den == (0.0,) or num == (0.0,):
+        raise ValueError("numerator and denominator must not be identically zero")
+    n, d = _poly(num), _poly(den)
+    g = sp.gcd(n, d)
+    n, d = sp.quo(n, g), sp.quo(d, g)
+    if d.LC() < 0:
+        n, d = -n, -d
+    P = _in_x(_even_part(n, d))
+    if P.is_zero:
+        return True
+    if not _nonneg(P):
+        return None
+    reg_a, reg_i, _ = _regularity(n, P, _in_x(_even_part(d, d)))
+    return reg_a or reg_i
 
 
 def _residues(n: sp.Poly, d: sp.Poly, omegas: list[float]) -> tuple[bool, str, complex | None]:
