@@ -172,3 +172,29 @@ def test_bad_coefficients():
         certify([float("nan")], [1])
     with pytest.raises(ValueError, match="denominator"):
         certify([1], [0, 0])
+
+
+def test_regular_alone_equals_the_certificates_decision():
+    """The lean regularity decision against the full certificate's: a regular and a
+    non-regular biquadratic, samples of a six-element family, a lossless T, a non-PR T."""
+    from isd.search.enumerate import parse_expression
+    from isd.search.regularity import coefficients_at
+    from isd.synthesis.positive_real import certify, regular
+
+    cases = [([1, 3, 1], [1, 1, 1]), ([1, 0.1, 1], [1, 10, 1]), ([1, 0, 1], [1, 0]),
+             ([1, -1, 1], [1, 1, 1])]
+    net = parse_expression("c ∥ (c + ((c + k) ∥ (k + b)))")
+    rng = np.random.default_rng(3)
+    for _ in range(6):
+        values = {n: int(10 ** rng.uniform(0, 6)) for n in ("c1", "c2", "c3", "k1", "k2", "b1")}
+        cases.append(coefficients_at(net, values))
+    # all elements 1: not regular (the family's witness in the search)
+    cases.append(coefficients_at(parse_expression("(c ∥ k) + (b ∥ (c + k))"),
+                                 dict.fromkeys(("c1", "c2", "k1", "k2", "b1"), 1)))
+    seen = set()
+    for num, den in cases:
+        cert = certify(num, den)
+        want = cert.regular if cert.positive_real else None
+        assert regular(num, den) == want, (num, den)
+        seen.add(want)
+    assert seen == {True, False, None}

@@ -340,6 +340,23 @@ def _ends(p: sp.Poly, q: sp.Poly) -> sp.Rational:
     return min(r0, rinf)
 
 
+def _reduced(numerator, denominator):
+    """The validated coefficients and the exact n, d with common factors cancelled and
+    d's leading coefficient positive."""
+    num = coefficients(numerator, "numerator")
+    den = coefficients(denominator, "denominator")
+    if den == (0.0,):
+        raise ValueError("denominator: identically zero")
+    if num == (0.0,):
+        raise ValueError("numerator: identically zero (T ≡ 0 needs no network)")
+    n, d = _poly(num), _poly(den)
+    g = sp.gcd(n, d)
+    n, d = sp.quo(n, g), sp.quo(d, g)
+    if d.LC() < 0:
+        n, d = -n, -d
+    return num, den, n, d
+
+
 # --------------------------------------------------------------------------- the test
 def certify(numerator: Sequence[float], denominator: Sequence[float]) -> Certificate:
     """Decide exactly whether T(s) = n(s)/d(s) is positive real.
@@ -361,17 +378,7 @@ def certify(numerator: Sequence[float], denominator: Sequence[float]) -> Certifi
     ValueError
         Non-finite coefficients, a zero denominator or a zero numerator.
     """
-    num = coefficients(numerator, "numerator")
-    den = coefficients(denominator, "denominator")
-    if den == (0.0,):
-        raise ValueError("denominator: identically zero")
-    if num == (0.0,):
-        raise ValueError("numerator: identically zero (T ≡ 0 needs no network)")
-    n, d = _poly(num), _poly(den)
-    g = sp.gcd(n, d)
-    n, d = sp.quo(n, g), sp.quo(d, g)
-    if d.LC() < 0:
-        n, d = -n, -d
+    num, den, n, d = _reduced(numerator, denominator)
     top = max(abs(c) for c in d.all_coeffs())
     if not 1e-150 < top < 1e150:  # an exact common scale (T unchanged): float margins stay finite
         n, d = n.quo_ground(top), d.quo_ground(top)
@@ -487,15 +494,7 @@ def regular(numerator: Sequence[float], denominator: Sequence[float]) -> bool | 
     ValueError
         As :func:`certify`.
     """
-    num = coefficients(numerator, "numerator")
-    den = coefficients(denominator, "denominator")
-    if den == (0.0,) or num == (0.0,):
-        raise ValueError("numerator and denominator must not be identically zero")
-    n, d = _poly(num), _poly(den)
-    g = sp.gcd(n, d)
-    n, d = sp.quo(n, g), sp.quo(d, g)
-    if d.LC() < 0:
-        n, d = -n, -d
+    _, _, n, d = _reduced(numerator, denominator)
     P = _in_x(_even_part(n, d))
     if P.is_zero:
         return True
