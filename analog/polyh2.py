@@ -139,47 +139,31 @@ def h2_integral(num: np.ndarray, den: np.ndarray, condition: bool = False):
         result is then the derivative.
     den : ndarray (..., n + 1)
         A's coefficients, ascending, broadcast against ``num``'s leading axes.
-    condition : bool or ndarray of bool
+    condition : bool
         Also estimate the relative condition number ``κ = |Σ_i c_i ∂I/∂c_i · r_i| / |I|``
         over every coefficient ``c_i`` of A and B, for a fixed direction of signs
         ``r_i = ±1``, by one complex step through the same recursion (real input only):
-        a relative perturbation ε of the coefficients moves I by about ``κ ε``.  An array
-        (broadcast against ``den``'s leading axes) asks it for some entries only, whose
-        coefficients are real (zero imaginary parts), beside complex steps carried
-        analytically in the others: one recursion for both.
+        a relative perturbation ε of the coefficients moves I by about ``κ ε``.
 
     Returns
     -------
     value : ndarray (...)
-        The integral (NaN where A is not strictly Hurwitz); the real part where the
-        condition was estimated.
+        The integral (NaN where A is not strictly Hurwitz).
     stable : ndarray of bool (...)
         The Routh test: every ``α_k > 0`` (of the real parts).
     kappa : ndarray (...)
-        With ``condition``: the estimate (inf where not stable or not asked); else None.
+        With ``condition``: the estimate (inf where not stable); else None.
     """
     den = np.asarray(den)
     num = np.asarray(num)
     n = den.shape[-1] - 1
     if num.shape[-1] != n:
         raise ValueError(f"the numerator needs {n} coefficients (degree < {n}), got {num.shape[-1]}")
-    h = 1e-30
-    signs = np.where(np.arange(2 * n + 1) * 0.618034 % 1.0 < 0.5, 1.0, -1.0)
-    if np.ndim(condition):
-        mask = np.asarray(condition, dtype=bool)
-        if np.any(np.imag(den)[np.broadcast_to(mask, den.shape[:-1])] != 0):
-            raise ValueError("a condition estimate needs real coefficients")
-        value, stable, _ = h2_integral(
-            np.where(mask[..., None], num * (1 + 1j * h * signs[:n]), num),
-            np.where(mask[..., None], den * (1 + 1j * h * signs[n:]), den))
-        mask = np.broadcast_to(mask, value.shape)
-        with np.errstate(all="ignore"):
-            kappa = np.abs(value.imag) / (h * np.abs(value.real))
-        return (np.where(mask, value.real, value), stable,
-                np.where(stable & mask, kappa, np.inf))
     if condition:
         if np.iscomplexobj(num) or np.iscomplexobj(den):
             raise ValueError("a condition estimate needs real coefficients")
+        h = 1e-30
+        signs = np.where(np.arange(2 * n + 1) * 0.618034 % 1.0 < 0.5, 1.0, -1.0)
         value, stable, _ = h2_integral(num * (1 + 1j * h * signs[:n]),
                                        den * (1 + 1j * h * signs[n:]))
         with np.errstate(all="ignore"):

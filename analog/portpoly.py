@@ -143,8 +143,7 @@ class PortPolynomials:
         self.accuracy = max(self.check, 8 * K * EPS)
 
     # ------------------------------------------------------------------ per design
-    def variances(self, values: Mapping[str, np.ndarray], n: int, rtol: float = PORTPOLY_RTOL,
-                  checked: np.ndarray | None = None):
+    def variances(self, values: Mapping[str, np.ndarray], n: int, rtol: float = PORTPOLY_RTOL):
         """Variances (N, outputs) and which designs were evaluated (N,) of bool.
 
         Parameters
@@ -156,17 +155,10 @@ class PortPolynomials:
             N.
         rtol : float
             The largest accepted error bound relative to each variance.
-        checked : ndarray of bool (N,), optional
-            The designs whose error bound is estimated (and ``rtol`` applied): by default
-            all of real values and none of complex ones; with complex values, those
-            marked must be real (a complex step's base design, say), and their variances
-            are real parts.
         """
         Ny, Dy = self.port.admittance(values, n)
         z = np.concatenate([Dy, Ny], axis=1)                 # (N, 2K)
         cplx = np.iscomplexobj(z)
-        checked = (np.full(n, not cplx) if checked is None
-                   else np.broadcast_to(np.asarray(checked, dtype=bool), (n,)))
         var = np.full((n, self.outputs), np.nan, dtype=complex if cplx else float)
         ok = np.all(np.isfinite(z), axis=1)
         z = np.where(ok[:, None], z, 0.0)
@@ -209,12 +201,10 @@ class PortPolynomials:
                 numg = np.zeros((len(idx), len(rows), g - lo), dtype=nums.dtype)
                 w = min(width, g)
                 numg[..., :max(w - lo, 0)] = nums[idx][..., lo:w]
-                asked = checked[idx]
-                cond = not cplx if not cplx or not asked.any() else asked[:, None]
-                I, stable, kappa = h2_integral(numg, d[idx, None, lo:g + 1], condition=cond)
+                I, stable, kappa = h2_integral(numg, d[idx, None, lo:g + 1], condition=not cplx)
                 good = stable.all(axis=1)
                 if kappa is not None:
-                    good &= ~asked | np.all(kappa * self.accuracy <= rtol, axis=1)
+                    good &= np.all(kappa * self.accuracy <= rtol, axis=1)
                 var[idx[:, None], np.asarray(cols)[None, :]] = 0.5 * self.psd * I
                 ok[idx[~good]] = False
         var[~ok] = np.nan

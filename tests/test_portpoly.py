@@ -87,22 +87,6 @@ def test_h2_of_first_and_second_order_equals_the_closed_forms():
     assert abs(I1 - b1**2 / (2 * a0 * a1)) <= 2e-16 * I1
 
 
-def test_condition_of_some_entries_beside_complex_steps_equals_separate_calls():
-    """One recursion for a real base design (its conditioning estimated) and complex steps
-    (carried analytically): each entry equal to its own call's."""
-    rng = np.random.default_rng(4)
-    den = np.array([np.poly(-rng.uniform(0.2, 5.0, 6))[::-1] for _ in range(3)])[:, None, :]
-    num = rng.normal(size=(3, 2, 6)).astype(complex)
-    num[1:] += 1j * 1e-20 * rng.normal(size=(2, 2, 6))
-    mask = np.array([True, False, False])[:, None]
-    I, stable, kappa = h2_integral(num, den, condition=mask)
-    I0, stable0, kappa0 = h2_integral(num[:1].real, den[:1], condition=True)
-    I1, stable1, _ = h2_integral(num[1:], den[1:])
-    assert np.array_equal(I[:1].real, I0) and np.all(I[:1].imag == 0) and np.array_equal(I[1:], I1)
-    assert np.array_equal(kappa[:1], kappa0) and np.all(kappa[1:] == np.inf)
-    assert stable.all() and stable0.all() and stable1.all()
-
-
 def test_routh_recursion_detects_unstable_denominators():
     # s³ + s² + s + 2: a1 a2 < a0 a3, two roots in the right half-plane; s³ + 2s² + s + 1 stable
     I, stable, _ = h2_integral(np.array([[1.0, 0, 0], [1.0, 0, 0]]),

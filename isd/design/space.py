@@ -324,11 +324,10 @@ class DesignSpace:
             pert[n] = col
         port = self.port_polynomials(weighted)
         if port is not None:  # complex steps through the polynomials and the Routh recursion
-            # in one recursion: the base design (row 0, real) with its error bound checked
-            cvar, ok = port.variances(self._port_values(port, pert), d + 1,
-                                      checked=np.arange(d + 1) == 0)
-            if np.all(ok):
-                var = cvar[0].real
+            var0, ok0 = port.variances(self._port_values(port, base), 1)
+            cvar, ok = port.variances(self._port_values(port, pert), d + 1)
+            if ok0[0] and np.all(ok):
+                var = var0[0]
                 dvar = cvar[1:].imag / steps[:, None]               # (d, rows)
                 W = np.array([np.asarray(f(var), dtype=float) for f in weight_fns])
                 grads = W @ dvar.T                                  # (f, d)
