@@ -18,9 +18,24 @@ geometrically between the measured counts, 1 as 2) times its tasks, over 2 worke
 2 753 networks of ≤ 6 elements × 9 scenarios; for 7 elements (11 700 networks × 9) on 64
 workers, the 7-element mean measured on ``--seven`` networks (0: the 6-element mean).
 
-Measured (2 cores shared with other jobs, load 3-10; before = f333ff5):
+Measured (python 3.11.7, 2 cores shared with other jobs, load 3-10; before = f333ff5;
+``--networks 4 --seven 2``; s of CPU per task):
 
-    [filled in from a run: see the commit that adds this file]
+    n  path    median   mean    max
+    2  before   0.400  0.358  0.723
+    2  now      0.122  0.124  0.179   ratio median 0.30, mean 0.35
+    4  before   0.325  0.393  0.798
+    4  now      0.155  0.294  0.878   ratio median 0.48, mean 0.75
+    6  before   0.364  0.481  1.795
+    6  now      0.293  0.397  1.252   ratio median 0.80, mean 0.83
+    7  now      0.395  0.406  0.701
+    same status in all 108 pairs; objectives equal (0 for 6 elements, ≤ 1e-11 elsewhere:
+    the networks with a loop of springs or a cutset of inerters, now on the polynomials)
+    projection: ≤ 6 elements × 9 on 2 workers 97 min before, 79 min now;
+                7 elements × 9 on 64 workers 13 min before, 11 min now
+
+The 6-element mean misses the 0.3 s target: its tail is the SLSQP polish of networks that
+stay infeasible (no damper), up to ~800 gradient evaluations in its 100 iterations.
 """
 from __future__ import annotations
 
