@@ -179,7 +179,8 @@ def test_regular_alone_equals_the_certificates_decision():
     non-regular biquadratic, samples of a six-element family, a lossless T, a non-PR T."""
     from isd.search.enumerate import parse_expression
     from isd.search.regularity import coefficients_at
-    from isd.synthesis.positive_real import certify, regular
+    from isd.synthesis.positive_real import certify
+    from isd.synthesis.pr_regular import regular
 
     cases = [([1, 3, 1], [1, 1, 1]), ([1, 0.1, 1], [1, 10, 1]), ([1, 0, 1], [1, 0]),
              ([1, -1, 1], [1, 1, 1])]

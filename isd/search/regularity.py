@@ -10,7 +10,7 @@ element values.  :func:`family_regularity` decides it on exact samples: integer
 element values (log-uniform over six decades, seeded by the network), the
 admittance's integer coefficients from :func:`isd.search.symbolic.admittance_poly`,
 the exact certificate :func:`isd.synthesis.positive_real.certify` on the first and its
-regularity decision alone (:func:`isd.synthesis.positive_real.regular`) on the others.  A
+regularity decision alone (:func:`isd.synthesis.pr_regular.regular`) on the others.  A
 non-regular sample proves the family is not all regular (the witness values are
 returned); regular samples only support that it is.
 """
@@ -93,7 +93,8 @@ def family_regularity(net: Network | str, samples: int = SAMPLES) -> Regularity:
 
 @lru_cache(maxsize=4096)
 def _family_regularity(expr: str, samples: int) -> Regularity:
-    from isd.synthesis.positive_real import certify, regular
+    from isd.synthesis.positive_real import certify
+    from isd.synthesis.pr_regular import regular
 
     net = parse_expression(expr)
     names = symbol_names(net)

@@ -37,7 +37,7 @@ import sympy as sp
 
 from isd.synthesis.pr_text import fmt_complex, fmt_num, formula11, json_value
 
-__all__ = ["Condition", "Certificate", "certify", "formula11", "coefficients", "regular",
+__all__ = ["Condition", "Certificate", "certify", "formula11", "coefficients",
            "strictly_hurwitz"]
 
 _S = sp.Symbol("s")
@@ -468,40 +468,6 @@ def _regularity(n: sp.Poly, P: sp.Poly, Q: sp.Poly) -> tuple[bool, bool, sp.Rati
     mi = _ends(P, N)
     reg_i = _nonneg((P - sp.Poly(mi, _X, domain="QQ") * N).set_domain("QQ"))
     return reg_a, reg_i, ma
-
-
-def regular(numerator: Sequence[float], denominator: Sequence[float]) -> bool | None:
-    """Jiang and Smith's regularity of a T(s) known to be positive real, exactly.
-
-    The decision of :func:`certify` (its ``regular``) without the root locations and
-    residues, which a T of a passive network satisfies by construction: a few times
-    faster, for deciding many samples of a network family.  ``Re T(jω) ≥ 0`` is still
-    decided (exactly, as in :func:`certify`), as a check of the caller's claim.
-
-    Parameters
-    ----------
-    numerator, denominator : sequence of float, int or Fraction
-        Coefficients, highest power first.
-
-    Returns
-    -------
-    bool or None
-        True when min Re T(jω) or min Re 1/T(jω) is at ω = 0 or ∞ (a lossless T is
-        regular); None when ``Re T(jω) < 0`` somewhere (T is not positive real).
-
-    Raises
-    ------
-    ValueError
-        As :func:`certify`.
-    """
-    _, _, n, d = _reduced(numerator, denominator)
-    P = _in_x(_even_part(n, d))
-    if P.is_zero:
-        return True
-    if not _nonneg(P):
-        return None
-    reg_a, reg_i, _ = _regularity(n, P, _in_x(_even_part(d, d)))
-    return reg_a or reg_i
 
 
 def _residues(n: sp.Poly, d: sp.Poly, omegas: list[float]) -> tuple[bool, str, complex | None]:
