@@ -426,12 +426,17 @@ def op_result_at(problem, design):
 
 @pytest.mark.slow
 def test_a_lightly_damped_optimum_is_stored_with_its_numbers():
+    from isd.defaults import NETLIST_CHECK_RTOL
     from isd.search.task import evaluate
 
-    row = evaluate(_task("k ∥ (k + b)", "B36"))["row"]
+    # the default search's row (seed 1, PSO 40 x 100 + polish): its optimum has b1 at its
+    # bound and a mode within rounding of the jω axis, which both batched paths refuse
+    row = evaluate(_task("k ∥ (k + b)", "C72", settings={}, seed=1))["row"]
     assert row["status"] in ("feasible", "infeasible") and row["seat_rms"] > 0
     assert row["response"] and "one-design" in row["response"]   # the refused path ran
-    assert row["netlist_check_tol"] > 1e-6                       # ill-conditioned, with numbers
+    # its re-check tolerance widened by the mode's conditioning, and met
+    assert row["netlist_check_tol"] > NETLIST_CHECK_RTOL
+    assert row["netlist_check_rel"] <= row["netlist_check_tol"]
 
 
 @pytest.mark.slow
