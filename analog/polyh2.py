@@ -181,20 +181,26 @@ def h2_integral(num: np.ndarray, den: np.ndarray, condition: bool = False):
     b[:n] = np.moveaxis(num[..., ::-1], -1, 0)
     flip = np.real(a[0]) < 0                         # the sign of A is immaterial
     a[:, flip] *= -1
-    total = np.zeros(shape, dtype=dtype)
-    stable = np.broadcast_to(np.real(a[0]) > 0, shape).copy()
+    alphas = np.empty((n,) + dshape, dtype=dtype)
+    betas = np.empty((n,) + shape, dtype=dtype)
     with np.errstate(all="ignore"):
-        for _ in range(n):
+        for k in range(n):
             # A_{k−1} = [a1, a2 − α a3, a3, a4 − α a5, …], B_{k−1} = [b2, b3 − β a3, b4, …],
             # in place: the even entries from the second on take their update, then shift
-            alpha, beta = a[0] / a[1], b[0] / a[1]
-            stable &= np.real(alpha) > 0
-            total = total + beta * beta / (2 * alpha)
+            alphas[k] = a[0] / a[1]
+            betas[k] = b[0] / a[1]
+            alpha, beta = alphas[k], betas[k]
             odd = a[3::2]
-            a[2:2 + 2 * len(odd):2] -= alpha * odd
+            if len(odd):
+                a[2:2 + 2 * len(odd):2] -= alpha * odd
             m = min(len(odd), (len(b) - 1) // 2)
             if m:
                 b[2:2 + 2 * m:2] -= beta * odd[:m]
             a, b = a[1:], b[1:]
+        # the terms β²/(2α) of every step at once, summed in the recursion's order
+        terms = betas * betas / (2 * alphas)
+        total = np.add.accumulate(terms, axis=0)[-1] if n else np.zeros(shape, dtype=dtype)
+    stable = np.broadcast_to(np.real(a[0]) > 0 if n == 0 else
+                             np.all(np.real(alphas) > 0, axis=0), shape).copy()
     stable &= np.isfinite(total)
     return np.where(stable, total, np.nan), stable, None

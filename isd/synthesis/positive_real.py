@@ -340,6 +340,23 @@ def _ends(p: sp.Poly, q: sp.Poly) -> sp.Rational:
     return min(r0, rinf)
 
 
+def _reduced(numerator, denominator):
+    """The validated coefficients and the exact n, d with common factors cancelled and
+    d's leading coefficient positive."""
+    num = coefficients(numerator, "numerator")
+    den = coefficients(denominator, "denominator")
+    if den == (0.0,):
+        raise ValueError("denominator: identically zero")
+    if num == (0.0,):
+        raise ValueError("numerator: identically zero (T ≡ 0 needs no network)")
+    n, d = _poly(num), _poly(den)
+    g = sp.gcd(n, d)
+    n, d = sp.quo(n, g), sp.quo(d, g)
+    if d.LC() < 0:
+        n, d = -n, -d
+    return num, den, n, d
+
+
 # --------------------------------------------------------------------------- the test
 def certify(numerator: Sequence[float], denominator: Sequence[float]) -> Certificate:
     """Decide exactly whether T(s) = n(s)/d(s) is positive real.
@@ -361,17 +378,7 @@ def certify(numerator: Sequence[float], denominator: Sequence[float]) -> Certifi
     ValueError
         Non-finite coefficients, a zero denominator or a zero numerator.
     """
-    num = coefficients(numerator, "numerator")
-    den = coefficients(denominator, "denominator")
-    if den == (0.0,):
-        raise ValueError("denominator: identically zero")
-    if num == (0.0,):
-        raise ValueError("numerator: identically zero (T ≡ 0 needs no network)")
-    n, d = _poly(num), _poly(den)
-    g = sp.gcd(n, d)
-    n, d = sp.quo(n, g), sp.quo(d, g)
-    if d.LC() < 0:
-        n, d = -n, -d
+    num, den, n, d = _reduced(numerator, denominator)
     top = max(abs(c) for c in d.all_coeffs())
     if not 1e-150 < top < 1e150:  # an exact common scale (T unchanged): float margins stay finite
         n, d = n.quo_ground(top), d.quo_ground(top)
@@ -439,11 +446,7 @@ def certify(numerator: Sequence[float], denominator: Sequence[float]) -> Certifi
         reg = reg_a = reg_i = True
         reg_m = 0.0
     elif pr:
-        ma = _ends(P, Q)
-        reg_a = _nonneg((P - sp.Poly(ma, _X, domain="QQ") * Q).set_domain("QQ"))
-        N = _in_x(_even_part(n, n))
-        mi = _ends(P, N)
-        reg_i = _nonneg((P - sp.Poly(mi, _X, domain="QQ") * N).set_domain("QQ"))
+        reg_a, reg_i, ma = _regularity(n, P, Q)
         reg = reg_a or reg_i
         reg_m = m - float(ma)
     return Certificate(num, den, _floats(n), _floats(d), pr, tuple(conds),
@@ -454,6 +457,17 @@ def certify(numerator: Sequence[float], denominator: Sequence[float]) -> Certifi
                        regular=reg, regular_admittance=reg_a, regular_impedance=reg_i,
                        regular_margin=reg_m, exact_numerator=tuple(_fractions(n)),
                        exact_denominator=tuple(_fractions(d)))
+
+
+def _regularity(n: sp.Poly, P: sp.Poly, Q: sp.Poly) -> tuple[bool, bool, sp.Rational]:
+    """(regular as an admittance, regular as an impedance, min(Re T(0), Re T(∞))) of a
+    positive-real T = n/d with ``P(ω²) = Re T(jω)·|d(jω)|²`` and ``Q(ω²) = |d(jω)|²``."""
+    ma = _ends(P, Q)
+    reg_a = _nonneg((P - sp.Poly(ma, _X, domain="QQ") * Q).set_domain("QQ"))
+    N = _in_x(_even_part(n, n))
+    mi = _ends(P, N)
+    reg_i = _nonneg((P - sp.Poly(mi, _X, domain="QQ") * N).set_domain("QQ"))
+    return reg_a, reg_i, ma
 
 
 def _residues(n: sp.Poly, d: sp.Poly, omegas: list[float]) -> tuple[bool, str, complex | None]:
