@@ -188,11 +188,17 @@ def _long_inputs(tmp: Path) -> dict[str, list[str]]:
     _chain(tmp / "mech.net", "1", ".ac dec 10 1 10")
     (tmp / "tran.net").write_text("rc\nV1 in 0 sin(0 1 50)\nR1 in out 1k\nC1 out 0 1u\n"
                                   ".tran 10u 10\n.end\n")  # a million steps
+    # the study's spec with a swarm 100 × larger: the port polynomials finish the bundled
+    # one in about 2 s of CPU, too close to the 1.5 s the test waits for
+    long_spec = tmp / "long.toml"
+    long_spec.write_text((NETS / "optimize_seat.toml").read_text()
+                         .replace("particles = 40", "particles = 400")
+                         .replace("iterations = 200", "iterations = 2000"))
     return {
         "circuits": ["check", "big.net"], "circuits.analogy": ["mech.net"],
         "analog": ["tran.net"], "isd.synth": [str(NETS / "study_T.json")],
         "isd.transmissibility": ["--points", "100000"],
-        "isd.optimize": [str(NETS / "optimize_seat.toml")],
+        "isd.optimize": [str(long_spec)],
         "isd.search": ["--max-elements", "2", "--workers", "0"], "isd.study": [],
     }
 
