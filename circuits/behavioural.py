@@ -152,7 +152,8 @@ class Behavioural(el.Element):
         if self.card in "fh":
             return f"{out} {self.form}"
         controls = {f"#{k}": c.text for k, c in enumerate(self.terms)}
-        m = f" m={number(self.m)}" if self.card == "g" and self.m != 1.0 else ""  # G only
+        # G, and E VALUE (a B source to ngspice 39), take m=; an E TABLE never has one
+        m = f" m={number(self.m)}" if self.card in "ge" and self.m != 1.0 else ""
 
         def text(tree: Node) -> str:
             return render_expr(_renumber(tree, number), "ngspice", lambda n: controls.get(n, n))

@@ -3,8 +3,8 @@
 ``m`` stands for ``m`` identical elements in parallel: a resistance ``R/m``, an
 inductance ``L/m``, a capacitance ``C·m``, a transconductance or current gain ``·m``
 (G, F) and a current source's every value ``·m`` (I).  ngspice 39 takes ``m=`` on
-R, L, C, G, F, I and X cards and refuses it on E, H, V and K ("unknown parameter
-(m)"), as this module does.
+R, L, C, G, F, I, B and X cards and on ``E … VALUE={…}`` (a B source to ngspice), and
+refuses it on the other E cards, H, V and K ("unknown parameter (m)"), as this module does.
 
 Inside a subcircuit ngspice 39 appends ``m=<the instance's m>`` to every card that
 takes one (``listing expand`` shows ``r.x1.r2 a 0 1k m=2 m=3``), and the last ``m=``
@@ -47,7 +47,7 @@ def take(tokens: list[Token], scope, inherited: float | None) -> tuple[list[Toke
         t = tokens[i]
         if (t.kind == "word" and t.lower == "m" and i + 2 < len(tokens)
                 and tokens[i + 1].text == "="):
-            if letter not in TAKES_M:
+            if letter not in TAKES_M and not _behavioural_e(tokens):
                 scope.fail(t.loc, f"{tokens[0].text}: ngspice 39 takes no m= on a "
                            f"{_NO_M.get(letter, 'this element')} ({letter.upper()}) card "
                            "('unknown parameter (m)'); scale its value instead")
@@ -63,6 +63,13 @@ def take(tokens: list[Token], scope, inherited: float | None) -> tuple[list[Toke
                                "ngspice 39 does; put m= on the X card")
         m = inherited
     return out, m
+
+
+def _behavioural_e(tokens: list[Token]) -> bool:
+    """``E … VALUE={…}``: ngspice 39 makes it a B source, which takes ``m=`` (checked live:
+    ``E4 e 0 VALUE={v(a)*v(a)} m=2`` gives 2·v(a)²), where a linear E refuses it."""
+    return tokens[0].lower[0] == "e" and any(t.kind == "word" and t.lower == "value"
+                                             for t in tokens[1:])
 
 
 def value_of(tok: Token, scope, owner: str) -> float:
@@ -85,6 +92,10 @@ def apply(e: el.Element | None, m: float) -> el.Element | None:
         return replace(e, value=e.value * m, expr=_scaled(e.expr, "*", m))
     if type(e).__name__ == "Behavioural":  # circuits.behavioural: V= and I= alike
         return replace(e, m=m)
+    if type(e).__name__ in ("LinearVoltage", "LinearCurrent"):  # circuits.controlled
+        # E/G VALUE and F POLY linear in their controls: the offset and every gain ×m
+        return replace(e, dc=(e.dc or 0.0) * m,
+                       terms=tuple(replace(c, gain=c.gain * m) for c in e.terms))
     if isinstance(e, el.CurrentSource):
         return replace(e, dc=None if e.dc is None else e.dc * m, ac_mag=e.ac_mag * m,
                        waveform=_waveform(e.waveform, m))

@@ -316,3 +316,23 @@ def test_thousand_diode_ladder_dc(ngspice):
                      + [".model dmod d is=1e-14 n=1.05", TIGHT.strip(), ".dc V1 0 5 0.5",
                         f".print dc v(n1) v(n{n // 2}) v(n{n}) i(v1)", ".end", ""])
     _dc_agrees(deck, ["v(n1)", f"v(n{n // 2})", f"v(n{n})", "i(v1)"])
+
+
+@pytest.mark.ngspice
+def test_e_value_takes_m_as_ngspice(ngspice):
+    """ngspice 39 makes ``E … VALUE={…}`` a B source, which takes m= (an E with a gain
+    refuses it), and G VALUE takes it as G does; the value is m times the expression, and
+    the cards are written back with their m."""
+    from circuits.writer import to_net
+
+    deck = (f"E VALUE with m\nVa a 0 0.3\nE4 e 0 VALUE={{v(a)*v(a)+0.1*v(a)}} m=2.5\n"
+            "R4 e 0 1k\nE5 f 0 VALUE={2*v(a)+0.1} m=2\nR5 f 0 1k\n"
+            f"G6 0 g VALUE={{2m*v(a)+1m}} m=3\nR6 g 0 1k\n{TIGHT}.op\n.end\n")
+    ng = run(deck).plot("op")
+    # nonlinear E (a behavioural source), linear E and linear G VALUE: m × the value
+    closed = {"v(e)": 2.5 * (0.09 + 0.03), "v(f)": 2 * 0.7, "v(g)": 3 * 1.6e-3 * 1e3}
+    for net in (parse_string(deck), parse_string(to_net(parse_string(deck)))):
+        ours = op(net)
+        for name, want in closed.items():
+            assert ours[name] == pytest.approx(float(np.real(ng[name][0])), rel=2 * RELTOL)
+            assert ours[name] == pytest.approx(want, rel=1e-12), name
