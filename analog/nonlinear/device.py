@@ -127,6 +127,19 @@ class Loaded:
     c_vals: np.ndarray = field(default_factory=_no_values)
 
 
+def two_terminal(a: np.ndarray, b: np.ndarray, size: int, i: np.ndarray, g: np.ndarray):
+    """Currents ``i`` leaving ``a`` for ``b`` with their conductances ``g = ∂i/∂v(a,b)``, as
+    rows and triplets ``(rows, vals, j_rows, j_cols, j_vals)``; ground (``size``) dropped."""
+    rows = np.concatenate((a, b))
+    vals = np.concatenate((i, -i))
+    keep = rows != size
+    jr = np.concatenate((a, a, b, b))
+    jc = np.concatenate((a, b, a, b))
+    jv = np.concatenate((g, -g, -g, g))
+    jkeep = (jr != size) & (jc != size)
+    return rows[keep], vals[keep], jr[jkeep], jc[jkeep], jv[jkeep]
+
+
 def empty_loaded() -> Loaded:
     """A contribution of nothing."""
     return Loaded()

@@ -25,7 +25,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .device import EvalContext, Index, Loaded
+from .device import EvalContext, Index, Loaded, two_terminal
 
 __all__ = ["DiodeGroup", "build", "CHARGE", "BOLTZMANN", "REFTEMP"]
 
@@ -197,15 +197,7 @@ class DiodeGroup:
     def _stamp(self, i: np.ndarray, g: np.ndarray):
         """A two-terminal current ``i`` and its conductance ``g`` as rows and triplets
         (ground rows and columns dropped)."""
-        a, c, n = self.anode, self.cathode, self.size
-        rows = np.concatenate((a, c))
-        vals = np.concatenate((i, -i))
-        keep = rows != n
-        jr = np.concatenate((a, a, c, c))
-        jc = np.concatenate((a, c, a, c))
-        jv = np.concatenate((g, -g, -g, g))
-        jkeep = (jr != n) & (jc != n)
-        return rows[keep], vals[keep], jr[jkeep], jc[jkeep], jv[jkeep]
+        return two_terminal(self.anode, self.cathode, self.size, i, g)
 
 
 @lru_cache(maxsize=32)

@@ -28,7 +28,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .device import EvalContext, Index, Loaded
+from .device import EvalContext, Index, Loaded, two_terminal
 
 __all__ = ["SwitchGroup", "build", "REALLY_OFF", "REALLY_ON", "HYST_OFF", "HYST_ON"]
 
@@ -69,15 +69,8 @@ class SwitchGroup:
         a, b, n = self.pos, self.neg, self.size
         xe = np.append(x, 0.0)
         i = g * (xe[a] - xe[b])
-        rows = np.concatenate((a, b))
-        vals = np.concatenate((i, -i))
-        keep = rows != n
-        jr = np.concatenate((a, a, b, b))
-        jc = np.concatenate((a, b, a, b))
-        jv = np.concatenate((g, -g, -g, g))
-        jkeep = (jr != n) & (jc != n)
         # the conductance is piecewise constant in the control: no control column
-        return Loaded(rows[keep], vals[keep], jr[jkeep], jc[jkeep], jv[jkeep])
+        return Loaded(*two_terminal(a, b, n, i, g))
 
     def limit(self, x_new: np.ndarray, x_old: np.ndarray, ctx: EvalContext,
               state: Any) -> np.ndarray | None:
