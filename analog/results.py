@@ -9,10 +9,11 @@ from typing import Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
-from circuits import Probe
+from circuits import Probe, TranSpec
 from circuits.fileio import write_atomic
 
 from .defaults import CSV_CHUNK
+from .errors import AnalysisError
 from .mna import MnaSystem
 
 
@@ -254,3 +255,13 @@ def default_probes(system: MnaSystem, analysis: str) -> list[Probe]:
     probes = [p for spec in system.netlist.prints if spec.analysis == analysis
               for p in spec.outputs]
     return probes or [Probe("v", (n,)) for n in system.nodes]
+
+
+def tran_spec(system: MnaSystem, spec: TranSpec | None) -> TranSpec:
+    """``spec``, else the netlist's first ``.tran`` card (both transients read it here)."""
+    if spec is not None:
+        return spec
+    specs = [a for a in system.netlist.analyses if isinstance(a, TranSpec)]
+    if not specs:
+        raise AnalysisError("no .tran card in the netlist and no TranSpec given")
+    return specs[0]

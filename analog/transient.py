@@ -48,7 +48,7 @@ from .defaults import (
 )
 from .mna import MnaSystem, assemble, is_nonlinear
 from .op import solve_dc
-from .results import TranResult, _probe, default_probes
+from .results import TranResult, _probe, default_probes, tran_spec
 from .statespace import StateSpace, state_space
 from .waveforms import ExpTerms, breakpoints, exponential_terms, linear_part
 
@@ -168,11 +168,7 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         return nonlinear_tran(system, spec, probes=probes, times=times, rng=rng,
                               at_steps=method == "ngspice" and times is None,
                               method=None if method in ("auto", "ngspice") else method)
-    if spec is None:
-        specs = [a for a in system.netlist.analyses if isinstance(a, TranSpec)]
-        if not specs:
-            raise ValueError("no .tran card in the netlist and no TranSpec given")
-        spec = specs[0]
+    spec = tran_spec(system, spec)
     plist = [_probe(p) for p in probes] if probes else default_probes(system, "tran")
     L = system.output_matrix(plist)
     breaks = np.concatenate([breakpoints(system.source(n), spec.tstep, spec.tstop)

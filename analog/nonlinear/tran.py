@@ -47,7 +47,7 @@ from circuits.sourcewaves import pwl_values
 from ..defaults import TRTOL
 from ..errors import AnalysisError
 from ..mna import MnaStamper, MnaSystem, assemble
-from ..results import TranResult, _probe, default_probes
+from ..results import TranResult, _probe, default_probes, tran_spec
 from .device import EvalContext
 from .integrate import coefficients, next_steps
 from .newton import NewtonOptions, Outcome, newton
@@ -252,11 +252,7 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         raise AnalysisError("T lines are not supported in ngspice's variable-step transient "
                             "(a circuit with diodes, switches or B sources, or --method "
                             "ngspice); drop --method ngspice, or model the line by L-C sections")
-    if spec is None:
-        specs = [a for a in system.netlist.analyses if isinstance(a, TranSpec)]
-        if not specs:
-            raise AnalysisError("no .tran card in the netlist and no TranSpec given")
-        spec = specs[0]
+    spec = tran_spec(system, spec)
     plist = [_probe(p) for p in probes] if probes else default_probes(system, "tran")
     L = system.output_matrix(plist)
     opts = Options(system.netlist, method)
