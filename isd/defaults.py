@@ -38,6 +38,11 @@ POLISH_FTOL = 1e-12
 #: at that bound: √POLISH_FTOL, how far from an interior optimum a stop within POLISH_FTOL of
 #: its J may lie (J is quadratic there), so nearer than this the optimiser cannot tell.
 AT_BOUND_TOL = POLISH_FTOL ** 0.5
+#: A constrained polish from an infeasible start gives up after this many iterations without
+#: meeting a feasible point: where a swarm found none, SLSQP's remaining iterations only
+#: trade one violation for another (measured: of the search's infeasible starts, none that
+#: had met no feasible point by then became feasible within 100 iterations).
+POLISH_FEASIBLE_WITHIN = 20
 #: How far a study relaxes a bound its optimum sits on, to show where the optimum goes
 #: (× or ÷ on a log scale; a linear range is widened by this many ranges, never below 0).
 RELAX_FACTOR = 1e3

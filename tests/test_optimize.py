@@ -142,3 +142,40 @@ def test_exact_gradient_equals_finite_differences(setup):
     scale = np.abs(g).max()
     assert scale > 0
     np.testing.assert_allclose(g, fd, rtol=1e-6, atol=1e-6 * scale)
+
+
+def test_line_search_values_equal_the_gradient_path(setup):
+    """The polish evaluates its line-search points without gradients: where the port
+    polynomials accept a design, those values are the gradient path's to 1e-12 (the same
+    polynomials, one design as an array or as scalars)."""
+    _, _, space, ref, _ = setup
+    prob = op.Problem(space, VARIABLES, SEAT, ref)
+    X = np.random.default_rng(5).uniform(size=(40, len(VARIABLES)))
+    compared = 0
+    for x in X:
+        try:
+            f, _, g, _ = prob.smooth_parts(x)
+            f2, g2 = prob.smooth_values(x)
+        except ArithmeticError:
+            continue
+        compared += 1
+        assert f2 == pytest.approx(f, rel=1e-12)
+        np.testing.assert_allclose(g2, g, rtol=1e-12, atol=1e-12)
+    assert compared >= 30
+
+
+def test_polish_gives_up_on_an_infeasible_start(setup):
+    """A working-space limit of 0.1 % of the passive seat's is out of reach: the swarm ends
+    infeasible and the polish stops after POLISH_FEASIBLE_WITHIN iterations with no
+    feasible point, keeping the start's objective or a lower one."""
+    from isd.defaults import POLISH_FEASIBLE_WITHIN
+
+    _, _, space, ref, paper = setup
+    prob = op.Problem(space, VARIABLES, op.Objective((("rms.seat", 1.0),),
+                                                     (op.Constraint("sws", 1e-3),)), ref)
+    start = op.pso(prob, np.random.default_rng(4), op.Settings(8, 5), progress=False, init=[paper])
+    assert not start.feasible
+    polished = op.polish(prob, start)
+    assert not polished.feasible and polished.objective <= start.objective
+    assert polished.polish["iterations"] == POLISH_FEASIBLE_WITHIN
+    assert "no feasible point" in polished.polish["message"]

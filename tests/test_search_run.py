@@ -271,6 +271,7 @@ def test_cli_run_writes_the_report(tmp_path):
         "SELECT network FROM results WHERE feasible = 1 ORDER BY objective LIMIT 1").fetchone()[0]
     assert f"`{best}`" in report and "| 1 | 3 |" in report
     assert (out / "pareto.png").stat().st_size > 0 and (out / "pareto.svg").stat().st_size > 0
+    assert (out / "pareto_sws.png").stat().st_size > 0 and "## Seat RMS against working space" in report
     assert (out / "best_network.png").stat().st_size > 0
     lib = (out / "best_mechatronic.lib").read_text()
     assert ".subckt TMECH p n" in lib and "motor km={km}" in lib and "admittance equals" in report
@@ -478,3 +479,28 @@ def test_a_task_interrupted_inside_an_import_stops_the_run(monkeypatch):
     monkeypatch.setattr(task_module, "_optimise", interrupted_import)
     with pytest.raises(KeyboardInterrupt):
         task_module.evaluate({"network": "c", "scenario": {"name": "C36"}})
+
+
+def test_sws_front_is_the_set_no_optimum_dominates():
+    """The front of seat RMS against SWS against its definition, pair by pair: a feasible
+    row is on it exactly when no other feasible row is at least as good in both and better
+    in one (random rows with ties and infeasible ones)."""
+    from isd.search.report import sws_front
+
+    rng = np.random.default_rng(7)
+    rows = [{"feasible": int(rng.random() < 0.8), "sws": float(rng.integers(1, 30)),
+             "seat_rms": float(rng.integers(1, 30)), "elements": int(rng.integers(1, 7)),
+             "network": str(i)} for i in range(300)]
+    feas = [r for r in rows if r["feasible"]]
+
+    def dominated(r):
+        return any(o["sws"] <= r["sws"] and o["seat_rms"] <= r["seat_rms"]
+                   and (o["sws"] < r["sws"] or o["seat_rms"] < r["seat_rms"]) for o in feas)
+
+    front = sws_front(rows)
+    points = {(r["sws"], r["seat_rms"]) for r in feas if not dominated(r)}
+    assert {(r["sws"], r["seat_rms"]) for r in front} == points and len(front) == len(points)
+    assert [r["sws"] for r in front] == sorted(r["sws"] for r in front)
+    for r in front:  # of equal points, the fewest elements
+        assert r["elements"] == min(o["elements"] for o in feas
+                                    if (o["sws"], o["seat_rms"]) == (r["sws"], r["seat_rms"]))

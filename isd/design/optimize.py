@@ -36,6 +36,7 @@ from isd.defaults import (
     ITERATIONS,
     PARTICLES,
     PENALTY,
+    POLISH_FEASIBLE_WITHIN,
     POLISH_FTOL,
     POLISH_ITERATIONS,
     ZERO_NUDGE,
@@ -193,18 +194,7 @@ class Problem:
                 design[v.name] = ZERO_NUDGE * (v.high - v.low)
         space, obj, ref = self.space, self.objective, self.reference
 
-        def weights_of(var):  # ∂J/∂var by complex steps through the (analytic) metric formulas
-            w = np.zeros(len(var))
-            for i in range(len(var)):
-                if not np.isfinite(var[i]) or var[i] <= 0:
-                    continue
-                h = 1e-30 * var[i]
-                pert = var.astype(complex)
-                pert[i] += 1j * h
-                J = obj.value(space.metrics_from_variances(pert[None, :], self.weighted), ref)
-                w[i] = np.imag(J[0]) / h
-            return w
-
+        weights_of = self._weights(lambda m: obj.value(m, ref))
         var, grad = space.gradient(design, weights_of, self.weighted)
         J = float(np.real(obj.value(space.metrics_from_variances(var[None, :], self.weighted), ref))[0])
         dx = np.array([grad[v.name] * _dvalue_dx(v, design[v.name]) for v in self.variables])
@@ -219,21 +209,9 @@ class Problem:
         space, obj, ref = self.space, self.objective, self.reference
         terms = op_terms = Objective(obj.terms, (), obj.normalise, 0.0)
 
-        def weights(f):
-            def weights_of(var):
-                w = np.zeros(len(var))
-                for i in range(len(var)):
-                    if np.isfinite(var[i]) and var[i] > 0:
-                        h = 1e-30 * var[i]
-                        pert = var.astype(complex)
-                        pert[i] += 1j * h
-                        w[i] = np.imag(f(space.metrics_from_variances(pert[None, :], self.weighted))[0]) / h
-                return w
-            return weights_of
-
-        fns = [weights(lambda m: op_terms.value(m, ref))]
+        fns = [self._weights(lambda m: op_terms.value(m, ref))]
         for c in obj.constraints:
-            fns.append(weights(lambda m, c=c: m[c.metric] / c.bound(ref) - 1.0))
+            fns.append(self._weights(lambda m, c=c: m[c.metric] / c.bound(ref) - 1.0))
         var, grads = space.gradients(design, fns, self.weighted)
         m = space.metrics_from_variances(var[None, :], self.weighted)
         f0 = float(np.real(terms.value(m, ref))[0])
@@ -242,6 +220,39 @@ class Problem:
         G = np.array([[gr[v.name] for v in self.variables] for gr in grads]) * chain[None, :]
         self.evaluations += 1
         return f0, G[0], g, G[1:]
+
+    def smooth_values(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        """``(f, g)`` of :meth:`smooth_parts` without the gradients: what a line search needs.
+
+        Raises ``ArithmeticError`` where the design has no finite stationary response (as
+        :meth:`smooth_parts` does)."""
+        design = self._interior(x)
+        space, obj, ref = self.space, self.objective, self.reference
+        var = space.variances({k: np.array([v]) for k, v in design.items()}, self.weighted)
+        if not np.all(np.isfinite(var)):
+            raise ArithmeticError("the design has no finite stationary response")
+        m = space.metrics_from_variances(var, self.weighted)
+        f0 = float(np.real(Objective(obj.terms, (), obj.normalise, 0.0).value(m, ref))[0])
+        g = np.array([float(np.real(m[c.metric][0])) / c.bound(ref) - 1.0 for c in obj.constraints])
+        self.evaluations += 1
+        return f0, g
+
+    def _weights(self, f):
+        """``var ↦ ∂f/∂var`` of a scalar function ``f(metrics)`` of one design's variance
+        row, by complex steps through the (analytic) metric formulas: one step per positive
+        finite variance, all of them as one batch of designs."""
+        space, weighted = self.space, self.weighted
+
+        def weights_of(var):
+            w = np.zeros(len(var))
+            rows = np.flatnonzero(np.isfinite(var) & (var > 0))
+            if len(rows):
+                h = 1e-30 * var[rows]
+                pert = np.tile(var.astype(complex), (len(rows), 1))
+                pert[np.arange(len(rows)), rows] += 1j * h
+                w[rows] = np.imag(np.asarray(f(space.metrics_from_variances(pert, weighted)))) / h
+            return w
+        return weights_of
 
     def _interior(self, x: np.ndarray) -> dict[str, float]:
         design = {k: float(v[0]) for k, v in self.decode(np.clip(x, 0, 1)[None, :]).items()}
@@ -423,20 +434,54 @@ def polish(problem: Problem, start: OptimizationResult, maxiter: int = POLISH_IT
     n0 = problem.evaluations
     bounds = [(0.0, 1.0)] * len(x0)
     if problem.objective.constraints:
-        memo: dict[bytes, tuple] = {}
+        memo: dict[bytes, tuple] = {}    # x → (f, ∇f, g, ∇g): where a gradient was asked
+        values: dict[bytes, tuple] = {}  # x → (f, g): the line search's trial points
+
+        best = [np.inf, x0]  # the best feasible point met: kept if a later point fails
+
+        def seen(x, f, g):
+            if f < best[0] and np.all(g <= 0.0):
+                best[:] = [f, np.clip(x, 0, 1).copy()]
 
         def parts(x):
             key = np.clip(x, 0, 1).tobytes()
             if key not in memo:
                 memo[key] = problem.smooth_parts(np.clip(x, 0, 1))
+                seen(x, memo[key][0], memo[key][2])
             return memo[key]
 
-        cons = [{"type": "ineq", "fun": lambda x: -parts(x)[2], "jac": lambda x: -parts(x)[3]}]
+        def value(x):
+            key = np.clip(x, 0, 1).tobytes()
+            if key in memo:
+                f, _, g, _ = memo[key]
+                return f, g
+            if key not in values:
+                try:
+                    values[key] = problem.smooth_values(np.clip(x, 0, 1))
+                except ArithmeticError:  # the gradient's path may still accept it: as before
+                    f, _, g, _ = parts(x)
+                    return f, g
+                seen(x, *values[key])
+            return values[key]
+
+        cons = [{"type": "ineq", "fun": lambda x: -value(x)[1], "jac": lambda x: -parts(x)[3]}]
+        iterations = [0]
+
+        def check(xk):  # after each iteration: an infeasible start that stays infeasible stops
+            iterations[0] += 1
+            if (not start.feasible and not np.isfinite(best[0])
+                    and iterations[0] >= POLISH_FEASIBLE_WITHIN):
+                raise _Infeasible(np.clip(xk, 0, 1).copy())
+
         try:
-            res = minimize(lambda x: parts(x)[0], x0, jac=lambda x: parts(x)[1], method="SLSQP",
-                           bounds=bounds, constraints=cons, options={"maxiter": maxiter, "ftol": POLISH_FTOL})
-        except ArithmeticError as exc:
-            res = _NoMove(x0, f"stopped: {exc}")
+            res = minimize(lambda x: value(x)[0], x0, jac=lambda x: parts(x)[1], method="SLSQP",
+                           bounds=bounds, constraints=cons, callback=check,
+                           options={"maxiter": maxiter, "ftol": POLISH_FTOL})
+        except ArithmeticError as exc:  # a point without a gradient: the best one before it
+            res = _NoMove(best[1], f"stopped: {exc}")
+        except _Infeasible as stop:
+            res = _NoMove(stop.x, f"stopped: no feasible point in {iterations[0]} iterations",
+                          iterations[0])
     else:
         def fun(x):
             try:
@@ -458,6 +503,14 @@ def polish(problem: Problem, start: OptimizationResult, maxiter: int = POLISH_IT
     info["improvement"] = 0.0
     from dataclasses import replace
     return replace(start, polish=info)
+
+
+class _Infeasible(Exception):
+    """The polish gives up at ``x`` (see :data:`isd.defaults.POLISH_FEASIBLE_WITHIN`)."""
+
+    def __init__(self, x: np.ndarray):
+        super().__init__("no feasible point")
+        self.x = x
 
 
 @dataclass

@@ -130,6 +130,9 @@ def write_report(directory: str | Path, max_elements: int) -> list[str]:
     if rows:
         files += _pareto(directory, by)
         lines += ["![seat RMS reduction against element count](pareto.png)", ""]
+        lines += _sws_front(by)
+        files += _figure(directory, "pareto_sws", sws_figure(by))
+        lines += ["![seat RMS against working space](pareto_sws.png)", ""]
     write_atomic(directory / "report.md", "\n".join(lines))
     return files
 
@@ -241,16 +244,85 @@ def _regularity(rows: list[dict], best_by: dict[str, dict[int, dict]]) -> list[s
 
 
 def _pareto(directory: Path, by: dict[str, list[dict]]) -> list[str]:
+    return _figure(directory, "pareto", pareto_figure(by))
+
+
+def _figure(directory: Path, stem: str, fig) -> list[str]:
+    """Write ``fig`` as ``stem.png`` (200 dpi) and ``stem.svg``; returns their names."""
     from analog.plotting import pyplot
     plt = pyplot()
 
-    fig = pareto_figure(by)
     for ext, kw in (("png", {"dpi": 200}), ("svg", {})):
         buf = io.BytesIO()
         fig.savefig(buf, format=ext, **kw)
-        write_atomic(directory / f"pareto.{ext}", buf.getvalue())
+        write_atomic(directory / f"{stem}.{ext}", buf.getvalue())
     plt.close(fig)
-    return ["pareto.png", "pareto.svg"]
+    return [f"{stem}.png", f"{stem}.svg"]
+
+
+def sws_front(rows: list[dict]) -> list[dict]:
+    """The feasible rows no other feasible row beats in both seat RMS and SWS (lower is
+    better in each), by increasing SWS; of equal points the fewest elements."""
+    feas = sorted((r for r in rows if r["feasible"] and r["sws"] is not None
+                   and r["seat_rms"] is not None),
+                  key=lambda r: (r["sws"], r["seat_rms"], r["elements"]))
+    front, best = [], float("inf")
+    for r in feas:
+        if r["seat_rms"] < best:
+            front.append(r)
+            best = r["seat_rms"]
+    return front
+
+
+#: Points of the SWS front listed per scenario (the figure shows all of them).
+FRONT_ROWS = 8
+
+
+def _sws_front(by: dict[str, list[dict]]) -> list[str]:
+    lines = ["## Seat RMS against working space", "",
+             "Every network's optimum minimises the seat RMS with its SWS at most the passive "
+             "seat's; many stop below the limit. Per scenario, the optima that no other optimum "
+             "beats in both seat RMS and SWS (the front), from the smallest SWS up "
+             f"(at most {FRONT_ROWS} listed, evenly spread):", "",
+             "| scenario | front points | SWS / passive | seat RMS [m/s²] | reduction [%] | "
+             "elements | network |", "|---|---|---|---|---|---|---|"]
+    for name, group in by.items():
+        front = sws_front(group)
+        if not front:
+            continue
+        pick = sorted({round(i * (len(front) - 1) / max(FRONT_ROWS - 1, 1))
+                       for i in range(min(FRONT_ROWS, len(front)))})
+        for j, i in enumerate(pick):
+            r = front[i]
+            lines.append(f"| {name if j == 0 else ''} | {len(front) if j == 0 else ''} | "
+                         f"{r['sws'] / r['passive_sws']:.4f} | {r['seat_rms']:.4f} | "
+                         f"{100 * r['reduction']:.2f} | {r['elements']} | `{r['network']}` |")
+    return lines + [""]
+
+
+def sws_figure(by: dict[str, list[dict]]):
+    """Seat RMS [m/s²] against SWS [mm] of every feasible optimum, the front joined, per
+    scenario."""
+    from analog.plotting import pyplot
+    plt = pyplot()
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for name, group in by.items():
+        feas = [r for r in group if r["feasible"] and r["sws"] is not None]
+        if not feas:
+            continue
+        pts = ax.plot([1e3 * r["sws"] for r in feas], [r["seat_rms"] for r in feas], ".",
+                      alpha=0.3, ms=3)
+        front = sws_front(group)
+        ax.plot([1e3 * r["sws"] for r in front], [r["seat_rms"] for r in front], "-",
+                color=pts[0].get_color(), label=f"front, {name}")
+    ax.set(xlabel="suspension working space SWS (RMS) [mm]", ylabel="seat RMS acceleration [m/s²]",
+           title="optima of every network: seat RMS against working space")
+    ax.grid(alpha=0.3)
+    if ax.lines:
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
 
 
 def pareto_figure(by: dict[str, list[dict]]):
