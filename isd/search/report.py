@@ -51,6 +51,7 @@ def write_report(directory: str | Path, max_elements: int) -> list[str]:
     directory = Path(directory)
     with Store(directory) as store:
         rows = [r for r in store.rows() if r["elements"] <= max_elements]
+        meta = store.meta()
     by: dict[str, list[dict]] = {}
     for r in rows:
         by.setdefault(r["scenario"], []).append(r)
@@ -133,6 +134,11 @@ def write_report(directory: str | Path, max_elements: int) -> list[str]:
         lines += _sws_front(by)
         files += _figure(directory, "pareto_sws", sws_figure(by))
         lines += ["![seat RMS against working space](pareto_sws.png)", ""]
+        from isd.search.front import tradeoff, tradeoff_figure, tradeoff_lines
+        points = tradeoff(rows, meta)
+        if points:
+            lines += tradeoff_lines(points)
+            files += _figure(directory, "tradeoff", tradeoff_figure(points))
     write_atomic(directory / "report.md", "\n".join(lines))
     return files
 
@@ -286,10 +292,14 @@ def _sws_front(by: dict[str, list[dict]]) -> list[str]:
              f"(at most {FRONT_ROWS} listed, evenly spread):", "",
              "| scenario | front points | SWS / passive | seat RMS [m/s²] | reduction [%] | "
              "elements | network |", "|---|---|---|---|---|---|---|"]
+    worse = damper_free = 0
     for name, group in by.items():
         front = sws_front(group)
         if not front:
             continue
+        bad = [r for r in front if r["reduction"] < 0]
+        worse += len(bad)
+        damper_free += sum("c" not in r["network"] for r in bad)
         pick = sorted({round(i * (len(front) - 1) / max(FRONT_ROWS - 1, 1))
                        for i in range(min(FRONT_ROWS, len(front)))})
         for j, i in enumerate(pick):
@@ -297,12 +307,17 @@ def _sws_front(by: dict[str, list[dict]]) -> list[str]:
             lines.append(f"| {name if j == 0 else ''} | {len(front) if j == 0 else ''} | "
                          f"{r['sws'] / r['passive_sws']:.4f} | {r['seat_rms']:.4f} | "
                          f"{100 * r['reduction']:.2f} | {r['elements']} | `{r['network']}` |")
+    if worse:
+        lines += ["", f"{worse} front points (all scenarios) have a seat RMS above the passive "
+                  f"seat's; {damper_free} of them are networks without a damper, whose best is a "
+                  "stiff seat that passes the base's motion on with a small working space: the "
+                  "front's small-SWS end is a rigid seat, not a better suspension."]
     return lines + [""]
 
 
 def sws_figure(by: dict[str, list[dict]]):
-    """Seat RMS [m/s²] against SWS [mm] of every feasible optimum, the front joined, per
-    scenario."""
+    """Seat RMS against SWS of every feasible optimum, each relative to its scenario's passive
+    seat (a linear seat's road class only scales both), the front drawn as steps."""
     from analog.plotting import pyplot
     plt = pyplot()
 
@@ -311,12 +326,14 @@ def sws_figure(by: dict[str, list[dict]]):
         feas = [r for r in group if r["feasible"] and r["sws"] is not None]
         if not feas:
             continue
-        pts = ax.plot([1e3 * r["sws"] for r in feas], [r["seat_rms"] for r in feas], ".",
-                      alpha=0.3, ms=3)
+        pts = ax.plot([r["sws"] / r["passive_sws"] for r in feas],
+                      [r["seat_rms"] / r["passive_seat_rms"] for r in feas], ".", alpha=0.3, ms=3)
         front = sws_front(group)
-        ax.plot([1e3 * r["sws"] for r in front], [r["seat_rms"] for r in front], "-",
-                color=pts[0].get_color(), label=f"front, {name}")
-    ax.set(xlabel="suspension working space SWS (RMS) [mm]", ylabel="seat RMS acceleration [m/s²]",
+        ax.plot([r["sws"] / r["passive_sws"] for r in front],
+                [r["seat_rms"] / r["passive_seat_rms"] for r in front], "-",
+                drawstyle="steps-post", color=pts[0].get_color(), label=f"front, {name}")
+    ax.axhline(1.0, color="0.5", lw=0.8, ls="--")
+    ax.set(xlabel="SWS (RMS) / passive seat's", ylabel="seat RMS acceleration / passive seat's",
            title="optima of every network: seat RMS against working space")
     ax.grid(alpha=0.3)
     if ax.lines:

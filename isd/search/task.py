@@ -236,7 +236,9 @@ def problem_of(task: Mapping[str, Any]):
                           float(sc["speed_kmh"]))
     variables = [Variable(PREFIX + n, *RANGES[n[0]]) for n in element_names(net)]
     variables.append(Variable(B0, *B0_RANGE, "linear"))
-    objective = Objective((("rms.seat", 1.0),), (Constraint("sws", 1.0),))
+    # SWS ≤ limit × the passive seat's (the search: 1; isd.search.front: others)
+    limit = float(task["settings"].get("sws_limit", 1.0))
+    objective = Objective((("rms.seat", 1.0),), (Constraint("sws", limit),))
     # candidates are parsed from their text: nothing is written to disk
     design_text = render(task["template"], subckt(net), 0.5 * sum(B0_RANGE), element_values(net))
     seat = parse_string(design_text)
