@@ -22,7 +22,8 @@ import numpy as np
 from _common import ROOT, environment, median_time
 
 from circuits.parametric import Parametric
-from isd.design.optimize import Constraint, Objective, Problem, Settings, polish, pso
+from isd.design.optimize import Constraint, Objective, Problem, Settings, pso
+from isd.design.polish import polish
 from isd.design.space import DesignSpace, Variable
 from isd.ride.road import Road
 from isd.seat.models import base_filter, load, netlist_metrics

@@ -118,6 +118,10 @@ class Outcome:
     #: whether it agrees, and why (None: no transient, or the default run failed)
     agree_ngspice: bool | None = None
     reason_ngspice: str = ""
+    #: for a transient deck whose default differs: whether ours agrees with ngspice run at
+    #: tight tolerances (:func:`tight_deck`), and how far ngspice's default is from that run
+    agree_tight: bool | None = None
+    reason_tight: str = ""
 
 
 def load_manifest(path: Path = MANIFEST) -> list[Deck]:
@@ -364,7 +368,89 @@ def run_deck(deck: Deck) -> Outcome:
         plots, failure = _ours(src, Path(tmp, "ours-ngspice"), "--method", "ngspice")
         ng_agree, ng_why = (False, failure) if failure else \
             compare(ng_plots, plots, None, conductance_scale(src))[:2]
-        return Outcome(deck, True, True, agree, why, worst, ng_agree, ng_why)
+        tight, tight_why = (None, "")
+        if not agree:  # is ours the exact answer that ngspice's default only approximates?
+            tight, tight_why = _tight(src, ng_plots, exact_tran(src), conductance_scale(src))
+        return Outcome(deck, True, True, agree, why, worst, ng_agree, ng_why, tight, tight_why)
+
+
+#: ngspice's tolerances for the tight reference run, and its largest step as a fraction of
+#: the transient's span: each far below the defaults (reltol 1e-3, abstol 1e-12, vntol 1e-6,
+#: chgtol 1e-14, tmax = span/50), so the run's truncation error is below the comparison's 1e-3.
+TIGHT_OPTIONS = ".options reltol=1e-7 abstol=1e-15 vntol=1e-12 chgtol=1e-20"
+TIGHT_STEPS = 20000
+
+
+def tight_deck(text: str) -> str | None:
+    """The deck with :data:`TIGHT_OPTIONS` and ``tmax`` = span / :data:`TIGHT_STEPS` on its
+    ``.tran`` cards; None when it has no ``.tran`` card outside a ``.control`` block."""
+    out, changed, placed, control = [], False, False, False
+    for line in text.splitlines():
+        low = line.strip().lower()
+        if low.startswith(".control"):
+            control = True
+        elif low.startswith(".endc"):
+            control = False
+        elif not control and low.startswith(".tran"):
+            line = _tight_tran(line)
+            if line is None:
+                return None
+            changed = True
+        if changed and not placed and low.split()[:1] == [".end"]:
+            out.append(TIGHT_OPTIONS)
+            placed = True
+        out.append(line)
+    if not changed:
+        return None
+    if not placed:
+        out.append(TIGHT_OPTIONS)
+    return "\n".join(out) + "\n"
+
+
+def _tight_tran(line: str) -> str | None:
+    """``.tran tstep tstop [tstart [tmax]] [uic]`` with tmax at most span / TIGHT_STEPS."""
+    from circuits.units import parse_value
+
+    tok = line.split(";")[0].split()
+    uic = [t for t in tok[1:] if t.lower() == "uic"]
+    nums = [t for t in tok[1:] if t.lower() != "uic"]
+    try:
+        vals = [parse_value(t)[0] for t in nums[:4]]
+    except ValueError:
+        return None
+    if len(vals) < 2:
+        return None
+    start = vals[2] if len(vals) > 2 else 0.0
+    tmax = (vals[1] - start) / TIGHT_STEPS
+    if len(vals) > 3 and vals[3] > 0:
+        tmax = min(tmax, vals[3])
+    return " ".join([tok[0], nums[0], nums[1], repr(start), repr(tmax), *uic])
+
+
+def _tight(src: Path, ng_plots, at_times, g_scale: float) -> tuple[bool | None, str]:
+    """(ours agrees with ngspice's tight run?, why; and ngspice's default against it)."""
+    text = tight_deck(src.read_text(errors="replace"))
+    if text is None:
+        return None, ""
+    tight_src = src.with_name(src.stem + "-tight" + src.suffix)
+    tight_src.write_text(text)
+    raw = src.with_name("ngspice-tight.raw")
+    try:
+        proc = subprocess.run([find_ngspice() or "ngspice", "-b", "-r", str(raw), str(tight_src)],
+                              cwd=src.parent, capture_output=True, text=True, errors="replace",
+                              timeout=TIMEOUT, stdin=subprocess.DEVNULL)
+    except subprocess.TimeoutExpired:
+        return None, f"tight ngspice: no result within {TIMEOUT:g} s"
+    if proc.returncode != 0 or not raw.exists():
+        return None, f"tight ngspice: exit status {proc.returncode}"
+    tight = read_raw(raw.read_bytes())
+    plots, failure = _ours(src, src.parent / "ours-again")
+    if failure:
+        return None, failure
+    agree, why, _ = compare(tight, plots, at_times, g_scale)
+    _, _, ng_worst = compare(tight, ng_plots, None, g_scale)
+    default = "?" if ng_worst is None else f"{ng_worst:.2g}"
+    return agree, f"{why}; ngspice's default vs its tight run: {default}"
 
 
 def _ours(src: Path, out: Path, *args: str) -> tuple[list, str]:
@@ -389,13 +475,15 @@ def _ours(src: Path, out: Path, *args: str) -> tuple[list, str]:
 def table(outcomes: list[Outcome]) -> str:
     """The markdown table of the outcomes and the percentage line."""
     yes = {True: "yes", False: "no", None: "–"}
-    rows = ["| deck | ngspice ran | ours ran | agree | reason | agree, --method ngspice |",
-            "|---|---|---|---|---|---|"]
+    rows = ["| deck | ngspice ran | ours ran | agree | reason | agree, --method ngspice | "
+            "agree with tight ngspice |", "|---|---|---|---|---|---|---|"]
     for o in outcomes:
         ng = yes[o.agree_ngspice] + (f" ({o.reason_ngspice.replace('|', '/')})"
                                      if o.agree_ngspice is False else "")
+        tight = yes[o.agree_tight] + (f" ({o.reason_tight.replace('|', '/')})"
+                                      if o.reason_tight else "")
         rows.append(f"| `{o.deck.name}` | {yes[o.ngspice_ran]} | {yes[o.ours_ran]} | "
-                    f"{yes[o.agree]} | {o.reason.replace('|', '/')} | {ng} |")
+                    f"{yes[o.agree]} | {o.reason.replace('|', '/')} | {ng} | {tight} |")
     ran = sum(o.ngspice_ran for o in outcomes)
     agree = sum(o.agree for o in outcomes)
     # the decks whose ngspice answer a user can have: by default, or with --method ngspice
@@ -405,6 +493,10 @@ def table(outcomes: list[Outcome]) -> str:
                 f"({len(outcomes)} decks)")
     rows.append(f"agree by default or with --method ngspice: {either}/{ran} = "
                 f"{100 * either / max(ran, 1):.1f} %")
+    # the exact answer: ours agrees with ngspice itself once ngspice's truncation is removed
+    exact = sum(o.agree or bool(o.agree_tight) for o in outcomes)
+    rows.append(f"agree with ngspice's default or, where they differ, with ngspice at tight "
+                f"tolerances: {exact}/{ran} = {100 * exact / max(ran, 1):.1f} %")
     return "\n".join(rows)
 
 
@@ -421,6 +513,8 @@ def main(argv: list[str] | None = None) -> int:
         outcomes.append(o)
         extra = "" if o.agree_ngspice is None else \
             f" | --method ngspice: agree={o.agree_ngspice:d} {o.reason_ngspice}"
+        if o.agree_tight is not None or o.reason_tight:
+            extra += f" | tight ngspice: agree={bool(o.agree_tight):d} {o.reason_tight}"
         print(f"{d.name:<78s} ng={o.ngspice_ran:d} ours={o.ours_ran:d} agree={o.agree:d} "
               f"{o.reason}{extra}", flush=True)
     text = table(outcomes)

@@ -24,7 +24,7 @@ _EXPORTS = {
     "DesignSpace": "design.space", "Variable": "design.space", "Metrics": "design.space",
     "Problem": "design.optimize", "Objective": "design.optimize", "Constraint": "design.optimize",
     "OptimizationResult": "design.optimize",
-    "Settings": "design.optimize", "pso": "design.optimize", "evolve": "design.optimize", "polish": "design.optimize",
+    "Settings": "design.optimize", "pso": "design.optimize", "evolve": "design.optimize", "polish": "design.polish",
     "load_spec": "design.spec", "run_spec": "design.runspec:run",
     # positive-real functions and their networks
     "certify": "synthesis.positive_real", "Certificate": "synthesis.positive_real", "formula11": "synthesis.positive_real",

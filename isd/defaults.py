@@ -52,6 +52,13 @@ RELAX_FACTOR = 1e3
 SEARCH_ITERATIONS = 100
 #: The search's polish budget.
 SEARCH_POLISH_ITERATIONS = 100
+#: The search's polish stops when its best feasible objective improved by less than this
+#: (relative) over this many iterations: the search ranks networks, and a relative 1e-9
+#: is far below the differences it reports (and the re-checks' 1e-9 tolerance).
+SEARCH_POLISH_STALL = (10, 1e-9)
+#: Largest relative spread of the ratio of two scenarios' seat-base spectra for them to share
+#: one optimisation (isd.search.scenarios.equivalent_groups): their filters' rounding is ~1e-15.
+SCENARIO_GROUP_RTOL = 1e-9
 #: How long the search waits for a running Dask scheduler (``--scheduler``) to answer [s]:
 #: Dask retries a refused connection until then, so a scheduler still starting is found.
 SCHEDULER_TIMEOUT = 20.0

@@ -151,12 +151,13 @@ def test_optimiser_defaults_come_from_isd_defaults():
     import inspect
 
     from isd.design import optimize
+    from isd.design.polish import polish
     from isd.ride.road import Road
     from isd.search.task import SETTINGS
     s = optimize.Settings()
     assert (s.particles, s.iterations) == (defaults.PARTICLES, defaults.ITERATIONS)
     assert optimize.Objective((("sws", 1.0),)).penalty == defaults.PENALTY
-    assert inspect.signature(optimize.polish).parameters["maxiter"].default == defaults.POLISH_ITERATIONS
+    assert inspect.signature(polish).parameters["maxiter"].default == defaults.POLISH_ITERATIONS
     assert SETTINGS["particles"] == defaults.PARTICLES
     assert SETTINGS["iterations"] == defaults.SEARCH_ITERATIONS
     assert Road.iso().speed == pytest.approx(defaults.SPEED_KMH / 3.6)

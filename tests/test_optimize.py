@@ -8,6 +8,7 @@ from oracles import richardson_gradient
 
 from circuits.parametric import Parametric
 from isd.design import optimize as op
+from isd.design.polish import polish
 from isd.design.space import DesignSpace
 from isd.ride.road import Road
 from isd.seat.models import base_filter, load, netlist_metrics
@@ -115,7 +116,7 @@ def test_differential_evolution_and_polish(setup):
     de = op.evolve(prob, np.random.default_rng(3), op.Settings(16, 30), progress=False, init=[paper])
     assert de.method == "differential_evolution" and de.feasible
     assert np.all(np.diff(de.history) <= 1e-15)
-    polished = op.polish(prob, de)
+    polished = polish(prob, de)
     assert polished.objective <= de.objective and polished.feasible
     assert polished.polish["start_objective"] == de.objective
 
@@ -175,7 +176,22 @@ def test_polish_gives_up_on_an_infeasible_start(setup):
                                                      (op.Constraint("sws", 1e-3),)), ref)
     start = op.pso(prob, np.random.default_rng(4), op.Settings(8, 5), progress=False, init=[paper])
     assert not start.feasible
-    polished = op.polish(prob, start)
+    polished = polish(prob, start)
     assert not polished.feasible and polished.objective <= start.objective
     assert polished.polish["iterations"] == POLISH_FEASIBLE_WITHIN
     assert "no feasible point" in polished.polish["message"]
+
+
+def test_polish_stops_where_it_stalls(setup):
+    """With ``stall=(n, rtol)`` the polish stops once n iterations improved the best feasible
+    objective by less than rtol: here a loose 1e-3 over 2 iterations stops a polish that runs
+    longer without it, keeping a feasible objective no worse than the start's."""
+    _, _, space, ref, paper = setup
+    prob = op.Problem(space, VARIABLES, SEAT, ref)
+    start = op.pso(prob, np.random.default_rng(6), op.Settings(8, 5), progress=False, init=[paper])
+    assert start.feasible
+    full = polish(prob, start)
+    short = polish(prob, start, stall=(2, 1e-3))
+    assert "improved by at most" in short.polish["message"]
+    assert short.polish["iterations"] < full.polish["iterations"]
+    assert short.feasible and short.objective <= start.objective

@@ -504,3 +504,41 @@ def test_sws_front_is_the_set_no_optimum_dominates():
     for r in front:  # of equal points, the fewest elements
         assert r["elements"] == min(o["elements"] for o in feas
                                     if (o["sws"], o["seat_rms"]) == (r["sws"], r["seat_rms"]))
+
+
+def test_scenarios_of_one_speed_share_one_optimisation(tmp_path):
+    """Classes B and D at 36 km/h: the drives' spectra are proportional (the class only scales
+    the roughness), so one optimisation serves both. The shared row holds the design of B36's
+    optimum with D36's own metrics, equal to a one-design netlist evaluation on D36's road;
+    its objective equals B36's (a relative objective of proportional inputs), and D36's own
+    optimisation finds no better design. A 72 km/h road is another shape: optimised alone."""
+    from isd.search.scenarios import equivalent_groups
+    from isd.search.task import _context, evaluate, inline, make_task, render, seat_template
+    from isd.seat.models import NETLISTS, netlist_metrics
+    from isd.seat.roles import roles_of
+
+    b36, d36, c72 = Scenario("B36", "B", 36.0), Scenario("D36", "D", 36.0), Scenario("C72", "C", 72.0)
+    vehicle, passive = inline(NETLISTS / "quarter_car.net"), inline(NETLISTS / "seat_passive.net")
+    assert [[s.name for s in g] for g in equivalent_groups([b36, c72, d36], vehicle, passive)] \
+        == [["B36", "D36"], ["C72"]]
+    settings = {"particles": 10, "iterations": 20, "polish": True}
+    summary = run_search(1, tmp_path, [b36, d36, c72], workers=0, seed=3, progress=False,
+                         **settings)
+    assert summary.computed == 9 and not summary.failures
+    rows = _rows(tmp_path)
+    template = seat_template()
+    drive, ref = _context(vehicle, passive, "D", 36.0)
+    for net in ("c", "k", "b"):
+        b, d = rows[(net, "B36")], rows[(net, "D36")]
+        assert b["optimised_in"] is None and rows[(net, "C72")]["optimised_in"] is None
+        assert d["optimised_in"] == "B36" and d["values"] == b["values"]
+        if not d["feasible"]:
+            continue
+        seat = parse_string(render(template, d["subckt"], d["b0"]))
+        m = netlist_metrics(seat, drive, roles_of(seat))
+        assert d["seat_rms"] == pytest.approx(m["rms.seat"], rel=1e-9)
+        assert d["sws"] == pytest.approx(m["sws"], rel=1e-9)
+        assert d["passive_seat_rms"] == pytest.approx(ref["rms.seat"], rel=1e-12)
+        assert d["objective"] == pytest.approx(b["objective"], rel=1e-9)
+        own = evaluate(make_task(net, d36.to_dict(), template, vehicle, passive, settings, 3))
+        assert own["row"]["objective"] >= d["objective"] * (1 - 1e-6)

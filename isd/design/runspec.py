@@ -16,6 +16,7 @@ from circuits import elements as el
 from circuits.parametric import Parametric
 from isd.design import check
 from isd.design import optimize as op
+from isd.design.polish import polish
 from isd.design.space import DesignSpace, Variable
 from isd.design.spec import Spec
 from isd.errors import CheckError, SpecError
@@ -113,7 +114,7 @@ def run(spec: Spec, seed: int | None = None, progress: bool | None = None) -> Ru
     init = [own] if spec.init else []
     result = op.OPTIMIZERS[spec.method](b.problem, rng, settings, progress, init)
     if spec.polish:
-        result = op.polish(b.problem, result)
+        result = polish(b.problem, result)
     checks = check_netlist(b, result)
     return Run(b, result, checks)
 

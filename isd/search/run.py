@@ -26,7 +26,7 @@ from typing import Callable, Iterable, Sequence, TextIO
 
 from isd.errors import InputError
 from isd.search.enumerate import expression, networks
-from isd.search.scenarios import Scenario, default_scenarios
+from isd.search.scenarios import Scenario, default_scenarios, equivalent_groups
 from isd.search.store import Store
 from isd.search.task import (
     B0_RANGE,
@@ -162,22 +162,29 @@ def run_search(max_elements: int, out: str | Path, scenarios: Sequence[Scenario]
         _check_resume(store, meta, scenarios)
         store.set_meta(meta)
         done, everything = store.keys(), plan(max_elements, scenarios)
-        todo = [(n, sc) for n, sc in everything if (n, sc.name) not in done]
-        summary = Summary(store.path, len(everything), len(everything) - len(todo))
+        missing = sum((n, sc.name) not in done for n, sc in everything)
+        summary = Summary(store.path, len(everything), len(everything) - missing)
+        from isd.seat.models import NETLISTS
+        texts = (seat_template(), inline(NETLISTS / "quarter_car.net"),
+                 inline(NETLISTS / "seat_passive.net"))
+        # one optimisation per network and group of scenarios that share their optimum
+        groups = equivalent_groups(scenarios, texts[1], texts[2]) if missing else []
+        todo = [(n, g) for n in dict.fromkeys(n for n, _ in everything) for g in groups
+                if any((n, sc.name) not in done for sc in g)]
         if limit is not None:
             summary.interrupted = len(todo) > limit
             todo = todo[:max(0, limit)]
         if todo:
-            from isd.seat.models import NETLISTS
-            texts = (seat_template(), inline(NETLISTS / "quarter_car.net"),
-                     inline(NETLISTS / "seat_passive.net"))
-            tasks = (make_task(n, sc.to_dict(), *texts, settings, seed) for n, sc in todo)
+            tasks = (make_task(n, g[0].to_dict(), *texts, settings, seed,
+                               also=[sc.to_dict() for sc in g[1:]]) for n, g in todo)
             bar = _Bar(len(todo), err, err.isatty() if progress is None else progress)
 
             def record(result: dict) -> None:
                 if result["ok"]:
-                    store.add(result["row"])
-                    summary.computed += 1
+                    for row in result.get("rows", [result["row"]]):
+                        if (row["network"], row["scenario"]) not in done:
+                            store.add(row)
+                            summary.computed += 1
                 else:
                     summary.failures.append(result)
                     store.add_failure(result["network"], result["scenario"], result["error"],

@@ -127,3 +127,42 @@ def load_scenarios(path: str | Path) -> list[Scenario]:
             keys.fail(f"scenarios[{i}].name", "", why=f"{sc.name!r} is used twice")
         out.append(sc)
     return out
+
+
+#: Frequencies [Hz] at which two drives' spectra are compared (the seat's band and beyond).
+_GROUP_FREQS = tuple(float(f) for f in (0.01, 0.03, 0.1, 0.3, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0,
+                                          100.0, 1000.0))
+
+
+def equivalent_groups(scenarios: list[Scenario], vehicle: str, passive: str
+                      ) -> list[list[Scenario]]:
+    """The scenarios in groups whose seat-base velocity spectra differ by a constant factor
+    only, each group in the given order (its first scenario is its representative).
+
+    A seat is linear and the search's objective and working-space limit are relative to the
+    passive seat on the same road, so such scenarios have the same optimum: every variance
+    scales by the one factor.  This is decided from the drives themselves (one-sided PSD
+    times ``|H(j2πf)|²`` at :data:`_GROUP_FREQS`), not assumed: ISO 8608 classes at one
+    speed differ only in their roughness Gd(n0) and fall into one group; another road form
+    or vehicle is grouped only where its spectra are proportional too.
+    """
+    import numpy as np
+
+    from isd.defaults import SCENARIO_GROUP_RTOL
+    from isd.search.task import _context
+
+    f = np.array(_GROUP_FREQS)
+    spectra = []
+    for sc in scenarios:
+        drive = _context(vehicle, passive, sc.road_class, float(sc.speed_kmh))[0]
+        spectra.append(drive.psd * np.abs(drive.transfer(f)) ** 2)
+    groups: list[tuple[np.ndarray, list[Scenario]]] = []
+    for sc, S in zip(scenarios, spectra):
+        for ref, members in groups:
+            ratio = S / ref
+            if np.all(np.isfinite(ratio)) and np.ptp(ratio) <= SCENARIO_GROUP_RTOL * ratio.mean():
+                members.append(sc)
+                break
+        else:
+            groups.append((S, [sc]))
+    return [members for _, members in groups]

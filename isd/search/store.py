@@ -61,6 +61,11 @@ response                  NULL when the batched evaluator found the optimum's re
 at_bounds                 JSON: the variables at a bound of their range
                           (``{"t_k2": "low"}``, :meth:`isd.design.optimize.Problem.at_bounds`),
                           NULL when the optimum lies inside the box
+optimised_in              NULL when this scenario's own optimisation found the design;
+                          else the scenario whose optimum it is (its drive spectrum
+                          differs from this one's by a constant factor, so the two share
+                          their optimum: :func:`isd.search.scenarios.equivalent_groups`);
+                          the metrics are this scenario's, evaluated at that design
 ========================  ======================================================
 
 Non-finite values are NULL.  Table ``failures`` keeps the tasks that raised
@@ -90,7 +95,7 @@ COLUMNS: dict[str, str] = {
     "regular": "INTEGER", "family_regular": "INTEGER", "regular_witness": "TEXT",
     "mcmillan_degree": "INTEGER", "evaluations": "INTEGER", "particles": "INTEGER",
     "iterations": "INTEGER", "polish": "INTEGER", "seed": "INTEGER", "seconds": "REAL",
-    "warnings": "TEXT", "response": "TEXT", "at_bounds": "TEXT",
+    "warnings": "TEXT", "response": "TEXT", "at_bounds": "TEXT", "optimised_in": "TEXT",
 }
 
 

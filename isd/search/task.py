@@ -28,13 +28,14 @@ import warnings
 from functools import lru_cache
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 from isd.defaults import (
     NETLIST_CHECK_RTOL,
     PARTICLES,
     SEARCH_ITERATIONS,
     SEARCH_POLISH_ITERATIONS,
+    SEARCH_POLISH_STALL,
     TF_CHECK_RTOL,
 )
 from isd.search.enumerate import (
@@ -151,7 +152,8 @@ def task_seed(seed: int, network: str, scenario: str) -> int:
 
 
 def make_task(network: str, scenario: Mapping[str, Any], template: str, vehicle: str, passive: str,
-              settings: Mapping[str, Any], seed: int) -> dict[str, Any]:
+              settings: Mapping[str, Any], seed: int,
+              also: Sequence[Mapping[str, Any]] = ()) -> dict[str, Any]:
     """The plain-data task of :func:`evaluate`.
 
     Parameters
@@ -167,10 +169,15 @@ def make_task(network: str, scenario: Mapping[str, Any], template: str, vehicle:
         ``particles``, ``iterations``, ``polish``.
     seed : int
         The search seed.
+    also : sequence of mapping
+        Scenarios that share ``scenario``'s optimum (their drives differ from its by a
+        constant gain: :func:`isd.search.scenarios.equivalent_groups`): the optimum is
+        evaluated on each, one row per scenario.
     """
     return {"network": network, "scenario": dict(scenario), "template": template,
             "vehicle": vehicle, "passive": passive, "settings": {**SETTINGS, **settings},
-            "seed": task_seed(seed, network, scenario["name"])}
+            "seed": task_seed(seed, network, scenario["name"]),
+            "also": [dict(sc) for sc in also]}
 
 
 # --------------------------------------------------------------------------- evaluation
@@ -180,7 +187,8 @@ def evaluate(task: Mapping[str, Any]) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``{"ok": True, "row": {...}}`` (the columns of :mod:`isd.search.store`)
+        ``{"ok": True, "row": {...}, "rows": [...]}`` (the columns of
+        :mod:`isd.search.store`: the task's scenario first, then each of ``also``)
         or ``{"ok": False, "network", "scenario", "error", "seconds"}``.
     """
     from circuits.lazy import require
@@ -194,10 +202,11 @@ def evaluate(task: Mapping[str, Any]) -> dict[str, Any]:
         # BLAS changes the last digits) and every warning recorded, whatever the filters
         with threadpool_limits(limits=1), warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            row = _optimise(task, t0)
-        row["warnings"] = json.dumps(sorted({f"{w.category.__name__}: {w.message}"
-                                             for w in caught}))
-        return {"ok": True, "row": row}
+            rows = _optimise(task, t0)
+        found = json.dumps(sorted({f"{w.category.__name__}: {w.message}" for w in caught}))
+        for row in rows:
+            row["warnings"] = found
+        return {"ok": True, "row": rows[0], "rows": rows}
     except Exception as exc:  # reported per task, never a traceback
         from circuits.cliutil import interrupted
 
@@ -247,41 +256,73 @@ def problem_of(task: Mapping[str, Any]):
     return Problem(space, variables, objective, ref)
 
 
-def _optimise(task: Mapping[str, Any], t0: float) -> dict[str, Any]:
+def _optimise(task: Mapping[str, Any], t0: float) -> list[dict[str, Any]]:
+    """The task's rows: its scenario's optimum, then that design on each scenario of
+    ``task["also"]`` (scenarios whose drive differs from it by a constant gain only, so that
+    they share the optimum: :func:`isd.search.scenarios.equivalent_groups`)."""
     import numpy as np
 
-    from circuits import parse_string
-    from isd.design import check
-    from isd.design.optimize import Settings, polish, pso
-    from isd.ride import comfort_metrics
-    from isd.search.regularity import family_regularity
-    from isd.search.response import check_tolerance, reevaluate
-    from isd.search.symbolic import mcmillan_degree
-    from isd.seat.models import netlist_metrics
-    from isd.seat.networks_tf import declared_network_tf
-    from isd.seat.roles import roles_of
+    from isd.design.optimize import Settings, pso
+    from isd.design.polish import polish
 
-    sc, st = task["scenario"], task["settings"]
-    net = parse_expression(task["network"])
-    expr, names = expression(net), element_names(net)
+    st = task["settings"]
     problem = problem_of(task)
-    space, drive, ref, roles = problem.space, problem.space.drive, problem.reference, problem.space.roles
     result = pso(problem, np.random.default_rng(task["seed"]),
                  Settings(int(st["particles"]), int(st["iterations"])), progress=False)
     if st.get("polish", True):
-        result = polish(problem, result, maxiter=SEARCH_POLISH_ITERATIONS)
+        result = polish(problem, result, maxiter=SEARCH_POLISH_ITERATIONS,
+                        stall=SEARCH_POLISH_STALL)
     if 0.0 < result.design[B0] < B0_ZERO:
         result = _at(problem, result, {**result.design, B0: 0.0})
     # the stored metrics: the optimum alone, reduced by a plan built on itself (in the
     # swarm it may have joined a plan whose pivots suit another design less well)
-    with space.own_plans():
+    with problem.space.own_plans():
         result = _at(problem, result, result.design)
-    design = result.design
+    common = _network_columns(task, result.design)
+    rows = [_row(task, task["scenario"], problem, result, common, t0, None)]
+    for other in task.get("also", ()):
+        t1 = time.perf_counter()
+        sub = problem_of({**task, "scenario": other})
+        with sub.space.own_plans():
+            moved = _at(sub, result, result.design)
+        rows.append(_row(task, other, sub, moved, common, t1, task["scenario"]["name"]))
+    return rows
+
+
+def _network_columns(task: Mapping[str, Any], design: Mapping[str, float]) -> dict[str, Any]:
+    """What a row holds of the network at ``design``, whatever the road: the subcircuit, the
+    one-design netlist, the exact PR certificate, the regularity and the McMillan degree."""
+    from circuits import parse_string
+    from isd.search.regularity import family_regularity
+    from isd.search.symbolic import mcmillan_degree
+    from isd.seat.networks_tf import declared_network_tf
+
+    net = parse_expression(task["network"])
+    expr, names = expression(net), element_names(net)
     values = {n: design[PREFIX + n] for n in names}
     tnet = subckt(net, values=values)
-    # one-design re-checks: the parametric re-parse, and the stored subcircuit itself
     final = parse_string(render(task["template"], tnet, design[B0],
                                 title=f"ISD seat, searched network T(s) = {expr}"))
+    cert, mismatch = exact_certificate(net, values, declared_network_tf(final))
+    family = family_regularity(net)
+    return {"net": net, "expr": expr, "values": values, "tnet": tnet, "final": final,
+            "cert": cert, "mismatch": mismatch, "family": family,
+            "mcmillan": mcmillan_degree(net)}
+
+
+def _row(task: Mapping[str, Any], sc: Mapping[str, Any], problem, result, common: Mapping,
+         t0: float, optimised_in: str | None) -> dict[str, Any]:
+    """The stored row of ``result`` (an optimum, or a shared one moved) on scenario ``sc``."""
+    from isd.design import check
+    from isd.ride import comfort_metrics
+    from isd.search.response import check_tolerance, reevaluate
+    from isd.seat.models import netlist_metrics
+    from isd.seat.roles import roles_of
+
+    st = task["settings"]
+    space, drive, ref, roles = problem.space, problem.space.drive, problem.reference, problem.space.roles
+    design, final, net = result.design, common["final"], common["net"]
+    cert, mismatch, family = common["cert"], common["mismatch"], common["family"]
     m = result.metrics
     rel = None  # no stationary response at the optimum (e.g. no damper at all): no re-check
     tol = NETLIST_CHECK_RTOL
@@ -299,21 +340,19 @@ def _optimise(task: Mapping[str, Any], t0: float) -> dict[str, Any]:
                  netlist_metrics(final, drive, roles_of(final))]
         rel = max(check.batched_vs_netlist(m, a, ("rms.seat", "sws"))[0] for a in again)
         tol = check_tolerance(final, drive, roles_of(final))
-    cert, mismatch = exact_certificate(net, values, declared_network_tf(final))
-    family = family_regularity(net)
     formula9 = comfort_metrics.formula9(m, ref)
     row = {
-        "network": expr, "elements": size(net), "scenario": sc["name"],
+        "network": common["expr"], "elements": size(net), "scenario": sc["name"],
         "road_class": sc["road_class"], "speed_kmh": float(sc["speed_kmh"]),
         "objective": float(result.objective), "seat_rms": m["rms.seat"], "sws": m["sws"],
         "transmissibility": m["transmissibility"], "feasible": int(result.feasible),
         "status": _status(result, response), "response": None if response is None else response.reason,
         "at_bounds": json.dumps(bounds) if (bounds := problem.at_bounds(design)) else None,
-        "conserved": conserved_mode(net), "b0": design[B0], "subckt": tnet,
+        "conserved": conserved_mode(net), "b0": design[B0], "subckt": common["tnet"],
         "passive_seat_rms": ref["rms.seat"], "passive_sws": ref["sws"],
         "passive_transmissibility": ref["transmissibility"],
         "reduction": 1.0 - m["rms.seat"] / ref["rms.seat"], "formula9": formula9,
-        "values": json.dumps({**values, "b0": design[B0]}),
+        "values": json.dumps({**common["values"], "b0": design[B0]}),
         "metrics": json.dumps({k: _finite(v) for k, v in m.items()}),
         "pr_certified": int(cert.positive_real and mismatch is None),
         "pr_reason": mismatch or (None if cert.positive_real else f"{cert.violated}: {cert.reason}"),
@@ -321,10 +360,10 @@ def _optimise(task: Mapping[str, Any], t0: float) -> dict[str, Any]:
         "regular": None if cert.regular is None else int(cert.regular),
         "family_regular": int(family.regular),
         "regular_witness": None if family.witness is None else json.dumps(family.witness),
-        "mcmillan_degree": mcmillan_degree(net), "evaluations": int(result.evaluations),
+        "mcmillan_degree": common["mcmillan"], "evaluations": int(result.evaluations),
         "particles": int(st["particles"]), "iterations": int(st["iterations"]),
         "polish": int(bool(st.get("polish", True))), "seed": int(task["seed"]),
-        "seconds": time.perf_counter() - t0,
+        "seconds": time.perf_counter() - t0, "optimised_in": optimised_in,
     }
     return {k: _finite(v) if isinstance(v, float) else v for k, v in row.items()}
 

@@ -29,6 +29,7 @@ from circuits import Probe
 from isd.defaults import INTEGRAL_CHECK_RTOL, NETLIST_CHECK_RTOL, SIMULATION_CHECK_SIGMA
 from isd.design import check
 from isd.design import optimize as op
+from isd.design.polish import polish
 from isd.design.space import DesignSpace, Variable
 from isd.errors import CheckError
 from isd.ride.comfort import (
@@ -133,7 +134,7 @@ def run(config: StudyConfig = StudyConfig(), progress: bool | None = None) -> St
     t1 = time.perf_counter()
     best = op.pso(op.Problem(space, VARIABLES, seat_obj, ref), rng, settings, progress, [paper_design])
     timings["pso"] = time.perf_counter() - t1
-    best = op.polish(op.Problem(space, VARIABLES, seat_obj, ref), best)
+    best = polish(op.Problem(space, VARIABLES, seat_obj, ref), best)
     # an optimum on the box's edge is the box's, not the seat's: one more run shows where
     # it goes with those bounds relaxed (its own seed: the later runs are unchanged)
     relaxed = relax_bounds(space, best, seat_obj, ref, settings,
@@ -240,7 +241,7 @@ def relax_bounds(space, best: op.OptimizationResult, objective, ref, settings, r
         return {"at_bounds": dict(best.at_bounds), "bounds": bounds, "reasons": reasons,
                 "result": None}
     problem = op.Problem(space, relaxed, objective, ref)
-    result = op.polish(problem, op.pso(problem, rng, settings, progress, [best.design]))
+    result = polish(problem, op.pso(problem, rng, settings, progress, [best.design]))
     return {"at_bounds": dict(best.at_bounds), "bounds": bounds, "reasons": reasons,
             "result": result}
 

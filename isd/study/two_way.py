@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from isd.design import check
 from isd.design import optimize as op
+from isd.design.polish import polish
 from isd.design.space import DesignSpace
 from isd.seat.models import COUPLED, load, netlist_metrics, seat_response
 
@@ -64,7 +65,7 @@ def run(road, config, variables, paper_design: dict, one_way_best: dict, one_way
     def optimum(limit: float, seeds: list[dict]) -> tuple[op.OptimizationResult, dict]:
         obj = op.Objective((("rms.seat", 1.0),), (op.Constraint("sws", limit, relative=False),))
         problem = op.Problem(space, variables, obj, ref)
-        best = op.polish(problem, op.pso(problem, rng, settings, progress, seeds))
+        best = polish(problem, op.pso(problem, rng, settings, progress, seeds))
         block = seat_response(at(best.design), drive).to_dict()
         block.update(design=dict(best.design), feasible=best.feasible,
                      at_bounds=dict(best.at_bounds), sws_limit=limit)
