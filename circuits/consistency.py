@@ -164,3 +164,53 @@ def check_fours(elements: list[el.Element], fours: tuple, sink: DiagnosticSink) 
         else:
             kept.append(f)
     return tuple(kept)
+
+
+def check_measures(elements: list[el.Element], measures: tuple, sink: DiagnosticSink) -> tuple:
+    """The ``.meas`` cards whose vectors the circuit has.  ngspice 39 (checked live) reads a
+    vector it lacks (``i(R1)`` of a resistor, ``v(9)``) written as it is as "no such vector",
+    fails that measurement and runs on: the card is ignored with a warning.  Inside braces
+    (a .param expression to ngspice: "Undefined parameter") or ``par('…')`` (a B source:
+    "unknown controlling source") it stops, and the card is refused here."""
+    from .directives import Probe
+    from .outexpr import parse_output_expr
+    nodes = {n for e in elements for n in e.nodes}
+    by_key = {e.name.lower(): e for e in elements}
+    kept = []
+    for m in measures:
+        texts = [t for c in (m, m.trig, m.targ, m.when) if c is not None
+                 for t in (getattr(c, "expr", None), getattr(c, "expr2", None)) if t]
+        why = next(((w, q) for t in texts for _, q in parse_output_expr(t).vectors
+                    if q.quantity != "noise"
+                    and (w := _unreadable(Probe(q.quantity, q.args), nodes, by_key))), None)
+        if why is None:
+            kept.append(m)
+            continue
+        line = m.loc.text.lower()
+        spelled = f"{why[1].quantity}{why[1].modifier}({','.join(why[1].args)})"
+        at = line.replace(" ", "").find(spelled)
+        col = _column_of(line, at) if at >= 0 else m.loc.col
+        before = line[:col - 1]
+        loc = m.loc.at_col(col)
+        if before.count("{") > before.count("}"):
+            sink.error(loc, f".meas: {why[0]}; inside braces ngspice 39 reads it as a "
+                       ".param expression and stops (\"Undefined parameter\")")
+        elif before.count("'") % 2:
+            sink.error(loc, f".meas: {why[0]}; in par('…') ngspice 39 makes it a B source "
+                       "and stops (\"unknown controlling source\")")
+        else:
+            sink.warning(loc, f".meas: {why[0]}; ngspice 39 reports \"no such vector as "
+                         f"{spelled}\", prints no value for it and runs on, so the card is "
+                         "ignored")
+    return tuple(kept)
+
+
+def _column_of(line: str, k: int) -> int:
+    """The 1-based column of the ``k``-th non-blank character of ``line``."""
+    seen = -1
+    for col, ch in enumerate(line, 1):
+        if ch != " ":
+            seen += 1
+            if seen == k:
+                return col
+    return 1

@@ -225,6 +225,12 @@ def _check_expr(text: str, item: _Item, scope: Scope, params: frozenset[str],
     """The expression of an output (``par('…')``, ``{…}`` or bare) or of PARAM=, checked."""
     body = text
     low = body.lower()
+    if not meas and text.startswith("{"):
+        # ngspice 39 reads each blank-separated word of .four as a vector: "{p(r6)" is none
+        # (checked live, for {v(1)*2} too)
+        call = text[:text.find(")") + 1].lower() if ")" in text else text.lower()
+        _four_ignored(scope, item, f"the braced output '{text}' is not a vector",
+                      call.split("(")[0], call)
     if low.startswith("par({") and low.endswith("})"):
         body = body[5:-2]
     elif body.startswith("{") and body.endswith("}"):
@@ -241,17 +247,21 @@ def _check_expr(text: str, item: _Item, scope: Scope, params: frozenset[str],
         if not scalar and body == text:
             # ngspice 39 (checked live, exit 0): "no such function as p, or p(r1) is not
             # available", and it prints none of the card's outputs, not even the good ones
-            fn = body.split("(")[0].lower()
-            scope.sink.warning(item.loc, f".four: in the output '{body}': {exc}; ngspice 39 "
-                               f"reports \"no such function as {fn}, or {body.lower()} is "
-                               "not available\", prints none of this card's outputs and runs "
-                               "on, so the whole card is ignored")
-            raise _Ignored
+            _four_ignored(scope, item, f"in the output '{body}': {exc}",
+                          body.split("(")[0].lower(), body.lower())
         tok = next((t for t in item.tokens if t.kind == "expr"), None)
         loc = expr_loc(tok, exc.offset) if tok is not None else item.loc.at_col(
             item.loc.col + exc.offset)
         scope.fail(loc, f"in the .meas output '{body}': {exc}")
     return body
+
+
+def _four_ignored(scope: Scope, item: _Item, why: str, fn: str, call: str) -> None:
+    """Warn that a ``.four`` card is ignored as ngspice 39 ignores it, then stop reading it."""
+    scope.sink.warning(item.loc, f".four: {why}; ngspice 39 reports \"no such function as "
+                       f"{fn}, or {call} is not available\", prints none of this card's "
+                       "outputs and runs on, so the whole card is ignored")
+    raise _Ignored
 
 
 def _when(items: list[_Item], head: _Item, scope: Scope, params: frozenset[str]) -> MeasCond:

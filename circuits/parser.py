@@ -13,7 +13,7 @@ from typing import Callable, Mapping
 from . import elements as el
 from . import multiplier
 from .cards import CardError, Scope, build_element, expr_loc, node_mapper, node_name, same
-from .consistency import check_fours, check_outputs, cross_check
+from .consistency import check_fours, check_measures, check_outputs, cross_check
 from .devices import DEVICE_LETTERS, build_device
 from .directives import PrintSpec
 from .dotcards import build_directive, print_output_tokens
@@ -24,19 +24,18 @@ from .funcs import func_defs
 from .initial import check_initial, node_values
 from .lexer import Card, Source, Token, card_text, gc_paused, lex_file, lex_text, strip_comment
 from .libsections import expand_libs
+from .meas_current import insert_meas_sources
 from .models import read_models
 from .netlist import Instance, Netlist, Param, SubcktDef
 from .params import ParamDef, ParamTable, param_defs
 
 SUPPORTED_CARDS = (".param", ".subckt", ".ends", ".include", ".ac", ".tran", ".noise", ".op",
-                   ".pz", ".sens", ".sp", ".dc", ".tf", ".temp", ".print", ".plot", ".options", ".title", ".end",
-                   ".global", ".ic", ".nodeset", ".func", ".csparam", ".lib",
+                   ".pz", ".sens", ".sp", ".dc", ".tf", ".temp", ".print", ".plot", ".options",
+                   ".title", ".end", ".global", ".ic", ".nodeset", ".func", ".csparam", ".lib",
                    ".save/.probe (accepted; outputs come from .print)",
                    ".meas/.measure", ".four", ".control/.endc (skipped)")
-UNSUPPORTED_LETTERS = {
-    "a": "XSPICE code model", "o": "lossy line", "u": "RC line",
-    "y": "transmission line", "p": "coupled line", "n": "OSDI device",
-}
+UNSUPPORTED_LETTERS = {"a": "XSPICE code model", "o": "lossy line", "u": "RC line",
+                       "y": "transmission line", "p": "coupled line", "n": "OSDI device"}
 BUILT = DEVICE_LETTERS + "t"  # letters built outside el.KINDS (T: circuits.tline)
 _DC_CARDS = (".dc", ".tf", ".temp")  # circuits.dotcards_dc
 MAX_DEPTH = 50  # subcircuit nesting levels
@@ -428,7 +427,7 @@ class _Builder:
 def _build(source: Source, path: str, sink: DiagnosticSink,
            overrides: Mapping[str, float] | None = None) -> Netlist:
     cards, lib_files = expand_libs(source.cards, sink)
-    top, subckts = _split(tuple(cards), sink)
+    top, subckts = _split(tuple(insert_meas_sources(cards)), sink)  # circuits.meas_current
     title = source.title
     for card in top:
         if card.head == ".title":  # the rest of the line, spelled as written
@@ -477,6 +476,7 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
                     for kv in s if h != ".temp") + tuple(
                         kv for h, s in b.directives if h == ".temp" for kv in s)
     prints = check_outputs(elements, analyses, prints, sink, b.output_locs)
+    measures = check_measures(elements, tuple(s for h, s in b.directives if h == ".meas"), sink)
     initial = check_initial(b.initial, elements, sink)
     if any(p.quantity == "expr" for s in prints for p in s.outputs):
         from .outexpr import name_par_outputs
@@ -494,7 +494,7 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     return Netlist(title=title, elements=tuple(elements), instances=tuple(b.instances),
                    subckts=tuple(subckts.values()), params=params, analyses=analyses,
                    prints=prints, options=options, warnings=tuple(sink.warnings),
-                   measures=tuple(s for h, s in b.directives if h == ".meas"),
+                   measures=measures,
                    fours=fours,
                    files=source.files + tuple(lib_files), path=path, annotations=source.annotations,
                    ic=initial[".ic"], nodeset=initial[".nodeset"])
