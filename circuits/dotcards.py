@@ -170,6 +170,9 @@ def _tran(tokens: list[Token], scope: Scope) -> TranSpec:
 def parse_probe(tokens: list[Token], i: int, scope: Scope) -> tuple[Probe, int]:
     """Parse ``v(a)``, ``v(a,b)``, ``vdb(a)``, ``i(V1)`` starting at token ``i``."""
     head = tokens[i]
+    if head.text.startswith("@"):
+        from .printcheck import device_parameter
+        scope.fail(head.loc, device_parameter(head.text))
     if head.lower not in _PROBE_HEADS or i + 1 >= len(tokens) or tokens[i + 1].text != "(":
         scope.fail(head.loc, f"expected an output like v(node), v(a,b) or i(Vname), "
                    f"got '{head.text}'")
@@ -346,6 +349,11 @@ def _options(tokens: list[Token], scope: Scope) -> tuple[tuple[str, object], ...
         if tok.lower in SHUNT_OPTIONS:
             scope.fail(tok.loc, f"option {tok.lower} (a {SHUNT_OPTIONS[tok.lower]} from every "
                        "node to ground) is not supported: write those elements into the netlist")
+        if tok.lower == "savecurrents":  # ngspice 39 writes i(@r1[i]), i(@c1[i])... (live)
+            scope.sink.warning(tok.loc, "option savecurrents: ngspice 39 saves each device's "
+                               "current (@r1[i], @c1[i], ...); those are not outputs of this "
+                               "simulator, so the option is ignored (read a current through a "
+                               "0 V source, i(Vx))")
         if i + 1 < len(tokens) and tokens[i + 1].text == "=":
             if i + 2 >= len(tokens):
                 scope.fail(tokens[i + 1].loc, f"option '{tok.text}=' needs a value")

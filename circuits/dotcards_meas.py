@@ -225,6 +225,14 @@ def _check_expr(text: str, item: _Item, scope: Scope, params: frozenset[str],
     """The expression of an output (``par('…')``, ``{…}`` or bare) or of PARAM=, checked."""
     body = text
     low = body.lower()
+    if "@" in text and not scalar:
+        from .printcheck import device_parameter
+        scope.sink.warning(item.loc, f"{'.meas' if meas else '.four'}: "
+                           f"{device_parameter(text)}; ngspice 39 " + (
+                               "reads it when a .print, .save or .four card saves it, else "
+                               "fails it (\"out of interval\")" if meas else "transforms it")
+                           + "; the card is ignored")
+        raise _Ignored
     if not meas and text.startswith("{"):
         # ngspice 39 reads each blank-separated word of .four as a vector: "{p(r6)" is none
         # (checked live, for {v(1)*2} too)

@@ -26,6 +26,7 @@ from .lexer import Card, Token
 #: is_arith_char of ngspice's src/misc/string.c, and the other characters inp_meas_current
 #: accepts before ``i(``
 _BEFORE = set("+-*/()<>?:|&^!%\\{=") | {" ", "\t"}
+_I_PAREN = re.compile(r"[iI]\(")
 _IN_EXPR = re.compile(r"i\(\s*([^()\s]+)\s*\)", re.IGNORECASE)
 
 
@@ -41,10 +42,9 @@ def _refs(card: Card) -> list[tuple[int, int, int, str]]:
                 before = t.text[m.start() - 1] if m.start() else "{"
                 if before in _BEFORE and not m.group(1).lower().startswith("v"):
                     out.append((k, m.start(1), m.end(1), m.group(1)))
-        elif (t.kind == "word" and t.text[-1:] in "iI" and k + 3 < len(toks) + 1
-              and k + 2 < len(toks) and toks[k + 1].text == "(" and _touch(t, toks[k + 1])
-              and toks[k + 2].kind == "word" and k + 3 < len(toks)
-              and toks[k + 3].text == ")"):
+        elif (t.kind == "word" and t.text[-1:] in "iI" and k + 3 < len(toks)
+              and toks[k + 1].text == "(" and _touch(t, toks[k + 1])
+              and toks[k + 2].kind == "word" and toks[k + 3].text == ")"):
             if len(t.text) > 1:
                 before = t.text[-2]
             else:
@@ -53,6 +53,15 @@ def _refs(card: Card) -> list[tuple[int, int, int, str]]:
             if before in _BEFORE and not toks[k + 2].lower.startswith("v"):
                 out.append((k + 2, 0, -1, toks[k + 2].text))
     return out
+
+
+def _may_read(card: Card) -> bool:
+    """Whether the card's source lines spell ``i(`` (a cheap test before :func:`_refs`)."""
+    toks = card.tokens
+    first, last = toks[0].where, toks[-1].where
+    if first.line == last.line and first.path == last.path:
+        return _I_PAREN.search(first.text) is not None
+    return any(_I_PAREN.search(t.where.text) for t in toks)
 
 
 def _touch(a: Token, b: Token) -> bool:
@@ -103,8 +112,7 @@ def _levels(cards: list[Card]) -> list[int]:
 def insert_meas_sources(cards: list[Card]) -> list[Card]:
     """The deck with ngspice 39's 0 V sources for ``i(X)`` of element cards (see the
     module text); the cards themselves when no card reads such a current."""
-    refs = [(i, r) for i, c in enumerate(cards) if c.head[:1] not in ".*" and
-            any(t.text[-1:] in "iI" or "i(" in t.text.lower() for t in c.tokens[1:])
+    refs = [(i, r) for i, c in enumerate(cards) if c.head[0] not in ".*" and _may_read(c)
             for r in _refs(c)]
     if not refs:
         return cards

@@ -20,6 +20,16 @@ NGSPICE_IGNORES = ("ngspice 39 cannot read it (\"can't parse ...: ignored\") and
                    "i(Vname) or an expression of those)")
 
 
+#: The phrase that marks an ``@dev[param]`` output: ngspice 39 reads it, this simulator not.
+DEVICE_PARAMETER = "is a device parameter"
+
+
+def device_parameter(text: str) -> str:
+    """Why an ``@dev[param]`` output (``@r1[i]``, ``@c1[p]``) is not read here."""
+    return (f"'{text}' {DEVICE_PARAMETER}, not an output of this simulator (read a current "
+            "through a 0 V source, i(Vx))")
+
+
 def ignore_card(sink: DiagnosticSink, mark: int, card: str) -> None:
     """Turn the errors reported after ``sink.items[mark]`` into one warning per error,
     saying that the ``.print`` card ``card`` (``.print``, ``.plot``) is ignored."""
@@ -29,7 +39,9 @@ def ignore_card(sink: DiagnosticSink, mark: int, card: str) -> None:
         if d.severity == "error":
             text = d.message.removeprefix(".print: ")
             head = "" if text.startswith(".print") else f"{card}: "
-            d = Diagnostic(d.loc, f"{head}{text}; {NGSPICE_IGNORES}", "warning")
+            why = ("ngspice 39 prints it; the card is ignored" if DEVICE_PARAMETER in text
+                   else NGSPICE_IGNORES)
+            d = Diagnostic(d.loc, f"{head}{text}; {why}", "warning")
         sink.items.append(d)
 
 

@@ -104,7 +104,7 @@ def test_nonlinear_forms_are_behavioural_sources(card, tree):
 
 
 @pytest.mark.parametrize("card, words", [
-    ("E9 x 0 VALUE={i(R1)}", "i(r1) reads a branch current, but 'r1' is a Resistor"),
+    ("E9 x 0 VALUE={max(0,i(R1))}", "i(r1) reads a branch current, but 'r1' is a Resistor"),
     ("E9 x 0 VALUE={i(Vnone)}", "'vnone' does not exist"),
     ("E9 x 0 VALUE={k*v(a)}", "undefined parameter 'k'"),
     ("E9 x 0 VALUE=", "VALUE needs an expression"),

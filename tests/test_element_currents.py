@@ -179,3 +179,47 @@ def test_forms_ngspice_ignores_are_warned_and_ignored(ngspice, tmp_path, card, n
     warned = [w for w in net.warnings if w.loc.line == 7]
     assert len(warned) == 1 and re.search(ours, warned[0].message), warned
     assert [m.name for m in net.measures] == ["ok"] and not net.fours
+
+
+AT_DECK = """device parameters
+V1 1 0 DC 2 SIN(0 2 1k)
+R1 1 2 1k m=2
+R2 2 0 3k
+.tran 10u 2m
+{cards}
+.end
+"""
+
+
+@pytest.mark.ngspice
+def test_device_parameters_ngspice_reads_are_warned_and_ignored(ngspice, tmp_path):
+    # .print: ngspice prints the current into R1's first node (m= included) and its power
+    text = AT_DECK.format(cards=".op\n.print op @r1[i] @r1[p]").replace(".tran 10u 2m\n", "")
+    rc, said = _ngspice_says(ngspice, tmp_path, text)
+    row = re.search(r"^0\s+(\S+)\s+(\S+)\s*$", said.split("@r1[p]", 1)[1], re.MULTILINE)
+    got = op(parse_string(text))
+    v12 = got["v(1)"] - got["v(2)"]
+    assert float(row[1]) == pytest.approx(2 * v12 / 1e3, rel=1e-6)
+    assert float(row[2]) == pytest.approx(2 * v12 ** 2 / 1e3, rel=1e-6)
+    net = parse_string(text)
+    assert not net.prints
+    assert [w.message for w in net.warnings if w.loc.line == 6] == [
+        ".print: '@r1[i]' is a device parameter, not an output of this simulator (read a "
+        "current through a 0 V source, i(Vx)); ngspice 39 prints it; the card is ignored"]
+    # .four transforms it; .meas reads it when saved (here by .four), else fails
+    text = AT_DECK.format(cards=".four 1k @r1[i]\n.meas tran saved find @r1[i] at=0.3m\n"
+                          ".meas tran unsaved find @r2[i] at=0.3m")
+    rc, said = _ngspice_says(ngspice, tmp_path, text)
+    assert rc == 0 and "Fourier analysis for @r1[i]" in said
+    assert "unsaved  find(AT) : out of interval" in said and re.search(r"\nsaved\s+=", said)
+    net = parse_string(text)
+    warned = {w.loc.line: w.message for w in net.warnings}
+    assert "ngspice 39 transforms it; the card is ignored" in warned[6]
+    assert "'@r1[i]' is a device parameter" in warned[7] and "out of interval" in warned[7]
+    assert "'@r2[i]' is a device parameter" in warned[8]
+    assert not net.fours and not net.measures
+    # savecurrents: ngspice's rawfile holds each device's current, ours warns
+    text = AT_DECK.format(cards=".op\n.options savecurrents")
+    assert {"i(@r1[i])", "i(@r2[i])"} <= set(run(text, executable=ngspice).op.vectors)
+    warned = [w.message for w in parse_string(text).warnings if w.loc.line == 7]
+    assert len(warned) == 1 and "option savecurrents" in warned[0]
