@@ -42,7 +42,7 @@ def _refs(card: Card) -> list[tuple[int, int, int, str]]:
                 before = t.text[m.start() - 1] if m.start() else "{"
                 if before in _BEFORE and not m.group(1).lower().startswith("v"):
                     out.append((k, m.start(1), m.end(1), m.group(1)))
-        elif (t.kind == "word" and t.text[-1:] in "iI" and k + 3 < len(toks)
+        elif (t.kind == "word" and t.text[-1:] in ("i", "I") and k + 3 < len(toks)
               and toks[k + 1].text == "(" and _touch(t, toks[k + 1])
               and toks[k + 2].kind == "word" and toks[k + 3].text == ")"):
             if len(t.text) > 1:
@@ -112,7 +112,7 @@ def _levels(cards: list[Card]) -> list[int]:
 def insert_meas_sources(cards: list[Card]) -> list[Card]:
     """The deck with ngspice 39's 0 V sources for ``i(X)`` of element cards (see the
     module text); the cards themselves when no card reads such a current."""
-    refs = [(i, r) for i, c in enumerate(cards) if c.head[0] not in ".*" and _may_read(c)
+    refs = [(i, r) for i, c in enumerate(cards) if c.head[:1] not in ".*" and _may_read(c)
             for r in _refs(c)]
     if not refs:
         return cards

@@ -223,3 +223,17 @@ def test_device_parameters_ngspice_reads_are_warned_and_ignored(ngspice, tmp_pat
     assert {"i(@r1[i])", "i(@r2[i])"} <= set(run(text, executable=ngspice).op.vectors)
     warned = [w.message for w in parse_string(text).warnings if w.loc.line == 7]
     assert len(warned) == 1 and "option savecurrents" in warned[0]
+
+
+@pytest.mark.ngspice
+def test_continuation_lines_and_repeated_references(ngspice):
+    # the reference on a continuation line, twice on one card and once more on another:
+    # one 0 V source, the counter K of ngspice's node names advanced by each reference
+    text = ("continued\nV1 1 0 2\nR1 1 2 1k\nR2 2 0 1k\nB1 4 0\n+ V=i(R1)*1k+i(R1)*1k\n"
+            "R4 4 0 1\nB2 5 0 I={i(R2)*2}\nR5 5 0 1\n.op\n.end\n")
+    ng = run(text, executable=ngspice).op
+    assert {"v(1_vmeas_0)", "v(2_vmeas_2)", "i(v_r1)", "i(v_r2)"} <= set(ng.vectors)
+    got = op(parse_string(text))
+    for name, ref in ng.vectors.items():
+        assert got[name] == pytest.approx(ref[0], rel=1e-9, abs=1e-15), name
+    assert got["v(4)"] == pytest.approx(2e3 * got["i(v_r1)"], rel=1e-12)
