@@ -166,12 +166,14 @@ def check_fours(elements: list[el.Element], fours: tuple, sink: DiagnosticSink) 
     return tuple(kept)
 
 
-def check_measures(elements: list[el.Element], measures: tuple, sink: DiagnosticSink) -> tuple:
+def check_measures(elements: list[el.Element], measures: tuple, params: frozenset[str],
+                   sink: DiagnosticSink) -> tuple:
     """The ``.meas`` cards whose vectors the circuit has.  ngspice 39 (checked live) reads a
     vector it lacks (``i(R1)`` of a resistor, ``v(9)``) written as it is as "no such vector",
     fails that measurement and runs on: the card is ignored with a warning.  Inside braces
     (a .param expression to ngspice: "Undefined parameter") or ``par('…')`` (a B source:
-    "unknown controlling source") it stops, and the card is refused here."""
+    "unknown controlling source") it stops, and the card is refused here.  ``params``: the
+    .param names the expressions may read."""
     from .directives import Probe
     from .outexpr import parse_output_expr
     nodes = {n for e in elements for n in e.nodes}
@@ -180,7 +182,7 @@ def check_measures(elements: list[el.Element], measures: tuple, sink: Diagnostic
     for m in measures:
         texts = [t for c in (m, m.trig, m.targ, m.when) if c is not None
                  for t in (getattr(c, "expr", None), getattr(c, "expr2", None)) if t]
-        why = next(((w, q) for t in texts for _, q in parse_output_expr(t).vectors
+        why = next(((w, q) for t in texts for _, q in parse_output_expr(t, params).vectors
                     if q.quantity != "noise"
                     and (w := _unreadable(Probe(q.quantity, q.args), nodes, by_key))), None)
         if why is None:

@@ -476,7 +476,8 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
                     for kv in s if h != ".temp") + tuple(
                         kv for h, s in b.directives if h == ".temp" for kv in s)
     prints = check_outputs(elements, analyses, prints, sink, b.output_locs)
-    measures = check_measures(elements, tuple(s for h, s in b.directives if h == ".meas"), sink)
+    measures = tuple(s for h, s in b.directives if h == ".meas")
+    measures = check_measures(elements, measures, frozenset(table.defs), sink)
     initial = check_initial(b.initial, elements, sink)
     if any(p.quantity == "expr" for s in prints for p in s.outputs):
         from .outexpr import name_par_outputs
@@ -494,7 +495,6 @@ def _build(source: Source, path: str, sink: DiagnosticSink,
     return Netlist(title=title, elements=tuple(elements), instances=tuple(b.instances),
                    subckts=tuple(subckts.values()), params=params, analyses=analyses,
                    prints=prints, options=options, warnings=tuple(sink.warnings),
-                   measures=measures,
-                   fours=fours,
+                   measures=measures, fours=fours,
                    files=source.files + tuple(lib_files), path=path, annotations=source.annotations,
                    ic=initial[".ic"], nodeset=initial[".nodeset"])

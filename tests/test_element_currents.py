@@ -237,3 +237,17 @@ def test_continuation_lines_and_repeated_references(ngspice):
     for name, ref in ng.vectors.items():
         assert got[name] == pytest.approx(ref[0], rel=1e-9, abs=1e-15), name
     assert got["v(4)"] == pytest.approx(2e3 * got["i(v_r1)"], rel=1e-12)
+
+
+@pytest.mark.ngspice
+def test_meas_reading_a_param_is_kept(ngspice, tmp_path, capsys):
+    # the check of .meas vectors reads the .param names as names, not as vectors
+    from analog.cli import main
+    text = ("params\n.param k=2\nV1 1 0 2\nR1 1 0 1k\n.tran 10u 1m\n"
+            ".meas tran m find par('v(1)*k') at=0.3m\n.end\n")
+    rc, said = _ngspice_says(ngspice, tmp_path, text)
+    assert rc == 0 and re.search(r"^m\s+=\s+4\.000000e\+00", said, re.MULTILINE)
+    deck = tmp_path / "p.cir"
+    deck.write_text(text)
+    assert main([str(deck)]) == 0
+    assert re.search(r"^m\s+=\s+4\.000000e\+00", capsys.readouterr().out, re.MULTILINE)
