@@ -35,7 +35,6 @@ import numpy as np
 import scipy.linalg as sla
 
 from circuits import Netlist, Probe, TranSpec
-from circuits.elements import TrNoise
 
 from .defaults import (
     MODAL_COND_LIMIT,
@@ -50,6 +49,7 @@ from .mna import MnaSystem, assemble, is_nonlinear
 from .op import solve_dc
 from .results import TranResult, _probe, default_probes, tran_spec
 from .statespace import StateSpace, state_space
+from .trnoise import NoisePath, noise_paths
 from .waveforms import ExpTerms, breakpoints, exponential_terms, linear_part
 
 Method = Literal["auto", "exact", "adaptive", "trap", "gear2", "trbdf2", "ngspice"]
@@ -86,17 +86,24 @@ def time_grid(spec: TranSpec, breaks: np.ndarray | None = None) -> tuple[np.ndar
     return grid, np.searchsorted(grid, tout - tol)
 
 
+def noise_rng(system: MnaSystem, rng: np.random.Generator | None) -> np.random.Generator:
+    """``rng``, or by default a generator seeded from ``.options seed=`` (else 0)."""
+    return rng if rng is not None else np.random.default_rng(int(system.netlist.option("seed", 0) or 0))
+
+
 def input_parts(system: MnaSystem, t: np.ndarray, spec: TranSpec,
-                rng: np.random.Generator | None) -> tuple[np.ndarray, ExpTerms | None]:
+                rng: np.random.Generator | None,
+                paths: dict[int, NoisePath] | None = None) -> tuple[np.ndarray, ExpTerms | None]:
     """The sources on the grid ``t`` as a part linear between the grid points, shape
-    (K, m), plus the exponential parts of SIN and EXP sources (``None`` if none)."""
-    if rng is None:
-        rng = np.random.default_rng(int(system.netlist.option("seed", 0) or 0))
-    u = np.empty((len(t), len(system.inputs)))
+    (K, m), plus the exponential parts of SIN and EXP sources (``None`` if none).
+    ``paths`` are the TRNOISE realisations (default: drawn from ``rng``)."""
     sources = [system.source(name) for name in system.inputs]
+    rng = noise_rng(system, rng)
+    if paths is None:
+        paths = noise_paths(sources, spec.tstep, spec.tstop, rng)
+    u = np.empty((len(t), len(system.inputs)))
     for j, src in enumerate(sources):
-        stream = rng.spawn(1)[0] if isinstance(src.waveform, TrNoise) else rng
-        u[:, j] = linear_part(src, t, spec.tstep, spec.tstop, stream)
+        u[:, j] = paths[j](t) if j in paths else linear_part(src, t, spec.tstep, spec.tstop, rng)
     return u, exponential_terms(sources, t, spec.tstep, spec.tstop)
 
 
@@ -171,8 +178,11 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
     spec = tran_spec(system, spec)
     plist = [_probe(p) for p in probes] if probes else default_probes(system, "tran")
     L = system.output_matrix(plist)
-    breaks = np.concatenate([breakpoints(system.source(n), spec.tstep, spec.tstop)
-                             for n in system.inputs] + [np.zeros(0)])
+    paths = noise_paths([system.source(n) for n in system.inputs], spec.tstep, spec.tstop,
+                        noise_rng(system, rng))
+    breaks = np.concatenate([paths[j].times if j in paths else
+                             breakpoints(system.source(n), spec.tstep, spec.tstop)
+                             for j, n in enumerate(system.inputs)] + [np.zeros(0)])
     from .tline import has_lines
     with_lines = has_lines(system.netlist)
     if with_lines:  # T lines: the method of characteristics on its own grid (analog.tline)
@@ -185,7 +195,7 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
     if times is not None:  # the grid point each time became (merged within 1e-9 of a step)
         hi = np.clip(np.searchsorted(t, times), 1, len(t) - 1)
         out_idx = np.where(np.abs(t[hi - 1] - times) <= np.abs(t[hi] - times), hi - 1, hi)
-    u_lin, terms = input_parts(system, t, spec, rng)
+    u_lin, terms = input_parts(system, t, spec, rng, paths)
     u = u_lin if terms is None else u_lin + terms.values(u_lin.shape[1])
     if method not in ("auto", "exact", "adaptive", "trap", "gear2", "trbdf2"):
         raise ValueError(f"unknown method {method!r} "

@@ -1,4 +1,5 @@
-"""Independent-source values over time: DC, SIN, EXP, PULSE, PWL, SFFM, AM and seeded TRNOISE.
+"""Independent-source values over time: DC, SIN, EXP, PULSE, PWL, SFFM, AM and seeded TRNOISE
+(:mod:`analog.trnoise`).
 
 Waveform semantics follow ngspice 39 (defaults resolved against the
 transient's ``tstep``/``tstop``).  Noise comes from an explicit
@@ -21,6 +22,7 @@ from circuits.elements import Exp, Pulse, Pwl, Sin, Source, TrNoise
 from circuits.sourcewaves import Am, Sffm, modulated_values, pwl_values
 
 from .defaults import JUMP_GAP, JUMP_SIZE
+from .trnoise import trnoise_path
 
 
 def source_values(src: Source, t: np.ndarray, tstep: float, tstop: float,
@@ -63,7 +65,7 @@ def source_values(src: Source, t: np.ndarray, tstep: float, tstop: float,
     if isinstance(w, (Sffm, Am)):
         return modulated_values(w, t, tstop)
     if isinstance(w, TrNoise):
-        return trnoise(w, t, rng)
+        return trnoise(w, t, rng, tstep, tstop)
     raise TypeError(f"unknown waveform {w!r}")  # pragma: no cover
 
 
@@ -121,17 +123,18 @@ def _pulse_breakpoints(w: Pulse, tstep: float, tstop: float) -> np.ndarray:
     return np.sort(np.concatenate([b[(b >= 0) & (b <= tstop)]] + extra))
 
 
-def trnoise(w: TrNoise, t: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Gaussian samples of RMS ``na`` every ``nt`` seconds, joined linearly.
+def trnoise(w: TrNoise, t: np.ndarray, rng: np.random.Generator, tstep: float = 0.0,
+            tstop: float | None = None) -> np.ndarray:
+    """A TRNOISE realisation (:func:`analog.trnoise.trnoise_path` over ``[0, tstop]``,
+    default the last of ``t``) at times ``t`` [s].
 
-    One-sided PSD ≈ ``2·na²·nt`` well below ``1/nt`` (two-sided
-    ``na²·nt·sinc⁴(f·nt)``).
+    The white term alone has one-sided PSD ≈ ``2·na²·nt`` well below ``1/nt``
+    (two-sided ``na²·nt·sinc⁴(f·nt)``).
     """
-    if w.na == 0 or len(t) == 0:
+    if len(t) == 0:
         return np.zeros(t.shape)
-    n = int(np.ceil(t[-1] / w.nt)) + 2
-    samples = w.na * rng.standard_normal(n)
-    return np.interp(t, w.nt * np.arange(n), samples)
+    span = max(t[-1], tstop or 0.0)
+    return trnoise_path(w, tstep, span, rng)(t)
 
 
 def sin_freq(w: Sin, tstop: float) -> float:
@@ -208,8 +211,8 @@ def breakpoints(src: Source, tstep: float, tstop: float) -> np.ndarray:
         return np.array([b for b in {w.td, am_start(w, tstep, tstop)} if 0 < b < tstop])
     if isinstance(w, Pwl):
         return pwl_breakpoints(w, tstep, tstop)
-    if isinstance(w, TrNoise):
-        return w.nt * np.arange(int(np.floor(tstop / w.nt)) + 1)
+    if isinstance(w, TrNoise):  # the samples; RTS switches depend on the realisation
+        return w.nt * np.arange(int(np.floor(tstop / w.nt)) + 1) if w.nt > 0 else np.zeros(0)
     if isinstance(w, Pulse):
         return _pulse_breakpoints(w, tstep, tstop)
     return np.zeros(0)

@@ -27,6 +27,7 @@ from .expr import (
     uses_constant,
 )
 from .lexer import Token
+from .sourcewaves import trnoise_refusal
 from .units import FLOAT_RANGE, ValueOverflowError, ValueSyntaxError, parse_value
 
 
@@ -412,19 +413,13 @@ def _waveform(kw: Token, args: list[Token], scope: Scope):
     cls = el.WAVEFORMS[kw.lower]
     if cls is el.Pwl:
         return _pwl_points(kw, args, scope)
-    if len(args) < cls.required or len(args) > len(cls.fields) + (3 if cls is el.TrNoise else 0):
+    if len(args) < cls.required or len(args) > len(cls.fields):
         scope.fail(kw.loc, f"{kw.text.upper()} takes {cls.required} to {len(cls.fields)} values "
                    f"({' '.join(cls.fields)}), got {len(args)}")
-    values = [scope.value(a, f"{kw.text.upper()} {name}")[0]
-              for a, name in zip(args, cls.fields + ("rtsam", "rtscapt", "rtsemt"))]
-    if cls is el.TrNoise:
-        nonzero = [a for a, v in zip(args[2:], values[2:]) if v != 0]
-        if nonzero:
-            scope.fail(nonzero[0].loc, "TRNOISE: only white noise is supported "
-                       "(1/f and random-telegraph parameters must be 0)")
-        if values[1] <= 0:
-            scope.fail(args[1].loc, "TRNOISE: the sample interval nt must be > 0 s")
-        values = values[:4]
+    values = [scope.value(a, f"{kw.text.upper()} {name}")[0] for a, name in zip(args, cls.fields)]
+    refused = trnoise_refusal(values) if cls is el.TrNoise else None
+    if refused:  # the field named, or the keyword when that field is omitted
+        scope.fail(args[refused[0]].loc if refused[0] < len(args) else kw.loc, refused[1])
     if cls is el.Pulse and len(values) > 3 and values[3] < 0:
         # ngspice 39 sets a breakpoint at td + tr, behind its time, and aborts the run
         scope.fail(args[3].loc, f"PULSE rise time tr must be >= 0 s, got {values[3]:g} "

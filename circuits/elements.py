@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from typing import ClassVar, Protocol
 
 from .errors import SourceLoc
-from .sourcewaves import Am, Pwl, Sffm, modulated_values, pwl_values
+from .sourcewaves import Am, Pwl, Sffm, TrNoise, modulated_values, pwl_values
 from .temperature import KELVIN, stamper_temperatures, tc_factor, tc_product
 
 GROUND = "0"
@@ -127,26 +127,6 @@ class Exp:
 
     keyword: ClassVar[str] = "exp"
     fields: ClassVar[tuple[str, ...]] = ("v1", "v2", "td1", "tau1", "td2", "tau2")
-    required: ClassVar[int] = 2
-
-
-@dataclass(frozen=True)
-class TrNoise:
-    """ngspice ``TRNOISE(na nt [nalpha [namp]])``: white Gaussian noise.
-
-    ``na`` is the RMS value [V or A] of samples drawn every ``nt`` seconds and
-    joined linearly (as ngspice does); its one-sided PSD is about
-    ``2·na²·nt`` below ``1/(2 nt)``.  ``seed`` fixes the realisation (from the
-    ``seed=`` option); ``1/f`` parameters must be zero.
-    """
-
-    na: float
-    nt: float
-    nalpha: float = 0.0
-    namp: float = 0.0
-
-    keyword: ClassVar[str] = "trnoise"
-    fields: ClassVar[tuple[str, ...]] = ("na", "nt", "nalpha", "namp")
     required: ClassVar[int] = 2
 
 

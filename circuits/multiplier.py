@@ -118,7 +118,7 @@ def _waveform(w: el.Waveform | None, m: float) -> el.Waveform | None:
         return replace(w, values=tuple(v * m for v in w.values))
     if isinstance(w, el.Am):  # VA·(VO + sin)·sin: VO is relative
         return replace(w, va=w.va * m)
-    return replace(w, na=w.na * m)  # TrNoise: the RMS of every sample
+    return replace(w, na=w.na * m, namp=w.namp * m, rtsam=w.rtsam * m)  # TrNoise: every term
 
 
 def enabled(top, subckts) -> set[str]:

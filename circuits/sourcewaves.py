@@ -1,4 +1,4 @@
-"""Source waveforms beyond the plain ones: PWL (with ``r=``/``td=``), SFFM and AM.
+"""Source waveforms beyond the plain ones: PWL (with ``r=``/``td=``), SFFM, AM and TRNOISE.
 
 Semantics are ngspice 39's (``vsrcload.c``/``isrcload.c``, checked live):
 
@@ -14,6 +14,9 @@ Semantics are ngspice 39's (``vsrcload.c``/``isrcload.c``, checked live):
 
 Frequencies that are omitted or zero (``FC``, ``FS`` of SFFM; ``MF`` of AM) mean
 ``1/tstop``; AM's omitted ``FC`` is 0.  Phases are in degrees.
+
+``TRNOISE(NA NT NALPHA NAMP RTSAM RTSCAPT RTSEMT)`` is white, 1/f and random-telegraph
+noise; its realisation is made in :mod:`analog.trnoise`.
 """
 from __future__ import annotations
 
@@ -119,3 +122,71 @@ def modulated_values(w: Sffm | Am, t, tstop: float):
     tau = t - w.td
     v = w.va * (w.vo + np.sin(2 * np.pi * mf * tau + phi)) * np.sin(2 * np.pi * w.fc * tau + phi)
     return np.where(tau > 0, v, 0.0)
+
+
+@dataclass(frozen=True)
+class TrNoise:
+    """ngspice ``TRNOISE(na nt [nalpha [namp [rtsam [rtscapt [rtsemt]]]]])``.
+
+    The sum of three terms (ngspice 39, ``src/frontend/trannoise/1-f-code.c``,
+    ``vsrcload.c``), realised from a seeded generator in :mod:`analog.trnoise`:
+
+    * white: Gaussian samples of RMS ``na`` [V or A] every ``nt`` [s], joined linearly
+      (one-sided PSD about ``2·na²·nt`` below ``1/(2 nt)``);
+    * 1/f: on the same samples, Kasdin's fractional filter of exponent ``nalpha``
+      (0 < nalpha < 2) applied to Gaussian samples of RMS ``namp`` [V or A]; zero
+      ``nalpha`` or ``namp`` means none;
+    * random telegraph: 0 for an exponential time of mean ``rtscapt`` [s], then
+      ``rtsam`` [V or A] for an exponential time of mean ``rtsemt`` [s], and so on
+      from 0 at t = 0; zero ``rtsam`` means none.
+    """
+
+    na: float
+    nt: float
+    nalpha: float = 0.0
+    namp: float = 0.0
+    rtsam: float = 0.0
+    rtscapt: float = 0.0
+    rtsemt: float = 0.0
+
+    keyword: ClassVar[str] = "trnoise"
+    fields: ClassVar[tuple[str, ...]] = ("na", "nt", "nalpha", "namp", "rtsam", "rtscapt", "rtsemt")
+    required: ClassVar[int] = 2
+
+    @property
+    def colored(self) -> bool:
+        """Whether the 1/f term is present (ngspice: ``nalpha > 0`` and ``namp > 0``)."""
+        return self.nalpha > 0 and self.namp != 0
+
+    @property
+    def telegraph(self) -> bool:
+        """Whether the random-telegraph term is present (``rtsam`` non-zero)."""
+        return self.rtsam != 0
+
+
+def trnoise_refusal(values: list[float]) -> tuple[int, str] | None:
+    """The first TRNOISE field (index into ``values``, the fields in card order) that is
+    refused, with the message; ``None`` when all are accepted.
+
+    Refused are the values that abort ngspice 39 (a negative ``nt``, ``rtscapt`` or
+    ``rtsemt``: "breakpoint in the past") and those it silently turns into no noise or a
+    stuck level (``nt = 0`` with white or 1/f noise, a negative ``namp`` or ``rtsam``,
+    ``nalpha`` outside (0, 2) with ``namp`` given, zero RTS times), all checked live; at
+    ``nalpha = 2`` every Kasdin coefficient is 1, the circular convolution a constant and
+    ngspice's 1/f term (less its first value) zero.
+    """
+    v = list(values) + [0.0] * (7 - len(values))
+    na, nt, nalpha, namp, rtsam, capt, emt = v
+    if nt < 0 or (nt == 0 and (na != 0 or (nalpha != 0 and namp != 0))):
+        return 1, "TRNOISE: the sample interval nt must be > 0 s (>= 0 with RTS noise alone)"
+    if namp < 0:
+        return 3, "TRNOISE: the 1/f amplitude namp must be >= 0 (ngspice 39 drops a negative one)"
+    if namp != 0 and not 0 < nalpha < 2:
+        return 2, "TRNOISE: the 1/f exponent nalpha must be in (0, 2) when namp is given"
+    if rtsam < 0:
+        return 4, "TRNOISE: the RTS amplitude rtsam must be >= 0 (ngspice 39 drops a negative one)"
+    for k, tau in ((5, capt), (6, emt)):
+        if rtsam != 0 and tau <= 0:
+            name = "capture time rtscapt" if k == 5 else "emission time rtsemt"
+            return k, f"TRNOISE: the RTS {name} must be > 0 s when rtsam is given"
+    return None

@@ -84,8 +84,8 @@ def waveform_text(w: el.Waveform) -> str:
     defaults = {f.name: f.default for f in dc_fields(w)}
     n = len(values)
     # TRNOISE keeps its 1/f fields spelled out, TRNOISE(na nt 0 0), as ngspice documents it
-    while (n > w.required and values[n - 1] == defaults[w.fields[n - 1]]
-           and not isinstance(w, el.TrNoise)):
+    keep = 4 if isinstance(w, el.TrNoise) else w.required
+    while n > keep and values[n - 1] == defaults[w.fields[n - 1]]:
         n -= 1
     if any(v is None for v in values[:n]):
         missing = w.fields[values.index(None)]

@@ -81,7 +81,7 @@ CASES = [
     ("V1 a 0 PWL(0 0 1 1 «0.5 2)", r"PWL times must increase: 0\.5 s after 1 s"),
     ("V1 a 0 PWL(0 0 «0 1)", r"PWL times must increase"),
     ("V1 a 0 «PWL(0 0 1)", r"PWL needs pairs of time value, got 3"),
-    ("V1 a 0 TRNOISE(1 1m 0 «1)", r"only white noise is supported"),
+    ("V1 a 0 TRNOISE(1 1m 0 «-1)", r"1/f amplitude namp must be >= 0"),
     ("V1 a 0 TRNOISE(1 «0)", r"sample interval nt must be > 0"),
     ("V1 a 0 SIN«(0 1 1k", r"'\(' of SIN is not closed"),
     ("V1 a 0 SIN(0 1) «PULSE(0 1)", r"one transient waveform"),

@@ -48,6 +48,7 @@ from ..defaults import TRTOL
 from ..errors import AnalysisError
 from ..mna import MnaStamper, MnaSystem, assemble
 from ..results import TranResult, _probe, default_probes, tran_spec
+from ..trnoise import noise_paths
 from .device import EvalContext
 from .integrate import coefficients, next_steps
 from .newton import NewtonOptions, Outcome, newton
@@ -97,17 +98,12 @@ class Options:
         self.maxord = max(1, min(2, int(2 if maxord is None else float(maxord))))
 
 
-def _sources(system: MnaSystem, spec: TranSpec, rng: np.random.Generator):
-    """``u(t)`` [V or A] of every independent source, one call per time point."""
-    from ..waveforms import source_values, trnoise
+def _sources(system: MnaSystem, spec: TranSpec, rng: np.random.Generator, noise):
+    """``u(t)`` [V or A] of every independent source, one call per time point; ``noise``
+    holds the TRNOISE realisations (:func:`analog.trnoise.noise_paths`)."""
+    from ..waveforms import source_values
 
     srcs: list[Source] = [system.source(n) for n in system.inputs]
-    noise: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-    for j, s in enumerate(srcs):
-        if isinstance(s.waveform, TrNoise):
-            # one draw of the samples for the whole run, joined linearly between them
-            tk = s.waveform.nt * np.arange(int(np.ceil(spec.tstop / s.waveform.nt)) + 2)
-            noise[j] = (tk, trnoise(s.waveform, tk, rng.spawn(1)[0]))
     one = np.zeros(1)
     # a PWL's points as arrays once (np.interp would convert its tuples at every call: a
     # road of 20 000 points costs 0.1 ms a point); a DC source is its value
@@ -127,7 +123,7 @@ def _sources(system: MnaSystem, spec: TranSpec, rng: np.random.Generator):
             if f is not None:
                 out[j] = f if isinstance(f, float) else pwl_values(f, t)
             elif j in noise:
-                out[j] = np.interp(t, *noise[j])
+                out[j] = noise[j](t)
             else:
                 out[j] = source_values(s, one, spec.tstep, spec.tstop, rng)[0]
         return out
@@ -162,21 +158,23 @@ def _charge_states(system: MnaSystem) -> np.ndarray:
 
 
 def _breakpoints(system: MnaSystem, nsys: NonlinearSystem, spec: TranSpec,
-                 min_break: float) -> list[float]:
+                 min_break: float, noise) -> list[float]:
     """Sorted breakpoints in [0, tstop], merged within ``min_break`` keeping the earlier
     (ngspice's CKTsetBreak).
 
     Of the sources, ngspice 39 breaks only at PULSE corners, PWL points and TRNOISE
-    samples (``vsrcacct.c``: SIN, EXP, SFFM and AM set none, a delayed SIN's start
+    samples and RTS switches (``noise``, by input index; ``vsrcacct.c``: SIN, EXP, SFFM and AM set none, a delayed SIN's start
     included); so does this transient, whose steps then follow ngspice's.
     """
     from ..waveforms import breakpoints
 
     times = [0.0, spec.tstop]
-    for name in system.inputs:
+    for j, name in enumerate(system.inputs):
         src = system.source(name)
         if isinstance(src.waveform, (Pulse, Pwl, TrNoise)):
             times += [float(b) for b in breakpoints(src, spec.tstep, spec.tstop)]
+        if j in noise:
+            times += noise[j].switches.tolist()
     for g in nsys.groups:
         times += [float(b) for b in g.breakpoints(spec.tstop)]
     out: list[float] = []
@@ -259,8 +257,9 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
     nsys = build(system, kinds)
     if rng is None:
         rng = np.random.default_rng(int(system.netlist.option("seed", 0) or 0))
-    u = _sources(system, spec, rng)
-    run = _Run(nsys, spec, opts, u, times, at_steps)
+    noise = noise_paths([system.source(n) for n in system.inputs], spec.tstep, spec.tstop, rng)
+    u = _sources(system, spec, rng, noise)
+    run = _Run(nsys, spec, opts, u, times, at_steps, noise)
     ts, xs = run.go()
     keep = ts >= spec.tstart - 1e-12 * spec.tstop if times is None else np.ones(len(ts), bool)
     ts, xs = ts[keep], xs[keep]
@@ -275,13 +274,13 @@ class _Run:
     """One run of the step loop (the state ngspice keeps in its CKTcircuit)."""
 
     def __init__(self, nsys: NonlinearSystem, spec: TranSpec, opts: Options, u, times,
-                 at_steps: bool = False):
+                 at_steps: bool = False, noise=None):
         self.nsys, self.spec, self.opts, self.u = nsys, spec, opts, u
         self.at_steps = at_steps
         self.max_step = spec.tmax if spec.tmax else min(spec.tstep, (spec.tstop - spec.tstart) / 50)
         self.delmin = 1e-11 * self.max_step
         self.min_break = 10.0 * self.delmin
-        self.breaks = _breakpoints(nsys.mna, nsys, spec, self.min_break)
+        self.breaks = _breakpoints(nsys.mna, nsys, spec, self.min_break, noise or {})
         if at_steps:
             out = np.zeros(0)
         elif times is None:
