@@ -74,7 +74,7 @@ CAUSES = (
     (r"only the linear form", "E/G VALUE/POLY, F/H POLY (planned: elem)"),
     (r"'t\w*' \(transmission line\)", "T line (planned: elem)"),
     (r"SFFM|\bAM\b", "SFFM/AM source"),
-    (r"TRNOISE", "TRNOISE 1/f or RTS terms"),
+    (r"TRNOISE", "TRNOISE value refused"),
     (r"expected an output like", ".print expression output (planned: meas)"),
     (r"unsupported element", "nonlinear element"),
     (r"\.model", ".model"),

@@ -324,7 +324,10 @@ def _source_fields(tokens: list[Token], scope: Scope, base_dir: str) -> dict:
         if low in ("dc", "ac") and i + 1 < len(tokens) and tokens[i + 1].text == "=":
             # the keyword form `dc=1 ac=1` of ngspice decks
             tokens = tokens[:i + 1] + tokens[i + 2:]
-        if low == "dc":
+        if low == "dc" and i + 1 < len(tokens) and tokens[i + 1].lower in el.WAVEFORMS:
+            out["dc"] = 0.0  # ngspice 39 reads `DC SIN(...)` as DC 0 (checked live: op 0)
+            i += 1
+        elif low == "dc":
             if i + 1 >= len(tokens):
                 scope.fail(tok.loc, "DC needs a value")
             out["dc"] = scope.value(tokens[i + 1], "DC value")[0]

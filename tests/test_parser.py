@@ -308,6 +308,14 @@ def test_trnoise_source():
     assert v2.waveform == TrNoise(0.1, 2e-3) and (v2.dc, v2.ac_mag) == (0.0, 1.0)
 
 
+def test_dc_without_a_value_before_a_waveform_is_dc_0():
+    # ngspice 39 runs `DC trnoise(...)` (ngspice's examples/transient-noise/rts-1.cir);
+    # checked live, `V1 1 0 DC sin(0 1 1k)` gives 0 V at the operating point
+    n = net("VW 21 0 DC  trnoise(1m 1u 1.0 0.1m)\nV1 1 0 DC sin(0 1 1k)\n")
+    assert n.element("VW").dc == 0.0 and n.element("VW").waveform == TrNoise(1e-3, 1e-6, 1.0, 1e-4)
+    assert n.element("V1").dc == 0.0 and n.element("V1").waveform.freq == 1e3
+
+
 # --------------------------------------------------------------------------- controlled
 def test_controlled_sources_and_coupling():
     n = net("""V1 in 0 1

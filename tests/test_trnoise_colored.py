@@ -250,3 +250,15 @@ def test_ngspice_repeats_only_its_rts_under_a_seed(ngspice):
     tk = NT * np.arange(1, 2000)
     white = [_samples(np.real(r["time"]), np.real(r["v(1)"]), tk) for r in runs]
     assert not np.allclose(white[0], white[1])
+
+
+@pytest.mark.ngspice
+def test_dc_without_its_value_before_a_waveform_agrees_with_ngspice(ngspice):
+    """``DC trnoise(...)`` (ngspice's rts-1.cir) and ``DC sin(...)``: the DC value is 0 and
+    the waveform follows, in ngspice 39's transient as in ours."""
+    deck = "* dc\nV1 1 0 DC sin(0.5 1 1k)\nR1 1 0 1\n.tran 10u 2m\n.end\n"
+    ng = run(deck, executable=ngspice).plot("tran")
+    t = np.real(ng["time"])
+    ours = tran(parse_string(deck), probes=["v(1)"], times=t)
+    np.testing.assert_allclose(ours["v(1)"], np.real(ng["v(1)"]), atol=1e-9)
+    assert parse_string(deck).element("V1").dc == 0.0
