@@ -139,6 +139,11 @@ def trnoise_path(w: TrNoise, tstep: float, tstop: float, rng: np.random.Generato
 def noise_paths(sources: list[Source], tstep: float, tstop: float,
                 rng: np.random.Generator) -> dict[int, NoisePath]:
     """The realisation of every TRNOISE source (by index into ``sources``), each from its
-    own child of ``rng`` (spawned in order), so one source's terms do not shift another's."""
-    return {j: trnoise_path(s.waveform, tstep, tstop, rng.spawn(1)[0])
-            for j, s in enumerate(sources) if isinstance(s.waveform, TrNoise)}
+    own child of ``rng`` (spawned in order), so one source's terms do not shift another's;
+    the source's DC value is added (as ngspice 39 does for TRNOISE, checked live)."""
+    out = {}
+    for j, s in enumerate(sources):
+        if isinstance(s.waveform, TrNoise):
+            p = trnoise_path(s.waveform, tstep, tstop, rng.spawn(1)[0])
+            out[j] = NoisePath(p.times, p.values + (s.dc or 0.0), p.switches)
+    return out

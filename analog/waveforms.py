@@ -65,7 +65,7 @@ def source_values(src: Source, t: np.ndarray, tstep: float, tstop: float,
     if isinstance(w, (Sffm, Am)):
         return modulated_values(w, t, tstop)
     if isinstance(w, TrNoise):
-        return trnoise(w, t, rng, tstep, tstop)
+        return trnoise(w, t, rng, tstep, tstop) + (src.dc or 0.0)  # ngspice adds DC to TRNOISE
     raise TypeError(f"unknown waveform {w!r}")  # pragma: no cover
 
 

@@ -262,3 +262,14 @@ def test_dc_without_its_value_before_a_waveform_agrees_with_ngspice(ngspice):
     ours = tran(parse_string(deck), probes=["v(1)"], times=t)
     np.testing.assert_allclose(ours["v(1)"], np.real(ng["v(1)"]), atol=1e-9)
     assert parse_string(deck).element("V1").dc == 0.0
+
+
+@pytest.mark.ngspice
+def test_dc_value_adds_to_trnoise_as_in_ngspice(ngspice):
+    """ngspice 39 adds a TRNOISE source's DC value to its noise (``vsrcload.c``); the
+    RTS levels show it exactly: DC and DC + rtsam."""
+    deck = "* dc\nV1 1 0 DC 1 TRNOISE(0 0 0 0 1m 20u 50u)\nR1 1 0 1\n.tran 1u 1m\n.end\n"
+    ng = np.real(run(deck, executable=ngspice).plot("tran")["v(1)"])
+    ours = tran(parse_string(deck), probes=["v(1)"])["v(1)"]
+    for v in (ng, ours):
+        assert set(np.round(v, 12)) == {1.0, 1.001}
