@@ -58,8 +58,15 @@ COUNTS = {1: 3, 2: 6, 3: 20, 4: 90, 5: 432, 6: 2202, 7: 11700}
 
 
 def worker(elements: int, networks: int) -> None:
-    """Time ``networks`` networks × 9 scenarios in this process; one JSON line per task."""
+    """Time ``networks`` networks × 9 scenarios in this process; one JSON line per row.
+
+    A tree whose search shares one optimisation among proportional scenarios
+    (``make_task(..., also=...)``) runs one task per group, as its search does, and each
+    row of the group is charged an equal share of the task's CPU time."""
+    import inspect
     import time
+
+    import numpy as np
 
     from isd.search.enumerate import expression
     from isd.search.enumerate import networks as enumerate_networks
@@ -70,21 +77,30 @@ def worker(elements: int, networks: int) -> None:
     texts = (seat_template(), inline(NETLISTS / "quarter_car.net"),
              inline(NETLISTS / "seat_passive.net"))
     scenarios = default_scenarios()
+    if "also" in inspect.signature(make_task).parameters:
+        from isd.search.scenarios import equivalent_groups
+        groups = equivalent_groups(scenarios, texts[1], texts[2])
+    else:
+        groups = [[sc] for sc in scenarios]
     for sc in scenarios:  # the per-scenario context, once per process (as on a worker)
         evaluate(make_task("c", sc.to_dict(), *texts, {}, 1))
     nets = enumerate_networks(elements)
-    step = len(nets) / networks
-    for i in range(networks):
-        net = expression(nets[int((i + 0.5) * step)])
-        for sc in scenarios:
-            task = make_task(net, sc.to_dict(), *texts, {}, 1)
+    # a seeded sample of the enumeration (its order clusters similar networks)
+    pick = np.random.default_rng(elements).choice(len(nets), size=min(networks, len(nets)),
+                                                  replace=False)
+    for i in sorted(pick):
+        net = expression(nets[int(i)])
+        for g in groups:
+            extra = {"also": [sc.to_dict() for sc in g[1:]]} if len(g) > 1 else {}
+            task = make_task(net, g[0].to_dict(), *texts, {}, 1, **extra)
             t0 = time.process_time()
             result = evaluate(task)
-            cpu = time.process_time() - t0
-            row = result.get("row", {})
-            print(json.dumps({"network": net, "scenario": sc.name, "cpu": cpu,
-                              "ok": result["ok"], "status": row.get("status"),
-                              "objective": row.get("objective")}), flush=True)
+            cpu = (time.process_time() - t0) / len(g)
+            rows = result.get("rows") or [result.get("row", {})] * len(g)
+            for sc, row in zip(g, rows):
+                print(json.dumps({"network": net, "scenario": sc.name, "cpu": cpu,
+                                  "ok": result["ok"], "status": row.get("status"),
+                                  "objective": row.get("objective")}), flush=True)
 
 
 def measure(tree: Path, elements: int, networks: int) -> list[dict]:
@@ -93,7 +109,8 @@ def measure(tree: Path, elements: int, networks: int) -> list[dict]:
            "OMP_NUM_THREADS": "1"}
     out = subprocess.run([sys.executable, __file__, "--worker", str(elements), str(networks)],
                          cwd=tree, env=env, check=True, capture_output=True, text=True).stdout
-    return [json.loads(line) for line in out.splitlines() if line.startswith("{")]
+    rows = [json.loads(line) for line in out.splitlines() if line.startswith("{")]
+    return sorted(rows, key=lambda r: (r["network"], r["scenario"]))
 
 
 def projection(means: dict[int, float], seven: float | None) -> tuple[float, float]:
@@ -109,7 +126,7 @@ def projection(means: dict[int, float], seven: float | None) -> tuple[float, flo
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--networks", type=int, default=4, help="networks per element count")
+    ap.add_argument("--networks", type=int, default=6, help="networks per element count")
     ap.add_argument("--before", default="f333ff5", help="git revision of the path before")
     ap.add_argument("--seven", type=int, default=0, help="7-element networks (this tree only)")
     ap.add_argument("--worker", nargs=2, type=int, help=argparse.SUPPRESS)

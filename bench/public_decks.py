@@ -500,12 +500,62 @@ def table(outcomes: list[Outcome]) -> str:
     return "\n".join(rows)
 
 
+def _cells(row: str) -> list[str]:
+    return [c.strip() for c in row.strip().strip("|").split(" | ")]
+
+
+def update_record(path: Path, outcomes: list[Outcome]) -> str:
+    """The markdown record ``path`` (a table as :func:`table` writes, under any text) with the
+    rows of ``outcomes``' decks replaced, rows of an older, narrower table widened with "–",
+    and the percentage lines counted again over every row."""
+    fresh = {_cells(r)[0]: r for r in table(outcomes).splitlines() if r.startswith("| `")}
+    head = table([]).splitlines()[:2]
+    lines, out, rows, inside = path.read_text().splitlines(), [], [], False
+    for line in lines:
+        if line.startswith("| deck |") or (line.startswith("|---") and out and
+                                            out[-1].startswith("| deck |")):
+            out.append(head[0] if line.startswith("| deck") else head[1])
+            inside = True
+            continue
+        inside = inside and line.startswith("|")
+        if inside and line.startswith("| `"):
+            cells = _cells(line)
+            row = fresh.pop(cells[0], None) or \
+                "| " + " | ".join(cells + ["–"] * (len(_cells(head[0])) - len(cells))) + " |"
+            rows.append(row)
+            out.append(row)
+            continue
+        if line.startswith(("agree / ngspice ran", "agree by default", "agree with ngspice")):
+            continue
+        out.append(line)
+    if fresh:  # decks new to the record: after its last row
+        last = max(i for i, ln in enumerate(out) if ln in rows)
+        out[last + 1:last + 1] = list(fresh.values())
+        rows += list(fresh.values())
+    last = max(i for i, ln in enumerate(out) if ln in rows)
+    ran = sum(_cells(r)[1] == "yes" for r in rows)
+    agree = sum(_cells(r)[3] == "yes" for r in rows)
+    either = sum(_cells(r)[3] == "yes" or _cells(r)[5].startswith("yes") for r in rows)
+    exact = sum(_cells(r)[3] == "yes" or _cells(r)[6].startswith("yes") for r in rows)
+    out[last + 1:last + 1] = [
+        "", f"agree / ngspice ran: {agree}/{ran} = {100 * agree / max(ran, 1):.1f} % ({len(rows)} decks)",
+        f"agree by default or with --method ngspice: {either}/{ran} = {100 * either / max(ran, 1):.1f} %",
+        f"agree with ngspice's default or, where they differ, with ngspice at tight tolerances: "
+        f"{exact}/{ran} = {100 * exact / max(ran, 1):.1f} %"]
+    text = "\n".join(out) + "\n"
+    return re.sub(r"\n{3,}", "\n\n", text)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("-k", default="", help="only decks whose name contains this")
+    ap.add_argument("-k", action="append", default=[],
+                    help="only decks whose name contains this (repeat: any of them)")
     ap.add_argument("--markdown", type=Path, help="also write the table to this file")
+    ap.add_argument("--update", type=Path,
+                    help="replace these decks' rows in this record (e.g. docs/public-decks.md) "
+                         "and count its percentages again")
     args = ap.parse_args(argv)
-    decks = [d for d in load_manifest() if args.k in d.name]
+    decks = [d for d in load_manifest() if not args.k or any(k in d.name for k in args.k)]
     outcomes = []
     t0 = time.perf_counter()
     for d in decks:
@@ -523,6 +573,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"({time.perf_counter() - t0:.0f} s)")
     if args.markdown:
         args.markdown.write_text(text + "\n")
+    if args.update:
+        args.update.write_text(update_record(args.update, outcomes))
     return 0
 
 
