@@ -333,8 +333,10 @@ def _ngspice_rms(text: str, drive) -> tuple[float, float]:
     from analog.statespace import state_space
 
     lam = np.linalg.eigvals(state_space(assemble(parse_string(text))).A)
+    # a mode whose damping rounds to ≤ 0 has no width to resolve (the verifier refuses it):
+    # it gets the general grid, so what it adds beyond that grid is what a test bounds
     light = [(float(abs(z.imag)) / (2 * np.pi), float(-z.real) / (2 * np.pi)) for z in lam
-             if z.imag > 0 and -z.real < 1e-2 * abs(z)]
+             if z.imag > 0 and 0 < -z.real < 1e-2 * abs(z)]
     cards = []
 
     def lin(a, b, n=4001):  # one plot each: integrated on its own, its ends shared
@@ -438,6 +440,73 @@ def test_a_lightly_damped_optimum_is_stored_with_its_numbers():
     # its re-check tolerance widened by the mode's conditioning, and met
     assert row["netlist_check_tol"] > NETLIST_CHECK_RTOL
     assert row["netlist_check_rel"] <= row["netlist_check_tol"]
+
+
+#: The default search's optimum (seed 1) of two spring–inerter tanks in series on B36: tuned
+#: alike (k/b within 5e-6), their opposed oscillation at 672 rad/s barely couples to the seat,
+#: so the state space has an eigenvalue whose real part rounds to +9e-12.
+MATCHED_TANKS = ("(k ∥ b) + (k ∥ b)", "B36",
+                 {"k1": 999240.4599034945, "b1": 2.2121401966476304, "k2": 999240.708003101,
+                  "b2": 2.21215198033892, "b0": 102.41161011690765})
+
+
+@pytest.mark.ngspice
+def test_a_design_the_verifier_refuses_keeps_the_polynomial_numbers(ngspice):
+    from isd.defaults import NETLIST_CHECK_RTOL
+    from isd.search.response import confirm
+    from isd.search.task import B0, PREFIX, problem_of
+    from isd.seat.models import netlist_metrics
+    from isd.seat.roles import roles_of
+
+    network, scenario, values = MATCHED_TANKS
+    task = _task(network, scenario)
+    problem = problem_of(task)
+    design = {**{PREFIX + k: v for k, v in values.items() if k != "b0"}, B0: values["b0"]}
+    result = op_result_at(problem, design)
+    assert np.isfinite(result.objective)            # the polynomial path evaluates it
+    text = _seat_at(task, values)
+    final = parse_string(text)
+    with pytest.raises(ValueError, match="not asymptotically stable"):
+        netlist_metrics(final, problem.space.drive, roles_of(final))   # the verifier does not
+    kept, decision = confirm(result, final, "refused")
+    assert decision.finite is True and "not re-checked" in decision.reason
+    assert "± 672.091j 1/s" in decision.reason
+    assert kept.metrics == result.metrics
+    # independently: ngspice's AC transfer integrated over frequency
+    seat, sws = _ngspice_rms(text, problem.space.drive)
+    assert result.metrics["rms.seat"] == pytest.approx(seat, rel=NETLIST_CHECK_RTOL)
+    assert result.metrics["sws"] == pytest.approx(sws, rel=NETLIST_CHECK_RTOL)
+
+
+def test_a_provably_unstable_design_the_polynomials_evaluated_has_no_response():
+    import dataclasses
+
+    from isd.search.response import confirm
+    from isd.search.task import B0, PREFIX, problem_of
+
+    network, scenario, values = MATCHED_TANKS
+    task = _task(network, scenario)
+    problem = problem_of(task)
+    design = {**{PREFIX + k: v for k, v in values.items() if k != "b0"}, B0: values["b0"]}
+    result = op_result_at(problem, design)
+    # the same seat with every damper taken out (R = 1/c cards deleted): undamped
+    # resonances the road drives, which the exact decision must call infinite
+    undamped = re.sub(r"^r\S*\s.*$", "", _seat_at(task, values), flags=re.M | re.I)
+    gone, decision = confirm(dataclasses.replace(result), parse_string(undamped), "refused")
+    assert decision.finite is False and "no stationary response" in decision.reason
+    assert not np.isfinite(gone.objective) and not gone.feasible
+
+
+@pytest.mark.slow
+def test_the_matched_tanks_optimum_is_stored_not_failed():
+    from isd.search.task import evaluate
+
+    network, scenario, _ = MATCHED_TANKS
+    out = evaluate(_task(network, scenario, settings={}, seed=1))
+    assert out["ok"], out.get("error")
+    row = out["row"]
+    assert row["status"] in ("feasible", "infeasible") and row["seat_rms"] > 0
+    assert "not re-checked" in row["response"] and row["netlist_check_rel"] is None
 
 
 @pytest.mark.slow

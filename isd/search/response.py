@@ -33,7 +33,7 @@ import numpy as np
 from circuits import elements as el
 from isd.defaults import NETLIST_CHECK_RTOL
 
-__all__ = ["Decision", "check_tolerance", "decide", "reevaluate", "transfers"]
+__all__ = ["Decision", "check_tolerance", "confirm", "decide", "reevaluate", "transfers"]
 
 
 @dataclass(frozen=True)
@@ -123,13 +123,15 @@ def reevaluate(problem, result, final, drive):
     from isd.seat.roles import roles_of
 
     roles = roles_of(final)
-    outputs = [(name, *_nodes(probe), False) for name, probe in roles.probes.items()]
-    if roles.sws:
-        outputs.append(("sws", roles.sws[0], roles.sws[1], True))
-    decision = decide(final, roles.source, outputs)
+    decision = decide(final, roles.source, _outputs(roles))
     if not decision.finite:
         return result, decision
-    m = netlist_metrics(final, drive, roles)
+    try:
+        m = netlist_metrics(final, drive, roles)
+    except ValueError as exc:  # both paths refuse a mode within rounding of the jω axis
+        return result, dataclasses.replace(decision, finite=None, reason=decision.reason
+                                           + f"; yet the one-design path refused it ({exc}; "
+                                           + _least_damped(final) + ")")
     if not all(math.isfinite(v) for v in m.values()):
         return result, dataclasses.replace(decision, finite=None, reason=decision.reason
                                            + "; yet the one-design path found no finite variance")
@@ -141,6 +143,71 @@ def reevaluate(problem, result, final, drive):
         dataclasses.replace(decision, reason=decision.reason + "; evaluated by the one-design "
                             "path (the batched evaluator refused a mode within rounding of the "
                             "jω axis)")
+
+
+def confirm(result, final, refused: str):
+    """An optimum the polynomial path evaluated but the one-design verifier refused.
+
+    The verifier (Bartels–Stewart on the netlist's state space) refuses an eigenvalue
+    whose real part rounds to ≥ 0; the polynomial path (Routh recursion on the port
+    functions) may still evaluate it, e.g. two matched spring–inerter tanks in series
+    whose opposed oscillation at ω = √(k/b) barely couples to the rest.  Decided exactly
+    (:func:`decide`): a finite response keeps the polynomial path's values, reported as
+    unchecked with the rightmost eigenvalue; a provably infinite one turns the result into
+    no response.
+
+    Parameters
+    ----------
+    result : isd.design.optimize.OptimizationResult
+        The optimum, with the polynomial path's finite metrics.
+    final : Netlist
+        The seat at that design.
+    refused : str
+        The verifier's message.
+
+    Returns
+    -------
+    result, decision : OptimizationResult, Decision
+    """
+    import dataclasses
+
+    from isd.seat.roles import roles_of
+
+    roles = roles_of(final)
+    decision = decide(final, roles.source, _outputs(roles))
+    if decision.finite is False:
+        gone = {k: math.inf for k in result.metrics}
+        return dataclasses.replace(result, metrics=gone, objective=math.inf,
+                                   feasible=False), decision
+    verdict = decision.reason if decision.finite else f"undecided ({decision.reason})"
+    return result, dataclasses.replace(
+        decision, reason=f"{verdict}; the one-design path refused it ({refused}; "
+        f"{_least_damped(final)}): the polynomial path's values, not re-checked")
+
+
+def _outputs(roles) -> list[tuple[str, str, str, bool]]:
+    """The probes and the working space of ``roles`` as :func:`decide`'s outputs."""
+    outputs = [(name, *_nodes(probe), False) for name, probe in roles.probes.items()]
+    if roles.sws:
+        outputs.append(("sws", roles.sws[0], roles.sws[1], True))
+    return outputs
+
+
+def _least_damped(net) -> str:
+    """The rightmost eigenvalue of ``net``'s state space, in words [1/s]."""
+    from analog.mna import assemble
+    from analog.statespace import state_space
+
+    try:
+        lam = np.linalg.eigvals(state_space(assemble(net)).A)
+    except ValueError:  # the reduction to a state space is itself ill-conditioned
+        return "no state space to inspect"
+    if not lam.size:
+        return "no state"
+    z = lam[np.argmax(lam.real)]
+    if z.imag:
+        return f"rightmost eigenvalue {z.real:.3g} ± {abs(z.imag):.6g}j 1/s"
+    return f"rightmost eigenvalue {z.real:.3g} 1/s"
 
 
 def _nodes(probe: str) -> tuple[str, str]:

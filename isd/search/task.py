@@ -315,7 +315,7 @@ def _row(task: Mapping[str, Any], sc: Mapping[str, Any], problem, result, common
     """The stored row of ``result`` (an optimum, or a shared one moved) on scenario ``sc``."""
     from isd.design import check
     from isd.ride import comfort_metrics
-    from isd.search.response import check_tolerance, reevaluate
+    from isd.search.response import check_tolerance, confirm, reevaluate
     from isd.seat.models import netlist_metrics
     from isd.seat.roles import roles_of
 
@@ -336,10 +336,15 @@ def _row(task: Mapping[str, Any], sc: Mapping[str, Any], problem, result, common
             rel = check.batched_vs_netlist(m, again, ("rms.seat", "sws"))[0]
             tol = check_tolerance(final, drive, roles_of(final))
     elif all(math.isfinite(v) for v in m.values()):
-        again = [netlist_metrics(space.param.netlist_at(design), drive, roles),
-                 netlist_metrics(final, drive, roles_of(final))]
-        rel = max(check.batched_vs_netlist(m, a, ("rms.seat", "sws"))[0] for a in again)
-        tol = check_tolerance(final, drive, roles_of(final))
+        try:
+            again = [netlist_metrics(space.param.netlist_at(design), drive, roles),
+                     netlist_metrics(final, drive, roles_of(final))]
+        except ValueError as exc:  # the verifier refuses a mode within rounding of the jω axis
+            result, response = confirm(result, final, str(exc))
+            m = result.metrics
+        else:
+            rel = max(check.batched_vs_netlist(m, a, ("rms.seat", "sws"))[0] for a in again)
+            tol = check_tolerance(final, drive, roles_of(final))
     formula9 = comfort_metrics.formula9(m, ref)
     row = {
         "network": common["expr"], "elements": size(net), "scenario": sc["name"],
