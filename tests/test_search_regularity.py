@@ -89,16 +89,48 @@ def test_passive_networks_are_certified_from_their_stored_values(expr):
     the family (A1·B1 = (√(A2B0) − √(A0B2))² for c + (k ∥ b)) or a lossless T(s) (poles
     and zeros on the jω axis) would be lost to float coefficients; and the subcircuit's
     own T(s) (MNA) matches."""
-    from analog.immittance import admittance
     from circuits import parse_string
     from isd.search.enumerate import subckt
+    from isd.search.response import exact_admittance
     from isd.search.task import exact_certificate
 
     net = parse_expression(expr)
     rng = np.random.default_rng(11)
     values = {n: float(10 ** rng.uniform(0, 6)) * (1 + 1e-9 * np.pi) for n in symbol_names(net)}
-    tf = admittance(parse_string("T\n" + subckt(net, values=values) + "Xt p 0 TNET\n.end\n"), "p")
+    tf = exact_admittance(parse_string("T\n" + subckt(net, values=values) + "Xt p 0 TNET\n.end\n"))
     cert, mismatch = exact_certificate(net, values, tf)
     assert cert.positive_real and mismatch is None, (cert.violated, mismatch)
     if cert.formula11 is not None:
         assert cert.formula11
+
+
+@pytest.mark.parametrize("expr, values", [
+    # search optima whose float T(s) (poles and zeros as eigenvalues) was 2e-9 off
+    ("c + k + (k ∥ (b + (c ∥ k)))",
+     {"c1": 2105.5706993211193, "k1": 926172.4944329258, "k2": 100.0, "b1": 159.38443757018538,
+      "c2": 1.0000000000000067, "k3": 160249.47609479987}),
+    ("c + b + ((c + k) ∥ (k + b))",
+     {"c1": 2106.5086797460704, "b1": 170.84670594359997, "c2": 1.0000000000000004,
+      "k1": 1000000.0, "k2": 135288.29244341262, "b2": 1999.9999999999882}),
+])
+def test_the_subcircuit_check_is_exact_and_sees_a_changed_value(expr, values):
+    """The stored subcircuit's T(s) from its exact MNA equals the network's to rounding of
+    its stamps; a subcircuit whose values are all 1e-7 off is caught."""
+    from circuits import parse_string
+    from isd.defaults import TF_CHECK_RTOL
+    from isd.search.enumerate import subckt
+    from isd.search.response import exact_admittance
+    from isd.search.task import exact_certificate
+
+    net = parse_expression(expr)
+
+    def stored(vals):
+        return exact_admittance(parse_string("T\n" + subckt(net, values=vals)
+                                             + "Xt p 0 TNET\n.end\n"))
+
+    cert, mismatch = exact_certificate(net, values, stored(values))
+    assert cert.positive_real and mismatch is None
+    # every value × (1 + 1e-7) scales T(s) by that factor (each admittance k/s, c, b·s does)
+    changed = {name: v * (1 + 100 * TF_CHECK_RTOL) for name, v in values.items()}
+    _, mismatch = exact_certificate(net, values, stored(changed))
+    assert mismatch is not None and mismatch.endswith("differs from the network's by 1.00e-07")

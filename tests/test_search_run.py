@@ -451,7 +451,7 @@ MATCHED_TANKS = ("(k ∥ b) + (k ∥ b)", "B36",
 
 
 @pytest.mark.ngspice
-def test_a_design_the_verifier_refuses_keeps_the_polynomial_numbers(ngspice):
+def test_a_design_the_verifier_refuses_is_judged_exactly(ngspice):
     from isd.defaults import NETLIST_CHECK_RTOL
     from isd.search.response import confirm
     from isd.search.task import B0, PREFIX, problem_of
@@ -468,10 +468,10 @@ def test_a_design_the_verifier_refuses_keeps_the_polynomial_numbers(ngspice):
     final = parse_string(text)
     with pytest.raises(ValueError, match="not asymptotically stable"):
         netlist_metrics(final, problem.space.drive, roles_of(final))   # the verifier does not
-    kept, decision = confirm(result, final, "refused")
-    assert decision.finite is True and "not re-checked" in decision.reason
+    kept, decision, rel = confirm(problem, result, final, problem.space.drive, "refused")
+    assert decision.finite is True and "exact H2 integral" in decision.reason
     assert "± 672.091j 1/s" in decision.reason
-    assert kept.metrics == result.metrics
+    assert kept.metrics == result.metrics and rel <= NETLIST_CHECK_RTOL
     # independently: ngspice's AC transfer integrated over frequency
     seat, sws = _ngspice_rms(text, problem.space.drive)
     assert result.metrics["rms.seat"] == pytest.approx(seat, rel=NETLIST_CHECK_RTOL)
@@ -492,7 +492,8 @@ def test_a_provably_unstable_design_the_polynomials_evaluated_has_no_response():
     # the same seat with every damper taken out (R = 1/c cards deleted): undamped
     # resonances the road drives, which the exact decision must call infinite
     undamped = re.sub(r"^r\S*\s.*$", "", _seat_at(task, values), flags=re.M | re.I)
-    gone, decision = confirm(dataclasses.replace(result), parse_string(undamped), "refused")
+    gone, decision, _ = confirm(problem, dataclasses.replace(result), parse_string(undamped),
+                                problem.space.drive, "refused")
     assert decision.finite is False and "no stationary response" in decision.reason
     assert not np.isfinite(gone.objective) and not gone.feasible
 
@@ -506,7 +507,7 @@ def test_the_matched_tanks_optimum_is_stored_not_failed():
     assert out["ok"], out.get("error")
     row = out["row"]
     assert row["status"] in ("feasible", "infeasible") and row["seat_rms"] > 0
-    assert "not re-checked" in row["response"] and row["netlist_check_rel"] is None
+    assert "exact H2 integral" in row["response"] and row["netlist_check_rel"] <= 1e-9
 
 
 @pytest.mark.slow

@@ -33,7 +33,8 @@ import numpy as np
 from circuits import elements as el
 from isd.defaults import NETLIST_CHECK_RTOL
 
-__all__ = ["Decision", "check_tolerance", "confirm", "decide", "reevaluate", "transfers"]
+__all__ = ["Decision", "check_tolerance", "confirm", "decide", "exact_admittance", "reevaluate",
+           "settle", "transfers"]
 
 
 @dataclass(frozen=True)
@@ -128,10 +129,9 @@ def reevaluate(problem, result, final, drive):
         return result, decision
     try:
         m = netlist_metrics(final, drive, roles)
-    except ValueError as exc:  # both paths refuse a mode within rounding of the jω axis
-        return result, dataclasses.replace(decision, finite=None, reason=decision.reason
-                                           + f"; yet the one-design path refused it ({exc}; "
-                                           + _least_damped(final) + ")")
+    except ValueError as exc:  # both float paths refuse a mode within rounding of the jω axis
+        return settle(problem, result, final, drive, decision.reason + "; the one-design path "
+                      f"refused it too ({exc}; {_least_damped(final)})")[:2]
     if not all(math.isfinite(v) for v in m.values()):
         return result, dataclasses.replace(decision, finite=None, reason=decision.reason
                                            + "; yet the one-design path found no finite variance")
@@ -145,29 +145,33 @@ def reevaluate(problem, result, final, drive):
                             "jω axis)")
 
 
-def confirm(result, final, refused: str):
+def confirm(problem, result, final, drive, refused: str):
     """An optimum the polynomial path evaluated but the one-design verifier refused.
 
     The verifier (Bartels–Stewart on the netlist's state space) refuses an eigenvalue
     whose real part rounds to ≥ 0; the polynomial path (Routh recursion on the port
     functions) may still evaluate it, e.g. two matched spring–inerter tanks in series
     whose opposed oscillation at ω = √(k/b) barely couples to the rest.  Decided exactly
-    (:func:`decide`): a finite response keeps the polynomial path's values, reported as
-    unchecked with the rightmost eigenvalue; a provably infinite one turns the result into
-    no response.
+    (:func:`decide`): a finite response is checked against (or replaced by) the exact H2
+    integral (:func:`settle`); a provably infinite one turns the result into no response.
 
     Parameters
     ----------
+    problem : isd.design.optimize.Problem
     result : isd.design.optimize.OptimizationResult
         The optimum, with the polynomial path's finite metrics.
     final : Netlist
         The seat at that design.
+    drive : ShapingFilter
+        The road through the vehicle.
     refused : str
         The verifier's message.
 
     Returns
     -------
     result, decision : OptimizationResult, Decision
+    rel : float or None
+        The stored values' relative difference from the exact integral (None: no check).
     """
     import dataclasses
 
@@ -178,11 +182,55 @@ def confirm(result, final, refused: str):
     if decision.finite is False:
         gone = {k: math.inf for k in result.metrics}
         return dataclasses.replace(result, metrics=gone, objective=math.inf,
-                                   feasible=False), decision
+                                   feasible=False), decision, None
     verdict = decision.reason if decision.finite else f"undecided ({decision.reason})"
-    return result, dataclasses.replace(
-        decision, reason=f"{verdict}; the one-design path refused it ({refused}; "
-        f"{_least_damped(final)}): the polynomial path's values, not re-checked")
+    return settle(problem, result, final, drive, f"{verdict}; the one-design path refused it "
+                  f"({refused}; {_least_damped(final)})")
+
+
+def settle(problem, result, final, drive, why: str):
+    """The exact H2 integral (:func:`isd.search.exact_h2.exact_metrics`) as the judge of a
+    design the float paths refuse or disagree on.
+
+    The stored values stand when they are within :data:`NETLIST_CHECK_RTOL` of the exact
+    ones (the seat's RMS and the working space); otherwise the exact values are stored.
+
+    Returns
+    -------
+    result, decision : OptimizationResult, Decision
+        ``decision.reason`` is ``why`` and what the exact integral found.
+    rel : float or None
+        The stored values' relative difference from the exact ones (None when no exact
+        value exists).
+    """
+    from isd.design import check
+    from isd.search.exact_h2 import exact_metrics
+    from isd.seat.roles import roles_of
+
+    try:
+        exact = exact_metrics(final, drive, roles_of(final))
+    except ValueError as exc:
+        return result, Decision(None, f"{why}; no exact integral: {exc}"), None
+    keys = ("rms.seat", "sws")
+    if all(math.isfinite(result.metrics.get(k, math.nan)) for k in keys):
+        rel = check.batched_vs_netlist(result.metrics, exact, keys)[0]
+        if rel <= NETLIST_CHECK_RTOL:
+            return result, Decision(True, f"{why}; the exact H2 integral (rational "
+                                    f"arithmetic) agrees with these values to {rel:.2g}"), rel
+        why += f"; the polynomial path is {rel:.2g} from the exact H2 integral"
+    return _with_metrics(problem, result, exact), Decision(
+        True, f"{why}; stored: the exact H2 integral (rational arithmetic)"), 0.0
+
+
+def _with_metrics(problem, result, metrics):
+    """``result`` at the same design with ``metrics``: objective, feasibility, margins."""
+    import dataclasses
+
+    arrays = {k: np.array([v]) for k, v in metrics.items()}
+    J = float(problem.objective.value(arrays, problem.reference)[0])
+    feasible = bool(problem.objective.feasible(arrays, problem.reference)[0])
+    return dataclasses.replace(result, metrics=dict(metrics), objective=J, feasible=feasible,
+                               constraints=problem.objective.margins(metrics, problem.reference))
 
 
 def _outputs(roles) -> list[tuple[str, str, str, bool]]:
@@ -263,6 +311,39 @@ def check_tolerance(net, drive=None, roles=None) -> float:
         if var > 0:  # what a second refinement step still moves; δ in var is δ/2 in the RMS
             tol = max(tol, 4 * 0.5 * abs((C @ X @ C.T)[0, 0]) / var)
     return float(tol)
+
+
+def exact_admittance(netlist, p: str = "p") -> tuple[list[Fraction], list[Fraction]]:
+    """Driving-point admittance Y(s) = I/V of port ``p``–ground, exactly: ``(num, den)``
+    over Q, highest power first, from the netlist's own MNA pencil (:func:`transfers`, its
+    stamped doubles as exact rationals).  In the mobility analogy Y = F/v [N·s/m].
+
+    Raises
+    ------
+    ValueError
+        If the port is open (Y ≡ 0) or the pencil is singular.
+    """
+    from circuits import Netlist
+
+    drive = el.CurrentSource(name="Iport.exact", nodes=(el.GROUND, p), ac_mag=1.0)
+    probe = Netlist(title=netlist.title, elements=(*netlist.elements, drive), path=netlist.path)
+    got = transfers(probe, drive.name, [p])
+    if isinstance(got, str):
+        raise ValueError(f"no admittance at port {p}: {got}")
+    den, numerators = got
+    z = numerators[p]  # v(p) per ampere in: Z = z / den, so Y = den / z
+    if z.is_zero:
+        raise ValueError(f"port {p} is shorted: Y is infinite")
+    g = den.gcd(z)
+    y_num, y_den = den.quo(g), z.quo(g)
+    lead = _fraction(y_den.LC())
+    return ([_fraction(c) / lead for c in y_num.all_coeffs()],
+            [_fraction(c) / lead for c in y_den.all_coeffs()])
+
+
+def _fraction(q) -> Fraction:
+    """A sympy rational as a :class:`fractions.Fraction`."""
+    return Fraction(int(q.p), int(q.q))
 
 
 def transfers(netlist, source: str, nodes_out: Sequence[str]):

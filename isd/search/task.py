@@ -295,7 +295,8 @@ def _network_columns(task: Mapping[str, Any], design: Mapping[str, float]) -> di
     from circuits import parse_string
     from isd.search.regularity import family_regularity
     from isd.search.symbolic import mcmillan_degree
-    from isd.seat.networks_tf import declared_network_tf
+    from isd.search.response import exact_admittance
+    from isd.seat.networks_tf import declared_network
 
     net = parse_expression(task["network"])
     expr, names = expression(net), element_names(net)
@@ -303,7 +304,7 @@ def _network_columns(task: Mapping[str, Any], design: Mapping[str, float]) -> di
     tnet = subckt(net, values=values)
     final = parse_string(render(task["template"], tnet, design[B0],
                                 title=f"ISD seat, searched network T(s) = {expr}"))
-    cert, mismatch = exact_certificate(net, values, declared_network_tf(final))
+    cert, mismatch = exact_certificate(net, values, exact_admittance(declared_network(final)))
     family = family_regularity(net)
     return {"net": net, "expr": expr, "values": values, "tnet": tnet, "final": final,
             "cert": cert, "mismatch": mismatch, "family": family,
@@ -315,7 +316,7 @@ def _row(task: Mapping[str, Any], sc: Mapping[str, Any], problem, result, common
     """The stored row of ``result`` (an optimum, or a shared one moved) on scenario ``sc``."""
     from isd.design import check
     from isd.ride import comfort_metrics
-    from isd.search.response import check_tolerance, confirm, reevaluate
+    from isd.search.response import check_tolerance, confirm, reevaluate, settle
     from isd.seat.models import netlist_metrics
     from isd.seat.roles import roles_of
 
@@ -332,19 +333,28 @@ def _row(task: Mapping[str, Any], sc: Mapping[str, Any], problem, result, common
         result, response = reevaluate(problem, result, final, drive)
         m = result.metrics
         if response.finite:  # evaluated by the one-design path: re-check its two netlists
-            again = netlist_metrics(space.param.netlist_at(design), drive, roles)
-            rel = check.batched_vs_netlist(m, again, ("rms.seat", "sws"))[0]
-            tol = check_tolerance(final, drive, roles_of(final))
+            try:
+                again = netlist_metrics(space.param.netlist_at(design), drive, roles)
+            except ValueError:  # both float paths refuse it: the values are the exact ones
+                pass
+            else:
+                rel = check.batched_vs_netlist(m, again, ("rms.seat", "sws"))[0]
+                tol = check_tolerance(final, drive, roles_of(final))
     elif all(math.isfinite(v) for v in m.values()):
         try:
             again = [netlist_metrics(space.param.netlist_at(design), drive, roles),
                      netlist_metrics(final, drive, roles_of(final))]
         except ValueError as exc:  # the verifier refuses a mode within rounding of the jω axis
-            result, response = confirm(result, final, str(exc))
+            result, response, rel = confirm(problem, result, final, drive, str(exc))
             m = result.metrics
         else:
             rel = max(check.batched_vs_netlist(m, a, ("rms.seat", "sws"))[0] for a in again)
             tol = check_tolerance(final, drive, roles_of(final))
+            if rel > tol:  # the float paths disagree beyond their conditioning: judge exactly
+                result, response, rel = settle(problem, result, final, drive, "the one-design "
+                                               f"path differs by {rel:.2g} (allowed {tol:.2g})")
+                m = result.metrics
+                tol = max(tol, NETLIST_CHECK_RTOL)
     formula9 = comfort_metrics.formula9(m, ref)
     row = {
         "network": common["expr"], "elements": size(net), "scenario": sc["name"],
@@ -391,7 +401,12 @@ def exact_certificate(net, values: Mapping[str, float], tf_of_netlist):
     The admittance's coefficients are computed exactly from the values as rationals
     (:func:`isd.search.regularity.coefficients_at`), so a passive network is certified
     whatever rounding its float coefficients would carry.  The stored subcircuit's own
-    T(s) (``tf_of_netlist``, numerator and denominator from MNA) must match it.
+    T(s) (``tf_of_netlist``: numerator and denominator, highest power first, e.g.
+    :func:`isd.search.response.exact_admittance` of its MNA, every stamped double as a
+    rational) must match it: compared exactly at s = 10⁻²…10⁴ rad/s on the positive real
+    axis, where a PR T(s) is real and positive (no pole or zero), so the one difference
+    left is how the subcircuit's text rounds the values (its stamps, e.g. L = 1/k, are
+    doubles), of order eps per element.
 
     Returns
     -------
@@ -400,19 +415,29 @@ def exact_certificate(net, values: Mapping[str, float], tf_of_netlist):
     """
     from fractions import Fraction
 
-    import numpy as np
-
     from isd.search.regularity import coefficients_at
     from isd.synthesis.positive_real import certify
 
     num, den = coefficients_at(net, {k: Fraction(v) for k, v in values.items()})
     cert = certify(num, den)
-    # points in the right half-plane, where a PR T(s) has neither poles nor zeros (on the
-    # jω axis a lossless network's T has both, and relative differences blow up there)
-    s = np.logspace(-2, 4, 13) * np.exp(0.25j * np.pi)
-    exact = np.polyval([float(c) for c in num], s) / np.polyval([float(c) for c in den], s)
-    stored = np.polyval(tf_of_netlist[0], s) / np.polyval(tf_of_netlist[1], s)
-    rel = float(np.max(np.abs(stored / exact - 1)))
+    stored = [[Fraction(c) for c in part] for part in tf_of_netlist]
+
+    def at(coeffs, x: Fraction) -> Fraction:
+        out = Fraction(0)
+        for c in coeffs:
+            out = out * x + Fraction(c)
+        return out
+
+    rel = 0.0
+    for k in range(13):
+        x = Fraction(10) ** (k // 2 - 2) * (3 if k % 2 else 1)  # 0.01, 0.03, 0.1, … 1e4
+        exact_den, stored_den = at(den, x), at(stored[1], x)
+        if exact_den == 0 or stored_den == 0:
+            return cert, f"the stored subcircuit's T(s) has a pole at s = {float(x):g} rad/s"
+        y = at(num, x) / exact_den
+        if y == 0:
+            return cert, f"the network's T(s) vanishes at s = {float(x):g} rad/s"
+        rel = max(rel, abs(float((at(stored[0], x) / stored_den) / y - 1)))
     if not rel <= TF_CHECK_RTOL:
         return cert, f"the stored subcircuit's T(s) differs from the network's by {rel:.2e}"
     return cert, None

@@ -25,13 +25,25 @@ def declared_network_tf(net: Netlist, roles: Roles | None = None) -> tuple[np.nd
     RoleError
         If the netlist declares no ``network`` or ``sws`` role.
     """
+    from analog.immittance import admittance
+
+    return admittance(declared_network(net, roles), "p", GROUND)
+
+
+def declared_network(net: Netlist, roles: Roles | None = None) -> Netlist:
+    """The declared network's members alone, between port node ``p`` and ground.
+
+    Raises
+    ------
+    RoleError
+        If the netlist declares no ``network`` or ``sws`` role.
+    """
     roles = roles_of(net) if roles is None else roles
     if not roles.network or not roles.sws:
         raise RoleError(f"{net.path}: declare the suspension network and its nodes "
                         "(*@ network NAME ... and *@ sws A B) to compute its T(s)")
     from dataclasses import replace
 
-    from analog.immittance import admittance
     from circuits.selection import SelectionError, select
 
     try:  # the one reading of member names (elements, instances), as `immittance --only`
@@ -39,10 +51,11 @@ def declared_network_tf(net: Netlist, roles: Roles | None = None) -> tuple[np.nd
     except SelectionError as exc:
         raise RoleError(f"{net.path}: the declared network: {exc}") from None
     a, b = (n.lower() for n in roles.sws)
+    # the port's nodes renamed p and ground; an inner node already called p moves aside
+    inner = "p" if a != "p" else None
 
     def port(node: str) -> str:
-        return GROUND if node == b else node
+        return GROUND if node == b else "p" if node == a else "p.inner" if node == inner else node
 
     chosen = [replace(e, nodes=tuple(port(n) for n in e.nodes)) for e in members]
-    return admittance(Netlist(title="T(s) of the declared network", elements=tuple(chosen),
-                              path=net.path), a, GROUND)
+    return Netlist(title="T(s) of the declared network", elements=tuple(chosen), path=net.path)
