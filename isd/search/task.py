@@ -294,8 +294,8 @@ def _network_columns(task: Mapping[str, Any], design: Mapping[str, float]) -> di
     one-design netlist, the exact PR certificate, the regularity and the McMillan degree."""
     from circuits import parse_string
     from isd.search.regularity import family_regularity
-    from isd.search.symbolic import mcmillan_degree
     from isd.search.response import exact_admittance
+    from isd.search.symbolic import mcmillan_degree
     from isd.seat.networks_tf import declared_network
 
     net = parse_expression(task["network"])
