@@ -89,6 +89,19 @@ TRTOL = 7.0
 # --------------------------------------------------------------- sizes (paths and memory)
 #: Above this many unknowns the matrices are assembled as scipy.sparse CSR.
 SPARSE_THRESHOLD = 400
+#: Dense systems up to this many unknowns are solved with numpy alone, so that a small
+#: deck's process never imports scipy (≈ 0.2 s of CPU at start-up against ≈ 0.05 s for
+#: the rest): a fixed-step LU is refactored at every solve (LAPACK's gesv, the same getrf
+#: and getrs), the structural rank is a Python matching, the connected blocks a Python
+#: search and an index-1 pencil is reduced to state space by an SVD of C
+#: (:func:`analog.statespace.state_space`).  At 64 unknowns a refactoring costs ≈ 60 µs.
+NUMPY_ONLY_LIMIT = 64
+#: The SVD reduction of such a pencil needs a clean rank gap in the equilibrated C (its
+#: smallest kept singular value above INDEX1_GAP × the largest, the dropped ones below
+#: RANK_TOL ×) and an algebraic block A22 with a condition number below INDEX1_COND
+#: (the Schur complement through it loses ≈ log10 INDEX1_COND digits: 1e6·eps ≈ 2e-10
+#: at worst); any other pencil (index ≥ 2, nearly singular C) is reduced by QZ.
+INDEX1_GAP, INDEX1_COND = 1e-6, 1e6
 #: Direct AC solves use a sparse LU per frequency above this many unknowns (a batched
 #: dense solve below: 0.1 ms a point at 50 unknowns, 13 ms at 400 against 0.3 ms sparse).
 SPARSE_SOLVE_ABOVE = 80

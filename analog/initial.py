@@ -14,7 +14,6 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-import scipy.sparse as sp
 
 from circuits.elements import Capacitor, Inductor
 
@@ -32,7 +31,7 @@ def held_op(system: MnaSystem, rhs: np.ndarray) -> np.ndarray:
     held_by_branch = False
     for node, value in system.netlist.ic:
         r = system.node_row(node)
-        if sp.issparse(G):
+        if system.is_sparse:
             row = G.getrow(r).toarray().ravel()
         else:
             row = G[r].copy()
@@ -42,7 +41,7 @@ def held_op(system: MnaSystem, rhs: np.ndarray) -> np.ndarray:
         G[r, :] = row
         rhs[r] = row[r] * value
         held_by_branch |= has_branch
-    if sp.issparse(G):
+    if system.is_sparse:
         G = G.tocsr()
     x = solve_dc(replace(system, G=G), rhs, "tran")
     if held_by_branch:

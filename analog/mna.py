@@ -14,16 +14,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
-import scipy.sparse as sp
 
 from circuits import GROUND, Netlist, Probe
 from circuits.elements import Pulse, Source
 from circuits.temperature import DEFAULT_CELSIUS, circuit_temperature
 
-from .defaults import SPARSE_THRESHOLD
+from .defaults import NUMPY_ONLY_LIMIT, SPARSE_THRESHOLD
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 
 class MnaStamper:
@@ -114,7 +116,15 @@ class MnaSystem:
 
     @property
     def is_sparse(self) -> bool:
-        return sp.issparse(self.G)
+        # dense systems are ndarrays; anything else is a scipy.sparse matrix (whose
+        # import a small, dense circuit never pays for)
+        return not isinstance(self.G, np.ndarray)
+
+    @property
+    def numpy_only(self) -> bool:
+        """Whether this system is small and dense enough for numpy alone
+        (:data:`analog.defaults.NUMPY_ONLY_LIMIT`): the one place that decides."""
+        return not self.is_sparse and self.size <= NUMPY_ONLY_LIMIT
 
     @cached_property
     def _rows(self) -> tuple[dict[str, int], dict[str, int]]:
@@ -236,12 +246,19 @@ def assemble(netlist: Netlist, sparse: bool | None = None, small_signal: bool = 
         sparse = n > SPARSE_THRESHOLD
 
     def build(triplets):
-        if not triplets:
-            mat = sp.csr_matrix((n, n))
-        else:
+        if not sparse:  # duplicates summed in stamping order
+            if not triplets:
+                return np.zeros((n, n))
             r, c, v = zip(*triplets)
-            mat = sp.coo_matrix((v, (r, c)), shape=(n, n)).tocsr()
-        return mat if sparse else mat.toarray()
+            vals = np.asarray(v)
+            mat = np.zeros((n, n), dtype=np.result_type(float, vals.dtype))
+            np.add.at(mat, (np.asarray(r, dtype=np.intp), np.asarray(c, dtype=np.intp)), vals)
+            return mat
+        import scipy.sparse as sp
+        if not triplets:
+            return sp.csr_matrix((n, n))
+        r, c, v = zip(*triplets)
+        return sp.coo_matrix((v, (r, c)), shape=(n, n)).tocsr()
 
     B = np.zeros((n, m))
     for r, c, v in st.b:
