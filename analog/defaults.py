@@ -96,12 +96,14 @@ SPARSE_THRESHOLD = 400
 #: search and an index-1 pencil is reduced to state space by an SVD of C
 #: (:func:`analog.statespace.state_space`).  At 64 unknowns a refactoring costs ≈ 60 µs.
 NUMPY_ONLY_LIMIT = 64
-#: The SVD reduction of such a pencil needs a clean rank gap in the equilibrated C (its
-#: smallest kept singular value above INDEX1_GAP × the largest, the dropped ones below
-#: RANK_TOL ×) and an algebraic block A22 with a condition number below INDEX1_COND
-#: (the Schur complement through it loses ≈ log10 INDEX1_COND digits: 1e6·eps ≈ 2e-10
-#: at worst); any other pencil (index ≥ 2, nearly singular C) is reduced by QZ.
-INDEX1_GAP, INDEX1_COND = 1e-6, 1e6
+#: The SVD reduction of such a pencil needs its equilibrated C well graded (the smallest
+#: kept singular value above INDEX1_GAP × the largest, the dropped ones below RANK_TOL ×)
+#: and its algebraic block A22 a condition number below INDEX1_COND: its error grows as
+#: eps·(σ₁/σ_k)·cond(A22) (the small singular directions of C are known to eps·σ₁), where
+#: QZ's stays near eps.  Measured on random pencils: 1e-13 against QZ's 1e-14 at a
+#: grading of 1e-4, 1e-11 against 1e-14 at 1e-5 (so those go to QZ); on the bundled
+#: decks it is 1e-16 (RC) to 1e-13 (the RLC band-pass, σ_k/σ₁ = 1.6e-4).
+INDEX1_GAP, INDEX1_COND = 1e-4, 1e6
 #: Direct AC solves use a sparse LU per frequency above this many unknowns (a batched
 #: dense solve below: 0.1 ms a point at 50 unknowns, 13 ms at 400 against 0.3 ms sparse).
 SPARSE_SOLVE_ABOVE = 80

@@ -122,9 +122,8 @@ class MnaSystem:
 
     @property
     def numpy_only(self) -> bool:
-        """Whether this system is small and dense enough for numpy alone
-        (:data:`analog.defaults.NUMPY_ONLY_LIMIT`): the one place that decides."""
-        return not self.is_sparse and self.size <= NUMPY_ONLY_LIMIT
+        """Whether this system is dense and small enough for numpy alone (:func:`numpy_only`)."""
+        return not self.is_sparse and numpy_only(self.size)
 
     @cached_property
     def _rows(self) -> tuple[dict[str, int], dict[str, int]]:
@@ -211,6 +210,12 @@ class MnaSystem:
             else:
                 u[j] = s.dc_value()
         return u
+
+
+def numpy_only(size: int) -> bool:
+    """Whether a dense matrix of ``size`` unknowns is solved with numpy alone, no scipy
+    imported (:data:`analog.defaults.NUMPY_ONLY_LIMIT`): the one place that decides."""
+    return size <= NUMPY_ONLY_LIMIT
 
 
 def assemble(netlist: Netlist, sparse: bool | None = None, small_signal: bool = False,

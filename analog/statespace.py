@@ -32,7 +32,7 @@ from .defaults import (
     TRANSFER_CHUNK,
 )
 from .errors import SingularCircuitError
-from .mna import MnaSystem
+from .mna import MnaSystem, numpy_only
 
 
 @dataclass(frozen=True, eq=False)
@@ -176,11 +176,10 @@ def structurally_singular(G, C) -> bool:
     """Whether the pencil ``G + sC`` is singular for *every* value of its nonzero entries:
     its sparsity pattern has no perfect matching of equations to unknowns (structural
     rank < n, :func:`scipy.sparse.csgraph.structural_rank`; up to
-    :data:`NUMPY_ONLY_LIMIT` unknowns by augmenting paths in Python)."""
-    from .defaults import NUMPY_ONLY_LIMIT
+    :data:`~analog.defaults.NUMPY_ONLY_LIMIT` unknowns by augmenting paths in Python)."""
     pattern = (np.asarray(G) != 0) | (np.asarray(C) != 0)
     n = pattern.shape[0]
-    if n <= NUMPY_ONLY_LIMIT:
+    if numpy_only(n):
         return _matching_size(pattern) < n
     import scipy.sparse as sp
     from scipy.sparse.csgraph import structural_rank
@@ -212,11 +211,12 @@ def _index1(A: np.ndarray, E: np.ndarray, Bt: np.ndarray, c: np.ndarray, gamma: 
 
     With ``E = U diag(σ) Vᵀ`` of rank k and ``Ã = Uᵀ A V``, the coordinates ``z = Vᵀ x``
     split into k states and an algebraic part ``z₂ = −Ã₂₂⁻¹ (Ã₂₁ z₁ + B̃₂ u)``; the
-    states follow ``σ₁ z₁' = (Ã₁₁ − Ã₁₂ Ã₂₂⁻¹ Ã₂₁) z₁ + (B̃₁ − Ã₁₂ Ã₂₂⁻¹ B̃₂) u``.  The SVD
-    is backward stable, so the error is that of the Schur complement, ≈ cond(Ã₂₂)·eps,
-    with cond(Ã₂₂) < :data:`INDEX1_COND`.  A pencil with a mode that QZ would count as
-    infinite (|λ| near 1/FINITE_TOL on the scaled pencil) is left to QZ, so that both
-    reductions agree on the order.
+    states follow ``diag(σ₁) z₁' = (Ã₁₁ − Ã₁₂ Ã₂₂⁻¹ Ã₂₁) z₁ + (B̃₁ − Ã₁₂ Ã₂₂⁻¹ B̃₂) u`` and are
+    scaled by ``√σ`` (``w = √σ z₁``), which keeps the state matrix balanced.  The error is
+    ≈ eps·(σ_max/σ_k)·cond(Ã₂₂): the reduction is used while σ_k/σ_max ≥
+    :data:`INDEX1_GAP` and cond(Ã₂₂) < :data:`INDEX1_COND`, QZ otherwise.  A pencil with
+    a mode that QZ would count as infinite (|λ| near 1/FINITE_TOL on the scaled pencil)
+    is also left to QZ, so that both reductions agree on the order.
     """
     n = A.shape[0]
     U, sig, Vt = np.linalg.svd(E)
@@ -239,14 +239,12 @@ def _index1(A: np.ndarray, E: np.ndarray, Bt: np.ndarray, c: np.ndarray, gamma: 
     if k and np.abs(np.linalg.eigvals(S)).max() * FINITE_TOL > 1e-2:
         return None
     Bs = (Bh[:k] - At[:k, k:] @ K2) / sig[:k, None]
-    # states in an orthonormal basis Z₁ of the finite deflating subspace (as QZ's):
-    # V₁ − V₂K₁ = Z₁R, w = R z₁
-    Z1, R = np.linalg.qr(V1 - V2 @ K1)
-    S = R @ np.linalg.solve(R.T, S.T).T if k else S
-    Bs = R @ Bs
-    P = c[:, None] * Z1
+    h = np.sqrt(sig[:k])  # states w = h·z₁
+    S = h[:, None] * S / h[None, :]
+    Bs = h[:, None] * Bs
+    P = c[:, None] * (V1 - V2 @ K1) / h[None, :]
     M0 = c[:, None] * (-V2 @ K2)
-    W = R @ V1.T / c[None, :]
+    W = h[:, None] * V1.T / c[None, :]
     return gamma * S, gamma * Bs, P, M0, W
 
 
