@@ -555,6 +555,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="replace these decks' rows in this record (e.g. docs/public-decks.md) "
                          "and count its percentages again")
     args = ap.parse_args(argv)
+    if args.update and not args.update.is_file():  # checked before the decks run, not after
+        ap.error(f"--update {args.update}: no such record (it replaces rows of an existing "
+                 "file, e.g. docs/public-decks.md)")
     decks = [d for d in load_manifest() if not args.k or any(k in d.name for k in args.k)]
     outcomes = []
     t0 = time.perf_counter()
