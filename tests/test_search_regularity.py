@@ -91,8 +91,8 @@ def test_passive_networks_are_certified_from_their_stored_values(expr):
     own T(s) (MNA) matches."""
     from circuits import parse_string
     from isd.search.enumerate import subckt
-    from isd.search.response import exact_admittance
-    from isd.search.task import exact_certificate
+    from isd.search.exact_mna import exact_admittance
+    from isd.search.regularity import exact_certificate
 
     net = parse_expression(expr)
     rng = np.random.default_rng(11)
@@ -119,8 +119,8 @@ def test_the_subcircuit_check_is_exact_and_sees_a_changed_value(expr, values):
     from circuits import parse_string
     from isd.defaults import TF_CHECK_RTOL
     from isd.search.enumerate import subckt
-    from isd.search.response import exact_admittance
-    from isd.search.task import exact_certificate
+    from isd.search.exact_mna import exact_admittance
+    from isd.search.regularity import exact_certificate
 
     net = parse_expression(expr)
 

@@ -5,7 +5,7 @@ jω axis, or two float paths that differ beyond their conditioning), the design'
 variances are computed exactly, as a third, independent method:
 
 * the transfers source → node velocities from the netlist's own MNA pencil, every
-  stamped double an exact rational (:func:`isd.search.response.transfers`);
+  stamped double an exact rational (:func:`isd.search.exact_mna.transfers`);
 * the road's shaping filter F(s) = C (sI − A)⁻¹ B + D likewise, from its float matrices;
 * per output (an acceleration s·V, or the working space ∫ ΔV dt = ΔV/s) the transfer
   from white noise, reduced by its exact gcd, and its H2 integral
@@ -120,7 +120,7 @@ def exact_metrics(final, drive, roles) -> dict[str, float]:
     import sympy as sp
 
     from isd.ride.comfort_metrics import derived
-    from isd.search.response import _nodes, transfers
+    from isd.search.exact_mna import _nodes, transfers
     from isd.synthesis.positive_real import strictly_hurwitz
 
     outputs = [(f"rms.{name}", *_nodes(probe), False) for name, probe in roles.probes.items()]

@@ -35,7 +35,7 @@ pr_certified              1 when :func:`isd.synthesis.positive_real.certify` sho
                           the stored network positive-real, exactly: coefficients
                           computed as rationals from its stored values, which the
                           subcircuit's own T(s) (MNA) matches to 1e-9
-                          (:func:`isd.search.task.exact_certificate`)
+                          (:func:`isd.search.regularity.exact_certificate`)
 pr_reason                 the violated condition or the mismatch otherwise
 netlist_check_rel         largest relative difference of seat_rms and sws between
                           the batched and the one-design evaluation (NULL when the

@@ -36,7 +36,6 @@ from isd.defaults import (
     SEARCH_ITERATIONS,
     SEARCH_POLISH_ITERATIONS,
     SEARCH_POLISH_STALL,
-    TF_CHECK_RTOL,
 )
 from isd.search.enumerate import (
     element_names,
@@ -293,8 +292,8 @@ def _network_columns(task: Mapping[str, Any], design: Mapping[str, float]) -> di
     """What a row holds of the network at ``design``, whatever the road: the subcircuit, the
     one-design netlist, the exact PR certificate, the regularity and the McMillan degree."""
     from circuits import parse_string
-    from isd.search.regularity import family_regularity
-    from isd.search.response import exact_admittance
+    from isd.search.exact_mna import exact_admittance
+    from isd.search.regularity import exact_certificate, family_regularity
     from isd.search.symbolic import mcmillan_degree
     from isd.seat.networks_tf import declared_network
 
@@ -393,54 +392,6 @@ def _at(problem, result, design: Mapping[str, float]):
     return dataclasses.replace(result, design=r.design, metrics=r.metrics, objective=r.objective,
                                feasible=r.feasible, constraints=r.constraints,
                                at_bounds=r.at_bounds)
-
-
-def exact_certificate(net, values: Mapping[str, float], tf_of_netlist):
-    """The exact PR certificate of the network at its stored (binary floating-point) values.
-
-    The admittance's coefficients are computed exactly from the values as rationals
-    (:func:`isd.search.regularity.coefficients_at`), so a passive network is certified
-    whatever rounding its float coefficients would carry.  The stored subcircuit's own
-    T(s) (``tf_of_netlist``: numerator and denominator, highest power first, e.g.
-    :func:`isd.search.response.exact_admittance` of its MNA, every stamped double as a
-    rational) must match it: compared exactly at s = 10⁻²…10⁴ rad/s on the positive real
-    axis, where a PR T(s) is real and positive (no pole or zero), so the one difference
-    left is how the subcircuit's text rounds the values (its stamps, e.g. L = 1/k, are
-    doubles), of order eps per element.
-
-    Returns
-    -------
-    certificate, mismatch : Certificate, str or None
-        ``mismatch`` says how the subcircuit's T(s) differs (None when it agrees).
-    """
-    from fractions import Fraction
-
-    from isd.search.regularity import coefficients_at
-    from isd.synthesis.positive_real import certify
-
-    num, den = coefficients_at(net, {k: Fraction(v) for k, v in values.items()})
-    cert = certify(num, den)
-    stored = [[Fraction(c) for c in part] for part in tf_of_netlist]
-
-    def at(coeffs, x: Fraction) -> Fraction:
-        out = Fraction(0)
-        for c in coeffs:
-            out = out * x + Fraction(c)
-        return out
-
-    rel = 0.0
-    for k in range(13):
-        x = Fraction(10) ** (k // 2 - 2) * (3 if k % 2 else 1)  # 0.01, 0.03, 0.1, … 1e4
-        exact_den, stored_den = at(den, x), at(stored[1], x)
-        if exact_den == 0 or stored_den == 0:
-            return cert, f"the stored subcircuit's T(s) has a pole at s = {float(x):g} rad/s"
-        y = at(num, x) / exact_den
-        if y == 0:
-            return cert, f"the network's T(s) vanishes at s = {float(x):g} rad/s"
-        rel = max(rel, abs(float((at(stored[0], x) / stored_den) / y - 1)))
-    if not rel <= TF_CHECK_RTOL:
-        return cert, f"the stored subcircuit's T(s) differs from the network's by {rel:.2e}"
-    return cert, None
 
 
 def spring_path(net) -> bool:
