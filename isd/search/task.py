@@ -339,6 +339,12 @@ def _row(task: Mapping[str, Any], sc: Mapping[str, Any], problem, result, common
             else:
                 rel = check.batched_vs_netlist(m, again, ("rms.seat", "sws"))[0]
                 tol = check_tolerance(final, drive, roles_of(final))
+                if rel > tol:  # two one-design evaluations disagree: judge exactly
+                    result, response, rel = settle(problem, result, final, drive,
+                                                   f"{response.reason}; its two netlists differ "
+                                                   f"by {rel:.2g} (allowed {tol:.2g})")
+                    m = result.metrics
+                    tol = max(tol, NETLIST_CHECK_RTOL)
     elif all(math.isfinite(v) for v in m.values()):
         try:
             again = [netlist_metrics(space.param.netlist_at(design), drive, roles),
