@@ -215,7 +215,7 @@ def settle(problem, result, final, drive, why: str):
         if rel <= NETLIST_CHECK_RTOL:
             return result, Decision(True, f"{why}; the exact H2 integral (rational "
                                     f"arithmetic) agrees with these values to {rel:.2g}"), rel
-        why += f"; the polynomial path is {rel:.2g} from the exact H2 integral"
+        why += f"; these values are {rel:.2g} from the exact H2 integral"
     return _with_metrics(problem, result, exact), Decision(
         True, f"{why}; stored: the exact H2 integral (rational arithmetic)"), 0.0
 
