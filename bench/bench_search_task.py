@@ -34,6 +34,10 @@ Measured (python 3.11.7, 2 cores shared with other jobs, load 3-10; before = f33
     projection: ≤ 6 elements × 9 on 2 workers 97 min before, 79 min now;
                 7 elements × 9 on 64 workers 13 min before, 11 min now
 
+The full search that was then run (``docs/search-results.md``, every certificate, the exact
+H2 integral where the float paths refuse or disagree): 51.8 min wall on the two workers,
+0.242 s of core per row (CPU of the whole process over its 24 777 rows).
+
 The 6-element mean misses the 0.3 s target: its tail is the SLSQP polish of networks that
 stay infeasible (no damper), up to ~800 gradient evaluations in its 100 iterations.
 """
