@@ -10,6 +10,8 @@ import hashlib
 from dataclasses import dataclass, replace
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 
 from .mna import MnaSystem
 
@@ -29,11 +31,10 @@ def split(system: MnaSystem) -> list[Block]:
     B = system.B
     n_nodes = len(system.nodes)
     if system.is_sparse:
-        from scipy.sparse.csgraph import connected_components
-        count, labels = connected_components((abs(system.G) + abs(system.C)).tocsr(),
-                                             directed=False)
+        pattern = (abs(system.G) + abs(system.C)).tocsr()
     else:
-        count, labels = _components((system.G != 0) | (system.C != 0))
+        pattern = sp.csr_matrix((system.G != 0) | (system.C != 0))
+    count, labels = connected_components(pattern, directed=False)
     if count == 1:  # the common case: one circuit, no copies or hashing needed
         rows = np.arange(system.size)
         cols = np.flatnonzero(np.any(B != 0, axis=0))
@@ -68,27 +69,3 @@ def split(system: MnaSystem) -> list[Block]:
                       noise_sources=())
         blocks.append(Block(rows, cols, sub, digest))
     return blocks
-
-
-def _components(pattern: np.ndarray) -> tuple[int, np.ndarray]:
-    """Connected components of a dense pattern's undirected graph, labelled as
-    :func:`scipy.sparse.csgraph.connected_components` labels them (in the order of each
-    component's smallest index), without importing scipy for a small circuit."""
-    n = pattern.shape[0]
-    sym = pattern | pattern.T
-    neighbours = [np.flatnonzero(row) for row in sym]
-    labels = np.full(n, -1, dtype=np.int32)
-    count = 0
-    for start in range(n):
-        if labels[start] >= 0:
-            continue
-        labels[start] = count
-        stack = [start]
-        while stack:
-            i = stack.pop()
-            for j in neighbours[i]:
-                if labels[j] < 0:
-                    labels[j] = count
-                    stack.append(j)
-        count += 1
-    return count, labels

@@ -89,21 +89,6 @@ TRTOL = 7.0
 # --------------------------------------------------------------- sizes (paths and memory)
 #: Above this many unknowns the matrices are assembled as scipy.sparse CSR.
 SPARSE_THRESHOLD = 400
-#: Dense systems up to this many unknowns are solved with numpy alone, so that a small
-#: deck's process never imports scipy (≈ 0.2 s of CPU at start-up against ≈ 0.05 s for
-#: the rest): a fixed-step LU is refactored at every solve (LAPACK's gesv, the same getrf
-#: and getrs), the structural rank is a Python matching, the connected blocks a Python
-#: search and an index-1 pencil is reduced to state space by an SVD of C
-#: (:func:`analog.statespace.state_space`).  At 64 unknowns a refactoring costs ≈ 60 µs.
-NUMPY_ONLY_LIMIT = 64
-#: The SVD reduction of such a pencil needs its equilibrated C well graded (the smallest
-#: kept singular value above INDEX1_GAP × the largest, the dropped ones below RANK_TOL ×)
-#: and its algebraic block A22 a condition number below INDEX1_COND: its error grows as
-#: eps·(σ₁/σ_k)·cond(A22) (the small singular directions of C are known to eps·σ₁), where
-#: QZ's stays near eps.  Measured on random pencils: 1e-13 against QZ's 1e-14 at a
-#: grading of 1e-4, 1e-11 against 1e-14 at 1e-5 (so those go to QZ); on the bundled
-#: decks it is 1e-16 (RC) to 1e-13 (the RLC band-pass, σ_k/σ₁ = 1.6e-4).
-INDEX1_GAP, INDEX1_COND = 1e-4, 1e6
 #: Direct AC solves use a sparse LU per frequency above this many unknowns (a batched
 #: dense solve below: 0.1 ms a point at 50 unknowns, 13 ms at 400 against 0.3 ms sparse).
 SPARSE_SOLVE_ABOVE = 80

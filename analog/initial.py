@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+import scipy.sparse as sp
 
 from circuits.elements import Capacitor, Inductor
 
@@ -31,7 +32,7 @@ def held_op(system: MnaSystem, rhs: np.ndarray) -> np.ndarray:
     held_by_branch = False
     for node, value in system.netlist.ic:
         r = system.node_row(node)
-        if system.is_sparse:
+        if sp.issparse(G):
             row = G.getrow(r).toarray().ravel()
         else:
             row = G[r].copy()
@@ -41,7 +42,7 @@ def held_op(system: MnaSystem, rhs: np.ndarray) -> np.ndarray:
         G[r, :] = row
         rhs[r] = row[r] * value
         held_by_branch |= has_branch
-    if system.is_sparse:
+    if sp.issparse(G):
         G = G.tocsr()
     x = solve_dc(replace(system, G=G), rhs, "tran")
     if held_by_branch:

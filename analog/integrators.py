@@ -36,8 +36,7 @@ _D = (1.0 - GAMMA) / (2.0 - GAMMA)
 
 
 def _factorizer(system: MnaSystem) -> Callable:
-    """``factor(matrix) -> solve`` for the system's storage: sparse LU, dense LU, or for a
-    small system (:attr:`MnaSystem.numpy_only`) numpy's gesv at each solve."""
+    """``factor(matrix) -> solve`` for the system's storage (sparse LU or dense LU)."""
     if system.is_sparse:
         import scipy.sparse.linalg as spla
 
@@ -48,42 +47,23 @@ def _factorizer(system: MnaSystem) -> Callable:
             lu = spla.splu(M.tocsc(), permc_spec="MMD_AT_PLUS_A",
                            options=dict(SymmetricMode=True))
             return lu.solve
-    elif system.numpy_only:
-        def factor(M):
-            # gesv refactors at each solve (µs at this size), but is the same getrf and
-            # getrs as below; an exactly singular matrix goes to the path that warns
-            M = np.asarray(M, dtype=float)
-            singular: list[Callable] = []
-
-            def solve(rhs):
-                if not singular:
-                    try:
-                        return np.linalg.solve(M, rhs)
-                    except np.linalg.LinAlgError:
-                        singular.append(_lapack_factor(M))
-                return singular[0](rhs)
-            return solve
     else:
-        factor = _lapack_factor
+        from scipy.linalg import lapack
+
+        def factor(M):
+            # LAPACK's getrf/getrs straight: scipy.linalg.lu_solve's checks and array-API
+            # wrapper cost ~50 µs a call, 10× the solve of a 100-unknown system
+            M = np.asarray(M, dtype=float)
+            getrf, getrs = lapack.get_lapack_funcs(("getrf", "getrs"), (M,))
+            lu, piv, info = getrf(M)
+            if info > 0:  # as lu_factor: a warning, and the solves give inf/nan
+                import warnings
+
+                from scipy.linalg import LinAlgWarning
+                warnings.warn(f"Diagonal number {info} is exactly zero. Singular matrix.",
+                              LinAlgWarning, stacklevel=2)
+            return lambda rhs: getrs(lu, piv, rhs)[0]
     return factor
-
-
-def _lapack_factor(M: np.ndarray) -> Callable:
-    """LAPACK's dense LU of ``M``, kept: ``solve(rhs)``."""
-    from scipy.linalg import lapack
-
-    # LAPACK's getrf/getrs straight: scipy.linalg.lu_solve's checks and array-API
-    # wrapper cost ~50 µs a call, 10× the solve of a 100-unknown system
-    M = np.asarray(M, dtype=float)
-    getrf, getrs = lapack.get_lapack_funcs(("getrf", "getrs"), (M,))
-    lu, piv, info = getrf(M)
-    if info > 0:  # as lu_factor: a warning, and the solves give inf/nan
-        import warnings
-
-        from scipy.linalg import LinAlgWarning
-        warnings.warn(f"Diagonal number {info} is exactly zero. Singular matrix.",
-                      LinAlgWarning, stacklevel=3)
-    return lambda rhs: getrs(lu, piv, rhs)[0]
 
 
 def fixed_step(system: MnaSystem, L: np.ndarray, x0: np.ndarray, u: np.ndarray,

@@ -14,18 +14,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, Sequence
+from typing import Sequence
 
 import numpy as np
+import scipy.sparse as sp
 
 from circuits import GROUND, Netlist, Probe
 from circuits.elements import Pulse, Source
 from circuits.temperature import DEFAULT_CELSIUS, circuit_temperature
 
-from .defaults import NUMPY_ONLY_LIMIT, SPARSE_THRESHOLD
-
-if TYPE_CHECKING:
-    import scipy.sparse as sp
+from .defaults import SPARSE_THRESHOLD
 
 
 class MnaStamper:
@@ -116,14 +114,7 @@ class MnaSystem:
 
     @property
     def is_sparse(self) -> bool:
-        # dense systems are ndarrays; anything else is a scipy.sparse matrix (whose
-        # import a small, dense circuit never pays for)
-        return not isinstance(self.G, np.ndarray)
-
-    @property
-    def numpy_only(self) -> bool:
-        """Whether this system is dense and small enough for numpy alone (:func:`numpy_only`)."""
-        return not self.is_sparse and numpy_only(self.size)
+        return sp.issparse(self.G)
 
     @cached_property
     def _rows(self) -> tuple[dict[str, int], dict[str, int]]:
@@ -212,12 +203,6 @@ class MnaSystem:
         return u
 
 
-def numpy_only(size: int) -> bool:
-    """Whether a dense matrix of ``size`` unknowns is solved with numpy alone, no scipy
-    imported (:data:`analog.defaults.NUMPY_ONLY_LIMIT`): the one place that decides."""
-    return size <= NUMPY_ONLY_LIMIT
-
-
 def assemble(netlist: Netlist, sparse: bool | None = None, small_signal: bool = False,
              temp: float | None = None) -> MnaSystem:
     """Assemble the MNA descriptor system of a netlist.
@@ -251,19 +236,12 @@ def assemble(netlist: Netlist, sparse: bool | None = None, small_signal: bool = 
         sparse = n > SPARSE_THRESHOLD
 
     def build(triplets):
-        if not sparse:  # duplicates summed in stamping order
-            if not triplets:
-                return np.zeros((n, n))
-            r, c, v = zip(*triplets)
-            vals = np.asarray(v)
-            mat = np.zeros((n, n), dtype=np.result_type(float, vals.dtype))
-            np.add.at(mat, (np.asarray(r, dtype=np.intp), np.asarray(c, dtype=np.intp)), vals)
-            return mat
-        import scipy.sparse as sp
         if not triplets:
-            return sp.csr_matrix((n, n))
-        r, c, v = zip(*triplets)
-        return sp.coo_matrix((v, (r, c)), shape=(n, n)).tocsr()
+            mat = sp.csr_matrix((n, n))
+        else:
+            r, c, v = zip(*triplets)
+            mat = sp.coo_matrix((v, (r, c)), shape=(n, n)).tocsr()
+        return mat if sparse else mat.toarray()
 
     B = np.zeros((n, m))
     for r, c, v in st.b:

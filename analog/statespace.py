@@ -22,17 +22,11 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
+import scipy.linalg as sla
 
-from .defaults import (
-    FINITE_TOL,
-    INDEX1_COND,
-    INDEX1_GAP,
-    MODAL_COND_LIMIT,
-    RANK_TOL,
-    TRANSFER_CHUNK,
-)
+from .defaults import FINITE_TOL, MODAL_COND_LIMIT, TRANSFER_CHUNK
 from .errors import SingularCircuitError
-from .mna import MnaSystem, numpy_only
+from .mna import MnaSystem
 
 
 @dataclass(frozen=True, eq=False)
@@ -175,77 +169,11 @@ def balance_pencil(A: np.ndarray, E: np.ndarray) -> tuple[np.ndarray, np.ndarray
 def structurally_singular(G, C) -> bool:
     """Whether the pencil ``G + sC`` is singular for *every* value of its nonzero entries:
     its sparsity pattern has no perfect matching of equations to unknowns (structural
-    rank < n, :func:`scipy.sparse.csgraph.structural_rank`; up to
-    :data:`~analog.defaults.NUMPY_ONLY_LIMIT` unknowns by augmenting paths in Python)."""
-    pattern = (np.asarray(G) != 0) | (np.asarray(C) != 0)
-    n = pattern.shape[0]
-    if numpy_only(n):
-        return _matching_size(pattern) < n
+    rank < n, :func:`scipy.sparse.csgraph.structural_rank`)."""
     import scipy.sparse as sp
     from scipy.sparse.csgraph import structural_rank
-    return structural_rank(sp.csr_matrix(pattern, dtype=float)) < n
-
-
-def _matching_size(pattern: np.ndarray) -> int:
-    """Size of a maximum matching of rows to columns over the nonzeros (Kuhn's
-    augmenting paths: O(n·nnz), microseconds at the sizes it serves)."""
-    cols_of = [np.flatnonzero(row).tolist() for row in pattern]
-    owner = [-1] * pattern.shape[1]  # the row matched to each column
-
-    def augment(i: int, seen: list[bool]) -> bool:
-        for j in cols_of[i]:
-            if not seen[j]:
-                seen[j] = True
-                if owner[j] < 0 or augment(owner[j], seen):
-                    owner[j] = i
-                    return True
-        return False
-
-    return sum(augment(i, [False] * pattern.shape[1]) for i in range(pattern.shape[0]))
-
-
-def _index1(A: np.ndarray, E: np.ndarray, Bt: np.ndarray, c: np.ndarray, gamma: float
-            ) -> tuple[np.ndarray, ...] | None:
-    """``(As, Bs, P, M0, W)`` of an index-1 pencil ``E x' = A x + Bt u`` (equilibrated,
-    time-scaled by γ, columns scaled by ``c``) by an SVD of E; None for any other pencil.
-
-    With ``E = U diag(σ) Vᵀ`` of rank k and ``Ã = Uᵀ A V``, the coordinates ``z = Vᵀ x``
-    split into k states and an algebraic part ``z₂ = −Ã₂₂⁻¹ (Ã₂₁ z₁ + B̃₂ u)``; the
-    states follow ``diag(σ₁) z₁' = (Ã₁₁ − Ã₁₂ Ã₂₂⁻¹ Ã₂₁) z₁ + (B̃₁ − Ã₁₂ Ã₂₂⁻¹ B̃₂) u`` and are
-    scaled by ``√σ`` (``w = √σ z₁``), which keeps the state matrix balanced.  The error is
-    ≈ eps·(σ_max/σ_k)·cond(Ã₂₂): the reduction is used while σ_k/σ_max ≥
-    :data:`INDEX1_GAP` and cond(Ã₂₂) < :data:`INDEX1_COND`, QZ otherwise.  A pencil with
-    a mode that QZ would count as infinite (|λ| near 1/FINITE_TOL on the scaled pencil)
-    is also left to QZ, so that both reductions agree on the order.
-    """
-    n = A.shape[0]
-    U, sig, Vt = np.linalg.svd(E)
-    top = sig[0] if n else 0.0
-    k = int(np.count_nonzero(sig > RANK_TOL * top)) if top > 0 else 0
-    if k and sig[k - 1] < INDEX1_GAP * top:
-        return None
-    At = U.T @ A @ Vt.T
-    Bh = U.T @ Bt
-    V1, V2 = Vt[:k].T, Vt[k:].T
-    if k < n:
-        A22 = At[k:, k:]
-        if not np.linalg.cond(A22) < INDEX1_COND:
-            return None
-        K = np.linalg.solve(A22, np.concatenate([At[k:, :k], Bh[k:]], axis=1))
-        K1, K2 = K[:, :k], K[:, k:]
-    else:
-        K1, K2 = np.zeros((0, k)), np.zeros((0, Bt.shape[1]))
-    S = (At[:k, :k] - At[:k, k:] @ K1) / sig[:k, None]
-    if k and np.abs(np.linalg.eigvals(S)).max() * FINITE_TOL > 1e-2:
-        return None
-    Bs = (Bh[:k] - At[:k, k:] @ K2) / sig[:k, None]
-    h = np.sqrt(sig[:k])  # states w = h·z₁
-    S = h[:, None] * S / h[None, :]
-    Bs = h[:, None] * Bs
-    P = c[:, None] * (V1 - V2 @ K1) / h[None, :]
-    M0 = c[:, None] * (-V2 @ K2)
-    W = h[:, None] * V1.T / c[None, :]
-    return gamma * S, gamma * Bs, P, M0, W
+    pattern = sp.csr_matrix((np.asarray(G) != 0) | (np.asarray(C) != 0), dtype=float)
+    return structural_rank(pattern) < pattern.shape[0]
 
 
 def state_space(system: MnaSystem) -> StateSpace:
@@ -282,16 +210,9 @@ def state_space(system: MnaSystem) -> StateSpace:
         z = np.zeros((0, 0))
         return StateSpace(z, np.zeros((0, m)), np.zeros((0, 0)), (np.zeros((0, m)),), z, system)
 
-    if system.numpy_only:  # no scipy for a small circuit, when its pencil has index 1
-        fast = _index1(A, E, Bt, c, gamma)
-        if fast is not None:
-            As, Bs, P, M0, W = fast
-            return StateSpace(As, Bs, P, (M0,), W, system)
-
     def finite(alpha, beta):
         return np.abs(beta) > FINITE_TOL * np.abs(alpha)
 
-    import scipy.linalg as sla
     AA, BB, alpha, beta, Q, Z = sla.ordqz(A, E, sort=finite, output="real")
     # singular pencil: α and β both at the rounding level of their own matrix (after the
     # time scaling E may be far from O(1), so the levels are relative, not absolute)

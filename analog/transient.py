@@ -32,6 +32,7 @@ import math
 from typing import Literal, Sequence
 
 import numpy as np
+import scipy.linalg as sla
 
 from circuits import Netlist, Probe, TranSpec
 
@@ -129,8 +130,7 @@ def discretize(ss: StateSpace, h: float, hold: Hold = "foh") -> tuple[np.ndarray
     Maug[:r, :r] = ss.A
     Maug[:r, r:r + m] = ss.B
     Maug[r:r + m, r + m:] = np.eye(m)
-    from scipy.linalg import expm  # here only: the modal recurrence needs no scipy
-    E = expm(Maug * h)
+    E = sla.expm(Maug * h)
     Phi, G0, G1 = E[:r, :r], E[:r, r:r + m], E[:r, r + m:]
     if hold == "zoh":
         G1 = np.zeros_like(G1)
@@ -436,8 +436,7 @@ def _direct(ss: StateSpace, w0: np.ndarray, u: np.ndarray, h: np.ndarray,
             M[:r, :r] = ss.A
             M[:r, r] = ss.B[:, terms.inputs[q]]
             M[r, r] = terms.sigma[q]
-            from scipy.linalg import expm
-            psi_cache[hk, q] = expm(M * hk)[:r, r]
+            psi_cache[hk, q] = sla.expm(M * hk)[:r, r]
         return psi_cache[hk, q]
 
     for k in range(1, len(u)):

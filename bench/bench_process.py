@@ -12,9 +12,8 @@ fresh process, medians of ``REPEAT`` runs in the same session:
   ``ngspice -b`` (target: ≤ 0.5 s whole process).
 
 Prints each median and the ratio ours / ngspice: the CSV run against ``ngspice -b``, the
-rawfile run against ``ngspice -b -r`` (target ≤ 0.2), and the small deck's wall and CPU
-against ``ngspice -b`` and the 0.5 s target.  Run:
-``python bench/bench_process.py`` (``--small``: the small deck's rows only)
+rawfile run against ``ngspice -b -r`` (target ≤ 0.2).  Run:
+``python bench/bench_process.py``
 """
 from __future__ import annotations
 
@@ -44,12 +43,7 @@ def wall(cmd: list[str], cwd: str) -> tuple[float, float]:
     return statistics.median(w for w, _ in runs), statistics.median(c for _, c in runs)
 
 
-#: The small deck's target: the whole ``python -m analog`` process [s] (wall, idle machine).
-SMALL_TARGET = 0.5
-
-
-def main(argv: list[str] | None = None) -> int:
-    small = "--small" in (sys.argv[1:] if argv is None else argv)
+def main() -> int:
     ng = ngspice_or_say()
     if ng is None:
         return 1
@@ -58,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
         path = Path(tmp) / "road.cir"
         path.write_text(deck())
         py = sys.executable
-        runs = {} if small else {
+        runs = {
             "ngspice -b": [ng, "-b", str(path)],
             "ngspice -b -r raw": [ng, "-b", "-r", str(Path(tmp) / "ng.raw"), str(path)],
             # --force: every repeat writes over the previous one's outputs
@@ -67,33 +61,26 @@ def main(argv: list[str] | None = None) -> int:
             "analog --format raw": [py, "-m", "analog", str(path), "--out", str(Path(tmp) / "raw"),
                                     "--format", "raw", "--force"],
             "import floor": [py, "-c", "import numpy, scipy.linalg, scipy.sparse"],
-        }
-        runs.update({
-            "import numpy": [py, "-c", "import numpy"],
             "rc_lowpass ngspice -b": [ng, "-b", str(NETLISTS / "rc_lowpass.net")],
-            # a small linear deck imports numpy only (tests/test_startup.py)
             "rc_lowpass analog": [py, "-m", "analog", str(NETLISTS / "rc_lowpass.net"), "--out",
                                   str(Path(tmp) / "rc"), "--force"],
-        })
+        }
         measured = {name: wall(cmd, tmp) for name, cmd in runs.items()}
     times = {name: w for name, (w, _) in measured.items()}
     cpu = {name: c for name, (_, c) in measured.items()}
     against = {"analog --out (csv)": "ngspice -b", "analog --format raw": "ngspice -b -r raw",
                "rc_lowpass analog": "rc_lowpass ngspice -b"}
-    print(("" if small else "paper transient, 100 s at 1 ms, TRNOISE road, and ")
-          + f"rc_lowpass (whole process, medians of {REPEAT}):")
+    print("paper transient, 100 s at 1 ms, TRNOISE road, and rc_lowpass (whole process, "
+          f"medians of {REPEAT}):")
     for name, t in times.items():
         ratio = (f"ours/{against[name]} {t / times[against[name]]:5.2f} (cpu "
                  f"{cpu[name] / cpu[against[name]]:.2f})") if name in against else ""
         print(f"  {name:<22s} {t:7.3f} s  cpu {cpu[name]:7.3f} s   {ratio}")
-    if not small:
-        raw = times["analog --format raw"] / times["ngspice -b -r raw"]
-        print(f"  target: analog --format raw <= 0.2 x ngspice -b -r: {raw:.2f} "
-              f"({raw / 0.2:.2f} x target)")
-    rc, rc_cpu = times["rc_lowpass analog"], cpu["rc_lowpass analog"]
-    print(f"  target: rc_lowpass <= {SMALL_TARGET} s: wall {rc:.3f} s ({rc / SMALL_TARGET:.2f} x "
-          f"target), cpu {rc_cpu:.3f} s ({rc_cpu / SMALL_TARGET:.2f} x target); ngspice -b "
-          f"wall {times['rc_lowpass ngspice -b']:.3f} s, cpu {cpu['rc_lowpass ngspice -b']:.3f} s")
+    raw = times["analog --format raw"] / times["ngspice -b -r raw"]
+    print(f"  target: analog --format raw <= 0.2 x ngspice -b -r: {raw:.2f} "
+          f"({raw / 0.2:.2f} x target)")
+    print(f"  target: rc_lowpass <= 0.5 s: {times['rc_lowpass analog']:.3f} s "
+          f"({times['rc_lowpass analog'] / 0.5:.2f} x target)")
     return 0
 
 

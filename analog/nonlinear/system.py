@@ -22,11 +22,12 @@ from functools import cache, cached_property
 from typing import Any, Mapping, Sequence
 
 import numpy as np
+import scipy.sparse as sp
 
 from circuits import Netlist
 
 from ..defaults import IC_CONDUCTANCE
-from ..mna import MnaSystem, assemble, numpy_only, small_signal_system
+from ..mna import MnaSystem, assemble, small_signal_system
 from .device import DeviceGroup, EvalContext, Index, Loaded, groups_for
 
 __all__ = ["Hold", "NonlinearSystem", "JacobianSolver", "build", "linearised"]
@@ -296,12 +297,10 @@ def _add(base, triplets):
     if not parts:
         return base
     r, c, v = (np.concatenate([t[k] for t in parts]) for k in range(3))
-    if isinstance(base, np.ndarray):  # dense: duplicates summed in order, no scipy
-        extra = np.zeros(base.shape, dtype=np.result_type(base.dtype, v.dtype))
-        np.add.at(extra, (r, c), v)
-        return base + extra
-    import scipy.sparse as sp
-    return (base + sp.coo_matrix((v, (r, c)), shape=base.shape)).tocsr()
+    extra = sp.coo_matrix((v, (r, c)), shape=base.shape)
+    if sp.issparse(base):
+        return (base + extra).tocsr()
+    return base + extra.toarray()
 
 
 class JacobianSolver:
@@ -345,12 +344,6 @@ class JacobianSolver:
     def solve_dense(self, J: np.ndarray, b: np.ndarray) -> np.ndarray | None:
         """``J Δ = b`` by LAPACK's ``getrf``/``getrs`` (``dgesv``) in place, ``J``
         column-major; ``None`` where ``J`` is singular or the solution not finite."""
-        if numpy_only(self.n):  # numpy's gesv: the same LAPACK, without scipy
-            try:
-                out = np.linalg.solve(J, b)
-            except np.linalg.LinAlgError:
-                return None
-            return out if np.isfinite(out).all() else None
         _, _, out, info = _dgesv()(J, b, overwrite_a=1, overwrite_b=1)
         return out if info == 0 and np.isfinite(out).all() else None
 
@@ -361,8 +354,6 @@ class JacobianSolver:
         if not self.sparse:
             self._flat = r * n + c
             return
-        import scipy.sparse as sp
-
         from ..banded import plan
 
         pattern = sp.coo_matrix((np.ones(len(r)), (r, c)), shape=(n, n)).tocsr()
@@ -406,7 +397,6 @@ class JacobianSolver:
             ab = np.bincount(self._flat, v, minlength=p.ldab * n).reshape(p.ldab, n)
             _, _, x, info = dgbsv(p.kl, p.ku, ab, b[p.perm], overwrite_ab=1, overwrite_b=1)
             return x[p.inv] if info == 0 and np.all(np.isfinite(x)) else None
-        import scipy.sparse as sp
         import scipy.sparse.linalg as spla
 
         J = sp.csc_matrix((v, (r, c)), shape=(n, n))
@@ -437,20 +427,12 @@ def build(circuit: Netlist | MnaSystem, kinds: Mapping[str, str] | None = None) 
     mna = circuit if isinstance(circuit, MnaSystem) else assemble(circuit)
     index = Index(node=mna.node_row, branch=mna.branch_row, size=mna.size)
     groups = tuple(groups_for(mna.netlist.elements, index, kinds))
-    (gr, gc, gv), (cr, cc, cv) = _triplets(mna.G), _triplets(mna.C)
-    return NonlinearSystem(mna, groups, index, gr, gc, gv, cr, cc, cv)
-
-
-def _triplets(M) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Rows, columns and values of the nonzeros of ``M``, by rows then columns (as a
-    COO matrix with its duplicates summed)."""
-    if isinstance(M, np.ndarray):
-        r, c = np.nonzero(M)
-        return r.astype(np.intp), c.astype(np.intp), M[r, c].astype(float)
-    import scipy.sparse as sp
-    coo = sp.coo_matrix(M)
-    coo.sum_duplicates()
-    return coo.row.astype(np.intp), coo.col.astype(np.intp), coo.data.astype(float)
+    G, C = sp.coo_matrix(mna.G), sp.coo_matrix(mna.C)
+    G.sum_duplicates()
+    C.sum_duplicates()
+    return NonlinearSystem(mna, groups, index, G.row.astype(np.intp), G.col.astype(np.intp),
+                           G.data.astype(float), C.row.astype(np.intp), C.col.astype(np.intp),
+                           C.data.astype(float))
 
 
 def linearised(nsys: NonlinearSystem, x: np.ndarray, ctx: EvalContext,
