@@ -90,6 +90,21 @@ def exit_code(exc: BaseException, codes: Mapping[type, int]) -> int | None:
     return None
 
 
+def _stop_listening() -> None:
+    """Ignore further Ctrl-C once the command has decided on exit 130: another SIGINT
+    (pressed again, or still pending) while the interpreter shuts down would otherwise
+    end the process by the signal (status −2), not by 130.  Only in a program
+    (``python -m …``, a script): an interactive caller keeps its Ctrl-C."""
+    import signal
+
+    if sys.flags.interactive or not getattr(sys.modules.get("__main__"), "__file__", None):
+        return
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread: the caller owns the signals
+        pass
+
+
 def run_command(body: Callable[[], int | None], codes: Mapping[type, int] | None = None, *,
                 err: TextIO | None = None) -> int:
     """Run a command's ``body`` under the convention; returns its exit code.
@@ -115,6 +130,7 @@ def run_command(body: Callable[[], int | None], codes: Mapping[type, int] | None
         sys.stdout.flush()
         return OK if code is None else int(code)
     except KeyboardInterrupt:
+        _stop_listening()
         print("error: interrupted", file=err)
         return INTERRUPTED
     except BrokenPipeError:  # the reader of stdout went away: nothing to say, nowhere to say it
@@ -123,6 +139,7 @@ def run_command(body: Callable[[], int | None], codes: Mapping[type, int] | None
         return OK
     except Exception as exc:
         if interrupted(exc):
+            _stop_listening()
             print("error: interrupted", file=err)
             return INTERRUPTED
         code = exit_code(exc, codes or {})

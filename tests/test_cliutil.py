@@ -83,3 +83,44 @@ def test_an_import_broken_by_ctrl_c_is_an_interrupt():
     err = io.StringIO()
     assert run_command(body, EXIT_CODES, err=err) == 130
     assert err.getvalue() == "error: interrupted\n"
+
+
+SECOND_CTRL_C = """\
+import os, signal, sys, time
+from circuits.cliutil import run_command
+def body():
+    raise KeyboardInterrupt
+code = run_command(body)
+os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C again while the program ends
+time.sleep(0.5)
+sys.exit(code)
+"""
+
+
+def _run_default_sigint(argv):
+    import signal
+    import subprocess
+
+    # a child of a background job inherits SIGINT ignored, and Python keeps an inherited
+    # SIG_IGN: restore the default, as a terminal's foreground program has it
+    return subprocess.run(argv, capture_output=True, text=True, timeout=60,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+
+
+def test_a_second_ctrl_c_while_a_program_ends_keeps_exit_130(tmp_path):
+    import sys
+
+    path = tmp_path / "command.py"
+    path.write_text(SECOND_CTRL_C)
+    proc = _run_default_sigint([sys.executable, str(path)])
+    assert proc.returncode == 130, (proc.returncode, proc.stderr)
+    assert proc.stderr.strip() == "error: interrupted"
+
+
+def test_an_interactive_caller_keeps_its_ctrl_c():
+    import sys
+
+    # `python -c` has no __main__ file, like a REPL or a notebook: the second Ctrl-C is
+    # its own again, a KeyboardInterrupt
+    proc = _run_default_sigint([sys.executable, "-c", SECOND_CTRL_C])
+    assert proc.returncode != 130 and "KeyboardInterrupt" in proc.stderr
