@@ -21,6 +21,8 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
+import numpy as np
+
 __all__ = ["exact_metrics", "h2_integral"]
 
 
@@ -82,8 +84,6 @@ def _filter(drive):
     # rounding of its product's size is a structural zero (a cascade's C B = 0 comes out
     # as ~1e-15), so its numerator coefficient is zero (with the earlier ones zero, the
     # coefficient of s^(q−1−k) is exactly C Aᵏ B)
-    import numpy as np
-
     order, eps = drive.A.shape[0], np.finfo(float).eps
     coeffs = [num.coeff_monomial(s ** i) for i in range(order + 1)]
     if drive.D[0, 0] == 0:
@@ -99,7 +99,7 @@ def _filter(drive):
     return num, den, s
 
 
-def exact_metrics(final, drive, roles) -> dict[str, float]:
+def exact_metrics(final, drive, roles, got=None) -> dict[str, float]:
     """Every probe's RMS acceleration [m/s²] and the RMS working space [m], exactly.
 
     Parameters
@@ -110,6 +110,8 @@ def exact_metrics(final, drive, roles) -> dict[str, float]:
         White noise → the seat's input velocity [m/s].
     roles : Roles
         The seat's declared input, probes, working space and transmissibility pair.
+    got : optional
+        :func:`isd.search.exact_mna.output_transfers` of its outputs, if already made.
 
     Raises
     ------
@@ -120,13 +122,12 @@ def exact_metrics(final, drive, roles) -> dict[str, float]:
     import sympy as sp
 
     from isd.ride.comfort_metrics import derived
-    from isd.search.exact_mna import _nodes, transfers
+    from isd.search.exact_mna import output_transfers, seat_outputs
     from isd.synthesis.positive_real import strictly_hurwitz
 
-    outputs = [(f"rms.{name}", *_nodes(probe), False) for name, probe in roles.probes.items()]
-    if roles.sws:
-        outputs.append(("sws", roles.sws[0], roles.sws[1], True))
-    got = transfers(final, roles.source, [n for _, a, b, _ in outputs for n in (a, b)])
+    outputs = seat_outputs(roles)
+    if got is None:
+        got = output_transfers(final, roles.source, outputs)
     if isinstance(got, str):
         raise ValueError(got)
     den, numerators = got
@@ -134,7 +135,8 @@ def exact_metrics(final, drive, roles) -> dict[str, float]:
     s = den.gen
     fnum, fden = (sp.Poly(p.as_expr().subs(fs, s), s, domain="QQ") for p in (fnum, fden))
     out = {}
-    for name, a, b, integral in outputs:
+    for probe, a, b, integral in outputs:
+        name = probe if integral else f"rms.{probe}"
         c = (numerators[a] - numerators[b]) * fnum
         d = den * fden
         if integral:

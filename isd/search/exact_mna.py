@@ -15,13 +15,27 @@ import numpy as np
 
 from circuits import elements as el
 
-__all__ = ["exact_admittance", "transfers"]
+__all__ = ["exact_admittance", "output_transfers", "seat_outputs", "transfers"]
 
 
-def _nodes(probe: str) -> tuple[str, str]:
-    """``v(a)`` / ``v(a,b)`` → (a, b) with b = ground for a node voltage."""
-    inner = probe.strip()[2:-1].split(",")
-    return inner[0].strip(), (inner[1].strip() if len(inner) > 1 else "0")
+def seat_outputs(roles) -> list[tuple[str, str, str, bool]]:
+    """A seat's declared outputs as ``(name, node_a, node_b, integral)``: each probe's
+    velocity v(a) − v(b) [m/s] (b ground for a node velocity), and the working space, the
+    integral of v(a) − v(b) between the ``sws`` nodes [m]."""
+    from circuits import Probe
+
+    outputs = []
+    for name, text in roles.probes.items():
+        args = Probe.from_text(text).args
+        outputs.append((name, args[0], args[1] if len(args) > 1 else el.GROUND, False))
+    if roles.sws:
+        outputs.append(("sws", roles.sws[0].lower(), roles.sws[1].lower(), True))
+    return outputs
+
+
+def output_transfers(netlist, source: str, outputs):
+    """:func:`transfers` to every node of ``outputs`` (:func:`seat_outputs`' form)."""
+    return transfers(netlist, source, [n for _, a, b, _ in outputs for n in (a, b)])
 
 
 def exact_admittance(netlist, p: str = "p") -> tuple[list[Fraction], list[Fraction]]:

@@ -125,7 +125,7 @@ def exact_certificate(net, values: Mapping[str, float], tf_of_netlist):
     """The exact PR certificate of the network at its stored (binary floating-point) values.
 
     The admittance's coefficients are computed exactly from the values as rationals
-    (:func:`isd.search.regularity.coefficients_at`), so a passive network is certified
+    (:func:`coefficients_at`), so a passive network is certified
     whatever rounding its float coefficients would carry.  The stored subcircuit's own
     T(s) (``tf_of_netlist``: numerator and denominator, highest power first, e.g.
     :func:`isd.search.exact_mna.exact_admittance` of its MNA, every stamped double as a
@@ -141,7 +141,7 @@ def exact_certificate(net, values: Mapping[str, float], tf_of_netlist):
     """
     from fractions import Fraction
 
-    from isd.search.regularity import coefficients_at
+    from isd.defaults import TF_CHECK_RTOL
     from isd.synthesis.positive_real import certify
 
     num, den = coefficients_at(net, {k: Fraction(v) for k, v in values.items()})
@@ -164,8 +164,6 @@ def exact_certificate(net, values: Mapping[str, float], tf_of_netlist):
         if y == 0:
             return cert, f"the network's T(s) vanishes at s = {float(x):g} rad/s"
         rel = max(rel, abs(float((at(stored[0], x) / stored_den) / y - 1)))
-    from isd.defaults import TF_CHECK_RTOL
-
     if not rel <= TF_CHECK_RTOL:
         return cert, f"the stored subcircuit's T(s) differs from the network's by {rel:.2e}"
     return cert, None

@@ -30,7 +30,7 @@ from typing import Sequence
 import numpy as np
 
 from isd.defaults import NETLIST_CHECK_RTOL
-from isd.search.exact_mna import _nodes, transfers
+from isd.search.exact_mna import output_transfers, seat_outputs
 
 __all__ = ["Decision", "check_tolerance", "confirm", "decide", "reevaluate", "settle"]
 
@@ -53,7 +53,8 @@ class Decision:
     reason: str
 
 
-def decide(netlist, source: str, outputs: Sequence[tuple[str, str, str, bool]]) -> Decision:
+def decide(netlist, source: str, outputs: Sequence[tuple[str, str, str, bool]],
+           got=None) -> Decision:
     """Decide exactly whether the outputs have finite stationary variances.
 
     Parameters
@@ -66,12 +67,15 @@ def decide(netlist, source: str, outputs: Sequence[tuple[str, str, str, bool]]) 
         v(a) − v(b) (``"0"`` is ground), or its time integral when ``integral`` (the
         working space [m] from velocities [m/s]).  A rate (acceleration) adds a zero,
         no pole: it is decided with its velocity.
+    got : optional
+        :func:`isd.search.exact_mna.output_transfers` of these outputs, if already made.
     """
     import sympy as sp
 
     from isd.synthesis.positive_real import strictly_hurwitz
 
-    got = transfers(netlist, source, [n for _, a, b, _ in outputs for n in (a, b)])
+    if got is None:
+        got = output_transfers(netlist, source, outputs)
     if isinstance(got, str):
         return Decision(None, got)
     den, numerators = got
@@ -116,31 +120,26 @@ def reevaluate(problem, result, final, drive):
     """
     import dataclasses
 
-    import numpy as np
-
     from isd.seat.models import netlist_metrics
     from isd.seat.roles import roles_of
 
     roles = roles_of(final)
-    decision = decide(final, roles.source, _outputs(roles))
+    outputs = seat_outputs(roles)
+    got = output_transfers(final, roles.source, outputs)
+    decision = decide(final, roles.source, outputs, got)
     if not decision.finite:
         return result, decision
     try:
         m = netlist_metrics(final, drive, roles)
     except ValueError as exc:  # both float paths refuse a mode within rounding of the jω axis
         return settle(problem, result, final, drive, decision.reason + "; the one-design path "
-                      f"refused it too ({exc}; {_least_damped(final)})")[:2]
+                      f"refused it too ({exc}; {_rightmost(final)})", got)[:2]
     if not all(math.isfinite(v) for v in m.values()):
         return result, dataclasses.replace(decision, finite=None, reason=decision.reason
                                            + "; yet the one-design path found no finite variance")
-    arrays = {k: np.array([v]) for k, v in m.items()}
-    J = float(problem.objective.value(arrays, problem.reference)[0])
-    feasible = bool(problem.objective.feasible(arrays, problem.reference)[0])
-    return dataclasses.replace(result, metrics=dict(m), objective=J, feasible=feasible,
-                               constraints=problem.objective.margins(m, problem.reference)), \
-        dataclasses.replace(decision, reason=decision.reason + "; evaluated by the one-design "
-                            "path (the batched evaluator refused a mode within rounding of the "
-                            "jω axis)")
+    return _with_metrics(problem, result, m), dataclasses.replace(
+        decision, reason=decision.reason + "; evaluated by the one-design path (the batched "
+        "evaluator refused a mode within rounding of the jω axis)")
 
 
 def confirm(problem, result, final, drive, refused: str):
@@ -176,22 +175,25 @@ def confirm(problem, result, final, drive, refused: str):
     from isd.seat.roles import roles_of
 
     roles = roles_of(final)
-    decision = decide(final, roles.source, _outputs(roles))
+    outputs = seat_outputs(roles)
+    got = output_transfers(final, roles.source, outputs)
+    decision = decide(final, roles.source, outputs, got)
     if decision.finite is False:
         gone = {k: math.inf for k in result.metrics}
         return dataclasses.replace(result, metrics=gone, objective=math.inf,
                                    feasible=False), decision, None
     verdict = decision.reason if decision.finite else f"undecided ({decision.reason})"
     return settle(problem, result, final, drive, f"{verdict}; the one-design path refused it "
-                  f"({refused}; {_least_damped(final)})")
+                  f"({refused}; {_rightmost(final)})", got)
 
 
-def settle(problem, result, final, drive, why: str):
+def settle(problem, result, final, drive, why: str, got=None):
     """The exact H2 integral (:func:`isd.search.exact_h2.exact_metrics`) as the judge of a
     design the float paths refuse or disagree on.
 
     The stored values stand when they are within :data:`NETLIST_CHECK_RTOL` of the exact
     ones (the seat's RMS and the working space); otherwise the exact values are stored.
+    ``got``: the seat's :func:`isd.search.exact_mna.output_transfers`, if already made.
 
     Returns
     -------
@@ -206,7 +208,7 @@ def settle(problem, result, final, drive, why: str):
     from isd.seat.roles import roles_of
 
     try:
-        exact = exact_metrics(final, drive, roles_of(final))
+        exact = exact_metrics(final, drive, roles_of(final), got)
     except ValueError as exc:
         return result, Decision(None, f"{why}; no exact integral: {exc}"), None
     keys = ("rms.seat", "sws")
@@ -231,15 +233,7 @@ def _with_metrics(problem, result, metrics):
                                constraints=problem.objective.margins(metrics, problem.reference))
 
 
-def _outputs(roles) -> list[tuple[str, str, str, bool]]:
-    """The probes and the working space of ``roles`` as :func:`decide`'s outputs."""
-    outputs = [(name, *_nodes(probe), False) for name, probe in roles.probes.items()]
-    if roles.sws:
-        outputs.append(("sws", roles.sws[0], roles.sws[1], True))
-    return outputs
-
-
-def _least_damped(net) -> str:
+def _rightmost(net) -> str:
     """The rightmost eigenvalue of ``net``'s state space, in words [1/s]."""
     from analog.mna import assemble
     from analog.statespace import state_space

@@ -310,12 +310,25 @@ def _network_columns(task: Mapping[str, Any], design: Mapping[str, float]) -> di
             "mcmillan": mcmillan_degree(net)}
 
 
+def _judged(problem, result, final, drive, response, rel: float, tol: float, what: str):
+    """A re-check beyond its tolerance, settled by the exact H2 integral
+    (:func:`isd.search.response.settle`): ``(result, response, rel, tol)``, unchanged when
+    the re-check passed."""
+    from isd.search.response import settle
+
+    if rel <= tol:
+        return result, response, rel, tol
+    result, response, rel = settle(problem, result, final, drive,
+                                   f"{what} by {rel:.2g} (allowed {tol:.2g})")
+    return result, response, rel, max(tol, NETLIST_CHECK_RTOL)
+
+
 def _row(task: Mapping[str, Any], sc: Mapping[str, Any], problem, result, common: Mapping,
          t0: float, optimised_in: str | None) -> dict[str, Any]:
     """The stored row of ``result`` (an optimum, or a shared one moved) on scenario ``sc``."""
     from isd.design import check
     from isd.ride import comfort_metrics
-    from isd.search.response import check_tolerance, confirm, reevaluate, settle
+    from isd.search.response import check_tolerance, confirm, reevaluate
     from isd.seat.models import netlist_metrics
     from isd.seat.roles import roles_of
 
@@ -334,32 +347,26 @@ def _row(task: Mapping[str, Any], sc: Mapping[str, Any], problem, result, common
         if response.finite:  # evaluated by the one-design path: re-check its two netlists
             try:
                 again = netlist_metrics(space.param.netlist_at(design), drive, roles)
-            except ValueError:  # both float paths refuse it: the values are the exact ones
+            except ValueError:  # refused (then the values are exact or stand unchecked)
                 pass
             else:
                 rel = check.batched_vs_netlist(m, again, ("rms.seat", "sws"))[0]
                 tol = check_tolerance(final, drive, roles_of(final))
-                if rel > tol:  # two one-design evaluations disagree: judge exactly
-                    result, response, rel = settle(problem, result, final, drive,
-                                                   f"{response.reason}; its two netlists differ "
-                                                   f"by {rel:.2g} (allowed {tol:.2g})")
-                    m = result.metrics
-                    tol = max(tol, NETLIST_CHECK_RTOL)
+                result, response, rel, tol = _judged(problem, result, final, drive, response,
+                                                     rel, tol, f"{response.reason}; its two "
+                                                     "netlists differ")
     elif all(math.isfinite(v) for v in m.values()):
         try:
             again = [netlist_metrics(space.param.netlist_at(design), drive, roles),
                      netlist_metrics(final, drive, roles_of(final))]
         except ValueError as exc:  # the verifier refuses a mode within rounding of the jω axis
             result, response, rel = confirm(problem, result, final, drive, str(exc))
-            m = result.metrics
         else:
             rel = max(check.batched_vs_netlist(m, a, ("rms.seat", "sws"))[0] for a in again)
             tol = check_tolerance(final, drive, roles_of(final))
-            if rel > tol:  # the float paths disagree beyond their conditioning: judge exactly
-                result, response, rel = settle(problem, result, final, drive, "the one-design "
-                                               f"path differs by {rel:.2g} (allowed {tol:.2g})")
-                m = result.metrics
-                tol = max(tol, NETLIST_CHECK_RTOL)
+            result, response, rel, tol = _judged(problem, result, final, drive, response, rel,
+                                                 tol, "the one-design path differs")
+    m = result.metrics
     formula9 = comfort_metrics.formula9(m, ref)
     row = {
         "network": common["expr"], "elements": size(net), "scenario": sc["name"],

@@ -51,11 +51,13 @@ def declared_network(net: Netlist, roles: Roles | None = None) -> Netlist:
     except SelectionError as exc:
         raise RoleError(f"{net.path}: the declared network: {exc}") from None
     a, b = (n.lower() for n in roles.sws)
-    # the port's nodes renamed p and ground; an inner node already called p moves aside
-    inner = "p" if a != "p" else None
-
     def port(node: str) -> str:
-        return GROUND if node == b else "p" if node == a else "p.inner" if node == inner else node
+        """The port's nodes renamed p and ground; an inner node called p moves aside."""
+        if node == b:
+            return GROUND
+        if node == a:
+            return "p"
+        return "p.inner" if node == "p" else node
 
     chosen = [replace(e, nodes=tuple(port(n) for n in e.nodes)) for e in members]
     return Netlist(title="T(s) of the declared network", elements=tuple(chosen), path=net.path)
