@@ -108,15 +108,24 @@ def input_parts(system: MnaSystem, t: np.ndarray, spec: TranSpec,
 
 
 def initial_state(system: MnaSystem, u0: np.ndarray, uic: bool) -> np.ndarray:
-    """MNA vector at t = 0: DC operating point (``.ic`` nodes held), or, with ``uic``, the
-    ``.ic`` node voltages with the elements' ``ic=`` values (:mod:`analog.initial`)."""
-    from .initial import held_op, uic_state
+    """MNA vector the transient integrates from at t = 0: DC operating point (``.ic`` nodes
+    held), or, with ``uic``, the ``.ic`` node voltages with the elements' ``ic=`` values
+    (:mod:`analog.initial`)."""
+    return _initial(system, u0, uic)[0]
+
+
+def _initial(system: MnaSystem, u0: np.ndarray, uic: bool
+             ) -> tuple[np.ndarray, np.ndarray | None]:
+    """(:func:`initial_state`, the held operating point ngspice writes at t = 0 when
+    ``.ic`` holds nodes without ``uic``, else None)."""
+    from .initial import held_op, held_state, uic_state
 
     if not uic:
         if system.netlist.ic:
-            return held_op(system, system.B @ u0)
-        return solve_dc(system, system.B @ u0, "tran")
-    return uic_state(system)
+            x_op = held_op(system, system.B @ u0)
+            return held_state(system, x_op), x_op
+        return solve_dc(system, system.B @ u0, "tran"), None
+    return uic_state(system), None
 
 
 def discretize(ss: StateSpace, h: float, hold: Hold = "foh") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -204,7 +213,7 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
         from .blocks import split
         largest = max((len(b.rows) for b in split(system)), default=0)
         method = "exact" if largest <= TRAN_EXACT_LIMIT else "adaptive"
-    x0 = initial_state(system, u[0], spec.uic)
+    x0, x_op = _initial(system, u[0], spec.uic)
     if method == "exact":
         # a zero-order hold samples every waveform; the first-order hold is exact for
         # piecewise-linear parts and takes SIN/EXP parts in closed form
@@ -221,8 +230,8 @@ def tran(circuit: Netlist | MnaSystem, spec: TranSpec | None = None, *,
             if terms is not None:
                 u_mid += terms.at_fraction(np.diff(t), GAMMA, u_lin.shape[1])
         y = fixed_step(system, L, x0, u, t, method, u_mid)
-    if system.netlist.ic and not spec.uic:
-        y[0] = L @ x0  # ngspice writes the held operating point itself at t = 0 (analog.initial)
+    if x_op is not None:
+        y[0] = L @ x_op  # ngspice writes the held operating point itself at t = 0
     keep = out_idx if times is not None else out_idx[t[out_idx] >= spec.tstart - 1e-12 * spec.tstop]
     values = {p.text: y[keep, k] for k, p in enumerate(plist)}
     return TranResult(t[keep], values, u[keep], system, method)

@@ -245,6 +245,28 @@ def test_ic_on_a_node_driven_by_a_source_follows_ngspice_penalty(ngspice):
             assert r[k] == pytest.approx(np.interp(r.time, ref["time"], ref[k]), rel=1e-12)
 
 
+@pytest.mark.ngspice
+@pytest.mark.parametrize("text", [
+    # the held node's row holds the inductor's current: ngspice adds 1e10 S there
+    "ic through an inductor\nV1 1 0 1\nR1 1 2 1\nL1 2 3 1u\nR2 3 0 1\nV2 4 0 2\nR4 4 0 1k\n"
+    ".ic v(3)=0.9\n.tran 0.5u 5u\n.print tran i(v1) i(v2) i(l1) v(2) v(3)\n",
+    # the held node is a source's: its current absorbs 1e10·(0.5 − 1) = −5e9 A
+    "ic on a source node\nV1 1 0 1\nR1 1 2 1k\nC1 2 0 1u\n.ic v(1)=0.5\n"
+    ".tran 1u 10u\n.print tran i(v1) v(1) v(2)\n"])
+def test_the_first_point_is_ngspices_held_operating_point_source_currents_included(ngspice,
+                                                                                    text):
+    """At t = 0 ngspice 39 writes the operating point with the .ic nodes held, every
+    unknown of it; the transient then integrates from the states (a source's current is
+    recomputed, not carried)."""
+    ref = run(text).tran.vectors
+    net = parse_string(text)
+    names = [k for k in ref if k != "time"]
+    for method in ("exact", "trap", "gear2", "adaptive"):
+        r = analog.tran(net, method=method, probes=names)
+        for k in names:
+            assert r[k][0] == pytest.approx(ref[k][0].real, rel=1e-9, abs=1e-12), (method, k)
+
+
 IC_SUB = """.ic inside a subcircuit: per instance, local node names
 V1 1 0 1
 X1 1 2 sub
