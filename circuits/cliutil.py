@@ -241,6 +241,20 @@ def unwritable(out) -> str | None:
     return None
 
 
+def at_least(low: int) -> Callable[[str], int]:
+    """An argparse ``type`` for an integer option of at least ``low`` (``--workers K``), whose
+    refusal names the value."""
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+        if n < low:
+            raise argparse.ArgumentTypeError(f"must be >= {low}, got {n}")
+        return n
+    return parse
+
+
 def finite_number(v: object) -> bool:
     """A JSON/TOML value that is a finite real number (not a bool, not an integer beyond
     the float range)."""

@@ -15,7 +15,8 @@ import isd.defaults as defaults
 from isd.errors import CheckError
 
 ROOT = Path(__file__).resolve().parent.parent
-TINY = {"particles": 4, "iterations": 2, "alphas": [1.0], "sim_duration": 40.0, "sim_dt": 0.01}
+TINY = {"particles": 4, "iterations": 2, "alphas": [1.0], "sim_duration": 40.0, "sim_dt": 0.01,
+        "nonlinear_duration": 0}
 
 
 def _sources(*packages: str):

@@ -335,7 +335,8 @@ def test_study_on_an_edited_copy(seats, monkeypatch):
 
     edited = seats["cushion"]
     monkeypatch.setitem(models.SEATS, "paper_isd", str(edited))
-    cfg = StudyConfig(particles=4, iterations=2, alphas=(1.0,), sim_duration=40.0, sim_dt=0.01)
+    cfg = StudyConfig(particles=4, iterations=2, alphas=(1.0,), sim_duration=40.0, sim_dt=0.01,
+                      nonlinear_duration=0)
     r = run(cfg, progress=False)
     base = models.base_filter(r.road)
     expect = seat_response(parse_file(edited), base)

@@ -10,7 +10,9 @@ import pytest
 
 from isd.study.cli import main
 
-SMALL = {"particles": 8, "iterations": 6, "alphas": [1.0], "sim_duration": 200.0, "sim_dt": 0.01}
+#: a small study; its runs with end-stops (minutes by default) are tested on their own below
+SMALL = {"particles": 8, "iterations": 6, "alphas": [1.0], "sim_duration": 200.0, "sim_dt": 0.01,
+         "nonlinear_duration": 0}
 
 
 @pytest.fixture(scope="module")

@@ -127,3 +127,48 @@ def test_every_scenario_starts_from_rest():
                        nl.Stops.of(cfg), key)
         res = nl_tran(parse_string(text), TranSpec(1e-3, 0.02), probes=["i(vam)"])
         assert res.time[-1] == pytest.approx(0.02) and np.isfinite(res["i(vam)"]).all(), key
+
+
+@pytest.mark.slow
+@pytest.mark.ngspice
+def test_the_study_writes_its_section_from_runs_on_dask(ngspice, tmp_path):
+    """``python -m isd.study --workers 2`` with short runs (2 s after settling) and stops
+    1 cm away: ``summary.json["nonlinear"]`` holds every design and scenario with the deck it
+    ran, written under ``--out``; the decks run again in this process (no Dask) and by
+    ngspice 39 give its metrics within the runs' accuracy (1e-3; impacts exactly)."""
+    import json
+    import subprocess
+    import sys
+
+    pytest.importorskip("distributed")
+    cfg = tmp_path / "cfg.json"
+    cfg.write_text(json.dumps({"particles": 4, "iterations": 2, "alphas": [1.0],
+                               "sim_duration": 40.0, "sim_dt": 0.01, "nonlinear_duration": 2.0,
+                               "endstop_gap": 0.01}))
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "isd.study", "--config", str(cfg), "-o", str(out),
+                        "--workers", "2"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    section = json.loads((out / "summary.json").read_text())["nonlinear"]
+    assert section["run"] is True and section["settings"]["duration_s"] == 2.0
+    hits = 0
+    for design in nl.DESIGNS:
+        assert list(section[design]) == list(nl.SCENARIOS)
+        for key in nl.SCENARIOS:
+            m = section[design][key]
+            deck = out / m["netlist"]
+            assert deck.is_file() and \
+                f".options reltol={nl.RELTOL:g} abstol={nl.ABSTOL:g}" in deck.read_text()
+            again = nl.metrics(nl.simulate(deck.read_text(), str(deck)), 0.01)
+            assert again["impacts"] == m["impacts"], (design, key)
+            for k in ("seat_rms", "seat_vdv", "peak_seat"):
+                assert again[k] == pytest.approx(m[k], rel=1e-3), (design, key, k)
+            hits += m["impacts"]
+    assert hits > 0  # the stops were met
+    busiest = max(((d, k) for d in nl.DESIGNS for k in nl.SCENARIOS),
+                  key=lambda dk: section[dk[0]][dk[1]]["impacts"])
+    m = section[busiest[0]][busiest[1]]
+    theirs = nl.metrics(_ngspice(out / m["netlist"]), 0.01)
+    assert theirs["impacts"] == m["impacts"]
+    for k in ("seat_rms", "seat_vdv", "peak_seat"):
+        assert theirs[k] == pytest.approx(m[k], rel=1e-3), k

@@ -24,6 +24,7 @@ from circuits.cliutil import (
     BadInput,
     CannotWrite,
     Failed,
+    at_least,
     check_out_dir,
 )
 from isd.defaults import NETLIST_CHECK_RTOL
@@ -84,18 +85,6 @@ def _element_count(text: str) -> int:
     return n
 
 
-def _at_least(low: int):
-    def parse(text: str) -> int:
-        try:
-            n = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-        if n < low:
-            raise argparse.ArgumentTypeError(f"must be >= {low}, got {n}")
-        return n
-    return parse
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``python -m isd.search``."""
     from isd import __version__
@@ -111,18 +100,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--out", metavar="DIR",
                    help="search directory (results.sqlite; resumed if it holds results)")
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=_at_least(0), metavar="K",
+    where.add_argument("--workers", type=at_least(0), metavar="K",
                        help="local Dask worker processes (default 2; 0: no Dask)")
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="address of a running Dask scheduler, e.g. tcp://host:8786")
     p.add_argument("--scenarios", metavar="FILE", help="road scenarios (JSON or TOML)")
-    p.add_argument("--particles", type=_at_least(2), metavar="P",
+    p.add_argument("--particles", type=at_least(2), metavar="P",
                    help=f"PSO particles per task (default {SETTINGS['particles']})")
-    p.add_argument("--iterations", type=_at_least(1), metavar="I",
+    p.add_argument("--iterations", type=at_least(1), metavar="I",
                    help=f"PSO iterations per task (default {SETTINGS['iterations']})")
     p.add_argument("--seed", type=int, metavar="S", help="search seed (default 1)")
     p.add_argument("--no-polish", action="store_true", help="skip the SLSQP polish of each optimum")
-    p.add_argument("--limit", type=_at_least(0), metavar="K",
+    p.add_argument("--limit", type=at_least(0), metavar="K",
                    help="stop after K new results (rerun to continue)")
     p.add_argument("--force", action="store_true",
                    help="delete the results stored in DIR and start afresh (default: resume)")

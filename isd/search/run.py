@@ -293,60 +293,43 @@ def connect(address: str, timeout: float | None = None):
 def _distributed(tasks: Iterable[dict], record: Callable[[dict], None], workers: int,
                  client=None) -> None:
     """Run the tasks on Dask, ``record`` each result as it completes: on ``client``'s
-    cluster (closed by the caller), or a local cluster of ``workers`` processes."""
-    import logging
-    import signal
+    cluster (closed by the caller), or a local cluster of ``workers`` processes
+    (:func:`isd.cluster.local_client`)."""
+    if client is None:
+        from isd.cluster import local_client
 
-    from circuits.lazy import require
+        with local_client(workers, "the network search (Dask)") as own:
+            _on(own, tasks, record)
+    else:
+        _on(client, tasks, record)
 
-    require("distributed", "search", "the network search (Dask)")
-    from distributed import Client, LocalCluster, as_completed
 
-    cluster = None
-    try:
-        if client is None:
-            # worker processes inherit an ignored SIGINT: Ctrl-C stops this process only.
-            # The dashboard gets a free port: None does not disable it (dask/distributed
-            # issue 8136), and a fixed port collides with any other running cluster.
-            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-            try:
-                cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1,
-                                       processes=True, dashboard_address=":0",
-                                       silence_logs=logging.ERROR)
-            finally:
-                signal.signal(signal.SIGINT, previous)
-            client = owned = Client(cluster)
-        else:
-            owned = None
+def _on(client, tasks: Iterable[dict], record: Callable[[dict], None]) -> None:
+    """The tasks on ``client``, at most :data:`IN_FLIGHT` per worker thread at a time."""
+    from distributed import as_completed
+
+    slots = IN_FLIGHT * max(1, sum(client.nthreads().values()))
+    pending, inflight = iter(tasks), {}
+
+    def submit(task: dict):
+        future = client.submit(evaluate, task, key=f"isd-search-{task['seed']:016x}",
+                               pure=False)
+        inflight[future.key] = (task["network"], task["scenario"]["name"])
+        return future
+
+    ac = as_completed([submit(t) for _, t in zip(range(slots), pending)])
+    for future in ac:
+        network, scenario = inflight.pop(future.key)
         try:
-            slots = IN_FLIGHT * max(1, sum(client.nthreads().values()))
-            pending, inflight = iter(tasks), {}
-
-            def submit(task: dict):
-                future = client.submit(evaluate, task, key=f"isd-search-{task['seed']:016x}",
-                                       pure=False)
-                inflight[future.key] = (task["network"], task["scenario"]["name"])
-                return future
-
-            ac = as_completed([submit(t) for _, t in zip(range(slots), pending)])
-            for future in ac:
-                network, scenario = inflight.pop(future.key)
-                try:
-                    result = future.result()
-                except Exception as exc:  # a worker died or the task was lost
-                    result = {"ok": False, "network": network, "scenario": scenario,
-                              "error": f"{type(exc).__name__}: {exc}", "seconds": 0.0}
-                future.release()
-                record(result)
-                task = next(pending, None)
-                if task is not None:
-                    ac.add(submit(task))
-        finally:
-            if owned is not None:
-                owned.close()
-    finally:
-        if cluster is not None:
-            cluster.close()
+            result = future.result()
+        except Exception as exc:  # a worker died or the task was lost
+            result = {"ok": False, "network": network, "scenario": scenario,
+                      "error": f"{type(exc).__name__}: {exc}", "seconds": 0.0}
+        future.release()
+        record(result)
+        task = next(pending, None)
+        if task is not None:
+            ac.add(submit(task))
 
 
 class _Bar:

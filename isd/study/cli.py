@@ -18,6 +18,7 @@ from circuits.cliutil import (
     Failed,
     add_out,
     add_version,
+    at_least,
     check_out_dir,
     run_command,
 )
@@ -42,6 +43,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, help="random seed of the optimiser and the time simulation")
     parser.add_argument("--config", help="JSON or TOML settings (the keys are listed below)")
     parser.add_argument("--force", action="store_true", help="write into an existing, non-empty --out")
+    parser.add_argument("--workers", type=at_least(0), metavar="K",
+                        help="run the transients with end-stops on a local Dask cluster of K "
+                             "processes (default: one per core when Dask, the 'search' extra, "
+                             "is installed, else 0: in this process)")
     args = parser.parse_args(argv)
     from isd.errors import EXIT_CODES
     return run_command(lambda: _main(args), {**EXIT_CODES, FileNotFoundError: BAD_INPUT})
@@ -54,6 +59,7 @@ def _main(args) -> int:
     out = Path(args.out)
     check_out_dir(out)  # found before the run, not after minutes of computing
     config = load_config(args.config)
+    workers = _workers(args.workers)
     if args.seed is not None:
         config = replace(config, seed=args.seed)
     if out.exists() and any(out.iterdir()) and not args.force:
@@ -63,7 +69,7 @@ def _main(args) -> int:
     from isd.study import report
     from isd.study.pipeline import run
     try:
-        result = run(config)
+        result = run(config, workers=workers)
     except (ValueError, ArithmeticError) as exc:
         if isinstance(exc, (IsdError, CircuitError)):
             raise
@@ -90,6 +96,20 @@ def _main(args) -> int:
           f"(paper's design: {100 * (1 - result.metrics['paper_isd']['rms']['seat'] / result.metrics['passive']['rms']['seat']):.2f} %)")
     print(f"report: {out / 'report.md'}   ({result.timings['total']:.1f} s)")
     return OK
+
+
+def _workers(asked: int | None) -> int:
+    """``--workers`` as given (Dask checked for now, not after the linear study), else one
+    per core with Dask installed, else 0."""
+    import os
+
+    from isd.cluster import have_distributed
+    if asked is not None:
+        if asked > 0 and not have_distributed():
+            from circuits.lazy import require
+            require("distributed", "search", "--workers (the runs with end-stops on Dask)")
+        return asked
+    return (os.cpu_count() or 1) if have_distributed() else 0
 
 
 def _synthesise(result, out: Path) -> dict[str, str | bytes] | None:

@@ -50,7 +50,7 @@ class StudyConfig:
     sim_duration: float = 2000.0
     sim_dt: float = 2e-3
     params: dict[str, float] = field(default_factory=dict)
-    nonlinear_duration: float = 0.0
+    nonlinear_duration: float = 100.0
     nonlinear_dt: float = 5e-3
     endstop_gap: float = 0.05
     endstop_k: float = 2e5
@@ -152,7 +152,8 @@ KEYS = {
     "params": "overrides of netlists/lib/paper_params.lib, e.g. {\"k1\": 15000} [SI units], "
               "each > 0 and within a factor 1e6 of its bundled value",
     "nonlinear_duration": "length of each transient run with end-stops and friction [s] "
-                          "(after 5 s of settling; 0: not run; 100 s takes minutes per run)",
+                          "(after 5 s of settling; 0: not run; each 100 s run takes about "
+                          "30 s of a core)",
     "nonlinear_dt": "the road's PWL step and the output step of those runs [s]",
     "endstop_gap": "free travel of the seat to each end-stop, ± [m]",
     "endstop_k": "stiffness of an end-stop beyond the free travel [N/m]",

@@ -43,6 +43,21 @@ DESIGNS = ("passive", "paper_isd", "optimized")
 SETTLE = 5.0
 #: Batches of the batch-means standard errors.
 BATCHES = 20
+#: The decks' ``.options reltol`` (ngspice's default is 1e-3).  The step control holds each
+#: step's truncation error to about trtol·reltol of the charges; at 1e-3 the two
+#: simulators' runs of a 100 s class D deck at 108 km/h (16 impacts) differ by 6e-4 in seat
+#: RMS and 3.6e-3 in VDV, each integrator's own error at the impacts' peaks; at 1e-4 by
+#: 2e-6 and 6e-6 (impacts alike) for 1.36 times the steps.  Written into the deck, so that
+#: ``ngspice -b`` runs it at the same tolerances.
+RELTOL = 1e-4
+#: The decks' ``.options abstol`` [A], the floor of every branch current's tolerance: here
+#: a force [N] or, in the ammeter of the 1 F capacitor, an acceleration [m/s²].  ngspice's
+#: default 1e-12 (1 pN) is an electrical scale; at reltol 1e-4 it leaves the relative
+#: tolerance alone near a force's zero, and the optimized seat's fast electrical mode
+#: (L/R ≈ 0.7 µs with c33 at its bound) then drives the step below delmin at t ≈ 50 µs,
+#: in ngspice 39 as here ("timestep too small").  1 µN is far below every force that
+#: matters in a seat (tens to thousands of newtons).
+ABSTOL = 1e-6
 #: Where the values of :class:`Stops` come from (written into the report and summary).
 SOURCES = {
     "gap": "±50 mm free travel: the issue's typical commercial-vehicle seat (a 100 mm "
@@ -179,6 +194,10 @@ def deck(seat: Netlist, vehicle: Netlist, lib_text: str, t: np.ndarray, v: np.nd
     if stops.f0 > 0:
         lines.append(f"Xfric seat base coulomb f0={stops.f0!r} v0={stops.v0!r}")
     lines += ["Eacc acc 0 seat 0 1", "Vam acc am 0", "Cacc am 0 1",
+              "* tolerances of the mechanics (isd.study.nonlinear.RELTOL, ABSTOL): the",
+              "* truncation error ten times below ngspice's default, currents (forces [N])",
+              "* resolved to 1 uN",
+              f".options reltol={RELTOL:g} abstol={ABSTOL:g}",
               f".tran {dt!r} {float(t[-1])!r}", ".print tran i(vam) v(xstop.x) i(vstop)",
               ".end"]
     return "\n".join(lines) + "\n"
@@ -192,6 +211,27 @@ def simulate(text: str, path: str = "<deck>") -> Run:
     r = tran(parse_string(text, path))
     return Run(r.time, r["i(vam)"], r["v(xstop.x)"], r["i(vstop)"], int(r.stats["steps"]),
                _time.perf_counter() - t0)
+
+
+def simulate_all(decks: dict[str, str], workers: int = 0, progress=None):
+    """Run every deck (name → text) with :func:`simulate`, yielding ``(name, Run)`` as each
+    ends: in this process when ``workers`` is 0, else as tasks of a local Dask cluster of
+    ``workers`` processes (:func:`isd.cluster.local_client`; the runs are independent, and
+    the same deck gives the same run in any process)."""
+    if workers <= 0:
+        for name, text in decks.items():
+            yield name, simulate(text, name)
+        return
+    from isd.cluster import local_client
+
+    with local_client(min(workers, len(decks)), "the study's runs with end-stops on "
+                      "several processes (--workers)") as client:
+        from distributed import as_completed
+
+        futures = {client.submit(simulate, text, name, key=f"isd-study-{name}", pure=False):
+                   name for name, text in decks.items()}
+        for future in as_completed(futures):
+            yield futures[future], future.result()
 
 
 def impacts(travel: np.ndarray, gap: float) -> np.ndarray:
@@ -233,7 +273,7 @@ def _reduction(ref: Run, other: Run, settle: float) -> tuple[float, float]:
 
 
 def section(config, seats: dict[str, Netlist], vehicle: Netlist, lib_text: str,
-            linear: dict[str, dict[str, dict]], progress=None) -> dict:
+            linear: dict[str, dict[str, dict]], progress=None, workers: int = 0) -> dict:
     """All runs of the section.
 
     Parameters
@@ -249,6 +289,11 @@ def section(config, seats: dict[str, Netlist], vehicle: Netlist, lib_text: str,
         ``netlists/lib/nonlinear.lib``.
     linear : dict
         Scenario → design → the linear study's metrics (``seat_response(...).to_dict()``).
+    progress : callable, optional
+        Called with a line of text as each run ends.
+    workers : int
+        Run the decks on a local Dask cluster of this many processes
+        (:func:`simulate_all`); 0: one after another in this process.
 
     Returns
     -------
@@ -271,20 +316,22 @@ def section(config, seats: dict[str, Netlist], vehicle: Netlist, lib_text: str,
             title = (f"{design} seat with end-stops (gap {stops.gap:g} m) and friction "
                      f"(f0 {stops.f0:g} N), ISO 8608 class {cls} road at {speed:g} km/h, "
                      f"seed {config.seed}")
-            text = deck(seats[design], vehicle, lib_text, t, v, stops, title)
-            run = simulate(text, name)
-            runs[key, design] = run
-            decks[name] = text
-            m = metrics(run, stops.gap)
-            lin = linear[key][design]
-            m["linear"] = {"seat_rms": lin["rms"]["seat"], "seat_wk_rms": lin["wk_rms"]["seat"],
-                           "seat_vdv_expected": float(vdv_gaussian(lin["wk_rms"]["seat"],
-                                                                   m["window_s"])),
-                           "sws": lin["sws"]}
-            m.update(netlist=name, steps=run.steps, runtime_s=run.seconds)
-            out[design][key] = m
-            if progress:
-                progress(f"{name}: {run.seconds:.1f} s, {m['impacts']} impacts")
+            decks[name] = deck(seats[design], vehicle, lib_text, t, v, stops, title)
+    by_name = {f"nonlinear/{d}_{k}.net": (k, d) for k in SCENARIOS for d in DESIGNS}
+    for name, run in simulate_all(decks, workers, progress):
+        key, design = by_name[name]
+        runs[key, design] = run
+        m = metrics(run, stops.gap)
+        lin = linear[key][design]
+        m["linear"] = {"seat_rms": lin["rms"]["seat"], "seat_wk_rms": lin["wk_rms"]["seat"],
+                       "seat_vdv_expected": float(vdv_gaussian(lin["wk_rms"]["seat"],
+                                                               m["window_s"])),
+                       "sws": lin["sws"]}
+        m.update(netlist=name, steps=run.steps, runtime_s=run.seconds)
+        out[design][key] = m
+        if progress:
+            progress(f"{name}: {run.seconds:.1f} s, {m['impacts']} impacts")
+    out = {d: {k: out[d][k] for k in SCENARIOS} for d in DESIGNS}  # in scenario order
     moves = {}
     for key in SCENARIOS:
         row = {}
@@ -296,6 +343,7 @@ def section(config, seats: dict[str, Netlist], vehicle: Netlist, lib_text: str,
         moves[key] = row
     out["reductions"] = moves
     out["settings"] = {"duration_s": duration, "settle_s": SETTLE, "dt_s": dt,
+                       "reltol": RELTOL, "abstol": ABSTOL,
                        "seed": config.seed, "batches": BATCHES,
                        "scenarios": {k: {"road_class": c, "speed_kmh": s}
                                      for k, (c, s) in SCENARIOS.items()},

@@ -98,8 +98,12 @@ class StudyResult:
     nonlinear: dict | None = None  # isd.study.nonlinear.section (nonlinear_duration > 0)
 
 
-def run(config: StudyConfig = StudyConfig(), progress: bool | None = None) -> StudyResult:
+def run(config: StudyConfig = StudyConfig(), progress: bool | None = None,
+        workers: int = 0) -> StudyResult:
     """Run the whole study (numerics only).
+
+    ``workers``: the runs with end-stops (``nonlinear_duration`` > 0) on a local Dask
+    cluster of that many processes (the ``search`` extra); 0: in this process.
 
     Raises
     ------
@@ -190,16 +194,16 @@ def run(config: StudyConfig = StudyConfig(), progress: bool | None = None) -> St
     checks.update(two_way.pop("check"))
     two_way["attribution"] = coupled.attribution(metrics["optimized"], metrics["passive"],
                                                  two_way)
+    enforce(checks)  # before the runs with end-stops: minutes not spent on a failed study
     nonlinear = None
     if config.nonlinear_duration > 0:
         t1 = time.perf_counter()
-        nonlinear = _nonlinear(config, {**seats, "optimized": opt_net}, progress)
+        nonlinear = _nonlinear(config, {**seats, "optimized": opt_net}, progress, workers)
         timings["nonlinear"] = time.perf_counter() - t1
     timings["total"] = time.perf_counter() - t0
     result = StudyResult(config, road, metrics, paper_design, best, paper, tradeoff, psd, sweep,
                          sensitivity, checks, timings, best_wk, two_way,
                          _transfer(opt_net, roles), relaxed, nonlinear)
-    enforce(checks)
     return result
 
 
@@ -304,7 +308,7 @@ def _sensitivity(isd_net, base) -> dict[str, np.ndarray]:
             "paper": np.array([isd_net.param("k1"), isd_net.param("b0")])}
 
 
-def _nonlinear(config: StudyConfig, seats: dict, progress=None) -> dict:
+def _nonlinear(config: StudyConfig, seats: dict, progress=None, workers: int = 0) -> dict:
     """The seats with end-stops and friction (:func:`isd.study.nonlinear.section`), with
     the linear study's metrics of each seat on each of its roads."""
     from isd.seat.models import NETLISTS, VEHICLE
@@ -322,7 +326,7 @@ def _nonlinear(config: StudyConfig, seats: dict, progress=None) -> dict:
         linear[key] = {d: seat_response(seats[d], base).to_dict() for d in nl.DESIGNS}
     say = (lambda text: print(text, flush=True)) if progress else None
     return nl.section(config, {d: seats[d] for d in nl.DESIGNS}, load(VEHICLE, params),
-                      lib.read_text(encoding="utf-8"), linear, say)
+                      lib.read_text(encoding="utf-8"), linear, say, workers)
 
 
 def _cross_checks(ss, base, best: op.OptimizationResult, config: StudyConfig, rng: np.random.Generator,

@@ -5,10 +5,9 @@ from __future__ import annotations
 from isd.study.nonlinear import DESIGNS, SCENARIOS
 
 NAMES = {"passive": "passive", "paper_isd": "paper's ISD", "optimized": "optimized ISD"}
-#: What the section says when it was not run (the default: its runs take minutes each).
-NOT_RUN = ("not run: nonlinear_duration = 0 (the default, because each run of the nonlinear "
-           "transient takes minutes; see the report). Run it with --config holding "
-           "{\"nonlinear_duration\": 100}.")
+#: What the section says when it was not run (``nonlinear_duration`` = 0 was asked for).
+NOT_RUN = ("not run: nonlinear_duration = 0 in the configuration. Run it with --config holding "
+           "{\"nonlinear_duration\": 100} (the default).")
 
 
 def summary(result) -> dict:
@@ -35,7 +34,10 @@ def markdown(result) -> list[str]:
     src = set_["sources"]
     lines += [
         f"Each seat (passive, the paper's ISD, the optimized ISD) runs in the nonlinear "
-        f"transient (ngspice's DCtran: trapezoidal, LTE control) on the quarter car, driven by "
+        f"transient (ngspice's DCtran: trapezoidal, LTE control at the decks' reltol "
+        f"{set_['reltol']:g} and abstol {set_['abstol']:g} A: forces resolved to "
+        f"{set_['abstol']:g} N) on the "
+        "quarter car, driven by "
         f"a seeded ISO 8608 road of class C and D at 72 and 108 km/h, for "
         f"{set_['duration_s']:g} s after {set_['settle_s']:g} s of settling, the road's PWL and "
         f"the outputs every {1e3 * set_['dt_s']:g} ms; the three seats of a scenario ride the "
@@ -79,7 +81,8 @@ def markdown(result) -> list[str]:
     lines += ["", f"The figure `nonlinear.png` shows seat acceleration and stop force "
               f"{'around the first impact' if w['impact'] else 'around the peak acceleration (no impact)'} "
               f"of the {NAMES[w['design']]} seat on {w['scenario']}.", "",
-              f"The {len(DESIGNS) * len(SCENARIOS)} runs took {secs:.0f} s ({steps} accepted "
+              f"The {len(DESIGNS) * len(SCENARIOS)} runs took {secs:.0f} s of run time "
+              f"({steps} accepted "
               f"time points, {1e3 * secs / max(steps, 1):.2f} ms each)."]
     return lines
 
