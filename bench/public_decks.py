@@ -18,13 +18,20 @@ A transient is compared at ngspice's own time points, where ours is solved exact
 (:func:`exact_tran`); beyond the exact path's size, the two sample sets are interpolated
 onto each other.  A deck with a transient is run a second time with ``--method ngspice``
 (ngspice's own variable step, compared at its accepted points): a second column, and the
-share of decks that agree by default or that way.  Prints one row per deck — deck, ngspice ran?, ours ran?, agree?,
-reason — and the percentage "agree / ngspice ran"; ``--markdown FILE`` also writes the
-table.  Run: ``python bench/public_decks.py [-k SUBSTRING] [--markdown docs/…]``.
+share of decks that agree by default or that way.  A deck whose default differs is run by
+ngspice once more (does ngspice repeat its own answer? a TRNOISE deck does not: its
+Gaussian pool is seeded from the process id) and, unless it is random, against ngspice's
+converged answer (:func:`settled_reference`: tight tolerances, ``tmax`` quartered until
+the Richardson estimate of the finest run's error is a tenth of the tolerance): is ours
+the exact answer that ngspice's default approximates?  Prints one row per deck — deck,
+ngspice ran?, ours ran?, agree?, reason, and those three columns — and the percentages;
+``--markdown FILE`` also writes the table, ``--update`` replaces the decks' rows of a
+record.  Run: ``python bench/public_decks.py [-k SUBSTRING] [--update docs/…]``.
 """
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import re
 import subprocess
@@ -122,6 +129,9 @@ class Outcome:
     #: tight tolerances (:func:`tight_deck`), and how far ngspice's default is from that run
     agree_tight: bool | None = None
     reason_tight: str = ""
+    #: for a deck whose default differs: whether a second ngspice run gives ngspice's
+    #: answer again (False: the deck is random, no run can agree sample by sample)
+    ngspice_repeats: bool | None = None
 
 
 def load_manifest(path: Path = MANIFEST) -> list[Deck]:
@@ -162,9 +172,9 @@ def _relative(got: np.ndarray, ref: np.ndarray, noise: float) -> float:
     return err / scale if scale > 0 else (0.0 if err == 0 else np.inf)
 
 
-def _tran_error(ng, us, name: str) -> tuple[float, float]:
-    """Largest difference of a transient vector relative to ngspice's range, and how much
-    of it sampling alone can explain.
+def _tran_error(ng, us, name: str) -> tuple[float, float, float]:
+    """Largest difference of a transient vector relative to ngspice's range, how much of
+    it sampling alone can explain, and the largest difference beyond that, point by point.
 
     The two runs sample the waveform at different times (ngspice at its own steps, which
     need not include a source's corners; ours at the output grid), so each trace is
@@ -173,7 +183,10 @@ def _tran_error(ng, us, name: str) -> tuple[float, float]:
     is taken: agreement in either direction means both sample one waveform.  The second
     number is, for a direction, how far that trace's linear and cubic readings are apart at
     the other's times: a difference below it says nothing either way (the smallest over the
-    directions whose difference it covers, else over both)."""
+    directions whose difference it covers, else over both).  The third is the difference at
+    each time less that time's own linear–cubic gap (where a fast edge falls between two
+    samples, the reading there is open by that much), its largest, the smaller of the two
+    directions."""
     from scipy.interpolate import PchipInterpolator
     t_ng, y_ng = _distinct(ng["time"].real, ng[name].real)
     t_us, y_us = _distinct(us["time"].real, us[name].real)
@@ -184,14 +197,16 @@ def _tran_error(ng, us, name: str) -> tuple[float, float]:
         if len(ta) < 2 or not inside.any():
             continue
         cubic = PchipInterpolator(ta, ya)(tb[inside])
-        err = float(np.max(np.abs(cubic - yb[inside]))) / scale
-        amb = float(np.max(np.abs(cubic - np.interp(tb[inside], ta, ya)))) / scale
-        found.append((err, amb))
+        diff = np.abs(cubic - yb[inside])
+        gap = np.abs(cubic - np.interp(tb[inside], ta, ya))
+        found.append((float(diff.max()) / scale, float(gap.max()) / scale,
+                      float(np.maximum(diff - gap, 0.0).max()) / scale))
     if not found:
-        return np.inf, 0.0
-    err = min(e for e, _ in found)
-    covered = [a for e, a in found if e <= a]
-    return err, (min(covered) if covered else min(a for _, a in found))
+        return np.inf, 0.0, np.inf
+    err = min(e for e, _, _ in found)
+    covered = [a for e, a, _ in found if e <= a]
+    return err, (min(covered) if covered else min(a for _, a, _ in found)), \
+        min(b for _, _, b in found)
 
 
 def _distinct(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -265,15 +280,19 @@ def conductance_scale(src: Path) -> float:
     return float(np.max(np.abs(system.G[:n, :n]))) if n else 0.0
 
 
-def compare(ng_plots, our_plots, at_times=None, g_scale: float = 0.0
-            ) -> tuple[bool, str, float | None]:
+def compare(ng_plots, our_plots, at_times=None, g_scale: float = 0.0, tol_scale: float = 1.0,
+            sampling: bool = False) -> tuple[bool, str, float | None]:
     """Compare every common vector of the plots both runs made, kind by kind in order.
 
     A transient is compared at ngspice's own time points, where ``at_times(k, times)``
     (:func:`exact_tran`) computes ours exactly; without it, by interpolation
     (:func:`_tran_error`).  ``g_scale`` [S] (:func:`conductance_scale`) sets the rounding
     allowance of the currents: 64·eps of the largest current or of ``g_scale`` times the
-    largest voltage, whichever is larger."""
+    largest voltage, whichever is larger.  ``tol_scale`` scales every tolerance (two
+    reference runs of ngspice held to a fraction of it, :func:`settled_reference`);
+    ``sampling`` discounts from an interpolated transient's difference, time by time, what
+    the two sample sets leave open there (:func:`_tran_error`'s third number: two runs
+    that resolve a fast edge at different points read each other there to no better)."""
     worst, where, compared = 0.0, "", 0
     by_kind: dict[str, list] = {}
     for p in our_plots:
@@ -288,7 +307,7 @@ def compare(ng_plots, our_plots, at_times=None, g_scale: float = 0.0
         if k >= len(ours):
             return False, f"no {ng.kind} plot of ours (ngspice's {ng.name})", None
         us = ours[k]
-        tol = TOL.get(ng.kind, TOL_DEFAULT)
+        tol = TOL.get(ng.kind, TOL_DEFAULT) * tol_scale
         if ng.kind == "pz":
             groups = [(g, [n for n in ng.vectors if g in n]) for g in ("pole", "zero")]
             for g, names in groups:
@@ -316,7 +335,9 @@ def compare(ng_plots, our_plots, at_times=None, g_scale: float = 0.0
             if exact is not None and name in exact:
                 rel = _relative(exact[name], ref.real, noise)
             elif ng.kind == "tran":
-                rel, amb = _tran_error(ng, us, name)
+                rel, amb, beyond = _tran_error(ng, us, name)
+                if sampling:
+                    rel = beyond
                 scale = _scale_range(ref.real)  # the same rounding allowance as above
                 rel = max(rel - noise / scale, 0.0) if scale > 0 else rel
             else:
@@ -336,55 +357,86 @@ def compare(ng_plots, our_plots, at_times=None, g_scale: float = 0.0
     return True, f"{compared} vectors, worst {worst:.1g} ({where})", worst
 
 
+def _ngspice(src: Path, raw: Path) -> tuple[list, str]:
+    """``ngspice -b -r raw src`` as a fresh process: (its plots, "") or ([], why not)."""
+    try:
+        proc = subprocess.run([find_ngspice() or "ngspice", "-b", "-r", str(raw), str(src)],
+                              cwd=src.parent, capture_output=True, text=True,
+                              errors="replace", timeout=TIMEOUT, stdin=subprocess.DEVNULL)
+    except subprocess.TimeoutExpired:
+        return [], f"ngspice: no result within {TIMEOUT:g} s"
+    bad = NG_FAILURE.search(proc.stdout + "\n" + proc.stderr)
+    if proc.returncode != 0 or bad:
+        why = bad.group(0).strip() if bad else f"exit status {proc.returncode}"
+        return [], f"ngspice: {why[:80]}"
+    try:
+        plots = read_raw(raw.read_bytes()) if raw.exists() else []
+    except RawfileError as exc:
+        return [], f"ngspice's rawfile: {exc}"
+    return (plots, "") if plots else ([], "ngspice wrote no plot")
+
+
 def run_deck(deck: Deck) -> Outcome:
     """Run one deck with both programs and compare."""
     with tempfile.TemporaryDirectory(prefix="public-deck-") as tmp:
         src = Path(tmp, Path(deck.path).name)
         src.write_bytes(deck.text())
-        ng_raw = Path(tmp, "ngspice.raw")
-        try:
-            proc = subprocess.run([find_ngspice() or "ngspice", "-b", "-r", str(ng_raw),
-                                   str(src)], cwd=tmp, capture_output=True, text=True,
-                                  errors="replace", timeout=TIMEOUT, stdin=subprocess.DEVNULL)
-        except subprocess.TimeoutExpired:
-            return Outcome(deck, False, False, False, f"ngspice: no result within {TIMEOUT:g} s")
-        bad = NG_FAILURE.search(proc.stdout + "\n" + proc.stderr)
-        if proc.returncode != 0 or bad:
-            why = bad.group(0).strip() if bad else f"exit status {proc.returncode}"
-            return Outcome(deck, False, False, False, f"ngspice: {why[:80]}")
-        try:
-            ng_plots = read_raw(ng_raw.read_bytes()) if ng_raw.exists() else []
-        except RawfileError as exc:
-            return Outcome(deck, False, False, False, f"ngspice's rawfile: {exc}")
-        if not ng_plots:
-            return Outcome(deck, False, False, False, "ngspice wrote no plot")
+        ng_plots, ng_failure = _ngspice(src, Path(tmp, "ngspice.raw"))
+        if ng_failure:
+            return Outcome(deck, False, False, False, ng_failure)
         plots, failure = _ours(src, Path(tmp, "ours"))
         if failure:
             return Outcome(deck, True, False, False, failure)
-        agree, why, worst = compare(ng_plots, plots, exact_tran(src), conductance_scale(src))
-        if not any(p.kind == "tran" for p in ng_plots):
-            return Outcome(deck, True, True, agree, why, worst)
-        # the second column: ngspice's own variable step, compared at its accepted points
-        plots, failure = _ours(src, Path(tmp, "ours-ngspice"), "--method", "ngspice")
-        ng_agree, ng_why = (False, failure) if failure else \
-            compare(ng_plots, plots, None, conductance_scale(src))[:2]
+        g_scale = conductance_scale(src)
+        agree, why, worst = compare(ng_plots, plots, exact_tran(src), g_scale)
+        repeats = None
+        if not agree:
+            # does ngspice itself give this answer twice?  A random source (TRNOISE's
+            # Gaussian pool is seeded from the process id) makes each run a new sample
+            again, again_failure = _ngspice(src, Path(tmp, "ngspice-again.raw"))
+            repeats, again_why, _ = (None, again_failure, None) if again_failure else \
+                compare(ng_plots, again, None, g_scale)
+            if repeats is False:
+                why = f"{why}; ngspice's own second run differs ({again_why})"
+        tran = any(p.kind == "tran" for p in ng_plots)
+        ng_agree, ng_why = None, ""
+        if tran:  # the second column: ngspice's own variable step, at its accepted points
+            plots, failure = _ours(src, Path(tmp, "ours-ngspice"), "--method", "ngspice")
+            ng_agree, ng_why = (False, failure) if failure else \
+                compare(ng_plots, plots, None, g_scale)[:2]
         tight, tight_why = (None, "")
-        if not agree:  # is ours the exact answer that ngspice's default only approximates?
-            tight, tight_why = _tight(src, ng_plots, exact_tran(src), conductance_scale(src))
-        return Outcome(deck, True, True, agree, why, worst, ng_agree, ng_why, tight, tight_why)
+        if not agree and repeats is not False:
+            # is ours the exact answer that ngspice's default only approximates (its
+            # truncation error in a transient, its Newton error in .op or .dc)?
+            tight, tight_why = _tight(src, ng_plots, exact_tran(src) if tran else None,
+                                      g_scale)
+        return Outcome(deck, True, True, agree, why, worst, ng_agree, ng_why, tight, tight_why,
+                       repeats)
 
 
-#: ngspice's tolerances for the tight reference run, and its largest step as a fraction of
-#: the transient's span: each far below the defaults (reltol 1e-3, abstol 1e-12, vntol 1e-6,
-#: chgtol 1e-14, tmax = span/50), so the run's truncation error is below the comparison's 1e-3.
+#: ngspice's tolerances for the tight reference runs, each far below the defaults (reltol
+#: 1e-3, abstol 1e-12, vntol 1e-6, chgtol 1e-14); a deck without a transient (its Newton
+#: error alone: ``.op``, ``.dc``) is run at these and then at a reltol 100 times smaller.
 TIGHT_OPTIONS = ".options reltol=1e-7 abstol=1e-15 vntol=1e-12 chgtol=1e-20"
-TIGHT_STEPS = 20000
+TIGHTER_OPTIONS = ".options reltol=1e-9 abstol=1e-15 vntol=1e-12 chgtol=1e-20"
+#: a transient's tight runs, coarsest first: its largest step ``tmax`` = span / steps
+#: (ngspice's default is span / 50), each a quarter of the one before
+TIGHT_STEPS = (20_000, 80_000, 320_000, 1_280_000)
+#: two successive tight runs within this fraction of the comparison's tolerance (every
+#: vector) are settled: the finer one is ngspice's own converged answer, and only a
+#: settled reference counts as agreeing
+SETTLED = 0.1
+TIGHT_TIMEOUT = 600.0  # [s] for all of one deck's tight runs
+#: [bytes] the largest tight rawfile read: a 2 915-unknown deck at reltol 1e-7 wrote 13 GB,
+#: whose reading exhausted a 24 GB machine; 6 004 vectors at span/80 000 are 4.5 GB
+TIGHT_RAW_LIMIT = 6e9
 
 
-def tight_deck(text: str) -> str | None:
-    """The deck with :data:`TIGHT_OPTIONS` and ``tmax`` = span / :data:`TIGHT_STEPS` on its
-    ``.tran`` cards; None when it has no ``.tran`` card outside a ``.control`` block."""
-    out, changed, placed, control = [], False, False, False
+def tight_deck(text: str, steps: int = TIGHT_STEPS[0],
+               options: str = TIGHT_OPTIONS) -> str | None:
+    """The deck with ``options`` and ``tmax`` = span / ``steps`` on its ``.tran`` cards
+    (outside a ``.control`` block); None when a ``.tran`` card cannot be read."""
+    out, placed, control = [], False, False
     for line in text.splitlines():
         low = line.strip().lower()
         if low.startswith(".control"):
@@ -392,23 +444,44 @@ def tight_deck(text: str) -> str | None:
         elif low.startswith(".endc"):
             control = False
         elif not control and low.startswith(".tran"):
-            line = _tight_tran(line)
+            line = _tight_tran(line, steps)
             if line is None:
                 return None
-            changed = True
-        if changed and not placed and low.split()[:1] == [".end"]:
-            out.append(TIGHT_OPTIONS)
+        if not placed and not control and low.split()[:1] == [".end"]:
+            out.append(options)
             placed = True
         out.append(line)
-    if not changed:
-        return None
     if not placed:
-        out.append(TIGHT_OPTIONS)
+        out.append(options)
     return "\n".join(out) + "\n"
 
 
-def _tight_tran(line: str) -> str | None:
-    """``.tran tstep tstop [tstart [tmax]] [uic]`` with tmax at most span / TIGHT_STEPS."""
+def _has_tran(text: str) -> bool:
+    control = False
+    for line in text.splitlines():
+        low = line.strip().lower()
+        control = (control or low.startswith(".control")) and not low.startswith(".endc")
+        if not control and low.startswith(".tran"):
+            return True
+    return False
+
+
+def tight_levels(text: str) -> list[tuple[str, str]]:
+    """The tight reference decks, coarsest first, each with its label: a transient deck at
+    :data:`TIGHT_OPTIONS` and each of :data:`TIGHT_STEPS`, any other deck at
+    :data:`TIGHT_OPTIONS` and :data:`TIGHTER_OPTIONS` ([] when a ``.tran`` card cannot be
+    read)."""
+    if _has_tran(text):
+        decks = [(f"tmax = span/{n}", tight_deck(text, n)) for n in TIGHT_STEPS]
+    else:
+        decks = [("reltol 1e-7", tight_deck(text)),
+                 ("reltol 1e-9", tight_deck(text, options=TIGHTER_OPTIONS))]
+    return [(label, d) for label, d in decks if d is not None] if all(
+        d is not None for _, d in decks) else []
+
+
+def _tight_tran(line: str, steps: int) -> str | None:
+    """``.tran tstep tstop [tstart [tmax]] [uic]`` with tmax at most span / ``steps``."""
     from circuits.units import parse_value
 
     tok = line.split(";")[0].split()
@@ -421,36 +494,97 @@ def _tight_tran(line: str) -> str | None:
     if len(vals) < 2:
         return None
     start = vals[2] if len(vals) > 2 else 0.0
-    tmax = (vals[1] - start) / TIGHT_STEPS
+    tmax = (vals[1] - start) / steps
     if len(vals) > 3 and vals[3] > 0:
         tmax = min(tmax, vals[3])
     return " ".join([tok[0], nums[0], nums[1], repr(start), repr(tmax), *uic])
 
 
-def _tight(src: Path, ng_plots, at_times, g_scale: float) -> tuple[bool | None, str]:
-    """(ours agrees with ngspice's tight run?, why; and ngspice's default against it)."""
-    text = tight_deck(src.read_text(errors="replace"))
-    if text is None:
+def _moved(a_plots, b_plots, g_scale: float) -> float:
+    """The largest difference between two runs' vectors, kind by kind, as a fraction of
+    that kind's tolerance (inf when a vector is missing), beyond what their sample sets
+    leave open (``compare(sampling=True)``)."""
+    out = 0.0
+    for kind in {p.kind for p in a_plots} - SKIP_KINDS:
+        _, _, worst = compare([p for p in a_plots if p.kind == kind],
+                              [p for p in b_plots if p.kind == kind], None, g_scale, math.inf,
+                              sampling=True)
+        out = max(out, math.inf if worst is None else worst / TOL.get(kind, TOL_DEFAULT))
+    return out
+
+
+def settled_reference(src: Path, g_scale: float, timeout: float = TIGHT_TIMEOUT
+                      ) -> tuple[list | None, str]:
+    """ngspice's converged answer to the deck ``src``: its tight runs
+    (:func:`tight_levels`), refined until the finest one's own error is below
+    :data:`SETTLED` of the comparison's tolerance.
+
+    That error is estimated from the differences of successive runs (:func:`_moved`:
+    point by point, beyond what their two sample sets leave open), as in Richardson
+    extrapolation: when the last difference is ``d`` and the one before it ``r·d`` with
+    ``r ≥ 2`` (the runs converge, each level ``r`` times closer), the finest run is within
+    ``d/(r − 1)`` of the limit; a first difference alone bounds it by ``d``.  Returns (the
+    finest run's plots, how it settled), or (None, why not: a run failed, the time ran out,
+    or the runs still move)."""
+    levels = tight_levels(src.read_text(errors="replace"))
+    if not levels:
         return None, ""
-    tight_src = src.with_name(src.stem + "-tight" + src.suffix)
-    tight_src.write_text(text)
-    raw = src.with_name("ngspice-tight.raw")
-    try:
-        proc = subprocess.run([find_ngspice() or "ngspice", "-b", "-r", str(raw), str(tight_src)],
-                              cwd=src.parent, capture_output=True, text=True, errors="replace",
-                              timeout=TIMEOUT, stdin=subprocess.DEVNULL)
-    except subprocess.TimeoutExpired:
-        return None, f"tight ngspice: no result within {TIMEOUT:g} s"
-    if proc.returncode != 0 or not raw.exists():
-        return None, f"tight ngspice: exit status {proc.returncode}"
-    tight = read_raw(raw.read_bytes())
+    deadline = time.monotonic() + timeout
+    prev, moves = None, []
+    for k, (label, text) in enumerate(levels):
+        path = src.with_name(f"{src.stem}-tight{k}{src.suffix}")
+        path.write_text(text)
+        raw = src.with_name(f"ngspice-tight{k}.raw")
+        left = deadline - time.monotonic()
+        try:
+            if left <= 0:
+                raise subprocess.TimeoutExpired(path.name, 0)
+            proc = subprocess.run([find_ngspice() or "ngspice", "-b", "-r", str(raw), str(path)],
+                                  cwd=src.parent, capture_output=True, text=True,
+                                  errors="replace", timeout=left, stdin=subprocess.DEVNULL)
+        except subprocess.TimeoutExpired:
+            return None, (f"tight ngspice: no result within {timeout:g} s" if prev is None
+                          else f"tight ngspice not settled within {timeout:g} s (at "
+                               f"{prev[0]}; {_diffs(moves)})")
+        if proc.returncode != 0 or not raw.exists():
+            return None, f"tight ngspice ({label}): exit status {proc.returncode}"
+        size = raw.stat().st_size
+        if size > TIGHT_RAW_LIMIT:
+            raw.unlink()
+            return None, (f"tight ngspice ({label}): its rawfile is {size / 1e9:.1f} GB, "
+                          f"beyond the bench's {TIGHT_RAW_LIMIT / 1e9:g} GB")
+        plots = read_raw(raw.read_bytes())
+        raw.unlink()  # the finest runs' rawfiles are hundreds of MB
+        if prev is not None:
+            moves.append(_moved(plots, prev[1], g_scale))
+            d = moves[-1]
+            r = moves[-2] / d if len(moves) > 1 and d > 0 else math.inf
+            error = d if len(moves) == 1 else (d / (r - 1) if r >= 2 else math.inf)
+            if error <= SETTLED:
+                return plots, (f"settled at {label}, error ≤ {error:.2g} of the tolerance "
+                               f"({_diffs(moves)})")
+        prev = (label, plots)
+    return None, f"tight ngspice not settled (at {prev[0]}; {_diffs(moves)})"
+
+
+def _diffs(moves: list[float]) -> str:
+    return "successive runs apart by " + ", ".join(f"{m:.2g}" for m in moves) + \
+        " of the tolerance"
+
+
+def _tight(src: Path, ng_plots, at_times, g_scale: float) -> tuple[bool | None, str]:
+    """(ours agrees with ngspice's settled tight run?, why; and ngspice's default against
+    it)."""
+    tight, how = settled_reference(src, g_scale)
+    if tight is None:  # no reference to agree with or not: unknown, and why
+        return None, how
     plots, failure = _ours(src, src.parent / "ours-again")
     if failure:
         return None, failure
     agree, why, _ = compare(tight, plots, at_times, g_scale)
     _, _, ng_worst = compare(tight, ng_plots, None, g_scale)
     default = "?" if ng_worst is None else f"{ng_worst:.2g}"
-    return agree, f"{why}; ngspice's default vs its tight run: {default}"
+    return agree, f"{why}; {how}; ngspice's default vs its tight run: {default}"
 
 
 def _ours(src: Path, out: Path, *args: str) -> tuple[list, str]:
@@ -476,14 +610,16 @@ def table(outcomes: list[Outcome]) -> str:
     """The markdown table of the outcomes and the percentage line."""
     yes = {True: "yes", False: "no", None: "–"}
     rows = ["| deck | ngspice ran | ours ran | agree | reason | agree, --method ngspice | "
-            "agree with tight ngspice |", "|---|---|---|---|---|---|---|"]
+            "agree with tight ngspice | ngspice repeats itself |",
+            "|---|---|---|---|---|---|---|---|"]
     for o in outcomes:
         ng = yes[o.agree_ngspice] + (f" ({o.reason_ngspice.replace('|', '/')})"
                                      if o.agree_ngspice is False else "")
         tight = yes[o.agree_tight] + (f" ({o.reason_tight.replace('|', '/')})"
                                       if o.reason_tight else "")
         rows.append(f"| `{o.deck.name}` | {yes[o.ngspice_ran]} | {yes[o.ours_ran]} | "
-                    f"{yes[o.agree]} | {o.reason.replace('|', '/')} | {ng} | {tight} |")
+                    f"{yes[o.agree]} | {o.reason.replace('|', '/')} | {ng} | {tight} | "
+                    f"{yes[o.ngspice_repeats]} |")
     ran = sum(o.ngspice_ran for o in outcomes)
     agree = sum(o.agree for o in outcomes)
     # the decks whose ngspice answer a user can have: by default, or with --method ngspice
@@ -497,7 +633,13 @@ def table(outcomes: list[Outcome]) -> str:
     exact = sum(o.agree or bool(o.agree_tight) for o in outcomes)
     rows.append(f"agree with ngspice's default or, where they differ, with ngspice at tight "
                 f"tolerances: {exact}/{ran} = {100 * exact / max(ran, 1):.1f} %")
+    rows.append(_repeatable(exact, ran - sum(o.ngspice_repeats is False for o in outcomes)))
     return "\n".join(rows)
+
+
+def _repeatable(exact: int, det: int) -> str:
+    return (f"the same, of the decks whose answer ngspice repeats (a second ngspice run "
+            f"agrees with its first): {exact}/{det} = {100 * exact / max(det, 1):.1f} %")
 
 
 def _cells(row: str) -> list[str]:
@@ -525,7 +667,8 @@ def update_record(path: Path, outcomes: list[Outcome]) -> str:
             rows.append(row)
             out.append(row)
             continue
-        if line.startswith(("agree / ngspice ran", "agree by default", "agree with ngspice")):
+        if line.startswith(("agree / ngspice ran", "agree by default", "agree with ngspice",
+                            "the same, of the decks")):
             continue
         out.append(line)
     if fresh:  # decks new to the record: after its last row
@@ -537,11 +680,12 @@ def update_record(path: Path, outcomes: list[Outcome]) -> str:
     agree = sum(_cells(r)[3] == "yes" for r in rows)
     either = sum(_cells(r)[3] == "yes" or _cells(r)[5].startswith("yes") for r in rows)
     exact = sum(_cells(r)[3] == "yes" or _cells(r)[6].startswith("yes") for r in rows)
+    det = ran - sum(_cells(r)[7] == "no" for r in rows)
     out[last + 1:last + 1] = [
         "", f"agree / ngspice ran: {agree}/{ran} = {100 * agree / max(ran, 1):.1f} % ({len(rows)} decks)",
         f"agree by default or with --method ngspice: {either}/{ran} = {100 * either / max(ran, 1):.1f} %",
         f"agree with ngspice's default or, where they differ, with ngspice at tight tolerances: "
-        f"{exact}/{ran} = {100 * exact / max(ran, 1):.1f} %"]
+        f"{exact}/{ran} = {100 * exact / max(ran, 1):.1f} %", _repeatable(exact, det)]
     text = "\n".join(out) + "\n"
     return re.sub(r"\n{3,}", "\n\n", text)
 
