@@ -15,23 +15,27 @@ steps both took, and the agreement of the study's metrics (seat RMS, VDV, impact
 deck's output grid.  Run: ``python bench/bench_nonlinear_seat.py [--seconds S] [--repeat
 N]``.
 
-Measured on the 2-core machine shared with other jobs (load average 4–7 during the run,
-so the wall times carry the others' turns; the CPU times are this job's), python 3.11,
-numpy 2.4, ngspice 39, medians of 5.  Both programs took the same path: 93 002 accepted
-steps here (2 294 rejected), 92 940 in ngspice (2 266 rejected); seat RMS 4.8300 against
-ngspice's 4.8271 m/s², VDV 13.82 against 13.77, 16 impacts both::
+Measured on the quiet 2-core machine, python 3.11, numpy 2.4, ngspice 39, medians of 3,
+with the study's deck tolerances (``.options reltol=1e-4 abstol=1e-6``,
+:data:`isd.study.nonlinear.RELTOL`): 126 280 accepted steps here (15 676 rejected); seat
+RMS 4.83102 against ngspice's 4.83103 m/s², VDV 13.8031 against 13.8032, peak 43.679
+against 43.681 m/s², 16 impacts both::
 
-    run                           wall       cpu     ratio wall (cpu)
-    ngspice -b (whole run)       19.1 s     9.95 s    1
-    python -m analog (process)   41.4 s    17.9 s     2.16 (1.80)   target <= 1
-    analog tran (in-process)     25.5 s    12.7 s     1.34 (1.27)   target <= 0.5
+    run                           wall       cpu     ratio wall
+    ngspice -b (whole run)       11.87 s   11.87 s    1
+    python -m analog (process)   23.20 s   23.50 s    1.95   target <= 1
+    analog tran (in-process)     21.11 s   21.18 s    1.78   target <= 0.5
 
-On a quiet machine ngspice's whole run is 8.0 s (``.options acct``: 7.5 s of analysis,
-5.9 s of it loading the matrix, 201 757 Newton iterations at 95 206 time points).
-Before the B sources were compiled (``circuits.expr_compile``) and Newton's dense path
-cut, the same deck needed about 2.5 ms a point, some 240 s.  What is left is Python's
-floor, measured on the 10 s deck: about 50 µs a Newton iteration (device loads 12, residual and Jacobian 9, LAPACK 9, the rest of the iteration
-21) and 70 µs a point outside Newton (truncation error, prediction, history, sources).
+At ngspice's default reltol (1e-3) the same deck took 93 002 steps (2 294 rejected) and
+ran at 1.62 (in-process) and 1.60 (process) × ngspice's 7.2 s, but the two agreed only to
+6e-4 in seat RMS and 3.6e-3 in VDV.  ngspice's time per step grows with the road's PWL
+(a linear search per evaluation: 24 µs a step on 20 s of road, 78 µs on 100 s); ours does
+not (a bisection), and is about 150 µs a point.  Before the B sources were compiled
+(``circuits.expr_compile``) and Newton's dense path cut, the same deck needed about
+2.5 ms a point.  What is left is Python's floor, measured on the 10 s deck: about 50 µs a
+Newton iteration (device loads 12, residual and Jacobian 9, LAPACK 9, the rest of the
+iteration 21) and 70 µs a point outside Newton (truncation error, prediction, history,
+sources).
 """
 from __future__ import annotations
 
