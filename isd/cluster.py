@@ -5,7 +5,10 @@ says which extra to install when it is missing.  The cluster's worker processes 
 single-threaded (each task is one NumPy-bound job) and inherit an ignored SIGINT, so
 Ctrl-C stops the calling process only (which then closes the cluster); the dashboard gets
 a free port (``None`` does not disable it: dask/distributed issue 8136, and a fixed port
-collides with any other running cluster); the cluster's own logging is kept to errors.
+collides with any other running cluster); the cluster's own logging is silenced below
+CRITICAL: a task that raises reaches the caller as its exception (the command's one
+``error:`` line, or the search's failed row), and a worker's "Compute Failed" log with the
+task's traceback would print a traceback besides it.
 """
 from __future__ import annotations
 
@@ -50,7 +53,7 @@ def local_client(workers: int, purpose: str) -> Iterator["object"]:
     try:
         cluster = LocalCluster(n_workers=max(1, int(workers)), threads_per_worker=1,
                                processes=True, dashboard_address=":0",
-                               silence_logs=logging.ERROR)
+                               silence_logs=logging.CRITICAL)
     finally:
         signal.signal(signal.SIGINT, previous)
     try:

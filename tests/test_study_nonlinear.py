@@ -172,3 +172,27 @@ def test_the_study_writes_its_section_from_runs_on_dask(ngspice, tmp_path):
     assert theirs["impacts"] == m["impacts"]
     for k in ("seat_rms", "seat_vdv", "peak_seat"):
         assert theirs[k] == pytest.approx(m[k], rel=1e-3), k
+
+
+@pytest.mark.slow
+def test_a_run_that_fails_on_a_dask_worker_is_one_error_line_and_nothing_written(tmp_path):
+    """Friction of 10 kN with a 1 nm/s stick band: the runs' operating point does not
+    converge.  On two Dask workers the command exits 3 with the run's located message as
+    its one error line (a worker's own log of the failed task, traceback included, is not
+    printed) and writes nothing."""
+    import json
+    import subprocess
+    import sys
+
+    pytest.importorskip("distributed")
+    cfg = tmp_path / "cfg.json"
+    cfg.write_text(json.dumps({"particles": 4, "iterations": 2, "alphas": [1.0],
+                               "sim_duration": 40.0, "sim_dt": 0.01, "nonlinear_duration": 1.0,
+                               "friction_f0": 1e4, "friction_v0": 1e-9}))
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "isd.study", "--config", str(cfg), "-o", str(out),
+                        "--workers", "2"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 3, r.stderr[-2000:]
+    assert r.stderr.startswith("error: ") and r.stderr.count("\n") == 1, r.stderr[-2000:]
+    assert ".net:" in r.stderr and "no convergence" in r.stderr
+    assert "Traceback" not in r.stderr and not out.exists()
