@@ -22,14 +22,22 @@ from .defaults import IC_CONDUCTANCE
 from .mna import MnaSystem
 
 
-def held_op(system: MnaSystem, rhs: np.ndarray) -> np.ndarray:
-    """DC solution with the netlist's ``.ic`` nodes held at their values [V, A]: every
-    unknown as ngspice 39 writes it at t = 0 (a source's current included)."""
+def held_op(system: MnaSystem, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """DC solution with the netlist's ``.ic`` nodes held at their values [V, A].
+
+    Returns ``(state, printed)``: ``printed`` is every unknown as ngspice 39 writes it at
+    t = 0 (a source's current included); ``state`` is the vector a transient integrates
+    from, the same but for the voltage sources' (V, E, H) currents, zero when a held node's
+    row holds a branch current.  Such a source's current then absorbs 1e10·(ic − v)
+    (ngspice prints −5e9 A at t = 0 for a 1 V source on a node with .ic 0.5); it is no
+    state, and left in the vector it would leak into the states through rounding: the
+    transient recomputes it."""
     from .op import solve_dc
 
     n_nodes = len(system.nodes)
     G = system.G.tolil(copy=True) if system.is_sparse else np.array(system.G, dtype=float)
     rhs = np.array(rhs, dtype=float)
+    held_by_branch = False
     for node, value in system.netlist.ic:
         r = system.node_row(node)
         if sp.issparse(G):
@@ -41,32 +49,17 @@ def held_op(system: MnaSystem, rhs: np.ndarray) -> np.ndarray:
         row[r] = IC_CONDUCTANCE if has_branch else 1.0
         G[r, :] = row
         rhs[r] = row[r] * value
+        held_by_branch |= has_branch
     if sp.issparse(G):
         G = G.tocsr()
-    return solve_dc(replace(system, G=G), rhs, "tran")
-
-
-def held_state(system: MnaSystem, x_op: np.ndarray) -> np.ndarray:
-    """The vector a transient integrates from, of the held operating point ``x_op``
-    (:func:`held_op`): the same, with the voltage sources' (V, E, H) currents zero when a
-    held node's row holds a branch current.  Such a source's current then absorbs
-    1e10·(ic − v) (ngspice prints −5e9 A at t = 0 for a 1 V source on a node with .ic 0.5);
-    it is no state, and left in the vector it would leak into the states through rounding:
-    the transient recomputes it."""
-    n_nodes = len(system.nodes)
-    held = False
-    for node, _ in system.netlist.ic:
-        r = system.node_row(node)
-        row = system.G.getrow(r).toarray().ravel() if sp.issparse(system.G) else \
-            np.asarray(system.G[r])
-        held |= bool(np.any(row[n_nodes:] != 0.0))
-    if not held:
-        return x_op
-    x = np.array(x_op, dtype=float)
+    printed = solve_dc(replace(system, G=G), rhs, "tran")
+    if not held_by_branch:
+        return printed, printed
+    state = printed.copy()
     for k, name in enumerate(system.branches):
         if name[:1].lower() in "veh":
-            x[n_nodes + k] = 0.0
-    return x
+            state[n_nodes + k] = 0.0
+    return state, printed
 
 
 def uic_vector(system: MnaSystem) -> np.ndarray:

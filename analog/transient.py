@@ -118,12 +118,11 @@ def _initial(system: MnaSystem, u0: np.ndarray, uic: bool
              ) -> tuple[np.ndarray, np.ndarray | None]:
     """(:func:`initial_state`, the held operating point ngspice writes at t = 0 when
     ``.ic`` holds nodes without ``uic``, else None)."""
-    from .initial import held_op, held_state, uic_state
+    from .initial import held_op, uic_state
 
     if not uic:
         if system.netlist.ic:
-            x_op = held_op(system, system.B @ u0)
-            return held_state(system, x_op), x_op
+            return held_op(system, system.B @ u0)
         return solve_dc(system, system.B @ u0, "tran"), None
     return uic_state(system), None
 

@@ -357,18 +357,23 @@ def compare(ng_plots, our_plots, at_times=None, g_scale: float = 0.0, tol_scale:
     return True, f"{compared} vectors, worst {worst:.1g} ({where})", worst
 
 
-def _ngspice(src: Path, raw: Path) -> tuple[list, str]:
-    """``ngspice -b -r raw src`` as a fresh process: (its plots, "") or ([], why not)."""
+def _ngspice(src: Path, raw: Path, timeout: float = TIMEOUT,
+             max_bytes: float | None = None) -> tuple[list, str]:
+    """``ngspice -b -r raw src`` as a fresh process: (its plots, "") or ([], why not); a
+    rawfile beyond ``max_bytes`` is not read."""
     try:
         proc = subprocess.run([find_ngspice() or "ngspice", "-b", "-r", str(raw), str(src)],
                               cwd=src.parent, capture_output=True, text=True,
-                              errors="replace", timeout=TIMEOUT, stdin=subprocess.DEVNULL)
+                              errors="replace", timeout=timeout, stdin=subprocess.DEVNULL)
     except subprocess.TimeoutExpired:
-        return [], f"ngspice: no result within {TIMEOUT:g} s"
+        return [], f"ngspice: no result within {timeout:g} s"
     bad = NG_FAILURE.search(proc.stdout + "\n" + proc.stderr)
     if proc.returncode != 0 or bad:
         why = bad.group(0).strip() if bad else f"exit status {proc.returncode}"
         return [], f"ngspice: {why[:80]}"
+    size = raw.stat().st_size if raw.exists() else 0
+    if max_bytes is not None and size > max_bytes:
+        return [], f"its rawfile is {size / 1e9:.1f} GB, beyond the bench's {max_bytes / 1e9:g} GB"
     try:
         plots = read_raw(raw.read_bytes()) if raw.exists() else []
     except RawfileError as exc:
@@ -536,25 +541,15 @@ def settled_reference(src: Path, g_scale: float, timeout: float = TIGHT_TIMEOUT
         path.write_text(text)
         raw = src.with_name(f"ngspice-tight{k}.raw")
         left = deadline - time.monotonic()
-        try:
-            if left <= 0:
-                raise subprocess.TimeoutExpired(path.name, 0)
-            proc = subprocess.run([find_ngspice() or "ngspice", "-b", "-r", str(raw), str(path)],
-                                  cwd=src.parent, capture_output=True, text=True,
-                                  errors="replace", timeout=left, stdin=subprocess.DEVNULL)
-        except subprocess.TimeoutExpired:
+        plots, why = _ngspice(path, raw, left, TIGHT_RAW_LIMIT) if left > 0 else \
+            ([], "ngspice: no result within 0 s")
+        raw.unlink(missing_ok=True)  # the finest runs' rawfiles are hundreds of MB
+        if why.startswith("ngspice: no result within"):
             return None, (f"tight ngspice: no result within {timeout:g} s" if prev is None
                           else f"tight ngspice not settled within {timeout:g} s (at "
                                f"{prev[0]}; {_diffs(moves)})")
-        if proc.returncode != 0 or not raw.exists():
-            return None, f"tight ngspice ({label}): exit status {proc.returncode}"
-        size = raw.stat().st_size
-        if size > TIGHT_RAW_LIMIT:
-            raw.unlink()
-            return None, (f"tight ngspice ({label}): its rawfile is {size / 1e9:.1f} GB, "
-                          f"beyond the bench's {TIGHT_RAW_LIMIT / 1e9:g} GB")
-        plots = read_raw(raw.read_bytes())
-        raw.unlink()  # the finest runs' rawfiles are hundreds of MB
+        if why:
+            return None, f"tight ngspice ({label}): {why.removeprefix('ngspice: ')}"
         if prev is not None:
             moves.append(_moved(plots, prev[1], g_scale))
             d = moves[-1]

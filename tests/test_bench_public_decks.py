@@ -149,3 +149,15 @@ def test_two_runs_sampling_a_corner_at_other_points_differ_only_by_their_samplin
     _, _, missed = pd.compare([_plot(ta, edge(ta))], [_plot(tb, edge(tb))], None, 0.0,
                               math.inf, sampling=True)
     assert missed > 0.05
+
+
+def test_a_tight_rawfile_beyond_the_limit_is_not_read(ngspice, tmp_path, monkeypatch):
+    pd = _bench()
+    src = tmp_path / "rc.cir"
+    src.write_text(RC_TRAN)
+    monkeypatch.setattr(pd, "TIGHT_RAW_LIMIT", 1000.0)  # bytes: any run's rawfile exceeds it
+    plots, how = pd.settled_reference(src, 0.0)
+    assert plots is None
+    assert how.startswith("tight ngspice (tmax = span/20000): its rawfile is ")
+    assert how.endswith("beyond the bench's 1e-06 GB")
+    assert not list(tmp_path.glob("*.raw"))  # nothing left on disk

@@ -383,3 +383,25 @@ def test_an_optimum_on_its_bounds_is_reported_with_the_bounds_relaxed(run_dir):
         assert relaxed["sws"] == pytest.approx(sws, rel=rel, abs=0)
         if relaxed["feasible"]:
             assert relaxed["rms.seat"] <= s["optimized"]["rms"]["seat"] * (1 + 1e-12)
+
+
+def test_workers_without_dask_is_exit_2_naming_the_extra_before_any_work(tmp_path, capsys,
+                                                                        monkeypatch):
+    """--workers K needs Dask (the search extra): without it the command says so at once,
+    exit 2, nothing written; without --workers the runs go in this process."""
+    from isd.study.cli import _workers
+
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if not installed
+    assert _workers(None) == 0 and _workers(0) == 0
+    out = tmp_path / "o"
+    assert main(["--out", str(out), "--workers", "2"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "search" in err and "--workers" in err, err
+    assert "Traceback" not in err and not out.exists()
+
+
+def test_workers_below_zero_is_refused_by_the_option(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--out", str(tmp_path / "o"), "--workers", "-1"])
+    assert exc.value.code == 2
+    assert "--workers: must be >= 0, got -1" in capsys.readouterr().err

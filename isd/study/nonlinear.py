@@ -213,7 +213,7 @@ def simulate(text: str, path: str = "<deck>") -> Run:
                _time.perf_counter() - t0)
 
 
-def simulate_all(decks: dict[str, str], workers: int = 0, progress=None):
+def simulate_all(decks: dict[str, str], workers: int = 0):
     """Run every deck (name → text) with :func:`simulate`, yielding ``(name, Run)`` as each
     ends: in this process when ``workers`` is 0, else as tasks of a local Dask cluster of
     ``workers`` processes (:func:`isd.cluster.local_client`; the runs are independent, and
@@ -307,6 +307,7 @@ def section(config, seats: dict[str, Netlist], vehicle: Netlist, lib_text: str,
     out: dict = {d: {} for d in DESIGNS}
     decks: dict[str, str] = {}
     runs: dict[tuple[str, str], Run] = {}
+    of_name: dict[str, tuple[str, str]] = {}  # deck name -> (scenario, design)
     for i, (key, (cls, speed)) in enumerate(SCENARIOS.items()):
         road = Road.iso(cls, speed, form=config.road_form, white_noise=config.white_noise)
         t, v = road.velocity_realisation(duration + SETTLE, dt,
@@ -317,9 +318,9 @@ def section(config, seats: dict[str, Netlist], vehicle: Netlist, lib_text: str,
                      f"(f0 {stops.f0:g} N), ISO 8608 class {cls} road at {speed:g} km/h, "
                      f"seed {config.seed}")
             decks[name] = deck(seats[design], vehicle, lib_text, t, v, stops, title)
-    by_name = {f"nonlinear/{d}_{k}.net": (k, d) for k in SCENARIOS for d in DESIGNS}
-    for name, run in simulate_all(decks, workers, progress):
-        key, design = by_name[name]
+            of_name[name] = key, design
+    for name, run in simulate_all(decks, workers):
+        key, design = of_name[name]
         runs[key, design] = run
         m = metrics(run, stops.gap)
         lin = linear[key][design]
