@@ -92,8 +92,7 @@ def ac(circuit: Netlist | MnaSystem, freqs: np.ndarray | AcSpec | None = None,
         used = "modal"
     if y is None:
         used = "direct"
-        y = solve_ac(system, freqs, system.B @ uu)
-        y = y if L is None else y @ L.T
+        y = solve_ac(system, freqs, system.B @ uu, L)
     if plist is None:
         return AcResult(freqs, y, system, method=used)
     return AcResult(freqs, None, system, {Probe(p.quantity, p.args).text: y[:, k]
@@ -102,23 +101,41 @@ def ac(circuit: Netlist | MnaSystem, freqs: np.ndarray | AcSpec | None = None,
 
 def _modal_pays(system: MnaSystem, n_freqs: int) -> bool:
     """Whether the modal path is expected to be cheaper than direct solves at
-    ``n_freqs`` points (see :data:`MODAL_N3`); the LU's fill is measured by one
-    factorisation of ``G + jC`` (ω = 1 rad/s): structure, not timing, decides."""
+    ``n_freqs`` points (see :data:`MODAL_N3`): structure, not timing, decides.  A circuit
+    on the banded path is judged by its band (the LU fills at most ``ldab`` entries a
+    column: no factorisation is needed to know); any other by the fill of one
+    factorisation of ``G + jC`` (ω = 1 rad/s)."""
     n = system.size
     if n <= MODAL_ALWAYS_BELOW:
         return True
-    import scipy.sparse as sp
-    import scipy.sparse.linalg as spla
-    G, C = (system.G, system.C) if system.is_sparse else (sp.csr_matrix(system.G),
-                                                         sp.csr_matrix(system.C))
-    try:
-        lu = spla.splu((G + 1j * C).tocsc())
-        nnz = lu.L.nnz + lu.U.nnz
-    except RuntimeError:  # singular at that frequency: let the paths themselves decide
-        return True
+    modal_reduction = MODAL_N3 * n ** 3
+    band = _band(system)
+    if band is not None:
+        nnz = n * band.ldab
+    else:
+        import scipy.sparse as sp
+        import scipy.sparse.linalg as spla
+        G, C = (system.G, system.C) if system.is_sparse else (sp.csr_matrix(system.G),
+                                                             sp.csr_matrix(system.C))
+        try:
+            lu = spla.splu((G + 1j * C).tocsc())
+            nnz = lu.L.nnz + lu.U.nnz
+        except RuntimeError:  # singular at that frequency: let the paths themselves decide
+            return True
     direct = n_freqs * (LU_FIXED + LU_PER_NNZ * nnz)
-    modal = MODAL_N3 * n ** 3 + 24 * (LU_FIXED + LU_PER_NNZ * nnz)  # + its verification
+    modal = modal_reduction + 24 * (LU_FIXED + LU_PER_NNZ * nnz)  # + its verification
     return modal < direct
+
+
+def _band(system: MnaSystem):
+    """The :func:`analog.banded.plan` of a circuit that direct solves would take on the
+    banded path (sparse-solve sized, no T line), else None."""
+    if not (system.is_sparse or system.size > SPARSE_SOLVE_ABOVE):
+        return None
+    from .tline import lines
+    if lines(system):  # T lines add stamps of their own
+        return None
+    return system.band
 
 
 def _verified(system: MnaSystem, freqs: np.ndarray, H: np.ndarray, sel: np.ndarray,
@@ -185,14 +202,16 @@ def _modal(system: MnaSystem, freqs: np.ndarray, u: np.ndarray, L: np.ndarray | 
     return x
 
 
-def solve_ac(system: MnaSystem, freqs: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+def solve_ac(system: MnaSystem, freqs: np.ndarray, rhs: np.ndarray,
+             L: np.ndarray | None = None) -> np.ndarray:
     """Solve ``(G + j2πf C) x = rhs`` for every frequency; rhs of shape (n,) or (n, k).
 
-    Returns shape (F, n) or (F, n, k).
+    Returns shape (F, n) or (F, n, k); with an output matrix ``L`` (p, n), only the
+    outputs ``L x``: shape (F, p) or (F, p, k).
     """
     w = 2.0 * np.pi * np.asarray(freqs, dtype=float)
     if system.is_sparse or system.size > SPARSE_SOLVE_ABOVE:
-        return _solve_sparse(system, w, rhs)
+        return _solve_sparse(system, w, rhs, L)
     from .tline import add_ac, lines
     lines_ = lines(system)
     G, C = system.dense()
@@ -211,6 +230,8 @@ def solve_ac(system: MnaSystem, freqs: np.ndarray, rhs: np.ndarray) -> np.ndarra
             raise explain(system, M[bad], "ac") from None
     if not np.all(np.isfinite(out)):
         raise explain(system, G + 1j * w[0] * C, "ac")
+    if L is not None:
+        out = np.einsum("pn,fnk->fpk", L, out)
     return out[..., 0] if vector else out
 
 
@@ -221,26 +242,30 @@ def _first_singular(M: np.ndarray) -> int:
     return 0
 
 
-def _solve_sparse(system: MnaSystem, w: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+def _solve_sparse(system: MnaSystem, w: np.ndarray, rhs: np.ndarray,
+                  L: np.ndarray | None) -> np.ndarray:
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
-    from .banded import plan, solve_pencil
+    from .banded import solve_pencil
     from .tline import ac_sparse, lines
     G, C = sp.csr_matrix(system.G, dtype=complex), sp.csr_matrix(system.C, dtype=complex)
     lines_ = lines(system)
-    band = None if lines_ else plan(abs(G) + abs(C))  # T lines add stamps of their own
+    band = _band(system)
     if band is not None:  # narrow after RCM: banded LU, no symbolic analysis per point
-        out, bad = solve_pencil(band, G, C, w, rhs)
+        out, bad = solve_pencil(band, G, C, w, rhs, L)
         if bad < 0:
             return out
         raise explain(system, (G + 1j * w[bad] * C).tocsc(), "ac")
-    out = np.empty((len(w),) + rhs.shape, dtype=complex)
+    R = rhs.astype(complex)
+    out = np.empty((len(w),) + ((system.size,) if L is None else (L.shape[0],)) + rhs.shape[1:],
+                   dtype=complex)
     for k, wk in enumerate(w):
         M = (G + 1j * wk * C + (ac_sparse(system, wk) if lines_ else 0)).tocsc()
         try:
             lu = spla.splu(M)
         except RuntimeError:
             raise explain(system, M, "ac") from None
-        out[k] = lu.solve(rhs.astype(complex))
+        x = lu.solve(R)
+        out[k] = x if L is None else L @ x
     return out

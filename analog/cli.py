@@ -240,10 +240,12 @@ def _run(spec, system, args, stem: str):
                 print(f"  {n:<24s} {v: .9g}")
     elif spec.kind == "ac":
         from .ac import ac
-        res = ac(system, spec)
+        from .outputs import add_expressions, expand
         probes = _probes(system, "ac")
+        base = expand(probes)  # only what is printed or measured is kept per frequency
+        res = ac(system, spec, probes=base + [p for p in _measure_probes(system.netlist, "ac")
+                                              if p not in base])
         _measure("ac", system, res.freqs, res.__getitem__, args)
-        from .outputs import add_expressions
         add_expressions(res.values, probes, res.__getitem__, system.netlist)
         if out:
             res.to_csv(os.path.join(out, f"{stem}.ac.csv"), probes)

@@ -117,6 +117,16 @@ class MnaSystem:
         return sp.issparse(self.G)
 
     @cached_property
+    def band(self):
+        """The :func:`analog.banded.plan` of the pattern of ``G`` and ``C`` (reverse
+        Cuthill–McKee and the band it leaves), or None when that band is too wide;
+        computed once per system."""
+        from .banded import plan
+        G, C = (self.G, self.C) if self.is_sparse else (sp.csr_matrix(self.G),
+                                                        sp.csr_matrix(self.C))
+        return plan(abs(G) + abs(C))
+
+    @cached_property
     def _rows(self) -> tuple[dict[str, int], dict[str, int]]:
         offset = len(self.nodes)
         return ({n: i for i, n in enumerate(self.nodes)},

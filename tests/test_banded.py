@@ -15,7 +15,7 @@ from analog import banded
 from analog.ac import ac, solve_ac
 from analog.mna import assemble
 from analog.ngspice import run
-from circuits import parse_string
+from circuits import Probe, parse_string
 
 
 def chain(sections: int, cards: str) -> str:
@@ -35,8 +35,11 @@ def test_banded_pencil_equals_dense_lu_to_conditioning():
     G, C = sp.csr_matrix(system.G, dtype=complex), sp.csr_matrix(system.C, dtype=complex)
     plan = banded.plan(abs(G) + abs(C))
     assert plan is not None and plan.kl + plan.ku <= 4  # a chain stays a chain
+    assert_equals_dense_lu(plan, G, C, system.B @ system.ac_vector())
+
+
+def assert_equals_dense_lu(plan, G, C, rhs) -> None:
     w = 2 * np.pi * np.logspace(3, 8, 6)
-    rhs = system.B @ system.ac_vector()
     got, bad = banded.solve_pencil(plan, G, C, w, rhs)
     assert bad == -1
     for k, wk in enumerate(w):
@@ -71,4 +74,62 @@ def test_banded_ac_agrees_with_ngspice(ngspice):
         want = ref.vectors[name]
         got = ours[name if name != "i(v1)" else "i(V1)"]
         # ngspice's LU at its pivot tolerances: agreement to ~1e-9 of each vector's peak
+        assert np.abs(got - want).max() <= 1e-9 * np.abs(want).max(), name
+
+
+def ladder(sections: int, cards: str) -> str:
+    """An RC ladder: tridiagonal after reverse Cuthill–McKee (the zgtsv path)."""
+    lines = [f"RC ladder of {sections} sections", "V1 n0 0 dc 0 ac 1"]
+    for i in range(sections):
+        lines += [f"R{i} n{i} n{i + 1} {10 + i % 3}", f"C{i} n{i + 1} 0 {1 + i % 5}n"]
+    return "\n".join(lines + [cards, ".end"]) + "\n"
+
+
+def test_a_ladder_takes_the_tridiagonal_solver_and_equals_dense_lu_to_conditioning():
+    system = assemble(parse_string(ladder(120, ".ac dec 5 1k 100meg")), sparse=True)
+    G, C = sp.csr_matrix(system.G, dtype=complex), sp.csr_matrix(system.C, dtype=complex)
+    plan = banded.plan(abs(G) + abs(C))
+    assert plan is not None and plan.kl == plan.ku == 1
+    assert_equals_dense_lu(plan, G, C, system.B @ system.ac_vector())
+
+
+@pytest.mark.parametrize("deck", [ladder(80, ""), chain(60, "")], ids=["tridiagonal", "band"])
+def test_only_the_asked_outputs_are_kept_and_they_are_the_full_solutions_rows(deck):
+    system = assemble(parse_string(deck), sparse=True)
+    G, C = sp.csr_matrix(system.G, dtype=complex), sp.csr_matrix(system.C, dtype=complex)
+    plan = banded.plan(abs(G) + abs(C))
+    L = system.output_matrix([Probe.from_text(t) for t in ("v(n40)", "v(n40,n20)", "i(V1)")])
+    w = 2 * np.pi * np.logspace(3, 8, 7)
+    rhs = system.B @ system.ac_vector()
+    full, _ = banded.solve_pencil(plan, G, C, w, rhs)
+    outs, bad = banded.solve_pencil(plan, G, C, w, rhs, L)
+    assert bad == -1 and outs.shape == (len(w), 3)
+    # the same solution, read by rows of ±1 entries: at most two roundings of |x|
+    ref = full @ L.T
+    assert np.all(np.abs(outs - ref) <= 4 * np.finfo(float).eps * (np.abs(full) @ np.abs(L.T)))
+
+
+def test_a_singular_frequency_of_the_tridiagonal_solver_is_reported():
+    # a capacitor-only node: G + jωC is singular at ω = 0 and regular above
+    deck = "cap chain\nI1 0 n1 ac 1\n" + "\n".join(
+        f"C{i} n{i} n{i + 1} 1n" for i in range(1, 90)) + "\nC0 n90 0 1n\n.end\n"
+    system = assemble(parse_string(deck), sparse=True)
+    G, C = sp.csr_matrix(system.G, dtype=complex), sp.csr_matrix(system.C, dtype=complex)
+    plan = banded.plan(abs(G) + abs(C))
+    assert plan is not None and plan.kl == plan.ku == 1
+    _, bad = banded.solve_pencil(plan, G, C, np.array([1.0, 0.0, 2.0]), system.B @ np.ones(1))
+    assert bad == 1
+
+
+@pytest.mark.ngspice
+def test_tridiagonal_ac_agrees_with_ngspice(ngspice):
+    n = 400
+    deck = ladder(n, f".ac dec 10 1k 100meg\n.print ac v(n{n}) v(n{n // 2}) i(V1)")
+    system = assemble(parse_string(deck))
+    assert system.band is not None and system.band.kl == system.band.ku == 1
+    ours = ac(system, method="direct", probes=[f"v(n{n})", f"v(n{n // 2})", "i(V1)"])
+    ref = run(deck, executable=ngspice).ac
+    for name in (f"v(n{n})", f"v(n{n // 2})", "i(v1)"):
+        want = ref.vectors[name]
+        got = ours[name if name != "i(v1)" else "i(V1)"]
         assert np.abs(got - want).max() <= 1e-9 * np.abs(want).max(), name
