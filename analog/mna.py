@@ -14,13 +14,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from itertools import chain
 from typing import Sequence
 
 import numpy as np
 import scipy.sparse as sp
 
 from circuits import GROUND, Netlist, Probe
-from circuits.elements import Pulse, Source
+from circuits.elements import Pulse, Resistor, Source
 from circuits.temperature import DEFAULT_CELSIUS, circuit_temperature
 
 from .defaults import SPARSE_THRESHOLD
@@ -176,9 +177,12 @@ class MnaSystem:
 
     def source(self, name: str) -> Source:
         """The independent source element called ``name``."""
-        e = self.netlist.element(name)
-        assert isinstance(e, Source)
-        return e
+        return self._sources[name.lower()]
+
+    @cached_property
+    def _sources(self) -> dict[str, Source]:
+        # the sources alone: the netlist's index of every element costs 0.17 s at 100 000
+        return {e.name.lower(): e for e in self.netlist.elements if isinstance(e, Source)}
 
     def ac_vector(self) -> np.ndarray:
         """Complex input phasors from the sources' ``AC mag phase`` fields."""
@@ -249,8 +253,12 @@ def assemble(netlist: Netlist, sparse: bool | None = None, small_signal: bool = 
         if not triplets:
             mat = sp.csr_matrix((n, n))
         else:
-            r, c, v = zip(*triplets)
-            mat = sp.coo_matrix((v, (r, c)), shape=(n, n)).tocsr()
+            # one flat pass over the (row, col, value) tuples: zip(*) and three tuple →
+            # array conversions took 0.1 s a matrix at 100 000 elements
+            rcv = np.fromiter(chain.from_iterable(triplets), float,
+                              count=3 * len(triplets)).reshape(-1, 3)
+            rc = rcv[:, :2].astype(np.intp)
+            mat = sp.coo_matrix((rcv[:, 2], (rc[:, 0], rc[:, 1])), shape=(n, n)).tocsr()
         return mat if sparse else mat.toarray()
 
     B = np.zeros((n, m))
@@ -268,7 +276,7 @@ NONLINEAR_CLASSES = frozenset({"Diode", "VSwitch", "CSwitch", "Behavioural"})
 
 def is_nonlinear(netlist: Netlist) -> bool:
     """Whether the netlist has an element that only the nonlinear solvers can solve."""
-    return any(type(e).__name__ in NONLINEAR_CLASSES for e in netlist.elements)
+    return any(t.__name__ in NONLINEAR_CLASSES for t in netlist.element_types)
 
 
 def require_linear(netlist: Netlist, analysis: str, why: str) -> None:
@@ -287,7 +295,8 @@ def require_linear(netlist: Netlist, analysis: str, why: str) -> None:
 def small_signal_system(system: MnaSystem) -> MnaSystem:
     """The system the AC and noise analyses solve: ``system`` itself unless a resistor
     has an ``ac=`` value, then the netlist re-assembled with it."""
-    if system.small_signal or not any(getattr(e, "ac", None) is not None
-                                      for e in system.netlist.elements):
+    netlist = system.netlist
+    if system.small_signal or not any(issubclass(t, Resistor) for t in netlist.element_types) \
+            or not any(e.ac is not None for e in netlist.elements if isinstance(e, Resistor)):
         return system
     return assemble(system.netlist, sparse=system.is_sparse, small_signal=True, temp=system.temp)

@@ -67,16 +67,9 @@ class LineRows:
         return v + self.line.z0 * x[k]
 
 
-_HAS: dict[int, bool] = {}
-
-
 def has_lines(netlist) -> bool:
-    """Whether a netlist holds a T line (one scan per netlist, however often asked)."""
-    key = id(netlist)
-    if key not in _HAS:
-        _HAS[key] = any(type(e) is TransmissionLine for e in netlist.elements)
-        weakref.finalize(netlist, _HAS.pop, key, None)
-    return _HAS[key]
+    """Whether a netlist holds a T line."""
+    return TransmissionLine in netlist.element_types
 
 
 def lines(system: MnaSystem) -> tuple[LineRows, ...]:

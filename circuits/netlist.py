@@ -108,6 +108,12 @@ class Netlist:
     nodeset: tuple[tuple[str, float], ...] = ()
 
     @cached_property
+    def element_types(self) -> frozenset[type]:
+        """The classes of its elements: one scan, then every "is there a T line, a
+        diode, a B source?" of the solvers is a set lookup."""
+        return frozenset(map(type, self.elements))
+
+    @cached_property
     def _by_key(self) -> dict[str, Element]:
         return {e.key: e for e in self.elements}
 
