@@ -7,9 +7,8 @@ the file is collected.
 """
 from __future__ import annotations
 
-import os
 import re
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
 from . import elements as el
@@ -27,6 +26,7 @@ from .expr import (
     uses_constant,
 )
 from .lexer import Token
+from .pwl_cards import pwl_option, pwl_points, read_pwl_file
 from .sourcewaves import trnoise_refusal
 from .units import FLOAT_RANGE, ValueOverflowError, ValueSyntaxError, parse_value
 
@@ -147,7 +147,12 @@ def node_name(tok: Token, sink: DiagnosticSink) -> str:
     if tok.kind != "word":
         sink.error(tok.loc, f"expected a node name, got '{tok.text}'")
         raise CardError(tok.text)
-    low = tok.text.lower()
+    return node_word(tok.text)
+
+
+def node_word(text: str) -> str:
+    """A node name as the netlist keeps it: lower case, ``0`` and ``gnd`` the ground."""
+    low = text.lower()
     return el.GROUND if low == "0" or low == "gnd" else low
 
 
@@ -166,6 +171,29 @@ _PLAIN_RLC = {k: maker(el.KINDS[k], "name", "loc", "scope", "nodes", "value", "e
               for k in "rlc"}
 #: what a message calls the value of an R, L or C card
 _VALUE_WHAT = {"r": "resistor value", "l": "inductor value", "c": "capacitor value"}
+
+
+def plain_element(words: list[str], loc: SourceLoc, nodes: Callable[[str], str],
+                  rename: Callable[[str], str], path: str) -> el.Element | None:
+    """The element of an R, L or C card of four words with a literal value
+    (``R12 n11 n12 10``: most cards of a large netlist), as :func:`build_element` makes
+    it from the card's tokens; None when the card needs that general path (its value
+    is a parameter name, is zero for an R, or draws a warning).
+
+    ``nodes`` and ``rename`` map local node and element names (``same`` at the top level).
+    """
+    try:
+        value, warning = parse_value(words[3])
+    except ValueSyntaxError:  # a parameter name, or a value the general path refuses
+        return None
+    letter = words[0][0].lower()
+    if warning is not None or (value == 0 and letter == "r"):
+        return None
+    if nodes is same:
+        pins = (node_word(words[1]), node_word(words[2]))
+    else:
+        pins = (nodes(node_word(words[1])), nodes(node_word(words[2])))
+    return _PLAIN_RLC[letter](rename(words[0]), loc, path, pins, value, None)
 
 
 def _ungroup_nodes(tokens: list[Token], count: int) -> list[Token]:
@@ -415,7 +443,7 @@ def _group(tokens: list[Token], i: int, scope: Scope) -> tuple[list[Token], int]
 def _waveform(kw: Token, args: list[Token], scope: Scope):
     cls = el.WAVEFORMS[kw.lower]
     if cls is el.Pwl:
-        return _pwl_points(kw, args, scope)
+        return pwl_points(kw, args, scope)
     if len(args) < cls.required or len(args) > len(cls.fields):
         scope.fail(kw.loc, f"{kw.text.upper()} takes {cls.required} to {len(cls.fields)} values "
                    f"({' '.join(cls.fields)}), got {len(args)}")
@@ -428,70 +456,3 @@ def _waveform(kw: Token, args: list[Token], scope: Scope):
         scope.fail(args[3].loc, f"PULSE rise time tr must be >= 0 s, got {values[3]:g} "
                    "(ngspice 39 aborts: 'breakpoint in the past'); 0 means tstep")
     return cls(*values)
-
-
-def _pwl_points(kw: Token, args: list[Token], scope: Scope) -> el.Pwl:
-    if len(args) < 2 or len(args) % 2:
-        scope.fail(kw.loc, f"PWL needs pairs of time value, got {len(args)} number(s)")
-    vals = [scope.value(a, "PWL point")[0] for a in args]
-    times, values = tuple(vals[0::2]), tuple(vals[1::2])
-    _check_times(times, [args[k] for k in range(0, len(args), 2)], scope)
-    return el.Pwl(times, values)
-
-
-def _check_times(times, toks, scope: Scope) -> None:
-    for k in range(1, len(times)):
-        if times[k] <= times[k - 1]:
-            scope.fail(toks[k].loc, f"PWL times must increase: {times[k]:g} s after "
-                       f"{times[k - 1]:g} s")
-
-
-def read_pwl_file(name_tok: Token, scope: Scope, base_dir: str) -> el.Pwl:
-    """``PWL file=name``: two columns, time [s] and value, per line; ``*``/``#`` comments."""
-    name = name_tok.text
-    path = name if os.path.isabs(name) else os.path.join(base_dir, name)
-    from .fileio import read_input
-
-    try:
-        lines = read_input(path).split("\n")
-    except OSError as exc:
-        scope.fail(name_tok.loc, f"cannot read PWL file '{name}': {exc.strerror or exc} ({path})")
-    except ValueError as exc:  # an embedded NUL in the name
-        scope.fail(name_tok.loc, f"cannot read PWL file {name!r}: {exc}")
-    times: list[float] = []
-    values: list[float] = []
-    for n, line in enumerate(lines, 1):
-        body = line.split("#")[0].strip()
-        if not body or body.startswith("*"):
-            continue
-        parts = body.replace(",", " ").split()
-        if len(parts) != 2:
-            scope.fail(name_tok.loc, f"{path}:{n}: expected 'time value', got {line.strip()!r}")
-        try:
-            t, v = parse_value(parts[0])[0], parse_value(parts[1])[0]
-        except ValueSyntaxError as exc:
-            scope.fail(name_tok.loc, f"{path}:{n}: {exc}")
-        if times and t <= times[-1]:
-            scope.fail(name_tok.loc, f"{path}:{n}: PWL times must increase ({t:g} s after "
-                       f"{times[-1]:g} s)")
-        times.append(t)
-        values.append(v)
-    if not times:
-        scope.fail(name_tok.loc, f"PWL file '{name}' has no points")
-    return el.Pwl(tuple(times), tuple(values), file=os.path.abspath(path))
-
-
-def pwl_option(tokens: list[Token], i: int, w: el.Pwl, scope: Scope) -> tuple[el.Pwl, int]:
-    """``r=R`` or ``td=D`` after a PWL table (at ``tokens[i]``): the table with it set,
-    checked as ngspice 39 checks it, and the index after the value."""
-    tok = tokens[i]
-    if i + 2 >= len(tokens) or tokens[i + 1].text != "=":
-        scope.fail(tok.loc, f"write PWL(...) {tok.lower}=<value> [s]")
-    v = scope.value(tokens[i + 2], f"PWL {tok.lower}= [s]")[0]
-    if tok.lower == "td":
-        return replace(w, td=v), i + 3
-    if v not in w.times[:-1]:
-        # ngspice 39 refuses a time off the table; at the last time it loops for ever
-        scope.fail(tokens[i + 2].loc, f"PWL r={v:g} s must be one of the table's times "
-                   f"before the last ({w.times[-1]:g} s): the repeat starts at a point")
-    return replace(w, r=v), i + 3

@@ -11,10 +11,12 @@ instance).
 from __future__ import annotations
 
 import dataclasses
+import keyword
 
 _new = object.__new__
 _set = object.__setattr__
 _NO_PLAN = object()
+_LOCALS = frozenset({"_new_", "_cls_", "_o_", "_d_"})  # the names a generated maker uses
 #: per class: (the names ``__init__`` takes, the required ones), or None for a class its
 #: own ``__init__`` must build (``__post_init__``, default factories, defaults that are
 #: not class attributes)
@@ -58,18 +60,26 @@ def construct(cls: type, /, **fields):
 def maker(cls: type, *names: str):
     """``make(*values)`` → ``cls(**dict(zip(names, values)))``, the names checked once here.
 
-    For the card shape built 100 000 times a netlist (``R1 a b 10``): no keywords
-    packed and checked per instance (1.5 µs against :func:`construct`'s 3 µs).
+    For the card shape built 100 000 times a netlist (``R1 a b 10``): a function with
+    those parameters that stores them in the instance's ``__dict__`` (what
+    ``object.__setattr__`` does for a class without slots): 0.5 µs, against 1.8 µs setting the
+    fields one by one and :func:`construct`'s 3 µs.
     """
     plan = _PLAN.get(cls, _NO_PLAN)
     if plan is _NO_PLAN:
         plan = _PLAN[cls] = _plan(cls)
     if plan is None or not (set(names) <= plan[0] and plan[1] <= set(names)):
         return lambda *values: cls(**dict(zip(names, values)))
-
-    def make(*values):
-        obj = _new(cls)
-        for name, value in zip(names, values):
-            _set(obj, name, value)
-        return obj
-    return make
+    if hasattr(cls, "__slots__") or not all(
+            n.isidentifier() and not keyword.iskeyword(n) and n not in _LOCALS for n in names):
+        def make(*values):
+            obj = _new(cls)
+            for name, value in zip(names, values):
+                _set(obj, name, value)
+            return obj
+        return make
+    stores = "".join(f"    _d_[{n!r}] = {n}\n" for n in names)
+    namespace = {"_new_": _new, "_cls_": cls}
+    exec(f"def make({', '.join(names)}):\n    _o_ = _new_(_cls_)\n    _d_ = _o_.__dict__\n"
+         f"{stores}    return _o_\n", namespace)  # field names only: identifiers, checked above
+    return namespace["make"]

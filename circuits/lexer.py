@@ -52,21 +52,69 @@ class Token(NamedTuple):
         return self.text.lower()
 
 
-@dataclass(frozen=True, init=False)
 class Card:
     """One logical line (after joining continuations); ``head`` is its first token in
-    lower case (``r1``, ``.tran``)."""
+    lower case (``r1``, ``.tran``).
 
-    tokens: tuple[Token, ...]
+    A line of blank-separated words only (``R12 n11 n12 10``, most of a large netlist)
+    keeps its :attr:`words` and its line's location :attr:`where`, and makes its tokens
+    the first time they are asked for: the parser builds a plain element from the words
+    (:func:`circuits.cards.plain_element`), and two token tuples a word were a third of
+    the lexer's and parser's time.  Other cards have ``words`` None.  Immutable.
+    """
+
+    __slots__ = ("_tokens", "head", "words", "where")
 
     def __init__(self, tokens: tuple[Token, ...], _set=object.__setattr__):
-        # one per card: the generated frozen __init__ plus a cached property cost twice this
-        _set(self, "tokens", tokens)
+        _set(self, "_tokens", tokens)
         _set(self, "head", tokens[0].text.lower())
+        _set(self, "words", None)
+        _set(self, "where", None)
+
+    @classmethod
+    def of_words(cls, words: list[str], where: SourceLoc, _set=object.__setattr__) -> "Card":
+        """The card of a line of words only (``where``: the line, column 1)."""
+        card = object.__new__(cls)
+        _set(card, "_tokens", None)
+        _set(card, "head", words[0].lower())
+        _set(card, "words", words)
+        _set(card, "where", where)
+        return card
+
+    @property
+    def tokens(self) -> tuple[Token, ...]:
+        tokens = self._tokens
+        if tokens is None:
+            tokens = tuple(_word_tokens(self.words, self.where))
+            object.__setattr__(self, "_tokens", tokens)
+        return tokens
 
     @property
     def loc(self) -> SourceLoc:
+        if self._tokens is None and self.where.text[:1] == self.words[0][0]:
+            return self.where  # the name at column 1: the line's own location
         return self.tokens[0].loc
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"a Card is immutable (cannot set {name!r})")
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Card) and self.tokens == other.tokens
+
+    def __hash__(self) -> int:
+        return hash(self.tokens)
+
+    def __repr__(self) -> str:
+        return f"Card(tokens={self.tokens!r})"
+
+
+def _word_tokens(words: list[str], loc: SourceLoc) -> list[Token]:
+    """The tokens of a line of words only: each word's column found when asked (see
+    :attr:`Token.col`), the name's (asked of every card) 1 when the line starts with it."""
+    tokens = list(map(_make_token, zip(words, repeat("word"), repeat(loc), count(-1, -1))))
+    if loc.text[:1] == words[0][0]:
+        tokens[0] = _make_token((words[0], "word", loc, 1))
+    return tokens
 
 
 @dataclass(frozen=True)
@@ -276,7 +324,7 @@ def lex_text(text: str, path: str, sink: DiagnosticSink) -> Source:
 
 def _lex_lines(lines: list[str], path: str, first_line: int, base: str, stack: list[str],
                files: list[str], sink: DiagnosticSink) -> list[Card]:
-    cards: list[list[Token]] = []
+    cards: list[list[Token] | Card] = []  # tokens of a card still open to a + line
     broken: set[int] = set()  # cards with a lexical error, dropped to avoid follow-on errors
     in_control: SourceLoc | None = None
     for offset, raw in enumerate(lines):
@@ -285,11 +333,7 @@ def _lex_lines(lines: list[str], path: str, first_line: int, base: str, stack: l
         if in_control is None and _COMMON_CARD.match(raw):
             # an element card of words only (`R12 n11 n12 10`): none of the checks below
             # can apply, and tokenize_line would take its words-only branch
-            tokens = list(map(_make_token, zip(raw.split(), repeat("word"), repeat(loc),
-                                               count(-1, -1))))
-            if raw[0] == tokens[0][0][0]:  # the name's column, asked of every card: 1
-                tokens[0] = _make_token((tokens[0][0], "word", loc, 1))
-            cards.append(tokens)
+            cards.append(Card.of_words(raw.split(), loc))
             continue
         stripped = raw.strip()
         low = stripped.lower() if in_control is not None or stripped[:1] == "." else ""
@@ -326,6 +370,8 @@ def _lex_lines(lines: list[str], path: str, first_line: int, base: str, stack: l
                 sink.error(loc.at_col(start), "continuation line '+' with nothing to continue")
                 continue
             n_items = len(sink.items)
+            if type(cards[-1]) is Card:  # a line of words, continued: its tokens now
+                cards[-1] = list(cards[-1].tokens)
             cards[-1].extend(tokenize_line(body, loc, sink, start))
             if len(sink.items) > n_items:
                 broken.add(len(cards) - 1)
@@ -342,7 +388,7 @@ def _lex_lines(lines: list[str], path: str, first_line: int, base: str, stack: l
             # appends one at the end of the deck): cards after it are part of the circuit
             continue
         if head in (".include", ".inc"):
-            cards.extend(list(c.tokens) for c in _include(tokens, base, stack, files, sink))
+            cards.extend(_include(tokens, base, stack, files, sink))
             continue
         cards.append(tokens)
     if in_control is not None:  # ngspice 39 warns "Missing .endc" and runs the circuit
@@ -350,7 +396,7 @@ def _lex_lines(lines: list[str], path: str, first_line: int, base: str, stack: l
                      "file is skipped with it")
     # structure cards are kept even when broken, so that one bad character does
     # not turn a whole .subckt body into top-level cards
-    return [Card(tuple(t)) for k, t in enumerate(cards)
+    return [t if type(t) is Card else Card(tuple(t)) for k, t in enumerate(cards)
             if t and (k not in broken or t[0].lower in (".subckt", ".ends"))]
 
 

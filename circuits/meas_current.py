@@ -57,6 +57,8 @@ def _refs(card: Card) -> list[tuple[int, int, int, str]]:
 
 def _may_read(card: Card) -> bool:
     """Whether the card's source lines spell ``i(`` (a cheap test before :func:`_refs`)."""
+    if card.words is not None:  # a line of words only: no parenthesis at all
+        return False
     toks = card.tokens
     first, last = toks[0].where, toks[-1].where
     if first.line == last.line and first.path == last.path:

@@ -128,9 +128,9 @@ def enabled(top, subckts) -> set[str]:
     ``X`` cards of an enabled one instantiate (to a fixed point)."""
     def calls(cards):
         for card in cards:
-            toks = card.tokens
-            if not toks or toks[0].lower[:1] != "x":
+            if card.head[:1] != "x":
                 continue
+            toks = card.tokens
             rest = [t for t in toks[1:] if t.lower != "params:"]
             k = next((i for i in range(len(rest) - 1) if rest[i + 1].text == "="), len(rest))
             if k >= 1:

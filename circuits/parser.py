@@ -12,7 +12,16 @@ from typing import Callable, Mapping
 
 from . import elements as el
 from . import multiplier
-from .cards import CardError, Scope, build_element, expr_loc, node_mapper, node_name, same
+from .cards import (
+    CardError,
+    Scope,
+    build_element,
+    expr_loc,
+    node_mapper,
+    node_name,
+    plain_element,
+    same,
+)
 from .consistency import check_fours, check_measures, check_outputs, cross_check
 from .devices import DEVICE_LETTERS, build_device
 from .directives import PrintSpec
@@ -28,6 +37,7 @@ from .meas_current import insert_meas_sources
 from .models import read_models
 from .netlist import Instance, Netlist, Param, SubcktDef
 from .params import ParamDef, ParamTable, param_defs
+from .subckt_defs import default_defs, split_subckts
 
 SUPPORTED_CARDS = (".param", ".subckt", ".ends", ".include", ".ac", ".tran", ".noise", ".op",
                    ".pz", ".sens", ".sp", ".dc", ".tf", ".temp", ".print", ".plot", ".options",
@@ -89,91 +99,6 @@ def parse_string(text: str, path: str = "<string>",
         return _build(lex_text(text, path, sink), path, sink, params)
 
 
-# --------------------------------------------------------------------------- structure
-def _split(cards: tuple[Card, ...], sink: DiagnosticSink) -> tuple[list[Card], dict[str, SubcktDef]]:
-    """Top-level cards and the subcircuit definitions.  A ``.subckt`` nested in another
-    is local to it, as in ngspice: it is stored under its qualified name
-    ``parent/name`` and instances inside the parent find it first (see
-    :meth:`_Builder._resolve`), so two parents may each define their own ``sub``."""
-    top: list[Card] = []
-    subckts: dict[str, SubcktDef] = {}
-    stack: list[tuple[Card, list[Card]]] = []
-    for card in cards:
-        head = card.head
-        if head == ".subckt":
-            stack.append((card, []))
-        elif head == ".ends":
-            if not stack:
-                sink.error(card.loc, ".ends without .subckt")
-                continue
-            scope = "/".join(_subckt_name(c).lower() for c, _ in stack[:-1])
-            _define(*stack.pop(), subckts, sink, scope)
-        elif stack:
-            stack[-1][1].append(card)
-        else:
-            top.append(card)
-    for head_card, _ in stack:
-        sink.error(head_card.loc, f".subckt '{_subckt_name(head_card)}' is not closed by .ends")
-    return top, subckts
-
-
-def _subckt_name(head: Card) -> str:
-    return head.tokens[1].text if len(head.tokens) > 1 else ""
-
-
-def _header(head: Card) -> tuple[list[Token], list[Token]]:
-    """A ``.subckt name ports... [params:] k=v...`` card → (port tokens, k=v tokens)."""
-    rest = [t for t in head.tokens[2:] if t.lower != "params:"]
-    k = next((i for i in range(len(rest) - 1) if rest[i + 1].text == "="), len(rest))
-    return rest[:k], rest[k:]
-
-
-def _default_defs(head: Card, sink: DiagnosticSink) -> dict[str, ParamDef]:
-    """Declared parameter defaults of a ``.subckt`` card."""
-    _, kv = _header(head)
-    if not kv:
-        return {}
-    return param_defs([Card((head.tokens[0], *kv))], sink, what=f".subckt {_subckt_name(head)}")
-
-
-def _define(head: Card, body: list[Card], subckts: dict[str, SubcktDef], sink: DiagnosticSink,
-            scope: str = "") -> None:
-    toks = list(head.tokens)
-    if len(toks) < 2 or toks[1].kind != "word":
-        sink.error(head.loc, ".subckt needs a name and its ports")
-        return
-    name = f"{scope}/{toks[1].lower}" if scope else toks[1].lower
-    port_toks, _ = _header(head)
-    ports = []
-    for t in port_toks:
-        try:
-            ports.append(node_name(t, sink))
-        except CardError:
-            return
-        if ports[-1] in ports[:-1]:
-            sink.warning(t.loc, f".subckt {name}: port '{t.text}' is listed twice: as in "
-                         "ngspice 39 it is the node of its first listing, and the node an "
-                         "instance gives the second is not connected (give each its own name)")
-    if el.GROUND in ports:
-        # ngspice 39 (checked live): 'gnd' and '0' are the global ground everywhere, a
-        # port so named too, and the node an instance connects there is left unconnected
-        t = port_toks[ports.index(el.GROUND)]
-        sink.warning(t.loc, f".subckt {name}: port '{t.text}' is ground inside the "
-                     "subcircuit (as ngspice 39); the node an instance connects to it is not "
-                     "connected to the subcircuit - rename the port to pass a node in")
-    defaults: list[tuple[str, Card]] = []
-    text: list[tuple[str, str]] = []
-    for pname, d in _default_defs(head, sink).items():
-        defaults.append((pname, head))
-        text.append((pname, d.text))
-    if name in subckts:  # as ngspice 39: "redefinition of .subckt ..., ignored"
-        sink.warning(head.loc, f"subcircuit '{name}' redefined (first at "
-                     f"{subckts[name].loc.relative_to(head.loc)}); the first definition is used, as in ngspice")
-        return
-    subckts[name] = SubcktDef(name, tuple(ports), tuple(defaults), tuple(body), head.loc,
-                              tuple(text))
-
-
 # --------------------------------------------------------------------------- building
 class _Builder:
     def __init__(self, subckts: dict[str, SubcktDef], sink: DiagnosticSink, base_dir: str):
@@ -199,6 +124,12 @@ class _Builder:
     def card(self, card: Card, path: str, nodes: Callable[[str], str],
              rename: Callable[[str], str], table: ParamTable, stack: tuple[str, ...]) -> None:
         head = card.head
+        words = card.words
+        if (words is not None and len(words) == 4 and head[0] in "rlc" and self.mult is None):
+            e = plain_element(words, card.loc, nodes, rename, path)  # R1 a b 10, no tokens
+            if e is not None:
+                self.elements.append(e)
+                return
         toks = list(card.tokens)
         if toks[0].kind != "word":
             self.sink.error(card.loc, f"expected an element name or a dot card at the start "
@@ -379,7 +310,7 @@ class _Builder:
         # Defaults are evaluated where the subcircuit is defined (global scope);
         # re-read from the .subckt card for their columns (its errors were
         # reported when the definition was read).
-        declared_defs = _default_defs(sub.defaults[0][1], DiagnosticSink()) if sub.defaults else {}
+        declared_defs = default_defs(sub.defaults[0][1], DiagnosticSink()) if sub.defaults else {}
         defaults_table = ParamTable(
             {n: declared_defs.get(n, ParamDef(t, sub.loc)) for n, t in sub.default_text
              if n not in given}, self.global_table.lookup, self.sink, given)
@@ -427,7 +358,7 @@ class _Builder:
 def _build(source: Source, path: str, sink: DiagnosticSink,
            overrides: Mapping[str, float] | None = None) -> Netlist:
     cards, lib_files = expand_libs(source.cards, sink)
-    top, subckts = _split(tuple(insert_meas_sources(cards)), sink)  # circuits.meas_current
+    top, subckts = split_subckts(tuple(insert_meas_sources(cards)), sink)  # circuits.meas_current
     title = source.title
     for card in top:
         if card.head == ".title":  # the rest of the line, spelled as written

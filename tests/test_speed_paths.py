@@ -135,3 +135,58 @@ def test_elements_built_without_init_equal_the_dataclass_ones():
         construct(el.Resistor, name="R1")
     with pytest.raises(TypeError, match="bogus"):
         maker(el.Resistor, "name", "nodes", "bogus")("R1", (), 1)
+
+
+PLAIN = """plain cards, each also as the general path reads it
+R1 In n1 10
+  r2 n1 GND 2.2k
+C1 n1 0 1n
+L1 N1 n2 10u
+cX n2 gnd 47p
+.subckt cell a b
+R1 a mid 5
+C1 mid b 2n
+L7 mid 0 1m
+.ends
+X1 n2 0 cell
+X2 n1 n2 cell
+V1 In 0 dc 1
+.end
+"""
+
+
+def _fields(e):
+    return (type(e), e.name, e.nodes, getattr(e, "value", None), getattr(e, "expr", None),
+            e.scope, e.loc.path, e.loc.line, e.loc.col, getattr(e, "m", None))
+
+
+def test_plain_cards_built_from_their_words_equal_the_general_paths_elements():
+    """A line of words only becomes its element without tokens; with an inline comment
+    (which only the general path reads) every card gives the same element."""
+    general = "\n".join(line + " ; general path" if line and line[0] not in ".*" and k else line
+                        for k, line in enumerate(PLAIN.splitlines())) + "\n"
+    lazy = lex_text(PLAIN, "<string>", DiagnosticSink()).cards
+    assert sum(c.words is not None for c in lazy) == 11  # all but the dot cards
+    fast, slow = parse_string(PLAIN), parse_string(general)
+    assert [_fields(e) for e in fast.elements] == [_fields(e) for e in slow.elements]
+    assert len(fast.elements) == 12 and fast.nodes == slow.nodes
+
+
+@pytest.mark.parametrize("card, message", [
+    ("R1 a 0 0", "zero resistance"),      # the general path's refusal, located
+    ("R1 a 0 1M", "read as milli"),       # and its warning
+])
+def test_plain_cards_the_general_path_must_read_keep_its_messages(card, message):
+    deck = f"t\nV1 a 0 1\n{card}\n.op\n"
+    try:
+        net = parse_string(deck)
+        texts = [w.format() for w in net.warnings]
+    except NetlistError as exc:
+        texts = [str(exc)]
+    assert any(message in t and "<string>:3:" in t for t in texts), texts
+
+
+def test_a_continued_words_line_is_one_card():
+    net = parse_string("t\nR1 a 0\n+ 10\nR2 a\n+ 0 20\nV1 a 0 1\n.op\n")
+    assert [(e.name, e.nodes, e.value) for e in net.elements[:2]] == [
+        ("R1", ("a", "0"), 10.0), ("R2", ("a", "0"), 20.0)]
