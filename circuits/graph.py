@@ -254,7 +254,7 @@ class _Context:
                       "voltage is undetermined")
             self.floating = set(self.g.incident) - {GROUND}
             return
-        for part in sorted(self.g.components(), key=lambda c: sorted(c)):
+        for part in _in_order(self.g.components()):
             if GROUND in part:
                 continue
             self.floating |= part
@@ -322,7 +322,7 @@ class _Context:
         if labels:
             passes.append((f" (needed by {_join(labels)})", CURRENT_DEFINED | {"c"}))
         for dc, drop in passes:
-            for island in sorted(self.g.components(frozenset(drop)), key=lambda c: sorted(c)):
+            for island in _in_order(self.g.components(frozenset(drop))):
                 if GROUND in island or island & self.floating:
                     continue
                 if any(island <= r for r in reported):
@@ -354,9 +354,10 @@ class _Context:
 
     def check_pins(self) -> None:
         """Warnings: nodes with a single pin, elements shorted onto one node."""
-        for n in self.g.incident:
-            if n != GROUND and self.g.degree(n) == 1:
-                d, = self.g.incident[n]
+        for n, ends in self.g.incident.items():
+            # degree 1: one edge, not a self-loop (which counts twice, as in networkx)
+            if n != GROUND and len(ends) == 1 and ends[0].u != ends[0].v:
+                d, = ends
                 pin = " control" if d.role == "control" else ""
                 self.emit(d.element, f"node '{n}' has only one connection "
                           f"({self.ref(d.element)}{pin} pin)", "warning")
@@ -365,6 +366,11 @@ class _Context:
                 pins = "controlling pins" if d.role == "control" else "pins"
                 self.emit(d.element, f"{self.ref(d.element)} has both {pins} on "
                           f"node '{d.u}'", "warning")
+
+
+def _in_order(parts: list[set[str]]) -> list[set[str]]:
+    """Parts by their sorted node names (a connected circuit's one part: as it is)."""
+    return parts if len(parts) < 2 else sorted(parts, key=sorted)
 
 
 def _cycles(seed: list[Edge], edges: list[Edge]) -> list[list[Edge]]:

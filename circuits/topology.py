@@ -85,6 +85,9 @@ class Graph:
             if v != u:
                 (incident.get(v) or incident.setdefault(v, [])).append(ed)
         self.incident = incident
+        #: the kinds of its branch edges: a ``drop`` of kinds it has not changes nothing
+        self.kinds = frozenset(ed[4] for ed in self.edges if ed[5] == "branch")
+        self._parts: dict[frozenset, list[set[str]]] = {}
 
     def degree(self, n: str, drop: frozenset = frozenset(), branches: bool = False) -> int:
         """Edge ends at ``n`` (a self-loop counts twice, as in networkx)."""
@@ -93,7 +96,13 @@ class Graph:
 
     def components(self, drop: frozenset = frozenset()) -> list[set[str]]:
         """Connected parts of the branch edges without the kinds in ``drop``, every node kept
-        (breadth-first over the incidence lists)."""
+        (breadth-first over the incidence lists; once per set of kinds actually dropped)."""
+        key = frozenset(drop) & self.kinds
+        if key not in self._parts:
+            self._parts[key] = self._components(key)
+        return self._parts[key]
+
+    def _components(self, drop: frozenset) -> list[set[str]]:
         incident, seen, parts = self.incident, set(), []
         for start in incident:
             if start in seen:

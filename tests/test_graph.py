@@ -233,6 +233,16 @@ def test_element_on_one_node_warning():
     assert warnings_(text) == [f"R5 (line {line_of(text, 'R5')}) has both pins on node 'out'"]
 
 
+def test_a_node_with_only_a_self_loop_has_two_connections_not_one():
+    """A self-loop counts twice (as networkx's degree): no "only one connection" for
+    its node, only the "both pins" warning; a node with one ordinary pin still warns."""
+    text = RC + "R5 lone lone 1k\nR9 out tip 1k\n"
+    got = warnings_(text)
+    assert f"R5 (line {line_of(text, 'R5')}) has both pins on node 'lone'" in got
+    assert not any("'lone' has only one connection" in w for w in got)
+    assert any("'tip' has only one connection" in w for w in got)
+
+
 # --------------------------------------------------------------------------- loops
 def test_voltage_loop_is_an_error_for_ac():
     text = RC + "V2 in 0 DC 2\n"
