@@ -183,6 +183,10 @@ def adaptive_trbdf2(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndar
     lo, hi = x.copy(), x.copy()
     y[0] = L @ x
     steps, level, h_prev, F0 = 0, 0, None, None
+    # work vectors of the step (the same arithmetic, in place: at 50 000 unknowns a
+    # fresh array per operation was a fifth of the transient's time); F1 and F0 swap
+    # buffers when a step is accepted
+    rhs, tmp, hist, Fg, F1 = (np.empty(len(x)) for _ in range(5))
     for k in range(K - 1):
         H = float(t[k + 1] - t[k])
         if h_prev is not None:
@@ -208,16 +212,36 @@ def adaptive_trbdf2(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndar
             # C x' = B u − G x at the new points follows from the stage equations
             # (no products with G): F_γ = C (x_γ − x)/(D·h) − F0, F⁺ = C x⁺/(D·h) − rhs
             # (the solves of a real system return real arrays: no conversions per step)
-            xg = lu(Cx * s + F0 + bg)
+            np.multiply(Cx, s, out=rhs)
+            rhs += F0
+            rhs += bg
+            xg = lu(rhs)
             Cxg = C @ xg
-            hist = (c1 * s) * Cxg - (c2 * s) * Cx
-            x1 = lu(b1 + hist)
+            np.multiply(Cxg, c1 * s, out=hist)
+            np.multiply(Cx, c2 * s, out=tmp)
+            hist -= tmp
+            np.add(b1, hist, out=rhs)
+            x1 = lu(rhs)
             Cx1 = C @ x1
-            Fg, F1 = (Cxg - Cx) * s - F0, Cx1 * s - hist
+            np.subtract(Cxg, Cx, out=Fg)
+            Fg *= s
+            Fg -= F0
+            np.multiply(Cx1, s, out=F1)
+            F1 -= hist
             # the error estimate 2h·ERR_CONST·((F1 − Fg)/(1 − γ) − (Fg − F0)/γ), through C/(D·h)
             e = 2.0 * h * ERR_CONST * s
-            err = lu((F1 - Fg) * (e / (1.0 - GAMMA)) - (Fg - F0) * (e / GAMMA))
-            ratio = float((np.abs(err) / (rtol * (hi - lo) + atol)).max())
+            np.subtract(F1, Fg, out=rhs)
+            rhs *= e / (1.0 - GAMMA)
+            np.subtract(Fg, F0, out=tmp)
+            tmp *= e / GAMMA
+            rhs -= tmp
+            err = lu(rhs)
+            np.subtract(hi, lo, out=tmp)
+            tmp *= rtol
+            tmp += atol
+            np.abs(err, out=err)
+            err /= tmp
+            ratio = float(err.max())
             if check is not None and ratio <= 1.0:
                 ratio = max(ratio, check(float(t[k]) + (pos + 1) * h, x1))
             if ratio > 1.0 and level < MAX_LEVEL:
@@ -225,7 +249,7 @@ def adaptive_trbdf2(system: MnaSystem, L: np.ndarray, x0: np.ndarray, t: np.ndar
                 up = min(max(1, math.ceil(math.log2(ratio) / 3.0 + 0.1)), MAX_LEVEL - level)
                 level, pos = level + up, pos << up
                 continue
-            x, Cx, F0 = x1, Cx1, F1
+            x, Cx, F0, F1 = x1, Cx1, F1, F0
             np.minimum(lo, x, out=lo)
             np.maximum(hi, x, out=hi)
             steps += 1

@@ -8,9 +8,10 @@ source with ``ac 1`` and a PULSE, run as a user runs it, each a fresh process:
 
 For ``ngspice -b deck`` and ``python -m analog deck --out DIR`` it prints the median wall
 time of ``REPEAT`` runs (1 for the largest decks), the ratio ours / ngspice and the peak
-resident memory of our process.  ``python -m analog`` chooses its paths itself: sparse LU
-per frequency for these AC sweeps, adaptive sparse TR-BDF2 for transients beyond 400 unknowns per
-independent block.  Then a 20×20 RLC power grid with decaps (``tests/grids.py``, ≈ 2 300 unknowns, the
+resident memory of our process.  ``python -m analog`` chooses its paths itself: for these AC
+sweeps a tridiagonal LU per frequency after reverse Cuthill–McKee (``analog.banded``,
+keeping only the printed outputs), adaptive sparse TR-BDF2 for transients beyond 400
+unknowns per independent block.  Then a 20×20 RLC power grid with decaps (``tests/grids.py``, ≈ 2 300 unknowns, the
 adaptive transient's case) against ngspice at its defaults and at the tight tolerances the
 tests hold it to (``reltol=1e-6``, ``tmax`` 0.5 ps).
 Then the targets of issue 18 item 5, each as a ratio: the parser's time per card at 10 000
