@@ -6,8 +6,9 @@ source with ``ac 1`` and a PULSE, run as a user runs it, each a fresh process:
 * AC: ``.ac dec 100 1k 1meg`` (301 points), two printed outputs;
 * transient: ``.tran 1u 1m`` (1 001 points), two printed outputs.
 
-For ``ngspice -b deck`` and ``python -m analog deck --out DIR`` it prints the median wall
-time of ``REPEAT`` runs (1 for the largest decks), the ratio ours / ngspice and the peak
+For ``ngspice -b deck`` and ``python -m analog deck --out DIR``, run alternately ``REPEAT``
+times (3 at most from 100 000 elements; ours once at 1 000 000), it prints the median wall
+times, the median of the per-pair ratios ours / ngspice (wall and CPU) and the peak
 resident memory of our process.  ``python -m analog`` chooses its paths itself: for these AC
 sweeps a tridiagonal LU per frequency after reverse Cuthill–McKee (``analog.banded``,
 keeping only the printed outputs), adaptive sparse TR-BDF2 for transients beyond 400
@@ -55,6 +56,17 @@ def run(cmd: list[str], cwd: str, repeat: int) -> tuple[float, float, float]:
     return (statistics.median(w for w, _ in runs), statistics.median(c for _, c in runs), rss)
 
 
+def paired(ng: list[str], ours: list[str], cwd: str, repeat: int):
+    """ngspice and ours run alternately ``repeat`` times, so that both meet the same load
+    of a shared machine: their median walls and CPUs [s], the medians of the per-pair
+    wall and CPU ratios ours / ngspice, and the peak RSS [MB] so far."""
+    pairs = [(timed(ng, cwd), timed(ours, cwd)) for _ in range(repeat)]
+    rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    med = statistics.median
+    return (med(a[0] for a, _ in pairs), med(b[0] for _, b in pairs),
+            med(b[0] / a[0] for a, b in pairs), med(b[1] / a[1] for a, b in pairs), rss)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--max", type=int, default=100_000, help="largest element count")
@@ -73,21 +85,27 @@ def main() -> int:
             if elements > args.max:
                 break
             n = elements // 2
-            repeat = 1 if elements >= 100_000 else args.repeat
+            # the 100 000-element runs take seconds each: 3 pairs at most (ngspice's
+            # transient there is 12-16 s)
+            repeat = min(args.repeat, 3) if elements >= 100_000 else args.repeat
             for kind, cards in (("ac", [".ac dec 100 1k 1meg", f".print ac v(n{n}) v(n{n // 2})"]),
                                 ("tran", [".tran 1u 1m", f".print tran v(n{n}) v(n{n // 2})"])):
                 path = Path(tmp) / f"{kind}{elements}.cir"
                 path.write_text(ladder(n, cards))
-                t_ng, c_ng, _ = run([ng, "-b", str(path)], tmp, repeat) \
-                    if elements < 1_000_000 else (float("nan"), float("nan"), 0)
-                t_us, c_us, rss = run([sys.executable, "-m", "analog", str(path), "--out",
-                                 str(Path(tmp) / "out"), "--force"], tmp, repeat)
+                ours = [sys.executable, "-m", "analog", str(path), "--out",
+                        str(Path(tmp) / "out"), "--force"]
+                if elements < 1_000_000:
+                    t_ng, t_us, ratio, cpu_ratio, rss = paired([ng, "-b", str(path)], ours, tmp,
+                                                               repeat)
+                else:  # ours alone: the memory bound
+                    t_us, _, rss = run(ours, tmp, 1)
+                    t_ng = ratio = cpu_ratio = float("nan")
                 if (elements, kind) == (10_000, "ac"):
                     ng_ac10k = t_ng
                 target = TARGETS.get((elements, kind))
                 shown = f"{target:7.2f}" if target else f"{'':7s}"
-                print(f"{elements:9d} {kind:>8s} {t_ng:12.3f} {t_us:9.3f} {t_us / t_ng:8.2f} "
-                      f"{shown} {c_us / c_ng:11.2f} {rss:21.0f}")
+                print(f"{elements:9d} {kind:>8s} {t_ng:12.3f} {t_us:9.3f} {ratio:8.2f} "
+                      f"{shown} {cpu_ratio:11.2f} {rss:21.0f}")
         deck, _ = rlc_grid(20)
         tight, _ = rlc_grid(20, ".options reltol=1e-6 abstol=1e-12 vntol=1e-9", tmax="0.5p")
         paths = {}
@@ -120,7 +138,7 @@ def in_process(tmp: str, args, ng_ac10k: float | None) -> None:
         if elements > args.max:
             break
         path = Path(tmp) / f"ac{elements}.cir"
-        repeat = args.repeat if elements <= 10_000 else 1
+        repeat = args.repeat if elements <= 10_000 else min(args.repeat, 3)
         t = median_time(lambda: parse_file(path), repeat)
         print(f"  parser, {elements} cards: {t / elements * 1e6:6.1f} us/card "
               f"({t:.3f} s; target <= 10 us/card: {t / elements / 10e-6:.2f} x target)")
