@@ -98,6 +98,10 @@ class Card:
     def __setattr__(self, name, value):
         raise AttributeError(f"a Card is immutable (cannot set {name!r})")
 
+    def __reduce__(self):
+        # pickled and copied by its tokens (a netlist's .subckt bodies go to Dask workers)
+        return Card, (self.tokens,)
+
     def __eq__(self, other) -> bool:
         return isinstance(other, Card) and self.tokens == other.tokens
 

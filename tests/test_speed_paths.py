@@ -190,3 +190,15 @@ def test_a_continued_words_line_is_one_card():
     net = parse_string("t\nR1 a 0\n+ 10\nR2 a\n+ 0 20\nV1 a 0 1\n.op\n")
     assert [(e.name, e.nodes, e.value) for e in net.elements[:2]] == [
         ("R1", ("a", "0"), 10.0), ("R2", ("a", "0"), 20.0)]
+
+
+def test_a_netlist_whose_subcircuit_holds_words_cards_pickles_and_copies():
+    """A .subckt body keeps its cards (words cards too): the netlist must still pickle
+    (Dask sends netlists to workers) and deep-copy to an equal netlist."""
+    import copy
+    import pickle
+    net = parse_string(PLAIN)
+    assert any(c.words is not None for s in net.subckts for c in s.body)
+    for other in (pickle.loads(pickle.dumps(net)), copy.deepcopy(net)):
+        assert other == net and other.subckts[0].body == net.subckts[0].body
+        assert [c.loc for c in other.subckts[0].body] == [c.loc for c in net.subckts[0].body]
