@@ -108,7 +108,6 @@ def _modal_pays(system: MnaSystem, n_freqs: int) -> bool:
     n = system.size
     if n <= MODAL_ALWAYS_BELOW:
         return True
-    modal_reduction = MODAL_N3 * n ** 3
     band = _band(system)
     if band is not None:
         nnz = n * band.ldab
@@ -123,7 +122,7 @@ def _modal_pays(system: MnaSystem, n_freqs: int) -> bool:
         except RuntimeError:  # singular at that frequency: let the paths themselves decide
             return True
     direct = n_freqs * (LU_FIXED + LU_PER_NNZ * nnz)
-    modal = modal_reduction + 24 * (LU_FIXED + LU_PER_NNZ * nnz)  # + its verification
+    modal = MODAL_N3 * n ** 3 + 24 * (LU_FIXED + LU_PER_NNZ * nnz)  # + its verification
     return modal < direct
 
 

@@ -295,8 +295,7 @@ def require_linear(netlist: Netlist, analysis: str, why: str) -> None:
 def small_signal_system(system: MnaSystem) -> MnaSystem:
     """The system the AC and noise analyses solve: ``system`` itself unless a resistor
     has an ``ac=`` value, then the netlist re-assembled with it."""
-    netlist = system.netlist
-    if system.small_signal or not any(issubclass(t, Resistor) for t in netlist.element_types) \
-            or not any(e.ac is not None for e in netlist.elements if isinstance(e, Resistor)):
+    if system.small_signal or not any(e.ac is not None for e in system.netlist.elements
+                                      if isinstance(e, Resistor)):
         return system
     return assemble(system.netlist, sparse=system.is_sparse, small_signal=True, temp=system.temp)

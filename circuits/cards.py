@@ -177,16 +177,19 @@ def plain_element(words: list[str], loc: SourceLoc, nodes: Callable[[str], str],
                   rename: Callable[[str], str], path: str) -> el.Element | None:
     """The element of an R, L or C card of four words with a literal value
     (``R12 n11 n12 10``: most cards of a large netlist), as :func:`build_element` makes
-    it from the card's tokens; None when the card needs that general path (its value
-    is a parameter name, is zero for an R, or draws a warning).
+    it from the card's tokens; None when the card needs that general path (another
+    shape or letter, a value that is a parameter name, is zero for an R, or draws a
+    warning).
 
     ``nodes`` and ``rename`` map local node and element names (``same`` at the top level).
     """
+    letter = words[0][0].lower()
+    if len(words) != 4 or letter not in _PLAIN_RLC:
+        return None
     try:
         value, warning = parse_value(words[3])
     except ValueSyntaxError:  # a parameter name, or a value the general path refuses
         return None
-    letter = words[0][0].lower()
     if warning is not None or (value == 0 and letter == "r"):
         return None
     if nodes is same:

@@ -124,9 +124,8 @@ class _Builder:
     def card(self, card: Card, path: str, nodes: Callable[[str], str],
              rename: Callable[[str], str], table: ParamTable, stack: tuple[str, ...]) -> None:
         head = card.head
-        words = card.words
-        if (words is not None and len(words) == 4 and head[0] in "rlc" and self.mult is None):
-            e = plain_element(words, card.loc, nodes, rename, path)  # R1 a b 10, no tokens
+        if card.words is not None and self.mult is None:  # R1 a b 10: no tokens made
+            e = plain_element(card.words, card.loc, nodes, rename, path)
             if e is not None:
                 self.elements.append(e)
                 return
